@@ -1,0 +1,251 @@
+#include "replay_server/dataset.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <climits>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+
+#include "core/crc32.h"
+#include "idl/dataset.pb.h"
+
+namespace mtq::replay {
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr char kMagic[8] = {'M', 'T', 'Q', 'D', 'S', 'E', 'T', '1'};
+constexpr uint32_t kMaxHeaderBytes = 16u << 20;
+
+struct FileCloser {
+  void operator()(std::FILE* f) const {
+    if (f) std::fclose(f);
+  }
+};
+using File = std::unique_ptr<std::FILE, FileCloser>;
+
+// One column: where its bytes live in the Batch.
+struct ColumnRef {
+  const char* name;
+  const char* dtype;
+  int width;
+  size_t elem;  // bytes per value
+};
+
+constexpr ColumnRef kColumns[] = {
+    {"obs", "f32", kObsDim, 4},      {"action", "f32", kActDim, 4}, {"reward", "f32", 1, 4},
+    {"next_obs", "f32", kObsDim, 4}, {"terminal", "u8", 1, 1},      {"task", "i32", 1, 4},
+    {"prior_q", "f32", 1, 4},
+};
+
+char* ColumnData(Batch& b, const std::string& name) {
+  if (name == "obs") return reinterpret_cast<char*>(b.obs.data());
+  if (name == "action") return reinterpret_cast<char*>(b.action.data());
+  if (name == "reward") return reinterpret_cast<char*>(b.reward.data());
+  if (name == "next_obs") return reinterpret_cast<char*>(b.next_obs.data());
+  if (name == "terminal") return reinterpret_cast<char*>(b.terminal.data());
+  if (name == "task") return reinterpret_cast<char*>(b.task.data());
+  if (name == "prior_q") return reinterpret_cast<char*>(b.prior_q.data());
+  return nullptr;
+}
+
+void PutU32(uint32_t v, char* p) {
+  for (int i = 0; i < 4; ++i) p[i] = static_cast<char>((v >> (8 * i)) & 0xFF);
+}
+uint32_t GetU32(const char* p) {
+  uint32_t v = 0;
+  for (int i = 0; i < 4; ++i) v |= uint32_t(static_cast<uint8_t>(p[i])) << (8 * i);
+  return v;
+}
+
+void CheckBatch(const std::string& path, const Batch& b) {
+  const size_t n = static_cast<size_t>(b.size);
+  if (b.size < 0 || b.obs.size() != n * kObsDim || b.action.size() != n * kActDim ||
+      b.reward.size() != n || b.next_obs.size() != n * kObsDim || b.terminal.size() != n ||
+      b.task.size() != n || !(b.prior_q.empty() || b.prior_q.size() == n)) {
+    throw DatasetError(path, "batch vectors do not match size " + std::to_string(b.size));
+  }
+}
+
+}  // namespace
+
+void WriteDataset(const std::string& path, const Batch& b, const DatasetMeta& meta) {
+  CheckBatch(path, b);
+  const bool has_q = !b.prior_q.empty();
+  Batch& mb = const_cast<Batch&>(b);  // ColumnData only reads through it here
+
+  mtq::data::DatasetHeader header;
+  header.set_version(kDatasetVersion);
+  header.set_count(static_cast<uint64_t>(b.size));
+  for (const auto& [k, v] : meta) (*header.mutable_meta())[k] = v;
+  uint64_t offset = 0;
+  uint32_t crc = 0;
+  std::vector<std::pair<const char*, size_t>> chunks;
+  for (const ColumnRef& c : kColumns) {
+    if (std::string(c.name) == "prior_q" && !has_q) continue;
+    const size_t bytes = static_cast<size_t>(b.size) * c.width * c.elem;
+    auto* col = header.add_column();
+    col->set_name(c.name);
+    col->set_dtype(c.dtype);
+    col->set_width(c.width);
+    col->set_offset(offset);
+    col->set_bytes(bytes);
+    const char* data = ColumnData(mb, c.name);
+    chunks.emplace_back(data, bytes);
+    if (bytes) crc = mtq::Crc32(data, bytes, crc);
+    offset += bytes;
+  }
+  header.set_payload_crc32(crc);
+  const std::string hdr = header.SerializeAsString();
+
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  {
+    File f(std::fopen(tmp.c_str(), "wb"));
+    if (!f) throw DatasetError(path, std::string("cannot create temp file: ") + std::strerror(errno));
+    char pre[16];
+    std::memcpy(pre, kMagic, 8);
+    PutU32(static_cast<uint32_t>(hdr.size()), pre + 8);
+    PutU32(mtq::Crc32(hdr.data(), hdr.size()), pre + 12);
+    bool ok = std::fwrite(pre, 1, 16, f.get()) == 16 &&
+              std::fwrite(hdr.data(), 1, hdr.size(), f.get()) == hdr.size();
+    for (const auto& [data, bytes] : chunks) {
+      ok = ok && (bytes == 0 || std::fwrite(data, 1, bytes, f.get()) == bytes);
+    }
+    ok = ok && std::fflush(f.get()) == 0 && ::fsync(fileno(f.get())) == 0;
+    if (!ok) {
+      const std::string err = std::strerror(errno);
+      f.reset();
+      std::remove(tmp.c_str());
+      throw DatasetError(path, "write failed: " + err);
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string err = std::strerror(errno);
+    std::remove(tmp.c_str());
+    throw DatasetError(path, "rename failed: " + err);
+  }
+  const std::string dir = fs::path(path).parent_path().empty()
+                              ? std::string(".")
+                              : fs::path(path).parent_path().string();
+  int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+  if (fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+}
+
+Dataset ReadDataset(const std::string& path) {
+  File f(std::fopen(path.c_str(), "rb"));
+  if (!f) throw DatasetError(path, std::string("cannot open: ") + std::strerror(errno));
+  std::error_code ec;
+  const uint64_t file_size = fs::file_size(path, ec);
+  if (ec) throw DatasetError(path, "cannot stat: " + ec.message());
+
+  char pre[16];
+  if (std::fread(pre, 1, 16, f.get()) != 16) throw DatasetError(path, "file too short for header");
+  if (std::memcmp(pre, kMagic, 8) != 0) throw DatasetError(path, "bad magic (not a dataset file)");
+  const uint32_t hdr_len = GetU32(pre + 8);
+  const uint32_t hdr_crc = GetU32(pre + 12);
+  if (hdr_len > kMaxHeaderBytes || 16 + uint64_t(hdr_len) > file_size) {
+    throw DatasetError(path, "header length " + std::to_string(hdr_len) + " out of range");
+  }
+  std::string hdr(hdr_len, '\0');
+  if (std::fread(hdr.data(), 1, hdr_len, f.get()) != hdr_len) {
+    throw DatasetError(path, "truncated header");
+  }
+  if (mtq::Crc32(hdr.data(), hdr.size()) != hdr_crc) throw DatasetError(path, "header crc mismatch");
+  mtq::data::DatasetHeader header;
+  if (!header.ParseFromString(hdr)) throw DatasetError(path, "header does not parse");
+  if (header.version() != kDatasetVersion) {
+    throw DatasetError(path, "unsupported version " + std::to_string(header.version()));
+  }
+  const uint64_t payload_size = file_size - 16 - hdr_len;
+  const uint64_t count = header.count();
+  // each transition takes > 300 bytes, so this also rejects absurd counts
+  if (count > payload_size || count > static_cast<uint64_t>(INT32_MAX)) {
+    throw DatasetError(path, "count " + std::to_string(count) + " exceeds the payload size");
+  }
+
+  Dataset ds;
+  Batch& b = ds.data;
+  b.Resize(static_cast<int>(count));
+  // columns: known names, matching dtype/width/bytes, tiling the payload in order
+  std::vector<const mtq::data::Column*> cols;
+  for (const auto& c : header.column()) cols.push_back(&c);
+  std::sort(cols.begin(), cols.end(),
+            [](const auto* a, const auto* c) { return a->offset() < c->offset(); });
+  uint64_t pos = 0;
+  uint32_t crc = 0;
+  std::vector<std::string> seen;
+  for (const auto* c : cols) {
+    const ColumnRef* ref = nullptr;
+    for (const ColumnRef& r : kColumns) {
+      if (c->name() == r.name) ref = &r;
+    }
+    if (!ref) throw DatasetError(path, "unknown column '" + c->name() + "'");
+    if (std::find(seen.begin(), seen.end(), c->name()) != seen.end()) {
+      throw DatasetError(path, "duplicate column '" + c->name() + "'");
+    }
+    seen.push_back(c->name());
+    const uint64_t bytes = count * ref->width * ref->elem;
+    if (c->dtype() != ref->dtype || c->width() != ref->width || c->bytes() != bytes) {
+      throw DatasetError(path, "column '" + c->name() + "' has dtype/width/bytes " + c->dtype() +
+                                   "/" + std::to_string(c->width()) + "/" +
+                                   std::to_string(c->bytes()) + ", expected " + ref->dtype + "/" +
+                                   std::to_string(ref->width) + "/" + std::to_string(bytes));
+    }
+    if (c->offset() != pos) throw DatasetError(path, "column '" + c->name() + "' offset mismatch");
+    if (ref->name == std::string("prior_q")) b.prior_q.resize(count);
+    char* dst = ColumnData(b, c->name());
+    if (bytes && std::fread(dst, 1, bytes, f.get()) != bytes) {
+      throw DatasetError(path, "truncated payload in column '" + c->name() + "'");
+    }
+    if (bytes) crc = mtq::Crc32(dst, bytes, crc);
+    pos += bytes;
+  }
+  for (const ColumnRef& r : kColumns) {
+    if (std::string(r.name) != "prior_q" &&
+        std::find(seen.begin(), seen.end(), r.name) == seen.end()) {
+      throw DatasetError(path, std::string("missing column '") + r.name + "'");
+    }
+  }
+  if (pos != payload_size) {
+    throw DatasetError(path, "payload is " + std::to_string(payload_size) + " bytes, columns need " +
+                                 std::to_string(pos));
+  }
+  if (crc != header.payload_crc32()) throw DatasetError(path, "payload crc mismatch");
+  for (const auto& [k, v] : header.meta()) ds.meta[k] = v;
+  return ds;
+}
+
+std::vector<float> NormalizePriorQ(const std::vector<float>& q, DatasetMeta* meta) {
+  float lo = 0, hi = 0;
+  for (size_t i = 0; i < q.size(); ++i) {
+    if (!std::isfinite(q[i])) throw std::invalid_argument("NormalizePriorQ: non-finite Q value");
+    if (i == 0 || q[i] < lo) lo = q[i];
+    if (i == 0 || q[i] > hi) hi = q[i];
+  }
+  std::vector<float> out(q.size(), 0.f);
+  if (hi > lo) {
+    const double range = static_cast<double>(hi) - lo;
+    for (size_t i = 0; i < q.size(); ++i) {
+      out[i] = static_cast<float>((static_cast<double>(q[i]) - lo) / range);
+    }
+  }
+  if (meta) {
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "%.9g", lo);
+    (*meta)[kMetaQMin] = buf;
+    std::snprintf(buf, sizeof(buf), "%.9g", hi);
+    (*meta)[kMetaQMax] = buf;
+  }
+  return out;
+}
+
+}  // namespace mtq::replay

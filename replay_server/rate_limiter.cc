@@ -1,0 +1,142 @@
+#include "replay_server/rate_limiter.h"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+namespace mtq::replay {
+
+namespace {
+double Offset(double spi, int64_t min_size) { return spi * static_cast<double>(min_size); }
+}  // namespace
+
+RateLimiter::RateLimiter(double samples_per_insert, int64_t min_size_to_sample,
+                         double error_buffer)
+    : RateLimiter(samples_per_insert, min_size_to_sample,
+                  Offset(samples_per_insert, min_size_to_sample) - error_buffer,
+                  Offset(samples_per_insert, min_size_to_sample) + error_buffer) {
+  if (error_buffer < 0) throw std::invalid_argument("RateLimiter: error_buffer < 0");
+  if (samples_per_insert > 0 && error_buffer < std::max(1.0, samples_per_insert)) {
+    throw std::invalid_argument("RateLimiter: error_buffer (" + std::to_string(error_buffer) +
+                                ") must be >= max(1, samples_per_insert) (" +
+                                std::to_string(samples_per_insert) + ")");
+  }
+}
+
+RateLimiter::RateLimiter(double samples_per_insert, int64_t min_size_to_sample, double min_diff,
+                         double max_diff)
+    : spi_(samples_per_insert),
+      min_size_(min_size_to_sample),
+      min_diff_(min_diff),
+      max_diff_(max_diff) {
+  if (samples_per_insert < 0) throw std::invalid_argument("RateLimiter: samples_per_insert < 0");
+  if (min_size_to_sample < 1) throw std::invalid_argument("RateLimiter: min_size_to_sample < 1");
+  if (min_diff > max_diff) throw std::invalid_argument("RateLimiter: min_diff > max_diff");
+}
+
+bool RateLimiter::CanSampleLocked(int64_t n) const {
+  if (state_.inserts - state_.deletes < min_size_) return false;
+  if (spi_ == 0) return true;
+  const double diff = static_cast<double>(state_.inserts) * spi_ -
+                      static_cast<double>(state_.samples) - static_cast<double>(n);
+  return diff >= min_diff_;
+}
+
+bool RateLimiter::CanInsertLocked(int64_t n) const {
+  if (state_.inserts + n - state_.deletes <= min_size_) return true;
+  if (spi_ == 0) return true;
+  const double diff = static_cast<double>(state_.inserts + n) * spi_ -
+                      static_cast<double>(state_.samples);
+  return diff <= max_diff_;
+}
+
+bool RateLimiter::CanSample(int64_t n) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return CanSampleLocked(n);
+}
+
+bool RateLimiter::CanInsert(int64_t n) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return CanInsertLocked(n);
+}
+
+void RateLimiter::Insert(int64_t n) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    state_.inserts += n;
+  }
+  cv_.notify_all();
+}
+
+void RateLimiter::Delete(int64_t n) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    state_.deletes += n;
+  }
+  cv_.notify_all();
+}
+
+void RateLimiter::Sample(int64_t n) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    state_.samples += n;
+  }
+  cv_.notify_all();
+}
+
+RateLimiter::Wait RateLimiter::AwaitAndRecordSample(int64_t n, std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lock(mu_);
+  const bool ok = cv_.wait_for(lock, timeout, [&] { return cancelled_ || CanSampleLocked(n); });
+  if (cancelled_) return Wait::kCancelled;
+  if (!ok) return Wait::kTimeout;
+  state_.samples += n;
+  lock.unlock();
+  cv_.notify_all();  // inserters may now fit
+  return Wait::kOk;
+}
+
+RateLimiter::Wait RateLimiter::AwaitAndRecordInsert(int64_t n, std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lock(mu_);
+  const bool ok = cv_.wait_for(lock, timeout, [&] { return cancelled_ || CanInsertLocked(n); });
+  if (cancelled_) return Wait::kCancelled;
+  if (!ok) return Wait::kTimeout;
+  state_.inserts += n;
+  lock.unlock();
+  cv_.notify_all();
+  return Wait::kOk;
+}
+
+RateLimiter::Wait RateLimiter::AwaitCanInsert(int64_t n, std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lock(mu_);
+  const bool ok = cv_.wait_for(lock, timeout, [&] { return cancelled_ || CanInsertLocked(n); });
+  if (cancelled_) return Wait::kCancelled;
+  return ok ? Wait::kOk : Wait::kTimeout;
+}
+
+void RateLimiter::Cancel() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    cancelled_ = true;
+  }
+  cv_.notify_all();
+}
+
+bool RateLimiter::cancelled() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return cancelled_;
+}
+
+RateLimiter::State RateLimiter::state() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return state_;
+}
+
+void RateLimiter::Restore(const State& s) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    state_ = s;
+  }
+  cv_.notify_all();
+}
+
+}  // namespace mtq::replay

@@ -1,0 +1,419 @@
+#include "replay_server/replay_store.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <stdexcept>
+
+#include <spdlog/spdlog.h>
+
+#include "idl/config.pb.h"
+
+namespace mtq::replay {
+namespace {
+
+constexpr const char* kDropNames[] = {"wrong_dims",   "absurd_length", "non_finite",
+                                      "unknown_task", "duplicate",     "wal_error"};
+
+bool AllFinite(const float* p, size_t n) {
+  for (size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(p[i])) return false;
+  }
+  return true;
+}
+
+bool Finite(const TransitionView& t) {
+  return AllFinite(t.obs, kObsDim) && AllFinite(t.action, kActDim) && std::isfinite(t.reward) &&
+         AllFinite(t.next_obs, kObsDim) && std::isfinite(t.prior_q);
+}
+
+bool ShapeOk(const Batch& b) {
+  const size_t n = static_cast<size_t>(b.size);
+  return b.obs.size() == n * kObsDim && b.action.size() == n * kActDim && b.reward.size() == n &&
+         b.next_obs.size() == n * kObsDim && b.terminal.size() == n && b.task.size() == n &&
+         (b.prior_q.empty() || b.prior_q.size() == n);
+}
+
+}  // namespace
+
+const char* TableKindName(TableKind kind) {
+  switch (kind) {
+    case TableKind::kOnline: return "online";
+    case TableKind::kPrior: return "prior";
+    case TableKind::kMixed: return "mixed";
+  }
+  return "?";
+}
+
+std::optional<TableKind> ParseTableKind(std::string_view name) {
+  if (name == "online") return TableKind::kOnline;
+  if (name == "prior") return TableKind::kPrior;
+  if (name == "mixed") return TableKind::kMixed;
+  return std::nullopt;
+}
+
+ReplayStore::Options ReplayStore::FromConfig(const mtq::config::ReplayConfig& c, int num_tasks,
+                                             const std::string& run_dir, uint64_t seed) {
+  Options o;
+  o.num_tasks = num_tasks;
+  o.capacity_per_task = c.capacity_per_task();
+  o.min_size_to_sample = c.min_size_to_sample();
+  o.samples_per_insert = c.samples_per_insert();
+  o.error_buffer = c.error_buffer();
+  o.seed = seed;
+  o.max_batch = static_cast<int>(c.max_transitions_per_batch());
+  if (c.persist() && !run_dir.empty()) {
+    o.wal_dir = (std::filesystem::path(run_dir) / "replay_wal").string();
+  }
+  o.flush_interval_ms = static_cast<int>(c.flush_interval_ms());
+  o.segment_bytes = static_cast<uint64_t>(c.wal_segment_mb()) << 20;
+  o.prior_dataset = c.prior_dataset();
+  return o;
+}
+
+ReplayStore::ReplayStore(Options options)
+    : options_(std::move(options)),
+      limiter_(options_.samples_per_insert, options_.min_size_to_sample, options_.error_buffer),
+      task_rng_(options_.seed),
+      selector_(std::make_unique<UniformSelector>(options_.seed ^ 0x9E3779B97F4A7C15ull)) {
+  if (options_.num_tasks < 1) throw std::invalid_argument("ReplayStore: num_tasks < 1");
+  if (options_.max_batch < 1) throw std::invalid_argument("ReplayStore: max_batch < 1");
+  online_.reserve(options_.num_tasks);
+  for (int t = 0; t < options_.num_tasks; ++t) online_.emplace_back(options_.capacity_per_task);
+  prior_index_.resize(options_.num_tasks);
+  if (!options_.prior_dataset.empty()) LoadPriorFile(options_.prior_dataset);
+  if (!options_.wal_dir.empty()) Recover();
+}
+
+ReplayStore::~ReplayStore() {
+  try {
+    Shutdown();
+  } catch (const std::exception& e) {
+    spdlog::error("replay: shutdown: {}", e.what());
+  }
+}
+
+void ReplayStore::Recover() {
+  std::lock_guard<std::mutex> lock(mu_);
+  wal_ = std::make_unique<Wal>(
+      Wal::Options{options_.wal_dir, options_.segment_bytes, options_.flush_interval_ms});
+  uint64_t skipped = 0;
+  wal_->Recover([&](std::string_view payload) -> std::optional<Wal::Key> {
+    auto rec = DecodeWalRecord(payload);
+    if (!rec) {
+      ++skipped;
+      return std::nullopt;
+    }
+    if (auto* marks = std::get_if<HighWaterMarks>(&*rec)) {
+      for (const auto& [actor, next] : *marks) {
+        auto& m = next_seq_[actor];
+        m = std::max(m, next);
+      }
+      return std::nullopt;
+    }
+    const auto& w = std::get<WalTransition>(*rec);
+    auto& next = next_seq_[w.actor];
+    if (w.seq < next || w.task < 0 || w.task >= options_.num_tasks) {
+      ++skipped;  // duplicate within the log, or a task this config doesn't have
+      if (w.seq >= next) next = w.seq + 1;
+      return std::nullopt;
+    }
+    next = w.seq + 1;
+    Table& table = online_[static_cast<size_t>(w.task)];
+    const uint64_t ordinal = table.inserted();
+    if (table.Insert(w.View())) ++evictions_;
+    online_has_q_ = online_has_q_ || w.has_prior_q;
+    ++recovered_;
+    return Wal::Key{w.task, ordinal};
+  });
+  if (skipped) spdlog::warn("replay: skipped {} WAL records while recovering", skipped);
+  // Rate limiter: the restored items count as inserts, with the sample count
+  // set so that the limiter starts at the middle of its window.
+  RateLimiter::State s;
+  for (const Table& t : online_) {
+    s.inserts += static_cast<int64_t>(t.inserted());
+    s.deletes += static_cast<int64_t>(t.inserted()) - t.size();
+  }
+  const double mid = options_.samples_per_insert * static_cast<double>(options_.min_size_to_sample);
+  s.samples = std::max<int64_t>(
+      0, static_cast<int64_t>(static_cast<double>(s.inserts) * options_.samples_per_insert - mid));
+  limiter_.Restore(s);
+  wal_->SetPreamble([this] { return EncodeHighWater(next_seq_); });  // runs under mu_ (Append)
+  if (recovered_ || !next_seq_.empty()) {
+    spdlog::info("replay: recovered {} transitions from {} ({} actors)", recovered_,
+                 options_.wal_dir, next_seq_.size());
+  }
+}
+
+void ReplayStore::CountDropLocked(DropKind kind, uint64_t n, const std::string& what) {
+  uint64_t* counters[] = {&drops_.wrong_dims,   &drops_.absurd_length, &drops_.non_finite,
+                          &drops_.unknown_task, &drops_.duplicates,    &drops_.wal_errors};
+  *counters[kind] += n;
+  // log at most once per second per kind, with the count suppressed since
+  const auto now = std::chrono::steady_clock::now();
+  if (last_log_[kind].time_since_epoch().count() != 0 &&
+      now - last_log_[kind] < std::chrono::seconds(1)) {
+    suppressed_[kind] += n;
+    return;
+  }
+  const uint64_t before = suppressed_[kind];
+  suppressed_[kind] = 0;
+  last_log_[kind] = now;
+  if (kind == kDuplicate) {
+    spdlog::info("replay: dropped {} {} ({}; {} more since the last report)", n, kDropNames[kind],
+                 what, before);
+  } else {
+    spdlog::warn("replay: dropped {} {} ({}; {} more since the last report)", n, kDropNames[kind],
+                 what, before);
+  }
+}
+
+InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch& batch) {
+  InsertResult r;
+  int64_t evicted = 0;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (shut_down_) throw std::runtime_error("ReplayStore: Insert after Shutdown");
+    const std::string who = "actor " + std::to_string(actor);
+    if (batch.size <= 0 || batch.size > options_.max_batch ||
+        first_seq > std::numeric_limits<uint64_t>::max() - static_cast<uint64_t>(batch.size)) {
+      CountDropLocked(kAbsurd, 1, who + ", size " + std::to_string(batch.size));
+      r.dropped = std::max(batch.size, 1);
+      return r;
+    }
+    if (!ShapeOk(batch)) {
+      CountDropLocked(kWrongDims, 1, who + ", size " + std::to_string(batch.size));
+      r.dropped = batch.size;
+      return r;
+    }
+    uint64_t& next = next_seq_[actor];
+    const bool has_q = !batch.prior_q.empty();
+    for (int i = 0; i < batch.size; ++i) {
+      const uint64_t seq = first_seq + static_cast<uint64_t>(i);
+      if (seq < next) {
+        ++r.duplicates;
+        continue;
+      }
+      if (seq > next) seq_gaps_ += seq - next;
+      const TransitionView t = RowOf(batch, i);
+      if (t.task < 0 || t.task >= options_.num_tasks) {
+        CountDropLocked(kUnknownTask, 1, who + ", task " + std::to_string(t.task));
+        ++r.dropped;
+        next = seq + 1;
+        continue;
+      }
+      if (!Finite(t)) {
+        CountDropLocked(kNonFinite, 1, who + ", seq " + std::to_string(seq));
+        ++r.dropped;
+        next = seq + 1;
+        continue;
+      }
+      Table& table = online_[static_cast<size_t>(t.task)];
+      if (wal_) {
+        try {
+          wal_->Append(EncodeTransition(actor, seq, t, has_q), Wal::Key{t.task, table.inserted()});
+        } catch (const std::exception& e) {
+          // not stored and the mark not advanced: a resend can still bring it
+          CountDropLocked(kWalError, 1, e.what());
+          ++r.dropped;
+          continue;
+        }
+      }
+      next = seq + 1;
+      if (table.Insert(t)) ++evicted;
+      ++r.accepted;
+    }
+    if (r.duplicates) {
+      CountDropLocked(kDuplicate, static_cast<uint64_t>(r.duplicates),
+                      who + ", seqs from " + std::to_string(first_seq));
+    }
+    inserts_ += static_cast<uint64_t>(r.accepted);
+    evictions_ += static_cast<uint64_t>(evicted);
+    online_has_q_ = online_has_q_ || (has_q && r.accepted > 0);
+    if (wal_ && evicted) wal_->DeleteEvictedSegments(FirstLiveLocked());
+  }
+  if (r.accepted) limiter_.Insert(r.accepted);
+  if (evicted) limiter_.Delete(evicted);
+  return r;
+}
+
+std::vector<uint64_t> ReplayStore::FirstLiveLocked() const {
+  std::vector<uint64_t> first(online_.size());
+  for (size_t t = 0; t < online_.size(); ++t) first[t] = online_[t].first_ordinal();
+  return first;
+}
+
+bool ReplayStore::Sample(TableKind kind, int n, Batch* out, int task) {
+  std::lock_guard<std::mutex> lock(mu_);
+  return SampleLocked(kind, n, out, task);
+}
+
+bool ReplayStore::SampleLocked(TableKind kind, int n, Batch* out, int task) {
+  const bool use_prior = kind != TableKind::kOnline;
+  const bool use_online = kind != TableKind::kPrior;
+  auto prior_n = [&](int t) -> int64_t {
+    return use_prior ? static_cast<int64_t>(prior_index_[static_cast<size_t>(t)].size()) : 0;
+  };
+  auto online_n = [&](int t) -> int64_t {
+    return use_online ? online_[static_cast<size_t>(t)].size() : 0;
+  };
+  eligible_.clear();
+  for (int t = 0; t < options_.num_tasks; ++t) {
+    if ((task < 0 || t == task) && prior_n(t) + online_n(t) > 0) eligible_.push_back(t);
+  }
+  if (n <= 0 || eligible_.empty()) {
+    out->Resize(0);
+    out->prior_q.clear();
+    return false;
+  }
+  out->Resize(n);
+  const bool with_q = (use_prior && prior_has_q_) || (use_online && online_has_q_);
+  if (with_q) {
+    out->prior_q.assign(static_cast<size_t>(n), 0.f);
+  } else {
+    out->prior_q.clear();
+  }
+  std::uniform_int_distribution<size_t> pick_task(0, eligible_.size() - 1);
+  for (int i = 0; i < n; ++i) {
+    const int t = eligible_[eligible_.size() == 1 ? 0 : pick_task(task_rng_)];
+    const int64_t p = prior_n(t);
+    const int64_t j = selector_->Select(p + online_n(t));
+    if (j < p) {
+      prior_->Get(prior_index_[static_cast<size_t>(t)][static_cast<size_t>(j)], out, i);
+      if (with_q && !prior_has_q_) out->prior_q[static_cast<size_t>(i)] = 0.f;
+    } else {
+      online_[static_cast<size_t>(t)].Get(j - p, out, i);
+      if (with_q && !online_has_q_) out->prior_q[static_cast<size_t>(i)] = 0.f;
+    }
+  }
+  samples_ += static_cast<uint64_t>(n);
+  return true;
+}
+
+ReplayStore::SampleStatus ReplayStore::AwaitSample(TableKind kind, int n,
+                                                   std::chrono::milliseconds timeout, Batch* out,
+                                                   int task) {
+  if (kind != TableKind::kPrior && n > 0) {
+    switch (limiter_.AwaitAndRecordSample(n, timeout)) {
+      case RateLimiter::Wait::kOk: break;
+      case RateLimiter::Wait::kTimeout: return SampleStatus::kTimeout;
+      case RateLimiter::Wait::kCancelled: return SampleStatus::kCancelled;
+    }
+  } else if (limiter_.cancelled()) {
+    return SampleStatus::kCancelled;
+  }
+  return Sample(kind, n, out, task) ? SampleStatus::kOk : SampleStatus::kEmpty;
+}
+
+void ReplayStore::LoadPrior(const Batch& data) {
+  std::lock_guard<std::mutex> lock(mu_);
+  LoadPriorLocked(data, "<memory>");
+}
+
+void ReplayStore::LoadPriorFile(const std::string& path) {
+  Dataset ds = ReadDataset(path);
+  std::lock_guard<std::mutex> lock(mu_);
+  LoadPriorLocked(ds.data, path);
+  spdlog::info("replay: loaded {} prior transitions from {}", ds.data.size, path);
+}
+
+void ReplayStore::LoadPriorLocked(const Batch& data, const std::string& path) {
+  if (!ShapeOk(data) || data.size < 0) throw DatasetError(path, "batch vectors disagree with size");
+  for (int i = 0; i < data.size; ++i) {
+    const TransitionView t = RowOf(data, i);
+    if (t.task < 0 || t.task >= options_.num_tasks) {
+      throw DatasetError(path, "transition " + std::to_string(i) + " has task id " +
+                                   std::to_string(t.task) + " outside [0, " +
+                                   std::to_string(options_.num_tasks) + ")");
+    }
+    if (!Finite(t)) throw DatasetError(path, "transition " + std::to_string(i) + " is not finite");
+  }
+  for (auto& idx : prior_index_) idx.clear();
+  prior_.reset();
+  prior_has_q_ = !data.prior_q.empty();
+  if (data.size == 0) return;
+  prior_ = std::make_unique<Table>(data.size);
+  for (int i = 0; i < data.size; ++i) {
+    const TransitionView t = RowOf(data, i);
+    prior_->Insert(t);
+    prior_index_[static_cast<size_t>(t.task)].push_back(i);
+  }
+}
+
+Batch ReplayStore::Contents(TableKind kind) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  const bool use_prior = kind != TableKind::kOnline && prior_;
+  const bool use_online = kind != TableKind::kPrior;
+  int64_t total = use_prior ? prior_->size() : 0;
+  if (use_online) {
+    for (const Table& t : online_) total += t.size();
+  }
+  Batch out;
+  out.Resize(static_cast<int>(total));
+  if ((use_prior && prior_has_q_) || (use_online && online_has_q_)) {
+    out.prior_q.assign(static_cast<size_t>(total), 0.f);
+  }
+  int row = 0;
+  if (use_prior) {
+    for (int64_t i = 0; i < prior_->size(); ++i) prior_->Get(i, &out, row++);
+  }
+  if (use_online) {
+    for (const Table& t : online_) {
+      for (int64_t i = 0; i < t.size(); ++i) t.Get(i, &out, row++);
+    }
+  }
+  return out;
+}
+
+void ReplayStore::ExportOnline(const std::string& path, DatasetMeta meta) const {
+  const Batch data = Contents(TableKind::kOnline);
+  meta.emplace("source", "online");
+  meta.emplace("num_tasks", std::to_string(options_.num_tasks));
+  WriteDataset(path, data, meta);
+  spdlog::info("replay: exported {} online transitions to {}", data.size, path);
+}
+
+void ReplayStore::Flush() {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (wal_) wal_->Flush();
+}
+
+void ReplayStore::Shutdown() {
+  limiter_.Cancel();
+  std::lock_guard<std::mutex> lock(mu_);
+  if (shut_down_) return;
+  shut_down_ = true;
+  if (wal_) wal_->Close();
+}
+
+ReplayStats ReplayStore::stats() const {
+  ReplayStats s;
+  s.limiter = limiter_.state();
+  std::lock_guard<std::mutex> lock(mu_);
+  for (const Table& t : online_) s.online_size.push_back(t.size());
+  for (const auto& idx : prior_index_) s.prior_size.push_back(static_cast<int64_t>(idx.size()));
+  s.inserts = inserts_;
+  s.recovered = recovered_;
+  s.evictions = evictions_;
+  s.samples = samples_;
+  s.seq_gaps = seq_gaps_;
+  s.actors = next_seq_.size();
+  s.drops = drops_;
+  s.persist = wal_ != nullptr;
+  if (wal_) s.wal = wal_->stats();
+  return s;
+}
+
+DropCounters ReplayStore::drops() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return drops_;
+}
+
+uint64_t ReplayStore::NextSeq(uint32_t actor) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = next_seq_.find(actor);
+  return it == next_seq_.end() ? 0 : it->second;
+}
+
+}  // namespace mtq::replay

@@ -1,0 +1,180 @@
+// ReplayStore: the replay server's logic without transport. Composes one
+// online FIFO Table per task, one read-only prior Table, a Selector, a
+// RateLimiter and (optionally) a Wal. Thread-safe.
+//
+//  * Insert(actor, first_seq, batch): validates, dedupes by (actor, seq) with a
+//    per-actor high-water mark (only the unseen suffix of an overlapping batch
+//    is inserted), appends each accepted transition to the WAL, then to its
+//    task's table.
+//  * Sample(kind, n): task-balanced uniform sampling: each of the n items picks
+//    a task uniformly among the eligible (non-empty) tasks, then an item
+//    uniformly within it. kMixed draws from prior(task) ∪ online(task).
+//  * AwaitSample: the same behind the samples-per-insert rate limiter.
+// See docs/replay.md for formats and semantics.
+#ifndef MTQ_REPLAY_SERVER_REPLAY_STORE_H_
+#define MTQ_REPLAY_SERVER_REPLAY_STORE_H_
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <random>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <cstddef>  // core/batch.h uses size_t without including it
+
+#include "core/batch.h"
+#include "replay_server/dataset.h"
+#include "replay_server/rate_limiter.h"
+#include "replay_server/selector.h"
+#include "replay_server/table.h"
+#include "replay_server/wal.h"
+#include "replay_server/wal_record.h"
+
+namespace mtq::config {
+class ReplayConfig;
+}
+
+namespace mtq::replay {
+
+enum class TableKind { kOnline, kPrior, kMixed };
+const char* TableKindName(TableKind kind);                     // "online" | "prior" | "mixed"
+std::optional<TableKind> ParseTableKind(std::string_view name);  // nullopt if unknown
+
+// Dropped incoming data, by kind. Units: wrong_dims and absurd_length count
+// batches (their size can't be trusted); the others count transitions.
+struct DropCounters {
+  uint64_t wrong_dims = 0;     // vectors disagree with batch.size (obs != size*39, ...)
+  uint64_t absurd_length = 0;  // size <= 0, size > max_batch, or seq range overflows
+  uint64_t non_finite = 0;     // NaN/inf in obs, action, reward, next_obs or prior_q
+  uint64_t unknown_task = 0;   // task id outside [0, num_tasks)
+  uint64_t duplicates = 0;     // seq below the actor's high-water mark (resent or reordered)
+  uint64_t wal_errors = 0;     // could not be logged (disk); not inserted, may be resent
+  uint64_t Total() const {
+    return wrong_dims + absurd_length + non_finite + unknown_task + duplicates + wal_errors;
+  }
+};
+
+struct InsertResult {
+  int accepted = 0;
+  int duplicates = 0;
+  int dropped = 0;  // invalid (not counting duplicates)
+};
+
+struct ReplayStats {
+  std::vector<int64_t> online_size;  // per task
+  std::vector<int64_t> prior_size;   // per task
+  uint64_t inserts = 0;              // accepted online transitions (this process)
+  uint64_t recovered = 0;            // transitions restored from the WAL at start
+  uint64_t evictions = 0;            // FIFO overwrites
+  uint64_t samples = 0;              // sampled items, all kinds
+  uint64_t seq_gaps = 0;             // transitions an actor skipped (seq jumped ahead)
+  uint64_t actors = 0;               // distinct actor ids seen
+  DropCounters drops;
+  RateLimiter::State limiter;
+  bool persist = false;
+  Wal::Stats wal;  // zero when !persist
+};
+
+class ReplayStore {
+ public:
+  struct Options {
+    int num_tasks = 7;
+    int64_t capacity_per_task = 200000;
+    int64_t min_size_to_sample = 1000;  // rate limiter, over all online tables together
+    double samples_per_insert = 256;
+    double error_buffer = 25600;
+    uint64_t seed = 1;
+    int max_batch = 10000;         // larger incoming batches are "absurd_length"
+    std::string wal_dir;           // empty: no persistence
+    int flush_interval_ms = 200;   // WAL flush bound
+    uint64_t segment_bytes = 64u << 20;
+    std::string prior_dataset;     // empty: no prior table
+  };
+  // Options from the run config. The WAL lives in <run_dir>/replay_wal when
+  // config.persist() and run_dir is non-empty.
+  static Options FromConfig(const mtq::config::ReplayConfig& config, int num_tasks,
+                            const std::string& run_dir, uint64_t seed);
+
+  // Allocates the tables, loads the prior dataset (DatasetError on failure)
+  // and replays the WAL (tables + high-water marks).
+  explicit ReplayStore(Options options);
+  ~ReplayStore();  // Shutdown()
+  ReplayStore(const ReplayStore&) = delete;
+  ReplayStore& operator=(const ReplayStore&) = delete;
+
+  // Transitions first_seq, first_seq+1, ... of one actor. Never blocks on the
+  // rate limiter (use rate_limiter().AwaitCanInsert for backpressure).
+  InsertResult Insert(uint32_t actor, uint64_t first_seq, const Batch& batch);
+
+  // n items into *out (resized to n). task >= 0 restricts to that task.
+  // Returns false (out->size = 0) when no eligible item exists. out->prior_q
+  // is filled (size n) when the sampled population can carry prior_q (a prior
+  // table with prior_q for kPrior/kMixed, online inserts with prior_q for
+  // kOnline/kMixed); items without one read 0. Not rate limited.
+  bool Sample(TableKind kind, int n, Batch* out, int task = -1);
+
+  enum class SampleStatus { kOk, kTimeout, kCancelled, kEmpty };
+  // kOnline/kMixed: waits for the rate limiter (which then counts n samples),
+  // then samples. kPrior is not rate limited.
+  SampleStatus AwaitSample(TableKind kind, int n, std::chrono::milliseconds timeout, Batch* out,
+                           int task = -1);
+
+  // Replaces the read-only prior table. Throws DatasetError (path "<memory>"
+  // or the file's) on task ids outside [0, num_tasks) or non-finite values.
+  void LoadPrior(const Batch& data);
+  void LoadPriorFile(const std::string& path);
+
+  // Every item of the kind: kOnline = task 0's table oldest first, then task 1's...;
+  // kPrior = file order; kMixed = prior then online.
+  Batch Contents(TableKind kind) const;
+  // Writes Contents(kOnline) as a prior dataset file (atomic). meta gets
+  // "source"="online" and "num_tasks" added unless present.
+  void ExportOnline(const std::string& path, DatasetMeta meta = {}) const;
+
+  void Flush();     // WAL fflush + fdatasync now (no-op without persistence)
+  void Shutdown();  // cancels rate-limiter waits, flushes and closes the WAL. Idempotent.
+
+  RateLimiter& rate_limiter() { return limiter_; }
+  ReplayStats stats() const;
+  DropCounters drops() const;
+  // The next sequence number expected from actor (0 if never seen).
+  uint64_t NextSeq(uint32_t actor) const;
+  int num_tasks() const { return options_.num_tasks; }
+
+ private:
+  enum DropKind { kWrongDims, kAbsurd, kNonFinite, kUnknownTask, kDuplicate, kWalError, kKinds };
+  void CountDropLocked(DropKind kind, uint64_t n, const std::string& what);  // requires mu_
+  void Recover();                                                            // constructor only
+  void LoadPriorLocked(const Batch& data, const std::string& path);          // requires mu_
+  bool SampleLocked(TableKind kind, int n, Batch* out, int task);            // requires mu_
+  std::vector<uint64_t> FirstLiveLocked() const;                             // requires mu_
+
+  const Options options_;
+  RateLimiter limiter_;  // own lock; never acquired while holding mu_ for waiting
+
+  mutable std::mutex mu_;  // guards everything below
+  std::vector<Table> online_;               // guarded by mu_: one per task
+  std::unique_ptr<Table> prior_;            // guarded by mu_: null until loaded
+  std::vector<std::vector<int64_t>> prior_index_;  // guarded by mu_: task -> prior_ items
+  bool prior_has_q_ = false;                // guarded by mu_
+  bool online_has_q_ = false;               // guarded by mu_
+  HighWaterMarks next_seq_;                 // guarded by mu_: actor -> next expected seq
+  std::mt19937_64 task_rng_;                // guarded by mu_
+  std::unique_ptr<Selector> selector_;      // guarded by mu_
+  DropCounters drops_;                      // guarded by mu_
+  uint64_t inserts_ = 0, recovered_ = 0, evictions_ = 0, samples_ = 0, seq_gaps_ = 0;  // mu_
+  std::chrono::steady_clock::time_point last_log_[kKinds];  // guarded by mu_ (log rate limit)
+  uint64_t suppressed_[kKinds] = {};                        // guarded by mu_
+  std::vector<int32_t> eligible_;           // guarded by mu_: scratch for Sample
+  std::unique_ptr<Wal> wal_;  // internally synchronised; Append only under mu_ (preamble)
+  bool shut_down_ = false;    // guarded by mu_
+};
+
+}  // namespace mtq::replay
+
+#endif  // MTQ_REPLAY_SERVER_REPLAY_STORE_H_

@@ -1,0 +1,295 @@
+#include "replay_server/wal.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <stdexcept>
+
+#include <spdlog/spdlog.h>
+
+#include "core/crc32.h"
+
+namespace mtq::replay {
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr char kMagic[8] = {'M', 'T', 'Q', 'W', 'A', 'L', '1', '\n'};
+constexpr size_t kRecordHeader = 8;
+
+void PutU32(uint32_t v, char* p) {
+  for (int i = 0; i < 4; ++i) p[i] = static_cast<char>((v >> (8 * i)) & 0xFF);
+}
+uint32_t GetU32(const char* p) {
+  uint32_t v = 0;
+  for (int i = 0; i < 4; ++i) v |= uint32_t(static_cast<uint8_t>(p[i])) << (8 * i);
+  return v;
+}
+
+std::runtime_error IoError(const std::string& what, const std::string& path) {
+  return std::runtime_error("wal: " + what + " " + path + ": " + std::strerror(errno));
+}
+
+void SyncDir(const std::string& dir) {
+  int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+  if (fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+}
+
+// Parses "wal-<digits>.seg"; nullopt otherwise.
+std::optional<uint64_t> SegmentIndex(const std::string& name) {
+  if (name.size() < 9 || name.rfind("wal-", 0) != 0 || name.substr(name.size() - 4) != ".seg") {
+    return std::nullopt;
+  }
+  const std::string digits = name.substr(4, name.size() - 8);
+  if (digits.empty() || !std::all_of(digits.begin(), digits.end(), ::isdigit)) return std::nullopt;
+  return std::stoull(digits);
+}
+
+}  // namespace
+
+Wal::Wal(Options options) : options_(std::move(options)) {
+  std::error_code ec;
+  fs::create_directories(options_.dir, ec);
+  if (ec) throw std::runtime_error("wal: cannot create " + options_.dir + ": " + ec.message());
+  if (options_.flush_interval_ms > 0) flusher_ = std::thread([this] { FlushLoop(); });
+}
+
+Wal::~Wal() {
+  try {
+    Close();
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+  }
+}
+
+std::string Wal::SegmentPath(uint64_t index) const {
+  char name[32];
+  std::snprintf(name, sizeof(name), "wal-%016llu.seg", static_cast<unsigned long long>(index));
+  return (fs::path(options_.dir) / name).string();
+}
+
+void Wal::SetPreamble(PreambleFn fn) {
+  std::lock_guard<std::mutex> lock(mu_);
+  preamble_ = std::move(fn);
+}
+
+void Wal::Recover(const RecoverFn& fn) {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<std::pair<uint64_t, std::string>> found;
+  for (const auto& entry : fs::directory_iterator(options_.dir)) {
+    if (!entry.is_regular_file()) continue;
+    if (auto idx = SegmentIndex(entry.path().filename().string())) {
+      found.emplace_back(*idx, entry.path().string());
+    }
+  }
+  std::sort(found.begin(), found.end());
+  std::string payload;
+  for (const auto& [index, path] : found) {
+    next_index_ = std::max(next_index_, index + 1);
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    if (!f) throw IoError("cannot open", path);
+    const uint64_t file_size = fs::file_size(path);
+    char magic[8];
+    if (std::fread(magic, 1, 8, f) != 8 || std::memcmp(magic, kMagic, 8) != 0) {
+      std::fclose(f);
+      spdlog::warn("wal: {} has no valid segment header ({} bytes); deleting it", path, file_size);
+      stats_.bytes_cut += file_size;
+      fs::remove(path);
+      continue;
+    }
+    Segment seg{index, path, {}};
+    uint64_t good = 8;  // offset after the last valid record
+    std::string reason;
+    while (true) {
+      char hdr[kRecordHeader];
+      const size_t got = std::fread(hdr, 1, kRecordHeader, f);
+      if (got == 0) break;  // clean end
+      if (got < kRecordHeader) {
+        reason = "truncated record header";
+        break;
+      }
+      const uint32_t len = GetU32(hdr);
+      const uint32_t crc = GetU32(hdr + 4);
+      if (len == 0 || len > kMaxRecordBytes) {
+        reason = "bad record length " + std::to_string(len);
+        break;
+      }
+      payload.resize(len);
+      if (std::fread(payload.data(), 1, len, f) != len) {
+        reason = "truncated record";
+        break;
+      }
+      if (mtq::Crc32(payload.data(), static_cast<size_t>(len)) != crc) {
+        reason = "crc mismatch";
+        break;
+      }
+      good += kRecordHeader + len;
+      ++stats_.records_recovered;
+      if (auto key = fn(payload)) {
+        auto& m = seg.max_ordinal[key->task];
+        m = std::max(m, key->ordinal);
+      }
+    }
+    std::fclose(f);
+    if (good < file_size) {
+      spdlog::warn("wal: {}: {} at offset {}; cutting {} tail bytes", path,
+                   reason.empty() ? "trailing garbage" : reason, good, file_size - good);
+      stats_.bytes_cut += file_size - good;
+      if (::truncate(path.c_str(), static_cast<off_t>(good)) != 0) throw IoError("truncate", path);
+    }
+    segments_.push_back(std::move(seg));
+  }
+  stats_.live_segments = segments_.size();
+}
+
+void Wal::OpenSegmentLocked() {
+  const uint64_t index = next_index_++;
+  const std::string path = SegmentPath(index);
+  file_ = std::fopen(path.c_str(), "wb");
+  if (!file_) throw IoError("cannot create", path);
+  std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
+  if (std::fwrite(kMagic, 1, 8, file_) != 8) throw IoError("write", path);
+  active_bytes_ = 8;
+  segments_.push_back(Segment{index, path, {}});
+  ++stats_.segments_created;
+  stats_.live_segments = segments_.size();
+  dirty_ = true;
+  SyncDir(options_.dir);  // the new name itself must survive a crash
+  if (preamble_) {
+    const std::string pre = preamble_();
+    if (!pre.empty()) {
+      char hdr[kRecordHeader];
+      PutU32(static_cast<uint32_t>(pre.size()), hdr);
+      PutU32(mtq::Crc32(pre.data(), pre.size()), hdr + 4);
+      if (std::fwrite(hdr, 1, kRecordHeader, file_) != kRecordHeader ||
+          std::fwrite(pre.data(), 1, pre.size(), file_) != pre.size()) {
+        throw IoError("write", path);
+      }
+      active_bytes_ += kRecordHeader + pre.size();
+    }
+  }
+}
+
+void Wal::CloseActiveLocked() {
+  if (!file_) return;
+  FlushLocked();
+  std::fclose(file_);
+  file_ = nullptr;
+}
+
+void Wal::Append(std::string_view payload, std::optional<Key> key) {
+  if (payload.empty() || payload.size() > kMaxRecordBytes) {
+    throw std::invalid_argument("wal: record size out of range");
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  if (closed_) throw std::runtime_error("wal: Append after Close");
+  if (file_ && active_bytes_ + kRecordHeader + payload.size() > options_.segment_bytes) {
+    CloseActiveLocked();  // rotate
+  }
+  if (!file_) OpenSegmentLocked();
+  char hdr[kRecordHeader];
+  PutU32(static_cast<uint32_t>(payload.size()), hdr);
+  PutU32(mtq::Crc32(payload.data(), payload.size()), hdr + 4);
+  if (std::fwrite(hdr, 1, kRecordHeader, file_) != kRecordHeader ||
+      std::fwrite(payload.data(), 1, payload.size(), file_) != payload.size()) {
+    throw IoError("write", segments_.back().path);
+  }
+  active_bytes_ += kRecordHeader + payload.size();
+  dirty_ = true;
+  ++stats_.records_appended;
+  stats_.bytes_appended += kRecordHeader + payload.size();
+  if (key) {
+    auto& m = segments_.back().max_ordinal[key->task];
+    m = std::max(m, key->ordinal);
+  }
+}
+
+void Wal::FlushLocked() {
+  if (!file_ || !dirty_) return;
+  if (std::fflush(file_) != 0) throw IoError("fflush", segments_.back().path);
+  if (::fdatasync(fileno(file_)) != 0) throw IoError("fdatasync", segments_.back().path);
+  dirty_ = false;
+  ++stats_.flushes;
+}
+
+void Wal::Flush() {
+  std::lock_guard<std::mutex> lock(mu_);
+  FlushLocked();
+}
+
+void Wal::FlushLoop() {
+  std::unique_lock<std::mutex> lock(mu_);
+  const auto interval = std::chrono::milliseconds(options_.flush_interval_ms);
+  while (!stop_) {
+    stop_cv_.wait_for(lock, interval, [&] { return stop_; });
+    try {
+      FlushLocked();
+    } catch (const std::exception& e) {
+      spdlog::error("{}", e.what());  // keep running; the next flush retries
+    }
+  }
+}
+
+void Wal::DeleteEvictedSegments(const std::vector<uint64_t>& first_live) {
+  std::lock_guard<std::mutex> lock(mu_);
+  // Only segments older than an open active segment: the active one holds the
+  // preamble (high-water marks) that replaces what the deleted ones carried.
+  if (!file_) return;
+  const size_t closed = segments_.size() - 1;
+  std::vector<Segment> keep;
+  bool deleted = false;
+  for (size_t i = 0; i < segments_.size(); ++i) {
+    Segment& s = segments_[i];
+    bool evicted = i < closed;
+    for (const auto& [task, ord] : s.max_ordinal) {
+      if (!evicted) break;
+      if (task < 0 || static_cast<size_t>(task) >= first_live.size() ||
+          ord >= first_live[static_cast<size_t>(task)]) {
+        evicted = false;
+      }
+    }
+    if (evicted) {
+      std::error_code ec;
+      fs::remove(s.path, ec);
+      if (ec) {
+        spdlog::warn("wal: cannot delete {}: {}", s.path, ec.message());
+        keep.push_back(std::move(s));
+      } else {
+        ++stats_.segments_deleted;
+        deleted = true;
+      }
+    } else {
+      keep.push_back(std::move(s));
+    }
+  }
+  segments_ = std::move(keep);
+  stats_.live_segments = segments_.size();
+  if (deleted) SyncDir(options_.dir);
+}
+
+void Wal::Close() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (closed_) return;
+    closed_ = true;
+    stop_ = true;
+  }
+  stop_cv_.notify_all();
+  if (flusher_.joinable()) flusher_.join();
+  std::lock_guard<std::mutex> lock(mu_);
+  CloseActiveLocked();
+}
+
+Wal::Stats Wal::stats() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return stats_;
+}
+
+}  // namespace mtq::replay

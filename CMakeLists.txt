@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.18)
+project(mtqwale VERSION 0.1 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(MTQ_WERROR "Treat warnings as errors (on in CI)" OFF)
+option(MTQ_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+# Flags for our own code only (generated code is compiled without -Werror).
+set(MTQ_WARNINGS -Wall -Wextra)
+if(MTQ_WERROR)
+  list(APPEND MTQ_WARNINGS -Werror)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+if(MTQ_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+find_package(Threads REQUIRED)
+find_package(fastcdr REQUIRED)
+find_package(fastrtps REQUIRED)
+find_package(mujoco REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Protobuf REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(GTest REQUIRED)
+
+# Where binaries find the repository's assets (MJCF scenes, DDS profiles)
+# when MTQ_ROOT is not set in the environment.
+add_compile_definitions(MTQ_SOURCE_ROOT="${CMAKE_SOURCE_DIR}")
+
+# mtq_add_library(name SOURCES... DEPS...): our libraries with our warnings.
+function(mtq_target_defaults target)
+  target_compile_options(${target} PRIVATE ${MTQ_WARNINGS})
+  target_include_directories(${target} PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+endfunction()
+
+enable_testing()
+
+add_subdirectory(idl)
+add_subdirectory(core)
+add_subdirectory(actor)
+add_subdirectory(learner)
+add_subdirectory(replay_server)
+add_subdirectory(discriminator_service)
+add_subdirectory(tools)
+add_subdirectory(bench)
+add_subdirectory(tests)

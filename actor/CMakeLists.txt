@@ -1,0 +1,2 @@
+# actor/tasks: the MuJoCo task suite (library mtq_tasks, CLI mtq-tasks).
+add_subdirectory(tasks)

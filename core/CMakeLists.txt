@@ -1,0 +1,20 @@
+# core: config, command line, logging, process frame, DDS helpers, CRC, JSON:
+# what every process shares.
+add_library(mtq_core STATIC
+  config.cc
+  cli.cc
+  logging.cc
+  process.cc
+  crc32.cc
+)
+mtq_target_defaults(mtq_core)
+target_link_libraries(mtq_core PUBLIC mtq_proto spdlog::spdlog Threads::Threads)
+
+# DDS helpers (participant from XML profiles, typed readers/writers, status).
+add_library(mtq_dds STATIC dds.cc)
+mtq_target_defaults(mtq_dds)
+target_link_libraries(mtq_dds PUBLIC mtq_core mtq_wire fastrtps fastcdr)
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt)
+  add_subdirectory(nn)
+endif()

@@ -1,0 +1,40 @@
+// A batch of transitions in sample-major flat arrays: the one exchange format
+// between the replay server, the learner and the discriminator. Sample i's
+// observation is obs[i * kObsDim .. (i + 1) * kObsDim). Viewed as Eigen
+// column-major (kObsDim x size) matrices with no copy.
+#ifndef MTQ_CORE_BATCH_H_
+#define MTQ_CORE_BATCH_H_
+
+#include <cstdint>
+#include <vector>
+
+namespace mtq {
+
+inline constexpr int kObsDim = 39;  // Meta-World v2 observation
+inline constexpr int kActDim = 4;   // xyz mocap delta + gripper
+inline constexpr int kGoalBegin = 36;  // obs[36:39] is the goal
+
+struct Batch {
+  int size = 0;
+  std::vector<float> obs;         // size * kObsDim
+  std::vector<float> action;      // size * kActDim
+  std::vector<float> reward;      // size
+  std::vector<float> next_obs;    // size * kObsDim
+  std::vector<uint8_t> terminal;  // size; 1 = true terminal (no bootstrap)
+  std::vector<int32_t> task;      // size; task id 0..num_tasks-1
+  std::vector<float> prior_q;     // size or empty: normalised prior-critic Q
+
+  void Resize(int n) {
+    size = n;
+    obs.resize(static_cast<size_t>(n) * kObsDim);
+    action.resize(static_cast<size_t>(n) * kActDim);
+    reward.resize(n);
+    next_obs.resize(static_cast<size_t>(n) * kObsDim);
+    terminal.resize(n);
+    task.resize(n);
+  }
+};
+
+}  // namespace mtq
+
+#endif  // MTQ_CORE_BATCH_H_

@@ -1,0 +1,222 @@
+#include "core/config.h"
+
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/io/tokenizer.h>
+#include <google/protobuf/text_format.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace mtq {
+namespace {
+
+using google::protobuf::FieldDescriptor;
+using google::protobuf::Message;
+using google::protobuf::Reflection;
+using google::protobuf::TextFormat;
+
+// Collects protobuf's parse errors with their positions.
+class Collector : public google::protobuf::io::ErrorCollector {
+ public:
+  explicit Collector(std::string file) : file_(std::move(file)) {}
+  void AddError(int line, google::protobuf::io::ColumnNumber column,
+                const std::string& message) override {
+    if (!first_.empty()) return;
+    std::ostringstream os;
+    os << file_ << ":" << line + 1 << ":" << column + 1 << ": " << message;
+    first_ = os.str();
+  }
+  void AddWarning(int, google::protobuf::io::ColumnNumber, const std::string&) override {}
+  const std::string& first() const { return first_; }
+
+ private:
+  std::string file_;
+  std::string first_;
+};
+
+std::string IndexedName(const FieldDescriptor* f, int index) {
+  return f->is_repeated() ? f->name() + "[" + std::to_string(index) + "]" : f->name();
+}
+
+double NumericValue(const Message& m, const FieldDescriptor* f, int index) {
+  const Reflection* r = m.GetReflection();
+  const bool rep = f->is_repeated();
+  switch (f->cpp_type()) {
+    case FieldDescriptor::CPPTYPE_INT32:
+      return rep ? r->GetRepeatedInt32(m, f, index) : r->GetInt32(m, f);
+    case FieldDescriptor::CPPTYPE_INT64:
+      return static_cast<double>(rep ? r->GetRepeatedInt64(m, f, index) : r->GetInt64(m, f));
+    case FieldDescriptor::CPPTYPE_UINT32:
+      return rep ? r->GetRepeatedUInt32(m, f, index) : r->GetUInt32(m, f);
+    case FieldDescriptor::CPPTYPE_UINT64:
+      return static_cast<double>(rep ? r->GetRepeatedUInt64(m, f, index) : r->GetUInt64(m, f));
+    case FieldDescriptor::CPPTYPE_FLOAT:
+      return rep ? r->GetRepeatedFloat(m, f, index) : r->GetFloat(m, f);
+    case FieldDescriptor::CPPTYPE_DOUBLE:
+      return rep ? r->GetRepeatedDouble(m, f, index) : r->GetDouble(m, f);
+    default:
+      return 0;
+  }
+}
+
+bool IsNumeric(const FieldDescriptor* f) {
+  switch (f->cpp_type()) {
+    case FieldDescriptor::CPPTYPE_INT32:
+    case FieldDescriptor::CPPTYPE_INT64:
+    case FieldDescriptor::CPPTYPE_UINT32:
+    case FieldDescriptor::CPPTYPE_UINT64:
+    case FieldDescriptor::CPPTYPE_FLOAT:
+    case FieldDescriptor::CPPTYPE_DOUBLE:
+      return true;
+    default:
+      return false;
+  }
+}
+
+std::string FormatNumber(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+// Records where every written field is and checks the (min)/(max)/(nonempty)
+// options of every field, written or defaulted.
+void Walk(const Message& m, const TextFormat::ParseInfoTree* tree, const std::string& prefix,
+          const LoadedConfig& loaded, std::map<std::string, std::pair<int, int>>* locations,
+          bool record_only) {
+  const google::protobuf::Descriptor* d = m.GetDescriptor();
+  const Reflection* r = m.GetReflection();
+  for (int i = 0; i < d->field_count(); ++i) {
+    const FieldDescriptor* f = d->field(i);
+    const int count = f->is_repeated() ? r->FieldSize(m, f) : 1;
+    for (int k = 0; k < count; ++k) {
+      const std::string path = prefix + IndexedName(f, k);
+      if (tree != nullptr) {
+        const auto loc = tree->GetLocation(f, f->is_repeated() ? k : -1);
+        if (loc.line >= 0) (*locations)[path] = {loc.line + 1, loc.column + 1};
+      }
+      if (f->cpp_type() == FieldDescriptor::CPPTYPE_MESSAGE) {
+        const bool present = f->is_repeated() || r->HasField(m, f);
+        const Message& sub =
+            f->is_repeated() ? r->GetRepeatedMessage(m, f, k) : r->GetMessage(m, f);
+        const TextFormat::ParseInfoTree* subtree =
+            (tree != nullptr && present) ? tree->GetTreeForNested(f, f->is_repeated() ? k : -1)
+                                         : nullptr;
+        Walk(sub, subtree, path + ".", loaded, locations, record_only);
+        continue;
+      }
+      if (record_only) continue;
+      const auto& opts = f->options();
+      if (IsNumeric(f)) {
+        const double v = NumericValue(m, f, k);
+        if (!std::isfinite(v)) loaded.Fail(path, "value must be finite");
+        if (opts.HasExtension(config::min) && v < opts.GetExtension(config::min)) {
+          loaded.Fail(path, FormatNumber(v) + " is below the minimum " +
+                                FormatNumber(opts.GetExtension(config::min)));
+        }
+        if (opts.HasExtension(config::max) && v > opts.GetExtension(config::max)) {
+          loaded.Fail(path, FormatNumber(v) + " is above the maximum " +
+                                FormatNumber(opts.GetExtension(config::max)));
+        }
+      }
+      if (f->cpp_type() == FieldDescriptor::CPPTYPE_STRING && opts.GetExtension(config::nonempty)) {
+        const std::string v = f->is_repeated() ? r->GetRepeatedString(m, f, k) : r->GetString(m, f);
+        if (v.empty()) loaded.Fail(path, "must not be empty");
+      }
+    }
+  }
+}
+
+void CheckCluster(const LoadedConfig& loaded) {
+  const auto& cluster = loaded.config().cluster();
+  std::set<std::pair<std::string, uint32_t>> seen;
+  for (int i = 0; i < cluster.process_size(); ++i) {
+    const auto& p = cluster.process(i);
+    const std::string path = "cluster.process[" + std::to_string(i) + "]";
+    if (!IsKnownRole(p.role())) {
+      loaded.Fail(path + ".role", "unknown role '" + p.role() +
+                                      "' (known: actor, replay, learner, discriminator, heartbeat)");
+    }
+    if (!seen.insert({p.role(), p.id()}).second) {
+      loaded.Fail(path + ".id", "duplicate process " + p.role() + ":" + std::to_string(p.id()));
+    }
+  }
+  const auto& wind = loaded.config().env().dynamics().wind();
+  if (wind.size() != 0 && wind.size() != 3) {
+    loaded.Fail("env.dynamics.wind", "needs exactly 3 values (x, y, z), got " +
+                                         std::to_string(wind.size()));
+  }
+}
+
+}  // namespace
+
+std::string LoadedConfig::Describe(const std::string& field_path,
+                                   const std::string& message) const {
+  std::string path = field_path;
+  while (true) {
+    auto it = locations_.find(path);
+    if (it != locations_.end()) {
+      return file_ + ":" + std::to_string(it->second.first) + ":" +
+             std::to_string(it->second.second) + ": " + field_path + ": " + message;
+    }
+    const size_t cut = path.find_last_of(".[");
+    if (cut == std::string::npos || cut == 0) break;
+    path = path.substr(0, cut);
+  }
+  return file_ + ": " + field_path + ": " + message + " (field not written in the file)";
+}
+
+void LoadedConfig::Fail(const std::string& field_path, const std::string& message) const {
+  throw ConfigError(Describe(field_path, message));
+}
+
+LoadedConfig ParseRunConfig(const std::string& text, const std::string& file) {
+  LoadedConfig loaded;
+  loaded.file_ = file;
+  TextFormat::Parser parser;
+  Collector errors(file);
+  TextFormat::ParseInfoTree tree;
+  parser.RecordErrorsTo(&errors);
+  parser.WriteLocationsTo(&tree);
+  if (!parser.ParseFromString(text, &loaded.config_)) {
+    throw ConfigError(errors.first().empty() ? file + ": cannot parse" : errors.first());
+  }
+  Walk(loaded.config_, &tree, "", loaded, &loaded.locations_, /*record_only=*/true);
+  Walk(loaded.config_, nullptr, "", loaded, &loaded.locations_, /*record_only=*/false);
+  CheckCluster(loaded);
+  return loaded;
+}
+
+LoadedConfig LoadRunConfig(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path + ": cannot open config file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ParseRunConfig(ss.str(), path);
+}
+
+std::string RepoRoot() {
+  const char* env = std::getenv("MTQ_ROOT");
+  if (env != nullptr && *env != '\0') return env;
+#ifdef MTQ_SOURCE_ROOT
+  return MTQ_SOURCE_ROOT;
+#else
+  return ".";
+#endif
+}
+
+std::string ResolveRepoPath(const std::string& path) {
+  if (path.empty() || path[0] == '/') return path;
+  return RepoRoot() + "/" + path;
+}
+
+bool IsKnownRole(const std::string& role) {
+  static const std::set<std::string> kRoles = {"actor", "replay", "learner", "discriminator",
+                                               "heartbeat"};
+  return kRoles.count(role) > 0;
+}
+
+}  // namespace mtq

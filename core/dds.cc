@@ -1,0 +1,147 @@
+#include "core/dds.h"
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <set>
+
+#include "core/config.h"
+
+namespace mtq::dds {
+namespace {
+
+std::mutex g_profiles_mu;
+std::set<std::string> g_profiles_loaded;  // guarded by g_profiles_mu
+
+void LoadProfilesOnce(const std::string& path) {
+  std::lock_guard<std::mutex> lock(g_profiles_mu);
+  if (g_profiles_loaded.count(path)) return;
+  if (::access(path.c_str(), R_OK) != 0) throw DdsError("DDS profiles file not readable: " + path);
+  if (fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(path) !=
+      ReturnCode_t::RETCODE_OK) {
+    throw DdsError("cannot load DDS profiles from " + path);
+  }
+  g_profiles_loaded.insert(path);
+}
+
+std::string HostName() {
+  char buf[256] = {0};
+  ::gethostname(buf, sizeof(buf) - 1);
+  return buf;
+}
+
+}  // namespace
+
+uint64_t NowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+void FillHeader(const Identity& who, uint64_t seq, uint64_t policy_version, wire::MsgHeader* h) {
+  h->run_id(who.run_id);
+  h->role(who.role);
+  h->sender_id(who.id);
+  h->seq(seq);
+  h->policy_version(policy_version);
+  h->stamp_ns(NowNs());
+}
+
+Participant::Participant(const config::DdsConfig& cfg) {
+  LoadProfilesOnce(ResolveRepoPath(cfg.profiles_file()));
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  participant_ = factory->create_participant_with_profile(cfg.domain_id(), cfg.participant_profile());
+  if (participant_ == nullptr) {
+    throw DdsError("cannot create DDS participant with profile '" + cfg.participant_profile() +
+                   "' on domain " + std::to_string(cfg.domain_id()));
+  }
+  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (publisher_ == nullptr || subscriber_ == nullptr) {
+    throw DdsError("cannot create DDS publisher/subscriber");
+  }
+}
+
+Participant::~Participant() {
+  if (participant_ == nullptr) return;
+  participant_->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+fdds::Topic* Participant::GetTopic(const std::string& name, fdds::TopicDataType* type) {
+  fdds::TypeSupport support(type);  // takes ownership
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = topics_.find(name);
+  if (it != topics_.end()) return it->second;
+  support.register_type(participant_);
+  fdds::Topic* topic =
+      participant_->create_topic(name, support.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  if (topic == nullptr) throw DdsError("cannot create topic " + name);
+  topics_[name] = topic;
+  return topic;
+}
+
+void MatchCounter::Set(int n) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    count_.store(n);
+  }
+  cv_.notify_all();
+}
+
+bool MatchCounter::WaitFor(int n, std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lock(mu_);
+  return cv_.wait_for(lock, timeout, [&] { return count_.load() >= n; });
+}
+
+StatusReporter::StatusReporter(Participant& p, Identity who, Counters counters,
+                               std::chrono::milliseconds period)
+    : writer_(p, kStatusTopic, "status_writer"),
+      who_(std::move(who)),
+      counters_(std::move(counters)),
+      period_(period) {
+  thread_ = std::thread([this] { Loop(); });
+}
+
+StatusReporter::~StatusReporter() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  thread_.join();
+}
+
+void StatusReporter::SetState(const std::string& state) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    state_ = state;
+  }
+  PublishNow();
+}
+
+void StatusReporter::PublishNow() {
+  wire::Status s;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    FillHeader(who_, ++seq_, 0, &s.header());
+    s.state(state_);
+  }
+  s.host(HostName());
+  s.pid(static_cast<int32_t>(::getpid()));
+  s.counters_json(counters_ ? counters_() : "{}");
+  writer_.Write(s);
+}
+
+void StatusReporter::Loop() {
+  std::unique_lock<std::mutex> lock(mu_);
+  while (!stop_) {
+    lock.unlock();
+    PublishNow();
+    lock.lock();
+    cv_.wait_for(lock, period_, [&] { return stop_; });
+  }
+}
+
+}  // namespace mtq::dds

@@ -1,0 +1,193 @@
+// Fast DDS helpers: a participant created from the repository's XML profiles,
+// typed writers and readers with named QoS profiles, and message headers.
+//
+// QoS lives in deploy/dds_profiles.xml, one data_writer/data_reader profile
+// per topic (see deploy/README.md for why each topic has the QoS it has).
+#ifndef MTQ_CORE_DDS_H_
+#define MTQ_CORE_DDS_H_
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include "idl/config.pb.h"
+#include "idl/mtq_wire.h"
+#include "idl/mtq_wirePubSubTypes.h"
+
+namespace mtq::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+
+// Topic names, one place.
+inline constexpr const char* kStatusTopic = "mtq/status";
+inline constexpr const char* kTransitionsTopic = "mtq/transitions";
+inline constexpr const char* kPolicyTopic = "mtq/policy";
+inline constexpr const char* kDiscriminatorTopic = "mtq/discriminator";
+inline constexpr const char* kSampleRequestTopic = "mtq/sample_request";
+inline constexpr const char* kSampleReplyTopic = "mtq/sample_reply";
+inline constexpr const char* kMetricsTopic = "mtq/metrics";
+inline constexpr const char* kControlTopic = "mtq/control";
+
+class DdsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Who is sending: stamped into every Header.
+struct Identity {
+  std::string run_id;
+  std::string role;
+  uint32_t id = 0;
+};
+
+uint64_t NowNs();
+void FillHeader(const Identity& who, uint64_t seq, uint64_t policy_version, wire::MsgHeader* h);
+
+// One DomainParticipant per process, from the profiles file and the domain id
+// of the config. Owns the publisher, subscriber and topics.
+class Participant {
+ public:
+  explicit Participant(const config::DdsConfig& cfg);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  fdds::DomainParticipant* get() const { return participant_; }
+  fdds::Publisher* publisher() const { return publisher_; }
+  fdds::Subscriber* subscriber() const { return subscriber_; }
+  // Registers the type on first use and returns the one Topic of that name.
+  fdds::Topic* GetTopic(const std::string& name, fdds::TopicDataType* type);
+
+ private:
+  fdds::DomainParticipant* participant_ = nullptr;
+  fdds::Publisher* publisher_ = nullptr;
+  fdds::Subscriber* subscriber_ = nullptr;
+  std::mutex mu_;
+  std::map<std::string, fdds::Topic*> topics_;  // guarded by mu_
+};
+
+// Counts matched endpoints and lets callers wait for discovery (never a fixed sleep).
+class MatchCounter {
+ public:
+  void Set(int n);
+  int count() const { return count_.load(); }
+  bool WaitFor(int n, std::chrono::milliseconds timeout);
+
+ private:
+  std::atomic<int> count_{0};
+  std::mutex mu_;
+  std::condition_variable cv_;
+};
+
+template <typename PubSubT>
+class Writer : public fdds::DataWriterListener {
+ public:
+  using T = typename PubSubT::type;
+  Writer(Participant& p, const std::string& topic, const std::string& profile) : p_(p) {
+    fdds::Topic* t = p.GetTopic(topic, new PubSubT());
+    writer_ = p.publisher()->create_datawriter_with_profile(t, profile, this);
+    if (writer_ == nullptr) {
+      throw DdsError("cannot create writer on " + topic + " with profile '" + profile + "'");
+    }
+  }
+  ~Writer() override { p_.publisher()->delete_datawriter(writer_); }
+  bool Write(T& sample) { return writer_->write(&sample); }
+  int matched() const { return matched_.count(); }
+  bool WaitForMatch(int n, std::chrono::milliseconds timeout) { return matched_.WaitFor(n, timeout); }
+  fdds::DataWriter* get() const { return writer_; }
+  void on_publication_matched(fdds::DataWriter*,
+                              const fdds::PublicationMatchedStatus& info) override {
+    matched_.Set(info.current_count);
+  }
+
+ private:
+  Participant& p_;
+  fdds::DataWriter* writer_ = nullptr;
+  MatchCounter matched_;
+};
+
+// Calls `on_sample` from the DDS listener thread for every valid sample.
+// The callback must not throw for bad content: validate, count and drop.
+template <typename PubSubT>
+class Reader : public fdds::DataReaderListener {
+ public:
+  using T = typename PubSubT::type;
+  using Callback = std::function<void(T&, const fdds::SampleInfo&)>;
+  Reader(Participant& p, const std::string& topic, const std::string& profile, Callback cb)
+      : p_(p), cb_(std::move(cb)) {
+    fdds::Topic* t = p.GetTopic(topic, new PubSubT());
+    reader_ = p.subscriber()->create_datareader_with_profile(t, profile, this);
+    if (reader_ == nullptr) {
+      throw DdsError("cannot create reader on " + topic + " with profile '" + profile + "'");
+    }
+  }
+  ~Reader() override {
+    reader_->set_listener(nullptr);
+    p_.subscriber()->delete_datareader(reader_);
+  }
+  int matched() const { return matched_.count(); }
+  bool WaitForMatch(int n, std::chrono::milliseconds timeout) { return matched_.WaitFor(n, timeout); }
+  void on_subscription_matched(fdds::DataReader*,
+                               const fdds::SubscriptionMatchedStatus& info) override {
+    matched_.Set(info.current_count);
+  }
+  void on_data_available(fdds::DataReader* reader) override {
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&sample_, &info) == ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data) cb_(sample_, info);
+    }
+  }
+
+ private:
+  Participant& p_;
+  Callback cb_;
+  fdds::DataReader* reader_ = nullptr;
+  MatchCounter matched_;
+  T sample_;  // reused: only the listener thread touches it
+};
+
+// Publishes this process's Status every period with counters from a callback.
+class StatusReporter {
+ public:
+  using Counters = std::function<std::string()>;  // returns a flat JSON object
+  StatusReporter(Participant& p, Identity who, Counters counters,
+                 std::chrono::milliseconds period = std::chrono::milliseconds(500));
+  ~StatusReporter();
+  void SetState(const std::string& state);
+  void PublishNow();
+
+ private:
+  void Loop();
+  Writer<wire::StatusPubSubType> writer_;
+  Identity who_;
+  Counters counters_;
+  std::chrono::milliseconds period_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::string state_ = "starting";  // guarded by mu_
+  bool stop_ = false;               // guarded by mu_
+  uint64_t seq_ = 0;                // guarded by mu_
+  std::thread thread_;
+};
+
+}  // namespace mtq::dds
+
+#endif  // MTQ_CORE_DDS_H_

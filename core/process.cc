@@ -1,0 +1,70 @@
+#include "core/process.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <csignal>
+#include <exception>
+#include <filesystem>
+#include <iostream>
+#include <thread>
+
+#include "core/logging.h"
+
+namespace mtq {
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+void OnSignal(int) { g_stop.store(true); }
+
+}  // namespace
+
+bool StopRequested() { return g_stop.load(); }
+void RequestStop() { g_stop.store(true); }
+
+bool SleepOrStop(int ms) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+  while (std::chrono::steady_clock::now() < until) {
+    if (g_stop.load()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(std::min(ms, 20)));
+  }
+  return g_stop.load();
+}
+
+int RunProcess(int argc, char** argv, const std::string& role, const std::string& description,
+               const ProcessBody& body, const ExtraFlags& extra_flags) {
+  ProcessContext ctx;
+  ctx.role = role;
+  try {
+    FlagParser parser("mtq-" + role, description);
+    ctx.flags.Register(&parser);
+    if (extra_flags) extra_flags(&parser);
+    if (!parser.Parse(argc, argv)) return 0;
+    if (ctx.flags.config.empty()) throw FlagError("--config is required");
+    ctx.loaded = LoadRunConfig(ctx.flags.config);
+    std::filesystem::create_directories(ctx.flags.run_dir);
+    InitLogging(role, ctx.flags.id, ctx.flags.run_dir, ctx.flags.log_level);
+  } catch (const std::exception& e) {
+    std::cerr << "mtq-" << role << ": " << e.what() << "\n";
+    return 2;
+  }
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  try {
+    spdlog::info("starting (config {}, run dir {})", ctx.flags.config, ctx.flags.run_dir);
+    const int rc = body(ctx);
+    spdlog::info("stopped (exit code {})", rc);
+    spdlog::default_logger()->flush();
+    return rc;
+  } catch (const ConfigError& e) {
+    spdlog::critical("config error: {}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::critical("fatal: {}", e.what());
+    spdlog::default_logger()->flush();
+    return 1;
+  }
+}
+
+}  // namespace mtq

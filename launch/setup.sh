@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Installs exactly the Debian 12 packages mtqwale needs (skipping what is
+# present) and builds the project into build/. Idempotent: the second run
+# installs nothing and only rebuilds what changed.
+#   launch/setup.sh            install + build
+#   launch/setup.sh --no-build install only
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PACKAGES=(
+  build-essential cmake git pkg-config          # toolchain
+  default-jre-headless                          # fastddsgen runs on Java
+  libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools  # Fast DDS 2.9
+  libmujoco-dev libqhull-dev                    # MuJoCo 2.2 (its CMake config needs qhull)
+  libeigen3-dev libprotobuf-dev protobuf-compiler libspdlog-dev libgtest-dev
+  python3 python3-matplotlib                    # launcher and report
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then
+    if command -v sudo >/dev/null; then SUDO="sudo"; else
+      echo "setup: error: need root (or sudo) to install: ${missing[*]}" >&2; exit 1
+    fi
+  fi
+  export DEBIAN_FRONTEND=noninteractive
+  if ! $SUDO apt-get update -qq; then
+    echo "setup: error: apt-get update failed; is Debian's package archive reachable?" >&2; exit 1
+  fi
+  if ! $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"; then
+    echo "setup: error: apt-get install failed for: ${missing[*]}" >&2; exit 1
+  fi
+else
+  echo "setup: all ${#PACKAGES[@]} packages present"
+fi
+
+[ "${1:-}" = "--no-build" ] && exit 0
+
+JOBS=$(nproc 2>/dev/null || echo 2)
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DMTQ_WERROR="${MTQ_WERROR:-OFF}" >/dev/null
+cmake --build build -j"$JOBS"
+echo "setup: built into build/bin"

@@ -1,0 +1,112 @@
+// Test helper: runs a real binary as a child process and makes sure it is
+// gone on every exit path (a failed assertion too).
+#ifndef MTQ_TESTS_COMMON_SUBPROCESS_H_
+#define MTQ_TESTS_COMMON_SUBPROCESS_H_
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace mtq::testing {
+
+inline std::string BinDir() {
+  const char* b = std::getenv("MTQ_BIN");
+#ifdef MTQ_BIN_DIR
+  return b ? b : MTQ_BIN_DIR;
+#else
+  return b ? b : "build/bin";
+#endif
+}
+
+class Subprocess {
+ public:
+  // Starts argv[0] (a path) with stdout+stderr to `log_path`.
+  Subprocess(const std::vector<std::string>& argv, const std::string& log_path) {
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      const int fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+      if (fd >= 0) {
+        ::dup2(fd, 1);
+        ::dup2(fd, 2);
+      }
+      std::vector<char*> args;
+      for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+      args.push_back(nullptr);
+      ::execv(args[0], args.data());
+      ::_exit(127);
+    }
+  }
+  ~Subprocess() {
+    if (running()) {
+      Signal(SIGKILL);
+      Wait(std::chrono::seconds(5));
+    }
+  }
+  pid_t pid() const { return pid_; }
+  bool running() {
+    if (exited_) return false;
+    int status = 0;
+    if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+      exited_ = true;
+      status_ = status;
+    }
+    return !exited_;
+  }
+  void Signal(int sig) {
+    if (!exited_) ::kill(pid_, sig);
+  }
+  // Exit code (or 128+signal), or nullopt on timeout.
+  std::optional<int> Wait(std::chrono::milliseconds timeout) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    while (running()) {
+      if (std::chrono::steady_clock::now() > until) return std::nullopt;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    if (WIFEXITED(status_)) return WEXITSTATUS(status_);
+    return 128 + WTERMSIG(status_);
+  }
+
+ private:
+  pid_t pid_ = -1;
+  bool exited_ = false;
+  int status_ = 0;
+};
+
+// Runs a shell command, returns (exit code, stdout).
+inline std::pair<int, std::string> RunCapture(const std::string& cmd) {
+  std::string out;
+  FILE* f = ::popen(cmd.c_str(), "r");
+  if (f == nullptr) return {-1, ""};
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), f)) > 0) out.append(buf.data(), n);
+  const int status = ::pclose(f);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+inline std::string ReadFile(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+inline void WriteFile(const std::string& path, const std::string& text) {
+  std::ofstream(path) << text;
+}
+
+// A domain id per test process so that concurrent tests never see each other.
+inline int UniqueDomain(int salt = 0) { return 100 + (::getpid() * 7 + salt) % 120; }
+
+}  // namespace mtq::testing
+
+#endif  // MTQ_TESTS_COMMON_SUBPROCESS_H_

@@ -1,0 +1,88 @@
+#include "core/config.h"
+
+#include <gtest/gtest.h>
+
+namespace mtq {
+namespace {
+
+const std::string kData = MTQ_TESTDATA;
+
+TEST(ConfigTest, GoodFileParsesWithDefaults) {
+  LoadedConfig c = LoadRunConfig(kData + "/good.pbtxt");
+  EXPECT_EQ(c.config().run_id(), "test-good");
+  EXPECT_EQ(c.config().dds().domain_id(), 17u);
+  EXPECT_FLOAT_EQ(c.config().sac().gamma(), 0.98f);
+  EXPECT_EQ(c.config().sac().embedding(), config::SacConfig::ONE_HOT);
+  EXPECT_FLOAT_EQ(c.config().sac().tau(), 0.005f);  // default
+  EXPECT_EQ(c.config().cluster().process_size(), 4);
+  EXPECT_EQ(c.config().cluster().process(2).tasks(0), "reach");
+}
+
+TEST(ConfigTest, OutOfRangeNamesFileLineColumnAndField) {
+  try {
+    LoadRunConfig(kData + "/bad_range.pbtxt");
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("bad_range.pbtxt:4:3: sac.gamma"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("above the maximum 1"), std::string::npos) << msg;
+  }
+}
+
+TEST(ConfigTest, UnknownFieldNamesLineAndField) {
+  try {
+    LoadRunConfig(kData + "/bad_field.pbtxt");
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("bad_field.pbtxt:4:"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("bogus_field"), std::string::npos) << msg;
+  }
+}
+
+TEST(ConfigTest, TypeErrorIsReported) {
+  try {
+    ParseRunConfig("sac {\n  batch_size: \"big\"\n}\n", "t.pbtxt");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("t.pbtxt:2:"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ConfigTest, UnknownRoleAndDuplicateProcess) {
+  try {
+    ParseRunConfig("cluster {\n  process { role: \"actor\" }\n  process { role: \"pilot\" }\n}\n",
+                   "c.pbtxt");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("c.pbtxt:3:13: cluster.process[1].role"),
+              std::string::npos)
+        << e.what();
+  }
+  try {
+    ParseRunConfig("cluster {\n  process { role: \"actor\" }\n  process { role: \"actor\" }\n}\n",
+                   "c.pbtxt");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("duplicate process actor:0"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(ConfigTest, DescribeFallsBackToWrittenParent) {
+  LoadedConfig c = ParseRunConfig("env {\n  novelty_radius: 0.1\n}\n", "e.pbtxt");
+  EXPECT_EQ(c.Describe("env.tasks[0]", "unknown task"), "e.pbtxt:1:1: env.tasks[0]: unknown task");
+  EXPECT_NE(c.Describe("sac.gamma", "x").find("not written"), std::string::npos);
+}
+
+TEST(ConfigTest, MissingFileIsAClearError) {
+  EXPECT_THROW(LoadRunConfig("/nonexistent/run.pbtxt"), ConfigError);
+}
+
+TEST(ConfigTest, WindNeedsThreeValues) {
+  EXPECT_THROW(ParseRunConfig("env { dynamics { wind: 1 wind: 2 } }", "w.pbtxt"), ConfigError);
+  EXPECT_NO_THROW(ParseRunConfig("env { dynamics { wind: 1 wind: 2 wind: 0 } }", "w.pbtxt"));
+}
+
+}  // namespace
+}  // namespace mtq

@@ -1,0 +1,43 @@
+// mtq-status: listens on mtq/status and prints every process of the run.
+//   mtq-status --config run.pbtxt [--json] [--wait-ms 1500] [--expect N]
+// With --expect N it waits (up to --wait-ms) until N processes have reported
+// and exits 1 if they did not.
+#include <iostream>
+#include <thread>
+
+#include "core/process.h"
+#include "tools/status_monitor.h"
+
+int main(int argc, char** argv) {
+  bool json = false;
+  int64_t wait_ms = 1500;
+  int64_t expect = 0;
+  std::string require_state;
+  return mtq::RunProcess(
+      argc, argv, "status", "Prints the latest status of every process of the run.",
+      [&](mtq::ProcessContext& ctx) {
+        mtq::dds::Participant participant(ctx.config().dds());
+        mtq::tools::StatusMonitor monitor(participant, ctx.config().run_id());
+        const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(wait_ms);
+        auto enough = [&] {
+          if (expect <= 0) return false;
+          const auto snap = monitor.Snapshot();
+          int64_t n = 0;
+          for (const auto& s : snap) n += require_state.empty() || s.state == require_state;
+          return n >= expect;
+        };
+        while (std::chrono::steady_clock::now() < deadline && !enough() && !mtq::StopRequested()) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
+        const auto snap = monitor.Snapshot();
+        std::cout << (json ? mtq::tools::StatusesToJson(snap) + "\n"
+                           : mtq::tools::StatusesToTable(snap));
+        return (expect > 0 && !enough()) ? 1 : 0;
+      },
+      [&](mtq::FlagParser* flags) {
+        flags->AddBool("json", &json, "print JSON");
+        flags->AddInt("wait-ms", &wait_ms, "how long to listen");
+        flags->AddInt("expect", &expect, "wait until N processes reported; exit 1 if not");
+        flags->AddString("state", &require_state, "with --expect: count only processes in this state");
+      });
+}

@@ -1,0 +1,47 @@
+// Collects the latest Status of every process of a run from mtq/status.
+#ifndef MTQ_TOOLS_STATUS_MONITOR_H_
+#define MTQ_TOOLS_STATUS_MONITOR_H_
+
+#include <map>
+#include <mutex>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/dds.h"
+
+namespace mtq::tools {
+
+struct ProcessStatus {
+  std::string role;
+  uint32_t id = 0;
+  std::string state, host;
+  int32_t pid = 0;
+  uint64_t seq = 0;
+  uint64_t stamp_ns = 0;
+  std::string counters_json;
+};
+
+class StatusMonitor {
+ public:
+  StatusMonitor(dds::Participant& p, std::string run_id);
+  std::vector<ProcessStatus> Snapshot() const;
+  size_t size() const;
+  uint64_t foreign_dropped() const;
+
+ private:
+  std::string run_id_;
+  mutable std::mutex mu_;
+  std::map<std::pair<std::string, uint32_t>, ProcessStatus> latest_;  // guarded by mu_
+  uint64_t foreign_ = 0;                                              // guarded by mu_
+  dds::Reader<wire::StatusPubSubType> reader_;
+};
+
+// One JSON array of all statuses (for `launch/mtq status --json`).
+std::string StatusesToJson(const std::vector<ProcessStatus>& statuses);
+// A human table.
+std::string StatusesToTable(const std::vector<ProcessStatus>& statuses);
+
+}  // namespace mtq::tools
+
+#endif  // MTQ_TOOLS_STATUS_MONITOR_H_

@@ -1,0 +1,171 @@
+#include "core/nn/mlp.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "core/nn/random.h"
+#include "core/nn/serialize.h"
+
+namespace mtq::nn {
+
+void DenseForward(const CMatMap& W, const CVecMap& b, const MatRef& x, bool relu, Mat* y) {
+  y->resize(W.rows(), x.cols());
+  y->noalias() = W * x;
+  if (relu) {
+    y->array() = (y->colwise() + b).array().max(0.f);
+  } else {
+    y->colwise() += b;
+  }
+}
+
+void DenseBackward(const CMatMap& W, const MatRef& x, const MatRef& dy, MatMap* dW, VecMap* db,
+                   Mat* dx) {
+  if (dW) dW->noalias() += dy * x.transpose();
+  if (db) *db += dy.rowwise().sum();
+  if (dx) {
+    dx->resize(W.cols(), dy.cols());
+    dx->noalias() = W.transpose() * dy;
+  }
+}
+
+void ReluBackward(const MatRef& y, Mat* dy) {
+  dy->array() *= (y.array() > 0.f).cast<float>();
+}
+
+void XavierUniform(std::mt19937_64& rng, float* w, int fan_out, int fan_in) {
+  const float a = std::sqrt(6.0f / static_cast<float>(fan_in + fan_out));
+  const size_t n = static_cast<size_t>(fan_out) * fan_in;
+  for (size_t i = 0; i < n; ++i) w[i] = (2.0f * Uniform01(rng) - 1.0f) * a;
+}
+
+MLP::MLP(std::vector<int> sizes) : sizes_(std::move(sizes)) {
+  if (sizes_.size() < 2) throw std::invalid_argument("MLP needs at least {in, out}");
+  size_t off = 0;
+  for (int l = 0; l < num_layers(); ++l) {
+    w_off_.push_back(off);
+    off += static_cast<size_t>(sizes_[l + 1]) * sizes_[l];
+    b_off_.push_back(off);
+    off += sizes_[l + 1];
+  }
+  params_ = Vec::Zero(off);
+  grads_ = Vec::Zero(off);
+  act_.resize(num_layers());
+  dz_.resize(num_layers());
+}
+
+void MLP::XavierInit(std::mt19937_64& rng) {
+  for (int l = 0; l < num_layers(); ++l) {
+    XavierUniform(rng, params_.data() + w_off_[l], sizes_[l + 1], sizes_[l]);
+    b(l).setZero();
+  }
+}
+
+const Mat& MLP::Forward() {
+  const int L = num_layers();
+  for (int l = 0; l < L; ++l) {
+    const Mat& x = l == 0 ? in_ : act_[l - 1];
+    Mat& y = act_[l];
+    y.resize(sizes_[l + 1], x.cols());
+    y.noalias() = W(l) * x;
+    if (l + 1 < L) {
+      y.array() = (y.colwise() + b(l)).array().max(0.f);
+    } else {
+      y.colwise() += b(l);
+    }
+  }
+  return act_.back();
+}
+
+void MLP::Backward(const MatRef& d_out, bool weight_grads, Mat* d_in, int in_row_begin,
+                   int in_rows) {
+  const int L = num_layers();
+  const Eigen::Index B = d_out.cols();
+  dz_[L - 1] = d_out;
+  for (int l = L - 1; l >= 0; --l) {
+    const Mat& x = l == 0 ? in_ : act_[l - 1];
+    if (weight_grads) {
+      MatMap dw = dW(l);
+      dw.noalias() += dz_[l] * x.transpose();
+      db(l) += dz_[l].rowwise().sum();
+    }
+    if (l > 0) {
+      Mat& d = dz_[l - 1];
+      d.resize(sizes_[l], B);
+      d.noalias() = W(l).transpose() * dz_[l];
+      d.array() *= (act_[l - 1].array() > 0.f).cast<float>();
+    } else if (d_in) {
+      const int rows = in_rows < 0 ? in_dim() - in_row_begin : in_rows;
+      d_in->resize(rows, B);
+      d_in->noalias() = W(0).middleCols(in_row_begin, rows).transpose() * dz_[0];
+    }
+  }
+}
+
+void MLP::Predict(const MatRef& x, Mat* out, Mat* sa, Mat* sb) const {
+  const int L = num_layers();
+  const Mat* cur = nullptr;
+  for (int l = 0; l < L; ++l) {
+    Mat* y = (l + 1 == L) ? out : (l % 2 == 0 ? sa : sb);
+    y->resize(sizes_[l + 1], x.cols());
+    if (l == 0) {
+      y->noalias() = W(0) * x;
+    } else {
+      y->noalias() = W(l) * *cur;
+    }
+    if (l + 1 < L) {
+      y->array() = (y->colwise() + b(l)).array().max(0.f);
+    } else {
+      y->colwise() += b(l);
+    }
+    cur = y;
+  }
+}
+
+int64_t MLP::MacsPerSample() const {
+  int64_t m = 0;
+  for (int l = 0; l < num_layers(); ++l) m += static_cast<int64_t>(sizes_[l]) * sizes_[l + 1];
+  return m;
+}
+
+std::string JoinSizes(const std::vector<int>& s) {
+  std::string out;
+  for (size_t i = 0; i < s.size(); ++i) {
+    if (i) out += ',';
+    out += std::to_string(s[i]);
+  }
+  return out;
+}
+
+std::vector<int> ParseSizes(const std::string& s) {
+  std::vector<int> out;
+  std::stringstream ss(s);
+  std::string tok;
+  while (std::getline(ss, tok, ',')) out.push_back(std::stoi(tok));
+  return out;
+}
+
+void MLP::Save(NetParams* p, const std::string& prefix) const {
+  (*p->mutable_meta())[prefix + "sizes"] = JoinSizes(sizes_);
+  for (int l = 0; l < num_layers(); ++l) {
+    const std::string n = prefix + "l" + std::to_string(l);
+    PutTensor(p, n + ".W", {sizes_[l + 1], sizes_[l]}, params_.data() + w_off_[l]);
+    PutTensor(p, n + ".b", {sizes_[l + 1]}, params_.data() + b_off_[l]);
+  }
+}
+
+void MLP::Load(const NetParams& p, const std::string& prefix) {
+  auto it = p.meta().find(prefix + "sizes");
+  if (it != p.meta().end() && ParseSizes(it->second) != sizes_) {
+    throw std::runtime_error("MLP " + prefix + ": sizes " + it->second + " != " +
+                             JoinSizes(sizes_));
+  }
+  for (int l = 0; l < num_layers(); ++l) {
+    const std::string n = prefix + "l" + std::to_string(l);
+    GetTensor(p, n + ".W", static_cast<size_t>(sizes_[l + 1]) * sizes_[l],
+              params_.data() + w_off_[l]);
+    GetTensor(p, n + ".b", sizes_[l + 1], params_.data() + b_off_[l]);
+  }
+}
+
+}  // namespace mtq::nn

@@ -1,0 +1,10 @@
+# discriminator_service: QWALE discriminator + reward math (mtq_qwale); the
+# service targets go below it.
+add_library(mtq_qwale STATIC
+  qwale.cc
+)
+mtq_target_defaults(mtq_qwale)
+# GCC 12 false positives inside Eigen's AVX-512 intrinsics.
+target_compile_options(mtq_qwale PRIVATE -Wno-maybe-uninitialized)
+target_link_libraries(mtq_qwale PUBLIC mtq_nn mtq_proto Eigen3::Eigen)
+set_target_properties(mtq_qwale PROPERTIES POSITION_INDEPENDENT_CODE ON)

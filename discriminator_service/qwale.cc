@@ -1,0 +1,154 @@
+#include "discriminator_service/qwale.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+
+#include "core/nn/random.h"
+#include "core/nn/serialize.h"
+
+namespace mtq::qwale {
+
+float DiscriminatorReward(float d) { return -std::log(1.f - d + 1e-10f); }
+
+float DiscriminatorRewardFromLogit(float z) {
+  const float one_minus_d = 1.f / (1.f + std::exp(z));  // sigmoid(-z)
+  return -std::log(one_minus_d + 1e-10f);
+}
+
+QNormaliser QNormaliser::Fit(const float* q, size_t n) {
+  QNormaliser qn;
+  if (n == 0) return qn;
+  qn.lo = *std::min_element(q, q + n);
+  qn.hi = *std::max_element(q, q + n);
+  return qn;
+}
+
+void PriorWeights(const float* q, const int32_t* task, int n, float baseline, int life_task,
+                  float off_task_weight, float* out) {
+  for (int i = 0; i < n; ++i) {
+    const float tw = task[i] == life_task ? 1.f : off_task_weight;
+    out[i] = tw * std::exp(q[i] - baseline);
+  }
+}
+
+std::vector<float> PriorWeights(const float* q, const int32_t* task, int n, float baseline,
+                                int life_task, float off_task_weight) {
+  std::vector<float> w(n);
+  PriorWeights(q, task, n, baseline, life_task, off_task_weight, w.data());
+  return w;
+}
+
+float WeightedBceWithLogits(int n, const float* z, const float* y, const float* w, float* dz) {
+  double loss = 0;
+  for (int i = 0; i < n; ++i) {
+    const float zi = z[i];
+    loss += w[i] * (std::max(zi, 0.f) - zi * y[i] + std::log1p(std::exp(-std::fabs(zi))));
+    if (dz) {
+      const float s = 1.f / (1.f + std::exp(-zi));
+      dz[i] = w[i] * (s - y[i]) / n;
+    }
+  }
+  return static_cast<float>(loss / n);
+}
+
+Discriminator::Discriminator(const mtq::config::DiscriminatorConfig& cfg, uint64_t seed)
+    : cfg_(cfg), rng_(seed) {
+  std::vector<int> sizes{kObsDim + (cfg.state_action() ? kActDim : 0)};
+  for (uint32_t l = 0; l < cfg.layers(); ++l) sizes.push_back(static_cast<int>(cfg.hidden()));
+  sizes.push_back(1);
+  mlp_ = nn::MLP(sizes);
+  mlp_.XavierInit(rng_);
+  adam_ = nn::Adam({static_cast<size_t>(mlp_.params().size())}, cfg.lr());
+}
+
+void Discriminator::FillInput(const Batch& b, nn::Mat* x, int col0) const {
+  x->middleCols(col0, b.size).topRows(kObsDim) = nn::CMatMap(b.obs.data(), kObsDim, b.size);
+  if (cfg_.state_action())
+    x->middleCols(col0, b.size).bottomRows(kActDim) = nn::CMatMap(b.action.data(), kActDim, b.size);
+}
+
+float Discriminator::LossAndGrad(const nn::MatRef& x, const float* y, const float* w, bool grads) {
+  const int n = static_cast<int>(x.cols());
+  const nn::Mat& z = mlp_.Forward(x);
+  dz_.resize(1, n);
+  const float loss = WeightedBceWithLogits(n, z.data(), y, w, grads ? dz_.data() : nullptr);
+  if (grads) {
+    mlp_.ZeroGrad();
+    mlp_.Backward(dz_, true);
+  }
+  return loss;
+}
+
+float Discriminator::Update(const Batch& prior, const Batch& online, float baseline,
+                            int life_task) {
+  const int np = prior.size, no = online.size, n = np + no;
+  if (n == 0) return 0.f;
+  x_.resize(in_dim(), n);
+  FillInput(prior, &x_, 0);
+  FillInput(online, &x_, np);
+  y_.assign(n, 0.f);
+  w_.assign(n, 1.f);
+  std::fill(y_.begin(), y_.begin() + np, 1.f);
+  if (!prior.prior_q.empty()) {
+    if (static_cast<int>(prior.prior_q.size()) != np)
+      throw std::invalid_argument("Discriminator: prior_q size != prior size");
+    PriorWeights(prior.prior_q.data(), prior.task.data(), np, baseline, life_task,
+                 cfg_.off_task_weight(), w_.data());
+  } else {
+    for (int i = 0; i < np; ++i) w_[i] = prior.task[i] == life_task ? 1.f : cfg_.off_task_weight();
+  }
+  float loss;
+  if (!cfg_.mixup()) {
+    loss = LossAndGrad(x_, y_.data(), w_.data(), true);
+  } else {
+    // mixup: lambda_i ~ Beta(1, 1) = U(0, 1), partner perm_[i] (a random permutation).
+    perm_.resize(n);
+    std::iota(perm_.begin(), perm_.end(), 0);
+    std::shuffle(perm_.begin(), perm_.end(), rng_);
+    xm_.resize(in_dim(), n);
+    ym_.resize(n);
+    wm_.resize(n);
+    for (int i = 0; i < n; ++i) {
+      const float lam = nn::Uniform01(rng_);
+      const int j = perm_[i];
+      xm_.col(i) = lam * x_.col(i) + (1.f - lam) * x_.col(j);
+      ym_[i] = lam * y_[i] + (1.f - lam) * y_[j];
+      wm_[i] = lam * w_[i] + (1.f - lam) * w_[j];
+    }
+    loss = LossAndGrad(xm_, ym_.data(), wm_.data(), true);
+  }
+  adam_.Step(&mlp_.params(), mlp_.grads());
+  return loss;
+}
+
+void Discriminator::Predict(const Batch& b, std::vector<float>* d) const {
+  px_.resize(in_dim(), b.size);
+  FillInput(b, &px_, 0);
+  mlp_.Predict(px_, &pout_, &psa_, &psb_);
+  d->resize(b.size);
+  for (int i = 0; i < b.size; ++i) (*d)[i] = 1.f / (1.f + std::exp(-pout_(0, i)));
+}
+
+void Discriminator::RelabelRewards(Batch* b, float reward_scale, bool add_env_reward) const {
+  px_.resize(in_dim(), b->size);
+  FillInput(*b, &px_, 0);
+  mlp_.Predict(px_, &pout_, &psa_, &psb_);
+  for (int i = 0; i < b->size; ++i) {
+    const float r = reward_scale * DiscriminatorRewardFromLogit(pout_(0, i));
+    b->reward[i] = add_env_reward ? r + b->reward[i] : r;
+  }
+}
+
+nn::NetParams Discriminator::Export() const {
+  nn::NetParams p;
+  p.set_kind("discriminator");
+  mlp_.Save(&p, "");
+  (*p.mutable_meta())["state_action"] = cfg_.state_action() ? "1" : "0";
+  return p;
+}
+
+void Discriminator::Import(const nn::NetParams& p) { mlp_.Load(p, ""); }
+
+}  // namespace mtq::qwale

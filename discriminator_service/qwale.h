@@ -1,0 +1,88 @@
+// QWALE discriminator and reward math (Chen et al. 2022; MT-QWALE weighting).
+//   D(s) = sigmoid(MLP(s)), obs -> hidden x layers -> 1 (D(s, a) optional).
+//   Loss: weighted binary cross-entropy on the logits (sigmoid applied once, in
+//   the stable log-sum-exp form): prior samples label 1 with weight
+//   task_weight * exp(q - b), online samples label 0 with weight 1; optional
+//   mixup (lambda ~ Beta(1, 1) = U(0, 1) per sample, random permutation, mixing
+//   inputs, labels and weights).
+//   Reward: r(s) = -log(1 - D(s) + 1e-10).
+#ifndef MTQ_DISCRIMINATOR_SERVICE_QWALE_H_
+#define MTQ_DISCRIMINATOR_SERVICE_QWALE_H_
+
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "core/batch.h"
+#include "core/nn/mlp.h"
+#include "core/nn/optim.h"
+#include "idl/config.pb.h"
+#include "idl/nn.pb.h"
+
+namespace mtq::qwale {
+
+// -log(1 - d + 1e-10)
+float DiscriminatorReward(float d);
+// The same from the logit z (1 - sigmoid(z) = sigmoid(-z), no cancellation).
+float DiscriminatorRewardFromLogit(float z);
+
+// Min-max normalisation of the frozen prior critic's Q over the prior data:
+// Fit on the prior Q values, then apply to prior Q's and to the baseline
+// (the latest online transition's Q); the baseline is not clipped.
+struct QNormaliser {
+  float lo = 0, hi = 1;
+  static QNormaliser Fit(const float* q, size_t n);
+  float operator()(float q) const { return hi > lo ? (q - lo) / (hi - lo) : 0.f; }
+};
+
+// Weight of prior sample i: task_weight_i * exp(q_i - baseline), task_weight_i =
+// off_task_weight when task[i] != life_task, else 1. q: normalised prior Q.
+std::vector<float> PriorWeights(const float* q, const int32_t* task, int n, float baseline,
+                                int life_task, float off_task_weight);
+void PriorWeights(const float* q, const int32_t* task, int n, float baseline, int life_task,
+                  float off_task_weight, float* out);
+
+// Weighted BCE with logits, mean over n: (1/n) sum w_i [max(z,0) - z y + log(1 + e^-|z|)];
+// dz (optional) gets w_i (sigmoid(z_i) - y_i) / n.
+float WeightedBceWithLogits(int n, const float* z, const float* y, const float* w, float* dz);
+
+class Discriminator {
+ public:
+  Discriminator(const mtq::config::DiscriminatorConfig& cfg, uint64_t seed);
+
+  // One Adam step on prior (label 1, weights from prior.prior_q, baseline and
+  // life_task; prior.prior_q empty = weight 1 * task_weight) and online (label 0,
+  // weight 1). Returns the loss before the step.
+  float Update(const mtq::Batch& prior, const mtq::Batch& online, float baseline, int life_task);
+  void Predict(const mtq::Batch& b, std::vector<float>* d) const;  // D(s) (or D(s, a))
+  // reward = reward_scale * (-log(1 - D(s) + 1e-10)) [+ env reward]
+  void RelabelRewards(mtq::Batch* b, float reward_scale, bool add_env_reward) const;
+
+  mtq::nn::NetParams Export() const;
+  void Import(const mtq::nn::NetParams& p);
+  void SaveAdam(mtq::nn::AdamState* s) const { adam_.Save(s); }
+  void LoadAdam(const mtq::nn::AdamState& s) { adam_.Load(s); }
+
+  int in_dim() const { return mlp_.in_dim(); }
+  nn::MLP& mlp() { return mlp_; }
+  const nn::MLP& mlp() const { return mlp_; }
+  // Loss and gradient (into mlp().grads()) of a prepared input (in_dim x n),
+  // labels and weights, no step: exposed for the gradient tests.
+  float LossAndGrad(const nn::MatRef& x, const float* y, const float* w, bool grads);
+
+ private:
+  void FillInput(const mtq::Batch& b, nn::Mat* x, int col0) const;
+
+  mtq::config::DiscriminatorConfig cfg_;
+  std::mt19937_64 rng_;
+  nn::MLP mlp_;
+  nn::Adam adam_;
+  nn::Mat x_, xm_, dz_;
+  std::vector<float> y_, w_, ym_, wm_, lam_, z_;
+  std::vector<int> perm_;
+  mutable nn::Mat px_, pout_, psa_, psb_;
+};
+
+}  // namespace mtq::qwale
+
+#endif  // MTQ_DISCRIMINATOR_SERVICE_QWALE_H_

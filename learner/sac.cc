@@ -1,0 +1,427 @@
+#include "learner/sac.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "core/nn/random.h"
+#include "core/nn/serialize.h"
+
+namespace mtq::sac {
+
+using mtq::config::SacConfig;
+using nn::Mat;
+
+// --- TaskNet ----------------------------------------------------------------
+TaskNet::TaskNet(EmbeddingKind kind, int num_tasks, int hidden, int layers, int out,
+                 bool with_action_in, float lr)
+    : emb(kind, num_tasks), with_action(with_action_in) {
+  std::vector<int> sizes{kObsDim + num_tasks + (with_action ? kActDim : 0)};
+  for (int l = 0; l < layers; ++l) sizes.push_back(hidden);
+  sizes.push_back(out);
+  mlp = nn::MLP(sizes);
+  adam = nn::Adam({static_cast<size_t>(mlp.params().size()), static_cast<size_t>(emb.params().size())},
+                  lr);
+}
+
+void TaskNet::SetInput(const float* obs, const int32_t* task, const float* act, int batch) {
+  Mat& x = mlp.input(batch);
+  x.topRows(kObsDim) = nn::CMatMap(obs, kObsDim, batch);
+  emb.Fill(task, batch, &x, kObsDim);
+  if (with_action) x.bottomRows(kActDim) = nn::CMatMap(act, kActDim, batch);
+}
+
+void TaskNet::Save(mtq::ckpt::Module* m, const std::string& name, bool with_adam) const {
+  m->set_name(name);
+  nn::NetParams* p = m->mutable_params();
+  p->set_kind(name);
+  mlp.Save(p, "");
+  emb.Save(p, "emb.");
+  if (with_adam) adam.Save(m->mutable_adam());
+}
+
+void TaskNet::Load(const mtq::ckpt::Module& m, bool with_adam) {
+  mlp.Load(m.params(), "");
+  emb.Load(m.params(), "emb.");
+  if (with_adam) adam.Load(m.adam());
+}
+
+// --- targets ------------------------------------------------------------------
+void SoftTargets(int n, const float* reward, const uint8_t* terminal, const float* q1t,
+                 const float* q2t, const float* logp, const float* alpha, float gamma, float scale,
+                 float* y) {
+  for (int i = 0; i < n; ++i) {
+    const float not_done = terminal[i] ? 0.f : 1.f;
+    y[i] = scale * reward[i] + gamma * not_done * (std::min(q1t[i], q2t[i]) - alpha[i] * logp[i]);
+  }
+}
+
+void ValueTargets(int n, const float* reward, const uint8_t* terminal, const float* vt, float gamma,
+                  float scale, float* y) {
+  for (int i = 0; i < n; ++i) {
+    const float not_done = terminal[i] ? 0.f : 1.f;
+    y[i] = scale * reward[i] + gamma * not_done * vt[i];
+  }
+}
+
+// --- Policy -------------------------------------------------------------------
+Policy Policy::FromParams(const nn::NetParams& p) {
+  Policy pol;
+  pol.emb_ = TaskEmbedding(ParseEmbeddingName(nn::GetMeta(p, "emb.embedding")),
+                           std::stoi(nn::GetMeta(p, "emb.num_tasks")));
+  pol.emb_.Load(p, "emb.");
+  const std::vector<int> sizes = nn::ParseSizes(nn::GetMeta(p, "sizes"));
+  if (sizes.size() < 2 || sizes.front() != kObsDim + pol.emb_.dim() || sizes.back() != 2 * kActDim)
+    throw std::runtime_error("Policy: unexpected actor sizes " + nn::GetMeta(p, "sizes"));
+  pol.mlp_ = nn::MLP(sizes);
+  pol.mlp_.Load(p, "");
+  return pol;
+}
+
+void Policy::ActBatch(const float* obs, const int32_t* task, int n, bool deterministic,
+                      std::mt19937_64& rng, float* actions) {
+  x_.resize(mlp_.in_dim(), n);
+  x_.topRows(kObsDim) = nn::CMatMap(obs, kObsDim, n);
+  emb_.Fill(task, n, &x_, kObsDim);
+  mlp_.Predict(x_, &out_, &sa_, &sb_);
+  nn::MatMap a(actions, kActDim, n);
+  if (deterministic) {
+    a = out_.topRows(kActDim).array().tanh().matrix();
+  } else {
+    eps_.resize(kActDim, n);
+    nn::FillNormal(rng, eps_.data(), eps_.size());
+    head_.Forward(out_, eps_);
+    a = head_.action();
+  }
+}
+
+std::array<float, 4> Policy::Act(const float* obs39, int task, bool deterministic,
+                                 std::mt19937_64& rng) {
+  std::array<float, 4> a{};
+  const int32_t t = task;
+  ActBatch(obs39, &t, 1, deterministic, rng, a.data());
+  return a;
+}
+
+// --- MtSac --------------------------------------------------------------------
+MtSac::MtSac(const SacConfig& cfg, uint64_t seed)
+    : cfg_(cfg),
+      v1_(cfg.version() == SacConfig::V1),
+      m_(static_cast<int>(cfg.num_tasks())),
+      gamma_(cfg.gamma()),
+      tau_(cfg.tau()),
+      reward_scale_((v1_ && !cfg.has_reward_scale()) ? 2.f : cfg.reward_scale()),
+      target_entropy_(-static_cast<float>(kActDim)),
+      rng_(seed) {
+  const int H = static_cast<int>(cfg.hidden()), L = static_cast<int>(cfg.layers());
+  const EmbeddingKind kind = cfg.embedding();
+  actor_ = TaskNet(kind, m_, H, L, 2 * kActDim, false, cfg.actor_lr());
+  q1_ = TaskNet(kind, m_, H, L, 1, true, cfg.critic_lr());
+  q2_ = TaskNet(kind, m_, H, L, 1, true, cfg.critic_lr());
+  for (TaskNet* n : {&actor_, &q1_, &q2_}) {
+    n->mlp.XavierInit(rng_);
+    n->emb.Init(rng_);
+  }
+  if (v1_) {
+    v_ = TaskNet(kind, m_, H, L, 1, false, cfg.value_lr());
+    v_.mlp.XavierInit(rng_);
+    v_.emb.Init(rng_);
+    vt_ = v_;
+  } else {
+    q1t_ = q1_;
+    q2t_ = q2_;
+  }
+  log_alpha_ = nn::Vec::Constant(m_, std::log(std::max(cfg.init_alpha(), 1e-8f)));
+  log_alpha_grad_ = nn::Vec::Zero(m_);
+  alpha_adam_ = nn::Adam({static_cast<size_t>(m_)}, cfg.alpha_lr());
+  stats_.alpha.assign(m_, 0.f);
+}
+
+TaskNet& MtSac::net(Net n) {
+  switch (n) {
+    case Net::kActor: return actor_;
+    case Net::kQ1: return q1_;
+    case Net::kQ2: return q2_;
+    case Net::kValue: return v_;
+    case Net::kQ1Target: return q1t_;
+    case Net::kQ2Target: return q2t_;
+    case Net::kValueTarget: return vt_;
+  }
+  throw std::invalid_argument("MtSac::net");
+}
+const TaskNet& MtSac::net(Net n) const { return const_cast<MtSac*>(this)->net(n); }
+
+void MtSac::SampleNoise(int B) {
+  eps_.resize(kActDim, B);
+  nn::FillNormal(rng_, eps_.data(), eps_.size());
+  if (!v1_) {
+    eps_next_.resize(kActDim, B);
+    nn::FillNormal(rng_, eps_next_.data(), eps_next_.size());
+  }
+}
+
+void MtSac::ComputeAlpha(const Batch& b) {
+  alpha_s_.resize(b.size);
+  for (int i = 0; i < b.size; ++i) {
+    const int k = b.task[i];
+    if (k < 0 || k >= m_) throw std::out_of_range("MtSac: task id " + std::to_string(k));
+    alpha_s_(i) = v1_ ? cfg_.fixed_alpha() : std::exp(log_alpha_(k));
+  }
+}
+
+float MtSac::CriticLoss(const Batch& b, bool grads) {
+  const int B = b.size;
+  ComputeAlpha(b);
+  y_.resize(B);
+  if (v1_) {
+    vt_.SetInput(b.next_obs.data(), b.task.data(), nullptr, B);
+    const Mat& vt = vt_.Forward();
+    ValueTargets(B, b.reward.data(), b.terminal.data(), vt.data(), gamma_, reward_scale_, y_.data());
+  } else {
+    actor_.SetInput(b.next_obs.data(), b.task.data(), nullptr, B);
+    head_next_.Forward(actor_.Forward(), eps_next_);
+    q1t_.SetInput(b.next_obs.data(), b.task.data(), head_next_.action().data(), B);
+    q2t_.SetInput(b.next_obs.data(), b.task.data(), head_next_.action().data(), B);
+    const Mat& t1 = q1t_.Forward();
+    const Mat& t2 = q2t_.Forward();
+    SoftTargets(B, b.reward.data(), b.terminal.data(), t1.data(), t2.data(),
+                head_next_.log_prob().data(), alpha_s_.data(), gamma_, reward_scale_, y_.data());
+  }
+  q1_.SetInput(b.obs.data(), b.task.data(), b.action.data(), B);
+  q2_.SetInput(b.obs.data(), b.task.data(), b.action.data(), B);
+  const Mat& qa = q1_.Forward();
+  const Mat& qb = q2_.Forward();
+  const float c = v1_ ? 0.5f : 1.f;  // v1: the seed's 0.5 * MSE per head
+  q1_cache_ = qa.row(0);
+  const float loss = c * ((qa.row(0) - y_).squaredNorm() + (qb.row(0) - y_).squaredNorm()) / B;
+  if (grads) {
+    q1_.ZeroGrad();
+    q2_.ZeroGrad();
+    const float s = 2.f * c / B;
+    dq1_.resize(1, B);
+    dq2_.resize(1, B);
+    dq1_.row(0) = s * (qa.row(0) - y_);
+    dq2_.row(0) = s * (qb.row(0) - y_);
+    const bool learned = q1_.emb.learned();
+    q1_.mlp.Backward(dq1_, true, learned ? &d_in_ : nullptr, kObsDim, m_);
+    if (learned) q1_.emb.Accumulate(b.task.data(), B, d_in_);
+    q2_.mlp.Backward(dq2_, true, learned ? &d_in_ : nullptr, kObsDim, m_);
+    if (learned) q2_.emb.Accumulate(b.task.data(), B, d_in_);
+  }
+  return loss;
+}
+
+float MtSac::ActorLoss(const Batch& b, bool grads) {
+  const int B = b.size;
+  ComputeAlpha(b);
+  actor_.SetInput(b.obs.data(), b.task.data(), nullptr, B);
+  head_.Forward(actor_.Forward(), eps_);
+  q1_.SetInput(b.obs.data(), b.task.data(), head_.action().data(), B);
+  q2_.SetInput(b.obs.data(), b.task.data(), head_.action().data(), B);
+  const Mat& qa = q1_.Forward();
+  const Mat& qb = q2_.Forward();
+  minq_new_.resize(B);
+  minq_new_ = qa.row(0).cwiseMin(qb.row(0));
+  const nn::RowVec& logp = head_.log_prob();
+  const float loss = (alpha_s_.cwiseProduct(logp) - minq_new_).sum() / B;
+  if (grads) {
+    dq1_.resize(1, B);
+    dq2_.resize(1, B);
+    const float s = -1.f / B;
+    for (int i = 0; i < B; ++i) {
+      const bool first = qa(0, i) <= qb(0, i);
+      dq1_(0, i) = first ? s : 0.f;
+      dq2_(0, i) = first ? 0.f : s;
+    }
+    q1_.mlp.Backward(dq1_, false, &d_act_, q1_.act_row(), kActDim);
+    q2_.mlp.Backward(dq2_, false, &d_act2_, q2_.act_row(), kActDim);
+    d_act_ += d_act2_;
+    dlogp_.resize(B);
+    dlogp_ = alpha_s_ * (1.f / B);
+    head_.Backward(d_act_, dlogp_, &d_out_);
+    actor_.ZeroGrad();
+    const bool learned = actor_.emb.learned();
+    actor_.mlp.Backward(d_out_, true, learned ? &d_in_ : nullptr, kObsDim, m_);
+    if (learned) actor_.emb.Accumulate(b.task.data(), B, d_in_);
+  }
+  return loss;
+}
+
+float MtSac::AlphaLoss(const Batch& b, bool grads) {
+  if (v1_) return 0.f;
+  const int B = b.size;
+  const nn::RowVec& logp = head_.log_prob();
+  double loss = 0;
+  if (grads) log_alpha_grad_.setZero();
+  for (int i = 0; i < B; ++i) {
+    const int k = b.task[i];
+    const float term = -std::exp(log_alpha_(k)) * (logp(i) + target_entropy_) / B;
+    loss += term;
+    if (grads) log_alpha_grad_(k) += term;  // d/d log_alpha of -e^la * t is -e^la * t
+  }
+  return static_cast<float>(loss);
+}
+
+float MtSac::ValueLoss(const Batch& b, bool grads) {
+  if (!v1_) return 0.f;
+  const int B = b.size;
+  v_.SetInput(b.obs.data(), b.task.data(), nullptr, B);
+  const Mat& v = v_.Forward();
+  const nn::RowVec& logp = head_.log_prob();
+  dq1_.resize(1, B);
+  float loss = 0;
+  for (int i = 0; i < B; ++i) {
+    const float target = minq_new_(i) - alpha_s_(i) * logp(i);
+    const float d = v(0, i) - target;
+    loss += 0.5f * d * d;
+    dq1_(0, i) = d / B;
+  }
+  if (grads) {
+    v_.ZeroGrad();
+    const bool learned = v_.emb.learned();
+    v_.mlp.Backward(dq1_, true, learned ? &d_in_ : nullptr, kObsDim, m_);
+    if (learned) v_.emb.Accumulate(b.task.data(), B, d_in_);
+  }
+  return loss / B;
+}
+
+const UpdateStats& MtSac::UpdateInPlace(const Batch& b) {
+  if (b.size <= 0) throw std::invalid_argument("MtSac::Update: empty batch");
+  SampleNoise(b.size);
+  stats_.critic_loss = CriticLoss(b, true);
+  nn::ClipGradNorm({&q1_.mlp.grads(), &q2_.mlp.grads(), &q1_.emb.grads(), &q2_.emb.grads()},
+                   cfg_.grad_clip_critic());
+  q1_.AdamStep();
+  q2_.AdamStep();
+  stats_.mean_q = q1_cache_.mean();
+  stats_.actor_loss = ActorLoss(b, true);
+  nn::ClipGradNorm({&actor_.mlp.grads(), &actor_.emb.grads()}, cfg_.grad_clip_actor());
+  actor_.AdamStep();
+  stats_.mean_entropy = -head_.log_prob().mean();
+  if (v1_) {
+    stats_.value_loss = ValueLoss(b, true);
+    v_.AdamStep();
+    nn::Polyak(v_.mlp.params(), &vt_.mlp.params(), tau_);
+    nn::Polyak(v_.emb.params(), &vt_.emb.params(), tau_);
+    for (int k = 0; k < m_; ++k) stats_.alpha[k] = cfg_.fixed_alpha();
+  } else {
+    stats_.alpha_loss = AlphaLoss(b, true);
+    alpha_adam_.Step(&log_alpha_, log_alpha_grad_);
+    nn::Polyak(q1_.mlp.params(), &q1t_.mlp.params(), tau_);
+    nn::Polyak(q2_.mlp.params(), &q2t_.mlp.params(), tau_);
+    nn::Polyak(q1_.emb.params(), &q1t_.emb.params(), tau_);
+    nn::Polyak(q2_.emb.params(), &q2t_.emb.params(), tau_);
+    for (int k = 0; k < m_; ++k) stats_.alpha[k] = std::exp(log_alpha_(k));
+  }
+  ++step_;
+  return stats_;
+}
+
+nn::NetParams MtSac::ExportPolicy() const {
+  nn::NetParams p;
+  p.set_kind("actor");
+  actor_.mlp.Save(&p, "");
+  actor_.emb.Save(&p, "emb.");
+  (*p.mutable_meta())["obs_dim"] = std::to_string(kObsDim);
+  (*p.mutable_meta())["act_dim"] = std::to_string(kActDim);
+  (*p.mutable_meta())["update_step"] = std::to_string(step_);
+  return p;
+}
+
+void MtSac::Save(mtq::ckpt::Checkpoint* c) const {
+  c->Clear();
+  c->set_update_step(step_);
+  actor_.Save(c->add_module(), "actor", true);
+  q1_.Save(c->add_module(), "q1", true);
+  q2_.Save(c->add_module(), "q2", true);
+  if (v1_) {
+    v_.Save(c->add_module(), "value", true);
+    vt_.Save(c->add_module(), "value_target", false);
+  } else {
+    q1t_.Save(c->add_module(), "q1_target", false);
+    q2t_.Save(c->add_module(), "q2_target", false);
+  }
+  mtq::ckpt::Module* la = c->add_module();
+  la->set_name("log_alpha");
+  la->mutable_params()->set_kind("log_alpha");
+  nn::PutTensor(la->mutable_params(), "log_alpha", {m_}, log_alpha_.data());
+  alpha_adam_.Save(la->mutable_adam());
+  std::ostringstream rs;
+  rs << rng_;
+  c->set_rng_state(rs.str());
+  auto& meta = *c->mutable_meta();
+  meta["sac.version"] = SacConfig::Version_Name(cfg_.version());
+  meta["sac.embedding"] = EmbeddingName(cfg_.embedding());
+  meta["sac.num_tasks"] = std::to_string(m_);
+  meta["sac.hidden"] = std::to_string(cfg_.hidden());
+  meta["sac.layers"] = std::to_string(cfg_.layers());
+}
+
+void MtSac::Load(const mtq::ckpt::Checkpoint& c) {
+  auto check = [&](const char* key, const std::string& want) {
+    auto it = c.meta().find(key);
+    if (it == c.meta().end() || it->second != want)
+      throw std::runtime_error(std::string("checkpoint ") + key + " differs from the config (" +
+                               want + ")");
+  };
+  check("sac.version", SacConfig::Version_Name(cfg_.version()));
+  check("sac.embedding", EmbeddingName(cfg_.embedding()));
+  check("sac.num_tasks", std::to_string(m_));
+  check("sac.hidden", std::to_string(cfg_.hidden()));
+  check("sac.layers", std::to_string(cfg_.layers()));
+  auto find = [&](const std::string& name) -> const mtq::ckpt::Module& {
+    for (const auto& m : c.module())
+      if (m.name() == name) return m;
+    throw std::runtime_error("checkpoint: module " + name + " missing");
+  };
+  actor_.Load(find("actor"), true);
+  q1_.Load(find("q1"), true);
+  q2_.Load(find("q2"), true);
+  if (v1_) {
+    v_.Load(find("value"), true);
+    vt_.Load(find("value_target"), false);
+  } else {
+    q1t_.Load(find("q1_target"), false);
+    q2t_.Load(find("q2_target"), false);
+  }
+  const auto& la = find("log_alpha");
+  nn::GetTensor(la.params(), "log_alpha", m_, log_alpha_.data());
+  alpha_adam_.Load(la.adam());
+  std::istringstream rs(c.rng_state());
+  rs >> rng_;
+  if (!rs) throw std::runtime_error("checkpoint: bad rng_state");
+  step_ = c.update_step();
+}
+
+void MtSac::CriticQ1(const Batch& b, std::vector<float>* q) const {
+  const int B = b.size;
+  cq_in_.resize(q1_.mlp.in_dim(), B);
+  cq_in_.topRows(kObsDim) = nn::CMatMap(b.obs.data(), kObsDim, B);
+  q1_.emb.Fill(b.task.data(), B, &cq_in_, kObsDim);
+  cq_in_.bottomRows(kActDim) = nn::CMatMap(b.action.data(), kActDim, B);
+  q1_.mlp.Predict(cq_in_, &cq_out_, &cq_sa_, &cq_sb_);
+  q->assign(cq_out_.data(), cq_out_.data() + B);
+}
+
+int64_t MtSac::MacsPerUpdate(int B) const {
+  auto first = [](const nn::MLP& m) {
+    return static_cast<int64_t>(m.sizes()[0]) * m.sizes()[1];
+  };
+  const int64_t a = actor_.mlp.MacsPerSample(), q = q1_.mlp.MacsPerSample();
+  const int64_t a_ig = a - first(actor_.mlp);               // input grads, layers > 0
+  const int64_t q_ig = q - first(q1_.mlp);
+  const int64_t q_act = static_cast<int64_t>(kActDim) * q1_.mlp.sizes()[1];
+  int64_t per = 0;
+  per += 2 * (q + q + q_ig);                 // critics: forward, weight grads, input grads
+  per += a + 2 * q + 2 * (q_ig + q_act);     // actor step: forward, critics fwd + input grads
+  per += a + a_ig;                           // actor weight grads + input grads
+  if (v1_) {
+    const int64_t v = v_.mlp.MacsPerSample();
+    per += v + 2 * v;                        // value target forward, value fwd + weight grads
+  } else {
+    per += a + 2 * q;                        // next actions + target critics
+  }
+  return per * B;
+}
+
+}  // namespace mtq::sac

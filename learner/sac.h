@@ -1,0 +1,142 @@
+// Multi-task SAC (v2: twin Q + Polyak targets + learned per-task temperature;
+// v1: the seed's value network + target, twin-Q min, fixed temperature) on the
+// Eigen networks of core/nn. Observation 39 ++ task embedding (m = num_tasks)
+// is the actor's input; the critics see [obs; embedding; action]. Every network
+// has its own embedding (learned ones are trained with that network).
+#ifndef MTQ_LEARNER_SAC_H_
+#define MTQ_LEARNER_SAC_H_
+
+#include <array>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "core/batch.h"
+#include "core/nn/mlp.h"
+#include "core/nn/optim.h"
+#include "core/nn/tanh_gaussian.h"
+#include "idl/checkpoint.pb.h"
+#include "idl/config.pb.h"
+#include "idl/nn.pb.h"
+#include "learner/sac_embedding.h"
+
+namespace mtq::sac {
+
+// An MLP whose input is [obs (39); task embedding (m); action (4) if with_action].
+struct TaskNet {
+  nn::MLP mlp;
+  TaskEmbedding emb;
+  nn::Adam adam;  // groups: {mlp, embedding}
+  bool with_action = false;
+
+  TaskNet() = default;
+  TaskNet(EmbeddingKind kind, int num_tasks, int hidden, int layers, int out, bool with_action,
+          float lr);
+  int emb_row() const { return kObsDim; }
+  int act_row() const { return kObsDim + emb.dim(); }
+  // obs: 39 x B column-major (= sample-major Batch::obs); act: 4 x B or null.
+  void SetInput(const float* obs, const int32_t* task, const float* act, int batch);
+  const nn::Mat& Forward() { return mlp.Forward(); }
+  void ZeroGrad() {
+    mlp.ZeroGrad();
+    emb.ZeroGrad();
+  }
+  void AdamStep() { adam.Step({{&mlp.params(), &mlp.grads()}, {&emb.params(), &emb.grads()}}); }
+  void Save(mtq::ckpt::Module* m, const std::string& name, bool with_adam) const;
+  void Load(const mtq::ckpt::Module& m, bool with_adam);
+};
+
+// The SAC soft target, per sample (pure, for tests):
+//   y_i = scale r_i + gamma (1 - terminal_i) (min(q1t_i, q2t_i) - alpha_i logp_i)
+void SoftTargets(int n, const float* reward, const uint8_t* terminal, const float* q1t,
+                 const float* q2t, const float* logp, const float* alpha, float gamma, float scale,
+                 float* y);
+// The v1 target: y_i = scale r_i + gamma (1 - terminal_i) v_target_i
+void ValueTargets(int n, const float* reward, const uint8_t* terminal, const float* vt, float gamma,
+                  float scale, float* y);
+
+// Inference-only actor for the actor processes.
+class Policy {
+ public:
+  Policy() = default;
+  // params from MtSac::ExportPolicy (actor MLP + embedding + meta).
+  static Policy FromParams(const mtq::nn::NetParams& p);
+  std::array<float, 4> Act(const float* obs39, int task, bool deterministic, std::mt19937_64& rng);
+  // n samples at once: obs sample-major (n*39), actions out (n*4).
+  void ActBatch(const float* obs, const int32_t* task, int n, bool deterministic,
+                std::mt19937_64& rng, float* actions);
+  int num_tasks() const { return emb_.num_tasks(); }
+  EmbeddingKind embedding_kind() const { return emb_.kind(); }
+
+ private:
+  nn::MLP mlp_;
+  TaskEmbedding emb_;
+  nn::Mat x_, out_, sa_, sb_, eps_, a_;
+  nn::TanhGaussianHead head_{kActDim};
+};
+
+struct UpdateStats {
+  float critic_loss = 0, actor_loss = 0, alpha_loss = 0, value_loss = 0, mean_q = 0,
+        mean_entropy = 0;
+  std::vector<float> alpha;  // per task (v1: the fixed temperature)
+};
+
+class MtSac {
+ public:
+  MtSac(const mtq::config::SacConfig& cfg, uint64_t seed);
+
+  // One update on a batch (any size >= 1; tasks in [0, num_tasks)). After the
+  // first call at a batch size, UpdateInPlace allocates nothing; Update copies
+  // the stats (one small vector).
+  UpdateStats Update(const mtq::Batch& b) { return UpdateInPlace(b); }
+  const UpdateStats& UpdateInPlace(const mtq::Batch& b);
+
+  mtq::nn::NetParams ExportPolicy() const;
+  void Save(mtq::ckpt::Checkpoint* c) const;
+  void Load(const mtq::ckpt::Checkpoint& c);  // throws std::runtime_error on a mismatch
+  // First critic head Q1(s, a) of the batch (size values).
+  void CriticQ1(const mtq::Batch& b, std::vector<float>* q) const;
+  uint64_t update_step() const { return step_; }
+  const mtq::config::SacConfig& config() const { return cfg_; }
+  bool v1() const { return v1_; }
+  float reward_scale() const { return reward_scale_; }
+  // Multiply-adds of one update at batch B (for GFLOP/s = 2 * MACs / s).
+  int64_t MacsPerUpdate(int batch) const;
+
+  // --- The phases of UpdateInPlace, public for the gradient tests. -----------
+  // Each *Loss zeroes and (when grads) fills the gradients of the networks its
+  // loss trains; noise is the one of the last SampleNoise.
+  void SampleNoise(int batch);
+  float CriticLoss(const mtq::Batch& b, bool grads);  // q1, q2 (+ their embeddings)
+  float ActorLoss(const mtq::Batch& b, bool grads);   // actor (+ embedding)
+  float AlphaLoss(const mtq::Batch& b, bool grads);   // v2; log-probs of the last ActorLoss
+  float ValueLoss(const mtq::Batch& b, bool grads);   // v1; uses the last ActorLoss' samples
+  enum class Net { kActor, kQ1, kQ2, kValue, kQ1Target, kQ2Target, kValueTarget };
+  TaskNet& net(Net n);
+  const TaskNet& net(Net n) const;
+  nn::Vec& log_alpha() { return log_alpha_; }
+  const nn::Vec& log_alpha_grad() const { return log_alpha_grad_; }
+  const nn::RowVec& last_targets() const { return y_; }
+
+ private:
+  void ComputeAlpha(const mtq::Batch& b);
+
+  mtq::config::SacConfig cfg_;
+  bool v1_;
+  int m_;
+  float gamma_, tau_, reward_scale_, target_entropy_;
+  std::mt19937_64 rng_;
+  TaskNet actor_, q1_, q2_, q1t_, q2t_, v_, vt_;
+  nn::Vec log_alpha_, log_alpha_grad_;
+  nn::Adam alpha_adam_;
+  nn::TanhGaussianHead head_{kActDim}, head_next_{kActDim};
+  nn::Mat eps_, eps_next_, d_act_, d_act2_, d_out_, d_in_, dq1_, dq2_;
+  nn::RowVec y_, alpha_s_, minq_new_, dlogp_, q1_cache_;
+  uint64_t step_ = 0;
+  UpdateStats stats_;
+  mutable nn::Mat cq_in_, cq_out_, cq_sa_, cq_sb_;
+};
+
+}  // namespace mtq::sac
+
+#endif  // MTQ_LEARNER_SAC_H_

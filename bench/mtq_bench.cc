@@ -1,0 +1,160 @@
+// mtq-bench: micro-benchmarks of the learning core.
+//   mtq-bench learner --batch B --hidden H --layers L --tasks T --threads N
+//                     [--updates U] [--warmup W] [--v1] [--embedding SINE|ONE_HOT|LEARNED] [--json]
+// prints MT-SAC updates/s and achieved GFLOP/s next to a measured Eigen GEMM
+// peak (256x256x256, float32) on the same machine, and the command line.
+#include <Eigen/Core>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <random>
+#include <string>
+
+#include "core/batch.h"
+#include "core/nn/random.h"
+#include "learner/sac.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+// Best-of GFLOP/s of C = A * B, n x n x n, float32.
+double GemmPeak(int n) {
+  Eigen::MatrixXf A = Eigen::MatrixXf::Random(n, n), B = Eigen::MatrixXf::Random(n, n), C(n, n);
+  C.noalias() = A * B;
+  double best = 0;
+  for (int rep = 0; rep < 7; ++rep) {
+    const int iters = 40;
+    const auto t0 = Clock::now();
+    for (int i = 0; i < iters; ++i) C.noalias() = A * B;
+    const double s = Seconds(t0, Clock::now());
+    best = std::max(best, 2.0 * n * n * n * iters / s / 1e9);
+  }
+  if (C(0, 0) == 12345.f) std::printf(" ");  // keep C alive
+  return best;
+}
+
+int Usage() {
+  std::fprintf(stderr,
+               "usage: mtq-bench learner --batch B --hidden H --layers L --tasks T --threads N "
+               "[--updates U] [--warmup W] [--v1] [--embedding SINE|ONE_HOT|LEARNED] [--json]\n");
+  return 2;
+}
+
+int Learner(int argc, char** argv, const std::string& cmdline) {
+  int batch = 256, hidden = 256, layers = 2, tasks = 7, threads = 1, updates = 300, warmup = 30;
+  bool json = false, v1 = false;
+  std::string embedding = "SINE";
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> const char* {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "%s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--batch") batch = std::atoi(next());
+    else if (a == "--hidden") hidden = std::atoi(next());
+    else if (a == "--layers") layers = std::atoi(next());
+    else if (a == "--tasks") tasks = std::atoi(next());
+    else if (a == "--threads") threads = std::atoi(next());
+    else if (a == "--updates") updates = std::atoi(next());
+    else if (a == "--warmup") warmup = std::atoi(next());
+    else if (a == "--embedding") embedding = next();
+    else if (a == "--v1") v1 = true;
+    else if (a == "--json") json = true;
+    else return Usage();
+  }
+  if (batch < 1 || hidden < 1 || layers < 1 || tasks < 1 || threads < 1 || updates < 1)
+    return Usage();
+  Eigen::setNbThreads(threads);  // effective only when Eigen is built with OpenMP
+
+  mtq::config::SacConfig cfg;
+  cfg.set_batch_size(batch);
+  cfg.set_hidden(hidden);
+  cfg.set_layers(layers);
+  cfg.set_num_tasks(tasks);
+  cfg.set_version(v1 ? mtq::config::SacConfig::V1 : mtq::config::SacConfig::V2);
+  cfg.set_embedding(mtq::sac::ParseEmbeddingName(embedding));
+  mtq::sac::MtSac sac(cfg, 0);
+
+  // A dataset in memory, batches gathered from it by random index (as the
+  // PyTorch yardstick does; no env, no replay service).
+  const int n = 20000;
+  std::mt19937_64 rng(0);
+  std::vector<float> S(static_cast<size_t>(n) * mtq::kObsDim), S2(S.size()),
+      A(static_cast<size_t>(n) * mtq::kActDim), R(n);
+  mtq::nn::FillNormal(rng, S.data(), S.size());
+  mtq::nn::FillNormal(rng, S2.data(), S2.size());
+  mtq::nn::FillNormal(rng, R.data(), R.size());
+  for (float& a : A) a = 2.f * mtq::nn::Uniform01(rng) - 1.f;
+  mtq::Batch b;
+  b.Resize(batch);
+  auto gather = [&] {
+    for (int i = 0; i < batch; ++i) {
+      const size_t j = rng() % n;
+      std::memcpy(&b.obs[i * mtq::kObsDim], &S[j * mtq::kObsDim], sizeof(float) * mtq::kObsDim);
+      std::memcpy(&b.next_obs[i * mtq::kObsDim], &S2[j * mtq::kObsDim],
+                  sizeof(float) * mtq::kObsDim);
+      std::memcpy(&b.action[i * mtq::kActDim], &A[j * mtq::kActDim], sizeof(float) * mtq::kActDim);
+      b.reward[i] = R[j];
+      b.terminal[i] = 0;
+      b.task[i] = static_cast<int32_t>(j % tasks);
+    }
+  };
+  for (int i = 0; i < warmup; ++i) {
+    gather();
+    sac.UpdateInPlace(b);
+  }
+  const auto t0 = Clock::now();
+  for (int i = 0; i < updates; ++i) {
+    gather();
+    sac.UpdateInPlace(b);
+  }
+  const double secs = Seconds(t0, Clock::now());
+  const double ups = updates / secs;
+  const double gflop_per_update = 2.0 * static_cast<double>(sac.MacsPerUpdate(batch)) / 1e9;
+  const double gflops = gflop_per_update * ups;
+  const double peak = GemmPeak(256);
+  if (json) {
+    std::printf(
+        "{\"bench\": \"learner\", \"algo\": \"mt-sac-%s\", \"batch\": %d, \"hidden\": %d, "
+        "\"layers\": %d, \"tasks\": %d, \"threads\": %d, \"eigen_threads\": %d, \"embedding\": "
+        "\"%s\", \"updates\": %d, \"seconds\": %.3f, \"updates_per_s\": %.1f, "
+        "\"gflop_per_update\": %.4f, \"gflops\": %.1f, \"gemm_peak_gflops_256\": %.1f, "
+        "\"fraction_of_peak\": %.3f, \"cmd\": \"%s\"}\n",
+        v1 ? "v1" : "v2", batch, hidden, layers, tasks, threads, Eigen::nbThreads(),
+        embedding.c_str(), updates, secs, ups, gflop_per_update, gflops, peak, gflops / peak,
+        cmdline.c_str());
+  } else {
+    std::printf("command: %s\n", cmdline.c_str());
+    std::printf("MT-SAC %s: batch %d, hidden %dx%d, tasks %d, embedding %s, threads %d (Eigen %d)\n",
+                v1 ? "v1" : "v2", batch, hidden, layers, tasks, embedding.c_str(), threads,
+                Eigen::nbThreads());
+    std::printf("  %.1f updates/s (%.3f ms/update, %d updates in %.3f s)\n", ups, 1e3 / ups,
+                updates, secs);
+    std::printf("  %.3f GFLOP/update -> %.1f GFLOP/s achieved\n", gflop_per_update, gflops);
+    std::printf("  Eigen GEMM peak 256x256x256: %.1f GFLOP/s (achieved = %.0f%% of it)\n", peak,
+                100.0 * gflops / peak);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string cmdline;
+  for (int i = 0; i < argc; ++i) {
+    if (i) cmdline += ' ';
+    cmdline += argv[i];
+  }
+  if (argc < 2) return Usage();
+  if (std::string(argv[1]) == "learner") return Learner(argc, argv, cmdline);
+  return Usage();
+}

@@ -21,3 +21,12 @@ if(_mtq_core_sources MATCHES "crc32\\.cc")
 else()
   target_sources(mtq_replay PRIVATE ${CMAKE_SOURCE_DIR}/core/crc32.cc)
 endif()
+
+# The DDS service and the process.
+add_library(mtq_replay_service STATIC replay_service.cc)
+mtq_target_defaults(mtq_replay_service)
+target_link_libraries(mtq_replay_service PUBLIC mtq_replay mtq_dds)
+
+add_executable(mtq-replay main.cc)
+mtq_target_defaults(mtq-replay)
+target_link_libraries(mtq-replay PRIVATE mtq_replay_service)

@@ -187,7 +187,9 @@ InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch
       r.dropped = batch.size;
       return r;
     }
+    const bool first_contact = next_seq_.find(actor) == next_seq_.end();
     uint64_t& next = next_seq_[actor];
+    if (first_contact) next = first_seq;  // an actor's start is no gap
     const bool has_q = !batch.prior_q.empty();
     for (int i = 0; i < batch.size; ++i) {
       const uint64_t seq = first_seq + static_cast<uint64_t>(i);

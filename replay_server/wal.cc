@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <stdexcept>
@@ -149,39 +150,37 @@ void Wal::Recover(const RecoverFn& fn) {
   stats_.live_segments = segments_.size();
 }
 
+void Wal::PutRecordLocked(std::string_view payload) {
+  char hdr[kRecordHeader];
+  PutU32(static_cast<uint32_t>(payload.size()), hdr);
+  PutU32(mtq::Crc32(payload.data(), payload.size()), hdr + 4);
+  buffer_.append(hdr, kRecordHeader);
+  buffer_.append(payload.data(), payload.size());
+  active_bytes_ += kRecordHeader + payload.size();
+}
+
 void Wal::OpenSegmentLocked() {
   const uint64_t index = next_index_++;
   const std::string path = SegmentPath(index);
-  file_ = std::fopen(path.c_str(), "wb");
-  if (!file_) throw IoError("cannot create", path);
-  std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
-  if (std::fwrite(kMagic, 1, 8, file_) != 8) throw IoError("write", path);
-  active_bytes_ = 8;
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw IoError("cannot create", path);
   segments_.push_back(Segment{index, path, {}});
   ++stats_.segments_created;
   stats_.live_segments = segments_.size();
-  dirty_ = true;
+  buffer_.assign(kMagic, 8);
+  active_bytes_ = 8;
   SyncDir(options_.dir);  // the new name itself must survive a crash
   if (preamble_) {
     const std::string pre = preamble_();
-    if (!pre.empty()) {
-      char hdr[kRecordHeader];
-      PutU32(static_cast<uint32_t>(pre.size()), hdr);
-      PutU32(mtq::Crc32(pre.data(), pre.size()), hdr + 4);
-      if (std::fwrite(hdr, 1, kRecordHeader, file_) != kRecordHeader ||
-          std::fwrite(pre.data(), 1, pre.size(), file_) != pre.size()) {
-        throw IoError("write", path);
-      }
-      active_bytes_ += kRecordHeader + pre.size();
-    }
+    if (!pre.empty()) PutRecordLocked(pre);
   }
 }
 
 void Wal::CloseActiveLocked() {
-  if (!file_) return;
+  if (fd_ < 0) return;
   FlushLocked();
-  std::fclose(file_);
-  file_ = nullptr;
+  ::close(fd_);
+  fd_ = -1;
 }
 
 void Wal::Append(std::string_view payload, std::optional<Key> key) {
@@ -190,31 +189,37 @@ void Wal::Append(std::string_view payload, std::optional<Key> key) {
   }
   std::lock_guard<std::mutex> lock(mu_);
   if (closed_) throw std::runtime_error("wal: Append after Close");
-  if (file_ && active_bytes_ + kRecordHeader + payload.size() > options_.segment_bytes) {
+  if (fd_ >= 0 && active_bytes_ + kRecordHeader + payload.size() > options_.segment_bytes) {
     CloseActiveLocked();  // rotate
   }
-  if (!file_) OpenSegmentLocked();
-  char hdr[kRecordHeader];
-  PutU32(static_cast<uint32_t>(payload.size()), hdr);
-  PutU32(mtq::Crc32(payload.data(), payload.size()), hdr + 4);
-  if (std::fwrite(hdr, 1, kRecordHeader, file_) != kRecordHeader ||
-      std::fwrite(payload.data(), 1, payload.size(), file_) != payload.size()) {
-    throw IoError("write", segments_.back().path);
-  }
-  active_bytes_ += kRecordHeader + payload.size();
-  dirty_ = true;
+  if (fd_ < 0) OpenSegmentLocked();
+  PutRecordLocked(payload);
   ++stats_.records_appended;
   stats_.bytes_appended += kRecordHeader + payload.size();
   if (key) {
     auto& m = segments_.back().max_ordinal[key->task];
     m = std::max(m, key->ordinal);
   }
+  if (buffer_.size() >= options_.max_buffer_bytes) FlushLocked();
 }
 
 void Wal::FlushLocked() {
-  if (!file_ || !dirty_) return;
-  if (std::fflush(file_) != 0) throw IoError("fflush", segments_.back().path);
-  if (::fdatasync(fileno(file_)) != 0) throw IoError("fdatasync", segments_.back().path);
+  if (fd_ < 0) return;
+  const std::string& path = segments_.back().path;
+  size_t done = 0;
+  while (done < buffer_.size()) {
+    const ssize_t n = ::write(fd_, buffer_.data() + done, buffer_.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      buffer_.erase(0, done);
+      throw IoError("write", path);
+    }
+    done += static_cast<size_t>(n);
+  }
+  if (done) dirty_ = true;
+  buffer_.clear();
+  if (!dirty_) return;
+  if (::fdatasync(fd_) != 0) throw IoError("fdatasync", path);
   dirty_ = false;
   ++stats_.flushes;
 }
@@ -241,7 +246,7 @@ void Wal::DeleteEvictedSegments(const std::vector<uint64_t>& first_live) {
   std::lock_guard<std::mutex> lock(mu_);
   // Only segments older than an open active segment: the active one holds the
   // preamble (high-water marks) that replaces what the deleted ones carried.
-  if (!file_) return;
+  if (fd_ < 0) return;
   const size_t closed = segments_.size() - 1;
   std::vector<Segment> keep;
   bool deleted = false;

@@ -1,6 +1,9 @@
 // Wal: an append-only write-ahead log of opaque records in rotating segment
 // files. One job: make appended bytes durable and give them back after a crash.
 //
+// Records are buffered in memory (nothing reaches the kernel before a flush),
+// so what survives a crash is exactly what the last Flush covered.
+//
 // Layout (docs/replay.md): <dir>/wal-<16-digit index>.seg, each starting with
 // the 8-byte magic "MTQWAL1\n", then records [u32 length][u32 crc32(payload)]
 // [payload], little-endian. A background thread flushes (fflush + fdatasync)
@@ -19,7 +22,6 @@
 
 #include <condition_variable>
 #include <cstdint>
-#include <cstdio>
 #include <functional>
 #include <map>
 #include <mutex>
@@ -37,6 +39,7 @@ class Wal {
     std::string dir;                     // created if missing
     uint64_t segment_bytes = 64u << 20;  // rotate once a segment reaches this size
     int flush_interval_ms = 200;         // <= 0: no background thread (Flush() by hand)
+    size_t max_buffer_bytes = 8u << 20;  // a fuller buffer is flushed inside Append
   };
   struct Key {
     int32_t task = 0;
@@ -92,6 +95,7 @@ class Wal {
     std::map<int32_t, uint64_t> max_ordinal;  // task -> newest ordinal inside
   };
   void OpenSegmentLocked();   // requires mu_
+  void PutRecordLocked(std::string_view payload);  // requires mu_
   void CloseActiveLocked();   // requires mu_
   void FlushLocked();         // requires mu_
   void FlushLoop();
@@ -102,11 +106,12 @@ class Wal {
   std::condition_variable stop_cv_;
   bool stop_ = false;              // guarded by mu_
   bool closed_ = false;            // guarded by mu_
-  std::FILE* file_ = nullptr;      // active segment, guarded by mu_
-  uint64_t active_bytes_ = 0;      // guarded by mu_
-  bool dirty_ = false;             // guarded by mu_: appended since the last flush
+  int fd_ = -1;                    // active segment, guarded by mu_
+  uint64_t active_bytes_ = 0;      // guarded by mu_: including the unflushed buffer
+  std::string buffer_;             // guarded by mu_: appended, not yet written to fd_
+  bool dirty_ = false;             // guarded by mu_: written but not yet fdatasync'ed
   uint64_t next_index_ = 1;        // guarded by mu_
-  std::vector<Segment> segments_;  // guarded by mu_: oldest first; back() is active if file_
+  std::vector<Segment> segments_;  // guarded by mu_: oldest first; back() is active if fd_ >= 0
   PreambleFn preamble_;            // guarded by mu_
   Stats stats_;                    // guarded by mu_
   std::thread flusher_;

@@ -1,0 +1,239 @@
+#include "replay_server/replay_service.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "core/json.h"
+
+namespace mtq::replay {
+
+namespace fs = std::filesystem;
+
+ReplayService::ReplayService(ProcessContext& ctx)
+    : ctx_(ctx), who_{ctx.config().run_id(), "replay", ctx.id()} {
+  const auto& cfg = ctx.config();
+  ReplayStore::Options opts = ReplayStore::FromConfig(
+      cfg.replay(), static_cast<int>(cfg.sac().num_tasks()), ctx.run_dir(), cfg.seed() + 17);
+  if (!opts.prior_dataset.empty()) {
+    opts.prior_dataset = ResolveRepoPath(opts.prior_dataset);
+    if (!fs::exists(opts.prior_dataset)) {
+      ctx.loaded.Fail("replay.prior_dataset", "file not found: " + opts.prior_dataset);
+    }
+  }
+  store_ = std::make_unique<ReplayStore>(opts);
+  const ReplayStats s = store_->stats();
+  spdlog::info("replay store ready: {} transitions recovered from the WAL, persistence {}",
+               s.recovered, s.persist ? "on" : "off");
+
+  fs::create_directories(fs::path(ctx.run_dir()) / "metrics");
+  const std::string mpath =
+      (fs::path(ctx.run_dir()) / "metrics" / ("replay-" + std::to_string(ctx.id()) + ".jsonl")).string();
+  metrics_ = std::fopen(mpath.c_str(), "a");
+
+  participant_ = std::make_unique<dds::Participant>(cfg.dds());
+  reply_writer_ = std::make_unique<dds::Writer<wire::SampleReplyPubSubType>>(
+      *participant_, dds::kSampleReplyTopic, "sample_reply_writer");
+  transitions_reader_ = std::make_unique<dds::Reader<wire::TransitionBatchPubSubType>>(
+      *participant_, dds::kTransitionsTopic, "transitions_reader",
+      [this](wire::TransitionBatch& w, const dds::fdds::SampleInfo&) { OnTransitions(w); });
+  request_reader_ = std::make_unique<dds::Reader<wire::SampleRequestPubSubType>>(
+      *participant_, dds::kSampleRequestTopic, "sample_request_reader",
+      [this](wire::SampleRequest& r, const dds::fdds::SampleInfo&) { OnRequest(r); });
+  control_reader_ = std::make_unique<dds::Reader<wire::ControlPubSubType>>(
+      *participant_, dds::kControlTopic, "control_reader",
+      [this](wire::Control& c, const dds::fdds::SampleInfo&) { OnControl(c); });
+  status_ = std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
+  workers_.emplace_back([this] { ServeLoop(true); });
+  workers_.emplace_back([this] { ServeLoop(false); });
+}
+
+ReplayService::~ReplayService() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stopping_ = true;
+  }
+  cv_.notify_all();
+  store_->rate_limiter().Cancel();
+  for (auto& t : workers_) t.join();
+  status_.reset();
+  transitions_reader_.reset();
+  request_reader_.reset();
+  store_->Shutdown();
+  if (metrics_ != nullptr) std::fclose(metrics_);
+}
+
+void ReplayService::OnTransitions(wire::TransitionBatch& w) {
+  if (w.header().run_id() != who_.run_id) {
+    drops_.Drop("foreign_run", w.header().run_id());
+    return;
+  }
+  if (w.header().role() != "actor") {
+    drops_.Drop("wrong_role", w.header().role());
+    return;
+  }
+  Batch b;
+  std::string kind, detail;
+  if (!BatchFromWire(w, &b, &kind, &detail)) {
+    drops_.Drop(kind, detail);
+    return;
+  }
+  ++batches_in_;
+  store_->Insert(w.header().sender_id(), w.first_transition_seq(), b);  // counts its own drops
+}
+
+void ReplayService::OnRequest(wire::SampleRequest& r) {
+  if (r.header().run_id() != who_.run_id) {
+    drops_.Drop("foreign_run", r.header().run_id());
+    return;
+  }
+  if (r.batch_size() == 0 || r.batch_size() > kMaxWireBatch) {
+    drops_.Drop("absurd_length", "batch_size " + std::to_string(r.batch_size()));
+    return;
+  }
+  if (!ParseTableKind(r.table())) {
+    drops_.Drop("unknown_table", r.table());
+    return;
+  }
+  if (r.task() < -1 || r.task() >= store_->num_tasks()) {
+    drops_.Drop("unknown_task", std::to_string(r.task()));
+    return;
+  }
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    // Only the learner's online/mixed draws are held to samples-per-insert;
+    // the discriminator and tools are served as data exists.
+    const bool limited = r.header().role() == "learner" && r.table() != "prior";
+    (limited ? limited_queue_ : unlimited_queue_).push_back(r);
+  }
+  cv_.notify_all();
+}
+
+void ReplayService::OnControl(wire::Control& c) {
+  if (c.header().run_id() != who_.run_id) {
+    drops_.Drop("foreign_run", c.header().run_id());
+    return;
+  }
+  if (!ControlTargets(c, "replay", who_.id)) return;
+  if (c.command() == "stop") {
+    RequestStop();
+  } else if (c.command() == "export_prior" || c.command() == "flush") {
+    std::lock_guard<std::mutex> lock(mu_);
+    exports_.push_back(c.command() == "flush" ? "" : c.args());
+  } else {
+    drops_.Drop("unknown_command", c.command());
+  }
+}
+
+void ReplayService::ServeLoop(bool limited) {
+  auto& queue = limited ? limited_queue_ : unlimited_queue_;
+  Batch b;
+  while (true) {
+    wire::SampleRequest r;
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      cv_.wait(lock, [&] { return stopping_ || !queue.empty(); });
+      if (stopping_) return;
+      r = queue.front();
+    }
+    const TableKind kind = *ParseTableKind(r.table());
+    bool served = false;
+    if (limited) {
+      const auto st = store_->AwaitSample(kind, static_cast<int>(r.batch_size()),
+                                          std::chrono::milliseconds(200), &b, r.task());
+      served = st == ReplayStore::SampleStatus::kOk;
+      if (st == ReplayStore::SampleStatus::kCancelled) return;
+    } else {
+      served = store_->Sample(kind, static_cast<int>(r.batch_size()), &b, r.task());
+      if (!served) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    if (!served) continue;  // not enough data yet: keep the request, try again
+    Reply(r, b);
+    std::lock_guard<std::mutex> lock(mu_);
+    queue.pop_front();
+  }
+}
+
+void ReplayService::Reply(const wire::SampleRequest& r, const Batch& b) {
+  wire::SampleReply reply;
+  reply.requester_role(r.header().role());
+  reply.requester_id(r.header().sender_id());
+  reply.request_id(r.request_id());
+  BatchToWire(b, 0, &reply.batch());
+  reply.prior_q().assign(b.prior_q.begin(), b.prior_q.end());
+  std::lock_guard<std::mutex> lock(reply_mu_);
+  dds::FillHeader(who_, ++reply_seq_, 0, &reply.header());
+  reply_writer_->Write(reply);
+  ++replies_;
+}
+
+std::string ReplayService::Counters() const {
+  const ReplayStats s = store_->stats();
+  int64_t online = 0, prior = 0;
+  for (auto v : s.online_size) online += v;
+  for (auto v : s.prior_size) prior += v;
+  JsonObject store_drops;
+  store_drops.Add("wrong_dims", s.drops.wrong_dims)
+      .Add("absurd_length", s.drops.absurd_length)
+      .Add("non_finite", s.drops.non_finite)
+      .Add("unknown_task", s.drops.unknown_task)
+      .Add("duplicates", s.drops.duplicates)
+      .Add("wal_errors", s.drops.wal_errors);
+  return JsonObject()
+      .Add("online_size", online)
+      .Add("prior_size", prior)
+      .AddArray("online_size_per_task", s.online_size)
+      .Add("inserts", s.inserts)
+      .Add("recovered", s.recovered)
+      .Add("samples", s.samples)
+      .Add("replies", replies_.load())
+      .Add("batches_in", batches_in_.load())
+      .Add("actors", s.actors)
+      .AddRaw("dropped", drops_.ToJson())
+      .AddRaw("store_dropped", store_drops.str())
+      .str();
+}
+
+void ReplayService::WriteMetrics() {
+  if (metrics_ == nullptr) return;
+  std::fprintf(metrics_, "{\"t\":%.3f,\"counters\":%s}\n", dds::NowNs() * 1e-9, Counters().c_str());
+  std::fflush(metrics_);
+}
+
+int ReplayService::Run() {
+  status_->SetState("ready");
+  auto last_metrics = std::chrono::steady_clock::now();
+  while (!SleepOrStop(50)) {
+    std::deque<std::string> exports;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      exports.swap(exports_);
+    }
+    for (const std::string& target : exports) {
+      if (target.empty()) {
+        store_->Flush();
+        continue;
+      }
+      const std::string path =
+          target[0] == '/' ? target : (fs::path(ctx_.run_dir()) / target).string();
+      try {
+        store_->Flush();
+        store_->ExportOnline(path, {{"run_id", who_.run_id}});
+        spdlog::info("exported the online tables to {}", path);
+      } catch (const std::exception& e) {
+        spdlog::error("export to {} failed: {}", path, e.what());
+      }
+    }
+    if (std::chrono::steady_clock::now() - last_metrics > std::chrono::seconds(1)) {
+      WriteMetrics();
+      last_metrics = std::chrono::steady_clock::now();
+    }
+  }
+  status_->SetState("stopping");
+  WriteMetrics();
+  store_->Flush();
+  return 0;
+}
+
+}  // namespace mtq::replay

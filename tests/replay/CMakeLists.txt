@@ -1,0 +1,12 @@
+# Unit tests of mtq_replay, one suite per part (replay_server/<part>.h).
+mtq_add_test(replay_test
+  SOURCES
+    table_test.cc
+    selector_test.cc
+    rate_limiter_test.cc
+    wal_test.cc
+    dataset_test.cc
+    replay_store_test.cc
+    persistence_test.cc
+  LIBS mtq_replay
+  TIMEOUT 60)

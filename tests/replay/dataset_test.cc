@@ -1,0 +1,145 @@
+#include "replay_server/dataset.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "tests/replay/test_util.h"
+
+namespace mtq::replay {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::BatchesEqualBitwise;
+using testing::MakeBatch;
+using testing::TempDir;
+
+Batch Concat(const Batch& a, const Batch& b) {
+  Batch c = a;
+  c.size += b.size;
+  c.obs.insert(c.obs.end(), b.obs.begin(), b.obs.end());
+  c.action.insert(c.action.end(), b.action.begin(), b.action.end());
+  c.reward.insert(c.reward.end(), b.reward.begin(), b.reward.end());
+  c.next_obs.insert(c.next_obs.end(), b.next_obs.begin(), b.next_obs.end());
+  c.terminal.insert(c.terminal.end(), b.terminal.begin(), b.terminal.end());
+  c.task.insert(c.task.end(), b.task.begin(), b.task.end());
+  c.prior_q.insert(c.prior_q.end(), b.prior_q.begin(), b.prior_q.end());
+  return c;
+}
+
+// the reason of the DatasetError thrown by ReadDataset(path), "" if none
+std::string ReadError(const std::string& path) {
+  try {
+    ReadDataset(path);
+  } catch (const DatasetError& e) {
+    EXPECT_EQ(e.path(), path);
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos);
+    return e.reason();
+  }
+  return "";
+}
+
+TEST(DatasetTest, WriteReadBitwiseWithPriorQAndMeta) {
+  TempDir tmp;
+  Batch b = Concat(MakeBatch(50, 0, 0.f, true), MakeBatch(30, 4, 1000.f, true));
+  b.obs[5] = -0.f;  // bit patterns survive
+  b.reward[3] = 1e-40f;  // denormal
+  DatasetMeta meta{{"run", "test"}, {"tasks", "reach,push"}};
+  WriteDataset(tmp / "d.mtqds", b, meta);
+  const Dataset d = ReadDataset(tmp / "d.mtqds");
+  EXPECT_TRUE(BatchesEqualBitwise(b, d.data));
+  EXPECT_EQ(d.meta, meta);
+  EXPECT_FALSE(fs::exists(tmp / "d.mtqds.tmp." + std::to_string(::getpid())));
+}
+
+TEST(DatasetTest, WithoutPriorQAndEmpty) {
+  TempDir tmp;
+  const Batch b = MakeBatch(7, 1, 3.f, false);
+  WriteDataset(tmp / "a", b);
+  const Dataset d = ReadDataset(tmp / "a");
+  EXPECT_TRUE(d.data.prior_q.empty());
+  EXPECT_TRUE(BatchesEqualBitwise(b, d.data));
+  Batch empty;
+  WriteDataset(tmp / "e", empty);
+  EXPECT_EQ(ReadDataset(tmp / "e").data.size, 0);
+}
+
+TEST(DatasetTest, RewriteReplacesAtomically) {
+  TempDir tmp;
+  WriteDataset(tmp / "d", MakeBatch(5, 0, 0.f));
+  const Batch b2 = MakeBatch(9, 2, 50.f);
+  WriteDataset(tmp / "d", b2);
+  EXPECT_TRUE(BatchesEqualBitwise(b2, ReadDataset(tmp / "d").data));
+}
+
+TEST(DatasetTest, InconsistentBatchRejectedOnWrite) {
+  TempDir tmp;
+  Batch b = MakeBatch(5, 0, 0.f);
+  b.obs.pop_back();
+  EXPECT_THROW(WriteDataset(tmp / "d", b), DatasetError);
+  EXPECT_FALSE(fs::exists(tmp / "d"));
+}
+
+TEST(DatasetTest, CorruptFilesGiveClearErrors) {
+  TempDir tmp;
+  const std::string path = tmp / "d";
+  WriteDataset(path, MakeBatch(20, 0, 0.f, true));
+  const auto size = fs::file_size(path);
+  std::string bytes;
+  {
+    std::ifstream f(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(f), {});
+  }
+  auto write = [&](const std::string& s) { std::ofstream(path, std::ios::binary) << s; };
+
+  EXPECT_NE(ReadError(tmp / "missing").find("cannot open"), std::string::npos);
+
+  write(bytes.substr(0, 10));
+  EXPECT_NE(ReadError(path).find("too short"), std::string::npos);
+
+  write("NOTADATASETFILE!" + bytes.substr(16));
+  EXPECT_NE(ReadError(path).find("magic"), std::string::npos);
+
+  write(bytes.substr(0, size - 7));  // truncated payload
+  EXPECT_NE(ReadError(path), "");
+
+  std::string flipped = bytes;
+  flipped[size - 3] ^= 0x40;  // payload bit flip
+  write(flipped);
+  EXPECT_NE(ReadError(path).find("payload crc"), std::string::npos);
+
+  flipped = bytes;
+  flipped[20] ^= 0x01;  // header bit flip
+  write(flipped);
+  EXPECT_NE(ReadError(path).find("header crc"), std::string::npos);
+
+  flipped = bytes;
+  flipped[8] = '\xff';  // absurd header length
+  flipped[11] = '\x7f';
+  write(flipped);
+  EXPECT_NE(ReadError(path).find("header length"), std::string::npos);
+
+  write(bytes + "extra");
+  EXPECT_NE(ReadError(path).find("payload is"), std::string::npos);
+}
+
+TEST(DatasetTest, NormalizePriorQ) {
+  DatasetMeta meta;
+  const auto q = NormalizePriorQ({-2.f, 0.f, 6.f, 2.f}, &meta);
+  EXPECT_EQ(q, (std::vector<float>{0.f, 0.25f, 1.f, 0.5f}));
+  EXPECT_EQ(meta[kMetaQMin], "-2");
+  EXPECT_EQ(meta[kMetaQMax], "6");
+  EXPECT_EQ(NormalizePriorQ({3.f, 3.f}), (std::vector<float>{0.f, 0.f}));
+  EXPECT_TRUE(NormalizePriorQ({}).empty());
+  EXPECT_THROW(NormalizePriorQ({1.f, std::nanf("")}), std::invalid_argument);
+  // min/max text round-trips the float exactly
+  DatasetMeta m2;
+  NormalizePriorQ({0.1f, 123.456f}, &m2);
+  EXPECT_EQ(std::stof(m2[kMetaQMin]), 0.1f);
+  EXPECT_EQ(std::stof(m2[kMetaQMax]), 123.456f);
+}
+
+}  // namespace
+}  // namespace mtq::replay

@@ -1,0 +1,218 @@
+// ReplayStore + Wal: crash (SIGKILL in a forked child), recovery, dedupe
+// state across restarts, bounded disk.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "replay_server/replay_store.h"
+#include "tests/replay/test_util.h"
+
+namespace mtq::replay {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::BatchesEqualBitwise;
+using testing::MakeBatch;
+using testing::TempDir;
+
+ReplayStore::Options WalOptions(const std::string& dir, int flush_ms = 60000) {
+  ReplayStore::Options o;
+  o.num_tasks = 2;
+  o.capacity_per_task = 10000;
+  o.min_size_to_sample = 1;
+  o.samples_per_insert = 1;
+  o.error_buffer = 100;
+  o.wal_dir = dir;
+  o.flush_interval_ms = flush_ms;
+  return o;
+}
+
+// Runs fn in a child process that then dies by SIGKILL (no destructors, no
+// stdio flush): what a kill -9 leaves on disk. fn must leak what it creates
+// (a destructor would flush before the kill).
+template <typename Fn>
+void RunThenKill9(Fn fn) {
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    try {
+      fn();
+    } catch (...) {
+      ::_exit(3);
+    }
+    ::kill(::getpid(), SIGKILL);
+    ::_exit(4);  // not reached
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "child exited with " << WEXITSTATUS(status);
+  ASSERT_EQ(WTERMSIG(status), SIGKILL);
+}
+
+std::vector<std::string> SegmentFiles(const std::string& dir) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(dir)) out.push_back(e.path().string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// The seq of each online row, from obs[0] = tag + i with tag = first seq.
+std::vector<float> Seqs(const Batch& b) {
+  std::vector<float> out;
+  for (int i = 0; i < b.size; ++i) out.push_back(b.obs[static_cast<size_t>(i) * kObsDim]);
+  return out;
+}
+
+TEST(PersistenceTest, Kill9LosesExactlyTheUnflushedAndDedupeSurvives) {
+  TempDir tmp;
+  const std::string wal = tmp / "wal";
+  const int flushed = 300, unflushed = 50;
+  RunThenKill9([&] {
+    auto& store = *new ReplayStore(WalOptions(wal));
+    for (int k = 0; k < flushed; k += 30) {
+      store.Insert(1, k, MakeBatch(30, (k / 30) % 2, static_cast<float>(k)));
+    }
+    store.Flush();
+    store.Insert(1, flushed, MakeBatch(unflushed, 0, static_cast<float>(flushed)));  // in the buffer
+  });
+  // and a torn partial record at the tail, as a write cut mid-record leaves
+  {
+    const std::string seg = SegmentFiles(wal).back();
+    FILE* f = std::fopen(seg.c_str(), "ab");
+    const char torn[] = {0x63, 0x01, 0, 0, 0x12, 0x34, 0x56, 0x78, 1, 2, 3};
+    std::fwrite(torn, 1, sizeof(torn), f);
+    std::fclose(f);
+  }
+  ReplayStore store(WalOptions(wal));
+  auto s = store.stats();
+  EXPECT_EQ(s.recovered, static_cast<uint64_t>(flushed));
+  EXPECT_EQ(s.online_size[0] + s.online_size[1], flushed);
+  EXPECT_GT(s.wal.bytes_cut, 0u);
+  const Batch c = store.Contents(TableKind::kOnline);
+  const auto seqs = Seqs(c);
+  EXPECT_EQ(std::set<float>(seqs.begin(), seqs.end()).size(), seqs.size());  // no duplicates
+  EXPECT_EQ(store.NextSeq(1), static_cast<uint64_t>(flushed));
+  EXPECT_GE(s.limiter.inserts, flushed);
+  // the actor resends everything: the flushed part is dropped, the lost tail accepted
+  auto r = store.Insert(1, 0, MakeBatch(flushed + unflushed, 0, 0.f));
+  EXPECT_EQ(r.duplicates, flushed);
+  EXPECT_EQ(r.accepted, unflushed);
+  // recovered rows are bitwise what was sent (task 0's table starts with batch k = 0)
+  const Batch expect = MakeBatch(30, 0, 0.f);
+  for (int i = 0; i < 30; ++i) EXPECT_TRUE(testing::RowsEqualBitwise(expect, i, c, i)) << i;
+}
+
+TEST(PersistenceTest, TruncatedLastRecordIsCutOff) {
+  TempDir tmp;
+  const std::string wal = tmp / "wal";
+  RunThenKill9([&] {
+    auto& store = *new ReplayStore(WalOptions(wal));
+    store.Insert(3, 0, MakeBatch(20, 1, 0.f));
+    store.Flush();
+  });
+  const std::string seg = SegmentFiles(wal).back();
+  fs::resize_file(seg, fs::file_size(seg) - 5);  // tear the last flushed record
+  {
+    ReplayStore store(WalOptions(wal));
+    EXPECT_EQ(store.stats().recovered, 19u);
+    EXPECT_EQ(store.NextSeq(3), 19u);
+    // the cut one is accepted when resent, the rest are duplicates
+    auto r = store.Insert(3, 0, MakeBatch(20, 1, 0.f));
+    EXPECT_EQ(r.accepted, 1);
+    EXPECT_EQ(r.duplicates, 19);
+  }
+  // clean restart: everything once
+  ReplayStore store(WalOptions(wal));
+  EXPECT_EQ(store.stats().recovered, 20u);
+  const auto seqs = Seqs(store.Contents(TableKind::kOnline));
+  EXPECT_EQ(seqs, Seqs(MakeBatch(20, 1, 0.f)));
+}
+
+TEST(PersistenceTest, BackgroundFlushBoundsTheLoss) {
+  TempDir tmp;
+  const std::string wal = tmp / "wal";
+  const int before = 200;
+  RunThenKill9([&] {
+    auto& store = *new ReplayStore(WalOptions(wal, /*flush_ms=*/10));
+    store.Insert(1, 0, MakeBatch(before, 0, 0.f));
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));  // > flush interval
+    store.Insert(1, before, MakeBatch(20, 0, static_cast<float>(before)));
+  });
+  ReplayStore store(WalOptions(wal));
+  const auto n = store.stats().recovered;
+  EXPECT_GE(n, static_cast<uint64_t>(before));  // older than one interval: durable
+  EXPECT_LE(n, static_cast<uint64_t>(before + 20));
+  EXPECT_EQ(store.NextSeq(1), n);  // a prefix, no holes
+}
+
+TEST(PersistenceTest, RestartRestoresTablesBitwiseAcrossRestarts) {
+  TempDir tmp;
+  const std::string wal = tmp / "wal";
+  Batch before;
+  {
+    ReplayStore::Options o = WalOptions(wal);
+    o.capacity_per_task = 15;  // FIFO wraps
+    ReplayStore store(o);
+    store.Insert(1, 0, MakeBatch(20, 0, 0.f, true));
+    store.Insert(2, 0, MakeBatch(7, 1, 500.f, true));
+    before = store.Contents(TableKind::kOnline);
+  }
+  for (int round = 0; round < 2; ++round) {
+    ReplayStore::Options o = WalOptions(wal);
+    o.capacity_per_task = 15;
+    ReplayStore store(o);
+    EXPECT_TRUE(BatchesEqualBitwise(before, store.Contents(TableKind::kOnline))) << round;
+    EXPECT_EQ(store.NextSeq(1), 20u);
+    EXPECT_EQ(store.NextSeq(2), 7u);
+  }
+}
+
+TEST(PersistenceTest, EvictedSegmentsAreDeletedAndMarksSurvive) {
+  TempDir tmp;
+  const std::string wal = tmp / "wal";
+  auto options = [&] {
+    ReplayStore::Options o = WalOptions(wal);
+    o.num_tasks = 1;
+    o.capacity_per_task = 50;
+    o.segment_bytes = 4096;  // ~11 transitions per segment
+    return o;
+  };
+  Batch before;
+  {
+    ReplayStore store(options());
+    store.Insert(1, 0, MakeBatch(100, 0, 0.f));  // actor 1: all evicted below
+    for (int k = 0; k < 20; ++k) {
+      store.Insert(2, static_cast<uint64_t>(k) * 50, MakeBatch(50, 0, 1000.f + 50 * k));
+    }
+    const auto s = store.stats();
+    EXPECT_GT(s.wal.segments_deleted, 0u);
+    // live segments: the 50 live items (~5 segments) plus the partially evicted one
+    EXPECT_LE(s.wal.live_segments, 8u);
+    before = store.Contents(TableKind::kOnline);
+  }
+  EXPECT_LE(SegmentFiles(wal).size(), 8u);
+  ReplayStore store(options());
+  EXPECT_TRUE(BatchesEqualBitwise(before, store.Contents(TableKind::kOnline)));
+  // actor 1's records are gone from disk, its high-water mark is not
+  EXPECT_EQ(store.NextSeq(1), 100u);
+  EXPECT_EQ(store.Insert(1, 0, MakeBatch(100, 0, 0.f)).duplicates, 100);
+  EXPECT_EQ(store.NextSeq(2), 1000u);
+}
+
+TEST(PersistenceTest, WithoutPersistenceNothingIsWritten) {
+  TempDir tmp;
+  ReplayStore::Options o = WalOptions("");
+  ReplayStore store(o);
+  store.Insert(1, 0, MakeBatch(5, 0, 0.f));
+  store.Flush();
+  EXPECT_FALSE(store.stats().persist);
+  EXPECT_TRUE(fs::is_empty(tmp.path()));
+}
+
+}  // namespace
+}  // namespace mtq::replay

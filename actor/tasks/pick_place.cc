@@ -1,0 +1,96 @@
+// pick-place (Meta-World sawyer_pick_place_v2): grasp the cylinder and carry
+// it to a goal in the air. Success: |obj - goal| <= 0.07.
+#include "actor/tasks/policy_util.h"
+#include "actor/tasks/registry.h"
+#include "actor/tasks/reward.h"
+
+namespace mtq::tasks::internal {
+namespace {
+
+using namespace reward;
+using policy::Dist;
+using policy::DistXY;
+
+TaskSpec Spec() {
+  TaskSpec s;
+  s.name = "pick-place";
+  s.scene = "puck.xml";
+  s.hand_init = {0, 0.6, 0.2};
+  s.object_range = {{-0.1, 0.6, 0.02}, {0.1, 0.7, 0.02}};
+  s.free_goal = true;
+  s.goal_range = {{-0.1, 0.8, 0.05}, {0.1, 0.9, 0.3}};
+  s.goal_in_3d = true;
+  s.min_goal_dist_xy = 0.15;
+  s.object_region = {{-0.4, 0.45, 0.02}, {0.4, 0.9, 0.02}};
+  s.goal_region = {{-0.4, 0.45, 0.05}, {0.4, 0.95, 0.35}};
+  s.object_body = "obj";
+  return s;
+}
+
+class PickPlace : public Task {
+ public:
+  PickPlace(int id, const TaskOptions& o) : Task(id, Spec(), o), obj_qpos_(JointQposAdr("objjoint")) {}
+
+ protected:
+  void Place(const Layout& l) override {
+    mjtNum* q = data_->qpos + obj_qpos_;
+    q[0] = l.object[0], q[1] = l.object[1], q[2] = l.object[2];
+    q[3] = 1, q[4] = q[5] = q[6] = 0;
+  }
+
+  double Reward(const Action& a, bool* success) override {
+    const double obj_to_target = Dist(obj_, goal_);
+    const double tcp_to_obj = Dist(obj_, tcp_);
+    const double in_place =
+        Tolerance(obj_to_target, 0, 0.05, Dist(obj_init_, goal_), Sigmoid::kLongTail);
+    // gripper caging (pick-place's own version of _gripper_caging_reward)
+    const Vec3 lp = LeftPad(), rp = RightPad();
+    const double right_margin = std::abs(std::abs(obj_[1] - right_pad_init_[1]) - 0.05);
+    const double left_margin = std::abs(std::abs(obj_[1] - left_pad_init_[1]) - 0.05);
+    const double right_caging = Tolerance(obj_[1] - rp[1], 0.015, 0.05, right_margin);
+    const double left_caging = Tolerance(lp[1] - obj_[1], 0.015, 0.05, left_margin);
+    const double y_caging = Hamacher(left_caging, right_caging);
+    const double xz = std::hypot(tcp_[0] - obj_[0], tcp_[2] - obj_[2]);
+    const double xz_margin =
+        std::hypot(obj_init_[0] - tcp_init_[0], obj_init_[2] - tcp_init_[2]) - 0.005;
+    const double xz_caging = Tolerance(xz, 0, 0.005, xz_margin);
+    const double caging = Hamacher(y_caging, xz_caging);
+    const double gripping = caging > 0.97 ? Clip(a[3], 0, 1) : 0.0;
+    const double grasp = (Hamacher(caging, gripping) + caging) / 2;
+
+    double r = Hamacher(grasp, in_place);
+    if (tcp_to_obj < 0.02 && GripperOpening() > 0 && obj_[2] - 0.01 > obj_init_[2]) {
+      r += 1 + 5 * in_place;
+    }
+    if (obj_to_target < 0.05) r = 10;
+    *success = obj_to_target <= 0.07;
+    return r;
+  }
+
+ private:
+  int obj_qpos_;
+};
+
+// Approach above the object, descend, close, carry to the goal.
+class PickPlacePolicy : public ScriptedPolicy {
+ public:
+  Action Act(const Observation& o) override {
+    const auto p = policy::Parse(o);
+    const bool at_object = Dist(p.hand, p.obj) < 0.02;
+    if (!at_object) {
+      if (DistXY(p.hand, p.obj) > 0.012) {
+        return policy::Move(p.hand, policy::Add(p.obj, 0, 0, 0.08), 25, -1);
+      }
+      return policy::Move(p.hand, p.obj, 25, -1);
+    }
+    if (p.grip > 0.5) return policy::Move(p.hand, p.obj, 25, 1);  // wait for the fingers
+    return policy::Move(p.hand, p.goal, 25, 1);
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<Task> MakePickPlace(int id, const TaskOptions& o) { return Create<PickPlace>(id, o); }
+std::unique_ptr<ScriptedPolicy> MakePickPlacePolicy() { return std::make_unique<PickPlacePolicy>(); }
+
+}  // namespace mtq::tasks::internal

@@ -1,0 +1,95 @@
+// push (Meta-World sawyer_push_v2): move the cylinder along the table to a
+// goal. Success: |obj - goal| <= 0.05.
+#include "actor/tasks/policy_util.h"
+#include "actor/tasks/registry.h"
+#include "actor/tasks/reward.h"
+
+namespace mtq::tasks::internal {
+namespace {
+
+using namespace reward;
+using policy::Dist;
+using policy::DistXY;
+
+TaskSpec Spec() {
+  TaskSpec s;
+  s.name = "push";
+  s.scene = "puck.xml";
+  s.hand_init = {0, 0.6, 0.2};
+  s.object_range = {{-0.1, 0.6, 0.02}, {0.1, 0.7, 0.02}};
+  s.free_goal = true;
+  s.goal_range = {{-0.1, 0.8, 0.01}, {0.1, 0.9, 0.02}};
+  s.min_goal_dist_xy = 0.15;
+  s.object_region = {{-0.4, 0.45, 0.02}, {0.4, 0.9, 0.02}};
+  s.goal_region = {{-0.4, 0.45, 0.0}, {0.4, 0.95, 0.05}};
+  s.object_body = "obj";
+  return s;
+}
+
+class Push : public Task {
+ public:
+  Push(int id, const TaskOptions& o) : Task(id, Spec(), o), obj_qpos_(JointQposAdr("objjoint")) {}
+
+ protected:
+  // Meta-World replaces the goal's z by the object's
+  Vec3 GoalFor(const Layout& l) const override { return {l.goal[0], l.goal[1], l.object[2]}; }
+
+  void Place(const Layout& l) override {
+    mjtNum* q = data_->qpos + obj_qpos_;
+    q[0] = l.object[0], q[1] = l.object[1], q[2] = l.object[2];
+    q[3] = 1, q[4] = q[5] = q[6] = 0;
+  }
+
+  double Reward(const Action& a, bool* success) override {
+    const double tcp_to_obj = Dist(obj_, tcp_);
+    const double target_to_obj = Dist(obj_, goal_);
+    const double in_place = Tolerance(target_to_obj, 0, 0.05, Dist(obj_init_, goal_));
+    // generic _gripper_caging_reward(obj_radius 0.015, pad 0.05, xz 0.005, high density)
+    const double pad_y[2] = {LeftPad()[1], RightPad()[1]};
+    double caging_lr[2];
+    for (int i = 0; i < 2; ++i) {
+      const double margin = std::abs(std::abs(pad_y[i] - obj_init_[1]) - 0.05);
+      caging_lr[i] = Tolerance(std::abs(pad_y[i] - obj_[1]), 0.015, 0.05, margin);
+    }
+    const double caging_y = Hamacher(caging_lr[0], caging_lr[1]);
+    const double xz_margin =
+        std::hypot(obj_init_[0] - tcp_init_[0], obj_init_[2] - tcp_init_[2]) - 0.005;
+    const double caging_xz =
+        Tolerance(std::hypot(tcp_[0] - obj_[0], tcp_[2] - obj_[2]), 0, 0.005, xz_margin);
+    const double caging = Hamacher(caging_y, caging_xz);
+    const double gripping = caging > 0.97 ? Clip(a[3], 0, 1) : 0.0;
+    const double grasped = (Hamacher(caging, gripping) + caging) / 2;
+
+    double r = 2 * grasped;
+    if (tcp_to_obj < 0.02 && GripperOpening() > 0) r += 1 + r + 5 * in_place;
+    if (target_to_obj < 0.05) r = 10;
+    *success = target_to_obj <= 0.05;
+    return r;
+  }
+
+ private:
+  int obj_qpos_;
+};
+
+// Meta-World's push policy grasps the puck and drags it along the table.
+class PushPolicy : public ScriptedPolicy {
+ public:
+  Action Act(const Observation& o) override {
+    const auto p = policy::Parse(o);
+    if (Dist(p.hand, p.obj) >= 0.02) {
+      if (DistXY(p.hand, p.obj) > 0.012) {
+        return policy::Move(p.hand, policy::Add(p.obj, 0, 0, 0.08), 25, -1);
+      }
+      return policy::Move(p.hand, p.obj, 25, -1);
+    }
+    if (p.grip > 0.5) return policy::Move(p.hand, p.obj, 25, 1);
+    return policy::Move(p.hand, {p.goal[0], p.goal[1], p.obj[2] + 0.005}, 25, 1);
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<Task> MakePush(int id, const TaskOptions& o) { return Create<Push>(id, o); }
+std::unique_ptr<ScriptedPolicy> MakePushPolicy() { return std::make_unique<PushPolicy>(); }
+
+}  // namespace mtq::tasks::internal

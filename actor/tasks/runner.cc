@@ -1,0 +1,112 @@
+#include "actor/tasks/runner.h"
+
+#include <algorithm>
+#include <chrono>
+#include <climits>
+#include <vector>
+
+namespace mtq::tasks {
+
+EvalResult Evaluate(std::string_view name, PolicyKind kind, int episodes, uint64_t seed,
+                    const TaskOptions& options, bool stop_on_success) {
+  EvalResult r;
+  r.task = std::string(name);
+  r.episodes = episodes;
+  auto task = MakeTask(name, options);
+  std::unique_ptr<ScriptedPolicy> scripted;
+  if (kind == PolicyKind::kScripted) scripted = MakeScriptedPolicy(name);
+  RandomPolicy random(seed);
+  double total_return = 0, total_steps_to_success = 0;
+  for (int e = 0; e < episodes; ++e) {
+    const uint64_t s = seed + static_cast<uint64_t>(e);
+    task->Reset(s);
+    random.Seed(s * 0x9E3779B97F4A7C15ull + 17);
+    ScriptedPolicy& policy = scripted ? *scripted : static_cast<ScriptedPolicy&>(random);
+    policy.Reset();
+    double ret = 0;
+    int first_success = -1;
+    for (;;) {
+      const StepResult step = task->Step(policy.Act(task->observation()));
+      ret += step.reward;
+      if (step.success && first_success < 0) first_success = task->steps();
+      if (step.unstable) ++r.unstable;
+      if (step.truncated || (stop_on_success && first_success >= 0)) break;
+    }
+    total_return += ret;
+    if (first_success >= 0) {
+      ++r.successes;
+      total_steps_to_success += first_success;
+    }
+  }
+  if (episodes > 0) {
+    r.success_rate = static_cast<double>(r.successes) / episodes;
+    r.mean_return = total_return / episodes;
+  }
+  if (r.successes > 0) r.mean_steps_to_success = total_steps_to_success / r.successes;
+  return r;
+}
+
+BenchResult Bench(std::string_view name, int steps, int repeats) {
+  using Clock = std::chrono::steady_clock;
+  BenchResult b;
+  b.task = std::string(name);
+  b.steps = steps;
+  TaskOptions options;
+  options.max_episode_steps = INT_MAX;
+  auto task = MakeTask(name, options);
+  auto policy = MakeScriptedPolicy(name);
+  const mjModel* m = task->model();
+
+  // record the expert's actions and the controls they produce
+  task->Reset(1);
+  mjData* start = mj_makeData(m);
+  mj_copyData(start, m, task->data());
+  const int mocap = m->body_mocapid[mj_name2id(m, mjOBJ_BODY, "mocap")];
+  std::vector<Action> actions(steps);
+  std::vector<mjtNum> controls(static_cast<size_t>(steps) * 5);
+  for (int i = 0; i < steps; ++i) {
+    actions[i] = policy->Act(task->observation());
+    task->Step(actions[i]);
+    const mjData* d = task->data();
+    std::copy(d->mocap_pos + 3 * mocap, d->mocap_pos + 3 * mocap + 3, &controls[5 * i]);
+    controls[5 * i + 3] = d->ctrl[0];
+    controls[5 * i + 4] = d->ctrl[1];
+  }
+
+  mjData* raw = mj_makeData(m);
+  long contacts = 0;
+  for (int rep = 0; rep < repeats; ++rep) {
+    // env: Task::Step from the same start
+    task->Reset(1);
+    auto t0 = Clock::now();
+    for (int i = 0; i < steps; ++i) task->Step(actions[i]);
+    double env_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    b.env_steps_per_s = std::max(b.env_steps_per_s, steps / env_s);
+
+    // raw: frame_skip x mj_step with the recorded controls
+    mj_copyData(raw, m, start);
+    contacts = 0;
+    t0 = Clock::now();
+    for (int i = 0; i < steps; ++i) {
+      const mjtNum* c = &controls[5 * i];
+      raw->mocap_pos[3 * mocap] = c[0];
+      raw->mocap_pos[3 * mocap + 1] = c[1];
+      raw->mocap_pos[3 * mocap + 2] = c[2];
+      raw->ctrl[0] = c[3];
+      raw->ctrl[1] = c[4];
+      for (int k = 0; k < kFrameSkip; ++k) {
+        mj_step(m, raw);
+        contacts += raw->ncon;
+      }
+    }
+    double raw_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    b.raw_steps_per_s = std::max(b.raw_steps_per_s, steps / raw_s);
+  }
+  b.ratio = b.env_steps_per_s / b.raw_steps_per_s;
+  b.ncon_mean = static_cast<int>(contacts / (static_cast<long>(steps) * kFrameSkip));
+  mj_deleteData(raw);
+  mj_deleteData(start);
+  return b;
+}
+
+}  // namespace mtq::tasks

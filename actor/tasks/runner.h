@@ -1,0 +1,44 @@
+// Library side of the mtq-tasks CLI: policy evaluation and the benchmark of
+// env steps against a raw mj_step loop on the same compiled model.
+#ifndef MTQ_ACTOR_TASKS_RUNNER_H_
+#define MTQ_ACTOR_TASKS_RUNNER_H_
+
+#include <cstdint>
+#include <string>
+
+#include "actor/tasks/task.h"
+
+namespace mtq::tasks {
+
+enum class PolicyKind { kScripted, kRandom };
+
+struct EvalResult {
+  std::string task;
+  int episodes = 0;
+  int successes = 0;           // episodes with success at some step
+  double success_rate = 0;
+  double mean_return = 0;
+  double mean_steps_to_success = -1;  // over successful episodes; -1 if none
+  int unstable = 0;            // episodes ended by an instability
+};
+
+// Runs `episodes` episodes with seeds seed, seed + 1, ... Episodes run to
+// max_episode_steps, or stop at the first success when stop_on_success.
+EvalResult Evaluate(std::string_view task, PolicyKind policy, int episodes, uint64_t seed,
+                    const TaskOptions& options, bool stop_on_success = false);
+
+struct BenchResult {
+  std::string task;
+  int steps = 0;               // env steps per timed run
+  double env_steps_per_s = 0;  // Task::Step with the scripted expert's actions
+  double raw_steps_per_s = 0;  // frame_skip x mj_step, same model, same controls
+  double ratio = 0;            // env / raw
+  int ncon_mean = 0;           // mean contacts per substep (raw loop)
+};
+
+// Best of `repeats` alternating timed runs of `steps` env steps each.
+BenchResult Bench(std::string_view task, int steps = 2000, int repeats = 3);
+
+}  // namespace mtq::tasks
+
+#endif  // MTQ_ACTOR_TASKS_RUNNER_H_

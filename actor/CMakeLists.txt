@@ -1,2 +1,11 @@
 # actor/tasks: the MuJoCo task suite (library mtq_tasks, CLI mtq-tasks).
 add_subdirectory(tasks)
+
+# The actor process: environments + policy -> mtq/transitions.
+add_library(mtq_actor STATIC actor_service.cc)
+mtq_target_defaults(mtq_actor)
+target_link_libraries(mtq_actor PUBLIC mtq_tasks mtq_sac mtq_dds)
+
+add_executable(mtq-actor main.cc)
+mtq_target_defaults(mtq-actor)
+target_link_libraries(mtq-actor PRIVATE mtq_actor)

@@ -8,3 +8,12 @@ mtq_target_defaults(mtq_sac)
 target_compile_options(mtq_sac PRIVATE -Wno-maybe-uninitialized)
 target_link_libraries(mtq_sac PUBLIC mtq_nn mtq_proto Eigen3::Eigen)
 set_target_properties(mtq_sac PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# Checkpoints, the DDS service and the process.
+add_library(mtq_learner STATIC checkpointer.cc learner_service.cc)
+mtq_target_defaults(mtq_learner)
+target_link_libraries(mtq_learner PUBLIC mtq_sac mtq_dds)
+
+add_executable(mtq-learner main.cc)
+mtq_target_defaults(mtq-learner)
+target_link_libraries(mtq-learner PRIVATE mtq_learner)

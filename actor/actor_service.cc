@@ -1,0 +1,260 @@
+#include "actor/actor_service.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <filesystem>
+
+#include "core/json.h"
+
+namespace mtq::actor {
+
+float ExpertProbability(float p_start, uint32_t n, uint32_t episode) {
+  if (n == 0 || episode >= n) return 0.f;
+  return p_start * static_cast<float>(n - episode) / static_cast<float>(n);
+}
+
+bool PolicySlot::Offer(const wire::Weights& w, DropTally* drops) {
+  nn::NetParams params;
+  std::string kind;
+  if (!UnpackWeights(w, &params, &kind)) {
+    drops->Drop(kind, "policy version " + std::to_string(w.version()));
+    return false;
+  }
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (w.version() <= version_) {
+      drops->Drop("stale_version", std::to_string(w.version()) + " <= " + std::to_string(version_));
+      return false;
+    }
+  }
+  std::shared_ptr<sac::Policy> policy;
+  try {
+    policy = std::make_shared<sac::Policy>(sac::Policy::FromParams(params));
+  } catch (const std::exception& e) {
+    drops->Drop("bad_params", e.what());
+    return false;
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  if (w.version() <= version_) return false;
+  policy_ = std::move(policy);
+  version_ = w.version();
+  return true;
+}
+
+std::shared_ptr<sac::Policy> PolicySlot::Get(uint64_t* version) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (version != nullptr) *version = version_;
+  return policy_;
+}
+
+uint64_t PolicySlot::version() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return version_;
+}
+
+ActorService::ActorService(ProcessContext& ctx)
+    : ctx_(ctx),
+      who_{ctx.config().run_id(), "actor", ctx.id()},
+      rng_(ctx.config().seed() * 1000003 + ctx.id()) {
+  const auto& cfg = ctx.config();
+  // Tasks: this actor's subset from the cluster layout, else env.tasks, else the seven.
+  std::vector<std::string> names(cfg.env().tasks().begin(), cfg.env().tasks().end());
+  for (const auto& p : cfg.cluster().process()) {
+    if (p.role() == "actor" && p.id() == ctx.id() && p.tasks_size() > 0) {
+      names.assign(p.tasks().begin(), p.tasks().end());
+    }
+  }
+  if (names.empty()) names = tasks::MtQwaleTasks();
+  const tasks::TaskOptions options = tasks::OptionsFromConfig(cfg.env());
+  for (const std::string& name : names) {
+    if (tasks::TaskId(name) < 0 || tasks::TaskId(name) >= static_cast<int>(cfg.sac().num_tasks())) {
+      ctx.loaded.Fail("env.tasks", "task '" + name + "' is unknown or its id is not below sac.num_tasks " +
+                                       std::to_string(cfg.sac().num_tasks()));
+    }
+    Env env;
+    env.task = tasks::MakeTask(name, options);
+    env.expert = tasks::MakeScriptedPolicy(name);
+    env.task_id = env.task->id();
+    envs_.push_back(std::move(env));
+  }
+  pending_.Resize(static_cast<int>(cfg.actor().transitions_per_message()));
+  next_transition_seq_ = RestartSafeSeqBase();
+  batch_seq_ = next_transition_seq_;
+
+  std::filesystem::create_directories(std::filesystem::path(ctx.run_dir()) / "metrics");
+  const std::string path =
+      (std::filesystem::path(ctx.run_dir()) / "metrics" / ("actor-" + std::to_string(ctx.id()) + ".jsonl"))
+          .string();
+  metrics_ = std::fopen(path.c_str(), "a");
+  if (metrics_ == nullptr) throw std::runtime_error("cannot open " + path);
+
+  participant_ = std::make_unique<dds::Participant>(cfg.dds());
+  transitions_ = std::make_unique<dds::Writer<wire::TransitionBatchPubSubType>>(
+      *participant_, dds::kTransitionsTopic, "transitions_writer");
+  metrics_writer_ = std::make_unique<dds::Writer<wire::MetricPubSubType>>(
+      *participant_, dds::kMetricsTopic, "metrics_writer");
+  policy_reader_ = std::make_unique<dds::Reader<wire::WeightsPubSubType>>(
+      *participant_, dds::kPolicyTopic, "policy_reader",
+      [this](wire::Weights& w, const dds::fdds::SampleInfo&) {
+        if (w.header().run_id() != who_.run_id) {
+          drops_.Drop("foreign_run", w.header().run_id());
+          return;
+        }
+        if (w.kind() != "actor") {
+          drops_.Drop("wrong_kind", w.kind());
+          return;
+        }
+        const uint64_t before = policy_.version();
+        if (policy_.Offer(w, &drops_) && before == 0) {
+          spdlog::info("first policy received: version {}", w.version());
+        }
+      });
+  control_reader_ = std::make_unique<dds::Reader<wire::ControlPubSubType>>(
+      *participant_, dds::kControlTopic, "control_reader",
+      [this](wire::Control& c, const dds::fdds::SampleInfo&) {
+        if (c.header().run_id() != who_.run_id) {
+          drops_.Drop("foreign_run", c.header().run_id());
+          return;
+        }
+        if (ControlTargets(c, "actor", who_.id) && c.command() == "stop") stop_ = true;
+      });
+  status_ = std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
+}
+
+ActorService::~ActorService() {
+  status_.reset();
+  if (metrics_ != nullptr) std::fclose(metrics_);
+}
+
+std::string ActorService::Counters() const {
+  return JsonObject()
+      .Add("env_steps", env_steps_.load())
+      .Add("episodes", episodes_.load())
+      .Add("batches_sent", batches_sent_.load())
+      .Add("policy_version", policy_.version())
+      .Add("steps_per_s", steps_per_s_.load())
+      .Add("envs", envs_.size())
+      .AddRaw("dropped", drops_.ToJson())
+      .str();
+}
+
+void ActorService::StartEpisode(Env* env) {
+  const auto& acfg = ctx_.config().actor();
+  env->eval_episode = acfg.eval_every_episodes() > 0 && env->episodes > 0 &&
+                      env->episodes % (acfg.eval_every_episodes() + 1) == 0;
+  const float p = ExpertProbability(acfg.expert_p_start(), acfg.expert_episodes(), env->episodes);
+  env->expert_episode = !env->eval_episode && std::uniform_real_distribution<float>(0, 1)(rng_) < p;
+  // Each episode its own seed: distinct novelty layouts when novelty is on.
+  env->task->Reset(ctx_.config().seed() * 7919 + ctx_.id() * 104729 + env->task_id * 15485863ull +
+                   env->seed_counter++);
+  env->expert->Reset();
+  env->ep_return = 0;
+  env->ep_success = false;
+  env->ep_first_success = -1;
+}
+
+void ActorService::StepEnv(Env* env) {
+  const tasks::Observation obs = env->task->observation();
+  tasks::Action a{};
+  uint64_t version = 0;
+  std::shared_ptr<sac::Policy> policy = policy_.Get(&version);
+  const bool random_phase = env_steps_.load() < ctx_.config().actor().random_steps();
+  if (env->expert_episode) {
+    a = env->expert->Act(obs);
+  } else if (policy != nullptr && !random_phase) {
+    a = policy->Act(obs.data(), env->task_id, env->eval_episode, rng_);
+  } else {
+    std::uniform_real_distribution<float> u(-1.f, 1.f);
+    for (float& x : a) x = u(rng_);
+  }
+  const tasks::StepResult r = env->task->Step(a);
+  env->ep_return += r.reward;
+  if (r.success && !env->ep_success) {
+    env->ep_success = true;
+    env->ep_first_success = env->task->steps();
+  }
+  if (!env->eval_episode) {
+    const int i = pending_n_++;
+    std::copy(obs.begin(), obs.end(), pending_.obs.begin() + i * kObsDim);
+    std::copy(a.begin(), a.end(), pending_.action.begin() + i * kActDim);
+    pending_.reward[i] = r.reward;
+    const tasks::Observation& next = env->task->observation();
+    std::copy(next.begin(), next.end(), pending_.next_obs.begin() + i * kObsDim);
+    pending_.terminal[i] = 0;  // time limits and instabilities are not terminal states
+    pending_.task[i] = env->task_id;
+    if (pending_n_ == pending_.size) Publish();
+    ++env_steps_;
+  }
+  if (r.truncated) EndEpisode(env, r);
+}
+
+void ActorService::EndEpisode(Env* env, const tasks::StepResult& r) {
+  ++env->episodes;
+  ++episodes_;
+  const std::string json = JsonObject()
+                               .Add("t", dds::NowNs() * 1e-9)
+                               .Add("actor", who_.id)
+                               .Add("task", env->task->name())
+                               .Add("task_id", env->task_id)
+                               .Add("episode", env->episodes)
+                               .Add("eval", env->eval_episode)
+                               .Add("expert", env->expert_episode)
+                               .Add("return", env->ep_return)
+                               .Add("length", env->task->steps())
+                               .Add("success", env->ep_success)
+                               .Add("first_success_step", env->ep_first_success)
+                               .Add("unstable", r.unstable)
+                               .Add("policy_version", policy_.version())
+                               .Add("env_steps", env_steps_.load())
+                               .str();
+  std::fprintf(metrics_, "%s\n", json.c_str());
+  std::fflush(metrics_);
+  wire::Metric m;
+  dds::FillHeader(who_, ++metric_seq_, policy_.version(), &m.header());
+  m.name(env->eval_episode ? "eval_episode" : "episode");
+  m.json(json);
+  metrics_writer_->Write(m);
+  StartEpisode(env);
+}
+
+void ActorService::Publish() {
+  if (pending_n_ == 0) return;
+  Batch view = pending_;
+  view.size = pending_n_;
+  wire::TransitionBatch w;
+  dds::FillHeader(who_, ++batch_seq_, policy_.version(), &w.header());
+  BatchToWire(view, next_transition_seq_, &w);
+  transitions_->Write(w);
+  next_transition_seq_ += pending_n_;
+  pending_n_ = 0;
+  ++batches_sent_;
+}
+
+int ActorService::Run() {
+  for (Env& env : envs_) StartEpisode(&env);
+  status_->SetState("running");
+  spdlog::info("acting on {} tasks", envs_.size());
+  const uint64_t max_steps = ctx_.config().actor().max_env_steps();
+  auto t0 = std::chrono::steady_clock::now();
+  uint64_t steps0 = 0;
+  while (!StopRequested() && !stop_.load()) {
+    for (Env& env : envs_) StepEnv(&env);
+    const auto now = std::chrono::steady_clock::now();
+    const double dt = std::chrono::duration<double>(now - t0).count();
+    if (dt > 2.0) {
+      steps_per_s_ = (env_steps_.load() - steps0) / dt;
+      steps0 = env_steps_.load();
+      t0 = now;
+    }
+    if (max_steps > 0 && env_steps_.load() >= max_steps) break;
+  }
+  Publish();
+  status_->SetState(stop_.load() || StopRequested() ? "stopped" : "done");
+  // Give reliable writers a moment to deliver the last batch before leaving.
+  transitions_->get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
+  spdlog::info("stopping after {} env steps, {} episodes", env_steps_.load(), episodes_.load());
+  return 0;
+}
+
+}  // namespace mtq::actor

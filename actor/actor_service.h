@@ -1,0 +1,97 @@
+// The actor process: runs task environments with the latest policy it has
+// received on mtq/policy and publishes transitions in batches on
+// mtq/transitions; reports every episode on mtq/metrics and in
+// <run_dir>/metrics/actor-<id>.jsonl.
+#ifndef MTQ_ACTOR_ACTOR_SERVICE_H_
+#define MTQ_ACTOR_ACTOR_SERVICE_H_
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "actor/tasks/task.h"
+#include "core/batch.h"
+#include "core/dds.h"
+#include "core/process.h"
+#include "core/wire_codec.h"
+#include "learner/sac.h"
+
+namespace mtq::actor {
+
+// The expert-mixing schedule of the seed's code: at episode i of n, the
+// scripted action is taken with probability p_start * (n - i) / n.
+float ExpertProbability(float p_start, uint32_t n, uint32_t episode);
+
+// Holds the newest policy; readers act with whatever is current (and keep the
+// last one when the learner goes away).
+class PolicySlot {
+ public:
+  // Returns false (and counts the drop) for stale or invalid weights.
+  bool Offer(const wire::Weights& w, DropTally* drops);
+  std::shared_ptr<sac::Policy> Get(uint64_t* version) const;
+  uint64_t version() const;
+
+ private:
+  mutable std::mutex mu_;
+  std::shared_ptr<sac::Policy> policy_;  // guarded by mu_
+  uint64_t version_ = 0;                 // guarded by mu_
+};
+
+class ActorService {
+ public:
+  explicit ActorService(ProcessContext& ctx);
+  ~ActorService();
+  int Run();  // until stop, a stop control or actor.max_env_steps
+
+ private:
+  struct Env {
+    std::unique_ptr<tasks::Task> task;
+    std::unique_ptr<tasks::ScriptedPolicy> expert;
+    int task_id = 0;
+    uint32_t episodes = 0;
+    uint64_t seed_counter = 0;
+    float ep_return = 0;
+    bool ep_success = false;
+    int ep_first_success = -1;
+    bool expert_episode = false;
+    bool eval_episode = false;
+  };
+  void StartEpisode(Env* env);
+  void StepEnv(Env* env);
+  void EndEpisode(Env* env, const tasks::StepResult& r);
+  void Publish();
+  std::string Counters() const;
+
+  ProcessContext& ctx_;
+  dds::Identity who_;
+  std::vector<Env> envs_;
+  std::mt19937_64 rng_;
+  Batch pending_;
+  int pending_n_ = 0;
+  uint64_t next_transition_seq_ = 0;
+  uint64_t batch_seq_ = 0;
+  uint64_t metric_seq_ = 0;
+
+  std::atomic<uint64_t> env_steps_{0};
+  std::atomic<uint64_t> episodes_{0};
+  std::atomic<uint64_t> batches_sent_{0};
+  std::atomic<double> steps_per_s_{0};
+  std::atomic<bool> stop_{false};
+  PolicySlot policy_;
+  DropTally drops_{"weights/control"};
+  std::FILE* metrics_ = nullptr;
+
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<dds::Writer<wire::TransitionBatchPubSubType>> transitions_;
+  std::unique_ptr<dds::Writer<wire::MetricPubSubType>> metrics_writer_;
+  std::unique_ptr<dds::Reader<wire::WeightsPubSubType>> policy_reader_;
+  std::unique_ptr<dds::Reader<wire::ControlPubSubType>> control_reader_;
+  std::unique_ptr<dds::StatusReporter> status_;
+};
+
+}  // namespace mtq::actor
+
+#endif  // MTQ_ACTOR_ACTOR_SERVICE_H_

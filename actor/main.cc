@@ -1,0 +1,10 @@
+// mtq-actor: MuJoCo task actors. See actor/actor_service.h.
+#include "actor/actor_service.h"
+
+int main(int argc, char** argv) {
+  return mtq::RunProcess(argc, argv, "actor", "Runs task environments and publishes transitions.",
+                         [](mtq::ProcessContext& ctx) {
+                           mtq::actor::ActorService service(ctx);
+                           return service.Run();
+                         });
+}

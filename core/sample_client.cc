@@ -1,0 +1,96 @@
+#include "core/sample_client.h"
+
+namespace mtq::dds {
+
+SampleClient::SampleClient(Participant& p, Identity who, std::string table, uint32_t batch_size,
+                           int depth, std::chrono::milliseconds resend_after)
+    : who_(std::move(who)),
+      table_(std::move(table)),
+      batch_size_(batch_size),
+      depth_(depth),
+      resend_after_(resend_after),
+      requests_(p, kSampleRequestTopic, "sample_request_writer") {
+  seq_ = RestartSafeSeqBase();
+  replies_ = std::make_unique<Reader<wire::SampleReplyPubSubType>>(
+      p, kSampleReplyTopic, "sample_reply_reader",
+      [this](wire::SampleReply& r, const fdds::SampleInfo&) { OnReply(r); });
+}
+
+void SampleClient::OnReply(wire::SampleReply& r) {
+  if (r.requester_role() != who_.role || r.requester_id() != who_.id) return;  // someone else's
+  if (r.header().run_id() != who_.run_id) {
+    drops_.Drop("foreign_run", r.header().run_id());
+    return;
+  }
+  Batch b;
+  std::string kind, detail;
+  if (!BatchFromWire(r.batch(), &b, &kind, &detail)) {
+    drops_.Drop(kind, detail);
+    return;
+  }
+  if (!r.prior_q().empty()) {
+    if (r.prior_q().size() != static_cast<size_t>(b.size)) {
+      drops_.Drop("wrong_dims", "prior_q size " + std::to_string(r.prior_q().size()));
+      return;
+    }
+    b.prior_q.assign(r.prior_q().begin(), r.prior_q().end());
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  if (outstanding_.erase(r.request_id()) == 0) {
+    drops_.Drop("unexpected_reply", "request " + std::to_string(r.request_id()));
+    return;
+  }
+  ready_.push_back(std::move(b));
+  ++received_;
+  cv_.notify_all();
+}
+
+void SampleClient::TopUpLocked() {
+  const auto now = std::chrono::steady_clock::now();
+  // Forget requests that went unanswered for too long; they are re-asked below.
+  for (auto it = outstanding_.begin(); it != outstanding_.end();) {
+    it = (now - it->second > resend_after_) ? outstanding_.erase(it) : std::next(it);
+  }
+  while (static_cast<int>(outstanding_.size() + ready_.size()) < depth_) {
+    wire::SampleRequest r;
+    FillHeader(who_, ++seq_, 0, &r.header());
+    const uint64_t id = next_request_++;
+    r.request_id(id);
+    r.batch_size(batch_size_);
+    r.table(table_);
+    r.task(-1);
+    outstanding_[id] = now;
+    requests_.Write(r);
+  }
+}
+
+bool SampleClient::Next(Batch* out, std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lock(mu_);
+  TopUpLocked();
+  if (ready_.empty()) ++waits_;
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  while (ready_.empty()) {
+    if (cv_.wait_until(lock, std::min(until, std::chrono::steady_clock::now() + resend_after_)) ==
+            std::cv_status::timeout &&
+        std::chrono::steady_clock::now() >= until) {
+      return false;
+    }
+    TopUpLocked();
+  }
+  *out = std::move(ready_.front());
+  ready_.pop_front();
+  TopUpLocked();
+  return true;
+}
+
+uint64_t SampleClient::received() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return received_;
+}
+
+uint64_t SampleClient::waits() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return waits_;
+}
+
+}  // namespace mtq::dds

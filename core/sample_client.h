@@ -1,0 +1,57 @@
+// Client side of the replay server's sample request/reply topics. Keeps
+// `depth` requests in flight (prefetch), so a consumer never waits on the
+// network when the server has data; re-asks when a request went unanswered
+// (e.g. the replay server restarted and lost it).
+#ifndef MTQ_CORE_SAMPLE_CLIENT_H_
+#define MTQ_CORE_SAMPLE_CLIENT_H_
+
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "core/batch.h"
+#include "core/dds.h"
+#include "core/wire_codec.h"
+
+namespace mtq::dds {
+
+class SampleClient {
+ public:
+  SampleClient(Participant& p, Identity who, std::string table, uint32_t batch_size, int depth,
+               std::chrono::milliseconds resend_after = std::chrono::milliseconds(3000));
+  // Waits up to `timeout` for the next batch; false on timeout.
+  bool Next(Batch* out, std::chrono::milliseconds timeout);
+  uint64_t received() const;
+  uint64_t waits() const;  // Next() calls that found no batch ready
+  const DropTally& drops() const { return drops_; }
+
+ private:
+  void OnReply(wire::SampleReply& r);
+  void TopUpLocked();  // requires mu_
+
+  Identity who_;
+  std::string table_;
+  uint32_t batch_size_;
+  int depth_;
+  std::chrono::milliseconds resend_after_;
+  DropTally drops_{"sample reply"};
+  Writer<wire::SampleRequestPubSubType> requests_;
+
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  std::map<uint64_t, std::chrono::steady_clock::time_point> outstanding_;  // guarded by mu_
+  std::deque<Batch> ready_;                                                 // guarded by mu_
+  uint64_t next_request_ = 1;                                               // guarded by mu_
+  uint64_t seq_ = 0;                                                        // guarded by mu_
+  uint64_t received_ = 0;                                                   // guarded by mu_
+  uint64_t waits_ = 0;                                                      // guarded by mu_
+  std::unique_ptr<Reader<wire::SampleReplyPubSubType>> replies_;
+};
+
+}  // namespace mtq::dds
+
+#endif  // MTQ_CORE_SAMPLE_CLIENT_H_

@@ -1,0 +1,60 @@
+// Conversions between wire samples (idl/mtq_wire.idl) and in-process types,
+// with the validation every receiver applies before trusting a sample.
+#ifndef MTQ_CORE_WIRE_CODEC_H_
+#define MTQ_CORE_WIRE_CODEC_H_
+
+#include <cstdint>
+#include <map>
+#include <mutex>
+#include <string>
+
+#include "core/batch.h"
+#include "core/logging.h"
+#include "idl/mtq_wire.h"
+#include "idl/nn.pb.h"
+
+namespace mtq {
+
+inline constexpr uint32_t kMaxWireBatch = 10000;          // transitions per sample
+inline constexpr size_t kMaxWeightsBytes = 64u << 20;     // serialised NetParams
+
+// Batch -> wire. prior_q is not part of TransitionBatch (see SampleReply).
+void BatchToWire(const Batch& b, uint64_t first_transition_seq, wire::TransitionBatch* w);
+// wire -> Batch. Returns false with a drop kind ("wrong_dims", "absurd_length")
+// and a detail when the sample's sizes disagree. Values are checked later (NaN, task).
+bool BatchFromWire(const wire::TransitionBatch& w, Batch* out, std::string* kind,
+                   std::string* detail);
+
+void PackWeights(const nn::NetParams& params, const std::string& kind, uint64_t version,
+                 wire::Weights* w);
+// Returns false with a kind ("bad_crc", "absurd_length", "unparsable") on failure.
+bool UnpackWeights(const wire::Weights& w, nn::NetParams* params, std::string* kind);
+
+// Dropped samples by kind, logged at most once a second per counter set.
+class DropTally {
+ public:
+  explicit DropTally(std::string what) : what_(std::move(what)) {}
+  void Drop(const std::string& kind, const std::string& detail, uint64_t n = 1);
+  std::map<std::string, uint64_t> Snapshot() const;
+  uint64_t Total() const;
+  std::string ToJson() const;  // {"kind": count, ...}
+
+ private:
+  std::string what_;
+  mutable std::mutex mu_;
+  std::map<std::string, uint64_t> counts_;  // guarded by mu_
+  RateLimitedLog log_;
+};
+
+}  // namespace mtq
+
+
+
+namespace mtq {
+// True when a control sample is meant for (role, id): target "*", "role" or "role:id".
+bool ControlTargets(const wire::Control& c, const std::string& role, uint32_t id);
+// A per-writer sequence base that keeps growing across restarts of the process
+// (microseconds since the epoch at start), so receivers' high-water marks hold.
+uint64_t RestartSafeSeqBase();
+}  // namespace mtq
+#endif  // MTQ_CORE_WIRE_CODEC_H_

@@ -1,0 +1,127 @@
+#include "learner/checkpointer.h"
+
+#include <fcntl.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+#include "core/crc32.h"
+
+namespace mtq::learner {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr char kMagic[8] = {'M', 'T', 'Q', 'C', 'K', 'P', 'T', '1'};
+
+uint64_t StepOf(const fs::path& p) {
+  const std::string name = p.filename().string();  // ckpt-000000123.bin
+  return std::stoull(name.substr(5, name.size() - 9));
+}
+
+void WriteAll(int fd, const void* data, size_t n, const std::string& path) {
+  const char* p = static_cast<const char*>(data);
+  while (n > 0) {
+    const ssize_t w = ::write(fd, p, n);
+    if (w < 0) throw std::runtime_error("write " + path + ": " + std::strerror(errno));
+    p += w;
+    n -= static_cast<size_t>(w);
+  }
+}
+
+}  // namespace
+
+Checkpointer::Checkpointer(std::string dir, int keep) : dir_(std::move(dir)), keep_(keep) {
+  fs::create_directories(dir_);
+}
+
+std::vector<std::string> Checkpointer::List() const {
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    const std::string n = e.path().filename().string();
+    if (n.rfind("ckpt-", 0) == 0 && e.path().extension() == ".bin" && n.size() > 9) {
+      files.push_back(e.path());
+    }
+  }
+  std::sort(files.begin(), files.end(),
+            [](const fs::path& a, const fs::path& b) { return StepOf(a) > StepOf(b); });
+  std::vector<std::string> out;
+  for (const auto& f : files) out.push_back(f.string());
+  return out;
+}
+
+std::string Checkpointer::Save(const ckpt::Checkpoint& c) {
+  const std::string payload = c.SerializeAsString();
+  char name[64];
+  std::snprintf(name, sizeof(name), "ckpt-%012llu.bin",
+                static_cast<unsigned long long>(c.update_step()));
+  const std::string path = (fs::path(dir_) / name).string();
+  const std::string tmp = path + ".tmp";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0) throw std::runtime_error("open " + tmp + ": " + std::strerror(errno));
+  const uint64_t len = payload.size();
+  const uint32_t crc = Crc32(payload);
+  try {
+    WriteAll(fd, kMagic, sizeof(kMagic), tmp);
+    WriteAll(fd, &len, sizeof(len), tmp);
+    WriteAll(fd, &crc, sizeof(crc), tmp);
+    WriteAll(fd, payload.data(), payload.size(), tmp);
+    if (::fsync(fd) != 0) throw std::runtime_error("fsync " + tmp + ": " + std::strerror(errno));
+  } catch (...) {
+    ::close(fd);
+    throw;
+  }
+  ::close(fd);
+  fs::rename(tmp, path);
+  // Make the rename itself durable.
+  const int dfd = ::open(dir_.c_str(), O_RDONLY);
+  if (dfd >= 0) {
+    ::fsync(dfd);
+    ::close(dfd);
+  }
+  const auto files = List();
+  for (size_t i = static_cast<size_t>(keep_); i < files.size(); ++i) fs::remove(files[i]);
+  return path;
+}
+
+ckpt::Checkpoint Checkpointer::Read(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot open");
+  char magic[8];
+  uint64_t len = 0;
+  uint32_t crc = 0;
+  in.read(magic, sizeof(magic));
+  in.read(reinterpret_cast<char*>(&len), sizeof(len));
+  in.read(reinterpret_cast<char*>(&crc), sizeof(crc));
+  if (!in || std::memcmp(magic, kMagic, sizeof(kMagic)) != 0) {
+    throw std::runtime_error(path + ": not a checkpoint (bad header)");
+  }
+  const auto size = fs::file_size(path);
+  if (len > size) throw std::runtime_error(path + ": truncated");
+  std::string payload(len, '\0');
+  in.read(payload.data(), static_cast<std::streamsize>(len));
+  if (!in) throw std::runtime_error(path + ": truncated");
+  if (Crc32(payload) != crc) throw std::runtime_error(path + ": checksum mismatch (corrupt)");
+  ckpt::Checkpoint c;
+  if (!c.ParseFromString(payload)) throw std::runtime_error(path + ": unparsable");
+  return c;
+}
+
+std::optional<ckpt::Checkpoint> Checkpointer::LoadLatest(std::string* path) const {
+  for (const std::string& f : List()) {
+    try {
+      ckpt::Checkpoint c = Read(f);
+      if (path != nullptr) *path = f;
+      return c;
+    } catch (const std::exception& e) {
+      spdlog::error("skipping checkpoint {}; falling back to the previous one", e.what());
+    }
+  }
+  return std::nullopt;
+}
+
+}  // namespace mtq::learner

@@ -1,0 +1,151 @@
+#include "learner/learner_service.h"
+
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+
+#include "core/json.h"
+#include "core/wire_codec.h"
+
+namespace mtq::learner {
+
+namespace fs = std::filesystem;
+
+LearnerService::LearnerService(ProcessContext& ctx)
+    : ctx_(ctx),
+      who_{ctx.config().run_id(), "learner", ctx.id()},
+      checkpointer_((fs::path(ctx.run_dir()) / "checkpoints").string(),
+                    static_cast<int>(ctx.config().learner().keep_checkpoints())) {
+  const auto& cfg = ctx.config();
+  sac_ = std::make_unique<sac::MtSac>(cfg.sac(), cfg.seed());
+  std::string path;
+  if (auto c = checkpointer_.LoadLatest(&path)) {
+    sac_->Load(*c);
+    policy_version_ = c->policy_version();
+    resumed_from_ = c->update_step();
+    spdlog::info("resumed from {}: update step {}, policy version {}", path, c->update_step(),
+                 c->policy_version());
+  } else {
+    spdlog::info("no checkpoint in {}; starting fresh", (fs::path(ctx.run_dir()) / "checkpoints").string());
+  }
+  updates_ = sac_->update_step();
+  fs::create_directories(fs::path(ctx.run_dir()) / "metrics");
+  const std::string mpath =
+      (fs::path(ctx.run_dir()) / "metrics" / ("learner-" + std::to_string(ctx.id()) + ".jsonl")).string();
+  metrics_ = std::fopen(mpath.c_str(), "a");
+
+  participant_ = std::make_unique<dds::Participant>(cfg.dds());
+  policy_writer_ = std::make_unique<dds::Writer<wire::WeightsPubSubType>>(
+      *participant_, dds::kPolicyTopic, "policy_writer");
+  samples_ = std::make_unique<dds::SampleClient>(*participant_, who_, "online",
+                                                 cfg.sac().batch_size(),
+                                                 static_cast<int>(cfg.learner().prefetch_batches()));
+  weights_seq_ = RestartSafeSeqBase();
+  status_ = std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
+}
+
+LearnerService::~LearnerService() {
+  status_.reset();
+  if (metrics_ != nullptr) std::fclose(metrics_);
+}
+
+std::string LearnerService::Counters() const {
+  return JsonObject()
+      .Add("update_step", updates_.load())
+      .Add("policy_version", policy_version_.load())
+      .Add("resumed_from", resumed_from_.load())
+      .Add("updates_per_s", updates_per_s_.load())
+      .Add("batches_received", samples_->received())
+      .Add("sample_waits", samples_->waits())
+      .AddRaw("dropped", samples_->drops().ToJson())
+      .str();
+}
+
+void LearnerService::PublishPolicy() {
+  wire::Weights w;
+  const uint64_t version = ++policy_version_;
+  dds::FillHeader(who_, ++weights_seq_, version, &w.header());
+  PackWeights(sac_->ExportPolicy(), "actor", version, &w);
+  policy_writer_->Write(w);
+}
+
+void LearnerService::SaveCheckpoint(const char* why) {
+  ckpt::Checkpoint c;
+  sac_->Save(&c);
+  c.set_update_step(sac_->update_step());
+  c.set_policy_version(policy_version_.load());
+  (*c.mutable_meta())["run_id"] = who_.run_id;
+  const std::string path = checkpointer_.Save(c);
+  spdlog::info("checkpoint ({}) at update {}: {}", why, sac_->update_step(), path);
+}
+
+void LearnerService::WriteMetrics(const sac::UpdateStats& s, double updates_per_s) {
+  if (metrics_ == nullptr) return;
+  const std::string json = JsonObject()
+                               .Add("t", dds::NowNs() * 1e-9)
+                               .Add("update_step", sac_->update_step())
+                               .Add("policy_version", policy_version_.load())
+                               .Add("critic_loss", s.critic_loss)
+                               .Add("actor_loss", s.actor_loss)
+                               .Add("alpha_loss", s.alpha_loss)
+                               .Add("value_loss", s.value_loss)
+                               .Add("mean_q", s.mean_q)
+                               .Add("entropy", s.mean_entropy)
+                               .AddArray("alpha", s.alpha)
+                               .Add("updates_per_s", updates_per_s)
+                               .Add("sample_waits", samples_->waits())
+                               .str();
+  std::fprintf(metrics_, "%s\n", json.c_str());
+  std::fflush(metrics_);
+}
+
+int LearnerService::Run() {
+  const auto& lc = ctx_.config().learner();
+  PublishPolicy();  // actors get a policy (the resumed one) at once
+  status_->SetState("ready");
+  auto last_ckpt = std::chrono::steady_clock::now();
+  auto window_t0 = last_ckpt;
+  uint64_t window_n0 = sac_->update_step();
+  Batch batch;
+  sac::UpdateStats stats;
+  bool done = false;
+  while (!StopRequested()) {
+    if (done) {
+      SleepOrStop(100);
+      continue;
+    }
+    if (!samples_->Next(&batch, std::chrono::milliseconds(200))) continue;
+    if (batch.size == 0) continue;
+    stats = sac_->Update(batch);
+    updates_ = sac_->update_step();
+    const uint64_t step = sac_->update_step();
+    if (step % lc.publish_every_updates() == 0) PublishPolicy();
+    const auto now = std::chrono::steady_clock::now();
+    if (step % 100 == 0) {
+      const double dt = std::chrono::duration<double>(now - window_t0).count();
+      updates_per_s_ = dt > 0 ? (step - window_n0) / dt : 0;
+      window_t0 = now;
+      window_n0 = step;
+      WriteMetrics(stats, updates_per_s_.load());
+    }
+    if (step % lc.checkpoint_every_updates() == 0 ||
+        std::chrono::duration<double>(now - last_ckpt).count() > lc.checkpoint_every_seconds()) {
+      SaveCheckpoint("periodic");
+      last_ckpt = now;
+    }
+    if (lc.max_updates() > 0 && step >= lc.max_updates()) {
+      PublishPolicy();
+      SaveCheckpoint("max_updates");
+      status_->SetState("done");
+      spdlog::info("reached max_updates {}", lc.max_updates());
+      done = true;
+    }
+  }
+  status_->SetState("stopping");
+  if (!done) {
+    SaveCheckpoint("shutdown");
+  }
+  return 0;
+}
+
+}  // namespace mtq::learner

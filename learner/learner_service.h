@@ -1,0 +1,52 @@
+// The learner process: MT-SAC updates on batches prefetched from the replay
+// server; publishes the policy every K updates with a monotonically
+// increasing version; checkpoints atomically every N updates or T seconds and
+// at shutdown; resumes from the newest valid checkpoint in the run folder.
+#ifndef MTQ_LEARNER_LEARNER_SERVICE_H_
+#define MTQ_LEARNER_LEARNER_SERVICE_H_
+
+#include <atomic>
+#include <chrono>
+#include <memory>
+#include <string>
+
+#include "core/dds.h"
+#include "core/process.h"
+#include "core/sample_client.h"
+#include "learner/checkpointer.h"
+#include "learner/sac.h"
+
+namespace mtq::learner {
+
+class LearnerService {
+ public:
+  explicit LearnerService(ProcessContext& ctx);
+  ~LearnerService();
+  int Run();
+
+ private:
+  void PublishPolicy();
+  void SaveCheckpoint(const char* why);
+  void WriteMetrics(const sac::UpdateStats& s, double updates_per_s);
+  std::string Counters() const;
+
+  ProcessContext& ctx_;
+  dds::Identity who_;
+  std::unique_ptr<sac::MtSac> sac_;
+  Checkpointer checkpointer_;
+  std::atomic<uint64_t> policy_version_{0};
+  std::atomic<uint64_t> updates_{0};
+  std::atomic<uint64_t> resumed_from_{0};
+  std::atomic<double> updates_per_s_{0};
+  uint64_t weights_seq_ = 0;
+  std::FILE* metrics_ = nullptr;
+
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<dds::Writer<wire::WeightsPubSubType>> policy_writer_;
+  std::unique_ptr<dds::SampleClient> samples_;
+  std::unique_ptr<dds::StatusReporter> status_;
+};
+
+}  // namespace mtq::learner
+
+#endif  // MTQ_LEARNER_LEARNER_SERVICE_H_

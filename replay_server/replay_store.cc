@@ -174,7 +174,10 @@ InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch
   int64_t evicted = 0;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    if (shut_down_) throw std::runtime_error("ReplayStore: Insert after Shutdown");
+    if (shut_down_) {  // late callbacks during shutdown: ignored, not counted
+      r.dropped = std::max(batch.size, 0);
+      return r;
+    }
     const std::string who = "actor " + std::to_string(actor);
     if (batch.size <= 0 || batch.size > options_.max_batch ||
         first_seq > std::numeric_limits<uint64_t>::max() - static_cast<uint64_t>(batch.size)) {
@@ -261,10 +264,16 @@ bool ReplayStore::SampleLocked(TableKind kind, int n, Batch* out, int task) {
     return use_online ? online_[static_cast<size_t>(t)].size() : 0;
   };
   eligible_.clear();
+  if (n < 1 || n > options_.max_sample || task >= options_.num_tasks) {
+    ++bad_sample_requests_;
+    out->Resize(0);
+    out->prior_q.clear();
+    return false;
+  }
   for (int t = 0; t < options_.num_tasks; ++t) {
     if ((task < 0 || t == task) && prior_n(t) + online_n(t) > 0) eligible_.push_back(t);
   }
-  if (n <= 0 || eligible_.empty()) {
+  if (eligible_.empty()) {
     out->Resize(0);
     out->prior_q.clear();
     return false;
@@ -296,7 +305,14 @@ bool ReplayStore::SampleLocked(TableKind kind, int n, Batch* out, int task) {
 ReplayStore::SampleStatus ReplayStore::AwaitSample(TableKind kind, int n,
                                                    std::chrono::milliseconds timeout, Batch* out,
                                                    int task) {
-  if (kind != TableKind::kPrior && n > 0) {
+  if (n < 1 || n > options_.max_sample) {
+    std::lock_guard<std::mutex> lock(mu_);
+    ++bad_sample_requests_;
+    out->Resize(0);
+    out->prior_q.clear();
+    return SampleStatus::kEmpty;
+  }
+  if (kind != TableKind::kPrior) {
     switch (limiter_.AwaitAndRecordSample(n, timeout)) {
       case RateLimiter::Wait::kOk: break;
       case RateLimiter::Wait::kTimeout: return SampleStatus::kTimeout;
@@ -377,7 +393,8 @@ void ReplayStore::ExportOnline(const std::string& path, DatasetMeta meta) const 
 }
 
 void ReplayStore::Flush() {
-  std::lock_guard<std::mutex> lock(mu_);
+  // wal_ is set once in the constructor and synchronises itself; not holding
+  // mu_ here keeps inserts and samples running during the fdatasync.
   if (wal_) wal_->Flush();
 }
 
@@ -400,6 +417,7 @@ ReplayStats ReplayStore::stats() const {
   s.evictions = evictions_;
   s.samples = samples_;
   s.seq_gaps = seq_gaps_;
+  s.bad_sample_requests = bad_sample_requests_;
   s.actors = next_seq_.size();
   s.drops = drops_;
   s.persist = wal_ != nullptr;

@@ -72,6 +72,7 @@ struct ReplayStats {
   uint64_t recovered = 0;            // transitions restored from the WAL at start
   uint64_t evictions = 0;            // FIFO overwrites
   uint64_t samples = 0;              // sampled items, all kinds
+  uint64_t bad_sample_requests = 0;  // n outside [1, max_sample] or task out of range
   uint64_t seq_gaps = 0;             // transitions an actor skipped (seq jumped ahead)
   uint64_t actors = 0;               // distinct actor ids seen
   DropCounters drops;
@@ -90,6 +91,7 @@ class ReplayStore {
     double error_buffer = 25600;
     uint64_t seed = 1;
     int max_batch = 10000;         // larger incoming batches are "absurd_length"
+    int max_sample = 65536;        // Sample()/AwaitSample() refuse larger n (returns false)
     std::string wal_dir;           // empty: no persistence
     int flush_interval_ms = 200;   // WAL flush bound
     uint64_t segment_bytes = 64u << 20;
@@ -112,7 +114,8 @@ class ReplayStore {
   InsertResult Insert(uint32_t actor, uint64_t first_seq, const Batch& batch);
 
   // n items into *out (resized to n). task >= 0 restricts to that task.
-  // Returns false (out->size = 0) when no eligible item exists. out->prior_q
+  // Returns false (out->size = 0) when no eligible item exists or n is not in
+  // [1, max_sample]. out->prior_q
   // is filled (size n) when the sampled population can carry prior_q (a prior
   // table with prior_q for kPrior/kMixed, online inserts with prior_q for
   // kOnline/kMixed); items without one read 0. Not rate limited.
@@ -168,6 +171,7 @@ class ReplayStore {
   std::unique_ptr<Selector> selector_;      // guarded by mu_
   DropCounters drops_;                      // guarded by mu_
   uint64_t inserts_ = 0, recovered_ = 0, evictions_ = 0, samples_ = 0, seq_gaps_ = 0;  // mu_
+  uint64_t bad_sample_requests_ = 0;        // guarded by mu_
   std::chrono::steady_clock::time_point last_log_[kKinds];  // guarded by mu_ (log rate limit)
   uint64_t suppressed_[kKinds] = {};                        // guarded by mu_
   std::vector<int32_t> eligible_;           // guarded by mu_: scratch for Sample

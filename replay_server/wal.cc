@@ -200,33 +200,94 @@ void Wal::Append(std::string_view payload, std::optional<Key> key) {
     auto& m = segments_.back().max_ordinal[key->task];
     m = std::max(m, key->ordinal);
   }
-  if (buffer_.size() >= options_.max_buffer_bytes) FlushLocked();
+  if (buffer_.size() >= options_.max_buffer_bytes) {
+    try {
+      FlushLocked();
+    } catch (const std::exception& e) {
+      // the record stays buffered (it is appended); later flushes retry
+      spdlog::error("{}", e.what());
+    }
+  }
+}
+
+namespace {
+// Writes data[*done..] to fd; *done tracks progress when it throws.
+void WriteAll(int fd, const std::string& data, size_t* done, const std::string& path) {
+  while (*done < data.size()) {
+    const ssize_t n = ::write(fd, data.data() + *done, data.size() - *done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw IoError("write", path);
+    }
+    *done += static_cast<size_t>(n);
+  }
+}
+}  // namespace
+
+bool Wal::WriteAndSyncIo(int fd, const std::string& data, const std::string& path) {
+  size_t done = 0;
+  if (!pending_.empty()) {
+    try {
+      WriteAll(fd, pending_, &done, path);
+    } catch (...) {
+      pending_.erase(0, done);
+      pending_ += data;
+      if (done) unsynced_ = true;
+      throw;
+    }
+    pending_.clear();
+    unsynced_ = true;
+    done = 0;
+  }
+  try {
+    WriteAll(fd, data, &done, path);
+  } catch (...) {
+    pending_.append(data, done, std::string::npos);
+    if (done) unsynced_ = true;
+    throw;
+  }
+  if (done) unsynced_ = true;
+  if (!unsynced_) return false;
+  if (::fdatasync(fd) != 0) throw IoError("fdatasync", path);
+  unsynced_ = false;
+  return true;
 }
 
 void Wal::FlushLocked() {
   if (fd_ < 0) return;
-  const std::string& path = segments_.back().path;
-  size_t done = 0;
-  while (done < buffer_.size()) {
-    const ssize_t n = ::write(fd_, buffer_.data() + done, buffer_.size() - done);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      buffer_.erase(0, done);
-      throw IoError("write", path);
-    }
-    done += static_cast<size_t>(n);
+  std::string out;
+  out.swap(buffer_);
+  std::lock_guard<std::mutex> io(io_mu_);  // waits for an in-flight handoff flush
+  if (WriteAndSyncIo(fd_, out, segments_.back().path)) ++stats_.flushes;
+}
+
+void Wal::FlushHandoff(std::unique_lock<std::mutex>& lock) {
+  if (fd_ < 0) return;
+  std::string out = std::move(spare_);
+  out.clear();
+  out.swap(buffer_);
+  const int fd = fd_;  // stays open while we hold io_mu_: closing needs it
+  const std::string path = segments_.back().path;
+  std::unique_lock<std::mutex> io(io_mu_);
+  lock.unlock();
+  bool synced = false;
+  std::string error;
+  try {
+    synced = WriteAndSyncIo(fd, out, path);
+  } catch (const std::exception& e) {
+    error = e.what();
   }
-  if (done) dirty_ = true;
-  buffer_.clear();
-  if (!dirty_) return;
-  if (::fdatasync(fd_) != 0) throw IoError("fdatasync", path);
-  dirty_ = false;
-  ++stats_.flushes;
+  io.unlock();
+  lock.lock();
+  if (synced) ++stats_.flushes;
+  out.clear();
+  spare_ = std::move(out);
+  if (!error.empty()) throw std::runtime_error(error);
 }
 
 void Wal::Flush() {
-  std::lock_guard<std::mutex> lock(mu_);
-  FlushLocked();
+  std::unique_lock<std::mutex> lock(mu_);
+  FlushHandoff(lock);
 }
 
 void Wal::FlushLoop() {
@@ -235,7 +296,7 @@ void Wal::FlushLoop() {
   while (!stop_) {
     stop_cv_.wait_for(lock, interval, [&] { return stop_; });
     try {
-      FlushLocked();
+      FlushHandoff(lock);
     } catch (const std::exception& e) {
       spdlog::error("{}", e.what());  // keep running; the next flush retries
     }

@@ -97,19 +97,31 @@ class Wal {
   void OpenSegmentLocked();   // requires mu_
   void PutRecordLocked(std::string_view payload);  // requires mu_
   void CloseActiveLocked();   // requires mu_
+  // Writes and syncs with mu_ held throughout (rotation, Close, full buffer).
   void FlushLocked();         // requires mu_
+  // Swaps the buffer out under mu_, takes io_mu_, releases mu_, then writes
+  // and syncs: Append waits for a string swap, not for an fdatasync. io_mu_ is
+  // taken before mu_ is released, so flushes reach the file in order; it is
+  // never held while acquiring mu_ (lock order: mu_, then io_mu_).
+  void FlushHandoff(std::unique_lock<std::mutex>& lock);  // requires mu_ in lock
+  // Writes pending_ then data to fd and fdatasyncs; what could not be
+  // written stays in pending_. Returns true if it synced.
+  bool WriteAndSyncIo(int fd, const std::string& data, const std::string& path);  // io_mu_
   void FlushLoop();
   std::string SegmentPath(uint64_t index) const;
 
   const Options options_;
   mutable std::mutex mu_;
+  std::mutex io_mu_;  // serialises write/fdatasync/close of the active fd; after mu_
+  std::string pending_;   // guarded by io_mu_: handed off but not written (I/O error)
+  bool unsynced_ = false; // guarded by io_mu_: written but not yet fdatasync'ed
   std::condition_variable stop_cv_;
   bool stop_ = false;              // guarded by mu_
   bool closed_ = false;            // guarded by mu_
   int fd_ = -1;                    // active segment, guarded by mu_
   uint64_t active_bytes_ = 0;      // guarded by mu_: including the unflushed buffer
   std::string buffer_;             // guarded by mu_: appended, not yet written to fd_
-  bool dirty_ = false;             // guarded by mu_: written but not yet fdatasync'ed
+  std::string spare_;              // guarded by mu_: the other buffer (reused capacity)
   uint64_t next_index_ = 1;        // guarded by mu_
   std::vector<Segment> segments_;  // guarded by mu_: oldest first; back() is active if fd_ >= 0
   PreambleFn preamble_;            // guarded by mu_

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <set>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -202,6 +203,50 @@ TEST(PersistenceTest, EvictedSegmentsAreDeletedAndMarksSurvive) {
   EXPECT_EQ(store.NextSeq(1), 100u);
   EXPECT_EQ(store.Insert(1, 0, MakeBatch(100, 0, 0.f)).duplicates, 100);
   EXPECT_EQ(store.NextSeq(2), 1000u);
+}
+
+TEST(PersistenceTest, ConcurrentInsertsWithFastFlushAndRotationRecoverExactlyOnce) {
+  TempDir tmp;
+  const std::string wal = tmp / "wal";
+  auto options = [&] {
+    ReplayStore::Options o = WalOptions(wal, /*flush_ms=*/1);
+    o.num_tasks = 4;
+    o.segment_bytes = 16 << 10;  // many rotations
+    return o;
+  };
+  {
+    ReplayStore store(options());
+    std::vector<std::thread> actors;
+    for (uint32_t a = 0; a < 4; ++a) {
+      actors.emplace_back([&store, a] {
+        for (int k = 0; k < 40; ++k) {
+          const uint64_t seq = static_cast<uint64_t>(k) * 25;
+          const Batch b = MakeBatch(25, static_cast<int>(a), 10000.f * a + seq);
+          store.Insert(a, seq, b);
+          if (k % 3 == 0) store.Insert(a, seq, b);  // resend
+          if (k % 10 == 0) store.Flush();
+        }
+      });
+    }
+    std::thread learner([&] {
+      Batch out;
+      for (int k = 0; k < 300; ++k) store.Sample(TableKind::kOnline, 16, &out);
+    });
+    for (auto& t : actors) t.join();
+    learner.join();
+    EXPECT_EQ(store.stats().inserts, 4000u);
+    EXPECT_GT(store.stats().wal.segments_created, 10u);
+  }
+  ReplayStore store(options());
+  EXPECT_EQ(store.stats().recovered, 4000u);
+  const Batch c = store.Contents(TableKind::kOnline);
+  ASSERT_EQ(c.size, 4000);
+  for (int a = 0; a < 4; ++a) {
+    for (int i = 0; i < 1000; ++i) {  // task a's table: actor a's seqs 0..999 in order
+      ASSERT_EQ(c.obs[static_cast<size_t>(a * 1000 + i) * kObsDim], 10000.f * a + i) << a << " " << i;
+    }
+    EXPECT_EQ(store.NextSeq(static_cast<uint32_t>(a)), 1000u);
+  }
 }
 
 TEST(PersistenceTest, WithoutPersistenceNothingIsWritten) {

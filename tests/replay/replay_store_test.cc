@@ -59,6 +59,14 @@ TEST(ReplayStoreTest, SampleEmptyReturnsFalse) {
   store.Insert(0, 0, MakeBatch(1, 1, 0.f));
   EXPECT_FALSE(store.Sample(TableKind::kOnline, 8, &out, /*task=*/0));
   EXPECT_TRUE(store.Sample(TableKind::kOnline, 8, &out, /*task=*/1));
+  // hostile requests: refused, counted, no allocation
+  EXPECT_FALSE(store.Sample(TableKind::kOnline, 0, &out));
+  EXPECT_FALSE(store.Sample(TableKind::kOnline, -3, &out));
+  EXPECT_FALSE(store.Sample(TableKind::kOnline, 2000000000, &out));
+  EXPECT_FALSE(store.Sample(TableKind::kOnline, 8, &out, /*task=*/99));
+  EXPECT_EQ(store.AwaitSample(TableKind::kOnline, 2000000000, milliseconds(1), &out),
+            ReplayStore::SampleStatus::kEmpty);
+  EXPECT_EQ(store.stats().bad_sample_requests, 5u);
 }
 
 TEST(ReplayStoreTest, TaskBalancedDespiteUnequalSizes) {

@@ -141,11 +141,11 @@ int RunBench(const Args& a) {
     min_ratio = std::min(min_ratio, b.ratio);
     if (a.json) {
       std::printf("%s\n {\"task\": \"%s\", \"steps\": %d, \"env_steps_per_s\": %.1f, "
-                  "\"raw_steps_per_s\": %.1f, \"ratio\": %.4f, \"ncon_mean\": %d}",
+                  "\"raw_steps_per_s\": %.1f, \"ratio\": %.4f, \"ncon_mean\": %.1f}",
                   first ? "" : ",", n.c_str(), b.steps, b.env_steps_per_s, b.raw_steps_per_s,
                   b.ratio, b.ncon_mean);
     } else {
-      std::printf("%-22s %12.0f %12.0f %7.3f %6d\n", n.c_str(), b.env_steps_per_s,
+      std::printf("%-22s %12.0f %12.0f %7.3f %6.1f\n", n.c_str(), b.env_steps_per_s,
                   b.raw_steps_per_s, b.ratio, b.ncon_mean);
     }
     std::fflush(stdout);

@@ -1,11 +1,20 @@
 #include "actor/tasks/runner.h"
 
 #include <algorithm>
-#include <chrono>
+#include <ctime>
 #include <climits>
 #include <vector>
 
 namespace mtq::tasks {
+namespace {
+
+double ThreadSeconds() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+}  // namespace
 
 EvalResult Evaluate(std::string_view name, PolicyKind kind, int episodes, uint64_t seed,
                     const TaskOptions& options, bool stop_on_success) {
@@ -47,7 +56,6 @@ EvalResult Evaluate(std::string_view name, PolicyKind kind, int episodes, uint64
 }
 
 BenchResult Bench(std::string_view name, int steps, int repeats) {
-  using Clock = std::chrono::steady_clock;
   BenchResult b;
   b.task = std::string(name);
   b.steps = steps;
@@ -73,37 +81,50 @@ BenchResult Bench(std::string_view name, int steps, int repeats) {
     controls[5 * i + 4] = d->ctrl[1];
   }
 
+  // Timed in interleaved chunks of kChunk env steps, so that both loops see
+  // the same machine load: before each chunk the raw data gets the env's
+  // state, then the env steps the chunk and the raw loop replays it with the
+  // recorded controls (bitwise the same physics). Thread CPU time; per chunk
+  // the fastest of the repeats counts.
+  constexpr int kChunk = 50;
   mjData* raw = mj_makeData(m);
   long contacts = 0;
+  const int chunks = (steps + kChunk - 1) / kChunk;
+  std::vector<double> env_min(chunks, 1e30), raw_min(chunks, 1e30);
   for (int rep = 0; rep < repeats; ++rep) {
-    // env: Task::Step from the same start
     task->Reset(1);
-    auto t0 = Clock::now();
-    for (int i = 0; i < steps; ++i) task->Step(actions[i]);
-    double env_s = std::chrono::duration<double>(Clock::now() - t0).count();
-    b.env_steps_per_s = std::max(b.env_steps_per_s, steps / env_s);
-
-    // raw: frame_skip x mj_step with the recorded controls
-    mj_copyData(raw, m, start);
-    contacts = 0;
-    t0 = Clock::now();
-    for (int i = 0; i < steps; ++i) {
-      const mjtNum* c = &controls[5 * i];
-      raw->mocap_pos[3 * mocap] = c[0];
-      raw->mocap_pos[3 * mocap + 1] = c[1];
-      raw->mocap_pos[3 * mocap + 2] = c[2];
-      raw->ctrl[0] = c[3];
-      raw->ctrl[1] = c[4];
-      for (int k = 0; k < kFrameSkip; ++k) {
-        mj_step(m, raw);
-        contacts += raw->ncon;
+    for (int c0 = 0; c0 < steps; c0 += kChunk) {
+      const int c1 = std::min(steps, c0 + kChunk);
+      mj_copyData(raw, m, task->data());
+      const bool env_first = ((c0 / kChunk) + rep) % 2 == 0;
+      for (int pass = 0; pass < 2; ++pass) {
+        const double t0 = ThreadSeconds();
+        if ((pass == 0) == env_first) {
+          for (int i = c0; i < c1; ++i) task->Step(actions[i]);
+          env_min[c0 / kChunk] = std::min(env_min[c0 / kChunk], ThreadSeconds() - t0);
+        } else {
+          for (int i = c0; i < c1; ++i) {
+            const mjtNum* c = &controls[5 * i];
+            raw->mocap_pos[3 * mocap] = c[0];
+            raw->mocap_pos[3 * mocap + 1] = c[1];
+            raw->mocap_pos[3 * mocap + 2] = c[2];
+            raw->ctrl[0] = c[3];
+            raw->ctrl[1] = c[4];
+            for (int k = 0; k < kFrameSkip; ++k) mj_step(m, raw);
+          }
+          raw_min[c0 / kChunk] = std::min(raw_min[c0 / kChunk], ThreadSeconds() - t0);
+          contacts += raw->ncon;
+        }
       }
     }
-    double raw_s = std::chrono::duration<double>(Clock::now() - t0).count();
-    b.raw_steps_per_s = std::max(b.raw_steps_per_s, steps / raw_s);
   }
+  // per chunk the fastest of the repeats: robust to other load on the core
+  double env_s = 0, raw_s = 0;
+  for (int c = 0; c < chunks; ++c) env_s += env_min[c], raw_s += raw_min[c];
+  b.env_steps_per_s = steps / env_s;
+  b.raw_steps_per_s = steps / raw_s;
   b.ratio = b.env_steps_per_s / b.raw_steps_per_s;
-  b.ncon_mean = static_cast<int>(contacts / (static_cast<long>(steps) * kFrameSkip));
+  b.ncon_mean = static_cast<double>(contacts) / (repeats * ((steps + kChunk - 1) / kChunk));
   mj_deleteData(raw);
   mj_deleteData(start);
   return b;

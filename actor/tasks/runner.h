@@ -33,11 +33,13 @@ struct BenchResult {
   double env_steps_per_s = 0;  // Task::Step with the scripted expert's actions
   double raw_steps_per_s = 0;  // frame_skip x mj_step, same model, same controls
   double ratio = 0;            // env / raw
-  int ncon_mean = 0;           // mean contacts per substep (raw loop)
+  double ncon_mean = 0;        // mean contacts (sampled at chunk ends)
 };
 
-// Best of `repeats` alternating timed runs of `steps` env steps each.
-BenchResult Bench(std::string_view task, int steps = 2000, int repeats = 3);
+// `repeats` runs of `steps` env steps of the scripted expert, the env and the
+// raw loop interleaved in chunks of 50 steps; thread CPU time (one core); for
+// each chunk the fastest of the repeats.
+BenchResult Bench(std::string_view task, int steps = 2000, int repeats = 5);
 
 }  // namespace mtq::tasks
 

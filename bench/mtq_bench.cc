@@ -5,6 +5,7 @@
 // peak (256x256x256, float32) on the same machine, and the command line.
 #include <Eigen/Core>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -74,6 +75,7 @@ int Learner(int argc, char** argv, const std::string& cmdline) {
   if (batch < 1 || hidden < 1 || layers < 1 || tasks < 1 || threads < 1 || updates < 1)
     return Usage();
   Eigen::setNbThreads(threads);  // effective only when Eigen is built with OpenMP
+  const char* blas = "eigen";
 
   mtq::config::SacConfig cfg;
   cfg.set_batch_size(batch);
@@ -113,11 +115,13 @@ int Learner(int argc, char** argv, const std::string& cmdline) {
     sac.UpdateInPlace(b);
   }
   const auto t0 = Clock::now();
+  const std::clock_t c0 = std::clock();
   for (int i = 0; i < updates; ++i) {
     gather();
     sac.UpdateInPlace(b);
   }
   const double secs = Seconds(t0, Clock::now());
+  const double cpu_secs = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   const double ups = updates / secs;
   const double gflop_per_update = 2.0 * static_cast<double>(sac.MacsPerUpdate(batch)) / 1e9;
   const double gflops = gflop_per_update * ups;
@@ -125,20 +129,22 @@ int Learner(int argc, char** argv, const std::string& cmdline) {
   if (json) {
     std::printf(
         "{\"bench\": \"learner\", \"algo\": \"mt-sac-%s\", \"batch\": %d, \"hidden\": %d, "
-        "\"layers\": %d, \"tasks\": %d, \"threads\": %d, \"eigen_threads\": %d, \"embedding\": "
-        "\"%s\", \"updates\": %d, \"seconds\": %.3f, \"updates_per_s\": %.1f, "
+        "\"layers\": %d, \"tasks\": %d, \"threads\": %d, \"eigen_threads\": %d, \"gemm\": "
+        "\"%s\", \"embedding\": \"%s\", \"updates\": %d, \"seconds\": %.3f, \"cpu_seconds\": %.3f, "
+        "\"updates_per_s\": %.1f, "
         "\"gflop_per_update\": %.4f, \"gflops\": %.1f, \"gemm_peak_gflops_256\": %.1f, "
         "\"fraction_of_peak\": %.3f, \"cmd\": \"%s\"}\n",
-        v1 ? "v1" : "v2", batch, hidden, layers, tasks, threads, Eigen::nbThreads(),
-        embedding.c_str(), updates, secs, ups, gflop_per_update, gflops, peak, gflops / peak,
+        v1 ? "v1" : "v2", batch, hidden, layers, tasks, threads, Eigen::nbThreads(), blas,
+        embedding.c_str(), updates, secs, cpu_secs, ups, gflop_per_update, gflops, peak, gflops / peak,
         cmdline.c_str());
   } else {
     std::printf("command: %s\n", cmdline.c_str());
-    std::printf("MT-SAC %s: batch %d, hidden %dx%d, tasks %d, embedding %s, threads %d (Eigen %d)\n",
+    std::printf("MT-SAC %s: batch %d, hidden %dx%d, tasks %d, embedding %s, threads %d (Eigen %d, "
+                "products by %s)\n",
                 v1 ? "v1" : "v2", batch, hidden, layers, tasks, embedding.c_str(), threads,
-                Eigen::nbThreads());
-    std::printf("  %.1f updates/s (%.3f ms/update, %d updates in %.3f s)\n", ups, 1e3 / ups,
-                updates, secs);
+                Eigen::nbThreads(), blas);
+    std::printf("  %.1f updates/s (%.3f ms/update, %d updates in %.3f s wall, %.3f s CPU)\n", ups,
+                1e3 / ups, updates, secs, cpu_secs);
     std::printf("  %.3f GFLOP/update -> %.1f GFLOP/s achieved\n", gflop_per_update, gflops);
     std::printf("  Eigen GEMM peak 256x256x256: %.1f GFLOP/s (achieved = %.0f%% of it)\n", peak,
                 100.0 * gflops / peak);

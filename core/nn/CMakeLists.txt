@@ -14,3 +14,4 @@ target_link_libraries(mtq_nn PUBLIC mtq_proto Eigen3::Eigen)
 # from malloc above): 2 MiB keeps the 256-wide products allocation-free.
 target_compile_definitions(mtq_nn PUBLIC EIGEN_STACK_ALLOCATION_LIMIT=2097152)
 set_target_properties(mtq_nn PROPERTIES POSITION_INDEPENDENT_CODE ON)
+

@@ -87,7 +87,8 @@ void MLP::Backward(const MatRef& d_out, bool weight_grads, Mat* d_in, int in_row
     if (weight_grads) {
       MatMap dw = dW(l);
       dw.noalias() += dz_[l] * x.transpose();
-      db(l) += dz_[l].rowwise().sum();
+      if (ones_.size() != B) ones_ = Vec::Ones(B);
+      db(l).noalias() += dz_[l] * ones_;  // row sums as one GEMV
     }
     if (l > 0) {
       Mat& d = dz_[l - 1];

@@ -105,6 +105,7 @@ class MLP {
   Mat in_;
   std::vector<Mat> act_;  // act_[l]: output of layer l (post-ReLU when hidden)
   std::vector<Mat> dz_;   // gradient at layer l's pre-activation
+  Vec ones_;              // batch-sized ones (bias gradients)
 };
 
 // "46,256,256,8" <-> {46, 256, 256, 8}

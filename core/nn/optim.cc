@@ -28,17 +28,13 @@ void Adam::Step(std::initializer_list<ParamGrad> groups) {
     Vec& m = m_[gi];
     Vec& v = v_[gi];
     ++gi;
-    float* p = pg.param->data();
-    const float* g = pg.grad->data();
-    float* mp = m.data();
-    float* vp = v.data();
-    const Eigen::Index n = m.size();
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const float gv = g[i];
-      mp[i] = b1 * mp[i] + (1.f - b1) * gv;
-      vp[i] = b2 * vp[i] + (1.f - b2) * gv * gv;
-      p[i] -= step_size * mp[i] / (std::sqrt(vp[i]) * inv_sqrt_bc2 + eps);
-    }
+    auto p = pg.param->array();
+    auto g = pg.grad->array();
+    auto ma = m.array();
+    auto va = v.array();
+    ma = b1 * ma + (1.f - b1) * g;
+    va = b2 * va + (1.f - b2) * g.square();
+    p -= step_size * ma / (va.sqrt() * inv_sqrt_bc2 + eps);
   }
 }
 

@@ -29,7 +29,11 @@ TaskSpec Spec() {
 class ButtonPressTopdown : public Task {
  public:
   ButtonPressTopdown(int id, const TaskOptions& o)
-      : Task(id, Spec(), o), box_(BodyId("box")), joint_(JointQposAdr("btnbox_joint")) {}
+      : Task(id, Spec(), o), box_(BodyId("box")), joint_(JointQposAdr("btnbox_joint")) {
+    // the weak spring (stiffness 0.5) is preloaded to hold the button's weight
+    // at the top (springref 0.4 in the scene); keep that under scaled gravity/mass
+    model_->qpos_spring[joint_] *= o.gravity_scale * o.mass_scale;
+  }
 
  protected:
   Vec3 GoalFor(const Layout& l) const override {

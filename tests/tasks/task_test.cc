@@ -333,6 +333,18 @@ TEST(Task, DynamicsOptions) {
   EXPECT_GT(windy->info().object[0], plain->info().object[0] + 0.01);
 }
 
+TEST(Task, ButtonRestsAtTheTopUnderScaledGravityAndMass) {
+  for (float g : {0.0f, 1.0f, 3.0f}) {
+    TaskOptions o;
+    o.gravity_scale = g;
+    o.mass_scale = 2;
+    auto t = MakeTask("button-press-topdown", o);
+    for (int i = 0; i < 20; ++i) t->Step({0, 0, 0, 1});
+    EXPECT_NEAR(t->info().object[2], 0.308, 0.002) << "gravity x" << g;
+    EXPECT_FALSE(t->Step({0, 0, 0, 1}).success);
+  }
+}
+
 TEST(Config, OptionsFromConfig) {
   mtq::config::EnvConfig c;
   TaskOptions d = OptionsFromConfig(c);

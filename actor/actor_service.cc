@@ -132,6 +132,7 @@ std::string ActorService::Counters() const {
       .Add("env_steps", env_steps_.load())
       .Add("episodes", episodes_.load())
       .Add("batches_sent", batches_sent_.load())
+      .Add("write_waits", write_waits_.load())
       .Add("policy_version", policy_.version())
       .Add("steps_per_s", steps_per_s_.load())
       .Add("envs", envs_.size())
@@ -225,15 +226,39 @@ void ActorService::Publish() {
   wire::TransitionBatch w;
   dds::FillHeader(who_, ++batch_seq_, policy_.version(), &w.header());
   BatchToWire(view, next_transition_seq_, &w);
-  transitions_->Write(w);
+  // A false write means the replay server is holding inserts back (flow
+  // control) or is gone: wait for it; the batch is never dropped.
+  if (transitions_->matched() == 0) WaitForReplay();
+  while (!transitions_->Write(w)) {
+    ++write_waits_;
+    if (StopRequested() || stop_.load()) return;
+    WaitForReplay();
+  }
   next_transition_seq_ += pending_n_;
   pending_n_ = 0;
   ++batches_sent_;
 }
 
+void ActorService::WaitForReplay() {
+  bool logged = false;
+  while (transitions_->matched() == 0 && !StopRequested() && !stop_.load()) {
+    if (!logged) {
+      spdlog::warn("no replay server matched on {}; pausing", dds::kTransitionsTopic);
+      logged = true;
+      status_->SetState("waiting");
+    }
+    transitions_->WaitForMatch(1, std::chrono::milliseconds(200));
+  }
+  if (logged) {
+    spdlog::info("replay server matched; resuming");
+    status_->SetState("running");
+  }
+}
+
 int ActorService::Run() {
   for (Env& env : envs_) StartEpisode(&env);
   status_->SetState("running");
+  WaitForReplay();
   spdlog::info("acting on {} tasks", envs_.size());
   const uint64_t max_steps = ctx_.config().actor().max_env_steps();
   auto t0 = std::chrono::steady_clock::now();

@@ -63,6 +63,7 @@ class ActorService {
   void StepEnv(Env* env);
   void EndEpisode(Env* env, const tasks::StepResult& r);
   void Publish();
+  void WaitForReplay();  // pauses acting while no replay server is matched
   std::string Counters() const;
 
   ProcessContext& ctx_;
@@ -78,6 +79,7 @@ class ActorService {
   std::atomic<uint64_t> env_steps_{0};
   std::atomic<uint64_t> episodes_{0};
   std::atomic<uint64_t> batches_sent_{0};
+  std::atomic<uint64_t> write_waits_{0};
   std::atomic<double> steps_per_s_{0};
   std::atomic<bool> stop_{false};
   PolicySlot policy_;

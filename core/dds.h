@@ -126,6 +126,9 @@ class Writer : public fdds::DataWriterListener {
 
 // Calls `on_sample` from the DDS listener thread for every valid sample.
 // The callback must not throw for bad content: validate, count and drop.
+// Without a callback the reader is polled with Take(): samples then wait in
+// the reader's history, which (with KEEP_ALL) is how a slow consumer pushes
+// back on its writers instead of dropping data.
 template <typename PubSubT>
 class Reader : public fdds::DataReaderListener {
  public:
@@ -149,7 +152,21 @@ class Reader : public fdds::DataReaderListener {
                                const fdds::SubscriptionMatchedStatus& info) override {
     matched_.Set(info.current_count);
   }
+  // Polling mode: the next valid sample, if any.
+  bool Take(T* out) {
+    fdds::SampleInfo info;
+    while (reader_->take_next_sample(out, &info) == ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data) return true;
+    }
+    return false;
+  }
+  // Polling mode: waits up to `timeout` for data to arrive.
+  bool WaitForData(std::chrono::milliseconds timeout) {
+    return reader_->wait_for_unread_message(
+        eprosima::fastrtps::Duration_t(0, static_cast<uint32_t>(timeout.count() * 1000000)));
+  }
   void on_data_available(fdds::DataReader* reader) override {
+    if (!cb_) return;  // polled with Take()
     fdds::SampleInfo info;
     while (reader->take_next_sample(&sample_, &info) == ReturnCode_t::RETCODE_OK) {
       if (info.valid_data) cb_(sample_, info);

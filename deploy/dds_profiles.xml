@@ -60,19 +60,31 @@
       </qos>
     </data_reader>
 
-    <!-- transitions: Actor -> replay batches. RELIABLE so nothing is dropped on the wire; the writer keeps its last 256 batches (TRANSIENT_LOCAL) so a restarted replay server receives them again and drops what it already has by (actor id, sequence number). -->
+    <!-- transitions: actor -> replay batches. RELIABLE + KEEP_ALL with 64 samples: when the replay server's rate limiter holds inserts back it stops taking, the histories fill and the actor's write blocks (flow control, so the update-to-data ratio holds). TRANSIENT_LOCAL: the last 64 batches go again to a restarted replay server, which drops what it already has by (actor id, sequence number). -->
     <data_writer profile_name="transitions_writer">
       <topic>
-        <historyQos><kind>KEEP_LAST</kind><depth>256</depth></historyQos>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>64</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
       </topic>
       <qos>
-        <reliability><kind>RELIABLE</kind></reliability>
+        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>1</sec></max_blocking_time></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
     </data_writer>
     <data_reader profile_name="transitions_reader">
       <topic>
-        <historyQos><kind>KEEP_LAST</kind><depth>256</depth></historyQos>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>64</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>

@@ -36,8 +36,7 @@ ReplayService::ReplayService(ProcessContext& ctx)
   reply_writer_ = std::make_unique<dds::Writer<wire::SampleReplyPubSubType>>(
       *participant_, dds::kSampleReplyTopic, "sample_reply_writer");
   transitions_reader_ = std::make_unique<dds::Reader<wire::TransitionBatchPubSubType>>(
-      *participant_, dds::kTransitionsTopic, "transitions_reader",
-      [this](wire::TransitionBatch& w, const dds::fdds::SampleInfo&) { OnTransitions(w); });
+      *participant_, dds::kTransitionsTopic, "transitions_reader", nullptr);  // polled: InsertLoop
   request_reader_ = std::make_unique<dds::Reader<wire::SampleRequestPubSubType>>(
       *participant_, dds::kSampleRequestTopic, "sample_request_reader",
       [this](wire::SampleRequest& r, const dds::fdds::SampleInfo&) { OnRequest(r); });
@@ -45,6 +44,7 @@ ReplayService::ReplayService(ProcessContext& ctx)
       *participant_, dds::kControlTopic, "control_reader",
       [this](wire::Control& c, const dds::fdds::SampleInfo&) { OnControl(c); });
   status_ = std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
+  workers_.emplace_back([this] { InsertLoop(); });
   workers_.emplace_back([this] { ServeLoop(true); });
   workers_.emplace_back([this] { ServeLoop(false); });
 }
@@ -81,6 +81,30 @@ void ReplayService::OnTransitions(wire::TransitionBatch& w) {
   }
   ++batches_in_;
   store_->Insert(w.header().sender_id(), w.first_transition_seq(), b);  // counts its own drops
+}
+
+void ReplayService::InsertLoop() {
+  wire::TransitionBatch w;
+  while (true) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (stopping_) return;
+    }
+    if (!transitions_reader_->Take(&w)) {
+      transitions_reader_->WaitForData(std::chrono::milliseconds(100));
+      continue;
+    }
+    // Backpressure: hold this batch (and so every later one, which waits in
+    // the DDS histories and finally blocks the actors) until the limiter
+    // lets it in.
+    const int64_t n = std::max<int64_t>(1, std::min<int64_t>(w.count(), kMaxWireBatch));
+    while (store_->rate_limiter().AwaitCanInsert(n, std::chrono::milliseconds(200)) ==
+           RateLimiter::Wait::kTimeout) {
+      ++insert_waits_;
+    }
+    if (store_->rate_limiter().cancelled()) return;
+    OnTransitions(w);
+  }
 }
 
 void ReplayService::OnRequest(wire::SampleRequest& r) {
@@ -189,6 +213,7 @@ std::string ReplayService::Counters() const {
       .Add("samples", s.samples)
       .Add("replies", replies_.load())
       .Add("batches_in", batches_in_.load())
+      .Add("insert_waits", insert_waits_.load())
       .Add("actors", s.actors)
       .AddRaw("dropped", drops_.ToJson())
       .AddRaw("store_dropped", store_drops.str())

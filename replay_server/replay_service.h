@@ -27,6 +27,7 @@ class ReplayService {
   ReplayStore& store() { return *store_; }
 
  private:
+  void InsertLoop();  // takes transitions as the rate limiter allows
   void OnTransitions(wire::TransitionBatch& w);
   void OnRequest(wire::SampleRequest& r);
   void OnControl(wire::Control& c);
@@ -51,6 +52,7 @@ class ReplayService {
   uint64_t reply_seq_ = 0;                           // guarded by reply_mu_
   std::atomic<uint64_t> replies_{0};
   std::atomic<uint64_t> batches_in_{0};
+  std::atomic<uint64_t> insert_waits_{0};
 
   std::FILE* metrics_ = nullptr;
   std::unique_ptr<dds::Participant> participant_;

@@ -14,3 +14,20 @@ target_link_libraries(mtq-status PRIVATE mtq_tools)
 add_executable(mtq-config config_main.cc)
 mtq_target_defaults(mtq-config)
 target_link_libraries(mtq-config PRIVATE mtq_core)
+
+add_executable(mtq-control control_main.cc)
+mtq_target_defaults(mtq-control)
+target_link_libraries(mtq-control PRIVATE mtq_dds)
+
+# Policy evaluation (needs the task suite and the learner).
+add_library(mtq_policy_eval STATIC policy_eval.cc)
+mtq_target_defaults(mtq_policy_eval)
+target_link_libraries(mtq_policy_eval PUBLIC mtq_tasks mtq_sac mtq_core)
+
+add_executable(mtq-eval eval_main.cc)
+mtq_target_defaults(mtq-eval)
+target_link_libraries(mtq-eval PRIVATE mtq_policy_eval mtq_learner)
+
+add_executable(mtq-prior prior_main.cc)
+mtq_target_defaults(mtq-prior)
+target_link_libraries(mtq-prior PRIVATE mtq_learner mtq_replay)

@@ -1,0 +1,32 @@
+// Deterministic evaluation of a learned MT-SAC policy on the task suite.
+#ifndef MTQ_TOOLS_POLICY_EVAL_H_
+#define MTQ_TOOLS_POLICY_EVAL_H_
+
+#include <string>
+#include <vector>
+
+#include "actor/tasks/task.h"
+#include "learner/sac.h"
+
+namespace mtq::tools {
+
+struct TaskEval {
+  std::string task;
+  int episodes = 0;
+  int successes = 0;
+  double mean_return = 0;
+  double mean_steps_to_success = -1;  // over successful episodes
+};
+
+// `episodes` episodes per task (seeds seed, seed+1, ...; distinct layouts
+// only under novelty), deterministic actions (the mean), full length.
+std::vector<TaskEval> EvaluatePolicy(sac::Policy& policy, const std::vector<std::string>& tasks,
+                                     int episodes, uint64_t seed,
+                                     const tasks::TaskOptions& options);
+
+std::string EvalTable(const std::vector<TaskEval>& rows);
+std::string EvalJson(const std::vector<TaskEval>& rows);
+
+}  // namespace mtq::tools
+
+#endif  // MTQ_TOOLS_POLICY_EVAL_H_

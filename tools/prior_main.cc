@@ -1,0 +1,67 @@
+// mtq-prior: turns the end of an MT-SAC pretraining into the prior of the
+// single lives: the replay server's exported buffer plus, per transition, the
+// frozen critic's Q1(s, a) min-max normalised over the prior data, and the
+// learner checkpoint the single life starts from.
+//   mtq-prior --config run.pbtxt --run-dir RUN --dataset RUN/data/online.mtqd --out RUN/prior
+// Writes OUT/prior.mtqd and OUT/checkpoint.bin.
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+
+#include "core/process.h"
+#include "learner/checkpointer.h"
+#include "learner/sac.h"
+#include "replay_server/dataset.h"
+
+int main(int argc, char** argv) {
+  std::string dataset, out, checkpoint;
+  return mtq::RunProcess(
+      argc, argv, "prior", "Builds the prior (dataset with prior Q + checkpoint) of a run.",
+      [&](mtq::ProcessContext& ctx) {
+        namespace fs = std::filesystem;
+        if (dataset.empty() || out.empty()) throw mtq::FlagError("--dataset and --out are required");
+        mtq::ckpt::Checkpoint c;
+        if (checkpoint.empty()) {
+          mtq::learner::Checkpointer ckpts((fs::path(ctx.run_dir()) / "checkpoints").string(), 1 << 30);
+          auto latest = ckpts.LoadLatest(&checkpoint);
+          if (!latest) throw std::runtime_error("no checkpoint in " + ctx.run_dir());
+          c = *latest;
+        } else {
+          c = mtq::learner::Checkpointer::Read(checkpoint);
+        }
+        mtq::sac::MtSac sac(ctx.config().sac(), ctx.config().seed());
+        sac.Load(c);
+        mtq::replay::Dataset d = mtq::replay::ReadDataset(dataset);
+        // Q1 in chunks (the critic's buffers are sized per batch).
+        std::vector<float> q(d.data.size), chunk_q;
+        const int chunk = 4096;
+        for (int i0 = 0; i0 < d.data.size; i0 += chunk) {
+          const int n = std::min(chunk, d.data.size - i0);
+          mtq::Batch b;
+          b.Resize(n);
+          std::copy_n(d.data.obs.begin() + static_cast<size_t>(i0) * mtq::kObsDim, n * mtq::kObsDim, b.obs.begin());
+          std::copy_n(d.data.action.begin() + static_cast<size_t>(i0) * mtq::kActDim, n * mtq::kActDim, b.action.begin());
+          std::copy_n(d.data.task.begin() + i0, n, b.task.begin());
+          sac.CriticQ1(b, &chunk_q);
+          std::copy(chunk_q.begin(), chunk_q.end(), q.begin() + i0);
+        }
+        mtq::replay::DatasetMeta meta = d.meta;
+        d.data.prior_q = mtq::replay::NormalizePriorQ(q, &meta);
+        meta["checkpoint_update_step"] = std::to_string(c.update_step());
+        meta["source_dataset"] = dataset;
+        fs::create_directories(out);
+        mtq::replay::WriteDataset((fs::path(out) / "prior.mtqd").string(), d.data, meta);
+        mtq::learner::Checkpointer copy(out, 1 << 30);
+        const std::string ck = copy.Save(c);
+        fs::rename(ck, fs::path(out) / "checkpoint.bin");
+        spdlog::info("prior: {} transitions, Q range [{}, {}], checkpoint of update {} -> {}",
+                     d.data.size, meta[mtq::replay::kMetaQMin], meta[mtq::replay::kMetaQMax],
+                     c.update_step(), out);
+        return 0;
+      },
+      [&](mtq::FlagParser* flags) {
+        flags->AddString("dataset", &dataset, "dataset exported by the replay server");
+        flags->AddString("out", &out, "output folder");
+        flags->AddString("checkpoint", &checkpoint, "learner checkpoint (default: newest of the run)");
+      });
+}

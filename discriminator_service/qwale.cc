@@ -75,8 +75,7 @@ float Discriminator::LossAndGrad(const nn::MatRef& x, const float* y, const floa
   dz_.resize(1, n);
   const float loss = WeightedBceWithLogits(n, z.data(), y, w, grads ? dz_.data() : nullptr);
   if (grads) {
-    mlp_.ZeroGrad();
-    mlp_.Backward(dz_, true);
+    mlp_.Backward(dz_, true);  // sets the gradients
   }
   return loss;
 }

@@ -37,10 +37,7 @@ struct TaskNet {
   // obs: 39 x B column-major (= sample-major Batch::obs); act: 4 x B or null.
   void SetInput(const float* obs, const int32_t* task, const float* act, int batch);
   const nn::Mat& Forward() { return mlp.Forward(); }
-  void ZeroGrad() {
-    mlp.ZeroGrad();
-    emb.ZeroGrad();
-  }
+  void ZeroGrad() { emb.ZeroGrad(); }  // the MLP's Backward sets its grads
   void AdamStep() { adam.Step({{&mlp.params(), &mlp.grads()}, {&emb.params(), &emb.grads()}}); }
   void Save(mtq::ckpt::Module* m, const std::string& name, bool with_adam) const;
   void Load(const mtq::ckpt::Module& m, bool with_adam);

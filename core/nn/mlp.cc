@@ -21,8 +21,8 @@ void DenseForward(const CMatMap& W, const CVecMap& b, const MatRef& x, bool relu
 
 void DenseBackward(const CMatMap& W, const MatRef& x, const MatRef& dy, MatMap* dW, VecMap* db,
                    Mat* dx) {
-  if (dW) dW->noalias() += dy * x.transpose();
-  if (db) *db += dy.rowwise().sum();
+  if (dW) dW->noalias() = dy * x.transpose();
+  if (db) *db = dy.rowwise().sum();
   if (dx) {
     dx->resize(W.cols(), dy.cols());
     dx->noalias() = W.transpose() * dy;
@@ -30,7 +30,14 @@ void DenseBackward(const CMatMap& W, const MatRef& x, const MatRef& dy, MatMap* 
 }
 
 void ReluBackward(const MatRef& y, Mat* dy) {
-  dy->array() *= (y.array() > 0.f).cast<float>();
+  const Eigen::Index n = dy->size();
+  float* d = dy->data();
+  if (y.outerStride() == y.rows()) {
+    const float* a = y.data();
+    for (Eigen::Index i = 0; i < n; ++i) d[i] = a[i] > 0.f ? d[i] : 0.f;  // vectorises (masks)
+  } else {
+    dy->array() *= (y.array() > 0.f).cast<float>();
+  }
 }
 
 void XavierUniform(std::mt19937_64& rng, float* w, int fan_out, int fan_in) {
@@ -86,15 +93,15 @@ void MLP::Backward(const MatRef& d_out, bool weight_grads, Mat* d_in, int in_row
     const Mat& x = l == 0 ? in_ : act_[l - 1];
     if (weight_grads) {
       MatMap dw = dW(l);
-      dw.noalias() += dz_[l] * x.transpose();
+      dw.noalias() = dz_[l] * x.transpose();
       if (ones_.size() != B) ones_ = Vec::Ones(B);
-      db(l).noalias() += dz_[l] * ones_;  // row sums as one GEMV
+      db(l).noalias() = dz_[l] * ones_;  // row sums as one GEMV
     }
     if (l > 0) {
       Mat& d = dz_[l - 1];
       d.resize(sizes_[l], B);
       d.noalias() = W(l).transpose() * dz_[l];
-      d.array() *= (act_[l - 1].array() > 0.f).cast<float>();
+      ReluBackward(act_[l - 1], &d);
     } else if (d_in) {
       const int rows = in_rows < 0 ? in_dim() - in_row_begin : in_rows;
       d_in->resize(rows, B);

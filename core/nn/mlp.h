@@ -32,8 +32,8 @@ using MatRef = Eigen::Ref<const Mat>;
 // --- building blocks (what MLP is made of) --------------------------------
 // y = W x + b (+ ReLU when relu): y is out x B, x in x B.
 void DenseForward(const CMatMap& W, const CVecMap& b, const MatRef& x, bool relu, Mat* y);
-// Given dy (gradient at the layer's pre-activation), accumulates dW += dy x^T,
-// db += sum_cols dy (when dW/db non-null) and sets dx = W^T dy (when non-null).
+// Given dy (gradient at the layer's pre-activation), sets dW = dy x^T,
+// db = sum_cols dy (when dW/db non-null) and sets dx = W^T dy (when non-null).
 void DenseBackward(const CMatMap& W, const MatRef& x, const MatRef& dy, MatMap* dW, VecMap* db,
                    Mat* dx);
 // dy *= (y > 0), y the ReLU's output.
@@ -80,7 +80,8 @@ class MLP {
     return Forward();
   }
   const Mat& output() const { return act_.back(); }
-  // d_out: out_dim x B. weight_grads: accumulate into grads(). d_in (optional):
+  // d_out: out_dim x B. weight_grads: SET grads() to this pass's gradient (no
+  // ZeroGrad needed; one backward per loss). d_in (optional):
   // gradient w.r.t. input rows [in_row_begin, in_row_begin + in_rows) (all when
   // in_rows < 0); not computed at all when null.
   void Backward(const MatRef& d_out, bool weight_grads, Mat* d_in = nullptr, int in_row_begin = 0,

@@ -178,15 +178,15 @@ InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch
       r.dropped = std::max(batch.size, 0);
       return r;
     }
-    const std::string who = "actor " + std::to_string(actor);
+    auto who = [actor] { return "actor " + std::to_string(actor); };  // only built to log
     if (batch.size <= 0 || batch.size > options_.max_batch ||
         first_seq > std::numeric_limits<uint64_t>::max() - static_cast<uint64_t>(batch.size)) {
-      CountDropLocked(kAbsurd, 1, who + ", size " + std::to_string(batch.size));
+      CountDropLocked(kAbsurd, 1, who() + ", size " + std::to_string(batch.size));
       r.dropped = std::max(batch.size, 1);
       return r;
     }
     if (!ShapeOk(batch)) {
-      CountDropLocked(kWrongDims, 1, who + ", size " + std::to_string(batch.size));
+      CountDropLocked(kWrongDims, 1, who() + ", size " + std::to_string(batch.size));
       r.dropped = batch.size;
       return r;
     }
@@ -203,13 +203,13 @@ InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch
       if (seq > next) seq_gaps_ += seq - next;
       const TransitionView t = RowOf(batch, i);
       if (t.task < 0 || t.task >= options_.num_tasks) {
-        CountDropLocked(kUnknownTask, 1, who + ", task " + std::to_string(t.task));
+        CountDropLocked(kUnknownTask, 1, who() + ", task " + std::to_string(t.task));
         ++r.dropped;
         next = seq + 1;
         continue;
       }
       if (!Finite(t)) {
-        CountDropLocked(kNonFinite, 1, who + ", seq " + std::to_string(seq));
+        CountDropLocked(kNonFinite, 1, who() + ", seq " + std::to_string(seq));
         ++r.dropped;
         next = seq + 1;
         continue;
@@ -217,7 +217,8 @@ InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch
       Table& table = online_[static_cast<size_t>(t.task)];
       if (wal_) {
         try {
-          wal_->Append(EncodeTransition(actor, seq, t, has_q), Wal::Key{t.task, table.inserted()});
+          EncodeTransitionTo(actor, seq, t, has_q, &record_);
+          wal_->Append(record_, Wal::Key{t.task, table.inserted()});
         } catch (const std::exception& e) {
           // not stored and the mark not advanced: a resend can still bring it
           CountDropLocked(kWalError, 1, e.what());
@@ -231,7 +232,7 @@ InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch
     }
     if (r.duplicates) {
       CountDropLocked(kDuplicate, static_cast<uint64_t>(r.duplicates),
-                      who + ", seqs from " + std::to_string(first_seq));
+                      who() + ", seqs from " + std::to_string(first_seq));
     }
     inserts_ += static_cast<uint64_t>(r.accepted);
     evictions_ += static_cast<uint64_t>(evicted);

@@ -175,6 +175,7 @@ class ReplayStore {
   std::chrono::steady_clock::time_point last_log_[kKinds];  // guarded by mu_ (log rate limit)
   uint64_t suppressed_[kKinds] = {};                        // guarded by mu_
   std::vector<int32_t> eligible_;           // guarded by mu_: scratch for Sample
+  std::string record_;                      // guarded by mu_: scratch WAL record for Insert
   std::unique_ptr<Wal> wal_;  // internally synchronised; Append only under mu_ (preamble)
   bool shut_down_ = false;    // guarded by mu_
 };

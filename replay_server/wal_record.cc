@@ -38,9 +38,10 @@ TransitionView WalTransition::View() const {
   return t;
 }
 
-std::string EncodeTransition(uint32_t actor, uint64_t seq, const TransitionView& t,
-                             bool has_prior_q) {
-  std::string s;
+void EncodeTransitionTo(uint32_t actor, uint64_t seq, const TransitionView& t, bool has_prior_q,
+                        std::string* out) {
+  std::string& s = *out;
+  s.clear();
   s.reserve(kTransitionBytes);
   Put<uint8_t>(&s, static_cast<uint8_t>(WalRecordType::kTransition));
   Put(&s, actor);
@@ -53,6 +54,12 @@ std::string EncodeTransition(uint32_t actor, uint64_t seq, const TransitionView&
   s.append(reinterpret_cast<const char*>(t.obs), 4 * kObsDim);
   s.append(reinterpret_cast<const char*>(t.action), 4 * kActDim);
   s.append(reinterpret_cast<const char*>(t.next_obs), 4 * kObsDim);
+}
+
+std::string EncodeTransition(uint32_t actor, uint64_t seq, const TransitionView& t,
+                             bool has_prior_q) {
+  std::string s;
+  EncodeTransitionTo(actor, seq, t, has_prior_q, &s);
   return s;
 }
 

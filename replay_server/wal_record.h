@@ -41,6 +41,10 @@ using HighWaterMarks = std::map<uint32_t, uint64_t>;
 
 std::string EncodeTransition(uint32_t actor, uint64_t seq, const TransitionView& t,
                              bool has_prior_q);
+// The same into *out (cleared first; its capacity is reused: no allocation
+// once it has grown).
+void EncodeTransitionTo(uint32_t actor, uint64_t seq, const TransitionView& t, bool has_prior_q,
+                        std::string* out);
 std::string EncodeHighWater(const HighWaterMarks& marks);
 
 // nullopt if the payload is malformed.

@@ -1,5 +1,6 @@
 #include "core/nn/optim.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -28,13 +29,20 @@ void Adam::Step(std::initializer_list<ParamGrad> groups) {
     Vec& m = m_[gi];
     Vec& v = v_[gi];
     ++gi;
-    auto p = pg.param->array();
-    auto g = pg.grad->array();
-    auto ma = m.array();
-    auto va = v.array();
-    ma = b1 * ma + (1.f - b1) * g;
-    va = b2 * va + (1.f - b2) * g.square();
-    p -= step_size * ma / (va.sqrt() * inv_sqrt_bc2 + eps);
+    // Blocks of 2048 keep m, v, p and g of a block in L1 across the three
+    // (vectorised) statements: one trip through memory instead of three.
+    const Eigen::Index n = m.size();
+    constexpr Eigen::Index kBlock = 2048;
+    for (Eigen::Index i0 = 0; i0 < n; i0 += kBlock) {
+      const Eigen::Index len = std::min(kBlock, n - i0);
+      auto p = pg.param->segment(i0, len).array();
+      auto g = pg.grad->segment(i0, len).array();
+      auto ma = m.segment(i0, len).array();
+      auto va = v.segment(i0, len).array();
+      ma = b1 * ma + (1.f - b1) * g;
+      va = b2 * va + (1.f - b2) * g.square();
+      p -= step_size * ma / (va.sqrt() * inv_sqrt_bc2 + eps);
+    }
   }
 }
 

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <random>
 
 namespace mtq::nn {
@@ -14,15 +15,16 @@ inline float Uniform01(std::mt19937_64& rng) {
   return static_cast<float>(rng() >> 40) * (1.0f / 16777216.0f);
 }
 
-// n standard normals by Box-Muller; consumes ceil(n/2) pairs of draws.
+// n standard normals by Box-Muller (float32); one engine draw per pair.
 inline void FillNormal(std::mt19937_64& rng, float* out, size_t n) {
-  constexpr double kTwoPi = 6.283185307179586;
+  constexpr float kTwoPi = 6.2831853071795865f;
   for (size_t i = 0; i < n; i += 2) {
-    const double u1 = 1.0 - static_cast<double>(rng() >> 11) * 0x1.0p-53;  // (0, 1]
-    const double u2 = static_cast<double>(rng() >> 11) * 0x1.0p-53;
-    const double r = std::sqrt(-2.0 * std::log(u1));
-    out[i] = static_cast<float>(r * std::cos(kTwoPi * u2));
-    if (i + 1 < n) out[i + 1] = static_cast<float>(r * std::sin(kTwoPi * u2));
+    const uint64_t bits = rng();  // two 24-bit uniforms from one draw
+    const float u1 = 1.0f - static_cast<float>(bits >> 40) * (1.0f / 16777216.0f);  // (0, 1]
+    const float u2 = static_cast<float>((bits >> 16) & 0xFFFFFF) * (1.0f / 16777216.0f);
+    const float r = std::sqrt(-2.0f * std::log(u1));
+    out[i] = r * std::cos(kTwoPi * u2);
+    if (i + 1 < n) out[i + 1] = r * std::sin(kTwoPi * u2);
   }
 }
 

@@ -1,0 +1,339 @@
+#include "single_life/life.h"
+
+#include <algorithm>
+#include <chrono>
+#include <climits>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+#include "actor/tasks/task.h"
+#include "core/json.h"
+#include "discriminator_service/qwale.h"
+#include "learner/checkpointer.h"
+#include "learner/sac.h"
+#include "replay_server/dataset.h"
+
+namespace mtq::single_life {
+namespace {
+
+using SL = mtq::config::SingleLifeConfig;
+
+// splitmix64: a tiny portable generator for the buffer's sampling.
+uint64_t Next(uint64_t* s) {
+  uint64_t z = (*s += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+mtq::Batch Subset(const mtq::Batch& src, const std::vector<int64_t>& idx) {
+  mtq::Batch out;
+  out.Resize(static_cast<int>(idx.size()));
+  if (!src.prior_q.empty()) out.prior_q.resize(idx.size());
+  for (size_t j = 0; j < idx.size(); ++j) CopyItem(src, idx[j], &out, static_cast<int64_t>(j));
+  return out;
+}
+
+// Item indices of src: the last `keep` (all when keep < 0) of task only_task (all tasks when < 0).
+std::vector<int64_t> Select(const mtq::Batch& src, int64_t keep, int only_task) {
+  std::vector<int64_t> idx;
+  for (int64_t i = 0; i < src.size; ++i)
+    if (only_task < 0 || src.task[i] == only_task) idx.push_back(i);
+  if (keep >= 0 && static_cast<int64_t>(idx.size()) > keep)
+    idx.erase(idx.begin(), idx.end() - keep);
+  return idx;
+}
+
+void SampleFrom(const mtq::Batch& src, int n, uint64_t* rng, mtq::Batch* out) {
+  out->Resize(n);
+  if (!src.prior_q.empty()) out->prior_q.resize(n); else out->prior_q.clear();
+  for (int j = 0; j < n; ++j)
+    CopyItem(src, static_cast<int64_t>(Next(rng) % static_cast<uint64_t>(src.size)), out, j);
+}
+
+}  // namespace
+
+std::string MethodName(Method m) {
+  switch (m) {
+    case SL::MT_QWALE: return "mt-qwale";
+    case SL::MT_SAC_FINETUNE: return "mt-sac-finetune";
+    case SL::MT_SAC_FROZEN: return "mt-sac-frozen";
+    case SL::QWALE_SINGLE_TASK: return "qwale-single-task";
+  }
+  return "unknown";
+}
+
+bool ParseMethod(const std::string& name, Method* m) {
+  for (Method c : {SL::MT_QWALE, SL::MT_SAC_FINETUNE, SL::MT_SAC_FROZEN, SL::QWALE_SINGLE_TASK}) {
+    if (name == MethodName(c) || name == SL::Method_Name(c)) {
+      *m = c;
+      return true;
+    }
+  }
+  return false;
+}
+
+Prior LoadPrior(const std::string& dir) {
+  namespace fs = std::filesystem;
+  Prior p;
+  const std::string data = (fs::path(dir) / "prior.mtqd").string();
+  const std::string ckpt = (fs::path(dir) / "checkpoint.bin").string();
+  if (!fs::exists(data)) throw std::runtime_error("no prior dataset " + data);
+  if (!fs::exists(ckpt)) throw std::runtime_error("no prior checkpoint " + ckpt);
+  mtq::replay::Dataset d = mtq::replay::ReadDataset(data);
+  p.data = std::move(d.data);
+  if (p.data.prior_q.empty()) p.data.prior_q.assign(p.data.size, 0.f);
+  auto meta = [&](const char* key, float def) {
+    auto it = d.meta.find(key);
+    return it == d.meta.end() ? def : std::stof(it->second);
+  };
+  p.q_min = meta(mtq::replay::kMetaQMin, 0.f);
+  p.q_max = meta(mtq::replay::kMetaQMax, 1.f);
+  p.checkpoint = mtq::learner::Checkpointer::Read(ckpt);
+  return p;
+}
+
+void CopyItem(const mtq::Batch& src, int64_t i, mtq::Batch* dst, int64_t j) {
+  std::copy_n(&src.obs[i * kObsDim], kObsDim, &dst->obs[j * kObsDim]);
+  std::copy_n(&src.next_obs[i * kObsDim], kObsDim, &dst->next_obs[j * kObsDim]);
+  std::copy_n(&src.action[i * kActDim], kActDim, &dst->action[j * kActDim]);
+  dst->reward[j] = src.reward[i];
+  dst->terminal[j] = src.terminal[i];
+  dst->task[j] = src.task[i];
+  if (!dst->prior_q.empty()) dst->prior_q[j] = src.prior_q.empty() ? 0.f : src.prior_q[i];
+}
+
+void MaskGoals(mtq::Batch* b) {
+  for (int i = 0; i < b->size; ++i)
+    for (int k = kGoalBegin; k < kObsDim; ++k) {
+      b->obs[i * kObsDim + k] = 0;
+      b->next_obs[i * kObsDim + k] = 0;
+    }
+}
+
+MixedBuffer::MixedBuffer(const mtq::Batch& prior, int64_t prior_keep, int only_task,
+                         bool mask_goal) {
+  prior_ = Subset(prior, Select(prior, prior_keep, only_task));
+  prior_.prior_q.clear();
+  if (mask_goal) MaskGoals(&prior_);
+  online_.size = 0;
+}
+
+void MixedBuffer::Add(const float* obs, const float* act, float reward, const float* next_obs,
+                      bool terminal, int task) {
+  online_.obs.insert(online_.obs.end(), obs, obs + kObsDim);
+  online_.next_obs.insert(online_.next_obs.end(), next_obs, next_obs + kObsDim);
+  online_.action.insert(online_.action.end(), act, act + kActDim);
+  online_.reward.push_back(reward);
+  online_.terminal.push_back(terminal ? 1 : 0);
+  online_.task.push_back(task);
+  ++online_.size;
+}
+
+void MixedBuffer::Sample(int n, uint64_t* rng, mtq::Batch* out, bool online_only) const {
+  out->Resize(n);
+  out->prior_q.clear();
+  const uint64_t np = online_only ? 0 : static_cast<uint64_t>(prior_.size);
+  const uint64_t total = np + static_cast<uint64_t>(online_.size);
+  if (total == 0) throw std::logic_error("MixedBuffer::Sample on an empty buffer");
+  for (int j = 0; j < n; ++j) {
+    const uint64_t k = Next(rng) % total;
+    if (k < np) CopyItem(prior_, static_cast<int64_t>(k), out, j);
+    else CopyItem(online_, static_cast<int64_t>(k - np), out, j);
+  }
+}
+
+LifeResult RunLife(const LifeOptions& o) {
+  if (!o.prior) throw std::invalid_argument("RunLife: no prior");
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto& cfg = o.config;
+  const SL& sl = cfg.single_life();
+  const bool trains = o.method != SL::MT_SAC_FROZEN;
+  const bool qwale = o.method == SL::MT_QWALE || o.method == SL::QWALE_SINGLE_TASK;
+
+  mtq::tasks::TaskOptions topt = mtq::tasks::OptionsFromConfig(cfg.env());
+  topt.novelty_radius = cfg.env().novelty_radius() > 0 ? cfg.env().novelty_radius() : 0.3f;
+  topt.mask_goal = o.mask_goal;
+  topt.max_episode_steps = static_cast<int>(std::min<uint64_t>(sl.max_steps(), INT_MAX));
+  auto task = mtq::tasks::MakeTask(o.task, topt);
+  const int tid = task->id();
+  if (tid >= static_cast<int>(cfg.sac().num_tasks()))
+    throw std::invalid_argument("task " + o.task + " (id " + std::to_string(tid) +
+                                ") outside the prior's num_tasks");
+  task->Reset(o.seed);
+
+  LifeResult res;
+  res.task = o.task;
+  res.method = o.method;
+  res.mask_goal = o.mask_goal;
+  res.seed = o.seed;
+  {
+    const auto info = task->info();
+    res.object = task->layout().object;
+    res.goal = info.goal;
+  }
+
+  mtq::sac::MtSac sac(cfg.sac(), o.seed * 2 + 1);
+  sac.Load(o.prior->checkpoint);
+  mtq::sac::Policy policy = mtq::sac::Policy::FromParams(sac.ExportPolicy());
+
+  // The buffer and, for QWALE, the frozen critic, the discriminator and its prior.
+  const int only_task = o.method == SL::QWALE_SINGLE_TASK ? tid : -1;
+  MixedBuffer buffer(o.prior->data, static_cast<int64_t>(sl.prior_transitions()), only_task,
+                     o.mask_goal);
+  std::unique_ptr<mtq::sac::MtSac> frozen;
+  std::unique_ptr<mtq::qwale::Discriminator> disc;
+  mtq::Batch disc_prior;
+  mtq::qwale::QNormaliser norm{o.prior->q_min, o.prior->q_max};
+  if (qwale) {
+    frozen = std::make_unique<mtq::sac::MtSac>(cfg.sac(), o.seed * 2 + 2);
+    frozen->Load(o.prior->checkpoint);
+    disc = std::make_unique<mtq::qwale::Discriminator>(cfg.discriminator(), o.seed * 2 + 3);
+    disc_prior = Subset(o.prior->data, Select(o.prior->data, -1, only_task));
+    if (o.mask_goal) MaskGoals(&disc_prior);
+    if (disc_prior.size == 0) throw std::runtime_error("no prior data for the discriminator");
+  }
+  if (trains && buffer.prior_size() == 0 && sl.learning_starts() == 0)
+    throw std::runtime_error("empty SAC buffer");
+
+  std::mt19937_64 act_rng(o.seed * 7919 + 17);
+  uint64_t sample_rng = o.seed * 104729 + 5;
+  const int batch = static_cast<int>(cfg.sac().batch_size());
+  const int dbatch = static_cast<int>(cfg.discriminator().batch_size());
+  const uint32_t k = std::max<uint32_t>(1, sl.lockstep_k());
+  const uint32_t stride = std::max<uint32_t>(1, sl.trajectory_stride());
+  mtq::Batch sac_batch, dp_batch, do_batch, latest;
+  latest.Resize(1);
+  std::vector<float> q1;
+
+  auto record = [&] {
+    const auto tcp = task->info().tcp;
+    res.trajectory.push_back({static_cast<float>(tcp[0]), static_cast<float>(tcp[1]),
+                              static_cast<float>(tcp[2])});
+  };
+  record();
+
+  mtq::tasks::Observation obs = task->observation();
+  uint64_t step = 0;
+  while (step < sl.max_steps()) {
+    // Act with the policy after the last update (lockstep).
+    const auto a = policy.Act(obs.data(), tid, /*deterministic=*/false, act_rng);
+    mtq::tasks::Action act{a[0], a[1], a[2], a[3]};
+    const mtq::tasks::StepResult r = task->Step(act);
+    ++step;
+    const mtq::tasks::Observation& next = task->observation();
+    if (step % stride == 0) record();
+    if (r.success) {
+      res.success = true;
+      break;
+    }
+    if (r.unstable) {
+      res.unstable = true;
+      break;
+    }
+    if (r.truncated) break;
+
+    if (trains) {
+      const uint64_t n_online = static_cast<uint64_t>(buffer.online_size()) + 1;
+      const bool biased =
+          sl.biased_update_interval() > 0 && n_online % sl.biased_update_interval() == 0;
+      buffer.Add(obs.data(), act.data(), r.reward, next.data(), biased, tid);
+
+      if (qwale && buffer.online_size() >= static_cast<int64_t>(cfg.discriminator().min_online())) {
+        // Baseline: the frozen prior critic's normalised Q1 of the latest transition.
+        std::copy(obs.begin(), obs.end(), latest.obs.begin());
+        std::copy(next.begin(), next.end(), latest.next_obs.begin());
+        std::copy(act.begin(), act.end(), latest.action.begin());
+        latest.task[0] = tid;
+        frozen->CriticQ1(latest, &q1);
+        const float baseline = norm(q1[0]);
+        SampleFrom(disc_prior, dbatch, &sample_rng, &dp_batch);
+        buffer.Sample(dbatch, &sample_rng, &do_batch, /*online_only=*/true);
+        res.last_disc_loss = disc->Update(dp_batch, do_batch, baseline, tid);
+        ++res.disc_updates;
+      }
+      if (buffer.online_size() >= static_cast<int64_t>(sl.learning_starts())) {
+        buffer.Sample(batch, &sample_rng, &sac_batch);
+        if (qwale) disc->RelabelRewards(&sac_batch, sl.reward_scale(), sl.add_env_reward());
+        float sum = 0;
+        for (float x : sac_batch.reward) sum += x;
+        res.mean_train_reward = sum / std::max(1, sac_batch.size);
+        sac.UpdateInPlace(sac_batch);
+        ++res.sac_updates;
+        if (res.sac_updates % k == 0) policy = mtq::sac::Policy::FromParams(sac.ExportPolicy());
+      }
+    }
+    obs = next;
+    if (o.progress && o.progress_every > 0 && step % o.progress_every == 0)
+      o.progress(step, res.sac_updates);
+  }
+  if (step % stride != 0) record();
+  res.steps = step;
+  res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
+
+std::string ResultKey(const std::string& task, Method m, bool mask_goal, uint64_t seed) {
+  return task + "|" + MethodName(m) + "|" + (mask_goal ? "on" : "off") + "|" +
+         std::to_string(seed);
+}
+
+namespace {
+// The value of "key": a string (unquoted) or a bare number; "" if absent.
+std::string Field(const std::string& line, const std::string& key) {
+  const std::string pat = "\"" + key + "\":";
+  const size_t p = line.find(pat);
+  if (p == std::string::npos) return "";
+  size_t b = p + pat.size();
+  if (b < line.size() && line[b] == '"') {
+    const size_t e = line.find('"', b + 1);
+    return e == std::string::npos ? "" : line.substr(b + 1, e - b - 1);
+  }
+  size_t e = b;
+  while (e < line.size() && line[e] != ',' && line[e] != '}') ++e;
+  return line.substr(b, e - b);
+}
+}  // namespace
+
+std::string ResultKey(const std::string& line) {
+  const std::string t = Field(line, "task"), m = Field(line, "method"),
+                    k = Field(line, "masking"), s = Field(line, "seed");
+  if (t.empty() || m.empty() || k.empty() || s.empty()) return "";
+  return t + "|" + m + "|" + k + "|" + s;
+}
+
+std::string ResultJson(const LifeResult& r) {
+  mtq::JsonObject j;
+  j.Add("task", r.task)
+      .Add("task_id", mtq::tasks::TaskId(r.task))
+      .Add("method", MethodName(r.method))
+      .Add("masking", r.mask_goal ? "on" : "off")
+      .Add("seed", r.seed)
+      .Add("success", r.success)
+      .Add("steps", r.steps);
+  if (r.success) j.Add("steps_to_success", r.steps); else j.AddRaw("steps_to_success", "null");
+  j.Add("wall_s", r.wall_s)
+      .Add("unstable", r.unstable)
+      .Add("sac_updates", r.sac_updates)
+      .Add("disc_updates", r.disc_updates)
+      .Add("mean_train_reward", r.mean_train_reward)
+      .Add("last_disc_loss", r.last_disc_loss)
+      .AddArray("object", std::vector<double>(r.object.begin(), r.object.end()))
+      .AddArray("goal", std::vector<double>(r.goal.begin(), r.goal.end()));
+  std::ostringstream t;
+  t << '[';
+  char buf[64];
+  for (size_t i = 0; i < r.trajectory.size(); ++i) {
+    const auto& p = r.trajectory[i];
+    std::snprintf(buf, sizeof buf, "%s[%.4f,%.4f,%.4f]", i ? "," : "", p[0], p[1], p[2]);
+    t << buf;
+  }
+  t << ']';
+  j.AddRaw("trajectory", t.str());
+  return j.str();
+}
+
+}  // namespace mtq::single_life

@@ -1,0 +1,115 @@
+// One single life of MT-QWALE or a baseline, in-process and in lockstep.
+//
+// A life: one task in a novel layout (objects moved within the novelty radius,
+// fixed by the trial's seed), no resets, until the first success or the step
+// limit. Each env step is followed by (method permitting) one discriminator
+// update and one SAC update, and the next action is taken by the policy after
+// that update (lockstep: the default mode; lockstep_k > 1 refreshes the
+// acting policy every k updates). Everything runs on one thread from seeded
+// generators, so the same options give the same life, trajectory included.
+//
+// Methods (config::SingleLifeConfig::Method):
+//   MT_QWALE           SAC from the prior (actor + critics) on a buffer of the
+//                      last prior_transitions prior transitions + the online
+//                      ones (uniform), rewards relabelled with the Q-weighted
+//                      discriminator; every biased_update_interval-th online
+//                      transition stored as terminal.
+//   QWALE_SINGLE_TASK  the same with only the life task's prior transitions
+//                      (buffer and discriminator), no off-task data.
+//   MT_SAC_FINETUNE    the same online SAC on the env reward, no discriminator.
+//   MT_SAC_FROZEN      the prior policy acting (stochastic), no updates.
+#ifndef MTQ_SINGLE_LIFE_LIFE_H_
+#define MTQ_SINGLE_LIFE_LIFE_H_
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/batch.h"
+#include "idl/checkpoint.pb.h"
+#include "idl/config.pb.h"
+
+namespace mtq::single_life {
+
+using Method = mtq::config::SingleLifeConfig::Method;
+
+// "mt-qwale" | "mt-sac-finetune" | "mt-sac-frozen" | "qwale-single-task"
+std::string MethodName(Method m);
+bool ParseMethod(const std::string& name, Method* m);  // accepts the names above
+
+// The prior of a pretraining: the dataset (with prior_q, normalised) and the
+// learner checkpoint.
+struct Prior {
+  mtq::ckpt::Checkpoint checkpoint;
+  mtq::Batch data;     // prior_q filled (zeros if the file had none)
+  float q_min = 0, q_max = 1;  // the raw Q range prior_q was normalised with
+};
+// Reads <dir>/prior.mtqd and <dir>/checkpoint.bin. Throws std::runtime_error.
+Prior LoadPrior(const std::string& dir);
+
+struct LifeOptions {
+  mtq::config::RunConfig config;  // env, sac, discriminator, single_life
+  std::string task;               // task name (its id must be < sac.num_tasks)
+  Method method = mtq::config::SingleLifeConfig::MT_QWALE;
+  bool mask_goal = false;
+  uint64_t seed = 0;              // layout, networks, sampling, actions
+  const Prior* prior = nullptr;   // required for every method
+  // Called every progress_every steps (0 = never) with (steps, updates).
+  int progress_every = 0;
+  std::function<void(uint64_t, uint64_t)> progress;
+};
+
+struct LifeResult {
+  std::string task;
+  Method method = mtq::config::SingleLifeConfig::MT_QWALE;
+  bool mask_goal = false;
+  uint64_t seed = 0;
+  bool success = false;
+  uint64_t steps = 0;             // env steps taken (= steps to success on success)
+  double wall_s = 0;
+  bool unstable = false;          // the life ended on a physics instability
+  uint64_t sac_updates = 0, disc_updates = 0;
+  float mean_train_reward = 0;    // mean reward of the last SAC batch (after relabelling)
+  float last_disc_loss = 0;
+  std::array<double, 3> object{}, goal{};  // the novel layout
+  std::vector<std::array<float, 3>> trajectory;  // tcp every trajectory_stride steps + last
+};
+
+LifeResult RunLife(const LifeOptions& options);
+
+// One JSON line (no newline): task, method, masking ("on"/"off"), seed,
+// success, steps, steps_to_success (null on failure), wall_s, ... trajectory.
+std::string ResultJson(const LifeResult& r);
+// Key "task|method|masking|seed" of a JSON line written by ResultJson ("" if
+// the line is not one).
+std::string ResultKey(const std::string& json_line);
+std::string ResultKey(const std::string& task, Method m, bool mask_goal, uint64_t seed);
+
+// --- Pieces of a life, public for the tests. ---------------------------------
+// The SAC buffer: the last `prior_keep` prior transitions (of `only_task` when
+// >= 0) followed by the online ones, sampled uniformly with replacement.
+class MixedBuffer {
+ public:
+  MixedBuffer(const mtq::Batch& prior, int64_t prior_keep, int only_task, bool mask_goal);
+  void Add(const float* obs, const float* act, float reward, const float* next_obs, bool terminal,
+           int task);
+  void Sample(int n, uint64_t* rng_state, mtq::Batch* out, bool online_only = false) const;
+  int64_t prior_size() const { return prior_.size; }
+  int64_t online_size() const { return online_.size; }
+  const mtq::Batch& prior() const { return prior_; }
+  const mtq::Batch& online() const { return online_; }
+
+ private:
+  mtq::Batch prior_, online_;
+};
+
+// Copies item i of src into item j of dst (prior_q too when both have it).
+void CopyItem(const mtq::Batch& src, int64_t i, mtq::Batch* dst, int64_t j);
+// Zeroes obs[36:39] and next_obs[36:39] of every item.
+void MaskGoals(mtq::Batch* b);
+
+}  // namespace mtq::single_life
+
+#endif  // MTQ_SINGLE_LIFE_LIFE_H_

@@ -1,0 +1,145 @@
+// mtq-single-life: the single-life experiments, in-process and in lockstep.
+//   mtq-single-life --config deploy/configs/single_life.pbtxt --run-dir RUN
+//       [--masking both|on|off] [--tasks a,b] [--trials N] [--max-steps N]
+//       [--methods mt-qwale,mt-sac-finetune] [--prior-dir DIR]
+// Runs tasks x trials x methods x maskings, one life each, and appends one JSON
+// line per life to RUN/results/lives.jsonl. Resumable: lives already in the
+// file (task, method, masking, seed) are skipped.
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <set>
+#include <sstream>
+
+#include "actor/tasks/task.h"
+#include "core/process.h"
+#include "single_life/life.h"
+
+namespace {
+
+std::vector<std::string> Split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  namespace fs = std::filesystem;
+  namespace sl = mtq::single_life;
+  std::string masking = "both", tasks_flag, methods_flag, prior_dir_flag;
+  int64_t trials = 0, max_steps = 0;
+  return mtq::RunProcess(
+      argc, argv, "single-life", "Single-life experiments (in-process, lockstep).",
+      [&](mtq::ProcessContext& ctx) {
+        mtq::config::RunConfig cfg = ctx.config();
+        auto* slc = cfg.mutable_single_life();
+        if (trials > 0) slc->set_trials_per_task(static_cast<uint32_t>(trials));
+        if (max_steps > 0) slc->set_max_steps(static_cast<uint64_t>(max_steps));
+        if (slc->lockstep_k() == 0)
+          spdlog::warn("lockstep_k 0 (asynchronous) is not built; running lockstep with k = 1");
+
+        std::vector<std::string> tasks = Split(tasks_flag);
+        if (tasks.empty()) tasks.assign(cfg.env().tasks().begin(), cfg.env().tasks().end());
+        if (tasks.empty()) tasks = mtq::tasks::MtQwaleTasks();
+        for (const auto& t : tasks)
+          if (mtq::tasks::TaskId(t) < 0) throw std::invalid_argument("unknown task " + t);
+
+        std::vector<sl::Method> methods;
+        for (const auto& m : Split(methods_flag)) {
+          sl::Method x;
+          if (!sl::ParseMethod(m, &x)) throw std::invalid_argument("unknown method " + m);
+          methods.push_back(x);
+        }
+        if (methods.empty())
+          for (int m : slc->methods()) methods.push_back(static_cast<sl::Method>(m));
+        if (methods.empty())
+          methods = {mtq::config::SingleLifeConfig::MT_QWALE,
+                     mtq::config::SingleLifeConfig::MT_SAC_FINETUNE,
+                     mtq::config::SingleLifeConfig::MT_SAC_FROZEN};
+
+        std::vector<bool> maskings;
+        if (masking == "both") maskings = {false, true};
+        else if (masking == "off") maskings = {false};
+        else if (masking == "on") maskings = {true};
+        else throw std::invalid_argument("--masking must be both, on or off");
+
+        std::string prior_dir = !prior_dir_flag.empty() ? prior_dir_flag
+                                : slc->prior_dir().empty() ? "deploy/prior"
+                                                           : slc->prior_dir();
+        prior_dir = mtq::ResolveRepoPath(prior_dir);
+        spdlog::info("prior {}", prior_dir);
+        const sl::Prior prior = sl::LoadPrior(prior_dir);
+        spdlog::info("prior: {} transitions, Q range [{}, {}], update {}", prior.data.size,
+                     prior.q_min, prior.q_max, prior.checkpoint.update_step());
+
+        const fs::path results = fs::path(ctx.run_dir()) / "results";
+        fs::create_directories(results);
+        const fs::path file = results / "lives.jsonl";
+        std::set<std::string> done;
+        {
+          std::ifstream in(file);
+          std::string line;
+          while (std::getline(in, line)) {
+            const std::string key = sl::ResultKey(line);
+            if (!key.empty()) done.insert(key);
+          }
+        }
+        const size_t total = tasks.size() * slc->trials_per_task() * methods.size() *
+                             maskings.size();
+        size_t index = 0, ran = 0, skipped = 0;
+        for (const auto& t : tasks) {
+          for (uint32_t trial = 0; trial < slc->trials_per_task(); ++trial) {
+            // One seed per task x trial: every method and masking lives in the same layout.
+            const uint64_t seed = cfg.seed() * 100000 + trial;
+            for (bool mask : maskings) {
+              for (sl::Method m : methods) {
+                ++index;
+                if (mtq::StopRequested()) return 130;
+                const std::string key = sl::ResultKey(t, m, mask, seed);
+                if (done.count(key)) {
+                  ++skipped;
+                  continue;
+                }
+                sl::LifeOptions o;
+                o.config = cfg;
+                o.task = t;
+                o.method = m;
+                o.mask_goal = mask;
+                o.seed = seed;
+                o.prior = &prior;
+                const sl::LifeResult r = sl::RunLife(o);
+                std::ofstream out(file, std::ios::app);
+                out << sl::ResultJson(r) << "\n";
+                out.flush();
+                ++ran;
+                std::cout << "[" << index << "/" << total << "] " << t << " "
+                          << sl::MethodName(m) << " masking " << (mask ? "on" : "off")
+                          << " seed " << seed << ": "
+                          << (r.success ? "success after " + std::to_string(r.steps) + " steps"
+                                        : "no success in " + std::to_string(r.steps) + " steps")
+                          << " (" << r.wall_s << " s)" << std::endl;
+              }
+            }
+          }
+        }
+        std::cout << "done: " << ran << " lives run, " << skipped << " already in " << file.string()
+                  << std::endl;
+        return 0;
+      },
+      [&](mtq::FlagParser* flags) {
+        flags->AddString("masking", &masking, "goal masking: both|on|off (default both)");
+        flags->AddString("tasks", &tasks_flag, "comma-separated tasks (default env.tasks or the seven)");
+        flags->AddInt("trials", &trials, "trials per task (default single_life.trials_per_task)");
+        flags->AddInt("max-steps", &max_steps, "step limit per life (default single_life.max_steps)");
+        flags->AddString("methods", &methods_flag,
+                         "comma-separated: mt-qwale,mt-sac-finetune,mt-sac-frozen,qwale-single-task");
+        flags->AddString("prior-dir", &prior_dir_flag, "prior folder (default single_life.prior_dir)");
+      });
+}

@@ -202,7 +202,7 @@ void Wal::Append(std::string_view payload, std::optional<Key> key) {
   }
   if (buffer_.size() >= options_.max_buffer_bytes) {
     try {
-      FlushLocked();
+      WriteOutLocked();
     } catch (const std::exception& e) {
       // the record stays buffered (it is appended); later flushes retry
       spdlog::error("{}", e.what());
@@ -224,7 +224,7 @@ void WriteAll(int fd, const std::string& data, size_t* done, const std::string& 
 }
 }  // namespace
 
-bool Wal::WriteAndSyncIo(int fd, const std::string& data, const std::string& path) {
+bool Wal::WriteAndSyncIo(int fd, const std::string& data, const std::string& path, bool sync) {
   size_t done = 0;
   if (!pending_.empty()) {
     try {
@@ -247,7 +247,7 @@ bool Wal::WriteAndSyncIo(int fd, const std::string& data, const std::string& pat
     throw;
   }
   if (done) unsynced_ = true;
-  if (!unsynced_) return false;
+  if (!unsynced_ || !sync) return false;
   if (::fdatasync(fd) != 0) throw IoError("fdatasync", path);
   unsynced_ = false;
   return true;
@@ -259,6 +259,23 @@ void Wal::FlushLocked() {
   out.swap(buffer_);
   std::lock_guard<std::mutex> io(io_mu_);  // waits for an in-flight handoff flush
   if (WriteAndSyncIo(fd_, out, segments_.back().path)) ++stats_.flushes;
+}
+
+void Wal::WriteOutLocked() {
+  if (fd_ < 0) return;
+  std::string out = std::move(spare_);
+  out.clear();
+  out.swap(buffer_);
+  std::lock_guard<std::mutex> io(io_mu_);
+  try {
+    WriteAndSyncIo(fd_, out, segments_.back().path, /*sync=*/false);
+  } catch (...) {
+    out.clear();
+    spare_ = std::move(out);
+    throw;
+  }
+  out.clear();
+  spare_ = std::move(out);
 }
 
 void Wal::FlushHandoff(std::unique_lock<std::mutex>& lock) {

@@ -1,8 +1,9 @@
 // Wal: an append-only write-ahead log of opaque records in rotating segment
 // files. One job: make appended bytes durable and give them back after a crash.
 //
-// Records are buffered in memory (nothing reaches the kernel before a flush),
-// so what survives a crash is exactly what the last Flush covered.
+// Records are buffered in memory and reach the kernel at a flush (or, past
+// max_buffer_bytes, by a plain write inside Append), so what survives a crash
+// is what the last Flush covered plus, at most, whole buffers written since.
 //
 // Layout (docs/replay.md): <dir>/wal-<16-digit index>.seg, each starting with
 // the 8-byte magic "MTQWAL1\n", then records [u32 length][u32 crc32(payload)]
@@ -39,7 +40,7 @@ class Wal {
     std::string dir;                     // created if missing
     uint64_t segment_bytes = 64u << 20;  // rotate once a segment reaches this size
     int flush_interval_ms = 200;         // <= 0: no background thread (Flush() by hand)
-    size_t max_buffer_bytes = 8u << 20;  // a fuller buffer is flushed inside Append
+    size_t max_buffer_bytes = 1u << 20;  // a fuller buffer is written (not synced) in Append
   };
   struct Key {
     int32_t task = 0;
@@ -106,7 +107,11 @@ class Wal {
   void FlushHandoff(std::unique_lock<std::mutex>& lock);  // requires mu_ in lock
   // Writes pending_ then data to fd and fdatasyncs; what could not be
   // written stays in pending_. Returns true if it synced.
-  bool WriteAndSyncIo(int fd, const std::string& data, const std::string& path);  // io_mu_
+  bool WriteAndSyncIo(int fd, const std::string& data, const std::string& path,
+                      bool sync = true);  // requires io_mu_
+  // Writes the buffer to the kernel without fdatasync (the buffer is full):
+  // the flush thread's next sync covers it.
+  void WriteOutLocked();  // requires mu_
   void FlushLoop();
   std::string SegmentPath(uint64_t index) const;
 

@@ -51,7 +51,7 @@ cluster {
 }
 env { tasks: "reach" }
 sac { num_tasks: 8 batch_size: 32 hidden: 32 }
-replay { min_size_to_sample: 200 samples_per_insert: 16 error_buffer: 4000 flush_interval_ms: 50 }
+replay { prior_dataset: "deploy/prior/prior.mtqd" min_size_to_sample: 200 samples_per_insert: 16 error_buffer: 4000 flush_interval_ms: 50 }
 actor { transitions_per_message: 20 eval_every_episodes: 0 }
 learner { publish_every_updates: 10 checkpoint_every_updates: 100 prefetch_batches: 2 }
 discriminator { batch_size: 32 min_online: 32 hidden: 16 }
@@ -63,7 +63,9 @@ discriminator { batch_size: 32 min_online: 32 hidden: 16 }
     RunCapture(launcher_ + " down --run-dir " + run_dir_ + " 2>&1");
     fs::remove_all(dir_);
   }
-  std::string Status() { return RunCapture(launcher_ + " status --json --run-dir " + run_dir_).second; }
+  std::string Status() {
+    return RunCapture(launcher_ + " status --json --wait-ms 5000 --run-dir " + run_dir_).second;
+  }
   // Polls status until pred(json) or timeout; returns the last json.
   template <typename Pred>
   std::string WaitFor(Pred pred, int seconds) {
@@ -87,7 +89,9 @@ TEST_F(PipelineTest, UpTrainsPublishesResumesAndDownLeavesNothing) {
   // Transitions reach the replay server, the learner updates, actors get new policies.
   std::string json = WaitFor(
       [](const std::string& j) {
-        return Counter(j, "learner", "update_step") >= 150 && Counter(j, "actor", "policy_version") >= 5;
+        return Counter(j, "learner", "update_step") >= 150 &&
+               Counter(j, "actor", "policy_version") >= 5 && Counter(j, "replay", "online_size") > 0 &&
+               Counter(j, "discriminator", "updates") > 0;
       },
       90);
   ASSERT_GE(Counter(json, "learner", "update_step"), 150) << json;

@@ -8,5 +8,6 @@ mtq_add_test(replay_test
     dataset_test.cc
     replay_store_test.cc
     persistence_test.cc
+    fuzz_test.cc
   LIBS mtq_replay
   TIMEOUT 60)

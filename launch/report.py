@@ -1,0 +1,265 @@
+#!/usr/bin/env python3
+"""report.py RUN_DIR: figures and a summary table of a single-life run.
+
+Reads only run files: RUN_DIR/results/lives.jsonl (one line per life, written
+by mtq-single-life) and, when present, RUN_DIR/metrics/learner-*.jsonl and
+actor-*.jsonl (pretraining curves). Writes RUN_DIR/report/:
+  success_rate.png        success rate per task x method x masking
+  steps_to_success.png    steps to success per task and method (median, IQR, points)
+  trajectories_<m>.png    end-effector paths, MT-SAC fine-tune vs MT-QWALE, top (x-y)
+                          and side (x-z) view, per task, for masking m = off / on
+  learning_curves.png     pretraining curves (only when metrics exist)
+  summary.md              success / steps per task x method x masking
+Nothing is typed in by hand: every number comes from the files.
+"""
+import glob
+import json
+import os
+import statistics
+import sys
+
+try:
+    import matplotlib
+except ImportError:  # pyenv's python3 may lack Debian's python3-matplotlib
+    if os.path.exists("/usr/bin/python3") and os.path.realpath(sys.executable) != "/usr/bin/python3":
+        os.execv("/usr/bin/python3", ["/usr/bin/python3"] + sys.argv)
+    raise
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+METHOD_ORDER = ["mt-qwale", "qwale-single-task", "mt-sac-finetune", "mt-sac-frozen"]
+TASK_ORDER = ["pick-place", "window-open", "window-close", "drawer-open", "drawer-close",
+              "push", "button-press-topdown", "reach"]
+COLORS = {"mt-qwale": "tab:blue", "qwale-single-task": "tab:purple",
+          "mt-sac-finetune": "tab:orange", "mt-sac-frozen": "tab:gray"}
+
+
+def load_lives(run):
+    path = os.path.join(run, "results", "lives.jsonl")
+    lives = {}
+    with open(path) as f:
+        for line in f:
+            line = line.strip()
+            if not line:
+                continue
+            try:
+                r = json.loads(line)
+            except json.JSONDecodeError:
+                continue  # a line cut by an interruption
+            lives[(r["task"], r["method"], r["masking"], r["seed"])] = r  # last one wins
+    return list(lives.values())
+
+
+def ordered(values, order):
+    values = set(values)
+    return [v for v in order if v in values] + sorted(values - set(order))
+
+
+def groups(lives):
+    tasks = ordered([r["task"] for r in lives], TASK_ORDER)
+    methods = ordered([r["method"] for r in lives], METHOD_ORDER)
+    maskings = ordered([r["masking"] for r in lives], ["off", "on"])
+    return tasks, methods, maskings
+
+
+def select(lives, **kw):
+    return [r for r in lives if all(r[k] == v for k, v in kw.items())]
+
+
+def success_rate_figure(lives, out):
+    tasks, methods, maskings = groups(lives)
+    combos = [(m, k) for k in maskings for m in methods]
+    fig, ax = plt.subplots(figsize=(max(6, 1.6 * len(tasks)), 4))
+    width = 0.8 / max(1, len(combos))
+    for j, (m, k) in enumerate(combos):
+        xs, ys = [], []
+        for i, t in enumerate(tasks):
+            rows = select(lives, task=t, method=m, masking=k)
+            if rows:
+                xs.append(i + (j - (len(combos) - 1) / 2) * width)
+                ys.append(sum(r["success"] for r in rows) / len(rows))
+        ax.bar(xs, ys, width, color=COLORS.get(m), alpha=1.0 if k == "off" else 0.5,
+               hatch=None if k == "off" else "//", label=f"{m} (mask {k})")
+    ax.set_xticks(range(len(tasks)))
+    ax.set_xticklabels(tasks, rotation=20)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("success rate")
+    ax.set_title("Single life under novelty: success rate")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def steps_figure(lives, out):
+    tasks, methods, maskings = groups(lives)
+    combos = [(m, k) for k in maskings for m in methods]
+    fig, ax = plt.subplots(figsize=(max(6, 1.6 * len(tasks)), 4))
+    width = 0.8 / max(1, len(combos))
+    for j, (m, k) in enumerate(combos):
+        first = True
+        for i, t in enumerate(tasks):
+            steps = [r["steps_to_success"] for r in select(lives, task=t, method=m, masking=k)
+                     if r["success"]]
+            if not steps:
+                continue
+            x = i + (j - (len(combos) - 1) / 2) * width
+            q = statistics.quantiles(steps, n=4) if len(steps) > 1 else [steps[0]] * 3
+            ax.scatter([x] * len(steps), steps, s=8, color=COLORS.get(m), alpha=0.4)
+            ax.errorbar([x], [statistics.median(steps)],
+                        yerr=[[statistics.median(steps) - q[0]], [q[2] - statistics.median(steps)]],
+                        fmt="o" if k == "off" else "s", color=COLORS.get(m), capsize=3,
+                        label=f"{m} (mask {k})" if first else None)
+            first = False
+    ax.set_xticks(range(len(tasks)))
+    ax.set_xticklabels(tasks, rotation=20)
+    ax.set_yscale("log")
+    ax.set_ylabel("steps to success (median, IQR; successes only)")
+    ax.set_title("Single life under novelty: steps to success")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def trajectory_figure(lives, masking, out):
+    tasks, _, _ = groups(lives)
+    methods = ["mt-sac-finetune", "mt-qwale"]
+    fig, axes = plt.subplots(2, len(tasks), figsize=(3.2 * len(tasks), 6.4), squeeze=False)
+    for i, t in enumerate(tasks):
+        top, side = axes[0][i], axes[1][i]
+        for m in methods:
+            rows = sorted(select(lives, task=t, method=m, masking=masking), key=lambda r: r["seed"])
+            for n, r in enumerate(rows):
+                p = r.get("trajectory") or []
+                if not p:
+                    continue
+                xs, ys, zs = [a[0] for a in p], [a[1] for a in p], [a[2] for a in p]
+                lab = m if n == 0 else None
+                top.plot(xs, ys, color=COLORS[m], lw=0.7, alpha=0.7, label=lab)
+                side.plot(xs, zs, color=COLORS[m], lw=0.7, alpha=0.7, label=lab)
+                if r.get("goal"):
+                    top.plot(r["goal"][0], r["goal"][1], "*", color="tab:green", ms=8)
+                    side.plot(r["goal"][0], r["goal"][2], "*", color="tab:green", ms=8)
+                if r.get("object"):
+                    top.plot(r["object"][0], r["object"][1], "x", color="k", ms=5)
+        top.set_title(f"{t}: top view (x-y)", fontsize=8)
+        side.set_title(f"{t}: side view (x-z)", fontsize=8)
+        top.set_xlabel("x")
+        top.set_ylabel("y")
+        side.set_xlabel("x")
+        side.set_ylabel("z")
+        if top.get_legend_handles_labels()[0]:
+            top.legend(fontsize=6)
+    fig.suptitle(f"End-effector trajectories, goal masking {masking} (* goal, x object)")
+    fig.tight_layout()
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+
+
+def read_jsonl(path):
+    rows = []
+    with open(path) as f:
+        for line in f:
+            try:
+                rows.append(json.loads(line))
+            except json.JSONDecodeError:
+                pass
+    return rows
+
+
+def learning_curves_figure(run, out):
+    files = sorted(glob.glob(os.path.join(run, "metrics", "learner-*.jsonl")) +
+                   glob.glob(os.path.join(run, "metrics", "actor-*.jsonl")))
+    if not files:
+        return False
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    drawn = False
+    for path in files:
+        rows = read_jsonl(path)
+        name = os.path.basename(path)[:-len(".jsonl")]
+        if name.startswith("learner"):
+            xs = [r.get("update_step", r.get("step", i)) for i, r in enumerate(rows)]
+            for key in ("critic_loss", "mean_q"):
+                ys = [r.get(key) for r in rows]
+                pts = [(x, y) for x, y in zip(xs, ys) if isinstance(y, (int, float))]
+                if pts:
+                    axes[0].plot(*zip(*pts), lw=0.8, label=f"{name} {key}")
+                    drawn = True
+        else:
+            eps = [r for r in rows if isinstance(r.get("success"), bool)]
+            if eps:
+                w = 20
+                xs = [r.get("env_steps", i) for i, r in enumerate(eps)]
+                ys = [sum(e["success"] for e in eps[max(0, i - w + 1):i + 1]) / (i + 1 - max(0, i - w + 1))
+                      for i in range(len(eps))]
+                axes[1].plot(xs, ys, lw=0.8, label=f"{name} success (last {w} episodes)")
+                drawn = True
+    axes[0].set_title("pretraining: learner")
+    axes[0].set_xlabel("update")
+    axes[1].set_title("pretraining: actors")
+    axes[1].set_xlabel("actor env steps")
+    for ax in axes:
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=6)
+    if not drawn:
+        axes[0].text(0.5, 0.5, "no numeric series in metrics", ha="center")
+    fig.tight_layout()
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+    return True
+
+
+def summary(lives, run):
+    tasks, methods, maskings = groups(lives)
+    lines = [f"# Single-life summary: {os.path.abspath(run)}", "",
+             f"{len(lives)} lives. Success = first success before the step limit; steps over "
+             "successful lives (median, mean).", "",
+             "| task | method | masking | lives | success | median steps | mean steps | step limit |",
+             "|---|---|---|---|---|---|---|---|"]
+    for t in tasks:
+        for k in maskings:
+            for m in methods:
+                rows = select(lives, task=t, method=m, masking=k)
+                if not rows:
+                    continue
+                ok = [r["steps_to_success"] for r in rows if r["success"]]
+                limit = max(r["steps"] for r in rows if not r["success"]) if len(ok) < len(rows) else "-"
+                med = f"{statistics.median(ok):.0f}" if ok else "—"
+                mean = f"{statistics.mean(ok):.0f}" if ok else "—"
+                lines.append(f"| {t} | {m} | {k} | {len(rows)} | {len(ok) / len(rows):.2f} | "
+                             f"{med} | {mean} | {limit} |")
+    lines += ["", "| method | masking | lives | success (all tasks) |", "|---|---|---|---|"]
+    for k in maskings:
+        for m in methods:
+            rows = select(lives, method=m, masking=k)
+            if rows:
+                lines.append(f"| {m} | {k} | {len(rows)} | "
+                             f"{sum(r['success'] for r in rows) / len(rows):.2f} |")
+    return "\n".join(lines) + "\n"
+
+
+def main():
+    if len(sys.argv) != 2:
+        sys.exit(__doc__)
+    run = sys.argv[1]
+    lives = load_lives(run)
+    if not lives:
+        sys.exit(f"no lives in {run}/results/lives.jsonl")
+    out = os.path.join(run, "report")
+    os.makedirs(out, exist_ok=True)
+    success_rate_figure(lives, os.path.join(out, "success_rate.png"))
+    steps_figure(lives, os.path.join(out, "steps_to_success.png"))
+    for k in groups(lives)[2]:
+        trajectory_figure(lives, k, os.path.join(out, f"trajectories_{k}.png"))
+    learning_curves_figure(run, os.path.join(out, "learning_curves.png"))
+    with open(os.path.join(out, "summary.md"), "w") as f:
+        f.write(summary(lives, run))
+    print(f"report: {out}")
+    for name in sorted(os.listdir(out)):
+        print("  " + name)
+
+
+if __name__ == "__main__":
+    main()

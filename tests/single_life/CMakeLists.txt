@@ -1,0 +1,4 @@
+# Single-life runner: a short life with a tiny prior, lockstep determinism, the
+# discriminator's rewards and off-task weight, and the report on a fixture.
+mtq_add_test(single_life_test SOURCES single_life_test.cc LIBS mtq_single_life TIMEOUT 120)
+target_compile_definitions(single_life_test PRIVATE MTQ_REPO_ROOT="${CMAKE_SOURCE_DIR}")

@@ -1,0 +1,242 @@
+// Single-life runner: a short life with a tiny prior made here, lockstep
+// determinism, the discriminator's rewards and off-task weight, the report.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "actor/tasks/task.h"
+#include "discriminator_service/qwale.h"
+#include "learner/checkpointer.h"
+#include "learner/sac.h"
+#include "replay_server/dataset.h"
+#include "single_life/life.h"
+
+namespace fs = std::filesystem;
+namespace sl = mtq::single_life;
+using SL = mtq::config::SingleLifeConfig;
+
+namespace {
+
+mtq::config::RunConfig TinyConfig() {
+  mtq::config::RunConfig c;
+  c.set_seed(3);
+  c.mutable_env()->set_novelty_radius(0.3f);
+  auto* s = c.mutable_sac();
+  s->set_hidden(16);
+  s->set_layers(1);
+  s->set_batch_size(32);
+  s->set_num_tasks(7);
+  auto* d = c.mutable_discriminator();
+  d->set_hidden(16);
+  d->set_batch_size(32);
+  d->set_min_online(50);
+  auto* l = c.mutable_single_life();
+  l->set_max_steps(300);
+  l->set_learning_starts(100);
+  l->set_prior_transitions(200);
+  l->set_biased_update_interval(50);
+  l->set_trajectory_stride(10);
+  return c;
+}
+
+// A tiny prior in a folder: a fresh small MtSac checkpoint and a dataset of
+// scripted-expert transitions of drawer-close (plus some of push), with the
+// fresh critic's Q normalised as prior_q.
+const std::string& TinyPriorDir() {
+  static const std::string dir = [] {
+    const fs::path d = fs::temp_directory_path() / ("mtq_sl_prior_" + std::to_string(getpid()));
+    fs::remove_all(d);
+    fs::create_directories(d);
+    const auto cfg = TinyConfig();
+    mtq::sac::MtSac sac(cfg.sac(), 11);
+    mtq::ckpt::Checkpoint c;
+    sac.Save(&c);
+    mtq::learner::Checkpointer ck(d.string(), 1 << 30);
+    fs::rename(ck.Save(c), d / "checkpoint.bin");
+
+    mtq::Batch b;
+    for (const char* name : {"drawer-close", "push"}) {
+      auto task = mtq::tasks::MakeTask(name, {});
+      auto expert = mtq::tasks::MakeScriptedPolicy(name);
+      for (int ep = 0; ep < 2; ++ep) {
+        task->Reset(ep);
+        expert->Reset();
+        for (int t = 0; t < 100; ++t) {
+          const auto obs = task->observation();
+          const auto a = expert->Act(obs);
+          const auto r = task->Step(a);
+          const int i = b.size;
+          b.Resize(i + 1);
+          std::copy(obs.begin(), obs.end(), &b.obs[i * mtq::kObsDim]);
+          std::copy(a.begin(), a.end(), &b.action[i * mtq::kActDim]);
+          const auto& n = task->observation();
+          std::copy(n.begin(), n.end(), &b.next_obs[i * mtq::kObsDim]);
+          b.reward[i] = r.reward;
+          b.terminal[i] = 0;
+          b.task[i] = task->id();
+          if (r.truncated) break;
+        }
+      }
+    }
+    std::vector<float> q;
+    sac.CriticQ1(b, &q);
+    mtq::replay::DatasetMeta meta;
+    b.prior_q = mtq::replay::NormalizePriorQ(q, &meta);
+    mtq::replay::WriteDataset((d / "prior.mtqd").string(), b, meta);
+    return d.string();
+  }();
+  return dir;
+}
+
+const sl::Prior& TinyPrior() {
+  static const sl::Prior p = sl::LoadPrior(TinyPriorDir());
+  return p;
+}
+
+sl::LifeOptions Options(SL::Method m, uint64_t seed) {
+  sl::LifeOptions o;
+  o.config = TinyConfig();
+  o.task = "drawer-close";
+  o.method = m;
+  o.seed = seed;
+  o.prior = &TinyPrior();
+  return o;
+}
+
+}  // namespace
+
+TEST(SingleLife, TinyPriorLoads) {
+  const auto& p = TinyPrior();
+  EXPECT_GT(p.data.size, 300);
+  EXPECT_EQ(p.data.prior_q.size(), static_cast<size_t>(p.data.size));
+  EXPECT_LT(p.q_min, p.q_max);
+}
+
+TEST(SingleLife, ShortLifeCompletesAndRecords) {
+  const sl::LifeResult r = sl::RunLife(Options(SL::MT_QWALE, 1));
+  EXPECT_EQ(r.task, "drawer-close");
+  EXPECT_GE(r.steps, 1u);
+  EXPECT_LE(r.steps, 300u);
+  if (!r.success) EXPECT_EQ(r.steps, 300u);
+  EXPECT_FALSE(r.trajectory.empty());
+  EXPECT_LE(r.trajectory.size(), r.steps / 10 + 2);
+  if (r.steps > 100) EXPECT_GT(r.sac_updates, 0u);
+  if (r.steps > 50) EXPECT_GT(r.disc_updates, 0u);
+  const std::string j = sl::ResultJson(r);
+  EXPECT_EQ(sl::ResultKey(j), sl::ResultKey("drawer-close", SL::MT_QWALE, false, 1));
+  EXPECT_NE(j.find("\"success\":"), std::string::npos);
+  EXPECT_NE(j.find("\"trajectory\":[["), std::string::npos);
+}
+
+TEST(SingleLife, LockstepIsDeterministic) {
+  for (SL::Method m : {SL::MT_QWALE, SL::MT_SAC_FINETUNE, SL::MT_SAC_FROZEN}) {
+    auto o = Options(m, 7);
+    o.mask_goal = m == SL::MT_QWALE;
+    const sl::LifeResult a = sl::RunLife(o), b = sl::RunLife(o);
+    EXPECT_EQ(a.success, b.success) << sl::MethodName(m);
+    EXPECT_EQ(a.steps, b.steps) << sl::MethodName(m);
+    EXPECT_EQ(a.trajectory, b.trajectory) << sl::MethodName(m);
+    EXPECT_EQ(a.mean_train_reward, b.mean_train_reward) << sl::MethodName(m);
+    EXPECT_EQ(a.last_disc_loss, b.last_disc_loss) << sl::MethodName(m);
+    // Another seed: another layout and another life.
+    o.seed = 8;
+    const sl::LifeResult c = sl::RunLife(o);
+    EXPECT_NE(a.trajectory, c.trajectory) << sl::MethodName(m);
+  }
+}
+
+TEST(SingleLife, DiscriminatorRewardsReachTheLearner) {
+  // Same seed, same layout: the QWALE life trains on D's rewards, fine-tune on env rewards.
+  auto q = Options(SL::MT_QWALE, 5), f = Options(SL::MT_SAC_FINETUNE, 5);
+  q.config.mutable_single_life()->set_max_steps(150);
+  f.config.mutable_single_life()->set_max_steps(150);
+  const auto rq = sl::RunLife(q), rf = sl::RunLife(f);
+  if (rq.success || rf.success) GTEST_SKIP() << "life ended before learning";
+  EXPECT_GT(rq.disc_updates, 0u);
+  EXPECT_GT(rq.sac_updates, 0u);
+  EXPECT_NE(rq.mean_train_reward, rf.mean_train_reward);
+  EXPECT_NE(rq.trajectory, rf.trajectory);  // different rewards -> different policy -> different life
+}
+
+namespace {
+// Two tasks: task 0's prior states near +1, task 1's near -1, online near 0.
+void TwoTaskBatches(mtq::Batch* prior, mtq::Batch* online, std::mt19937_64& rng) {
+  std::normal_distribution<float> n(0, 0.1f);
+  prior->Resize(64);
+  prior->prior_q.assign(64, 0.5f);
+  online->Resize(64);
+  for (int i = 0; i < 64; ++i) {
+    prior->task[i] = i % 2;
+    for (int k = 0; k < mtq::kObsDim; ++k) {
+      prior->obs[i * mtq::kObsDim + k] = (i % 2 ? -1.f : 1.f) + n(rng);
+      online->obs[i * mtq::kObsDim + k] = n(rng);
+    }
+    online->task[i] = 0;
+  }
+}
+}  // namespace
+
+TEST(SingleLife, DiscriminatorWeightsChangeRewardsAndOffTaskWeightApplies) {
+  // The weights themselves.
+  const float q[2] = {0.7f, 0.7f};
+  const int32_t task[2] = {0, 1};
+  const auto w = mtq::qwale::PriorWeights(q, task, 2, 0.2f, 0, 0.5f);
+  EXPECT_NEAR(w[0], std::exp(0.5f), 1e-5);
+  EXPECT_NEAR(w[1], 0.5f * std::exp(0.5f), 1e-5);
+
+  // Through training: with off_task_weight 0 the other task's prior states are
+  // not pulled towards "prior", with 1 they are; and training changes the
+  // rewards a SAC batch is relabelled with.
+  auto run = [](float off_task_weight, float* d_off, float* reward_before, float* reward_after) {
+    mtq::config::DiscriminatorConfig c;
+    c.set_hidden(16);
+    c.set_mixup(false);
+    c.set_lr(3e-3f);
+    c.set_off_task_weight(off_task_weight);
+    mtq::qwale::Discriminator d(c, 1);
+    std::mt19937_64 rng(2);
+    mtq::Batch prior, online;
+    TwoTaskBatches(&prior, &online, rng);
+    mtq::Batch sac = prior;
+    d.RelabelRewards(&sac, 10, false);
+    *reward_before = sac.reward[0];
+    for (int it = 0; it < 300; ++it) d.Update(prior, online, 0.5f, /*life_task=*/0);
+    d.RelabelRewards(&sac, 10, false);
+    *reward_after = sac.reward[0];  // a task-0 prior state
+    std::vector<float> p;
+    d.Predict(prior, &p);
+    *d_off = p[1];  // a task-1 prior state
+  };
+  float d0, d1, b0, a0, b1, a1;
+  run(0.f, &d0, &b0, &a0);
+  run(1.f, &d1, &b1, &a1);
+  EXPECT_GT(a0, b0 + 1.f);   // D learnt task-0 prior states: larger reward
+  EXPECT_GT(d1, 0.8f);       // off-task weight 1: task-1 states count as prior
+  EXPECT_LT(d0, d1 - 0.3f);  // off-task weight 0: they do not
+}
+
+TEST(SingleLife, ReportBuildsAllFigures) {
+  const fs::path repo = MTQ_REPO_ROOT;
+  const char* py = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  if (std::system((std::string(py) + " -c 'import matplotlib' 2>/dev/null").c_str()) != 0)
+    GTEST_SKIP() << "matplotlib missing";
+  const fs::path run = fs::temp_directory_path() / ("mtq_sl_report_" + std::to_string(getpid()));
+  fs::remove_all(run);
+  fs::create_directories(run);
+  fs::copy(repo / "tests/single_life/testdata", run, fs::copy_options::recursive);
+  const std::string cmd =
+      std::string(py) + " " + (repo / "launch/report.py").string() + " " + run.string();
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  for (const char* f : {"success_rate.png", "steps_to_success.png", "trajectories_off.png",
+                        "trajectories_on.png", "learning_curves.png", "summary.md"})
+    EXPECT_TRUE(fs::exists(run / "report" / f)) << f;
+  std::ifstream in(run / "report" / "summary.md");
+  const std::string md((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(md.find("| drawer-close |"), std::string::npos);
+  EXPECT_NE(md.find("mt-qwale"), std::string::npos);
+  fs::remove_all(run);
+}

@@ -59,6 +59,12 @@ Wal::Wal(Options options) : options_(std::move(options)) {
   std::error_code ec;
   fs::create_directories(options_.dir, ec);
   if (ec) throw std::runtime_error("wal: cannot create " + options_.dir + ": " + ec.message());
+  // never reuse an index, even if Recover is not called
+  for (const auto& entry : fs::directory_iterator(options_.dir)) {
+    if (auto idx = SegmentIndex(entry.path().filename().string())) {
+      next_index_ = std::max(next_index_, *idx + 1);
+    }
+  }
   if (options_.flush_interval_ms > 0) flusher_ = std::thread([this] { FlushLoop(); });
 }
 
@@ -162,7 +168,7 @@ void Wal::PutRecordLocked(std::string_view payload) {
 void Wal::OpenSegmentLocked() {
   const uint64_t index = next_index_++;
   const std::string path = SegmentPath(index);
-  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
   if (fd_ < 0) throw IoError("cannot create", path);
   segments_.push_back(Segment{index, path, {}});
   ++stats_.segments_created;

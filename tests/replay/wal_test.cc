@@ -106,6 +106,13 @@ TEST(WalTest, CorruptRecordDetectedByCrc) {
   EXPECT_EQ(got.back(), "payload-2");
 }
 
+TEST(WalTest, WithoutRecoverOldSegmentsAreNotOverwritten) {
+  TempDir tmp;
+  { Wal({tmp.path(), 1 << 20, 0}).Append("first"); }
+  { Wal({tmp.path(), 1 << 20, 0}).Append("second"); }  // no Recover call
+  EXPECT_EQ(RecoverAll(tmp.path()), (std::vector<std::string>{"first", "second"}));
+}
+
 TEST(WalTest, GarbageSegmentHeaderIsRemoved) {
   TempDir tmp;
   { std::ofstream(tmp / "wal-0000000000000001.seg") << "MTQ"; }

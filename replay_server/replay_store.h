@@ -139,7 +139,7 @@ class ReplayStore {
   // "source"="online" and "num_tasks" added unless present.
   void ExportOnline(const std::string& path, DatasetMeta meta = {}) const;
 
-  void Flush();     // WAL fflush + fdatasync now (no-op without persistence)
+  void Flush();     // WAL write + fdatasync now (no-op without persistence)
   void Shutdown();  // cancels rate-limiter waits, flushes and closes the WAL. Idempotent.
 
   RateLimiter& rate_limiter() { return limiter_; }

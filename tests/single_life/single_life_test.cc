@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <random>
 
 #include "actor/tasks/task.h"
@@ -121,12 +123,19 @@ TEST(SingleLife, ShortLifeCompletesAndRecords) {
   EXPECT_EQ(r.task, "drawer-close");
   EXPECT_GE(r.steps, 1u);
   EXPECT_LE(r.steps, 300u);
-  if (!r.success) EXPECT_EQ(r.steps, 300u);
+  if (!r.success) {
+    EXPECT_EQ(r.steps, 300u);
+  }
   EXPECT_FALSE(r.trajectory.empty());
   EXPECT_LE(r.trajectory.size(), r.steps / 10 + 2);
-  if (r.steps > 100) EXPECT_GT(r.sac_updates, 0u);
-  if (r.steps > 50) EXPECT_GT(r.disc_updates, 0u);
+  if (r.steps > 100) {
+    EXPECT_GT(r.sac_updates, 0u);
+  }
+  if (r.steps > 50) {
+    EXPECT_GT(r.disc_updates, 0u);
+  }
   const std::string j = sl::ResultJson(r);
+  std::cout << j.substr(0, j.find("\"trajectory\"")) << "\n";
   EXPECT_EQ(sl::ResultKey(j), sl::ResultKey("drawer-close", SL::MT_QWALE, false, 1));
   EXPECT_NE(j.find("\"success\":"), std::string::npos);
   EXPECT_NE(j.find("\"trajectory\":[["), std::string::npos);

@@ -54,7 +54,8 @@ class Discriminator {
   // life_task; prior.prior_q empty = weight 1 * task_weight) and online (label 0,
   // weight 1). Returns the loss before the step.
   float Update(const mtq::Batch& prior, const mtq::Batch& online, float baseline, int life_task);
-  void Predict(const mtq::Batch& b, std::vector<float>* d) const;  // D(s) (or D(s, a))
+  // D(s) (or D(s, a)). Predict/RelabelRewards share mutable scratch: one thread at a time.
+  void Predict(const mtq::Batch& b, std::vector<float>* d) const;
   // reward = reward_scale * (-log(1 - D(s) + 1e-10)) [+ env reward]
   void RelabelRewards(mtq::Batch* b, float reward_scale, bool add_env_reward) const;
 

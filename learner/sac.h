@@ -52,7 +52,8 @@ void SoftTargets(int n, const float* reward, const uint8_t* terminal, const floa
 void ValueTargets(int n, const float* reward, const uint8_t* terminal, const float* vt, float gamma,
                   float scale, float* y);
 
-// Inference-only actor for the actor processes.
+// Inference-only actor for the actor processes. Keeps scratch buffers: use one
+// Policy per thread.
 class Policy {
  public:
   Policy() = default;
@@ -91,7 +92,8 @@ class MtSac {
   mtq::nn::NetParams ExportPolicy() const;
   void Save(mtq::ckpt::Checkpoint* c) const;
   void Load(const mtq::ckpt::Checkpoint& c);  // throws std::runtime_error on a mismatch
-  // First critic head Q1(s, a) of the batch (size values).
+  // First critic head Q1(s, a) of the batch (size values). Uses mutable scratch:
+  // not safe to call concurrently on one MtSac.
   void CriticQ1(const mtq::Batch& b, std::vector<float>* q) const;
   uint64_t update_step() const { return step_; }
   const mtq::config::SacConfig& config() const { return cfg_; }

@@ -56,7 +56,8 @@ uint64_t PolicySlot::version() const {
 ActorService::ActorService(ProcessContext& ctx)
     : ctx_(ctx),
       who_{ctx.config().run_id(), "actor", ctx.id()},
-      rng_(ctx.config().seed() * 1000003 + ctx.id()) {
+      rng_(ctx.config().seed() * 1000003 + ctx.id()),
+      metrics_(ctx.run_dir(), "actor", ctx.id()) {
   const auto& cfg = ctx.config();
   // Tasks: this actor's subset from the cluster layout, else env.tasks, else the seven.
   std::vector<std::string> names(cfg.env().tasks().begin(), cfg.env().tasks().end());
@@ -81,13 +82,6 @@ ActorService::ActorService(ProcessContext& ctx)
   pending_.Resize(static_cast<int>(cfg.actor().transitions_per_message()));
   next_transition_seq_ = RestartSafeSeqBase();
   batch_seq_ = next_transition_seq_;
-
-  std::filesystem::create_directories(std::filesystem::path(ctx.run_dir()) / "metrics");
-  const std::string path =
-      (std::filesystem::path(ctx.run_dir()) / "metrics" / ("actor-" + std::to_string(ctx.id()) + ".jsonl"))
-          .string();
-  metrics_ = std::fopen(path.c_str(), "a");
-  if (metrics_ == nullptr) throw std::runtime_error("cannot open " + path);
 
   participant_ = std::make_unique<dds::Participant>(cfg.dds());
   transitions_ = std::make_unique<dds::Writer<wire::TransitionBatchPubSubType>>(
@@ -122,10 +116,7 @@ ActorService::ActorService(ProcessContext& ctx)
   status_ = std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
 }
 
-ActorService::~ActorService() {
-  status_.reset();
-  if (metrics_ != nullptr) std::fclose(metrics_);
-}
+ActorService::~ActorService() { status_.reset(); }
 
 std::string ActorService::Counters() const {
   return JsonObject()
@@ -209,8 +200,7 @@ void ActorService::EndEpisode(Env* env, const tasks::StepResult& r) {
                                .Add("policy_version", policy_.version())
                                .Add("env_steps", env_steps_.load())
                                .str();
-  std::fprintf(metrics_, "%s\n", json.c_str());
-  std::fflush(metrics_);
+  metrics_.Write(json);
   wire::Metric m;
   dds::FillHeader(who_, ++metric_seq_, policy_.version(), &m.header());
   m.name(env->eval_episode ? "eval_episode" : "episode");

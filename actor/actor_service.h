@@ -15,6 +15,7 @@
 #include "actor/tasks/task.h"
 #include "core/batch.h"
 #include "core/dds.h"
+#include "core/metrics.h"
 #include "core/process.h"
 #include "core/wire_codec.h"
 #include "learner/sac.h"
@@ -84,7 +85,7 @@ class ActorService {
   std::atomic<bool> stop_{false};
   PolicySlot policy_;
   DropTally drops_{"weights/control"};
-  std::FILE* metrics_ = nullptr;
+  MetricsFile metrics_;
 
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<wire::TransitionBatchPubSubType>> transitions_;

@@ -12,14 +12,11 @@ namespace mtq::qwale {
 namespace fs = std::filesystem;
 
 DiscriminatorService::DiscriminatorService(ProcessContext& ctx)
-    : ctx_(ctx), who_{ctx.config().run_id(), "discriminator", ctx.id()} {
+    : ctx_(ctx),
+      who_{ctx.config().run_id(), "discriminator", ctx.id()},
+      metrics_(ctx.run_dir(), "discriminator", ctx.id()) {
   const auto& cfg = ctx.config();
   disc_ = std::make_unique<Discriminator>(cfg.discriminator(), cfg.seed() + 29);
-  fs::create_directories(fs::path(ctx.run_dir()) / "metrics");
-  const std::string mpath = (fs::path(ctx.run_dir()) / "metrics" /
-                             ("discriminator-" + std::to_string(ctx.id()) + ".jsonl"))
-                                .string();
-  metrics_ = std::fopen(mpath.c_str(), "a");
   participant_ = std::make_unique<dds::Participant>(cfg.dds());
   writer_ = std::make_unique<dds::Writer<wire::WeightsPubSubType>>(
       *participant_, dds::kDiscriminatorTopic, "discriminator_writer");
@@ -30,10 +27,7 @@ DiscriminatorService::DiscriminatorService(ProcessContext& ctx)
   status_ = std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
 }
 
-DiscriminatorService::~DiscriminatorService() {
-  status_.reset();
-  if (metrics_ != nullptr) std::fclose(metrics_);
-}
+DiscriminatorService::~DiscriminatorService() { status_.reset(); }
 
 std::string DiscriminatorService::Counters() const {
   return JsonObject()
@@ -75,11 +69,9 @@ int DiscriminatorService::Run() {
     have_prior = false;
     const uint64_t n = ++updates_;
     if (n % dc.publish_every_updates() == 0) Publish();
-    if (n % 50 == 0 && metrics_ != nullptr) {
-      std::fprintf(metrics_, "%s\n",
-                   JsonObject().Add("t", dds::NowNs() * 1e-9).Add("updates", n).Add("loss", loss)
-                       .Add("version", version_.load()).str().c_str());
-      std::fflush(metrics_);
+    if (n % 50 == 0) {
+      metrics_.Write(JsonObject().Add("t", dds::NowNs() * 1e-9).Add("updates", n).Add("loss", loss)
+                         .Add("version", version_.load()).str());
     }
   }
   status_->SetState("stopping");

@@ -9,6 +9,7 @@
 #include <memory>
 
 #include "core/dds.h"
+#include "core/metrics.h"
 #include "core/process.h"
 #include "core/sample_client.h"
 #include "discriminator_service/qwale.h"
@@ -32,7 +33,7 @@ class DiscriminatorService {
   std::atomic<uint64_t> version_{0};
   std::atomic<double> last_loss_{0};
   uint64_t seq_ = 0;
-  std::FILE* metrics_ = nullptr;
+  MetricsFile metrics_;
 
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<wire::WeightsPubSubType>> writer_;

@@ -15,7 +15,8 @@ LearnerService::LearnerService(ProcessContext& ctx)
     : ctx_(ctx),
       who_{ctx.config().run_id(), "learner", ctx.id()},
       checkpointer_((fs::path(ctx.run_dir()) / "checkpoints").string(),
-                    static_cast<int>(ctx.config().learner().keep_checkpoints())) {
+                    static_cast<int>(ctx.config().learner().keep_checkpoints())),
+      metrics_(ctx.run_dir(), "learner", ctx.id()) {
   const auto& cfg = ctx.config();
   sac_ = std::make_unique<sac::MtSac>(cfg.sac(), cfg.seed());
   std::string path;
@@ -29,10 +30,6 @@ LearnerService::LearnerService(ProcessContext& ctx)
     spdlog::info("no checkpoint in {}; starting fresh", (fs::path(ctx.run_dir()) / "checkpoints").string());
   }
   updates_ = sac_->update_step();
-  fs::create_directories(fs::path(ctx.run_dir()) / "metrics");
-  const std::string mpath =
-      (fs::path(ctx.run_dir()) / "metrics" / ("learner-" + std::to_string(ctx.id()) + ".jsonl")).string();
-  metrics_ = std::fopen(mpath.c_str(), "a");
 
   participant_ = std::make_unique<dds::Participant>(cfg.dds());
   policy_writer_ = std::make_unique<dds::Writer<wire::WeightsPubSubType>>(
@@ -44,10 +41,7 @@ LearnerService::LearnerService(ProcessContext& ctx)
   status_ = std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
 }
 
-LearnerService::~LearnerService() {
-  status_.reset();
-  if (metrics_ != nullptr) std::fclose(metrics_);
-}
+LearnerService::~LearnerService() { status_.reset(); }
 
 std::string LearnerService::Counters() const {
   return JsonObject()
@@ -80,7 +74,6 @@ void LearnerService::SaveCheckpoint(const char* why) {
 }
 
 void LearnerService::WriteMetrics(const sac::UpdateStats& s, double updates_per_s) {
-  if (metrics_ == nullptr) return;
   const std::string json = JsonObject()
                                .Add("t", dds::NowNs() * 1e-9)
                                .Add("update_step", sac_->update_step())
@@ -95,8 +88,7 @@ void LearnerService::WriteMetrics(const sac::UpdateStats& s, double updates_per_
                                .Add("updates_per_s", updates_per_s)
                                .Add("sample_waits", samples_->waits())
                                .str();
-  std::fprintf(metrics_, "%s\n", json.c_str());
-  std::fflush(metrics_);
+  metrics_.Write(json);
 }
 
 int LearnerService::Run() {

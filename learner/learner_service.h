@@ -11,6 +11,7 @@
 #include <string>
 
 #include "core/dds.h"
+#include "core/metrics.h"
 #include "core/process.h"
 #include "core/sample_client.h"
 #include "learner/checkpointer.h"
@@ -39,7 +40,7 @@ class LearnerService {
   std::atomic<uint64_t> resumed_from_{0};
   std::atomic<double> updates_per_s_{0};
   uint64_t weights_seq_ = 0;
-  std::FILE* metrics_ = nullptr;
+  MetricsFile metrics_;
 
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<wire::WeightsPubSubType>> policy_writer_;

@@ -12,7 +12,9 @@ namespace mtq::replay {
 namespace fs = std::filesystem;
 
 ReplayService::ReplayService(ProcessContext& ctx)
-    : ctx_(ctx), who_{ctx.config().run_id(), "replay", ctx.id()} {
+    : ctx_(ctx),
+      who_{ctx.config().run_id(), "replay", ctx.id()},
+      metrics_(ctx.run_dir(), "replay", ctx.id()) {
   const auto& cfg = ctx.config();
   ReplayStore::Options opts = ReplayStore::FromConfig(
       cfg.replay(), static_cast<int>(cfg.sac().num_tasks()), ctx.run_dir(), cfg.seed() + 17);
@@ -26,11 +28,6 @@ ReplayService::ReplayService(ProcessContext& ctx)
   const ReplayStats s = store_->stats();
   spdlog::info("replay store ready: {} transitions recovered from the WAL, persistence {}",
                s.recovered, s.persist ? "on" : "off");
-
-  fs::create_directories(fs::path(ctx.run_dir()) / "metrics");
-  const std::string mpath =
-      (fs::path(ctx.run_dir()) / "metrics" / ("replay-" + std::to_string(ctx.id()) + ".jsonl")).string();
-  metrics_ = std::fopen(mpath.c_str(), "a");
 
   participant_ = std::make_unique<dds::Participant>(cfg.dds());
   reply_writer_ = std::make_unique<dds::Writer<wire::SampleReplyPubSubType>>(
@@ -61,7 +58,6 @@ ReplayService::~ReplayService() {
   transitions_reader_.reset();
   request_reader_.reset();
   store_->Shutdown();
-  if (metrics_ != nullptr) std::fclose(metrics_);
 }
 
 void ReplayService::OnTransitions(wire::TransitionBatch& w) {
@@ -221,9 +217,7 @@ std::string ReplayService::Counters() const {
 }
 
 void ReplayService::WriteMetrics() {
-  if (metrics_ == nullptr) return;
-  std::fprintf(metrics_, "{\"t\":%.3f,\"counters\":%s}\n", dds::NowNs() * 1e-9, Counters().c_str());
-  std::fflush(metrics_);
+  metrics_.Write(JsonObject().Add("t", dds::NowNs() * 1e-9).AddRaw("counters", Counters()).str());
 }
 
 int ReplayService::Run() {

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "core/dds.h"
+#include "core/metrics.h"
 #include "core/process.h"
 #include "core/wire_codec.h"
 #include "replay_server/replay_store.h"
@@ -54,7 +55,7 @@ class ReplayService {
   std::atomic<uint64_t> batches_in_{0};
   std::atomic<uint64_t> insert_waits_{0};
 
-  std::FILE* metrics_ = nullptr;
+  MetricsFile metrics_;
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<wire::SampleReplyPubSubType>> reply_writer_;
   std::unique_ptr<dds::Reader<wire::TransitionBatchPubSubType>> transitions_reader_;

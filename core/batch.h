@@ -5,6 +5,7 @@
 #ifndef MTQ_CORE_BATCH_H_
 #define MTQ_CORE_BATCH_H_
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 

@@ -60,6 +60,9 @@ int RunProcess(int argc, char** argv, const std::string& role, const std::string
   } catch (const ConfigError& e) {
     spdlog::critical("config error: {}", e.what());
     return 2;
+  } catch (const FlagError& e) {
+    spdlog::critical("{}", e.what());
+    return 2;
   } catch (const std::exception& e) {
     spdlog::critical("fatal: {}", e.what());
     spdlog::default_logger()->flush();

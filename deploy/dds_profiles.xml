@@ -211,5 +211,17 @@
         <durability><kind>VOLATILE</kind></durability>
       </qos>
     </data_reader>
+
+    <!-- monitor: mtq-topic on the transitions topic; best effort and volatile so that a
+         monitor never holds back the actors (flow control) or asks for history. -->
+    <data_reader profile_name="monitor_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
   </profiles>
 </dds>

@@ -31,3 +31,7 @@ target_link_libraries(mtq-eval PRIVATE mtq_policy_eval mtq_learner)
 add_executable(mtq-prior prior_main.cc)
 mtq_target_defaults(mtq-prior)
 target_link_libraries(mtq-prior PRIVATE mtq_learner mtq_replay)
+
+add_executable(mtq-topic topic_main.cc)
+mtq_target_defaults(mtq-topic)
+target_link_libraries(mtq-topic PRIVATE mtq_dds)

@@ -47,6 +47,25 @@ TEST_F(DdsExchangeTest, HeartbeatIsHeardByAnotherProcess) {
   EXPECT_NE(log.find("[heartbeat:5 pid"), std::string::npos) << log;
 }
 
+TEST_F(DdsExchangeTest, TopicMonitorListsAndMeasuresLiveTopics) {
+  Subprocess hb({BinDir() + "/mtq-heartbeat", "--config", config_, "--run-dir", dir_.string(),
+                 "--period-ms", "100"},
+                (dir_ / "hb3.out").string());
+  const std::string base = BinDir() + "/mtq-topic --config " + config_ + " --run-dir " +
+                           dir_.string() + " --log-level warn ";
+  const auto [lrc, list] = RunCapture(base + "list --seconds 2");
+  EXPECT_EQ(lrc, 0) << list;
+  EXPECT_NE(list.find("mtq/status  [mtq::wire::Status]  writers 1"), std::string::npos) << list;
+  const auto [hrc, hz] = RunCapture(base + "hz mtq/status --seconds 3");
+  EXPECT_EQ(hrc, 0) << hz;
+  EXPECT_NE(hz.find("mtq/status: rate "), std::string::npos) << hz;
+  const auto [erc, echo] = RunCapture(base + "echo mtq/status --seconds 2");
+  EXPECT_NE(echo.find("\"from\":\"heartbeat:0\""), std::string::npos) << echo;
+  const auto [brc, bad] = RunCapture(base + "hz mtq/nope 2>&1");
+  EXPECT_EQ(brc, 2) << bad;
+  EXPECT_NE(bad.find("unknown topic mtq/nope"), std::string::npos) << bad;
+}
+
 TEST_F(DdsExchangeTest, ForeignRunIsNotReported) {
   const std::string other = (dir_ / "other.pbtxt").string();
   testing::WriteFile(other, "run_id: \"someone-else\"\ndds { domain_id: " +

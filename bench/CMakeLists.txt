@@ -1,5 +1,6 @@
-# bench: mtq-bench (learning-core micro-benchmarks); more benchmarks may follow below.
-add_executable(mtq-bench mtq_bench.cc)
+# bench: mtq-bench (learning-core micro-benchmarks and the DDS transport
+# benchmarks: dds-latency, dds-sink, dds-throughput).
+add_executable(mtq-bench mtq_bench.cc dds_bench.cc)
 mtq_target_defaults(mtq-bench)
 target_compile_options(mtq-bench PRIVATE -Wno-maybe-uninitialized)
-target_link_libraries(mtq-bench PRIVATE mtq_sac)
+target_link_libraries(mtq-bench PRIVATE mtq_sac mtq_dds mtq_tools)

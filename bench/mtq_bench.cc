@@ -3,6 +3,7 @@
 //                     [--updates U] [--warmup W] [--v1] [--embedding SINE|ONE_HOT|LEARNED] [--json]
 // prints MT-SAC updates/s and achieved GFLOP/s next to a measured Eigen GEMM
 // peak (256x256x256, float32) on the same machine, and the command line.
+//   mtq-bench dds-latency | dds-throughput ...: transport benchmarks, see bench/dds_bench.cc.
 #include <Eigen/Core>
 #include <chrono>
 #include <ctime>
@@ -12,6 +13,7 @@
 #include <random>
 #include <string>
 
+#include "bench/dds_bench.h"
 #include "core/batch.h"
 #include "core/nn/random.h"
 #include "learner/sac.h"
@@ -43,7 +45,9 @@ double GemmPeak(int n) {
 int Usage() {
   std::fprintf(stderr,
                "usage: mtq-bench learner --batch B --hidden H --layers L --tasks T --threads N "
-               "[--updates U] [--warmup W] [--v1] [--embedding SINE|ONE_HOT|LEARNED] [--json]\n");
+               "[--updates U] [--warmup W] [--v1] [--embedding SINE|ONE_HOT|LEARNED] [--json]\n"
+               "       mtq-bench dds-latency --actors 1,2,4 [--samples 200] [--json]\n"
+               "       mtq-bench dds-throughput [--seconds 10] [--persist on,off] [--json]\n");
   return 2;
 }
 
@@ -161,6 +165,10 @@ int main(int argc, char** argv) {
     cmdline += argv[i];
   }
   if (argc < 2) return Usage();
-  if (std::string(argv[1]) == "learner") return Learner(argc, argv, cmdline);
+  const std::string sub = argv[1];
+  if (sub == "learner") return Learner(argc, argv, cmdline);
+  if (sub == "dds-latency") return mtq::bench::DdsLatency(argc, argv, cmdline);
+  if (sub == "dds-sink") return mtq::bench::DdsSink(argc, argv);
+  if (sub == "dds-throughput") return mtq::bench::DdsThroughput(argc, argv, cmdline);
   return Usage();
 }

@@ -34,7 +34,12 @@ LearnerService::LearnerService(ProcessContext& ctx)
   participant_ = std::make_unique<dds::Participant>(cfg.dds());
   policy_writer_ = std::make_unique<dds::Writer<wire::WeightsPubSubType>>(
       *participant_, dds::kPolicyTopic, "policy_writer");
-  samples_ = std::make_unique<dds::SampleClient>(*participant_, who_, "online",
+  const std::string& table = cfg.learner().sample_table();
+  if (table != "online" && table != "mixed" && table != "prior") {
+    ctx.loaded.Fail("learner.sample_table",
+                    "'" + table + "' is not a table (online, mixed or prior)");
+  }
+  samples_ = std::make_unique<dds::SampleClient>(*participant_, who_, table,
                                                  cfg.sac().batch_size(),
                                                  static_cast<int>(cfg.learner().prefetch_batches()));
   weights_seq_ = RestartSafeSeqBase();

@@ -1,0 +1,102 @@
+#!/usr/bin/env bash
+# Learner updates/s inside the pipeline / standalone `mtq-bench learner`, same session.
+#
+#   bench/learner_pipeline.sh [BUILD_DIR=build-bench] [ROUNDS=3] [UPDATES=1500]
+#
+# Alternates, ROUNDS times:
+#   standalone: mtq-bench learner --batch 256 --hidden 256 --layers 2 --tasks 7 --threads 1 --json
+#   pipeline:   mtq-replay (prior_dataset deploy/prior/prior.mtqd) + mtq-learner with
+#               learner.sample_table "prior" (batches over DDS sample request/reply,
+#               prefetch 4, policy published every 50 updates; no actors, so the two
+#               cores are not shared with physics), max_updates UPDATES; the rate is
+#               (step_last - step_first) / (t_last - t_first) over the learner's
+#               metrics records (<run>/metrics/learner-0.jsonl, one per 100 updates),
+#               the first record (startup, discovery) excluded.
+# Prints one JSON line per measurement and a summary: ratio of medians and of bests.
+set -euo pipefail
+ROOT="$(cd "$(dirname "$0")/.." && pwd)"
+BUILD="${1:-build-bench}"
+ROUNDS="${2:-3}"
+UPDATES="${3:-1500}"
+BIN="$ROOT/$BUILD/bin"
+DOMAIN=$((120 + $$ % 30))
+WORK="$ROOT/runs/bench-pipeline-$$"
+mkdir -p "$WORK"
+PIDS=()
+cleanup() {
+  for p in "${PIDS[@]:-}"; do [ -n "$p" ] && kill "$p" 2>/dev/null || true; done
+  wait 2>/dev/null || true
+}
+trap cleanup EXIT
+
+standalone() {
+  "$BIN/mtq-bench" learner --batch 256 --hidden 256 --layers 2 --tasks 7 --threads 1 --json |
+    python3 -c 'import json,sys; d=json.loads(sys.stdin.read()); print("%.2f" % d["updates_per_s"])'
+}
+
+pipeline() {
+  local run="$WORK/run-$1"
+  rm -rf "$run"; mkdir -p "$run"
+  cat > "$run/config.pbtxt" <<EOF
+run_id: "bench-pipeline"
+seed: 1
+dds { domain_id: $DOMAIN }
+cluster {
+  process { role: "replay" id: 0 }
+  process { role: "learner" id: 0 }
+}
+sac { batch_size: 256 hidden: 256 layers: 2 num_tasks: 7 }
+replay { prior_dataset: "deploy/prior/prior.mtqd" persist: false samples_per_insert: 0 }
+learner {
+  sample_table: "prior"
+  max_updates: $UPDATES
+  checkpoint_every_updates: 1000000
+  checkpoint_every_seconds: 3600
+  prefetch_batches: 4
+  publish_every_updates: 50
+}
+EOF
+  "$BIN/mtq-replay" --config "$run/config.pbtxt" --run-dir "$run" --id 0 > "$run/replay.log" 2>&1 &
+  local rp=$!
+  "$BIN/mtq-learner" --config "$run/config.pbtxt" --run-dir "$run" --id 0 > "$run/learner.log" 2>&1 &
+  local lp=$!
+  PIDS=("$rp" "$lp")
+  local m="$run/metrics/learner-0.jsonl"
+  # Done when the learner logs max_updates (it then idles until stopped).
+  for _ in $(seq 1 1200); do
+    if grep -q "reached max_updates" "$run/learner.log" 2>/dev/null; then break; fi
+    if ! kill -0 "$lp" 2>/dev/null || ! kill -0 "$rp" 2>/dev/null; then
+      echo "pipeline: a process died; logs in $run" >&2; exit 1
+    fi
+    sleep 0.25
+  done
+  kill "$lp" "$rp"; wait "$lp" "$rp" 2>/dev/null || true
+  PIDS=()
+  python3 - "$m" <<'EOF'
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
+rows = rows[1:]  # first window: startup and discovery
+a, b = rows[0], rows[-1]
+rate = (b["update_step"] - a["update_step"]) / (b["t"] - a["t"])
+print("%.2f %d %d" % (rate, b["sample_waits"] - a["sample_waits"], b["update_step"] - a["update_step"]))
+EOF
+}
+
+S=(); P=()
+for r in $(seq 1 "$ROUNDS"); do
+  s=$(standalone)
+  read -r p waits n <<< "$(pipeline "$r")"
+  S+=("$s"); P+=("$p")
+  echo "{\"round\": $r, \"standalone_updates_per_s\": $s, \"pipeline_updates_per_s\": $p, \"pipeline_updates\": $n, \"pipeline_sample_waits\": $waits}"
+done
+python3 - "${S[*]}" "${P[*]}" <<'EOF'
+import statistics, sys
+s = [float(x) for x in sys.argv[1].split()]
+p = [float(x) for x in sys.argv[2].split()]
+ms, mp = statistics.median(s), statistics.median(p)
+print("standalone updates/s: median %.1f, best %.1f, all %s" % (ms, max(s), s))
+print("pipeline   updates/s: median %.1f, best %.1f, all %s" % (mp, max(p), p))
+print("ratio (median/median): %.3f   ratio (best/best): %.3f   per-round: %s" % (
+    mp / ms, max(p) / max(s), ["%.3f" % (b / a) for a, b in zip(s, p)]))
+EOF
+rm -rf "$WORK"

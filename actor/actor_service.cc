@@ -111,7 +111,12 @@ ActorService::ActorService(ProcessContext& ctx)
           drops_.Drop("foreign_run", c.header().run_id());
           return;
         }
-        if (ControlTargets(c, "actor", who_.id) && c.command() == "stop") stop_ = true;
+        if (!ControlTargets(c, "actor", who_.id)) return;
+        if (c.command() == "stop") {
+          stop_ = true;
+        } else {
+          drops_.Drop("unknown_command", c.command());
+        }
       });
   status_ = std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
 }
@@ -123,6 +128,7 @@ std::string ActorService::Counters() const {
       .Add("env_steps", env_steps_.load())
       .Add("episodes", episodes_.load())
       .Add("batches_sent", batches_sent_.load())
+      .Add("transitions_sent", transitions_sent_.load())
       .Add("write_waits", write_waits_.load())
       .Add("policy_version", policy_.version())
       .Add("steps_per_s", steps_per_s_.load())
@@ -225,6 +231,7 @@ void ActorService::Publish() {
     WaitForReplay();
   }
   next_transition_seq_ += pending_n_;
+  transitions_sent_ += static_cast<uint64_t>(pending_n_);
   pending_n_ = 0;
   ++batches_sent_;
 }

@@ -80,6 +80,7 @@ class ActorService {
   std::atomic<uint64_t> env_steps_{0};
   std::atomic<uint64_t> episodes_{0};
   std::atomic<uint64_t> batches_sent_{0};
+  std::atomic<uint64_t> transitions_sent_{0};  // in batches write() accepted
   std::atomic<uint64_t> write_waits_{0};
   std::atomic<double> steps_per_s_{0};
   std::atomic<bool> stop_{false};

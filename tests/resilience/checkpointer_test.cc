@@ -1,0 +1,100 @@
+// Learner checkpoints: a corrupt (flipped byte) or truncated newest file is
+// detected by its CRC and LoadLatest falls back to the previous one; only the
+// newest `keep` files are kept; a stray temp file from a kill mid-write is ignored.
+#include "learner/checkpointer.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace mtq::learner {
+namespace {
+
+namespace fs = std::filesystem;
+
+class CheckpointerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("mtq_ckpt_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  static ckpt::Checkpoint Make(uint64_t step) {
+    ckpt::Checkpoint c;
+    c.set_update_step(step);
+    c.set_policy_version(step / 10);
+    (*c.mutable_meta())["run_id"] = "ckpt-test";
+    (*c.mutable_meta())["pad"] = std::string(2000, static_cast<char>('a' + step % 26));
+    return c;
+  }
+  fs::path dir_;
+};
+
+TEST_F(CheckpointerTest, KeepsOnlyTheNewestKeepFiles) {
+  Checkpointer ck(dir_.string(), 3);
+  for (uint64_t s = 100; s <= 600; s += 100) ck.Save(Make(s));
+  const auto files = ck.List();
+  ASSERT_EQ(files.size(), 3u);
+  EXPECT_NE(files[0].find("ckpt-000000000600.bin"), std::string::npos) << files[0];
+  EXPECT_NE(files[2].find("ckpt-000000000400.bin"), std::string::npos) << files[2];
+  std::string path;
+  auto c = ck.LoadLatest(&path);
+  ASSERT_TRUE(c.has_value());
+  EXPECT_EQ(c->update_step(), 600u);
+  EXPECT_EQ(path, files[0]);
+  EXPECT_EQ(c->policy_version(), 60u);
+  EXPECT_EQ(c->meta().at("pad"), Make(600).meta().at("pad"));  // payload intact
+}
+
+TEST_F(CheckpointerTest, FlippedByteFallsBackToPrevious) {
+  Checkpointer ck(dir_.string(), 3);
+  ck.Save(Make(100));
+  const std::string newest = ck.Save(Make(200));
+  {
+    std::fstream f(newest, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekg(static_cast<std::streamoff>(fs::file_size(newest) / 2));
+    char b = 0;
+    f.read(&b, 1);
+    f.seekp(static_cast<std::streamoff>(fs::file_size(newest) / 2));
+    b = static_cast<char>(b ^ 0x5a);
+    f.write(&b, 1);
+  }
+  EXPECT_THROW(Checkpointer::Read(newest), std::runtime_error);
+  std::string path;
+  auto c = ck.LoadLatest(&path);
+  ASSERT_TRUE(c.has_value());
+  EXPECT_EQ(c->update_step(), 100u);
+  EXPECT_NE(path.find("ckpt-000000000100.bin"), std::string::npos) << path;
+}
+
+TEST_F(CheckpointerTest, TruncatedFallsBackToPrevious) {
+  Checkpointer ck(dir_.string(), 3);
+  ck.Save(Make(100));
+  ck.Save(Make(200));
+  const std::string newest = ck.Save(Make(300));
+  fs::resize_file(newest, fs::file_size(newest) - 100);
+  auto c = ck.LoadLatest();
+  ASSERT_TRUE(c.has_value());
+  EXPECT_EQ(c->update_step(), 200u);
+  // Truncated into the header, and a zero-length file: still the previous one.
+  fs::resize_file(newest, 10);
+  EXPECT_EQ(ck.LoadLatest()->update_step(), 200u);
+  fs::resize_file(newest, 0);
+  EXPECT_EQ(ck.LoadLatest()->update_step(), 200u);
+}
+
+TEST_F(CheckpointerTest, AllCorruptMeansFreshStartAndTempFilesAreIgnored) {
+  Checkpointer ck(dir_.string(), 2);
+  const std::string a = ck.Save(Make(100));
+  std::ofstream(dir_ / "ckpt-000000000900.bin.tmp") << "half written";
+  EXPECT_EQ(ck.List().size(), 1u);
+  EXPECT_EQ(ck.LoadLatest()->update_step(), 100u);
+  std::ofstream(a, std::ios::trunc) << "garbage garbage garbage garbage";
+  EXPECT_FALSE(ck.LoadLatest().has_value());
+}
+
+}  // namespace
+}  // namespace mtq::learner

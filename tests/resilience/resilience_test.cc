@@ -1,0 +1,227 @@
+// Kill and resume through the launcher, on loopback with the real binaries:
+//  - kill -9 the replay server while an actor publishes, restart it: every
+//    transition the actor sent is stored exactly once (WAL + resend of the
+//    actor's TRANSIENT_LOCAL history, deduplicated by (actor, seq));
+//  - a second actor joining mid-run gets the current policy at once;
+//  - every binary refuses a bad config with exit code 2 and file:line: field.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <fstream>
+#include <regex>
+
+#include "tests/resilience/cluster_util.h"
+
+namespace mtq::testing {
+namespace {
+
+bool Alive(int64_t pid) { return pid > 0 && ::kill(static_cast<pid_t>(pid), 0) == 0; }
+
+// Polls `path` until a line matches `re`; returns the match (empty on timeout).
+std::smatch WaitForLogLine(const std::string& path, const std::regex& re, int seconds) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
+  static std::string text;  // the match refers into it
+  std::smatch m;
+  while (std::chrono::steady_clock::now() < until) {
+    text = ReadFile(path);
+    if (std::regex_search(text, m, re)) return m;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return m;
+}
+
+// "[2026-12-13 10:21:48.465]" -> seconds of the day.
+double LogTime(const std::string& line_start) {
+  std::smatch m;
+  if (!std::regex_search(line_start, m, std::regex("(\\d+):(\\d+):(\\d+\\.\\d+)\\]"))) return -1;
+  return std::stoi(m[1]) * 3600.0 + std::stoi(m[2]) * 60.0 + std::stod(m[3]);
+}
+
+class ResilienceTest : public ClusterTest {};
+
+constexpr int kSteps = 20000;  // the actor's max_env_steps: a known number of transitions
+
+TEST_F(ResilienceTest, ReplayKilledMidRunLosesAndDuplicatesNothing) {
+  // No learner: samples_per_insert 0 turns the rate limiter off, so inserts
+  // never wait and the actor runs at its own speed.
+  WriteConfig("res-replay", 11, R"(cluster {
+  process { role: "replay" }
+  process { role: "actor" id: 0 }
+}
+env { tasks: "reach" }
+sac { num_tasks: 8 batch_size: 32 hidden: 32 }
+replay { min_size_to_sample: 1 samples_per_insert: 0 error_buffer: 0 flush_interval_ms: 50 }
+actor { transitions_per_message: 20 eval_every_episodes: 0 max_env_steps: )" +
+                                        std::to_string(kSteps) + " }\n");
+  Up();
+  std::string json = WaitFor([](const std::string& j) { return Counter(j, "replay", "inserts") >= 2000; }, 30);
+  ASSERT_GE(Counter(json, "replay", "inserts"), 2000) << json;
+  ASSERT_LT(Counter(json, "actor", "transitions_sent"), kSteps) << "actor finished before the kill: " << json;
+  const int64_t replay_pid = Counter(json, "replay", "pid");
+  ASSERT_EQ(::kill(static_cast<pid_t>(replay_pid), SIGKILL), 0);
+  for (int i = 0; i < 500 && Alive(replay_pid); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_FALSE(Alive(replay_pid));
+  const auto [rc, out] = Mtq("restart replay");
+  ASSERT_EQ(rc, 0) << out;
+
+  // The actor stops by itself at max_env_steps, after its last batch was written.
+  const auto m = WaitForLogLine(run_dir_ + "/logs/actor-0.log", std::regex("stopping after (\\d+) env steps"), 90);
+  ASSERT_FALSE(m.empty()) << ReadFile(run_dir_ + "/logs/actor-0.log");
+  ASSERT_EQ(std::stoll(m[1]), kSteps);  // no eval episodes: every step is a sent transition
+
+  json = WaitFor([](const std::string& j) {
+    return Counter(j, "replay", "inserts") + Counter(j, "replay", "recovered") >= kSteps;
+  }, 30);
+  const int64_t inserts = Counter(json, "replay", "inserts");
+  const int64_t recovered = Counter(json, "replay", "recovered");
+  EXPECT_GT(recovered, 0) << "nothing came back from the WAL: " << json;
+  EXPECT_EQ(inserts + recovered, kSteps) << json;
+  EXPECT_EQ(Counter(json, "replay", "online_size"), kSteps) << "stored twice or lost: " << json;
+  EXPECT_EQ(SumOf(json, "replay", "dropped"), 0) << json;
+  std::printf("replay kill: recovered %lld from the WAL, %lld inserted after restart, %lld resent "
+              "duplicates dropped\n",
+              static_cast<long long>(recovered), static_cast<long long>(inserts),
+              static_cast<long long>(Counter(json, "replay", "duplicates")));
+}
+
+TEST_F(ResilienceTest, SecondActorGetsTheCurrentPolicyAtOnce) {
+  WriteConfig("res-churn", 12, R"(cluster {
+  process { role: "replay" }
+  process { role: "learner" }
+  process { role: "actor" id: 0 }
+}
+env { tasks: "reach" }
+sac { num_tasks: 8 batch_size: 32 hidden: 32 }
+replay { min_size_to_sample: 200 samples_per_insert: 16 error_buffer: 4000 flush_interval_ms: 50 }
+actor { transitions_per_message: 20 eval_every_episodes: 0 }
+learner { publish_every_updates: 10 checkpoint_every_updates: 1000 prefetch_batches: 2 }
+)");
+  Up();
+  std::string json = WaitFor([](const std::string& j) { return Counter(j, "learner", "policy_version") >= 5; }, 60);
+  const int64_t version = Counter(json, "learner", "policy_version");
+  ASSERT_GE(version, 5) << json;
+
+  // Actor 1 is not in the layout: started by hand, as on another host.
+  const std::string log = run_dir_ + "/logs/actor-1.log";
+  Subprocess actor({BinDir() + "/mtq-actor", "--config", run_dir_ + "/config.pbtxt", "--run-dir", run_dir_,
+                    "--id", "1", "--log-level", "info"},
+                   run_dir_ + "/logs/actor-1.out");
+  const auto m = WaitForLogLine(
+      log, std::regex("\\[([^\\]]+)\\] \\[info\\] \\[actor:1[^\\]]*\\] starting[^\\n]*\\n(?:[^\\n]*\\n)*?"
+                      "\\[([^\\]]+)\\] [^\\n]*first policy received: version (\\d+)"),
+      20);
+  ASSERT_FALSE(m.empty()) << ReadFile(log);
+  EXPECT_GE(std::stoll(m[3]), version) << "got an old policy";
+  const double latency = LogTime(m[2].str() + "]") - LogTime(m[1].str() + "]");
+  std::printf("second actor: policy version %s %.3f s after its start (learner was at %lld)\n",
+              m[3].str().c_str(), latency, static_cast<long long>(version));
+  EXPECT_LE(latency, 1.0) << ReadFile(log);
+
+  // The cluster carries on with it, and after it leaves.
+  const int64_t steps = Counter(Status(), "learner", "update_step");
+  json = WaitFor([&](const std::string& j) { return Counter(j, "learner", "update_step") > steps + 50 &&
+                                                    Counter(j, "replay", "actors") >= 2; }, 30);
+  EXPECT_GE(Counter(json, "replay", "actors"), 2) << json;
+  actor.Signal(SIGTERM);
+  EXPECT_EQ(actor.Wait(std::chrono::seconds(15)), 0);
+  const int64_t steps2 = Counter(Status(), "learner", "update_step");
+  json = WaitFor([&](const std::string& j) { return Counter(j, "learner", "update_step") > steps2 + 50; }, 30);
+  EXPECT_GT(Counter(json, "learner", "update_step"), steps2 + 50) << json;
+  for (const char* role : {"replay", "learner", "actor"}) EXPECT_TRUE(Alive(Counter(json, role, "pid"))) << role;
+}
+
+// ---- config errors: every binary, exit 2, file:line: field, nothing started ----
+
+struct BadConfig {
+  const char* name;
+  std::string text;
+  std::string expect;  // substring of the message (after the file name)
+};
+
+class ConfigErrorTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("mtq_res_cfg_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  // Runs `binary --config path`; returns (rc, output).
+  std::pair<int, std::string> Run(const std::string& binary, const std::string& path) {
+    return RunCapture("timeout 20 " + BinDir() + "/" + binary + " --config " + path + " --run-dir " +
+                      (dir_ / "run").string() + " --id 0 2>&1");
+  }
+  fs::path dir_;
+};
+
+const char* kBinaries[] = {"mtq-actor", "mtq-replay", "mtq-learner", "mtq-discriminator"};
+
+TEST_F(ConfigErrorTest, EveryBinaryRejectsBadFieldsRangesAndMissingFiles) {
+  const std::string dds = "dds { domain_id: " + std::to_string(UniqueDomain(13)) + " }\n";
+  const std::vector<BadConfig> cases = {
+      {"unknown_field.pbtxt", "run_id: \"x\"\n" + dds + "learner {\n  publish_every_updates: 10\n  bogus_field: 3\n}\n",
+       "unknown_field.pbtxt:5:"},
+      {"out_of_range.pbtxt", "run_id: \"x\"\n" + dds + "sac {\n  tau: 0.01\n  gamma: 1.5\n}\n",
+       "out_of_range.pbtxt:5:3: sac.gamma"},
+      {"bad_range_replay.pbtxt", "run_id: \"x\"\n" + dds + "replay {\n  flush_interval_ms: 0\n}\n",
+       "bad_range_replay.pbtxt:4:3: replay.flush_interval_ms"},
+  };
+  for (const BadConfig& c : cases) {
+    const std::string path = (dir_ / c.name).string();
+    WriteFile(path, c.text);
+    for (const char* bin : kBinaries) {
+      const auto [rc, out] = Run(bin, path);
+      EXPECT_EQ(rc, 2) << bin << " " << c.name << ": " << out;
+      EXPECT_NE(out.find(c.expect), std::string::npos) << bin << " " << c.name << ": " << out;
+      if (std::string(c.name) == "unknown_field.pbtxt") {
+        EXPECT_NE(out.find("bogus_field"), std::string::npos) << bin << ": " << out;
+      }
+      EXPECT_EQ(out.find("ready"), std::string::npos) << bin << ": " << out;
+    }
+  }
+  for (const char* bin : kBinaries) {
+    const auto [rc, out] = Run(bin, (dir_ / "no_such.pbtxt").string());
+    EXPECT_EQ(rc, 2) << bin << ": " << out;
+    EXPECT_NE(out.find("no_such.pbtxt"), std::string::npos) << bin << ": " << out;
+  }
+}
+
+TEST_F(ConfigErrorTest, ActorRejectsUnknownTaskAndReplayAMissingPrior) {
+  const std::string dds = "dds { domain_id: " + std::to_string(UniqueDomain(14)) + " }\n";
+  const std::string task = (dir_ / "task.pbtxt").string();
+  WriteFile(task, "run_id: \"x\"\n" + dds + "sac { num_tasks: 8 }\nenv {\n  tasks: \"reach\"\n  tasks: \"juggle\"\n}\n");
+  auto [rc, out] = Run("mtq-actor", task);
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_TRUE(std::regex_search(out, std::regex("task\\.pbtxt:[0-9]+:[0-9]+: env\\.tasks"))) << out;
+  EXPECT_NE(out.find("juggle"), std::string::npos) << out;
+  EXPECT_EQ(out.find("acting on"), std::string::npos) << out;
+
+  const std::string prior = (dir_ / "prior.pbtxt").string();
+  WriteFile(prior, "run_id: \"x\"\n" + dds + "replay {\n  prior_dataset: \"/nonexistent/prior.mtqd\"\n}\n");
+  std::tie(rc, out) = Run("mtq-replay", prior);
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find("prior.pbtxt:4:3: replay.prior_dataset"), std::string::npos) << out;
+  EXPECT_NE(out.find("/nonexistent/prior.mtqd"), std::string::npos) << out;
+  EXPECT_EQ(out.find("replay store ready"), std::string::npos) << out;
+}
+
+TEST_F(ConfigErrorTest, LauncherStartsNothingOnABadConfigOrAnUnknownRole) {
+  const std::string launcher = "MTQ_NO_CURRENT_LINK=1 MTQ_BIN=" + BinDir() + " " + kRoot + "/launch/mtq ";
+  const std::string run = (dir_ / "run").string();
+  const std::string path = (dir_ / "cluster.pbtxt").string();
+  WriteFile(path, "run_id: \"x\"\ncluster {\n  process { role: \"replay\" }\n  process { role: \"actor\" bogus: 1 }\n}\n");
+  auto [rc, out] = RunCapture(launcher + "up " + path + " --run-dir " + run + " 2>&1");
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find("cluster.pbtxt:4:"), std::string::npos) << out;
+  EXPECT_NE(out.find("bogus"), std::string::npos) << out;
+  EXPECT_NE(out.find("nothing was started"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(fs::path(run) / "cluster.json"));
+  WriteFile(path, "run_id: \"x\"\ncluster {\n  process { role: \"replay\" }\n  process { role: \"critic\" id: 1 }\n}\n");
+  std::tie(rc, out) = RunCapture(launcher + "up " + path + " --run-dir " + run + " 2>&1");
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find("cluster.pbtxt:4:"), std::string::npos) << out;
+  EXPECT_NE(out.find("cluster.process[1].role"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(fs::path(run) / "cluster.json"));
+}
+
+}  // namespace
+}  // namespace mtq::testing

@@ -1,6 +1,6 @@
 // mtq-control: publishes one command on mtq/control, e.g.
 //   mtq-control --config run.pbtxt --target replay --command export_prior --args data/prior.mtqd
-// Waits until the command's readers are matched (discovery), then sends.
+// Waits until --readers control readers are matched (discovery), then sends.
 #include <iostream>
 
 #include "core/dds.h"
@@ -10,6 +10,7 @@
 int main(int argc, char** argv) {
   std::string target = "*", command, args;
   int64_t wait_ms = 5000;
+  int64_t readers = 1;
   return mtq::RunProcess(
       argc, argv, "control", "Sends a command to the processes of a run.",
       [&](mtq::ProcessContext& ctx) {
@@ -17,8 +18,11 @@ int main(int argc, char** argv) {
         mtq::dds::Participant participant(ctx.config().dds());
         mtq::dds::Writer<mtq::wire::ControlPubSubType> writer(
             participant, mtq::dds::kControlTopic, "control_writer");
-        if (!writer.WaitForMatch(1, std::chrono::milliseconds(wait_ms))) {
-          std::cerr << "mtq-control: no process listens on " << mtq::dds::kControlTopic << "\n";
+        // VOLATILE: a reader that is not matched yet would miss the command,
+        // so wait until every expected listener is there.
+        if (!writer.WaitForMatch(static_cast<int>(readers), std::chrono::milliseconds(wait_ms))) {
+          std::cerr << "mtq-control: only " << writer.matched() << " of " << readers
+                    << " listeners matched on " << mtq::dds::kControlTopic << "\n";
           return 1;
         }
         mtq::wire::Control c;
@@ -35,6 +39,7 @@ int main(int argc, char** argv) {
         flags->AddString("target", &target, "role, role:id or *");
         flags->AddString("command", &command, "stop | export_prior | flush");
         flags->AddString("args", &args, "command argument");
-        flags->AddInt("wait-ms", &wait_ms, "how long to wait for a listener");
+        flags->AddInt("wait-ms", &wait_ms, "how long to wait for the listeners");
+        flags->AddInt("readers", &readers, "wait until this many control readers are matched");
       });
 }

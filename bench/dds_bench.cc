@@ -61,6 +61,7 @@ std::string SelfExe() { return fs::read_symlink("/proc/self/exe").string(); }
 // Starts argv[0] with argv; the child gets SIGTERM when the bench dies.
 pid_t Spawn(const std::vector<std::string>& args, const std::string& log_path = "") {
   const pid_t parent = ::getpid();
+  std::fflush(nullptr);  // or the child's freopen writes our buffered output again
   const pid_t pid = ::fork();
   if (pid < 0) {
     std::perror("fork");

@@ -4,14 +4,15 @@
 #   bench/learner_pipeline.sh [BUILD_DIR=build-bench] [ROUNDS=3] [UPDATES=1500]
 #
 # Alternates, ROUNDS times:
-#   standalone: mtq-bench learner --batch 256 --hidden 256 --layers 2 --tasks 7 --threads 1 --json
+#   standalone: mtq-bench learner --batch 256 --hidden 256 --layers 2 --tasks 7 --threads 1 --updates 1000 --json
 #   pipeline:   mtq-replay (prior_dataset deploy/prior/prior.mtqd) + mtq-learner with
 #               learner.sample_table "prior" (batches over DDS sample request/reply,
 #               prefetch 4, policy published every 50 updates; no actors, so the two
 #               cores are not shared with physics), max_updates UPDATES; the rate is
-#               (step_last - step_first) / (t_last - t_first) over the learner's
-#               metrics records (<run>/metrics/learner-0.jsonl, one per 100 updates),
-#               the first record (startup, discovery) excluded.
+#               total updates / total time, i.e.
+#               updates / sum(100 / updates_per_s) over the learner's metrics records
+#               (<run>/metrics/learner-0.jsonl, one per 100 updates), the first
+#               record (startup, discovery) excluded.
 # Prints one JSON line per measurement and a summary: ratio of medians and of bests.
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
@@ -30,7 +31,7 @@ cleanup() {
 trap cleanup EXIT
 
 standalone() {
-  "$BIN/mtq-bench" learner --batch 256 --hidden 256 --layers 2 --tasks 7 --threads 1 --json |
+  "$BIN/mtq-bench" learner --batch 256 --hidden 256 --layers 2 --tasks 7 --threads 1 --updates 1000 --json |
     python3 -c 'import json,sys; d=json.loads(sys.stdin.read()); print("%.2f" % d["updates_per_s"])'
 }
 
@@ -76,9 +77,11 @@ EOF
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
 rows = rows[1:]  # first window: startup and discovery
-a, b = rows[0], rows[-1]
-rate = (b["update_step"] - a["update_step"]) / (b["t"] - a["t"])
-print("%.2f %d %d" % (rate, b["sample_waits"] - a["sample_waits"], b["update_step"] - a["update_step"]))
+# Each record's updates_per_s covers the 100 updates since the previous one
+# (the "t" field is too coarse to time with): total time = sum of 100 / rate.
+n = 100 * len(rows)
+secs = sum(100.0 / r["updates_per_s"] for r in rows)
+print("%.2f %d %d" % (n / secs, rows[-1]["sample_waits"] - rows[0]["sample_waits"], n))
 EOF
 }
 

@@ -275,7 +275,8 @@ int ActorService::Run() {
   status_->SetState(stop_.load() || StopRequested() ? "stopped" : "done");
   // Give reliable writers a moment to deliver the last batch before leaving.
   transitions_->get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
-  spdlog::info("stopping after {} env steps, {} episodes", env_steps_.load(), episodes_.load());
+  spdlog::info("stopping after {} env steps ({} transitions sent), {} episodes", env_steps_.load(),
+               transitions_sent_.load(), episodes_.load());
   return 0;
 }
 

@@ -5,6 +5,7 @@
 #ifndef MTQ_CORE_SAMPLE_CLIENT_H_
 #define MTQ_CORE_SAMPLE_CLIENT_H_
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -23,6 +24,8 @@ class SampleClient {
  public:
   SampleClient(Participant& p, Identity who, std::string table, uint32_t batch_size, int depth,
                std::chrono::milliseconds resend_after = std::chrono::milliseconds(3000));
+  // Replies with a task id outside [0, n) are dropped ("unknown_task"); 0 = unchecked.
+  void set_num_tasks(int n) { num_tasks_.store(n); }
   // Waits up to `timeout` for the next batch; false on timeout.
   bool Next(Batch* out, std::chrono::milliseconds timeout);
   uint64_t received() const;
@@ -38,6 +41,7 @@ class SampleClient {
   uint32_t batch_size_;
   int depth_;
   std::chrono::milliseconds resend_after_;
+  std::atomic<int> num_tasks_{0};
   DropTally drops_{"sample reply"};
   Writer<wire::SampleRequestPubSubType> requests_;
 

@@ -23,6 +23,8 @@ DiscriminatorService::DiscriminatorService(ProcessContext& ctx)
   const uint32_t b = cfg.discriminator().batch_size();
   prior_ = std::make_unique<dds::SampleClient>(*participant_, who_, "prior", b, 2);
   online_ = std::make_unique<dds::SampleClient>(*participant_, who_, "online", b, 2);
+  prior_->set_num_tasks(static_cast<int>(cfg.sac().num_tasks()));
+  online_->set_num_tasks(static_cast<int>(cfg.sac().num_tasks()));
   seq_ = RestartSafeSeqBase();
   status_ = std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
 }

@@ -23,6 +23,9 @@ LearnerService::LearnerService(ProcessContext& ctx)
   if (auto c = checkpointer_.LoadLatest(&path)) {
     sac_->Load(*c);
     policy_version_ = c->policy_version();
+    // Versions published after that checkpoint may have reached actors: skip past them.
+    policy_version_ += cfg.learner().checkpoint_every_updates() /
+                           std::max<uint64_t>(1, cfg.learner().publish_every_updates()) + 2;
     resumed_from_ = c->update_step();
     spdlog::info("resumed from {}: update step {}, policy version {}", path, c->update_step(),
                  c->policy_version());
@@ -42,6 +45,7 @@ LearnerService::LearnerService(ProcessContext& ctx)
   samples_ = std::make_unique<dds::SampleClient>(*participant_, who_, table,
                                                  cfg.sac().batch_size(),
                                                  static_cast<int>(cfg.learner().prefetch_batches()));
+  samples_->set_num_tasks(static_cast<int>(cfg.sac().num_tasks()));
   weights_seq_ = RestartSafeSeqBase();
   status_ = std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
 }

@@ -60,27 +60,26 @@ ReplayService::~ReplayService() {
   store_->Shutdown();
 }
 
-void ReplayService::OnTransitions(wire::TransitionBatch& w) {
+bool ReplayService::ValidateTransitions(const wire::TransitionBatch& w, Batch* b) {
   if (w.header().run_id() != who_.run_id) {
     drops_.Drop("foreign_run", w.header().run_id());
-    return;
+    return false;
   }
   if (w.header().role() != "actor") {
     drops_.Drop("wrong_role", w.header().role());
-    return;
+    return false;
   }
-  Batch b;
   std::string kind, detail;
-  if (!BatchFromWire(w, &b, &kind, &detail)) {
+  if (!BatchFromWire(w, b, &kind, &detail)) {
     drops_.Drop(kind, detail);
-    return;
+    return false;
   }
-  ++batches_in_;
-  store_->Insert(w.header().sender_id(), w.first_transition_seq(), b);  // counts its own drops
+  return true;
 }
 
 void ReplayService::InsertLoop() {
   wire::TransitionBatch w;
+  Batch b;
   while (true) {
     {
       std::lock_guard<std::mutex> lock(mu_);
@@ -90,16 +89,19 @@ void ReplayService::InsertLoop() {
       transitions_reader_->WaitForData(std::chrono::milliseconds(100));
       continue;
     }
+    // Malformed batches are dropped at once: they never wait on the limiter.
+    if (!ValidateTransitions(w, &b)) continue;
     // Backpressure: hold this batch (and so every later one, which waits in
     // the DDS histories and finally blocks the actors) until the limiter
     // lets it in.
-    const int64_t n = std::max<int64_t>(1, std::min<int64_t>(w.count(), kMaxWireBatch));
+    const int64_t n = b.size;
     while (store_->rate_limiter().AwaitCanInsert(n, std::chrono::milliseconds(200)) ==
            RateLimiter::Wait::kTimeout) {
       ++insert_waits_;
     }
     if (store_->rate_limiter().cancelled()) return;
-    OnTransitions(w);
+    ++batches_in_;
+    store_->Insert(w.header().sender_id(), w.first_transition_seq(), b);  // counts its own drops
   }
 }
 

@@ -28,14 +28,21 @@ class StatusMonitor {
   std::vector<ProcessStatus> Snapshot() const;
   size_t size() const;
   uint64_t foreign_dropped() const;
+  // Statuses dropped because counters_json is not a JSON object, or the role
+  // or sizes are absurd (they would break `mtq status --json` for everyone).
+  uint64_t malformed_dropped() const;
 
  private:
   std::string run_id_;
   mutable std::mutex mu_;
   std::map<std::pair<std::string, uint32_t>, ProcessStatus> latest_;  // guarded by mu_
   uint64_t foreign_ = 0;                                              // guarded by mu_
+  uint64_t malformed_ = 0;                                            // guarded by mu_
   dds::Reader<wire::StatusPubSubType> reader_;
 };
+
+// True when `s` is one JSON object (strict syntax, bounded nesting).
+bool IsJsonObject(const std::string& s);
 
 // One JSON array of all statuses (for `launch/mtq status --json`).
 std::string StatusesToJson(const std::vector<ProcessStatus>& statuses);

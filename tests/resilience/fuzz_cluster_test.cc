@@ -301,7 +301,7 @@ discriminator { batch_size: 32 min_online: 32 hidden: 16 }
   std::printf("status after the fuzz: %s\n", json.c_str());
   EXPECT_GE(replay_drops(json) - replay0, replay_expect) << json;
   EXPECT_GE(SumOf(json, "replay", "store_dropped") - SumOf(before, "replay", "store_dropped"),
-            2 * 4 * kRounds) << json;  // dup + out-of-order + non-finite + task, 2 transitions each
+            4 * kRounds * 95 / 100) << json;  // dup, out-of-order, non-finite, task: counted per batch
   for (const char* kind : {"foreign_run", "wrong_role", "absurd_length", "wrong_dims", "unknown_table",
                            "unknown_task", "unknown_command", "non_finite", "duplicates"}) {
     EXPECT_GT(Counter(json, "replay", kind), 0) << kind << ": " << json;

@@ -130,6 +130,7 @@ std::string ActorService::Counters() const {
       .Add("batches_sent", batches_sent_.load())
       .Add("transitions_sent", transitions_sent_.load())
       .Add("write_waits", write_waits_.load())
+      .Add("batches_resent", resent_.load())
       .Add("policy_version", policy_.version())
       .Add("steps_per_s", steps_per_s_.load())
       .Add("envs", envs_.size())
@@ -222,18 +223,41 @@ void ActorService::Publish() {
   wire::TransitionBatch w;
   dds::FillHeader(who_, ++batch_seq_, policy_.version(), &w.header());
   BatchToWire(view, next_transition_seq_, &w);
-  // A false write means the replay server is holding inserts back (flow
-  // control) or is gone: wait for it; the batch is never dropped.
-  if (transitions_->matched() == 0) WaitForReplay();
-  while (!transitions_->Write(w)) {
-    ++write_waits_;
-    if (StopRequested() || stop_.load()) return;
-    WaitForReplay();
-  }
+  if (!WriteBatch(w)) return;
+  recent_.push_back(std::move(w));
+  if (recent_.size() > kResendBatches) recent_.pop_front();
   next_transition_seq_ += pending_n_;
   transitions_sent_ += static_cast<uint64_t>(pending_n_);
   pending_n_ = 0;
   ++batches_sent_;
+}
+
+bool ActorService::WriteBatch(wire::TransitionBatch& w) {
+  if (transitions_->matched() == 0) WaitForReplay();
+  if (transitions_->total_matches() > seen_matches_) ResendRecent();
+  // A false write means the replay server is holding inserts back (flow
+  // control) or is gone: wait for it; the batch is never dropped.
+  while (!transitions_->Write(w)) {
+    ++write_waits_;
+    if (StopRequested() || stop_.load()) return false;
+    WaitForReplay();
+    if (transitions_->total_matches() > seen_matches_) ResendRecent();
+  }
+  return true;
+}
+
+void ActorService::ResendRecent() {
+  const bool first = seen_matches_ == 0;
+  seen_matches_ = transitions_->total_matches();
+  if (first || recent_.empty()) return;
+  spdlog::info("a replay server (re)joined: resending the last {} batches", recent_.size());
+  for (auto& old : recent_) {
+    while (!transitions_->Write(old)) {
+      if (StopRequested() || stop_.load()) return;
+      WaitForReplay();
+    }
+    ++resent_;
+  }
 }
 
 void ActorService::WaitForReplay() {

@@ -6,6 +6,7 @@
 #define MTQ_ACTOR_ACTOR_SERVICE_H_
 
 #include <atomic>
+#include <deque>
 #include <memory>
 #include <mutex>
 #include <random>
@@ -65,6 +66,10 @@ class ActorService {
   void EndEpisode(Env* env, const tasks::StepResult& r);
   void Publish();
   void WaitForReplay();  // pauses acting while no replay server is matched
+  // Writes one batch, blocking under flow control; false only when stopping.
+  bool WriteBatch(wire::TransitionBatch& w);
+  // A replay server (re)joined: resend the recent batches it may lack.
+  void ResendRecent();
   std::string Counters() const;
 
   ProcessContext& ctx_;
@@ -75,6 +80,12 @@ class ActorService {
   int pending_n_ = 0;
   uint64_t next_transition_seq_ = 0;
   uint64_t batch_seq_ = 0;
+  // The last kResendBatches batches written, oldest first: what a restarted
+  // replay server may have lost (its reader queue and unflushed WAL tail).
+  static constexpr size_t kResendBatches = 256;
+  std::deque<wire::TransitionBatch> recent_;
+  int seen_matches_ = 0;
+  std::atomic<uint64_t> resent_{0};
   uint64_t metric_seq_ = 0;
 
   std::atomic<uint64_t> env_steps_{0};

@@ -113,8 +113,11 @@ class Writer : public fdds::DataWriterListener {
   int matched() const { return matched_.count(); }
   bool WaitForMatch(int n, std::chrono::milliseconds timeout) { return matched_.WaitFor(n, timeout); }
   fdds::DataWriter* get() const { return writer_; }
+  // Readers matched since creation; grows when a reader (re)joins.
+  int total_matches() const { return total_matches_.load(); }
   void on_publication_matched(fdds::DataWriter*,
                               const fdds::PublicationMatchedStatus& info) override {
+    total_matches_.store(info.total_count);
     matched_.Set(info.current_count);
   }
 
@@ -122,6 +125,7 @@ class Writer : public fdds::DataWriterListener {
   Participant& p_;
   fdds::DataWriter* writer_ = nullptr;
   MatchCounter matched_;
+  std::atomic<int> total_matches_{0};
 };
 
 // Calls `on_sample` from the DDS listener thread for every valid sample.

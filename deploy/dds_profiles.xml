@@ -21,6 +21,13 @@
     <participant profile_name="mtq_participant" is_default_profile="true">
       <rtps>
         <name>mtqwale</name>
+        <builtin>
+          <discovery_config>
+            <!-- a killed process is forgotten after 3 s, not Fast DDS's default 20 s -->
+            <leaseDuration><sec>3</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
         <userTransports>
           <transport_id>mtq_shm</transport_id>
           <transport_id>mtq_udp</transport_id>
@@ -33,6 +40,13 @@
     <participant profile_name="mtq_participant_udp">
       <rtps>
         <name>mtqwale</name>
+        <builtin>
+          <discovery_config>
+            <!-- a killed process is forgotten after 3 s, not Fast DDS's default 20 s -->
+            <leaseDuration><sec>3</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
         <userTransports>
           <transport_id>mtq_udp</transport_id>
         </userTransports>
@@ -60,7 +74,11 @@
       </qos>
     </data_reader>
 
-    <!-- transitions: actor -> replay batches. RELIABLE + KEEP_ALL with 64 samples: when the replay server's rate limiter holds inserts back it stops taking, the histories fill and the actor's write blocks (flow control, so the update-to-data ratio holds). TRANSIENT_LOCAL: the last 64 batches go again to a restarted replay server, which drops what it already has by (actor id, sequence number). -->
+    <!-- transitions: actor -> replay batches. RELIABLE + KEEP_ALL: when the replay server's rate
+         limiter holds inserts back it stops taking, the reader's 8-sample history and the writer's
+         64-sample history fill and the actor's write blocks (flow control, so the update-to-data ratio
+         holds). VOLATILE: after a replay restart the actor itself resends its last 256 batches, in
+         order, and the server keeps only what its WAL lacks, by (actor id, sequence number). -->
     <data_writer profile_name="transitions_writer">
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
@@ -73,22 +91,22 @@
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind><max_blocking_time><sec>1</sec></max_blocking_time></reliability>
-        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <durability><kind>VOLATILE</kind></durability>
       </qos>
     </data_writer>
     <data_reader profile_name="transitions_reader">
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>64</max_samples>
+          <max_samples>8</max_samples>
           <max_instances>1</max_instances>
-          <max_samples_per_instance>64</max_samples_per_instance>
-          <allocated_samples>16</allocated_samples>
+          <max_samples_per_instance>8</max_samples_per_instance>
+          <allocated_samples>8</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
-        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <durability><kind>VOLATILE</kind></durability>
       </qos>
     </data_reader>
 

@@ -72,18 +72,17 @@ actor { transitions_per_message: 20 eval_every_episodes: 0 max_env_steps: )" +
   ASSERT_EQ(std::stoll(m[1]), kSteps);  // no eval episodes: every step is a sent transition
 
   json = WaitFor([](const std::string& j) {
-    return Counter(j, "replay", "inserts") + Counter(j, "replay", "recovered") >= kSteps - 64 * 20 - 200;
+    return Counter(j, "replay", "inserts") + Counter(j, "replay", "recovered") >= kSteps;
   }, 30);
   const int64_t inserts = Counter(json, "replay", "inserts");
   const int64_t recovered = Counter(json, "replay", "recovered");
   EXPECT_GT(recovered, 0) << "nothing came back from the WAL: " << json;
   EXPECT_GT(inserts, 0) << "the actor was done before the kill: " << json;
-  // KNOWN SHORTFALL (issue 6): not exact yet. Batches the killed server had
-  // received (and so acknowledged to the actor's writer) but not yet taken
-  // from its 64-deep KEEP_ALL reader history or flushed to the WAL are lost:
-  // the writer drops acknowledged samples, so TRANSIENT_LOCAL resends nothing.
-  // Bound: reader history (64 batches) + the flush interval's worth.
-  const int64_t bound = 64 * 20 + 200;
+  // Exact: what the killed server had not yet logged (its reader queue and
+  // the WAL's unflushed tail) comes again from the actor, which resends its
+  // last 256 batches when a replay server (re)joins; the server keeps only
+  // what it lacks, by (actor id, sequence number).
+  const int64_t bound = 0;
   EXPECT_LE(inserts + recovered, kSteps) << json;
   EXPECT_GE(inserts + recovered, kSteps - bound) << json;
   std::printf("replay kill: %lld of %d transitions lost (bound %lld)\n",

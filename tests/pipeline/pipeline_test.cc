@@ -10,40 +10,17 @@
 #include <regex>
 #include <thread>
 
-#include "tests/common/subprocess.h"
+#include "tests/common/cluster.h"
 
-namespace mtq {
+namespace mtq::testing {
 namespace {
-
-namespace fs = std::filesystem;
-using testing::RunCapture;
-
-const std::string kRoot = MTQ_REPO_ROOT;
-
-// The integer value of `key` in the status row of `role` (first match), or -1.
-int64_t Counter(const std::string& json, const std::string& role, const std::string& key) {
-  const size_t at = json.find("\"role\": \"" + role + "\"");
-  if (at == std::string::npos) return -1;
-  const size_t end = json.find("\"role\":", at + 1);
-  const std::string row = json.substr(at, end == std::string::npos ? std::string::npos : end - at);
-  std::smatch m;
-  if (std::regex_search(row, m, std::regex("\"" + key + "\": (-?[0-9]+)"))) return std::stoll(m[1]);
-  return -1;
-}
 
 int64_t Pid(const std::string& json, const std::string& role) { return Counter(json, role, "pid"); }
 
-class PipelineTest : public ::testing::Test {
+class PipelineTest : public ClusterTest {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("mtq_pipe_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-    config_ = (dir_ / "tiny.pbtxt").string();
-    testing::WriteFile(config_, R"(run_id: "pipe-test"
-dds { domain_id: )" + std::to_string(testing::UniqueDomain(3)) +
-                                    R"( }
-cluster {
+    WriteConfig("pipe-test", 3, R"(cluster {
   process { role: "replay" }
   process { role: "learner" }
   process { role: "actor" id: 0 }
@@ -56,35 +33,11 @@ actor { transitions_per_message: 20 eval_every_episodes: 0 }
 learner { publish_every_updates: 10 checkpoint_every_updates: 100 prefetch_batches: 2 }
 discriminator { batch_size: 32 min_online: 32 hidden: 16 }
 )");
-    run_dir_ = (dir_ / "run").string();
-    launcher_ = kRoot + "/launch/mtq";
   }
-  void TearDown() override {
-    RunCapture(launcher_ + " down --run-dir " + run_dir_ + " 2>&1");
-    fs::remove_all(dir_);
-  }
-  std::string Status() {
-    return RunCapture(launcher_ + " status --json --wait-ms 5000 --run-dir " + run_dir_).second;
-  }
-  // Polls status until pred(json) or timeout; returns the last json.
-  template <typename Pred>
-  std::string WaitFor(Pred pred, int seconds) {
-    std::string json;
-    for (int i = 0; i < seconds * 2; ++i) {
-      json = Status();
-      if (pred(json)) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(500));
-    }
-    return json;
-  }
-  fs::path dir_;
-  std::string config_, run_dir_, launcher_;
 };
 
 TEST_F(PipelineTest, UpTrainsPublishesResumesAndDownLeavesNothing) {
-  const auto [rc, out] = RunCapture("MTQ_BIN=" + testing::BinDir() + " " + launcher_ + " up " +
-                                    config_ + " --run-dir " + run_dir_ + " --detach 2>&1");
-  ASSERT_EQ(rc, 0) << out;
+  Up();
 
   // Transitions reach the replay server, the learner updates, actors get new policies.
   std::string json = WaitFor(
@@ -111,7 +64,7 @@ TEST_F(PipelineTest, UpTrainsPublishesResumesAndDownLeavesNothing) {
   const int64_t version_before = Counter(json, "learner", "policy_version");
   ASSERT_EQ(::kill(static_cast<pid_t>(Pid(json, "learner")), SIGKILL), 0);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  const auto [rrc, rout] = RunCapture(launcher_ + " restart learner --run-dir " + run_dir_ + " 2>&1");
+  const auto [rrc, rout] = Mtq("restart learner");
   ASSERT_EQ(rrc, 0) << rout;
   json = WaitFor([&](const std::string& j) { return Counter(j, "learner", "resumed_from") >= 100 &&
                                                     Counter(j, "learner", "policy_version") > version_before; },
@@ -125,18 +78,18 @@ TEST_F(PipelineTest, UpTrainsPublishesResumesAndDownLeavesNothing) {
   for (const char* role : {"replay", "learner", "actor", "discriminator"}) {
     pids.push_back(static_cast<pid_t>(Pid(json, role)));
   }
-  const auto [drc, dout] = RunCapture(launcher_ + " down --run-dir " + run_dir_ + " 2>&1");
+  const auto [drc, dout] = Mtq("down");
   EXPECT_EQ(drc, 0) << dout;
   for (pid_t p : pids) EXPECT_NE(::kill(p, 0), 0) << "pid " << p << " still alive";
 }
 
 TEST_F(PipelineTest, BadConfigStartsNothing) {
-  testing::WriteFile(config_, "run_id: \"x\"\ncluster {\n  process { role: \"pilot\" }\n}\n");
-  const auto [rc, out] = RunCapture(launcher_ + " up " + config_ + " --run-dir " + run_dir_ + " 2>&1");
+  WriteFile(config_, "run_id: \"x\"\ncluster {\n  process { role: \"pilot\" }\n}\n");
+  const auto [rc, out] = Mtq("up " + config_);
   EXPECT_EQ(rc, 2) << out;
   EXPECT_NE(out.find("tiny.pbtxt:3:13: cluster.process[0].role"), std::string::npos) << out;
   EXPECT_FALSE(fs::exists(fs::path(run_dir_) / "cluster.json"));
 }
 
 }  // namespace
-}  // namespace mtq
+}  // namespace mtq::testing

@@ -15,7 +15,7 @@
 #include "core/crc32.h"
 #include "core/dds.h"
 #include "core/wire_codec.h"
-#include "tests/resilience/cluster_util.h"
+#include "tests/common/cluster.h"
 
 namespace mtq::testing {
 namespace {

@@ -10,7 +10,7 @@
 #include <fstream>
 #include <regex>
 
-#include "tests/resilience/cluster_util.h"
+#include "tests/common/cluster.h"
 
 namespace mtq::testing {
 namespace {

@@ -1,7 +1,8 @@
-// Shared frame of the resilience tests: a tiny cluster config in a temp dir,
-// the launcher (up/down/status/restart), and status counters by role.
-#ifndef MTQ_TESTS_RESILIENCE_CLUSTER_UTIL_H_
-#define MTQ_TESTS_RESILIENCE_CLUSTER_UTIL_H_
+// Shared frame of the cluster tests (pipeline, resilience, fuzz): a tiny
+// cluster config in a temp dir, the launcher (up/down/status/restart), and
+// status counters by role.
+#ifndef MTQ_TESTS_COMMON_CLUSTER_H_
+#define MTQ_TESTS_COMMON_CLUSTER_H_
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -104,4 +105,4 @@ class ClusterTest : public ::testing::Test {
 
 }  // namespace mtq::testing
 
-#endif  // MTQ_TESTS_RESILIENCE_CLUSTER_UTIL_H_
+#endif  // MTQ_TESTS_COMMON_CLUSTER_H_

@@ -3,11 +3,15 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <climits>
 #include <filesystem>
+#include <fstream>
 
 #include "core/json.h"
 
 namespace mtq::actor {
+
+namespace fs = std::filesystem;
 
 float ExpertProbability(float p_start, uint32_t n, uint32_t episode) {
   if (n == 0 || episode >= n) return 0.f;
@@ -67,7 +71,19 @@ ActorService::ActorService(ProcessContext& ctx)
     }
   }
   if (names.empty()) names = tasks::MtQwaleTasks();
-  const tasks::TaskOptions options = tasks::OptionsFromConfig(cfg.env());
+  tasks::TaskOptions options = tasks::OptionsFromConfig(cfg.env());
+  if (cfg.actor().single_life()) {
+    if (names.size() != 1) {
+      ctx.loaded.Fail("env.tasks", "actor.single_life needs exactly one task, got " +
+                                       std::to_string(names.size()));
+    }
+    if (cfg.single_life().methods_size() != 1) {
+      ctx.loaded.Fail("single_life.methods",
+                      "actor.single_life needs exactly one method (the life's, for its result row)");
+    }
+    if (options.novelty_radius <= 0) options.novelty_radius = 0.3f;
+    options.max_episode_steps = static_cast<int>(std::min<uint64_t>(cfg.single_life().max_steps(), INT_MAX));
+  }
   for (const std::string& name : names) {
     if (tasks::TaskId(name) < 0 || tasks::TaskId(name) >= static_cast<int>(cfg.sac().num_tasks())) {
       ctx.loaded.Fail("env.tasks", "task '" + name + "' is unknown or its id is not below sac.num_tasks " +
@@ -174,18 +190,24 @@ void ActorService::StepEnv(Env* env) {
     env->ep_first_success = env->task->steps();
   }
   if (!env->eval_episode) {
-    const int i = pending_n_++;
-    std::copy(obs.begin(), obs.end(), pending_.obs.begin() + i * kObsDim);
-    std::copy(a.begin(), a.end(), pending_.action.begin() + i * kActDim);
-    pending_.reward[i] = r.reward;
-    const tasks::Observation& next = env->task->observation();
-    std::copy(next.begin(), next.end(), pending_.next_obs.begin() + i * kObsDim);
-    pending_.terminal[i] = 0;  // time limits and instabilities are not terminal states
-    pending_.task[i] = env->task_id;
-    if (pending_n_ == pending_.size) Publish();
+    // Time limits and instabilities are not terminal states.
+    AddTransition(obs, a, r.reward, env->task->observation(), false, env->task_id);
     ++env_steps_;
   }
   if (r.truncated) EndEpisode(env, r);
+}
+
+void ActorService::AddTransition(const tasks::Observation& obs, const tasks::Action& a,
+                                 float reward, const tasks::Observation& next, bool terminal,
+                                 int task_id) {
+  const int i = pending_n_++;
+  std::copy(obs.begin(), obs.end(), pending_.obs.begin() + i * kObsDim);
+  std::copy(a.begin(), a.end(), pending_.action.begin() + i * kActDim);
+  pending_.reward[i] = reward;
+  std::copy(next.begin(), next.end(), pending_.next_obs.begin() + i * kObsDim);
+  pending_.terminal[i] = terminal ? 1 : 0;
+  pending_.task[i] = task_id;
+  if (pending_n_ == pending_.size) Publish();
 }
 
 void ActorService::EndEpisode(Env* env, const tasks::StepResult& r) {
@@ -276,7 +298,82 @@ void ActorService::WaitForReplay() {
   }
 }
 
+int ActorService::RunLife() {
+  const auto& cfg = ctx_.config();
+  const auto& sl = cfg.single_life();
+  Env& env = envs_[0];
+  const auto t0 = std::chrono::steady_clock::now();
+  status_->SetState("running");
+  WaitForReplay();
+  // The life starts with the prior policy: never act before the learner's first.
+  while (policy_.version() == 0 && !StopRequested() && !stop_.load()) {
+    status_->SetState("waiting");
+    SleepOrStop(50);
+  }
+  status_->SetState("running");
+  env.task->Reset(sl.trial_seed());
+  single_life::LifeResult res;
+  res.task = env.task->name();
+  res.method = sl.methods(0);
+  res.mask_goal = cfg.env().mask_goal();
+  res.seed = sl.trial_seed();
+  res.object = env.task->layout().object;
+  res.goal = env.task->info().goal;
+  const uint32_t stride = std::max<uint32_t>(1, sl.trajectory_stride());
+  auto record = [&] {
+    const auto tcp = env.task->info().tcp;
+    res.trajectory.push_back({static_cast<float>(tcp[0]), static_cast<float>(tcp[1]),
+                              static_cast<float>(tcp[2])});
+  };
+  record();
+  spdlog::info("single life: {} seed {} method {}, object at ({:.3f}, {:.3f}, {:.3f}), up to {} steps",
+               res.task, res.seed, single_life::MethodName(res.method), res.object[0],
+               res.object[1], res.object[2], sl.max_steps());
+  uint64_t step = 0;
+  bool stopped = false;
+  while (step < sl.max_steps()) {
+    if (StopRequested() || stop_.load()) {
+      stopped = true;
+      break;
+    }
+    const tasks::Observation obs = env.task->observation();
+    const std::shared_ptr<sac::Policy> policy = policy_.Get(nullptr);
+    const auto act = policy->Act(obs.data(), env.task_id, /*deterministic=*/false, rng_);
+    const tasks::Action a{act[0], act[1], act[2], act[3]};
+    const tasks::StepResult r = env.task->Step(a);
+    ++step;
+    env_steps_ = step;
+    // QWALE's biased update: every k-th online transition stored as terminal.
+    const bool biased = sl.biased_update_interval() > 0 && step % sl.biased_update_interval() == 0;
+    AddTransition(obs, a, r.reward, env.task->observation(), biased, env.task_id);
+    if (step % stride == 0) record();
+    if (r.success) res.success = true;
+    if (r.unstable) res.unstable = true;
+    if (r.success || r.unstable || r.truncated) break;
+  }
+  Publish();
+  if (step % stride != 0) record();
+  res.steps = step;
+  res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (stopped) {
+    spdlog::warn("single life stopped after {} steps: no result row", step);
+  } else {
+    const fs::path dir = fs::path(ctx_.run_dir()) / "results";
+    fs::create_directories(dir);
+    std::ofstream out(dir / "lives.jsonl", std::ios::app);
+    out << single_life::ResultJson(res) << "\n";
+    out.flush();
+    if (!out) throw std::runtime_error("could not append to " + (dir / "lives.jsonl").string());
+    spdlog::info("single life over: success {} after {} steps ({:.0f} s, policy version {})",
+                 res.success, step, res.wall_s, policy_.version());
+  }
+  status_->SetState(stopped ? "stopped" : "done");
+  transitions_->get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
+  return 0;
+}
+
 int ActorService::Run() {
+  if (ctx_.config().actor().single_life()) return RunLife();
   for (Env& env : envs_) StartEpisode(&env);
   status_->SetState("running");
   WaitForReplay();

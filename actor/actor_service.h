@@ -20,6 +20,7 @@
 #include "core/process.h"
 #include "core/wire_codec.h"
 #include "learner/sac.h"
+#include "single_life/result.h"
 
 namespace mtq::actor {
 
@@ -46,7 +47,7 @@ class ActorService {
  public:
   explicit ActorService(ProcessContext& ctx);
   ~ActorService();
-  int Run();  // until stop, a stop control or actor.max_env_steps
+  int Run();  // until stop, a stop control or actor.max_env_steps (or the life's end)
 
  private:
   struct Env {
@@ -61,8 +62,14 @@ class ActorService {
     bool expert_episode = false;
     bool eval_episode = false;
   };
+  // actor.single_life: one life of envs_[0] with the policy from the learner
+  // (the prior, then online updates), written to results/lives.jsonl.
+  int RunLife();
   void StartEpisode(Env* env);
   void StepEnv(Env* env);
+  // Appends one transition to the pending batch (publishing a full batch).
+  void AddTransition(const tasks::Observation& obs, const tasks::Action& a, float reward,
+                     const tasks::Observation& next, bool terminal, int task_id);
   void EndEpisode(Env* env, const tasks::StepResult& r);
   void Publish();
   void WaitForReplay();  // pauses acting while no replay server is matched

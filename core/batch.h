@@ -36,6 +36,16 @@ struct Batch {
   }
 };
 
+// Goal masking (the ablation): zeroes obs[36:39] and next_obs[36:39] of every item.
+inline void MaskGoals(Batch* b) {
+  for (int i = 0; i < b->size; ++i) {
+    for (int k = kGoalBegin; k < kObsDim; ++k) {
+      b->obs[static_cast<size_t>(i) * kObsDim + k] = 0;
+      b->next_obs[static_cast<size_t>(i) * kObsDim + k] = 0;
+    }
+  }
+}
+
 }  // namespace mtq
 
 #endif  // MTQ_CORE_BATCH_H_

@@ -13,6 +13,11 @@ SampleClient::SampleClient(Participant& p, Identity who, std::string table, uint
       resend_after_(resend_after),
       requests_(p, kSampleRequestTopic, "sample_request_writer") {
   seq_ = RestartSafeSeqBase();
+  // Clients of one process share (role, id), so the replies of one reach all:
+  // each owns the request ids whose top byte is its index in the process.
+  static std::atomic<uint32_t> clients{0};
+  client_ = clients.fetch_add(1) & 0xff;
+  next_request_ = (static_cast<uint64_t>(client_) << 56) | 1;
   replies_ = std::make_unique<Reader<wire::SampleReplyPubSubType>>(
       p, kSampleReplyTopic, "sample_reply_reader",
       [this](wire::SampleReply& r, const fdds::SampleInfo&) { OnReply(r); });
@@ -20,6 +25,7 @@ SampleClient::SampleClient(Participant& p, Identity who, std::string table, uint
 
 void SampleClient::OnReply(wire::SampleReply& r) {
   if (r.requester_role() != who_.role || r.requester_id() != who_.id) return;  // someone else's
+  if ((r.request_id() >> 56) != client_) return;  // a sibling client's in this process
   if (r.header().run_id() != who_.run_id) {
     drops_.Drop("foreign_run", r.header().run_id());
     return;

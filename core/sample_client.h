@@ -40,6 +40,7 @@ class SampleClient {
   std::string table_;
   uint32_t batch_size_;
   int depth_;
+  uint64_t client_ = 0;  // index in this process: the top byte of our request ids
   std::chrono::milliseconds resend_after_;
   std::atomic<int> num_tasks_{0};
   DropTally drops_{"sample reply"};

@@ -12,7 +12,7 @@ set_target_properties(mtq_qwale PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # The DDS service and the process.
 add_library(mtq_discriminator STATIC discriminator_service.cc)
 mtq_target_defaults(mtq_discriminator)
-target_link_libraries(mtq_discriminator PUBLIC mtq_qwale mtq_dds)
+target_link_libraries(mtq_discriminator PUBLIC mtq_qwale mtq_sac mtq_learner mtq_replay mtq_dds)
 
 add_executable(mtq-discriminator main.cc)
 mtq_target_defaults(mtq-discriminator)

@@ -2,9 +2,13 @@
 
 #include <spdlog/spdlog.h>
 
+#include <cmath>
 #include <filesystem>
 
+#include "core/config.h"
 #include "core/json.h"
+#include "learner/checkpointer.h"
+#include "replay_server/dataset.h"
 #include "core/wire_codec.h"
 
 namespace mtq::qwale {
@@ -26,6 +30,32 @@ DiscriminatorService::DiscriminatorService(ProcessContext& ctx)
   prior_->set_num_tasks(static_cast<int>(cfg.sac().num_tasks()));
   online_->set_num_tasks(static_cast<int>(cfg.sac().num_tasks()));
   seq_ = RestartSafeSeqBase();
+  version_ = seq_;  // receivers keep the newest version across our restarts
+  if (!cfg.discriminator().prior_checkpoint().empty()) {
+    const std::string ckpt = ResolveRepoPath(cfg.discriminator().prior_checkpoint());
+    const std::string data = ResolveRepoPath(cfg.replay().prior_dataset());
+    if (!fs::exists(ckpt)) ctx.loaded.Fail("discriminator.prior_checkpoint", "file not found: " + ckpt);
+    if (cfg.replay().prior_dataset().empty() || !fs::exists(data)) {
+      ctx.loaded.Fail("replay.prior_dataset",
+                      "discriminator.prior_checkpoint needs the prior dataset (its Q range): '" +
+                          data + "' not found");
+    }
+    try {
+      frozen_ = std::make_unique<sac::MtSac>(cfg.sac(), cfg.seed() + 37);
+      frozen_->Load(learner::Checkpointer::Read(ckpt));
+      const replay::Dataset d = replay::ReadDataset(data);
+      const auto lo = d.meta.find(replay::kMetaQMin), hi = d.meta.find(replay::kMetaQMax);
+      if (lo == d.meta.end() || hi == d.meta.end()) throw std::runtime_error(data + " has no Q range");
+      norm_ = QNormaliser{std::stof(lo->second), std::stof(hi->second)};
+    } catch (const std::exception& e) {
+      ctx.loaded.Fail("discriminator.prior_checkpoint", e.what());
+    }
+    latest_.Resize(1);
+    spdlog::info("frozen prior critic from {}; Q range [{}, {}]", ckpt, norm_.lo, norm_.hi);
+    transitions_ = std::make_unique<dds::Reader<wire::TransitionBatchPubSubType>>(
+        *participant_, dds::kTransitionsTopic, "transitions_reader",
+        [this](wire::TransitionBatch& w, const dds::fdds::SampleInfo&) { OnTransitions(w); });
+  }
   status_ = std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
 }
 
@@ -40,7 +70,56 @@ std::string DiscriminatorService::Counters() const {
       .Add("online_batches", online_->received())
       .AddRaw("dropped_prior", prior_->drops().ToJson())
       .AddRaw("dropped_online", online_->drops().ToJson())
+      .Add("online_seen", online_seen_.load())
+      .Add("baseline", last_baseline_.load())
+      .AddRaw("dropped_transitions", transition_drops_.ToJson())
       .str();
+}
+
+void DiscriminatorService::OnTransitions(wire::TransitionBatch& w) {
+  if (w.header().run_id() != who_.run_id) {
+    transition_drops_.Drop("foreign_run", w.header().run_id());
+    return;
+  }
+  Batch b;
+  std::string kind, detail;
+  if (!BatchFromWire(w, &b, &kind, &detail)) {
+    transition_drops_.Drop(kind, detail);
+    return;
+  }
+  const int life_task = ctx_.config().discriminator().life_task();
+  std::lock_guard<std::mutex> lock(latest_mu_);
+  const uint64_t first = w.first_transition_seq();
+  for (int i = 0; i < b.size; ++i) {
+    if (first + i < next_seq_) continue;  // a resend we have seen
+    if (life_task >= 0 && b.task[i] != life_task) continue;
+    if (!std::isfinite(b.obs[i * kObsDim]) || b.task[i] < 0 ||
+        b.task[i] >= static_cast<int>(ctx_.config().sac().num_tasks())) {
+      transition_drops_.Drop("bad_transition", "task " + std::to_string(b.task[i]));
+      continue;
+    }
+    std::copy_n(&b.obs[i * kObsDim], kObsDim, latest_.obs.begin());
+    std::copy_n(&b.next_obs[i * kObsDim], kObsDim, latest_.next_obs.begin());
+    std::copy_n(&b.action[i * kActDim], kActDim, latest_.action.begin());
+    latest_.task[0] = b.task[i];
+    have_latest_ = true;
+    ++online_seen_;
+  }
+  next_seq_ = std::max<uint64_t>(next_seq_, first + b.size);
+}
+
+float DiscriminatorService::Baseline() {
+  if (frozen_ == nullptr) return 0.f;
+  Batch one;
+  {
+    std::lock_guard<std::mutex> lock(latest_mu_);
+    if (!have_latest_) return 0.f;
+    one = latest_;
+  }
+  frozen_->CriticQ1(one, &q1_);
+  const float b = norm_(q1_[0]);
+  last_baseline_ = b;
+  return b;
 }
 
 void DiscriminatorService::Publish() {
@@ -57,22 +136,30 @@ int DiscriminatorService::Run() {
   Batch prior, online;
   bool have_prior = false;
   while (!StopRequested()) {
+    // The single life: from min_online on, one update per online transition
+    // (as in lockstep), not as fast as the core allows.
+    if (frozen_ != nullptr && (online_seen_.load() < dc.min_online() ||
+                               life_updates_ > online_seen_.load() - dc.min_online())) {
+      SleepOrStop(2);
+      continue;
+    }
     if (!have_prior) {
       have_prior = prior_->Next(&prior, std::chrono::milliseconds(200));
       if (!have_prior) continue;
     }
     if (!online_->Next(&online, std::chrono::milliseconds(200))) continue;
     if (static_cast<uint32_t>(online.size) < std::min(dc.min_online(), dc.batch_size())) continue;
-    // Without a frozen critic here, q from the dataset and baseline 0: the
-    // single-life runner supplies b from the prior critic.
+    // q from the dataset; b from the frozen critic when there is one, else 0.
     if (prior.prior_q.empty()) prior.prior_q.assign(prior.size, 0.f);
-    const float loss = disc_->Update(prior, online, 0.f, dc.life_task());
+    const float loss = disc_->Update(prior, online, Baseline(), dc.life_task());
+    ++life_updates_;
     last_loss_ = loss;
     have_prior = false;
     const uint64_t n = ++updates_;
     if (n % dc.publish_every_updates() == 0) Publish();
     if (n % 50 == 0) {
       metrics_.Write(JsonObject().Add("t", dds::NowNs() * 1e-9).Add("updates", n).Add("loss", loss)
+                         .Add("baseline", last_baseline_.load())
                          .Add("version", version_.load()).str());
     }
   }

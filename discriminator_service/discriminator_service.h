@@ -1,18 +1,23 @@
 // The discriminator process: samples prior and online batches from the
 // replay server, trains the QWALE discriminator D(s) (prior = 1 with weight
 // task_weight * exp(q - b), online = 0) and publishes its weights on
-// mtq/discriminator.
+// mtq/discriminator. With discriminator.prior_checkpoint (the distributed
+// single life) it also follows mtq/transitions: b is the frozen prior critic's
+// normalised Q of the newest online transition, and training starts once
+// discriminator.min_online transitions have been seen.
 #ifndef MTQ_DISCRIMINATOR_SERVICE_DISCRIMINATOR_SERVICE_H_
 #define MTQ_DISCRIMINATOR_SERVICE_DISCRIMINATOR_SERVICE_H_
 
 #include <atomic>
 #include <memory>
+#include <mutex>
 
 #include "core/dds.h"
 #include "core/metrics.h"
 #include "core/process.h"
 #include "core/sample_client.h"
 #include "discriminator_service/qwale.h"
+#include "learner/sac.h"
 
 namespace mtq::qwale {
 
@@ -24,6 +29,9 @@ class DiscriminatorService {
 
  private:
   void Publish();
+  void OnTransitions(wire::TransitionBatch& w);
+  // The baseline b for the next update (0 without a frozen critic).
+  float Baseline();
   std::string Counters() const;
 
   ProcessContext& ctx_;
@@ -35,10 +43,25 @@ class DiscriminatorService {
   uint64_t seq_ = 0;
   MetricsFile metrics_;
 
+  // The distributed single life: frozen critic, its Q range, the newest
+  // online transition (written by the transitions reader's thread).
+  std::unique_ptr<sac::MtSac> frozen_;
+  QNormaliser norm_;
+  std::mutex latest_mu_;
+  Batch latest_;                          // guarded by latest_mu_: 1 item
+  bool have_latest_ = false;              // guarded by latest_mu_
+  uint64_t next_seq_ = 0;                 // guarded by latest_mu_: dedupe of resends
+  std::atomic<uint64_t> online_seen_{0};  // distinct online transitions of the life task
+  std::atomic<double> last_baseline_{0};
+  uint64_t life_updates_ = 0;             // updates since min_online was reached
+  std::vector<float> q1_;
+  DropTally transition_drops_{"transitions"};
+
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<wire::WeightsPubSubType>> writer_;
   std::unique_ptr<dds::SampleClient> prior_;
   std::unique_ptr<dds::SampleClient> online_;
+  std::unique_ptr<dds::Reader<wire::TransitionBatchPubSubType>> transitions_;
   std::unique_ptr<dds::StatusReporter> status_;
 };
 

@@ -12,7 +12,7 @@ set_target_properties(mtq_sac PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # Checkpoints, the DDS service and the process.
 add_library(mtq_learner STATIC checkpointer.cc learner_service.cc)
 mtq_target_defaults(mtq_learner)
-target_link_libraries(mtq_learner PUBLIC mtq_sac mtq_dds)
+target_link_libraries(mtq_learner PUBLIC mtq_sac mtq_qwale mtq_dds)
 
 add_executable(mtq-learner main.cc)
 mtq_target_defaults(mtq-learner)

@@ -29,6 +29,17 @@ LearnerService::LearnerService(ProcessContext& ctx)
     resumed_from_ = c->update_step();
     spdlog::info("resumed from {}: update step {}, policy version {}", path, c->update_step(),
                  c->policy_version());
+  } else if (!cfg.learner().init_checkpoint().empty()) {
+    const std::string init = ResolveRepoPath(cfg.learner().init_checkpoint());
+    if (!fs::exists(init)) ctx.loaded.Fail("learner.init_checkpoint", "file not found: " + init);
+    try {
+      sac_->Load(Checkpointer::Read(init));
+    } catch (const std::exception& e) {
+      ctx.loaded.Fail("learner.init_checkpoint", init + ": " + e.what());
+    }
+    resumed_from_ = sac_->update_step();
+    spdlog::info("no checkpoint in the run folder; initialised from {} (update step {})", init,
+                 sac_->update_step());
   } else {
     spdlog::info("no checkpoint in {}; starting fresh", (fs::path(ctx.run_dir()) / "checkpoints").string());
   }
@@ -46,6 +57,34 @@ LearnerService::LearnerService(ProcessContext& ctx)
                                                  cfg.sac().batch_size(),
                                                  static_cast<int>(cfg.learner().prefetch_batches()));
   samples_->set_num_tasks(static_cast<int>(cfg.sac().num_tasks()));
+  if (cfg.learner().qwale_reward()) {
+    disc_ = std::make_unique<qwale::Discriminator>(cfg.discriminator(), cfg.seed() + 31);
+    disc_reader_ = std::make_unique<dds::Reader<wire::WeightsPubSubType>>(
+        *participant_, dds::kDiscriminatorTopic, "discriminator_reader",
+        [this](wire::Weights& w, const dds::fdds::SampleInfo&) {
+          if (w.header().run_id() != who_.run_id) {
+            disc_drops_.Drop("foreign_run", w.header().run_id());
+            return;
+          }
+          auto params = std::make_unique<nn::NetParams>();
+          std::string kind;
+          if (w.kind() != "discriminator") {
+            disc_drops_.Drop("wrong_kind", w.kind());
+            return;
+          }
+          if (!UnpackWeights(w, params.get(), &kind)) {
+            disc_drops_.Drop(kind, "version " + std::to_string(w.version()));
+            return;
+          }
+          std::lock_guard<std::mutex> lock(disc_mu_);
+          if (w.version() <= pending_disc_version_) {  // versions survive its restarts
+            disc_drops_.Drop("stale_version", std::to_string(w.version()));
+            return;
+          }
+          pending_disc_ = std::move(params);
+          pending_disc_version_ = w.version();
+        });
+  }
   weights_seq_ = RestartSafeSeqBase();
   status_ = std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
 }
@@ -61,7 +100,31 @@ std::string LearnerService::Counters() const {
       .Add("batches_received", samples_->received())
       .Add("sample_waits", samples_->waits())
       .AddRaw("dropped", samples_->drops().ToJson())
+      .Add("discriminator_version", disc_version_.load())
+      .Add("discriminator_waits", disc_waits_.load())
+      .Add("mean_train_reward", mean_train_reward_.load())
+      .AddRaw("dropped_discriminator", disc_drops_.ToJson())
       .str();
+}
+
+bool LearnerService::RefreshDiscriminator() {
+  std::unique_ptr<nn::NetParams> params;
+  uint64_t version = 0;
+  {
+    std::lock_guard<std::mutex> lock(disc_mu_);
+    params = std::move(pending_disc_);
+    version = pending_disc_version_;
+  }
+  if (params != nullptr) {
+    try {
+      disc_->Import(*params);
+      if (disc_version_.load() == 0) spdlog::info("first discriminator received: version {}", version);
+      disc_version_ = version;
+    } catch (const std::exception& e) {
+      disc_drops_.Drop("bad_params", e.what());
+    }
+  }
+  return disc_version_.load() > 0;
 }
 
 void LearnerService::PublishPolicy() {
@@ -96,6 +159,8 @@ void LearnerService::WriteMetrics(const sac::UpdateStats& s, double updates_per_
                                .AddArray("alpha", s.alpha)
                                .Add("updates_per_s", updates_per_s)
                                .Add("sample_waits", samples_->waits())
+                               .Add("discriminator_version", disc_version_.load())
+                               .Add("mean_train_reward", mean_train_reward_.load())
                                .str();
   metrics_.Write(json);
 }
@@ -117,6 +182,18 @@ int LearnerService::Run() {
     }
     if (!samples_->Next(&batch, std::chrono::milliseconds(200))) continue;
     if (batch.size == 0) continue;
+    if (disc_ != nullptr) {
+      if (!RefreshDiscriminator()) {
+        ++disc_waits_;
+        SleepOrStop(20);
+        continue;
+      }
+      const auto& sl = ctx_.config().single_life();
+      disc_->RelabelRewards(&batch, sl.reward_scale(), sl.add_env_reward());
+      double sum = 0;
+      for (float r : batch.reward) sum += r;
+      mean_train_reward_ = sum / batch.size;
+    }
     stats = sac_->Update(batch);
     updates_ = sac_->update_step();
     const uint64_t step = sac_->update_step();

@@ -8,12 +8,14 @@
 #include <atomic>
 #include <chrono>
 #include <memory>
+#include <mutex>
 #include <string>
 
 #include "core/dds.h"
 #include "core/metrics.h"
 #include "core/process.h"
 #include "core/sample_client.h"
+#include "discriminator_service/qwale.h"
 #include "learner/checkpointer.h"
 #include "learner/sac.h"
 
@@ -29,6 +31,9 @@ class LearnerService {
   void PublishPolicy();
   void SaveCheckpoint(const char* why);
   void WriteMetrics(const sac::UpdateStats& s, double updates_per_s);
+  // learner.qwale_reward: installs the newest discriminator the reader left in
+  // pending_disc_; false while none has arrived yet.
+  bool RefreshDiscriminator();
   std::string Counters() const;
 
   ProcessContext& ctx_;
@@ -42,9 +47,21 @@ class LearnerService {
   uint64_t weights_seq_ = 0;
   MetricsFile metrics_;
 
+  // The QWALE reward (learner.qwale_reward): the reader thread parks the
+  // newest weights in pending_disc_; the update thread imports them into disc_.
+  std::unique_ptr<qwale::Discriminator> disc_;
+  std::mutex disc_mu_;
+  std::unique_ptr<nn::NetParams> pending_disc_;  // guarded by disc_mu_
+  uint64_t pending_disc_version_ = 0;            // guarded by disc_mu_
+  std::atomic<uint64_t> disc_version_{0};        // the one disc_ holds
+  std::atomic<uint64_t> disc_waits_{0};          // batches held back: no discriminator yet
+  std::atomic<double> mean_train_reward_{0};
+  DropTally disc_drops_{"discriminator weights"};
+
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<wire::WeightsPubSubType>> policy_writer_;
   std::unique_ptr<dds::SampleClient> samples_;
+  std::unique_ptr<dds::Reader<wire::WeightsPubSubType>> disc_reader_;
   std::unique_ptr<dds::StatusReporter> status_;
 };
 

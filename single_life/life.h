@@ -30,14 +30,9 @@
 #include "core/batch.h"
 #include "idl/checkpoint.pb.h"
 #include "idl/config.pb.h"
+#include "single_life/result.h"
 
 namespace mtq::single_life {
-
-using Method = mtq::config::SingleLifeConfig::Method;
-
-// "mt-qwale" | "mt-sac-finetune" | "mt-sac-frozen" | "qwale-single-task"
-std::string MethodName(Method m);
-bool ParseMethod(const std::string& name, Method* m);  // accepts the names above
 
 // The prior of a pretraining: the dataset (with prior_q, normalised) and the
 // learner checkpoint.
@@ -61,31 +56,7 @@ struct LifeOptions {
   std::function<void(uint64_t, uint64_t)> progress;
 };
 
-struct LifeResult {
-  std::string task;
-  Method method = mtq::config::SingleLifeConfig::MT_QWALE;
-  bool mask_goal = false;
-  uint64_t seed = 0;
-  bool success = false;
-  uint64_t steps = 0;             // env steps taken (= steps to success on success)
-  double wall_s = 0;
-  bool unstable = false;          // the life ended on a physics instability
-  uint64_t sac_updates = 0, disc_updates = 0;
-  float mean_train_reward = 0;    // mean reward of the last SAC batch (after relabelling)
-  float last_disc_loss = 0;
-  std::array<double, 3> object{}, goal{};  // the novel layout
-  std::vector<std::array<float, 3>> trajectory;  // tcp every trajectory_stride steps + last
-};
-
 LifeResult RunLife(const LifeOptions& options);
-
-// One JSON line (no newline): task, method, masking ("on"/"off"), seed,
-// success, steps, steps_to_success (null on failure), wall_s, ... trajectory.
-std::string ResultJson(const LifeResult& r);
-// Key "task|method|masking|seed" of a JSON line written by ResultJson ("" if
-// the line is not one).
-std::string ResultKey(const std::string& json_line);
-std::string ResultKey(const std::string& task, Method m, bool mask_goal, uint64_t seed);
 
 // --- Pieces of a life, public for the tests. ---------------------------------
 // The SAC buffer: the last `prior_keep` prior transitions (of `only_task` when
@@ -107,8 +78,6 @@ class MixedBuffer {
 
 // Copies item i of src into item j of dst (prior_q too when both have it).
 void CopyItem(const mtq::Batch& src, int64_t i, mtq::Batch* dst, int64_t j);
-// Zeroes obs[36:39] and next_obs[36:39] of every item.
-void MaskGoals(mtq::Batch* b);
 
 }  // namespace mtq::single_life
 

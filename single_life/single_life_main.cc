@@ -1,10 +1,14 @@
 // mtq-single-life: the single-life experiments, in-process and in lockstep.
 //   mtq-single-life --config deploy/configs/single_life.pbtxt --run-dir RUN
 //       [--masking both|on|off] [--tasks a,b] [--trials N] [--max-steps N]
-//       [--methods mt-qwale,mt-sac-finetune] [--prior-dir DIR]
+//       [--methods mt-qwale,mt-sac-finetune] [--prior-dir DIR] [--plan-distributed]
 // Runs tasks x trials x methods x maskings, one life each, and appends one JSON
 // line per life to RUN/results/lives.jsonl. Resumable: lives already in the
 // file (task, method, masking, seed) are skipped.
+// --plan-distributed runs nothing: for each pending life it writes the cluster
+// config of the distributed mode to RUN/lives/<life>/life.pbtxt and prints one
+// JSON line {key, config, run_dir}; `launch/mtq single-life --distributed`
+// starts those clusters one after another.
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
@@ -15,7 +19,10 @@
 
 #include "actor/tasks/task.h"
 #include "core/process.h"
+#include "single_life/distributed.h"
 #include "single_life/life.h"
+#include "google/protobuf/text_format.h"
+#include "core/json.h"
 
 namespace {
 
@@ -35,6 +42,7 @@ int main(int argc, char** argv) {
   namespace sl = mtq::single_life;
   std::string masking = "both", tasks_flag, methods_flag, prior_dir_flag;
   int64_t trials = 0, max_steps = 0;
+  bool plan_distributed = false;
   return mtq::RunProcess(
       argc, argv, "single-life", "Single-life experiments (in-process, lockstep).",
       [&](mtq::ProcessContext& ctx) {
@@ -42,8 +50,9 @@ int main(int argc, char** argv) {
         auto* slc = cfg.mutable_single_life();
         if (trials > 0) slc->set_trials_per_task(static_cast<uint32_t>(trials));
         if (max_steps > 0) slc->set_max_steps(static_cast<uint64_t>(max_steps));
-        if (slc->lockstep_k() == 0)
-          spdlog::warn("lockstep_k 0 (asynchronous) is not built; running lockstep with k = 1");
+        if (slc->lockstep_k() == 0 && !plan_distributed)
+          spdlog::warn("lockstep_k 0: the asynchronous mode is `launch/mtq single-life --distributed`; "
+                       "running lockstep with k = 1");
 
         std::vector<std::string> tasks = Split(tasks_flag);
         if (tasks.empty()) tasks.assign(cfg.env().tasks().begin(), cfg.env().tasks().end());
@@ -107,6 +116,27 @@ int main(int argc, char** argv) {
                   ++skipped;
                   continue;
                 }
+                if (plan_distributed) {
+                  if (!sl::RunsDistributed(m)) {
+                    spdlog::warn("{}: no distributed mode (it does not learn); run it lockstep",
+                                 sl::MethodName(m));
+                    ++skipped;
+                    continue;
+                  }
+                  const fs::path dir = fs::path(ctx.run_dir()) / "lives" / sl::LifeDirName(t, m, mask, seed);
+                  fs::create_directories(dir);
+                  const auto life = sl::DistributedLifeConfig(cfg, t, m, mask, seed, prior_dir);
+                  std::string text;
+                  google::protobuf::TextFormat::PrintToString(life, &text);
+                  std::ofstream((dir / "life.pbtxt").string())
+                      << "# One distributed single life, written by mtq-single-life --plan-distributed.\n"
+                      << text;
+                  std::cout << mtq::JsonObject().Add("key", key).Add("config", (dir / "life.pbtxt").string())
+                                   .Add("run_dir", (dir / "run").string()).str()
+                            << std::endl;
+                  ++ran;
+                  continue;
+                }
                 sl::LifeOptions o;
                 o.config = cfg;
                 o.task = t;
@@ -129,6 +159,7 @@ int main(int argc, char** argv) {
             }
           }
         }
+        if (plan_distributed) return 0;
         std::cout << "done: " << ran << " lives run, " << skipped << " already in " << file.string()
                   << std::endl;
         return 0;
@@ -141,5 +172,7 @@ int main(int argc, char** argv) {
         flags->AddString("methods", &methods_flag,
                          "comma-separated: mt-qwale,mt-sac-finetune,mt-sac-frozen,qwale-single-task");
         flags->AddString("prior-dir", &prior_dir_flag, "prior folder (default single_life.prior_dir)");
+        flags->AddBool("plan-distributed", &plan_distributed,
+                       "write the distributed mode's per-life configs and print them; run nothing");
       });
 }

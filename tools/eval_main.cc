@@ -1,5 +1,6 @@
 // mtq-eval: evaluates the newest learner checkpoint of a run folder.
-//   mtq-eval --config run.pbtxt --run-dir RUN [--episodes 5] [--novelty 0] [--json]
+//   mtq-eval --config run.pbtxt --run-dir RUN [--episodes 5] [--novelty 0] [--stochastic]
+//            [--checkpoint FILE] [--json]
 // Prints a per-task success table and writes <run-dir>/eval.json.
 #include <spdlog/spdlog.h>
 
@@ -15,6 +16,7 @@ int main(int argc, char** argv) {
   int64_t episodes = 5;
   double novelty = -1;
   bool json = false;
+  bool stochastic = false;
   std::string checkpoint;
   return mtq::RunProcess(
       argc, argv, "eval", "Evaluates the newest checkpoint of a run.",
@@ -37,10 +39,11 @@ int main(int argc, char** argv) {
         if (tasks.empty()) tasks = mtq::tasks::MtQwaleTasks();
         mtq::tasks::TaskOptions options = mtq::tasks::OptionsFromConfig(cfg.env());
         if (novelty >= 0) options.novelty_radius = static_cast<float>(novelty);
-        spdlog::info("evaluating {} (update {}) on {} tasks x {} episodes", checkpoint,
-                     c.update_step(), tasks.size(), episodes);
+        spdlog::info("evaluating {} (update {}) on {} tasks x {} episodes, {} actions", checkpoint,
+                     c.update_step(), tasks.size(), episodes,
+                     stochastic ? "sampled" : "deterministic");
         const auto rows = mtq::tools::EvaluatePolicy(policy, tasks, static_cast<int>(episodes),
-                                                     cfg.seed() + 100000, options);
+                                                     cfg.seed() + 100000, options, !stochastic);
         std::ofstream(std::filesystem::path(ctx.run_dir()) / "eval.json")
             << mtq::tools::EvalJson(rows) << "\n";
         std::cout << (json ? mtq::tools::EvalJson(rows) + "\n" : mtq::tools::EvalTable(rows));
@@ -50,6 +53,7 @@ int main(int argc, char** argv) {
         flags->AddInt("episodes", &episodes, "episodes per task");
         flags->AddDouble("novelty", &novelty, "novelty radius (default: the config's)");
         flags->AddBool("json", &json, "print JSON");
+        flags->AddBool("stochastic", &stochastic, "sample actions instead of taking the mean");
         flags->AddString("checkpoint", &checkpoint, "a checkpoint file (default: the newest)");
       });
 }

@@ -10,7 +10,7 @@ namespace mtq::tools {
 
 std::vector<TaskEval> EvaluatePolicy(sac::Policy& policy, const std::vector<std::string>& names,
                                      int episodes, uint64_t seed,
-                                     const tasks::TaskOptions& options) {
+                                     const tasks::TaskOptions& options, bool deterministic) {
   std::vector<TaskEval> rows;
   std::mt19937_64 rng(seed);
   for (const std::string& name : names) {
@@ -23,7 +23,7 @@ std::vector<TaskEval> EvaluatePolicy(sac::Policy& policy, const std::vector<std:
       double ret = 0;
       int first = -1;
       while (true) {
-        const auto a = policy.Act(task->observation().data(), task->id(), true, rng);
+        const auto a = policy.Act(task->observation().data(), task->id(), deterministic, rng);
         const tasks::StepResult r = task->Step(a);
         ret += r.reward;
         if (r.success && first < 0) first = task->steps();

@@ -19,10 +19,13 @@ struct TaskEval {
 };
 
 // `episodes` episodes per task (seeds seed, seed+1, ...; distinct layouts
-// only under novelty), deterministic actions (the mean), full length.
+// only under novelty), full length. Deterministic actions (the mean) repeat
+// one rollout at the fixed training layout; stochastic (sampled) actions show
+// how reliably the policy solves it.
 std::vector<TaskEval> EvaluatePolicy(sac::Policy& policy, const std::vector<std::string>& tasks,
                                      int episodes, uint64_t seed,
-                                     const tasks::TaskOptions& options);
+                                     const tasks::TaskOptions& options,
+                                     bool deterministic = true);
 
 std::string EvalTable(const std::vector<TaskEval>& rows);
 std::string EvalJson(const std::vector<TaskEval>& rows);

@@ -322,7 +322,10 @@ discriminator { batch_size: 32 min_online: 32 hidden: 16 }
                            "foreign_run"}) {
     EXPECT_GT(Counter(json, "learner", kind), 0) << kind << ": " << json;
   }
-  const int64_t disc_drops = SumOf(json, "discriminator", "dropped_online") -
+  // The discriminator's two clients split the request ids: the fuzz ids reach its first (prior).
+  const int64_t disc_drops = SumOf(json, "discriminator", "dropped_prior") +
+                             SumOf(json, "discriminator", "dropped_online") -
+                             SumOf(before, "discriminator", "dropped_prior") -
                              SumOf(before, "discriminator", "dropped_online");
   EXPECT_GE(disc_drops, static_cast<int64_t>(per_round_rep_each * kRounds * 9 / 10)) << json;
 

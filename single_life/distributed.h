@@ -1,0 +1,46 @@
+// The distributed (asynchronous) single life: one life as a small DDS cluster
+// of real processes instead of the in-process lockstep runner.
+//
+//   replay         prior table = the prior dataset (goals masked with the life),
+//                  online table = the life's transitions; the learner samples
+//                  "mixed" (task-balanced over prior ∪ online) under a
+//                  samples-per-insert limiter of one batch per env step once
+//                  learning_starts transitions exist (the UTD of the lockstep).
+//   learner        starts from the prior checkpoint; MT-QWALE trains on the
+//                  discriminator's reward (learner.qwale_reward).
+//   discriminator  MT-QWALE only: frozen prior critic for the baseline, the
+//                  life task's off-task weighting.
+//   actor          actor.single_life: the one life, then its result row.
+//
+// Actor and learner run concurrently: the actor acts with whatever policy
+// version has arrived, so a life is not reproducible step for step (that is
+// what lockstep mode is for); in exchange it uses both cores.
+#ifndef MTQ_SINGLE_LIFE_DISTRIBUTED_H_
+#define MTQ_SINGLE_LIFE_DISTRIBUTED_H_
+
+#include <string>
+
+#include "idl/config.pb.h"
+#include "single_life/result.h"
+
+namespace mtq::single_life {
+
+// Methods the distributed mode runs: MT-QWALE and MT-SAC fine-tune. (Frozen
+// does not learn, so lockstep already is its distributed result.)
+bool RunsDistributed(Method m);
+
+// The cluster config of one life, derived from the single-life config `base`
+// (env, sac, discriminator, single_life, dds). prior_dir holds prior.mtqd and
+// checkpoint.bin. Throws std::invalid_argument for a method !RunsDistributed
+// or a task outside base.sac.num_tasks.
+mtq::config::RunConfig DistributedLifeConfig(const mtq::config::RunConfig& base,
+                                             const std::string& task, Method method,
+                                             bool mask_goal, uint64_t seed,
+                                             const std::string& prior_dir);
+
+// A file-name-safe form of ResultKey: "drawer-close_mt-qwale_off_100000".
+std::string LifeDirName(const std::string& task, Method m, bool mask_goal, uint64_t seed);
+
+}  // namespace mtq::single_life
+
+#endif  // MTQ_SINGLE_LIFE_DISTRIBUTED_H_

@@ -1,0 +1,93 @@
+#include "single_life/result.h"
+
+#include <cstdio>
+#include <sstream>
+
+#include "actor/tasks/task.h"
+#include "core/json.h"
+
+namespace mtq::single_life {
+
+using SL = mtq::config::SingleLifeConfig;
+
+std::string MethodName(Method m) {
+  switch (m) {
+    case SL::MT_QWALE: return "mt-qwale";
+    case SL::MT_SAC_FINETUNE: return "mt-sac-finetune";
+    case SL::MT_SAC_FROZEN: return "mt-sac-frozen";
+    case SL::QWALE_SINGLE_TASK: return "qwale-single-task";
+  }
+  return "unknown";
+}
+
+bool ParseMethod(const std::string& name, Method* m) {
+  for (Method c : {SL::MT_QWALE, SL::MT_SAC_FINETUNE, SL::MT_SAC_FROZEN, SL::QWALE_SINGLE_TASK}) {
+    if (name == MethodName(c) || name == SL::Method_Name(c)) {
+      *m = c;
+      return true;
+    }
+  }
+  return false;
+}
+
+std::string ResultKey(const std::string& task, Method m, bool mask_goal, uint64_t seed) {
+  return task + "|" + MethodName(m) + "|" + (mask_goal ? "on" : "off") + "|" +
+         std::to_string(seed);
+}
+
+namespace {
+// The value of "key": a string (unquoted) or a bare number; "" if absent.
+std::string Field(const std::string& line, const std::string& key) {
+  const std::string pat = "\"" + key + "\":";
+  const size_t p = line.find(pat);
+  if (p == std::string::npos) return "";
+  size_t b = p + pat.size();
+  if (b < line.size() && line[b] == '"') {
+    const size_t e = line.find('"', b + 1);
+    return e == std::string::npos ? "" : line.substr(b + 1, e - b - 1);
+  }
+  size_t e = b;
+  while (e < line.size() && line[e] != ',' && line[e] != '}') ++e;
+  return line.substr(b, e - b);
+}
+}  // namespace
+
+std::string ResultKey(const std::string& line) {
+  const std::string t = Field(line, "task"), m = Field(line, "method"),
+                    k = Field(line, "masking"), s = Field(line, "seed");
+  if (t.empty() || m.empty() || k.empty() || s.empty()) return "";
+  return t + "|" + m + "|" + k + "|" + s;
+}
+
+std::string ResultJson(const LifeResult& r) {
+  mtq::JsonObject j;
+  j.Add("task", r.task)
+      .Add("task_id", mtq::tasks::TaskId(r.task))
+      .Add("method", MethodName(r.method))
+      .Add("masking", r.mask_goal ? "on" : "off")
+      .Add("seed", r.seed)
+      .Add("success", r.success)
+      .Add("steps", r.steps);
+  if (r.success) j.Add("steps_to_success", r.steps); else j.AddRaw("steps_to_success", "null");
+  j.Add("wall_s", r.wall_s)
+      .Add("unstable", r.unstable)
+      .Add("sac_updates", r.sac_updates)
+      .Add("disc_updates", r.disc_updates)
+      .Add("mean_train_reward", r.mean_train_reward)
+      .Add("last_disc_loss", r.last_disc_loss)
+      .AddArray("object", std::vector<double>(r.object.begin(), r.object.end()))
+      .AddArray("goal", std::vector<double>(r.goal.begin(), r.goal.end()));
+  std::ostringstream t;
+  t << '[';
+  char buf[64];
+  for (size_t i = 0; i < r.trajectory.size(); ++i) {
+    const auto& p = r.trajectory[i];
+    std::snprintf(buf, sizeof buf, "%s[%.4f,%.4f,%.4f]", i ? "," : "", p[0], p[1], p[2]);
+    t << buf;
+  }
+  t << ']';
+  j.AddRaw("trajectory", t.str());
+  return j.str();
+}
+
+}  // namespace mtq::single_life

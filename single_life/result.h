@@ -1,0 +1,49 @@
+// The result row of one single life, shared by the in-process runner
+// (single_life/life.h) and the distributed mode's actor (actor.single_life):
+// both write the same JSON line to results/lives.jsonl, which launch/report.py
+// reads and a resumed protocol skips by ResultKey.
+#ifndef MTQ_SINGLE_LIFE_RESULT_H_
+#define MTQ_SINGLE_LIFE_RESULT_H_
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "idl/config.pb.h"
+
+namespace mtq::single_life {
+
+using Method = mtq::config::SingleLifeConfig::Method;
+
+// "mt-qwale" | "mt-sac-finetune" | "mt-sac-frozen" | "qwale-single-task"
+std::string MethodName(Method m);
+bool ParseMethod(const std::string& name, Method* m);  // accepts the names above
+
+struct LifeResult {
+  std::string task;
+  Method method = mtq::config::SingleLifeConfig::MT_QWALE;
+  bool mask_goal = false;
+  uint64_t seed = 0;
+  bool success = false;
+  uint64_t steps = 0;             // env steps taken (= steps to success on success)
+  double wall_s = 0;
+  bool unstable = false;          // the life ended on a physics instability
+  uint64_t sac_updates = 0, disc_updates = 0;
+  float mean_train_reward = 0;    // mean reward of the last SAC batch (after relabelling)
+  float last_disc_loss = 0;
+  std::array<double, 3> object{}, goal{};  // the novel layout
+  std::vector<std::array<float, 3>> trajectory;  // tcp every trajectory_stride steps + last
+};
+
+// One JSON line (no newline): task, method, masking ("on"/"off"), seed,
+// success, steps, steps_to_success (null on failure), wall_s, ... trajectory.
+std::string ResultJson(const LifeResult& r);
+// Key "task|method|masking|seed" of a JSON line written by ResultJson ("" if
+// the line is not one).
+std::string ResultKey(const std::string& json_line);
+std::string ResultKey(const std::string& task, Method m, bool mask_goal, uint64_t seed);
+
+}  // namespace mtq::single_life
+
+#endif  // MTQ_SINGLE_LIFE_RESULT_H_

@@ -81,6 +81,17 @@ ActorService::ActorService(ProcessContext& ctx)
       ctx.loaded.Fail("single_life.methods",
                       "actor.single_life needs exactly one method (the life's, for its result row)");
     }
+    int actors = 0;
+    for (const auto& p : cfg.cluster().process()) actors += p.role() == "actor";
+    if (actors > 1) {
+      ctx.loaded.Fail("cluster.process", "actor.single_life runs one life: one actor process, not " +
+                                             std::to_string(actors));
+    }
+    if (cfg.actor().expert_episodes() > 0 || cfg.actor().random_steps() > 0 ||
+        cfg.actor().max_env_steps() > 0) {
+      ctx.loaded.Fail("actor", "actor.single_life takes no expert_episodes, random_steps or "
+                               "max_env_steps (the life's limit is single_life.max_steps)");
+    }
     if (options.novelty_radius <= 0) options.novelty_radius = 0.3f;
     options.max_episode_steps = static_cast<int>(std::min<uint64_t>(cfg.single_life().max_steps(), INT_MAX));
   }
@@ -102,6 +113,14 @@ ActorService::ActorService(ProcessContext& ctx)
   participant_ = std::make_unique<dds::Participant>(cfg.dds());
   transitions_ = std::make_unique<dds::Writer<wire::TransitionBatchPubSubType>>(
       *participant_, dds::kTransitionsTopic, "transitions_writer");
+  if (cfg.actor().single_life()) {
+    for (const auto& p : cfg.cluster().process()) {
+      if (p.role() == "discriminator" && life_writer_ == nullptr) {
+        life_writer_ = std::make_unique<dds::Writer<wire::TransitionBatchPubSubType>>(
+            *participant_, dds::kLifeTransitionsTopic, "transitions_writer");
+      }
+    }
+  }
   metrics_writer_ = std::make_unique<dds::Writer<wire::MetricPubSubType>>(
       *participant_, dds::kMetricsTopic, "metrics_writer");
   policy_reader_ = std::make_unique<dds::Reader<wire::WeightsPubSubType>>(
@@ -147,6 +166,7 @@ std::string ActorService::Counters() const {
       .Add("transitions_sent", transitions_sent_.load())
       .Add("write_waits", write_waits_.load())
       .Add("batches_resent", resent_.load())
+      .Add("life_write_failures", life_write_failures_.load())
       .Add("policy_version", policy_.version())
       .Add("steps_per_s", steps_per_s_.load())
       .Add("envs", envs_.size())
@@ -246,6 +266,8 @@ void ActorService::Publish() {
   dds::FillHeader(who_, ++batch_seq_, policy_.version(), &w.header());
   BatchToWire(view, next_transition_seq_, &w);
   if (!WriteBatch(w)) return;
+  // The discriminator's copy: never blocks the life (its reader takes at once).
+  if (life_writer_ != nullptr && !life_writer_->Write(w)) ++life_write_failures_;
   recent_.push_back(std::move(w));
   if (recent_.size() > kResendBatches) recent_.pop_front();
   next_transition_seq_ += pending_n_;
@@ -305,6 +327,11 @@ int ActorService::RunLife() {
   const auto t0 = std::chrono::steady_clock::now();
   status_->SetState("running");
   WaitForReplay();
+  // The discriminator counts the online transitions from the first one on.
+  while (life_writer_ != nullptr && life_writer_->matched() == 0 && !StopRequested() && !stop_.load()) {
+    status_->SetState("waiting");
+    life_writer_->WaitForMatch(1, std::chrono::milliseconds(200));
+  }
   // The life starts with the prior policy: never act before the learner's first.
   while (policy_.version() == 0 && !StopRequested() && !stop_.load()) {
     status_->SetState("waiting");
@@ -351,7 +378,6 @@ int ActorService::RunLife() {
     if (r.unstable) res.unstable = true;
     if (r.success || r.unstable || r.truncated) break;
   }
-  Publish();
   if (step % stride != 0) record();
   res.steps = step;
   res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -367,6 +393,7 @@ int ActorService::RunLife() {
     spdlog::info("single life over: success {} after {} steps ({:.0f} s, policy version {})",
                  res.success, step, res.wall_s, policy_.version());
   }
+  Publish();  // after the row: a stalled learner cannot hold the result back
   status_->SetState(stopped ? "stopped" : "done");
   transitions_->get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
   return 0;

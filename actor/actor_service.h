@@ -108,6 +108,10 @@ class ActorService {
 
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<wire::TransitionBatchPubSubType>> transitions_;
+  // actor.single_life with a discriminator in the cluster: the same batches
+  // on mtq/life_transitions.
+  std::unique_ptr<dds::Writer<wire::TransitionBatchPubSubType>> life_writer_;
+  std::atomic<uint64_t> life_write_failures_{0};
   std::unique_ptr<dds::Writer<wire::MetricPubSubType>> metrics_writer_;
   std::unique_ptr<dds::Reader<wire::WeightsPubSubType>> policy_reader_;
   std::unique_ptr<dds::Reader<wire::ControlPubSubType>> control_reader_;

@@ -39,6 +39,10 @@ namespace fdds = eprosima::fastdds::dds;
 // Topic names, one place.
 inline constexpr const char* kStatusTopic = "mtq/status";
 inline constexpr const char* kTransitionsTopic = "mtq/transitions";
+// The single-life actor's transitions again, for the discriminator (its
+// baseline and online count): a second topic, so that only replay servers
+// count as readers of mtq/transitions (the actor's flow control and resends).
+inline constexpr const char* kLifeTransitionsTopic = "mtq/life_transitions";
 inline constexpr const char* kPolicyTopic = "mtq/policy";
 inline constexpr const char* kDiscriminatorTopic = "mtq/discriminator";
 inline constexpr const char* kSampleRequestTopic = "mtq/sample_request";

@@ -53,7 +53,7 @@ DiscriminatorService::DiscriminatorService(ProcessContext& ctx)
     latest_.Resize(1);
     spdlog::info("frozen prior critic from {}; Q range [{}, {}]", ckpt, norm_.lo, norm_.hi);
     transitions_ = std::make_unique<dds::Reader<wire::TransitionBatchPubSubType>>(
-        *participant_, dds::kTransitionsTopic, "transitions_reader",
+        *participant_, dds::kLifeTransitionsTopic, "transitions_reader",
         [this](wire::TransitionBatch& w, const dds::fdds::SampleInfo&) { OnTransitions(w); });
   }
   status_ = std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
@@ -90,8 +90,9 @@ void DiscriminatorService::OnTransitions(wire::TransitionBatch& w) {
   const int life_task = ctx_.config().discriminator().life_task();
   std::lock_guard<std::mutex> lock(latest_mu_);
   const uint64_t first = w.first_transition_seq();
+  uint64_t& next_seq = next_seq_[w.header().sender_id()];
   for (int i = 0; i < b.size; ++i) {
-    if (first + i < next_seq_) continue;  // a resend we have seen
+    if (first + i < next_seq) continue;  // seen already
     if (life_task >= 0 && b.task[i] != life_task) continue;
     if (!std::isfinite(b.obs[i * kObsDim]) || b.task[i] < 0 ||
         b.task[i] >= static_cast<int>(ctx_.config().sac().num_tasks())) {
@@ -105,7 +106,7 @@ void DiscriminatorService::OnTransitions(wire::TransitionBatch& w) {
     have_latest_ = true;
     ++online_seen_;
   }
-  next_seq_ = std::max<uint64_t>(next_seq_, first + b.size);
+  next_seq = std::max<uint64_t>(next_seq, first + b.size);
 }
 
 float DiscriminatorService::Baseline() {

@@ -2,13 +2,14 @@
 // replay server, trains the QWALE discriminator D(s) (prior = 1 with weight
 // task_weight * exp(q - b), online = 0) and publishes its weights on
 // mtq/discriminator. With discriminator.prior_checkpoint (the distributed
-// single life) it also follows mtq/transitions: b is the frozen prior critic's
+// single life) it also follows mtq/life_transitions: b is the frozen prior critic's
 // normalised Q of the newest online transition, and training starts once
 // discriminator.min_online transitions have been seen.
 #ifndef MTQ_DISCRIMINATOR_SERVICE_DISCRIMINATOR_SERVICE_H_
 #define MTQ_DISCRIMINATOR_SERVICE_DISCRIMINATOR_SERVICE_H_
 
 #include <atomic>
+#include <map>
 #include <memory>
 #include <mutex>
 
@@ -50,7 +51,7 @@ class DiscriminatorService {
   std::mutex latest_mu_;
   Batch latest_;                          // guarded by latest_mu_: 1 item
   bool have_latest_ = false;              // guarded by latest_mu_
-  uint64_t next_seq_ = 0;                 // guarded by latest_mu_: dedupe of resends
+  std::map<uint32_t, uint64_t> next_seq_;  // guarded by latest_mu_: actor -> next unseen seq
   std::atomic<uint64_t> online_seen_{0};  // distinct online transitions of the life task
   std::atomic<double> last_baseline_{0};
   uint64_t life_updates_ = 0;             // updates since min_online was reached

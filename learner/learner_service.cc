@@ -49,15 +49,23 @@ LearnerService::LearnerService(ProcessContext& ctx)
   policy_writer_ = std::make_unique<dds::Writer<wire::WeightsPubSubType>>(
       *participant_, dds::kPolicyTopic, "policy_writer");
   const std::string& table = cfg.learner().sample_table();
-  if (table != "online" && table != "mixed" && table != "prior") {
+  if (table != "online" && table != "mixed" && table != "prior" && table != "uniform") {
     ctx.loaded.Fail("learner.sample_table",
-                    "'" + table + "' is not a table (online, mixed or prior)");
+                    "'" + table + "' is not a table (online, mixed, uniform or prior)");
   }
   samples_ = std::make_unique<dds::SampleClient>(*participant_, who_, table,
                                                  cfg.sac().batch_size(),
                                                  static_cast<int>(cfg.learner().prefetch_batches()));
   samples_->set_num_tasks(static_cast<int>(cfg.sac().num_tasks()));
   if (cfg.learner().qwale_reward()) {
+    bool has_discriminator = false;
+    for (const auto& p : cfg.cluster().process()) has_discriminator |= p.role() == "discriminator";
+    if (!has_discriminator && cfg.cluster().process_size() > 0) {
+      ctx.loaded.Fail("learner.qwale_reward", "the cluster has no discriminator process");
+    }
+    if (table == "prior") {
+      ctx.loaded.Fail("learner.qwale_reward", "needs online data: sample_table 'mixed' or 'online'");
+    }
     disc_ = std::make_unique<qwale::Discriminator>(cfg.discriminator(), cfg.seed() + 31);
     disc_reader_ = std::make_unique<dds::Reader<wire::WeightsPubSubType>>(
         *participant_, dds::kDiscriminatorTopic, "discriminator_reader",
@@ -149,6 +157,7 @@ void LearnerService::WriteMetrics(const sac::UpdateStats& s, double updates_per_
   const std::string json = JsonObject()
                                .Add("t", dds::NowNs() * 1e-9)
                                .Add("update_step", sac_->update_step())
+                               .Add("updates_since_start", sac_->update_step() - resumed_from_.load())
                                .Add("policy_version", policy_version_.load())
                                .Add("critic_loss", s.critic_loss)
                                .Add("actor_loss", s.actor_loss)

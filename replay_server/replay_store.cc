@@ -42,6 +42,7 @@ const char* TableKindName(TableKind kind) {
     case TableKind::kOnline: return "online";
     case TableKind::kPrior: return "prior";
     case TableKind::kMixed: return "mixed";
+    case TableKind::kUniform: return "uniform";
   }
   return "?";
 }
@@ -50,6 +51,7 @@ std::optional<TableKind> ParseTableKind(std::string_view name) {
   if (name == "online") return TableKind::kOnline;
   if (name == "prior") return TableKind::kPrior;
   if (name == "mixed") return TableKind::kMixed;
+  if (name == "uniform") return TableKind::kUniform;
   return std::nullopt;
 }
 
@@ -287,8 +289,22 @@ bool ReplayStore::SampleLocked(TableKind kind, int n, Batch* out, int task) {
     out->prior_q.clear();
   }
   std::uniform_int_distribution<size_t> pick_task(0, eligible_.size() - 1);
+  // kUniform: a task with probability proportional to its items.
+  int64_t total = 0;
+  if (kind == TableKind::kUniform) {
+    cumulative_.clear();
+    for (int t : eligible_) cumulative_.push_back(total += prior_n(t) + online_n(t));
+  }
+  std::uniform_int_distribution<int64_t> pick_item(0, std::max<int64_t>(total, 1) - 1);
   for (int i = 0; i < n; ++i) {
-    const int t = eligible_[eligible_.size() == 1 ? 0 : pick_task(task_rng_)];
+    int t;
+    if (kind == TableKind::kUniform) {
+      const int64_t k = pick_item(task_rng_);
+      t = eligible_[static_cast<size_t>(
+          std::upper_bound(cumulative_.begin(), cumulative_.end(), k) - cumulative_.begin())];
+    } else {
+      t = eligible_[eligible_.size() == 1 ? 0 : pick_task(task_rng_)];
+    }
     const int64_t p = prior_n(t);
     const int64_t j = selector_->Select(p + online_n(t));
     if (j < p) {

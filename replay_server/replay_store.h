@@ -9,6 +9,8 @@
 //  * Sample(kind, n): task-balanced uniform sampling: each of the n items picks
 //    a task uniformly among the eligible (non-empty) tasks, then an item
 //    uniformly within it. kMixed draws from prior(task) ∪ online(task).
+//    kUniform: every item of prior ∪ online equally likely (tasks weighted by
+//    their size), the single life's buffer.
 //  * AwaitSample: the same behind the samples-per-insert rate limiter.
 // See docs/replay.md for formats and semantics.
 #ifndef MTQ_REPLAY_SERVER_REPLAY_STORE_H_
@@ -41,8 +43,8 @@ class ReplayConfig;
 
 namespace mtq::replay {
 
-enum class TableKind { kOnline, kPrior, kMixed };
-const char* TableKindName(TableKind kind);                     // "online" | "prior" | "mixed"
+enum class TableKind { kOnline, kPrior, kMixed, kUniform };
+const char* TableKindName(TableKind kind);  // "online" | "prior" | "mixed" | "uniform"
 std::optional<TableKind> ParseTableKind(std::string_view name);  // nullopt if unknown
 
 // Dropped incoming data, by kind. Units: wrong_dims and absurd_length count
@@ -175,6 +177,7 @@ class ReplayStore {
   std::chrono::steady_clock::time_point last_log_[kKinds];  // guarded by mu_ (log rate limit)
   uint64_t suppressed_[kKinds] = {};                        // guarded by mu_
   std::vector<int32_t> eligible_;           // guarded by mu_: scratch for Sample
+  std::vector<int64_t> cumulative_;         // guarded by mu_: scratch for kUniform
   std::string record_;                      // guarded by mu_: scratch WAL record for Insert
   std::unique_ptr<Wal> wal_;  // internally synchronised; Append only under mu_ (preamble)
   bool shut_down_ = false;    // guarded by mu_

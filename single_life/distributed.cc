@@ -58,13 +58,14 @@ mtq::config::RunConfig DistributedLifeConfig(const mtq::config::RunConfig& base,
   r->set_prior_dataset(dataset);
   r->set_capacity_per_task(static_cast<uint32_t>(std::max<uint64_t>(sl.max_steps(), 1000)));
   r->set_min_size_to_sample(std::max<uint32_t>(1, sl.learning_starts()));
+  r->set_persist(false);  // a retried life starts from the prior, not from a half life
   // One update of batch_size per env step; the slack lets the learner run a
   // few batches ahead of or behind the actor.
   r->set_samples_per_insert(static_cast<float>(base.sac().batch_size()));
   r->set_error_buffer(static_cast<float>(base.sac().batch_size()) * 8);
 
   auto* l = c.mutable_learner();
-  l->set_sample_table("mixed");
+  l->set_sample_table("uniform");  // lockstep's buffer: uniform over prior ∪ online
   l->set_init_checkpoint(checkpoint);
   l->set_qwale_reward(qwale);
   // Every 5 updates: ~20 Hz of 320 KB weights, a few ms behind at worst.

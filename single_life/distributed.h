@@ -15,6 +15,18 @@
 // Actor and learner run concurrently: the actor acts with whatever policy
 // version has arrived, so a life is not reproducible step for step (that is
 // what lockstep mode is for); in exchange it uses both cores.
+//
+// Where it differs from lockstep (single_life/life.h), by design:
+//   - the SAC buffer holds the whole prior dataset, not the last
+//     single_life.prior_transitions (ship a trimmed prior: mtq-prior
+//     --keep-per-task);
+//   - the learner publishes every 5 updates (lockstep_k is lockstep's);
+//   - the learner waits for the first discriminator (lockstep trains from
+//     learning_starts with the untrained D); D starts at min_online (512) and
+//     publishes every update, so by learning_starts (1,000) it exists;
+//   - D makes at most one update per online transition it has seen (lockstep:
+//     exactly one per env step), and b comes from the newest transition D has
+//     received, which may trail the actor by a batch (5 transitions).
 #ifndef MTQ_SINGLE_LIFE_DISTRIBUTED_H_
 #define MTQ_SINGLE_LIFE_DISTRIBUTED_H_
 

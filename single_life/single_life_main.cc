@@ -117,9 +117,9 @@ int main(int argc, char** argv) {
                   continue;
                 }
                 if (plan_distributed) {
-                  if (!sl::RunsDistributed(m)) {
-                    spdlog::warn("{}: no distributed mode (it does not learn); run it lockstep",
-                                 sl::MethodName(m));
+                  if (!sl::RunsDistributed(m)) {  // the launcher runs it lockstep
+                    std::cout << mtq::JsonObject().Add("lockstep_method", sl::MethodName(m)).str()
+                              << std::endl;
                     ++skipped;
                     continue;
                   }
@@ -128,9 +128,11 @@ int main(int argc, char** argv) {
                   const auto life = sl::DistributedLifeConfig(cfg, t, m, mask, seed, prior_dir);
                   std::string text;
                   google::protobuf::TextFormat::PrintToString(life, &text);
-                  std::ofstream((dir / "life.pbtxt").string())
-                      << "# One distributed single life, written by mtq-single-life --plan-distributed.\n"
-                      << text;
+                  std::ofstream life_file((dir / "life.pbtxt").string());
+                  life_file << "# One distributed single life, written by mtq-single-life --plan-distributed.\n"
+                            << text;
+                  life_file.close();
+                  if (!life_file) throw std::runtime_error("cannot write " + (dir / "life.pbtxt").string());
                   std::cout << mtq::JsonObject().Add("key", key).Add("config", (dir / "life.pbtxt").string())
                                    .Add("run_dir", (dir / "run").string()).str()
                             << std::endl;

@@ -3,7 +3,10 @@
 // frozen critic's Q1(s, a) min-max normalised over the prior data, and the
 // learner checkpoint the single life starts from.
 //   mtq-prior --config run.pbtxt --run-dir RUN --dataset RUN/data/online.mtqd --out RUN/prior
-// Writes OUT/prior.mtqd and OUT/checkpoint.bin.
+//             [--keep-per-task N]
+// Writes OUT/prior.mtqd and OUT/checkpoint.bin. --keep-per-task keeps only the
+// newest N transitions of each task (e.g. to ship a prior under ~20 MB); the
+// Q range is then that of the kept data, which is the prior the lives see.
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
@@ -15,6 +18,7 @@
 
 int main(int argc, char** argv) {
   std::string dataset, out, checkpoint;
+  int64_t keep_per_task = 0;
   return mtq::RunProcess(
       argc, argv, "prior", "Builds the prior (dataset with prior Q + checkpoint) of a run.",
       [&](mtq::ProcessContext& ctx) {
@@ -45,6 +49,31 @@ int main(int argc, char** argv) {
           sac.CriticQ1(b, &chunk_q);
           std::copy(chunk_q.begin(), chunk_q.end(), q.begin() + i0);
         }
+        if (keep_per_task > 0) {
+          // The export lists each task's table oldest first: keep each task's tail.
+          std::vector<int64_t> count(64, 0), seen(64, 0);
+          for (int i = 0; i < d.data.size; ++i) ++count[d.data.task[i] & 63];
+          mtq::Batch kept;
+          std::vector<float> kept_q;
+          for (int i = 0; i < d.data.size; ++i) {
+            const int t = d.data.task[i] & 63;
+            if (seen[t]++ < count[t] - keep_per_task) continue;
+            const int j = kept.size;
+            kept.Resize(j + 1);
+            std::copy_n(d.data.obs.begin() + static_cast<size_t>(i) * mtq::kObsDim, mtq::kObsDim, kept.obs.begin() + static_cast<size_t>(j) * mtq::kObsDim);
+            std::copy_n(d.data.next_obs.begin() + static_cast<size_t>(i) * mtq::kObsDim, mtq::kObsDim, kept.next_obs.begin() + static_cast<size_t>(j) * mtq::kObsDim);
+            std::copy_n(d.data.action.begin() + static_cast<size_t>(i) * mtq::kActDim, mtq::kActDim, kept.action.begin() + static_cast<size_t>(j) * mtq::kActDim);
+            kept.reward[j] = d.data.reward[i];
+            kept.terminal[j] = d.data.terminal[i];
+            kept.task[j] = d.data.task[i];
+            kept_q.push_back(q[i]);
+          }
+          spdlog::info("kept the newest {} transitions per task: {} of {}", keep_per_task, kept.size,
+                       d.data.size);
+          d.data = std::move(kept);
+          q = std::move(kept_q);
+          d.meta["keep_per_task"] = std::to_string(keep_per_task);
+        }
         mtq::replay::DatasetMeta meta = d.meta;
         d.data.prior_q = mtq::replay::NormalizePriorQ(q, &meta);
         meta["checkpoint_update_step"] = std::to_string(c.update_step());
@@ -63,5 +92,6 @@ int main(int argc, char** argv) {
         flags->AddString("dataset", &dataset, "dataset exported by the replay server");
         flags->AddString("out", &out, "output folder");
         flags->AddString("checkpoint", &checkpoint, "learner checkpoint (default: newest of the run)");
+        flags->AddInt("keep-per-task", &keep_per_task, "keep the newest N transitions per task (0 = all)");
       });
 }

@@ -213,6 +213,20 @@ TEST(ReplayStoreTest, PriorAndMixedSampling) {
   EXPECT_THROW(store.LoadPrior(bad), DatasetError);
 }
 
+TEST(ReplayStoreTest, UniformSamplingWeighsTasksByTheirItems) {
+  ReplayStore store(SmallOptions(2, 100));
+  store.LoadPrior(MakeBatch(30, 0, 5000.f, true));  // task 0: 30 prior items
+  store.Insert(0, 0, MakeBatch(10, 1, 0.f));         // task 1: 10 online items
+  Batch out;
+  ASSERT_TRUE(store.Sample(TableKind::kUniform, 40000, &out));
+  int task0 = 0;
+  for (int i = 0; i < out.size; ++i) task0 += out.task[i] == 0;
+  // 30 of the 40 items are task 0's (task-balanced "mixed" would give one half).
+  EXPECT_NEAR(static_cast<double>(task0) / out.size, 0.75, 0.02);
+  EXPECT_EQ(ParseTableKind("uniform"), TableKind::kUniform);
+  EXPECT_STREQ(TableKindName(TableKind::kUniform), "uniform");
+}
+
 TEST(ReplayStoreTest, ExportThenLoadIsIdentical) {
   TempDir tmp;
   ReplayStore a(SmallOptions(3, 20));

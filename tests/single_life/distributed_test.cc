@@ -47,7 +47,8 @@ TEST(DistributedLife, QwaleConfigWiresTheFourRoles) {
   EXPECT_EQ(c.single_life().methods(0), SL::MT_QWALE);
   EXPECT_TRUE(c.learner().qwale_reward());
   EXPECT_EQ(c.learner().init_checkpoint(), "/p/checkpoint.bin");
-  EXPECT_EQ(c.learner().sample_table(), "mixed");
+  EXPECT_EQ(c.learner().sample_table(), "uniform");
+  EXPECT_FALSE(c.replay().persist());
   EXPECT_EQ(c.replay().prior_dataset(), "/p/prior.mtqd");
   EXPECT_EQ(c.replay().min_size_to_sample(), 300u);          // learning_starts
   EXPECT_FLOAT_EQ(c.replay().samples_per_insert(), 64.f);     // one batch per env step

@@ -1,7 +1,5 @@
 #include "core/sample_client.h"
 
-#include <cmath>
-
 namespace mtq::dds {
 
 SampleClient::SampleClient(Participant& p, Identity who, std::string table, uint32_t batch_size,
@@ -36,29 +34,17 @@ void SampleClient::OnReply(wire::SampleReply& r) {
     drops_.Drop(kind, detail);
     return;
   }
-  // Values too: a reply is trusted no more than any other sample.
-  for (const auto* v : {&r.batch().obs(), &r.batch().action(), &r.batch().reward(),
-                        &r.batch().next_obs(), &r.prior_q()}) {
-    for (float x : *v) {
-      if (!std::isfinite(x)) {
-        drops_.Drop("non_finite", "request " + std::to_string(r.request_id()));
-        return;
-      }
-    }
-  }
-  const int num_tasks = num_tasks_.load();
-  for (int32_t t : r.batch().task()) {
-    if (t < 0 || (num_tasks > 0 && t >= num_tasks)) {
-      drops_.Drop("unknown_task", std::to_string(t));
-      return;
-    }
-  }
   if (!r.prior_q().empty()) {
     if (r.prior_q().size() != static_cast<size_t>(b.size)) {
       drops_.Drop("wrong_dims", "prior_q size " + std::to_string(r.prior_q().size()));
       return;
     }
     b.prior_q.assign(r.prior_q().begin(), r.prior_q().end());
+  }
+  // Values too: a reply is trusted no more than any other sample.
+  if (!BatchValuesValid(b, num_tasks_.load(), &kind, &detail)) {
+    drops_.Drop(kind, "request " + std::to_string(r.request_id()) + ": " + detail);
+    return;
   }
   std::lock_guard<std::mutex> lock(mu_);
   if (outstanding_.erase(r.request_id()) == 0) {

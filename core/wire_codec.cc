@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cmath>
 
 #include "core/crc32.h"
 #include "core/json.h"
@@ -47,6 +48,26 @@ bool BatchFromWire(const wire::TransitionBatch& w, Batch* out, std::string* kind
   std::copy(w.next_obs().begin(), w.next_obs().end(), out->next_obs.begin());
   std::copy(w.terminal().begin(), w.terminal().end(), out->terminal.begin());
   out->prior_q.clear();
+  return true;
+}
+
+bool BatchValuesValid(const Batch& b, int num_tasks, std::string* kind, std::string* detail) {
+  for (const auto* v : {&b.obs, &b.action, &b.reward, &b.next_obs, &b.prior_q}) {
+    for (float x : *v) {
+      if (!std::isfinite(x)) {
+        *kind = "non_finite";
+        *detail = std::to_string(x);
+        return false;
+      }
+    }
+  }
+  for (int32_t t : b.task) {
+    if (t < 0 || (num_tasks > 0 && t >= num_tasks)) {
+      *kind = "unknown_task";
+      *detail = std::to_string(t);
+      return false;
+    }
+  }
   return true;
 }
 

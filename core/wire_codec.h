@@ -24,6 +24,11 @@ void BatchToWire(const Batch& b, uint64_t first_transition_seq, wire::Transition
 // and a detail when the sample's sizes disagree. Values are checked later (NaN, task).
 bool BatchFromWire(const wire::TransitionBatch& w, Batch* out, std::string* kind,
                    std::string* detail);
+// The later value check of a decoded batch, for consumers that trust a sample
+// no more than its sender: false with kind "non_finite" (NaN/inf in obs,
+// action, reward, next_obs or prior_q) or "unknown_task" (a task outside
+// [0, num_tasks); num_tasks 0 = unchecked) and a detail.
+bool BatchValuesValid(const Batch& b, int num_tasks, std::string* kind, std::string* detail);
 
 void PackWeights(const nn::NetParams& params, const std::string& kind, uint64_t version,
                  wire::Weights* w);

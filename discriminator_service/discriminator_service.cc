@@ -2,7 +2,6 @@
 
 #include <spdlog/spdlog.h>
 
-#include <cmath>
 #include <filesystem>
 
 #include "core/config.h"
@@ -43,10 +42,9 @@ DiscriminatorService::DiscriminatorService(ProcessContext& ctx)
     try {
       frozen_ = std::make_unique<sac::MtSac>(cfg.sac(), cfg.seed() + 37);
       frozen_->Load(learner::Checkpointer::Read(ckpt));
-      const replay::Dataset d = replay::ReadDataset(data);
-      const auto lo = d.meta.find(replay::kMetaQMin), hi = d.meta.find(replay::kMetaQMax);
-      if (lo == d.meta.end() || hi == d.meta.end()) throw std::runtime_error(data + " has no Q range");
-      norm_ = QNormaliser{std::stof(lo->second), std::stof(hi->second)};
+      if (!replay::PriorQRange(replay::ReadDatasetMeta(data), &norm_.lo, &norm_.hi)) {
+        throw std::runtime_error(data + " has no Q range");
+      }
     } catch (const std::exception& e) {
       ctx.loaded.Fail("discriminator.prior_checkpoint", e.what());
     }
@@ -83,7 +81,8 @@ void DiscriminatorService::OnTransitions(wire::TransitionBatch& w) {
   }
   Batch b;
   std::string kind, detail;
-  if (!BatchFromWire(w, &b, &kind, &detail)) {
+  if (!BatchFromWire(w, &b, &kind, &detail) ||
+      !BatchValuesValid(b, static_cast<int>(ctx_.config().sac().num_tasks()), &kind, &detail)) {
     transition_drops_.Drop(kind, detail);
     return;
   }
@@ -94,11 +93,6 @@ void DiscriminatorService::OnTransitions(wire::TransitionBatch& w) {
   for (int i = 0; i < b.size; ++i) {
     if (first + i < next_seq) continue;  // seen already
     if (life_task >= 0 && b.task[i] != life_task) continue;
-    if (!std::isfinite(b.obs[i * kObsDim]) || b.task[i] < 0 ||
-        b.task[i] >= static_cast<int>(ctx_.config().sac().num_tasks())) {
-      transition_drops_.Drop("bad_transition", "task " + std::to_string(b.task[i]));
-      continue;
-    }
     std::copy_n(&b.obs[i * kObsDim], kObsDim, latest_.obs.begin());
     std::copy_n(&b.next_obs[i * kObsDim], kObsDim, latest_.next_obs.begin());
     std::copy_n(&b.action[i * kActDim], kActDim, latest_.action.begin());
@@ -111,13 +105,12 @@ void DiscriminatorService::OnTransitions(wire::TransitionBatch& w) {
 
 float DiscriminatorService::Baseline() {
   if (frozen_ == nullptr) return 0.f;
-  Batch one;
   {
     std::lock_guard<std::mutex> lock(latest_mu_);
     if (!have_latest_) return 0.f;
-    one = latest_;
+    baseline_input_ = latest_;  // same sizes every time: no allocation after the first
   }
-  frozen_->CriticQ1(one, &q1_);
+  frozen_->CriticQ1(baseline_input_, &q1_);
   const float b = norm_(q1_[0]);
   last_baseline_ = b;
   return b;

@@ -55,6 +55,7 @@ class DiscriminatorService {
   std::atomic<uint64_t> online_seen_{0};  // distinct online transitions of the life task
   std::atomic<double> last_baseline_{0};
   uint64_t life_updates_ = 0;             // updates since min_online was reached
+  Batch baseline_input_;                  // the update thread's copy of latest_
   std::vector<float> q1_;
   DropTally transition_drops_{"transitions"};
 

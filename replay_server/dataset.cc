@@ -140,23 +140,27 @@ void WriteDataset(const std::string& path, const Batch& b, const DatasetMeta& me
   }
 }
 
-Dataset ReadDataset(const std::string& path) {
-  File f(std::fopen(path.c_str(), "rb"));
-  if (!f) throw DatasetError(path, std::string("cannot open: ") + std::strerror(errno));
+namespace {
+// Opens `path`, reads and verifies the preamble and header (magic, length,
+// crc, version); leaves `f` at the payload. *header_len gets the header size.
+mtq::data::DatasetHeader ReadHeader(const std::string& path, File* f, uint64_t* file_size,
+                                    uint32_t* header_len) {
+  f->reset(std::fopen(path.c_str(), "rb"));
+  if (!*f) throw DatasetError(path, std::string("cannot open: ") + std::strerror(errno));
   std::error_code ec;
-  const uint64_t file_size = fs::file_size(path, ec);
+  *file_size = fs::file_size(path, ec);
   if (ec) throw DatasetError(path, "cannot stat: " + ec.message());
 
   char pre[16];
-  if (std::fread(pre, 1, 16, f.get()) != 16) throw DatasetError(path, "file too short for header");
+  if (std::fread(pre, 1, 16, f->get()) != 16) throw DatasetError(path, "file too short for header");
   if (std::memcmp(pre, kMagic, 8) != 0) throw DatasetError(path, "bad magic (not a dataset file)");
   const uint32_t hdr_len = GetU32(pre + 8);
   const uint32_t hdr_crc = GetU32(pre + 12);
-  if (hdr_len > kMaxHeaderBytes || 16 + uint64_t(hdr_len) > file_size) {
+  if (hdr_len > kMaxHeaderBytes || 16 + uint64_t(hdr_len) > *file_size) {
     throw DatasetError(path, "header length " + std::to_string(hdr_len) + " out of range");
   }
   std::string hdr(hdr_len, '\0');
-  if (std::fread(hdr.data(), 1, hdr_len, f.get()) != hdr_len) {
+  if (std::fread(hdr.data(), 1, hdr_len, f->get()) != hdr_len) {
     throw DatasetError(path, "truncated header");
   }
   if (mtq::Crc32(hdr.data(), hdr.size()) != hdr_crc) throw DatasetError(path, "header crc mismatch");
@@ -165,6 +169,34 @@ Dataset ReadDataset(const std::string& path) {
   if (header.version() != kDatasetVersion) {
     throw DatasetError(path, "unsupported version " + std::to_string(header.version()));
   }
+  *header_len = hdr_len;
+  return header;
+}
+}  // namespace
+
+DatasetMeta ReadDatasetMeta(const std::string& path) {
+  File f(nullptr);
+  uint64_t file_size = 0;
+  uint32_t hdr_len = 0;
+  const mtq::data::DatasetHeader header = ReadHeader(path, &f, &file_size, &hdr_len);
+  DatasetMeta meta;
+  for (const auto& [k, v] : header.meta()) meta[k] = v;
+  return meta;
+}
+
+bool PriorQRange(const DatasetMeta& meta, float* lo, float* hi) {
+  const auto a = meta.find(kMetaQMin), b = meta.find(kMetaQMax);
+  if (a == meta.end() || b == meta.end()) return false;
+  *lo = std::stof(a->second);
+  *hi = std::stof(b->second);
+  return true;
+}
+
+Dataset ReadDataset(const std::string& path) {
+  File f(nullptr);
+  uint64_t file_size = 0;
+  uint32_t hdr_len = 0;
+  const mtq::data::DatasetHeader header = ReadHeader(path, &f, &file_size, &hdr_len);
   const uint64_t payload_size = file_size - 16 - hdr_len;
   const uint64_t count = header.count();
   // each transition takes > 300 bytes, so this also rejects absurd counts

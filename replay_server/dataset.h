@@ -53,6 +53,11 @@ void WriteDataset(const std::string& path, const Batch& data, const DatasetMeta&
 
 // Reads and verifies (magic, header crc, column layout, sizes, payload crc).
 Dataset ReadDataset(const std::string& path);
+// The header's meta only (magic, header crc and version verified; the payload
+// is not read): for a process that needs the prior's Q range, not its data.
+DatasetMeta ReadDatasetMeta(const std::string& path);
+// The raw Q range NormalizePriorQ stored in meta; false when meta has none.
+bool PriorQRange(const DatasetMeta& meta, float* lo, float* hi);
 
 // q_norm = (q - min) / (max - min) over the given raw Q values; all 0 when
 // max == min. Stores min and max (as %.9g text) under kMetaQMin/kMetaQMax in

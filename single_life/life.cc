@@ -66,12 +66,7 @@ Prior LoadPrior(const std::string& dir) {
   mtq::replay::Dataset d = mtq::replay::ReadDataset(data);
   p.data = std::move(d.data);
   if (p.data.prior_q.empty()) p.data.prior_q.assign(p.data.size, 0.f);
-  auto meta = [&](const char* key, float def) {
-    auto it = d.meta.find(key);
-    return it == d.meta.end() ? def : std::stof(it->second);
-  };
-  p.q_min = meta(mtq::replay::kMetaQMin, 0.f);
-  p.q_max = meta(mtq::replay::kMetaQMax, 1.f);
+  mtq::replay::PriorQRange(d.meta, &p.q_min, &p.q_max);  // absent: Prior's defaults [0, 1]
   p.checkpoint = mtq::learner::Checkpointer::Read(ckpt);
   return p;
 }

@@ -24,18 +24,8 @@ ReplayService::ReplayService(ProcessContext& ctx)
       ctx.loaded.Fail("replay.prior_dataset", "file not found: " + opts.prior_dataset);
     }
   }
-  // Goal masking applies to the prior as well: the learner and the
-  // discriminator must see prior and online states alike.
-  const std::string masked_prior = cfg.env().mask_goal() ? opts.prior_dataset : "";
-  if (!masked_prior.empty()) opts.prior_dataset.clear();
+  opts.mask_prior_goals = cfg.env().mask_goal();  // the actors mask their observations alike
   store_ = std::make_unique<ReplayStore>(opts);
-  if (!masked_prior.empty()) {
-    Dataset d = ReadDataset(masked_prior);
-    MaskGoals(&d.data);
-    store_->LoadPrior(d.data);
-    spdlog::info("replay: loaded {} prior transitions from {}, goals masked", d.data.size,
-                 masked_prior);
-  }
   const ReplayStats s = store_->stats();
   spdlog::info("replay store ready: {} transitions recovered from the WAL, persistence {}",
                s.recovered, s.persist ? "on" : "off");

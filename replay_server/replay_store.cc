@@ -348,9 +348,12 @@ void ReplayStore::LoadPrior(const Batch& data) {
 
 void ReplayStore::LoadPriorFile(const std::string& path) {
   Dataset ds = ReadDataset(path);
+  // The learner and the discriminator must see prior and online states alike.
+  if (options_.mask_prior_goals) MaskGoals(&ds.data);
   std::lock_guard<std::mutex> lock(mu_);
   LoadPriorLocked(ds.data, path);
-  spdlog::info("replay: loaded {} prior transitions from {}", ds.data.size, path);
+  spdlog::info("replay: loaded {} prior transitions from {}{}", ds.data.size, path,
+               options_.mask_prior_goals ? ", goals masked" : "");
 }
 
 void ReplayStore::LoadPriorLocked(const Batch& data, const std::string& path) {

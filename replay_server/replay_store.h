@@ -98,6 +98,7 @@ class ReplayStore {
     int flush_interval_ms = 200;   // WAL flush bound
     uint64_t segment_bytes = 64u << 20;
     std::string prior_dataset;     // empty: no prior table
+    bool mask_prior_goals = false; // goal masking: zero the prior's obs[36:39] on load
   };
   // Options from the run config. The WAL lives in <run_dir>/replay_wal when
   // config.persist() and run_dir is non-empty.

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "core/config.h"
 #include "core/json.h"
 
 namespace mtq::actor {
@@ -81,8 +82,7 @@ ActorService::ActorService(ProcessContext& ctx)
       ctx.loaded.Fail("single_life.methods",
                       "actor.single_life needs exactly one method (the life's, for its result row)");
     }
-    int actors = 0;
-    for (const auto& p : cfg.cluster().process()) actors += p.role() == "actor";
+    const int actors = RoleCount(cfg.cluster(), "actor");
     if (actors > 1) {
       ctx.loaded.Fail("cluster.process", "actor.single_life runs one life: one actor process, not " +
                                              std::to_string(actors));
@@ -113,13 +113,9 @@ ActorService::ActorService(ProcessContext& ctx)
   participant_ = std::make_unique<dds::Participant>(cfg.dds());
   transitions_ = std::make_unique<dds::Writer<wire::TransitionBatchPubSubType>>(
       *participant_, dds::kTransitionsTopic, "transitions_writer");
-  if (cfg.actor().single_life()) {
-    for (const auto& p : cfg.cluster().process()) {
-      if (p.role() == "discriminator" && life_writer_ == nullptr) {
-        life_writer_ = std::make_unique<dds::Writer<wire::TransitionBatchPubSubType>>(
-            *participant_, dds::kLifeTransitionsTopic, "transitions_writer");
-      }
-    }
+  if (cfg.actor().single_life() && RoleCount(cfg.cluster(), "discriminator") > 0) {
+    life_writer_ = std::make_unique<dds::Writer<wire::TransitionBatchPubSubType>>(
+        *participant_, dds::kLifeTransitionsTopic, "transitions_writer");
   }
   metrics_writer_ = std::make_unique<dds::Writer<wire::MetricPubSubType>>(
       *participant_, dds::kMetricsTopic, "metrics_writer");

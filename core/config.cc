@@ -213,6 +213,12 @@ std::string ResolveRepoPath(const std::string& path) {
   return RepoRoot() + "/" + path;
 }
 
+int RoleCount(const config::ClusterConfig& cluster, const std::string& role) {
+  int n = 0;
+  for (const auto& p : cluster.process()) n += p.role() == role;
+  return n;
+}
+
 bool IsKnownRole(const std::string& role) {
   static const std::set<std::string> kRoles = {"actor", "replay", "learner", "discriminator",
                                                "heartbeat"};

@@ -48,6 +48,9 @@ std::string RepoRoot();
 // Relative paths are taken relative to the repository root.
 std::string ResolveRepoPath(const std::string& path);
 
+// Processes of `role` in the cluster layout.
+int RoleCount(const config::ClusterConfig& cluster, const std::string& role);
+
 // The roles a cluster may contain.
 bool IsKnownRole(const std::string& role);
 

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 
+#include "core/config.h"
 #include "core/json.h"
 #include "core/wire_codec.h"
 
@@ -58,13 +59,12 @@ LearnerService::LearnerService(ProcessContext& ctx)
                                                  static_cast<int>(cfg.learner().prefetch_batches()));
   samples_->set_num_tasks(static_cast<int>(cfg.sac().num_tasks()));
   if (cfg.learner().qwale_reward()) {
-    bool has_discriminator = false;
-    for (const auto& p : cfg.cluster().process()) has_discriminator |= p.role() == "discriminator";
-    if (!has_discriminator && cfg.cluster().process_size() > 0) {
+    if (RoleCount(cfg.cluster(), "discriminator") == 0 && cfg.cluster().process_size() > 0) {
       ctx.loaded.Fail("learner.qwale_reward", "the cluster has no discriminator process");
     }
     if (table == "prior") {
-      ctx.loaded.Fail("learner.qwale_reward", "needs online data: sample_table 'mixed' or 'online'");
+      ctx.loaded.Fail("learner.qwale_reward",
+                      "needs online data: sample_table 'uniform', 'mixed' or 'online'");
     }
     disc_ = std::make_unique<qwale::Discriminator>(cfg.discriminator(), cfg.seed() + 31);
     disc_reader_ = std::make_unique<dds::Reader<wire::WeightsPubSubType>>(
@@ -74,12 +74,12 @@ LearnerService::LearnerService(ProcessContext& ctx)
             disc_drops_.Drop("foreign_run", w.header().run_id());
             return;
           }
-          auto params = std::make_unique<nn::NetParams>();
-          std::string kind;
           if (w.kind() != "discriminator") {
             disc_drops_.Drop("wrong_kind", w.kind());
             return;
           }
+          auto params = std::make_unique<nn::NetParams>();
+          std::string kind;
           if (!UnpackWeights(w, params.get(), &kind)) {
             disc_drops_.Drop(kind, "version " + std::to_string(w.version()));
             return;

@@ -3,7 +3,7 @@
 //
 //   replay         prior table = the prior dataset (goals masked with the life),
 //                  online table = the life's transitions; the learner samples
-//                  "mixed" (task-balanced over prior ∪ online) under a
+//                  "uniform" (every item of prior ∪ online alike) under a
 //                  samples-per-insert limiter of one batch per env step once
 //                  learning_starts transitions exist (the UTD of the lockstep).
 //   learner        starts from the prior checkpoint; MT-QWALE trains on the

@@ -112,28 +112,30 @@ config::DdsConfig DdsOn(uint32_t domain) {
   return c;
 }
 
-// Parses a flat JSON counter ("key": number) out of a status counters object.
-bool JsonNumber(const std::string& json, const std::string& key, double* out) {
+// Where the value of a flat JSON counter ("key": number) starts, or nullptr.
+const char* JsonValue(const std::string& json, const std::string& key) {
   const std::string k = "\"" + key + "\":";
   size_t pos = json.find(k);
-  if (pos == std::string::npos) return false;
+  if (pos == std::string::npos) return nullptr;
   pos += k.size();
   while (pos < json.size() && json[pos] == ' ') ++pos;
+  return json.c_str() + pos;
+}
+
+// Parses a flat JSON counter out of a status counters object.
+bool JsonNumber(const std::string& json, const std::string& key, double* out) {
+  const char* v = JsonValue(json, key);
   char* end = nullptr;
-  *out = std::strtod(json.c_str() + pos, &end);
-  return end != json.c_str() + pos;
+  if (v != nullptr) *out = std::strtod(v, &end);
+  return v != nullptr && end != v;
 }
 
 // Same for a nanosecond stamp (beyond a double's 53 bits).
 bool JsonUint(const std::string& json, const std::string& key, uint64_t* out) {
-  const std::string k = "\"" + key + "\":";
-  size_t pos = json.find(k);
-  if (pos == std::string::npos) return false;
-  pos += k.size();
-  while (pos < json.size() && json[pos] == ' ') ++pos;
+  const char* v = JsonValue(json, key);
   char* end = nullptr;
-  *out = std::strtoull(json.c_str() + pos, &end, 10);
-  return end != json.c_str() + pos;
+  if (v != nullptr) *out = std::strtoull(v, &end, 10);
+  return v != nullptr && end != v;
 }
 
 std::vector<int> ParseIntList(const std::string& s) {

@@ -66,11 +66,16 @@ def select(lives, **kw):
     return [r for r in lives if all(r[k] == v for k, v in kw.items())]
 
 
-def success_rate_figure(lives, out):
+def grouped_axes(lives):
+    """Tasks along x, one bar (or box) slot per method x masking."""
     tasks, methods, maskings = groups(lives)
     combos = [(m, k) for k in maskings for m in methods]
     fig, ax = plt.subplots(figsize=(max(6, 1.6 * len(tasks)), 4))
-    width = 0.8 / max(1, len(combos))
+    return tasks, combos, fig, ax, 0.8 / max(1, len(combos))
+
+
+def success_rate_figure(lives, out):
+    tasks, combos, fig, ax, width = grouped_axes(lives)
     for j, (m, k) in enumerate(combos):
         xs, ys = [], []
         for i, t in enumerate(tasks):
@@ -92,10 +97,7 @@ def success_rate_figure(lives, out):
 
 
 def steps_figure(lives, out):
-    tasks, methods, maskings = groups(lives)
-    combos = [(m, k) for k in maskings for m in methods]
-    fig, ax = plt.subplots(figsize=(max(6, 1.6 * len(tasks)), 4))
-    width = 0.8 / max(1, len(combos))
+    tasks, combos, fig, ax, width = grouped_axes(lives)
     for j, (m, k) in enumerate(combos):
         first = True
         for i, t in enumerate(tasks):

@@ -54,6 +54,27 @@ inline int64_t SumOf(const std::string& json, const std::string& role, const std
   return sum;
 }
 
+// The four-role cluster of the pipeline and fuzz tests: replay (with the
+// embedded prior), learner, one reach actor, discriminator, tiny networks.
+// `limiter` sets the replay's samples_per_insert and error_buffer.
+inline std::string TinyFourRoleCluster(const std::string& limiter, int checkpoint_every_updates) {
+  return R"(cluster {
+  process { role: "replay" }
+  process { role: "learner" }
+  process { role: "actor" id: 0 }
+  process { role: "discriminator" }
+}
+env { tasks: "reach" }
+sac { num_tasks: 8 batch_size: 32 hidden: 32 }
+replay { prior_dataset: "deploy/prior/prior.mtqd" min_size_to_sample: 200 )" +
+         limiter + R"( flush_interval_ms: 50 }
+actor { transitions_per_message: 20 eval_every_episodes: 0 }
+learner { publish_every_updates: 10 checkpoint_every_updates: )" +
+         std::to_string(checkpoint_every_updates) + R"( prefetch_batches: 2 }
+discriminator { batch_size: 32 min_online: 32 hidden: 16 }
+)";
+}
+
 class ClusterTest : public ::testing::Test {
  protected:
   // `body` is the config after run_id and dds.

@@ -20,19 +20,8 @@ int64_t Pid(const std::string& json, const std::string& role) { return Counter(j
 class PipelineTest : public ClusterTest {
  protected:
   void SetUp() override {
-    WriteConfig("pipe-test", 3, R"(cluster {
-  process { role: "replay" }
-  process { role: "learner" }
-  process { role: "actor" id: 0 }
-  process { role: "discriminator" }
-}
-env { tasks: "reach" }
-sac { num_tasks: 8 batch_size: 32 hidden: 32 }
-replay { prior_dataset: "deploy/prior/prior.mtqd" min_size_to_sample: 200 samples_per_insert: 16 error_buffer: 4000 flush_interval_ms: 50 }
-actor { transitions_per_message: 20 eval_every_episodes: 0 }
-learner { publish_every_updates: 10 checkpoint_every_updates: 100 prefetch_batches: 2 }
-discriminator { batch_size: 32 min_online: 32 hidden: 16 }
-)");
+    WriteConfig("pipe-test", 3,
+                TinyFourRoleCluster("samples_per_insert: 16 error_buffer: 4000", 100));
   }
 };
 

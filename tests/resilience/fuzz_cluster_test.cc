@@ -54,19 +54,8 @@ class FuzzClusterTest : public ClusterTest {
 };
 
 TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
-  WriteConfig(kRun, 21, R"(cluster {
-  process { role: "replay" }
-  process { role: "learner" }
-  process { role: "actor" id: 0 }
-  process { role: "discriminator" }
-}
-env { tasks: "reach" }
-sac { num_tasks: 8 batch_size: 32 hidden: 32 }
-replay { prior_dataset: "deploy/prior/prior.mtqd" min_size_to_sample: 200 samples_per_insert: 0 error_buffer: 0 flush_interval_ms: 50 }
-actor { transitions_per_message: 20 eval_every_episodes: 0 }
-learner { publish_every_updates: 10 checkpoint_every_updates: 1000 prefetch_batches: 2 }
-discriminator { batch_size: 32 min_online: 32 hidden: 16 }
-)");
+  // No rate limit: the fuzz must never wait on the learner.
+  WriteConfig(kRun, 21, TinyFourRoleCluster("samples_per_insert: 0 error_buffer: 0", 1000));
   Up();
   std::string json = WaitFor([](const std::string& j) {
     return Counter(j, "actor", "policy_version") >= 3 && Counter(j, "discriminator", "updates") > 0;

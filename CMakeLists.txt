@@ -22,6 +22,11 @@ if(MTQ_WERROR)
   list(APPEND MTQ_WARNINGS -Werror)
 endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+# No fused multiply-add contraction: with it, GCC computes the scalar peel of a
+# vectorised loop with FMA and the vector body without (or the reverse), so a
+# result depended on the heap alignment of its inputs and a lockstep life with
+# one seed differed between runs in the last bits.
+add_compile_options(-ffp-contract=off)
 if(MTQ_NATIVE)
   add_compile_options(-march=native)
 endif()

@@ -236,6 +236,10 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
       dds::FillHeader(foreign, ++seq, 0, &r.header());
       Send(replies, r, &sent_rep);  // foreign run
     }
+    // Every reply reaches every reply reader (the learner's and the discriminator's
+    // two), so their receive threads carry all real reply traffic; a burst of
+    // rounds sent while one of them waits for a core overflows its KEEP_LAST 64.
+    std::this_thread::sleep_for(std::chrono::milliseconds(3));
     // ---- control (replay, actor; learner and discriminator do not read it) ----
     {
       wire::Control c;
@@ -286,7 +290,22 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
     return SumOf(j, "replay", "dropped") + SumOf(j, "replay", "store_dropped");
   };
   const int64_t replay0 = replay_drops(before);
-  json = WaitFor([&](const std::string& j) { return replay_drops(j) - replay0 >= replay_expect; }, 30);
+  auto learner_drops_in = [&](const std::string& j) {
+    return SumOf(j, "learner", "dropped") - SumOf(before, "learner", "dropped");
+  };
+  // The discriminator's two clients split the request ids: the fuzz ids reach its first (prior).
+  auto disc_drops_in = [&](const std::string& j) {
+    return SumOf(j, "discriminator", "dropped_prior") + SumOf(j, "discriminator", "dropped_online") -
+           SumOf(before, "discriminator", "dropped_prior") - SumOf(before, "discriminator", "dropped_online");
+  };
+  const int64_t reply_expect = static_cast<int64_t>(per_round_rep_each * kRounds);
+  // Each process publishes its counters every 500 ms, a busy one later: wait
+  // until every role's status has caught up with the fuzz (the last rounds
+  // were sent well inside one status period), not just the replay server's.
+  json = WaitFor([&](const std::string& j) {
+    return replay_drops(j) - replay0 >= replay_expect && learner_drops_in(j) >= reply_expect &&
+           disc_drops_in(j) >= reply_expect;
+  }, 15);
   std::printf("status after the fuzz: %s\n", json.c_str());
   EXPECT_GE(replay_drops(json) - replay0, replay_expect) << json;
   EXPECT_GE(SumOf(json, "replay", "store_dropped") - SumOf(before, "replay", "store_dropped"),
@@ -305,17 +324,13 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
   }
   EXPECT_GT(Counter(json, "actor", "unparsable") + Counter(json, "actor", "bad_params"), 0) << json;
   // Learner and discriminator: replies addressed to them.
-  const int64_t learner_drops = SumOf(json, "learner", "dropped") - SumOf(before, "learner", "dropped");
+  const int64_t learner_drops = learner_drops_in(json);
   EXPECT_GE(learner_drops, static_cast<int64_t>(per_round_rep_each * kRounds * 9 / 10)) << json;
   for (const char* kind : {"wrong_dims", "absurd_length", "non_finite", "unknown_task", "unexpected_reply",
                            "foreign_run"}) {
     EXPECT_GT(Counter(json, "learner", kind), 0) << kind << ": " << json;
   }
-  // The discriminator's two clients split the request ids: the fuzz ids reach its first (prior).
-  const int64_t disc_drops = SumOf(json, "discriminator", "dropped_prior") +
-                             SumOf(json, "discriminator", "dropped_online") -
-                             SumOf(before, "discriminator", "dropped_prior") -
-                             SumOf(before, "discriminator", "dropped_online");
+  const int64_t disc_drops = disc_drops_in(json);
   EXPECT_GE(disc_drops, static_cast<int64_t>(per_round_rep_each * kRounds * 9 / 10)) << json;
 
   // Everyone is alive and still working: updates continue, real policies still reach the actor.

@@ -335,20 +335,9 @@ int ActorService::RunLife() {
   }
   status_->SetState("running");
   env.task->Reset(sl.trial_seed());
-  single_life::LifeResult res;
-  res.task = env.task->name();
-  res.method = sl.methods(0);
-  res.mask_goal = cfg.env().mask_goal();
-  res.seed = sl.trial_seed();
-  res.object = env.task->layout().object;
-  res.goal = env.task->info().goal;
+  single_life::LifeResult res =
+      single_life::BeginLife(*env.task, sl.methods(0), cfg.env().mask_goal(), sl.trial_seed());
   const uint32_t stride = std::max<uint32_t>(1, sl.trajectory_stride());
-  auto record = [&] {
-    const auto tcp = env.task->info().tcp;
-    res.trajectory.push_back({static_cast<float>(tcp[0]), static_cast<float>(tcp[1]),
-                              static_cast<float>(tcp[2])});
-  };
-  record();
   spdlog::info("single life: {} seed {} method {}, object at ({:.3f}, {:.3f}, {:.3f}), up to {} steps",
                res.task, res.seed, single_life::MethodName(res.method), res.object[0],
                res.object[1], res.object[2], sl.max_steps());
@@ -369,12 +358,12 @@ int ActorService::RunLife() {
     // QWALE's biased update: every k-th online transition stored as terminal.
     const bool biased = sl.biased_update_interval() > 0 && step % sl.biased_update_interval() == 0;
     AddTransition(obs, a, r.reward, env.task->observation(), biased, env.task_id);
-    if (step % stride == 0) record();
+    if (step % stride == 0) single_life::RecordTcp(*env.task, &res);
     if (r.success) res.success = true;
     if (r.unstable) res.unstable = true;
     if (r.success || r.unstable || r.truncated) break;
   }
-  if (step % stride != 0) record();
+  if (step % stride != 0) single_life::RecordTcp(*env.task, &res);
   res.steps = step;
   res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (stopped) {

@@ -5,6 +5,7 @@
 #ifndef MTQ_CORE_BATCH_H_
 #define MTQ_CORE_BATCH_H_
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -35,6 +36,18 @@ struct Batch {
     task.resize(n);
   }
 };
+
+// Copies item i of src into item j of dst (both already sized); prior_q too
+// when dst has one (0 where src has none).
+inline void CopyItem(const Batch& src, int64_t i, Batch* dst, int64_t j) {
+  std::copy_n(&src.obs[i * kObsDim], kObsDim, &dst->obs[j * kObsDim]);
+  std::copy_n(&src.next_obs[i * kObsDim], kObsDim, &dst->next_obs[j * kObsDim]);
+  std::copy_n(&src.action[i * kActDim], kActDim, &dst->action[j * kActDim]);
+  dst->reward[j] = src.reward[i];
+  dst->terminal[j] = src.terminal[i];
+  dst->task[j] = src.task[i];
+  if (!dst->prior_q.empty()) dst->prior_q[j] = src.prior_q.empty() ? 0.f : src.prior_q[i];
+}
 
 // Goal masking (the ablation): zeroes obs[36:39] and next_obs[36:39] of every item.
 inline void MaskGoals(Batch* b) {

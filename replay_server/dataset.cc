@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <memory>
 
 #include "core/crc32.h"
@@ -278,6 +279,26 @@ std::vector<float> NormalizePriorQ(const std::vector<float>& q, DatasetMeta* met
     (*meta)[kMetaQMax] = buf;
   }
   return out;
+}
+
+void KeepNewestPerTask(const Batch& data, const std::vector<float>& q, int64_t keep,
+                       Batch* kept, std::vector<float>* kept_q) {
+  if (q.size() != static_cast<size_t>(data.size))
+    throw std::invalid_argument("KeepNewestPerTask: " + std::to_string(q.size()) + " values for " +
+                                std::to_string(data.size) + " items");
+  std::map<int32_t, int64_t> count, seen;
+  for (int i = 0; i < data.size; ++i) ++count[data.task[i]];
+  kept->Resize(0);
+  kept->prior_q.clear();
+  kept_q->clear();
+  for (int i = 0; i < data.size; ++i) {
+    const int32_t t = data.task[i];
+    if (keep > 0 && seen[t]++ < count[t] - keep) continue;
+    const int j = kept->size;
+    kept->Resize(j + 1);
+    CopyItem(data, i, kept, j);
+    kept_q->push_back(q[i]);
+  }
 }
 
 }  // namespace mtq::replay

@@ -71,16 +71,6 @@ Prior LoadPrior(const std::string& dir) {
   return p;
 }
 
-void CopyItem(const mtq::Batch& src, int64_t i, mtq::Batch* dst, int64_t j) {
-  std::copy_n(&src.obs[i * kObsDim], kObsDim, &dst->obs[j * kObsDim]);
-  std::copy_n(&src.next_obs[i * kObsDim], kObsDim, &dst->next_obs[j * kObsDim]);
-  std::copy_n(&src.action[i * kActDim], kActDim, &dst->action[j * kActDim]);
-  dst->reward[j] = src.reward[i];
-  dst->terminal[j] = src.terminal[i];
-  dst->task[j] = src.task[i];
-  if (!dst->prior_q.empty()) dst->prior_q[j] = src.prior_q.empty() ? 0.f : src.prior_q[i];
-}
-
 MixedBuffer::MixedBuffer(const mtq::Batch& prior, int64_t prior_keep, int only_task,
                          bool mask_goal) {
   prior_ = Subset(prior, Select(prior, prior_keep, only_task));
@@ -132,16 +122,7 @@ LifeResult RunLife(const LifeOptions& o) {
                                 ") outside the prior's num_tasks");
   task->Reset(o.seed);
 
-  LifeResult res;
-  res.task = o.task;
-  res.method = o.method;
-  res.mask_goal = o.mask_goal;
-  res.seed = o.seed;
-  {
-    const auto info = task->info();
-    res.object = task->layout().object;
-    res.goal = info.goal;
-  }
+  LifeResult res = BeginLife(*task, o.method, o.mask_goal, o.seed);
 
   mtq::sac::MtSac sac(cfg.sac(), o.seed * 2 + 1);
   sac.Load(o.prior->checkpoint);
@@ -176,12 +157,6 @@ LifeResult RunLife(const LifeOptions& o) {
   latest.Resize(1);
   std::vector<float> q1;
 
-  auto record = [&] {
-    const auto tcp = task->info().tcp;
-    res.trajectory.push_back({static_cast<float>(tcp[0]), static_cast<float>(tcp[1]),
-                              static_cast<float>(tcp[2])});
-  };
-  record();
 
   mtq::tasks::Observation obs = task->observation();
   uint64_t step = 0;
@@ -192,7 +167,7 @@ LifeResult RunLife(const LifeOptions& o) {
     const mtq::tasks::StepResult r = task->Step(act);
     ++step;
     const mtq::tasks::Observation& next = task->observation();
-    if (step % stride == 0) record();
+    if (step % stride == 0) RecordTcp(*task, &res);
     if (r.success) {
       res.success = true;
       break;
@@ -237,7 +212,7 @@ LifeResult RunLife(const LifeOptions& o) {
     if (o.progress && o.progress_every > 0 && step % o.progress_every == 0)
       o.progress(step, res.sac_updates);
   }
-  if (step % stride != 0) record();
+  if (step % stride != 0) RecordTcp(*task, &res);
   res.steps = step;
   res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;

@@ -76,9 +76,6 @@ class MixedBuffer {
   mtq::Batch prior_, online_;
 };
 
-// Copies item i of src into item j of dst (prior_q too when both have it).
-void CopyItem(const mtq::Batch& src, int64_t i, mtq::Batch* dst, int64_t j);
-
 }  // namespace mtq::single_life
 
 #endif  // MTQ_SINGLE_LIFE_LIFE_H_

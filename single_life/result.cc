@@ -8,6 +8,24 @@
 
 namespace mtq::single_life {
 
+LifeResult BeginLife(const mtq::tasks::Task& task, Method m, bool mask_goal, uint64_t seed) {
+  LifeResult r;
+  r.task = task.name();
+  r.method = m;
+  r.mask_goal = mask_goal;
+  r.seed = seed;
+  r.object = task.layout().object;
+  r.goal = task.info().goal;
+  RecordTcp(task, &r);
+  return r;
+}
+
+void RecordTcp(const mtq::tasks::Task& task, LifeResult* r) {
+  const auto tcp = task.info().tcp;
+  r->trajectory.push_back(
+      {static_cast<float>(tcp[0]), static_cast<float>(tcp[1]), static_cast<float>(tcp[2])});
+}
+
 using SL = mtq::config::SingleLifeConfig;
 
 std::string MethodName(Method m) {

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "actor/tasks/task.h"
 #include "idl/config.pb.h"
 
 namespace mtq::single_life {
@@ -35,6 +36,12 @@ struct LifeResult {
   std::array<double, 3> object{}, goal{};  // the novel layout
   std::vector<std::array<float, 3>> trajectory;  // tcp every trajectory_stride steps + last
 };
+
+// The row's header for `task`, just Reset to `seed` (its novel layout and true
+// goal), with the trajectory's first point.
+LifeResult BeginLife(const mtq::tasks::Task& task, Method m, bool mask_goal, uint64_t seed);
+// Appends the tcp (end-effector) position to the trajectory.
+void RecordTcp(const mtq::tasks::Task& task, LifeResult* r);
 
 // One JSON line (no newline): task, method, masking ("on"/"off"), seed,
 // success, steps, steps_to_success (null on failure), wall_s, ... trajectory.

@@ -50,24 +50,9 @@ int main(int argc, char** argv) {
           std::copy(chunk_q.begin(), chunk_q.end(), q.begin() + i0);
         }
         if (keep_per_task > 0) {
-          // The export lists each task's table oldest first: keep each task's tail.
-          std::vector<int64_t> count(64, 0), seen(64, 0);
-          for (int i = 0; i < d.data.size; ++i) ++count[d.data.task[i] & 63];
           mtq::Batch kept;
           std::vector<float> kept_q;
-          for (int i = 0; i < d.data.size; ++i) {
-            const int t = d.data.task[i] & 63;
-            if (seen[t]++ < count[t] - keep_per_task) continue;
-            const int j = kept.size;
-            kept.Resize(j + 1);
-            std::copy_n(d.data.obs.begin() + static_cast<size_t>(i) * mtq::kObsDim, mtq::kObsDim, kept.obs.begin() + static_cast<size_t>(j) * mtq::kObsDim);
-            std::copy_n(d.data.next_obs.begin() + static_cast<size_t>(i) * mtq::kObsDim, mtq::kObsDim, kept.next_obs.begin() + static_cast<size_t>(j) * mtq::kObsDim);
-            std::copy_n(d.data.action.begin() + static_cast<size_t>(i) * mtq::kActDim, mtq::kActDim, kept.action.begin() + static_cast<size_t>(j) * mtq::kActDim);
-            kept.reward[j] = d.data.reward[i];
-            kept.terminal[j] = d.data.terminal[i];
-            kept.task[j] = d.data.task[i];
-            kept_q.push_back(q[i]);
-          }
+          mtq::replay::KeepNewestPerTask(d.data, q, keep_per_task, &kept, &kept_q);
           spdlog::info("kept the newest {} transitions per task: {} of {}", keep_per_task, kept.size,
                        d.data.size);
           d.data = std::move(kept);

@@ -141,5 +141,34 @@ TEST(DatasetTest, NormalizePriorQ) {
   EXPECT_EQ(std::stof(m2[kMetaQMax]), 123.456f);
 }
 
+TEST(DatasetTest, KeepNewestPerTaskKeepsEachTasksTailInOrder) {
+  // An export: task 2's items (oldest first), then task 0's.
+  Batch a = MakeBatch(5, 2, 100.f), b = MakeBatch(3, 0, 200.f), data;
+  data.Resize(8);
+  for (int i = 0; i < 5; ++i) CopyItem(a, i, &data, i);
+  for (int i = 0; i < 3; ++i) CopyItem(b, i, &data, 5 + i);
+  const std::vector<float> q{0, 1, 2, 3, 4, 5, 6, 7};
+  Batch kept;
+  std::vector<float> kept_q;
+  KeepNewestPerTask(data, q, 2, &kept, &kept_q);
+  ASSERT_EQ(kept.size, 4);
+  EXPECT_EQ(kept_q, (std::vector<float>{3, 4, 6, 7}));
+  EXPECT_EQ(kept.task, (std::vector<int32_t>{2, 2, 0, 0}));
+  for (int j = 0; j < kept.size; ++j) {
+    const int i = static_cast<int>(kept_q[j]);  // q is the source index here
+    EXPECT_EQ(kept.obs[j * kObsDim], data.obs[i * kObsDim]);
+    EXPECT_EQ(kept.next_obs[j * kObsDim + 7], data.next_obs[i * kObsDim + 7]);
+    EXPECT_EQ(kept.action[j * kActDim + 3], data.action[i * kActDim + 3]);
+    EXPECT_EQ(kept.reward[j], data.reward[i]);
+    EXPECT_EQ(kept.terminal[j], data.terminal[i]);
+  }
+  // keep above a task's count keeps all of it; keep <= 0 keeps everything.
+  KeepNewestPerTask(data, q, 4, &kept, &kept_q);
+  EXPECT_EQ(kept_q, (std::vector<float>{1, 2, 3, 4, 5, 6, 7}));
+  KeepNewestPerTask(data, q, 0, &kept, &kept_q);
+  EXPECT_EQ(kept.size, 8);
+  EXPECT_THROW(KeepNewestPerTask(data, {1.f}, 2, &kept, &kept_q), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace mtq::replay

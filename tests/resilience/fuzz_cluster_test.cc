@@ -54,12 +54,13 @@ class FuzzClusterTest : public ClusterTest {
 };
 
 TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
-  // A light rate limit (one sampled item per insert: ~100 updates/s here, far
-  // below what the learner could do, so inserts never wait on it). Unlimited,
-  // the learner and the discriminator asked for thousands of batches a second,
-  // and since every reply reaches every reply reader, their receive threads
-  // fell behind and overflowed the KEEP_LAST 64 reply history: fuzz replies
-  // were lost before anyone could count them.
+  // A light rate limit (one sampled item per insert: 100-250 learner updates/s
+  // here, far below what it could do, so inserts never wait on it). Unlimited,
+  // the learner asked for thousands of batches a second (the discriminator,
+  // whose prior table has no limiter, still does), and since every reply
+  // reaches every reply reader, the receive threads fell behind and overflowed
+  // the KEEP_LAST 64 reply history: fuzz replies were lost before anyone could
+  // count them.
   WriteConfig(kRun, 21, TinyFourRoleCluster("samples_per_insert: 1 error_buffer: 2000", 1000));
   Up();
   std::string json = WaitFor([](const std::string& j) {

@@ -288,16 +288,17 @@ void KeepNewestPerTask(const Batch& data, const std::vector<float>& q, int64_t k
                                 std::to_string(data.size) + " items");
   std::map<int32_t, int64_t> count, seen;
   for (int i = 0; i < data.size; ++i) ++count[data.task[i]];
-  kept->Resize(0);
-  kept->prior_q.clear();
-  kept_q->clear();
+  std::vector<int> idx;
   for (int i = 0; i < data.size; ++i) {
     const int32_t t = data.task[i];
-    if (keep > 0 && seen[t]++ < count[t] - keep) continue;
-    const int j = kept->size;
-    kept->Resize(j + 1);
-    CopyItem(data, i, kept, j);
-    kept_q->push_back(q[i]);
+    if (keep <= 0 || seen[t]++ >= count[t] - keep) idx.push_back(i);
+  }
+  kept->Resize(static_cast<int>(idx.size()));
+  kept->prior_q.clear();
+  kept_q->resize(idx.size());
+  for (size_t j = 0; j < idx.size(); ++j) {
+    CopyItem(data, idx[j], kept, static_cast<int64_t>(j));
+    (*kept_q)[j] = q[idx[j]];
   }
 }
 

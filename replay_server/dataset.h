@@ -14,8 +14,6 @@
 #include <string>
 #include <vector>
 
-#include <cstddef>  // core/batch.h uses size_t without including it
-
 #include "core/batch.h"
 
 namespace mtq::replay {

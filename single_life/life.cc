@@ -157,7 +157,6 @@ LifeResult RunLife(const LifeOptions& o) {
   latest.Resize(1);
   std::vector<float> q1;
 
-
   mtq::tasks::Observation obs = task->observation();
   uint64_t step = 0;
   while (step < sl.max_steps()) {

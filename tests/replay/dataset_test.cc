@@ -147,6 +147,7 @@ TEST(DatasetTest, KeepNewestPerTaskKeepsEachTasksTailInOrder) {
   data.Resize(8);
   for (int i = 0; i < 5; ++i) CopyItem(a, i, &data, i);
   for (int i = 0; i < 3; ++i) CopyItem(b, i, &data, 5 + i);
+  for (int i = 0; i < 8; ++i) data.action[i * kActDim + 3] = 0.5f * i;  // distinct per item
   const std::vector<float> q{0, 1, 2, 3, 4, 5, 6, 7};
   Batch kept;
   std::vector<float> kept_q;

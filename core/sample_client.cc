@@ -1,6 +1,13 @@
 #include "core/sample_client.h"
 
 namespace mtq::dds {
+namespace {
+
+// Clients made in this process so far: client i owns the request ids whose top
+// byte is i.
+std::atomic<uint32_t> g_clients{0};
+
+}  // namespace
 
 SampleClient::SampleClient(Participant& p, Identity who, std::string table, uint32_t batch_size,
                            int depth, std::chrono::milliseconds resend_after)
@@ -13,8 +20,7 @@ SampleClient::SampleClient(Participant& p, Identity who, std::string table, uint
   seq_ = RestartSafeSeqBase();
   // Clients of one process share (role, id), so the replies of one reach all:
   // each owns the request ids whose top byte is its index in the process.
-  static std::atomic<uint32_t> clients{0};
-  client_ = clients.fetch_add(1) & 0xff;
+  client_ = g_clients.fetch_add(1) & 0xff;
   next_request_ = (static_cast<uint64_t>(client_) << 56) | 1;
   replies_ = std::make_unique<Reader<wire::SampleReplyPubSubType>>(
       p, kSampleReplyTopic, "sample_reply_reader",
@@ -23,7 +29,14 @@ SampleClient::SampleClient(Participant& p, Identity who, std::string table, uint
 
 void SampleClient::OnReply(wire::SampleReply& r) {
   if (r.requester_role() != who_.role || r.requester_id() != who_.id) return;  // someone else's
-  if ((r.request_id() >> 56) != client_) return;  // a sibling client's in this process
+  const uint64_t owner = r.request_id() >> 56;
+  if (owner != client_) {
+    // A sibling client's reply is the sibling's to check; client 0 counts the
+    // ones no client of this process could have asked for.
+    if (client_ == 0 && owner >= g_clients.load())
+      drops_.Drop("unexpected_reply", "request " + std::to_string(r.request_id()) + " (no such client)");
+    return;
+  }
   if (r.header().run_id() != who_.run_id) {
     drops_.Drop("foreign_run", r.header().run_id());
     return;

@@ -242,6 +242,9 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
       r.prior_q().clear();
       r.request_id(1000000000000ull + round);
       Send(replies, r, &sent_rep);  // not asked for
+      r.request_id((0x42ull << 56) | round);
+      Send(replies, r, &sent_rep);  // the id of a client the process does not have
+      r.request_id(1000000000000ull + round);
       dds::FillHeader(foreign, ++seq, 0, &r.header());
       Send(replies, r, &sent_rep);  // foreign run
     }
@@ -279,7 +282,7 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
   for (const char* role : {"replay", "learner", "actor", "discriminator"}) {
     EXPECT_FALSE(Row(json, role).empty()) << role << " missing from status under junk: " << json;
   }
-  const uint64_t per_round_t = 10, per_round_w = 6, per_round_req = 6, per_round_rep_each = 7;
+  const uint64_t per_round_t = 10, per_round_w = 6, per_round_req = 6, per_round_rep_each = 8;
   ASSERT_EQ(sent_t, per_round_t * kRounds);
   ASSERT_EQ(sent_w, per_round_w * kRounds);
   ASSERT_EQ(sent_req, per_round_req * kRounds);

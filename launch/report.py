@@ -171,6 +171,18 @@ def read_jsonl(path):
     return rows
 
 
+def continued(xs):
+    """A resumed actor counts its env steps from 0 again: continue each leg
+    from where the previous one ended."""
+    out, offset, prev = [], 0, None
+    for x in xs:
+        if prev is not None and x < prev:
+            offset += prev
+        out.append(x + offset)
+        prev = x
+    return out
+
+
 def learning_curves_figure(run, out):
     files = sorted(glob.glob(os.path.join(run, "metrics", "learner-*.jsonl")) +
                    glob.glob(os.path.join(run, "metrics", "actor-*.jsonl")))
@@ -193,7 +205,7 @@ def learning_curves_figure(run, out):
             eps = [r for r in rows if isinstance(r.get("success"), bool)]
             if eps:
                 w = 20
-                xs = [r.get("env_steps", i) for i, r in enumerate(eps)]
+                xs = continued([r.get("env_steps", i) for i, r in enumerate(eps)])
                 ys = [sum(e["success"] for e in eps[max(0, i - w + 1):i + 1]) / (i + 1 - max(0, i - w + 1))
                       for i in range(len(eps))]
                 axes[1].plot(xs, ys, lw=0.8, label=f"{name} success (last {w} episodes)")

@@ -34,7 +34,8 @@ void SampleClient::OnReply(wire::SampleReply& r) {
     // A sibling client's reply is the sibling's to check; client 0 counts the
     // ones no client of this process could have asked for.
     if (client_ == 0 && owner >= g_clients.load())
-      drops_.Drop("unexpected_reply", "request " + std::to_string(r.request_id()) + " (no such client)");
+      drops_.Drop("unexpected_reply",
+                  "request " + std::to_string(r.request_id()) + " (no such client)");
     return;
   }
   if (r.header().run_id() != who_.run_id) {

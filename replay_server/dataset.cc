@@ -281,8 +281,8 @@ std::vector<float> NormalizePriorQ(const std::vector<float>& q, DatasetMeta* met
   return out;
 }
 
-void KeepNewestPerTask(const Batch& data, const std::vector<float>& q, int64_t keep,
-                       Batch* kept, std::vector<float>* kept_q) {
+void KeepNewestPerTask(const Batch& data, const std::vector<float>& q, int64_t keep, Batch* kept,
+                       std::vector<float>* kept_q) {
   if (q.size() != static_cast<size_t>(data.size))
     throw std::invalid_argument("KeepNewestPerTask: " + std::to_string(q.size()) + " values for " +
                                 std::to_string(data.size) + " items");

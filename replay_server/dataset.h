@@ -60,8 +60,8 @@ bool PriorQRange(const DatasetMeta& meta, float* lo, float* hi);
 // The newest `keep` items of each task of an export (which lists each task's
 // items oldest first), in their order, and their entries of the per-item
 // values `q` (same size as `data`). keep <= 0 keeps everything.
-void KeepNewestPerTask(const Batch& data, const std::vector<float>& q, int64_t keep,
-                       Batch* kept, std::vector<float>* kept_q);
+void KeepNewestPerTask(const Batch& data, const std::vector<float>& q, int64_t keep, Batch* kept,
+                       std::vector<float>* kept_q);
 
 // q_norm = (q - min) / (max - min) over the given raw Q values; all 0 when
 // max == min. Stores min and max (as %.9g text) under kMetaQMin/kMetaQMax in

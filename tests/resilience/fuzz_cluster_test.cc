@@ -2,6 +2,7 @@
 // actor, discriminator): an in-test DDS participant publishes thousands of
 // malformed samples; every process survives, keeps working, and the drop
 // counters in `launch/mtq status --json` account for what reached each reader.
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <stdlib.h>
 
@@ -11,8 +12,6 @@
 #include <limits>
 #include <random>
 #include <thread>
-
-#include <gtest/gtest.h>
 
 #include "core/batch.h"
 #include "core/crc32.h"
@@ -304,18 +303,22 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
   };
   // The discriminator's two clients split the request ids: the fuzz ids reach its first (prior).
   auto disc_drops_in = [&](const std::string& j) {
-    return SumOf(j, "discriminator", "dropped_prior") + SumOf(j, "discriminator", "dropped_online") -
-           SumOf(before, "discriminator", "dropped_prior") - SumOf(before, "discriminator", "dropped_online");
+    return SumOf(j, "discriminator", "dropped_prior") +
+           SumOf(j, "discriminator", "dropped_online") -
+           SumOf(before, "discriminator", "dropped_prior") -
+           SumOf(before, "discriminator", "dropped_online");
   };
   const int64_t reply_expect = static_cast<int64_t>(per_round_rep_each * kRounds);
   const int64_t reply_floor = reply_expect * 3 / 4;
   // Each process publishes its counters every 500 ms, a busy one later: wait
   // until every role's status has caught up with the fuzz (the last rounds
   // were sent well inside one status period), not just the replay server's.
-  json = WaitFor([&](const std::string& j) {
-    return replay_drops(j) - replay0 >= replay_expect && learner_drops_in(j) >= reply_floor &&
-           disc_drops_in(j) >= reply_floor;
-  }, 30);
+  json = WaitFor(
+      [&](const std::string& j) {
+        return replay_drops(j) - replay0 >= replay_expect && learner_drops_in(j) >= reply_floor &&
+               disc_drops_in(j) >= reply_floor;
+      },
+      30);
   std::printf("status after the fuzz: %s\n", json.c_str());
   EXPECT_GE(replay_drops(json) - replay0, replay_expect) << json;
   EXPECT_GE(SumOf(json, "replay", "store_dropped") - SumOf(before, "replay", "store_dropped"),

@@ -49,6 +49,15 @@ inline void CopyItem(const Batch& src, int64_t i, Batch* dst, int64_t j) {
   if (!dst->prior_q.empty()) dst->prior_q[j] = src.prior_q.empty() ? 0.f : src.prior_q[i];
 }
 
+// Items idx of src, in that order (prior_q too when src has it).
+inline Batch Subset(const Batch& src, const std::vector<int64_t>& idx) {
+  Batch out;
+  out.Resize(static_cast<int>(idx.size()));
+  if (!src.prior_q.empty()) out.prior_q.resize(idx.size());
+  for (size_t j = 0; j < idx.size(); ++j) CopyItem(src, idx[j], &out, static_cast<int64_t>(j));
+  return out;
+}
+
 // Goal masking (the ablation): zeroes obs[36:39] and next_obs[36:39] of every item.
 inline void MaskGoals(Batch* b) {
   for (int i = 0; i < b->size; ++i) {

@@ -281,25 +281,18 @@ std::vector<float> NormalizePriorQ(const std::vector<float>& q, DatasetMeta* met
   return out;
 }
 
-void KeepNewestPerTask(const Batch& data, const std::vector<float>& q, int64_t keep, Batch* kept,
-                       std::vector<float>* kept_q) {
-  if (q.size() != static_cast<size_t>(data.size))
-    throw std::invalid_argument("KeepNewestPerTask: " + std::to_string(q.size()) + " values for " +
-                                std::to_string(data.size) + " items");
+Batch KeepNewestPerTask(const Batch& data, int64_t keep) {
+  if (!data.prior_q.empty() && data.prior_q.size() != static_cast<size_t>(data.size))
+    throw std::invalid_argument("KeepNewestPerTask: " + std::to_string(data.prior_q.size()) +
+                                " prior_q values for " + std::to_string(data.size) + " items");
   std::map<int32_t, int64_t> count, seen;
   for (int i = 0; i < data.size; ++i) ++count[data.task[i]];
-  std::vector<int> idx;
+  std::vector<int64_t> idx;
   for (int i = 0; i < data.size; ++i) {
     const int32_t t = data.task[i];
     if (keep <= 0 || seen[t]++ >= count[t] - keep) idx.push_back(i);
   }
-  kept->Resize(static_cast<int>(idx.size()));
-  kept->prior_q.clear();
-  kept_q->resize(idx.size());
-  for (size_t j = 0; j < idx.size(); ++j) {
-    CopyItem(data, idx[j], kept, static_cast<int64_t>(j));
-    (*kept_q)[j] = q[idx[j]];
-  }
+  return Subset(data, idx);
 }
 
 }  // namespace mtq::replay

@@ -58,10 +58,10 @@ DatasetMeta ReadDatasetMeta(const std::string& path);
 bool PriorQRange(const DatasetMeta& meta, float* lo, float* hi);
 
 // The newest `keep` items of each task of an export (which lists each task's
-// items oldest first), in their order, and their entries of the per-item
-// values `q` (same size as `data`). keep <= 0 keeps everything.
-void KeepNewestPerTask(const Batch& data, const std::vector<float>& q, int64_t keep, Batch* kept,
-                       std::vector<float>* kept_q);
+// items oldest first), in their order, prior_q with them. keep <= 0 keeps
+// everything. Throws std::invalid_argument when prior_q is neither empty nor
+// one value per item.
+Batch KeepNewestPerTask(const Batch& data, int64_t keep);
 
 // q_norm = (q - min) / (max - min) over the given raw Q values; all 0 when
 // max == min. Stores min and max (as %.9g text) under kMetaQMin/kMetaQMax in

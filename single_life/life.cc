@@ -29,14 +29,6 @@ uint64_t Next(uint64_t* s) {
   return z ^ (z >> 31);
 }
 
-mtq::Batch Subset(const mtq::Batch& src, const std::vector<int64_t>& idx) {
-  mtq::Batch out;
-  out.Resize(static_cast<int>(idx.size()));
-  if (!src.prior_q.empty()) out.prior_q.resize(idx.size());
-  for (size_t j = 0; j < idx.size(); ++j) CopyItem(src, idx[j], &out, static_cast<int64_t>(j));
-  return out;
-}
-
 // Item indices of src: the last `keep` (all when keep < 0) of task only_task (all tasks when < 0).
 std::vector<int64_t> Select(const mtq::Batch& src, int64_t keep, int only_task) {
   std::vector<int64_t> idx;

@@ -50,13 +50,12 @@ int main(int argc, char** argv) {
           std::copy(chunk_q.begin(), chunk_q.end(), q.begin() + i0);
         }
         if (keep_per_task > 0) {
-          mtq::Batch kept;
-          std::vector<float> kept_q;
-          mtq::replay::KeepNewestPerTask(d.data, q, keep_per_task, &kept, &kept_q);
+          d.data.prior_q = std::move(q);  // the raw Q travels with its items
+          mtq::Batch kept = mtq::replay::KeepNewestPerTask(d.data, keep_per_task);
           spdlog::info("kept the newest {} transitions per task: {} of {}", keep_per_task, kept.size,
                        d.data.size);
+          q = std::move(kept.prior_q);
           d.data = std::move(kept);
-          q = std::move(kept_q);
           d.meta["keep_per_task"] = std::to_string(keep_per_task);
         }
         mtq::replay::DatasetMeta meta = d.meta;

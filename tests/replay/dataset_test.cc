@@ -148,11 +148,10 @@ TEST(DatasetTest, KeepNewestPerTaskKeepsEachTasksTailInOrder) {
   for (int i = 0; i < 5; ++i) CopyItem(a, i, &data, i);
   for (int i = 0; i < 3; ++i) CopyItem(b, i, &data, 5 + i);
   for (int i = 0; i < 8; ++i) data.action[i * kActDim + 3] = 0.5f * i;  // distinct per item
-  const std::vector<float> q{0, 1, 2, 3, 4, 5, 6, 7};
-  Batch kept;
-  std::vector<float> kept_q;
-  KeepNewestPerTask(data, q, 2, &kept, &kept_q);
+  data.prior_q = {0, 1, 2, 3, 4, 5, 6, 7};
+  Batch kept = KeepNewestPerTask(data, 2);
   ASSERT_EQ(kept.size, 4);
+  const std::vector<float>& kept_q = kept.prior_q;
   EXPECT_EQ(kept_q, (std::vector<float>{3, 4, 6, 7}));
   EXPECT_EQ(kept.task, (std::vector<int32_t>{2, 2, 0, 0}));
   for (int j = 0; j < kept.size; ++j) {
@@ -164,11 +163,12 @@ TEST(DatasetTest, KeepNewestPerTaskKeepsEachTasksTailInOrder) {
     EXPECT_EQ(kept.terminal[j], data.terminal[i]);
   }
   // keep above a task's count keeps all of it; keep <= 0 keeps everything.
-  KeepNewestPerTask(data, q, 4, &kept, &kept_q);
+  kept = KeepNewestPerTask(data, 4);
   EXPECT_EQ(kept_q, (std::vector<float>{1, 2, 3, 4, 5, 6, 7}));
-  KeepNewestPerTask(data, q, 0, &kept, &kept_q);
+  kept = KeepNewestPerTask(data, 0);
   EXPECT_EQ(kept.size, 8);
-  EXPECT_THROW(KeepNewestPerTask(data, {1.f}, 2, &kept, &kept_q), std::invalid_argument);
+  data.prior_q = {1.f};
+  EXPECT_THROW(KeepNewestPerTask(data, 2), std::invalid_argument);
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <random>
 
 #include "core/crc32.h"
 #include "idl/dataset.pb.h"
@@ -281,10 +282,18 @@ std::vector<float> NormalizePriorQ(const std::vector<float>& q, DatasetMeta* met
   return out;
 }
 
-Batch KeepNewestPerTask(const Batch& data, int64_t keep) {
+namespace {
+
+void CheckPriorQ(const Batch& data, const char* who) {
   if (!data.prior_q.empty() && data.prior_q.size() != static_cast<size_t>(data.size))
-    throw std::invalid_argument("KeepNewestPerTask: " + std::to_string(data.prior_q.size()) +
+    throw std::invalid_argument(std::string(who) + ": " + std::to_string(data.prior_q.size()) +
                                 " prior_q values for " + std::to_string(data.size) + " items");
+}
+
+}  // namespace
+
+Batch KeepNewestPerTask(const Batch& data, int64_t keep) {
+  CheckPriorQ(data, "KeepNewestPerTask");
   std::map<int32_t, int64_t> count, seen;
   for (int i = 0; i < data.size; ++i) ++count[data.task[i]];
   std::vector<int64_t> idx;
@@ -292,6 +301,27 @@ Batch KeepNewestPerTask(const Batch& data, int64_t keep) {
     const int32_t t = data.task[i];
     if (keep <= 0 || seen[t]++ >= count[t] - keep) idx.push_back(i);
   }
+  return Subset(data, idx);
+}
+
+Batch SampleUniformPerTask(const Batch& data, int64_t keep, uint64_t seed) {
+  CheckPriorQ(data, "SampleUniformPerTask");
+  if (keep <= 0) return data;
+  std::map<int32_t, std::vector<int64_t>> by_task;
+  for (int64_t i = 0; i < data.size; ++i) by_task[data.task[i]].push_back(i);
+  std::mt19937_64 rng(seed);
+  std::vector<int64_t> idx;
+  for (auto& [task, items] : by_task) {
+    const int64_t n = static_cast<int64_t>(items.size());
+    const int64_t k = std::min(keep, n);
+    // Partial Fisher-Yates: the first k entries become a uniform k-subset.
+    for (int64_t j = 0; j < k; ++j) {
+      std::uniform_int_distribution<int64_t> pick(j, n - 1);
+      std::swap(items[j], items[pick(rng)]);
+    }
+    idx.insert(idx.end(), items.begin(), items.begin() + k);
+  }
+  std::sort(idx.begin(), idx.end());  // the export's order: each task oldest first
   return Subset(data, idx);
 }
 

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <random>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -29,14 +30,26 @@ uint64_t Next(uint64_t* s) {
   return z ^ (z >> 31);
 }
 
-// Item indices of src: the last `keep` (all when keep < 0) of task only_task (all tasks when < 0).
-std::vector<int64_t> Select(const mtq::Batch& src, int64_t keep, int only_task) {
+// Item indices of src that belong to only_task (every item when < 0).
+std::vector<int64_t> OfTask(const mtq::Batch& src, int only_task) {
   std::vector<int64_t> idx;
   for (int64_t i = 0; i < src.size; ++i)
     if (only_task < 0 || src.task[i] == only_task) idx.push_back(i);
-  if (keep >= 0 && static_cast<int64_t>(idx.size()) > keep)
-    idx.erase(idx.begin(), idx.end() - keep);
   return idx;
+}
+
+// The SAC buffer's prior part: at most `keep` items (all when keep < 0) of
+// only_task's data, or of every task's, shared evenly and the newest of each.
+// An even share, not the plain last `keep`: an export lists the tasks one
+// after another, so its tail is the last tasks' alone.
+mtq::Batch BufferPrior(const mtq::Batch& prior, int64_t keep, int only_task) {
+  mtq::Batch mine = Subset(prior, OfTask(prior, only_task));
+  if (keep < 0 || mine.size <= keep) return mine;
+  std::set<int32_t> tasks(mine.task.begin(), mine.task.end());
+  const int64_t share = keep / static_cast<int64_t>(tasks.size());
+  if (share == 0) return Subset(mine, {});
+  mine.prior_q.clear();
+  return mtq::replay::KeepNewestPerTask(mine, share);
 }
 
 void SampleFrom(const mtq::Batch& src, int n, uint64_t* rng, mtq::Batch* out) {
@@ -65,7 +78,7 @@ Prior LoadPrior(const std::string& dir) {
 
 MixedBuffer::MixedBuffer(const mtq::Batch& prior, int64_t prior_keep, int only_task,
                          bool mask_goal) {
-  prior_ = Subset(prior, Select(prior, prior_keep, only_task));
+  prior_ = BufferPrior(prior, prior_keep, only_task);
   prior_.prior_q.clear();
   if (mask_goal) mtq::MaskGoals(&prior_);
   online_.size = 0;
@@ -132,7 +145,7 @@ LifeResult RunLife(const LifeOptions& o) {
     frozen = std::make_unique<mtq::sac::MtSac>(cfg.sac(), o.seed * 2 + 2);
     frozen->Load(o.prior->checkpoint);
     disc = std::make_unique<mtq::qwale::Discriminator>(cfg.discriminator(), o.seed * 2 + 3);
-    disc_prior = Subset(o.prior->data, Select(o.prior->data, -1, only_task));
+    disc_prior = Subset(o.prior->data, OfTask(o.prior->data, only_task));
     if (o.mask_goal) mtq::MaskGoals(&disc_prior);
     if (disc_prior.size == 0) throw std::runtime_error("no prior data for the discriminator");
   }

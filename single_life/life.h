@@ -9,8 +9,8 @@
 // generators, so the same options give the same life, trajectory included.
 //
 // Methods (config::SingleLifeConfig::Method):
-//   MT_QWALE           SAC from the prior (actor + critics) on a buffer of the
-//                      last prior_transitions prior transitions + the online
+//   MT_QWALE           SAC from the prior (actor + critics) on a buffer of
+//                      prior_transitions prior transitions + the online
 //                      ones (uniform), rewards relabelled with the Q-weighted
 //                      discriminator; every biased_update_interval-th online
 //                      transition stored as terminal.
@@ -59,8 +59,9 @@ struct LifeOptions {
 LifeResult RunLife(const LifeOptions& options);
 
 // --- Pieces of a life, public for the tests. ---------------------------------
-// The SAC buffer: the last `prior_keep` prior transitions (of `only_task` when
-// >= 0) followed by the online ones, sampled uniformly with replacement.
+// The SAC buffer: at most `prior_keep` prior transitions (of `only_task` when
+// >= 0, else an even share of each task, each task's newest) followed by the
+// online ones, sampled uniformly with replacement.
 class MixedBuffer {
  public:
   MixedBuffer(const mtq::Batch& prior, int64_t prior_keep, int only_task, bool mask_goal);

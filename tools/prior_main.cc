@@ -3,10 +3,13 @@
 // frozen critic's Q1(s, a) min-max normalised over the prior data, and the
 // learner checkpoint the single life starts from.
 //   mtq-prior --config run.pbtxt --run-dir RUN --dataset RUN/data/online.mtqd --out RUN/prior
-//             [--keep-per-task N]
-// Writes OUT/prior.mtqd and OUT/checkpoint.bin. --keep-per-task keeps only the
-// newest N transitions of each task (e.g. to ship a prior under ~20 MB); the
-// Q range is then that of the kept data, which is the prior the lives see.
+//             [--keep-per-task N [--keep uniform|newest]]
+// Writes OUT/prior.mtqd and OUT/checkpoint.bin. --keep-per-task keeps N
+// transitions of each task (e.g. to ship a prior under ~20 MB): a seeded
+// uniform sample of the buffer (default), or its newest N. The newest are the
+// final policy's alone, so a task it fails keeps no successes (the session-3
+// prior kept 0 of push's 23,247 goal-reaching transitions that way). The Q
+// range is that of the kept data, which is the prior the lives see.
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
@@ -19,11 +22,14 @@
 int main(int argc, char** argv) {
   std::string dataset, out, checkpoint;
   int64_t keep_per_task = 0;
+  std::string keep_rule = "uniform";
   return mtq::RunProcess(
       argc, argv, "prior", "Builds the prior (dataset with prior Q + checkpoint) of a run.",
       [&](mtq::ProcessContext& ctx) {
         namespace fs = std::filesystem;
         if (dataset.empty() || out.empty()) throw mtq::FlagError("--dataset and --out are required");
+        if (keep_rule != "uniform" && keep_rule != "newest")
+          throw mtq::FlagError("--keep must be uniform or newest, not '" + keep_rule + "'");
         mtq::ckpt::Checkpoint c;
         if (checkpoint.empty()) {
           mtq::learner::Checkpointer ckpts((fs::path(ctx.run_dir()) / "checkpoints").string(), 1 << 30);
@@ -51,12 +57,17 @@ int main(int argc, char** argv) {
         }
         if (keep_per_task > 0) {
           d.data.prior_q = std::move(q);  // the raw Q travels with its items
-          mtq::Batch kept = mtq::replay::KeepNewestPerTask(d.data, keep_per_task);
-          spdlog::info("kept the newest {} transitions per task: {} of {}", keep_per_task, kept.size,
-                       d.data.size);
+          const uint64_t seed = ctx.config().seed();
+          mtq::Batch kept = keep_rule == "newest"
+                                ? mtq::replay::KeepNewestPerTask(d.data, keep_per_task)
+                                : mtq::replay::SampleUniformPerTask(d.data, keep_per_task, seed);
+          spdlog::info("kept {} {} transitions per task: {} of {}", keep_rule, keep_per_task,
+                       kept.size, d.data.size);
           q = std::move(kept.prior_q);
           d.data = std::move(kept);
           d.meta["keep_per_task"] = std::to_string(keep_per_task);
+          d.meta["keep_rule"] = keep_rule;
+          if (keep_rule == "uniform") d.meta["keep_seed"] = std::to_string(seed);
         }
         mtq::replay::DatasetMeta meta = d.meta;
         d.data.prior_q = mtq::replay::NormalizePriorQ(q, &meta);
@@ -76,6 +87,7 @@ int main(int argc, char** argv) {
         flags->AddString("dataset", &dataset, "dataset exported by the replay server");
         flags->AddString("out", &out, "output folder");
         flags->AddString("checkpoint", &checkpoint, "learner checkpoint (default: newest of the run)");
-        flags->AddInt("keep-per-task", &keep_per_task, "keep the newest N transitions per task (0 = all)");
+        flags->AddInt("keep-per-task", &keep_per_task, "keep N transitions per task (0 = all)");
+        flags->AddString("keep", &keep_rule, "which N: uniform (seeded sample) or newest");
       });
 }

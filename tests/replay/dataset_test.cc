@@ -171,5 +171,40 @@ TEST(DatasetTest, KeepNewestPerTaskKeepsEachTasksTailInOrder) {
   EXPECT_THROW(KeepNewestPerTask(data, 2), std::invalid_argument);
 }
 
+TEST(DatasetTest, SampleUniformPerTaskKeepsASeededSubsetOfEachTaskInOrder) {
+  // task 1's 40 items, then task 3's 10; prior_q = the source index.
+  Batch a = MakeBatch(40, 1, 100.f), b = MakeBatch(10, 3, 200.f), data;
+  data.Resize(50);
+  for (int i = 0; i < 40; ++i) CopyItem(a, i, &data, i);
+  for (int i = 0; i < 10; ++i) CopyItem(b, i, &data, 40 + i);
+  for (int i = 0; i < 50; ++i) data.prior_q.push_back(static_cast<float>(i));
+
+  Batch kept = SampleUniformPerTask(data, 12, 7);
+  ASSERT_EQ(kept.size, 22);  // 12 of task 1, all 10 of task 3
+  int task1 = 0, old_half = 0;
+  for (int j = 0; j < kept.size; ++j) {
+    const int i = static_cast<int>(kept.prior_q[j]);
+    if (j > 0) {
+      EXPECT_LT(kept.prior_q[j - 1], kept.prior_q[j]);  // source order, no repeats
+    }
+    EXPECT_EQ(kept.task[j], data.task[i]);
+    EXPECT_EQ(kept.obs[j * kObsDim + 5], data.obs[i * kObsDim + 5]);
+    EXPECT_EQ(kept.reward[j], data.reward[i]);
+    if (kept.task[j] == 1) {
+      ++task1;
+      if (i < 20) ++old_half;
+    }
+  }
+  EXPECT_EQ(task1, 12);
+  // Not the newest: some of task 1's older half survives (newest-12 keeps none).
+  EXPECT_GT(old_half, 0);
+  // Seeded: the same seed picks the same items, another seed other items.
+  EXPECT_EQ(SampleUniformPerTask(data, 12, 7).prior_q, kept.prior_q);
+  EXPECT_NE(SampleUniformPerTask(data, 12, 8).prior_q, kept.prior_q);
+  EXPECT_EQ(SampleUniformPerTask(data, 0, 7).size, 50);
+  data.prior_q = {1.f};
+  EXPECT_THROW(SampleUniformPerTask(data, 2, 7), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace mtq::replay

@@ -111,6 +111,28 @@ sl::LifeOptions Options(SL::Method m, uint64_t seed) {
 
 }  // namespace
 
+// The SAC buffer's prior part shares prior_transitions evenly among the
+// tasks (each task's newest) instead of taking the export's tail, which is
+// the last tasks' alone.
+TEST(SingleLife, MixedBufferSharesThePriorAmongTasks) {
+  mtq::Batch prior;
+  prior.Resize(30);  // tasks 0, 2, 5 with 10 items each, oldest first
+  for (int i = 0; i < 30; ++i) {
+    prior.task[i] = i < 10 ? 0 : (i < 20 ? 2 : 5);
+    prior.reward[i] = static_cast<float>(i);  // the source index
+  }
+  auto rewards = [](const sl::MixedBuffer& b) { return b.prior().reward; };
+  sl::MixedBuffer shared(prior, 12, -1, false);
+  EXPECT_EQ(rewards(shared), (std::vector<float>{6, 7, 8, 9, 16, 17, 18, 19, 26, 27, 28, 29}));
+  sl::MixedBuffer one_task(prior, 3, 2, false);
+  EXPECT_EQ(rewards(one_task), (std::vector<float>{17, 18, 19}));
+  EXPECT_EQ(sl::MixedBuffer(prior, -1, -1, false).prior_size(), 30);
+  EXPECT_EQ(sl::MixedBuffer(prior, 40, -1, false).prior_size(), 30);
+  EXPECT_EQ(sl::MixedBuffer(prior, 0, -1, false).prior_size(), 0);
+  EXPECT_EQ(sl::MixedBuffer(prior, 2, -1, false).prior_size(), 0);  // share 0
+  EXPECT_EQ(sl::MixedBuffer(prior, 5, 7, false).prior_size(), 0);   // no such task
+}
+
 TEST(SingleLife, TinyPriorLoads) {
   const auto& p = TinyPrior();
   EXPECT_GT(p.data.size, 300);

@@ -3,11 +3,13 @@
 //    transition the actor sent is stored exactly once (WAL + resend of the
 //    actor's TRANSIENT_LOCAL history, deduplicated by (actor, seq));
 //  - a second actor joining mid-run gets the current policy at once;
+//  - launchers on two "hosts" (--host) form one cluster;
 //  - every binary refuses a bad config with exit code 2 and file:line: field.
 #include <gtest/gtest.h>
 #include <signal.h>
 
 #include <fstream>
+#include <functional>
 #include <regex>
 
 #include "tests/common/cluster.h"
@@ -140,6 +142,65 @@ learner { publish_every_updates: 10 checkpoint_every_updates: 1000 prefetch_batc
   json = WaitFor([&](const std::string& j) { return Counter(j, "learner", "update_step") > steps2 + 50; }, 30);
   EXPECT_GT(Counter(json, "learner", "update_step"), steps2 + 50) << json;
   for (const char* role : {"replay", "learner", "actor"}) EXPECT_TRUE(Alive(Counter(json, role, "pid"))) << role;
+}
+
+// Two launchers with --host, as on two machines (here one machine, two run
+// folders): "hub" runs replay and learner, "edge" the actors. DDS discovery
+// joins them into one cluster; each launcher owns only its host's processes.
+TEST_F(ResilienceTest, LaunchersOnTwoHostsFormOneCluster) {
+  WriteConfig("res-hosts", 13, R"(cluster {
+  process { role: "replay" host: "hub" }
+  process { role: "learner" host: "hub" }
+  process { role: "actor" id: 0 host: "edge" }
+  process { role: "actor" id: 1 host: "edge" }
+}
+env { tasks: "reach" }
+sac { num_tasks: 8 batch_size: 32 hidden: 32 }
+replay { min_size_to_sample: 200 samples_per_insert: 16 error_buffer: 4000 flush_interval_ms: 50 }
+actor { transitions_per_message: 20 eval_every_episodes: 0 }
+learner { publish_every_updates: 10 checkpoint_every_updates: 1000 prefetch_batches: 2 }
+)");
+  auto [rc, out] = Mtq("up " + config_ + " --detach --host nowhere");
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find("no process has host \"nowhere\" (hosts: edge, hub)"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(fs::path(run_dir_) / "cluster.json"));
+
+  std::tie(rc, out) = Mtq("up " + config_ + " --detach --host hub");
+  ASSERT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("all 2 processes ready"), std::string::npos) << out;
+  const std::string edge_dir = (dir_ / "edge").string();
+  const std::string edge = "MTQ_NO_CURRENT_LINK=1 MTQ_BIN=" + BinDir() + " " + kRoot +
+                           "/launch/mtq %s --run-dir " + edge_dir + " 2>&1";
+  auto on_edge = [&](const std::string& args) {
+    char cmd[2048];
+    std::snprintf(cmd, sizeof(cmd), edge.c_str(), args.c_str());
+    return RunCapture(cmd);
+  };
+  struct DownEdge {
+    std::function<void()> f;
+    ~DownEdge() { f(); }
+  } down_edge{[&] { on_edge("down"); }};
+  std::tie(rc, out) = on_edge("up " + config_ + " --detach --host edge");
+  ASSERT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("all 2 processes ready"), std::string::npos) << out;
+
+  // The hub's replay stores both edge actors' transitions and its learner trains on them.
+  const std::string json = WaitFor([](const std::string& j) {
+    return Counter(j, "replay", "actors") >= 2 && Counter(j, "learner", "update_step") >= 50;
+  }, 60);
+  EXPECT_GE(Counter(json, "replay", "actors"), 2) << json;
+  EXPECT_GE(Counter(json, "learner", "update_step"), 50) << json;
+  EXPECT_EQ(Row(json, "actor", 0), "") << "the hub launcher lists only its own processes: " << json;
+  // The edge's status lists its actors, which act on the hub learner's policy.
+  const std::string edge_json = on_edge("status --json --wait-ms 3000").second;
+  for (int id : {0, 1}) {
+    EXPECT_GT(Counter(edge_json, "actor", "transitions_sent", id), 0) << edge_json;
+    EXPECT_GE(Counter(edge_json, "actor", "policy_version", id), 2) << edge_json;
+  }
+  EXPECT_EQ(Row(edge_json, "replay"), "") << edge_json;
+  std::tie(rc, out) = on_edge("down");
+  EXPECT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("stopped 2 processes"), std::string::npos) << out;
 }
 
 // ---- config errors: every binary, exit 2, file:line: field, nothing started ----

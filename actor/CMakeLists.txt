@@ -2,9 +2,10 @@
 add_subdirectory(tasks)
 
 # The actor process: environments + policy -> mtq/transitions.
-add_library(mtq_actor STATIC actor_service.cc)
+# batch_log: the actor's own write-ahead log (replay_server's Wal).
+add_library(mtq_actor STATIC actor_service.cc batch_log.cc)
 mtq_target_defaults(mtq_actor)
-target_link_libraries(mtq_actor PUBLIC mtq_tasks mtq_sac mtq_life_result mtq_dds)
+target_link_libraries(mtq_actor PUBLIC mtq_tasks mtq_sac mtq_life_result mtq_dds mtq_replay)
 
 add_executable(mtq-actor main.cc)
 mtq_target_defaults(mtq-actor)

@@ -109,6 +109,24 @@ ActorService::ActorService(ProcessContext& ctx)
   pending_.Resize(static_cast<int>(cfg.actor().transitions_per_message()));
   next_transition_seq_ = RestartSafeSeqBase();
   batch_seq_ = next_transition_seq_;
+  if (cfg.actor().durable_log()) {
+    const fs::path dir = fs::path(ctx.run_dir()) / "actor_log" / ("actor-" + std::to_string(ctx.id()));
+    log_ = std::make_unique<BatchLog>(dir.string(), kResendBatches);
+    uint64_t transitions = 0;
+    for (auto& w : log_->Recover()) {
+      transitions += w.count();
+      // Seqs are time-based, so a new run's are above an old run's; kept so anyway.
+      next_transition_seq_ = std::max(next_transition_seq_, w.first_transition_seq() + w.count());
+      batch_seq_ = std::max(batch_seq_, w.header().seq());
+      recent_.push_back(std::move(w));
+    }
+    log_recovered_ = recent_.size();
+    resend_recovered_ = !recent_.empty();
+    if (resend_recovered_) {
+      spdlog::info("actor log: {} batches ({} transitions) of an earlier run to resend from {}",
+                   recent_.size(), transitions, dir.string());
+    }
+  }
 
   participant_ = std::make_unique<dds::Participant>(cfg.dds());
   transitions_ = std::make_unique<dds::Writer<wire::TransitionBatchPubSubType>>(
@@ -162,6 +180,7 @@ std::string ActorService::Counters() const {
       .Add("transitions_sent", transitions_sent_.load())
       .Add("write_waits", write_waits_.load())
       .Add("batches_resent", resent_.load())
+      .Add("log_recovered", log_recovered_)
       .Add("life_write_failures", life_write_failures_.load())
       .Add("policy_version", policy_.version())
       .Add("steps_per_s", steps_per_s_.load())
@@ -261,6 +280,8 @@ void ActorService::Publish() {
   wire::TransitionBatch w;
   dds::FillHeader(who_, ++batch_seq_, policy_.version(), &w.header());
   BatchToWire(view, next_transition_seq_, &w);
+  // Logged first: if the write blocks and the process dies, the next start resends it.
+  if (log_ != nullptr) log_->Append(w);
   if (!WriteBatch(w)) return;
   // The discriminator's copy: never blocks the life (its reader takes at once).
   if (life_writer_ != nullptr && !life_writer_->Write(w)) ++life_write_failures_;
@@ -289,7 +310,9 @@ bool ActorService::WriteBatch(wire::TransitionBatch& w) {
 void ActorService::ResendRecent() {
   const bool first = seen_matches_ == 0;
   seen_matches_ = transitions_->total_matches();
-  if (first || recent_.empty()) return;
+  // A first match needs no resend, unless the batches are an earlier run's.
+  if ((first && !resend_recovered_) || recent_.empty()) return;
+  resend_recovered_ = false;
   spdlog::info("a replay server (re)joined: resending the last {} batches", recent_.size());
   for (auto& old : recent_) {
     while (!transitions_->Write(old)) {
@@ -384,6 +407,19 @@ int ActorService::RunLife() {
   return 0;
 }
 
+void ActorService::DrainWriter(bool wait_all) {
+  auto* writer = transitions_->get();
+  using eprosima::fastrtps::Duration_t;
+  if (writer->wait_for_acknowledgments(Duration_t(2, 0)) == ReturnCode_t::RETCODE_OK) return;
+  // Done (max_env_steps): under flow control the server may take a while yet;
+  // leaving now would lose what it has not acknowledged.
+  while (wait_all && !StopRequested() && !stop_.load() && transitions_->matched() > 0) {
+    if (writer->wait_for_acknowledgments(Duration_t(1, 0)) == ReturnCode_t::RETCODE_OK) return;
+  }
+  spdlog::warn("leaving with batches the replay server has not acknowledged{}",
+               log_ != nullptr ? " (the actor log resends them at the next start)" : "");
+}
+
 int ActorService::Run() {
   if (ctx_.config().actor().single_life()) return RunLife();
   for (Env& env : envs_) StartEpisode(&env);
@@ -405,9 +441,9 @@ int ActorService::Run() {
     if (max_steps > 0 && env_steps_.load() >= max_steps) break;
   }
   Publish();
-  status_->SetState(stop_.load() || StopRequested() ? "stopped" : "done");
-  // Give reliable writers a moment to deliver the last batch before leaving.
-  transitions_->get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
+  const bool stopped = stop_.load() || StopRequested();
+  status_->SetState(stopped ? "stopped" : "done");
+  DrainWriter(/*wait_all=*/!stopped);
   spdlog::info("stopping after {} env steps ({} transitions sent), {} episodes", env_steps_.load(),
                transitions_sent_.load(), episodes_.load());
   return 0;

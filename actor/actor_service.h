@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "actor/batch_log.h"
 #include "actor/tasks/task.h"
 #include "core/batch.h"
 #include "core/dds.h"
@@ -77,6 +78,10 @@ class ActorService {
   bool WriteBatch(wire::TransitionBatch& w);
   // A replay server (re)joined: resend the recent batches it may lack.
   void ResendRecent();
+  // At the end: waits for the replay server to acknowledge the written
+  // batches, 2 s at most unless wait_all (then while it is matched and no
+  // stop is asked).
+  void DrainWriter(bool wait_all);
   std::string Counters() const;
 
   ProcessContext& ctx_;
@@ -92,6 +97,12 @@ class ActorService {
   static constexpr size_t kResendBatches = 256;
   std::deque<wire::TransitionBatch> recent_;
   int seen_matches_ = 0;
+  // actor.durable_log: recent_ outlives the process. Batches recovered from
+  // an earlier run are resent at the first match too, before any new batch
+  // (a new one would raise the server's high-water mark above them).
+  std::unique_ptr<BatchLog> log_;
+  bool resend_recovered_ = false;
+  uint64_t log_recovered_ = 0;  // set before the status thread starts
   std::atomic<uint64_t> resent_{0};
   uint64_t metric_seq_ = 0;
 

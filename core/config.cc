@@ -151,6 +151,25 @@ void CheckCluster(const LoadedConfig& loaded) {
   }
 }
 
+// The replay's samples-per-insert limiter admits whole batches. Inserts stop
+// when the samples lag by more than error_buffer, samples when they lead by
+// more; if one actor batch plus one learner batch does not fit the window
+// between (2 x error_buffer), both sides wait for each other forever.
+void CheckRateLimiter(const LoadedConfig& loaded) {
+  const auto& c = loaded.config();
+  const double spi = c.replay().samples_per_insert();
+  if (spi <= 0) return;
+  const double need = spi * c.actor().transitions_per_message() + c.sac().batch_size();
+  if (2.0 * c.replay().error_buffer() < need) {
+    loaded.Fail("replay.error_buffer",
+                FormatNumber(c.replay().error_buffer()) +
+                    " is too small: 2 x error_buffer must hold one actor batch of samples "
+                    "(actor.transitions_per_message x replay.samples_per_insert) plus one "
+                    "sac.batch_size, " + FormatNumber(need) +
+                    ", or inserts and samples block each other forever");
+  }
+}
+
 }  // namespace
 
 std::string LoadedConfig::Describe(const std::string& field_path,
@@ -187,6 +206,7 @@ LoadedConfig ParseRunConfig(const std::string& text, const std::string& file) {
   Walk(loaded.config_, &tree, "", loaded, &loaded.locations_, /*record_only=*/true);
   Walk(loaded.config_, nullptr, "", loaded, &loaded.locations_, /*record_only=*/false);
   CheckCluster(loaded);
+  CheckRateLimiter(loaded);
   return loaded;
 }
 

@@ -84,5 +84,27 @@ TEST(ConfigTest, WindNeedsThreeValues) {
   EXPECT_NO_THROW(ParseRunConfig("env { dynamics { wind: 1 wind: 2 wind: 0 } }", "w.pbtxt"));
 }
 
+// A limiter window that cannot hold one actor batch plus one learner batch
+// deadlocks inserts against samples: refused at load, with the line.
+TEST(ConfigTest, RateLimiterWindowMustHoldOneBatchEachWay) {
+  const std::string tight =
+      "actor { transitions_per_message: 50 }\nsac { batch_size: 32 }\n"
+      "replay {\n  samples_per_insert: 256\n  error_buffer: 4000\n}\n";
+  try {
+    ParseRunConfig(tight, "r.pbtxt");
+    FAIL() << "accepted a deadlocking limiter";
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("r.pbtxt:5:3: replay.error_buffer: 4000 is too small"), std::string::npos)
+        << what;
+    EXPECT_NE(what.find("12832"), std::string::npos) << what;  // 50 x 256 + 32
+  }
+  // 2 x 6416 = 12832 fits exactly; no limiter (0) needs no window.
+  EXPECT_NO_THROW(ParseRunConfig(
+      "actor { transitions_per_message: 50 }\nsac { batch_size: 32 }\n"
+      "replay { samples_per_insert: 256 error_buffer: 6416 }\n", "r.pbtxt"));
+  EXPECT_NO_THROW(ParseRunConfig("replay { samples_per_insert: 0 error_buffer: 0 }", "r.pbtxt"));
+}
+
 }  // namespace
 }  // namespace mtq

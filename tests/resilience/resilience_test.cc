@@ -2,6 +2,8 @@
 //  - kill -9 the replay server while an actor publishes, restart it: every
 //    transition the actor sent is stored exactly once (WAL + resend of the
 //    actor's TRANSIENT_LOCAL history, deduplicated by (actor, seq));
+//  - kill -9 an actor under flow control, restart it: its batch log resends
+//    what its writer held, so nothing it logged is lost;
 //  - a second actor joining mid-run gets the current policy at once;
 //  - launchers on two "hosts" (--host) form one cluster;
 //  - every binary refuses a bad config with exit code 2 and file:line: field.
@@ -95,6 +97,65 @@ actor { transitions_per_message: 20 eval_every_episodes: 0 max_env_steps: )" +
   std::printf("replay kill: recovered %lld from the WAL, %lld inserted after restart, %lld resent "
               "duplicates dropped\n",
               static_cast<long long>(recovered), static_cast<long long>(inserts),
+              static_cast<long long>(Counter(json, "replay", "duplicates")));
+}
+
+// actor.durable_log: kill -9 an actor while flow control holds its batches,
+// restart it: the batches its writer held unacknowledged come back from its
+// log, so the replay server stores every transition the actor logged, once.
+TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
+  constexpr int kActorSteps = 4000;  // max_env_steps of each run
+  // samples_per_insert 256 at batch 32: 8 updates per transition hold the
+  // actor to a few hundred steps a second, so the kill finds its writer
+  // blocked and the first run stays within the log's 256-batch window
+  // (checked below).
+  WriteConfig("res-actor", 15, R"(cluster {
+  process { role: "replay" }
+  process { role: "learner" }
+  process { role: "actor" id: 0 }
+}
+env { tasks: "reach" }
+sac { num_tasks: 8 batch_size: 32 hidden: 32 }
+replay { min_size_to_sample: 200 samples_per_insert: 256 error_buffer: 8000 flush_interval_ms: 50 }
+learner { publish_every_updates: 50 checkpoint_every_updates: 100000 prefetch_batches: 2 }
+actor { transitions_per_message: 50 eval_every_episodes: 0 max_env_steps: )" +
+                                       std::to_string(kActorSteps) + " }\n");
+  Up();
+  std::string json = WaitFor([](const std::string& j) { return Counter(j, "replay", "inserts") >= 1000; }, 60);
+  ASSERT_GE(Counter(json, "replay", "inserts"), 1000) << json;
+  // Batches in flight (in the DDS histories, not yet stored): what a kill
+  // without the log loses.
+  ASSERT_GT(Counter(json, "actor", "transitions_sent"), Counter(json, "replay", "inserts"))
+      << "nothing in flight at the kill: " << json;
+  const int64_t actor_pid = Counter(json, "actor", "pid");
+  ASSERT_EQ(::kill(static_cast<pid_t>(actor_pid), SIGKILL), 0);
+  for (int i = 0; i < 500 && Alive(actor_pid); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_FALSE(Alive(actor_pid));
+  const int64_t stored_at_restart = Counter(Status(), "replay", "inserts");
+  auto [rc, out] = Mtq("restart actor:0");
+  ASSERT_EQ(rc, 0) << out;
+
+  const std::string log = run_dir_ + "/logs/actor-0.log";
+  const auto rec = WaitForLogLine(
+      log, std::regex("actor log: (\\d+) batches \\((\\d+) transitions\\) of an earlier run"), 20);
+  ASSERT_FALSE(rec.empty()) << ReadFile(log);
+  const int64_t logged_batches = std::stoll(rec[1]), logged = std::stoll(rec[2]);
+  ASSERT_LT(logged_batches, 256) << "the first run outgrew the log window; the count below would be partial";
+  const auto done = WaitForLogLine(log, std::regex("stopping after \\d+ env steps \\((\\d+) transitions sent\\)"), 90);
+  ASSERT_FALSE(done.empty()) << ReadFile(log);
+  ASSERT_EQ(std::stoll(done[1]), kActorSteps);
+
+  json = WaitFor([&](const std::string& j) { return Counter(j, "replay", "inserts") >= logged + kActorSteps; }, 60);
+  const int64_t inserts = Counter(json, "replay", "inserts");
+  // Exact: everything the first run logged (received before the kill or
+  // resent from the log after it) and the second run's steps, nothing twice.
+  EXPECT_EQ(inserts, logged + kActorSteps) << json;
+  EXPECT_EQ(Counter(json, "replay", "online_size"), inserts) << json;
+  EXPECT_EQ(Counter(json, "replay", "recovered"), 0) << json;
+  EXPECT_EQ(SumOf(json, "replay", "dropped"), 0) << json;
+  std::printf("actor kill: the first run logged %lld transitions, %lld stored at the restart; "
+              "%lld resent duplicates dropped; 0 lost\n",
+              static_cast<long long>(logged), static_cast<long long>(stored_at_restart),
               static_cast<long long>(Counter(json, "replay", "duplicates")));
 }
 

@@ -1,0 +1,77 @@
+#include "actor/batch_log.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cstring>
+#include <deque>
+
+namespace mtq::actor {
+namespace {
+
+replay::Wal::Options LogOptions(const std::string& dir) {
+  replay::Wal::Options o;
+  o.dir = dir;
+  o.segment_bytes = 1u << 20;  // fine-grained deletion: a 50-transition batch is ~17 KB
+  o.flush_interval_ms = 200;
+  o.max_buffer_bytes = 0;  // every record is written out inside Append
+  return o;
+}
+
+}  // namespace
+
+BatchLog::BatchLog(const std::string& dir, size_t keep) : wal_(LogOptions(dir)), keep_(keep) {}
+
+std::vector<wire::TransitionBatch> BatchLog::Recover() {
+  std::deque<wire::TransitionBatch> newest;
+  wire::TransitionBatchPubSubType type;
+  wal_.Recover([&](std::string_view payload) -> std::optional<replay::Wal::Key> {
+    const replay::Wal::Key key{0, next_ordinal_++};
+    eprosima::fastrtps::rtps::SerializedPayload_t p(static_cast<uint32_t>(payload.size()));
+    std::memcpy(p.data, payload.data(), payload.size());
+    p.length = static_cast<uint32_t>(payload.size());
+    wire::TransitionBatch w;
+    bool ok = false;
+    try {
+      ok = type.deserialize(&p, &w);
+    } catch (const std::exception&) {
+      ok = false;
+    }
+    if (!ok) {
+      ++stats_.unreadable;
+      return key;
+    }
+    newest.push_back(std::move(w));
+    if (newest.size() > keep_) newest.pop_front();
+    return key;
+  });
+  stats_.recovered = newest.size();
+  if (stats_.unreadable > 0) {
+    spdlog::warn("actor log {}: {} records did not decode; skipped", dir(), stats_.unreadable);
+  }
+  return {std::make_move_iterator(newest.begin()), std::make_move_iterator(newest.end())};
+}
+
+void BatchLog::Append(const wire::TransitionBatch& w) {
+  wire::TransitionBatchPubSubType type;
+  auto& sample = const_cast<wire::TransitionBatch&>(w);  // serialize() takes void*
+  const uint32_t size = type.getSerializedSizeProvider(&sample)();
+  if (size > replay::Wal::kMaxRecordBytes) {
+    if (stats_.too_large++ == 0) {
+      spdlog::warn("actor log {}: a {}-byte batch is over the {}-byte record limit; such batches "
+                   "are not logged (lower actor.transitions_per_message)",
+                   dir(), size, replay::Wal::kMaxRecordBytes);
+    }
+    return;
+  }
+  eprosima::fastrtps::rtps::SerializedPayload_t p(size);
+  if (!type.serialize(&sample, &p)) throw std::runtime_error("actor log: cannot serialize a batch");
+  wal_.Append(std::string_view(reinterpret_cast<const char*>(p.data), p.length),
+              replay::Wal::Key{0, next_ordinal_++});
+  ++stats_.appended;
+  // Every quarter of the window, drop the segments that hold only older batches.
+  if (next_ordinal_ > keep_ && next_ordinal_ % std::max<size_t>(1, keep_ / 4) == 0) {
+    wal_.DeleteEvictedSegments({next_ordinal_ - keep_});
+  }
+}
+
+}  // namespace mtq::actor

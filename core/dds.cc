@@ -4,6 +4,10 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <fastcdr/Cdr.h>
+#include <fastcdr/FastBuffer.h>
+
+#include <cstdlib>
 #include <set>
 
 #include "core/config.h"
@@ -48,6 +52,66 @@ void FillHeader(const Identity& who, uint64_t seq, uint64_t policy_version, wire
   h->stamp_ns(NowNs());
 }
 
+namespace {
+
+class RequesterFilter final : public fdds::IContentFilter {
+ public:
+  explicit RequesterFilter(RequesterAddress to) : to_(std::move(to)) {}
+  bool evaluate(const SerializedPayload& payload, const FilterSampleInfo&,
+                const GUID_t&) const override {
+    return ReplyIsFor(payload, to_);
+  }
+
+ private:
+  const RequesterAddress to_;
+};
+
+// Makes RequesterFilters from the parameters (requester_role, requester_id).
+class RequesterFilterFactory : public fdds::IContentFilterFactory {
+ public:
+  ReturnCode_t create_content_filter(const char*, const char*, const fdds::TopicDataType*,
+                                     const char*, const ParameterSeq& params,
+                                     fdds::IContentFilter*& filter) override {
+    if (params.length() != 2) return ReturnCode_t::RETCODE_BAD_PARAMETER;
+    RequesterAddress to;
+    to.role = params[0];
+    char* end = nullptr;
+    const unsigned long id = std::strtoul(params[1], &end, 10);
+    if (end == params[1] || *end != '\0') return ReturnCode_t::RETCODE_BAD_PARAMETER;
+    to.id = static_cast<uint32_t>(id);
+    delete static_cast<RequesterFilter*>(filter);  // an update replaces the old one
+    filter = new RequesterFilter(std::move(to));
+    return ReturnCode_t::RETCODE_OK;
+  }
+  ReturnCode_t delete_content_filter(const char*, fdds::IContentFilter* filter) override {
+    delete static_cast<RequesterFilter*>(filter);
+    return ReturnCode_t::RETCODE_OK;
+  }
+};
+
+RequesterFilterFactory g_requester_filters;  // stateless; shared by every participant
+
+}  // namespace
+
+bool ReplyIsFor(const eprosima::fastrtps::rtps::SerializedPayload_t& payload,
+                const RequesterAddress& to) {
+  try {
+    eprosima::fastcdr::FastBuffer buffer(reinterpret_cast<char*>(payload.data), payload.length);
+    eprosima::fastcdr::Cdr cdr(buffer, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
+                               eprosima::fastcdr::Cdr::DDS_CDR);
+    cdr.read_encapsulation();
+    wire::MsgHeader header;
+    header.deserialize(cdr);  // SampleReply: header, requester_role, requester_id, ...
+    std::string role;
+    uint32_t id = 0;
+    cdr >> role;
+    cdr >> id;
+    return role == to.role && id == to.id;
+  } catch (const std::exception&) {
+    return true;
+  }
+}
+
 Participant::Participant(const config::DdsConfig& cfg) {
   LoadProfilesOnce(ResolveRepoPath(cfg.profiles_file()));
   auto* factory = fdds::DomainParticipantFactory::get_instance();
@@ -55,6 +119,11 @@ Participant::Participant(const config::DdsConfig& cfg) {
   if (participant_ == nullptr) {
     throw DdsError("cannot create DDS participant with profile '" + cfg.participant_profile() +
                    "' on domain " + std::to_string(cfg.domain_id()));
+  }
+  // Writers filter for the readers that use the class only where it is registered.
+  if (participant_->register_content_filter_factory(kRequesterFilterClass, &g_requester_filters) !=
+      ReturnCode_t::RETCODE_OK) {
+    throw DdsError("cannot register the content filter class " + std::string(kRequesterFilterClass));
   }
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
@@ -80,6 +149,23 @@ fdds::Topic* Participant::GetTopic(const std::string& name, fdds::TopicDataType*
   if (topic == nullptr) throw DdsError("cannot create topic " + name);
   topics_[name] = topic;
   return topic;
+}
+
+fdds::ContentFilteredTopic* Participant::FilteredForRequester(const std::string& name,
+                                                           fdds::TopicDataType* type,
+                                                           const RequesterAddress& to) {
+  fdds::Topic* topic = GetTopic(name, type);
+  std::string filtered;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    filtered = name + "/for/" + to.role + "/" + std::to_string(to.id) + "/" +
+               std::to_string(filtered_topics_++);
+  }
+  fdds::ContentFilteredTopic* cft = participant_->create_contentfilteredtopic(
+      filtered, topic, "requester_role = %0 AND requester_id = %1", {to.role, std::to_string(to.id)},
+      kRequesterFilterClass);
+  if (cft == nullptr) throw DdsError("cannot create the filtered topic " + filtered);
+  return cft;
 }
 
 void MatchCounter::Set(int n) {

@@ -14,6 +14,8 @@
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
+#include <fastdds/dds/topic/IContentFilterFactory.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
@@ -62,6 +64,24 @@ struct Identity {
   uint32_t id = 0;
 };
 
+// Reply topics carry every requester's answers. A reader that passes its
+// address reads through a ContentFilteredTopic of this filter class, which
+// keeps the samples whose (requester_role, requester_id) match, so the
+// others never fill its history or cost it a deserialisation. Every
+// participant registers the class, so Fast DDS can also filter at the writer
+// where its writer-side conditions hold (then the sample is not sent at all).
+// Fast DDS's SQL filter would need TypeObject code (fastddsgen -typeobject);
+// this one reads the two fields from the CDR.
+inline constexpr const char* kRequesterFilterClass = "MTQ_REQUESTER";
+struct RequesterAddress {
+  std::string role;
+  uint32_t id = 0;
+};
+// True if the serialized SampleReply is addressed to `to` (also true when the
+// payload does not decode: the reader's type support then rejects it).
+bool ReplyIsFor(const eprosima::fastrtps::rtps::SerializedPayload_t& payload,
+                const RequesterAddress& to);
+
 uint64_t NowNs();
 void FillHeader(const Identity& who, uint64_t seq, uint64_t policy_version, wire::MsgHeader* h);
 
@@ -79,6 +99,11 @@ class Participant {
   fdds::Subscriber* subscriber() const { return subscriber_; }
   // Registers the type on first use and returns the one Topic of that name.
   fdds::Topic* GetTopic(const std::string& name, fdds::TopicDataType* type);
+  // A new ContentFilteredTopic of `name` that passes the samples addressed to
+  // `to` (kRequesterFilterClass).
+  fdds::ContentFilteredTopic* FilteredForRequester(const std::string& name,
+                                                   fdds::TopicDataType* type,
+                                                   const RequesterAddress& to);
 
  private:
   fdds::DomainParticipant* participant_ = nullptr;
@@ -86,6 +111,7 @@ class Participant {
   fdds::Subscriber* subscriber_ = nullptr;
   std::mutex mu_;
   std::map<std::string, fdds::Topic*> topics_;  // guarded by mu_
+  int filtered_topics_ = 0;                     // guarded by mu_: unique names
 };
 
 // Counts matched endpoints and lets callers wait for discovery (never a fixed sleep).
@@ -142,9 +168,16 @@ class Reader : public fdds::DataReaderListener {
  public:
   using T = typename PubSubT::type;
   using Callback = std::function<void(T&, const fdds::SampleInfo&)>;
-  Reader(Participant& p, const std::string& topic, const std::string& profile, Callback cb)
+  // With `only_for`, only samples addressed to it arrive (reply topics).
+  Reader(Participant& p, const std::string& topic, const std::string& profile, Callback cb,
+         const RequesterAddress* only_for = nullptr)
       : p_(p), cb_(std::move(cb)) {
-    fdds::Topic* t = p.GetTopic(topic, new PubSubT());
+    fdds::TopicDescription* t = nullptr;
+    if (only_for != nullptr) {
+      t = filtered_ = p.FilteredForRequester(topic, new PubSubT(), *only_for);
+    } else {
+      t = p.GetTopic(topic, new PubSubT());
+    }
     reader_ = p.subscriber()->create_datareader_with_profile(t, profile, this);
     if (reader_ == nullptr) {
       throw DdsError("cannot create reader on " + topic + " with profile '" + profile + "'");
@@ -153,6 +186,7 @@ class Reader : public fdds::DataReaderListener {
   ~Reader() override {
     reader_->set_listener(nullptr);
     p_.subscriber()->delete_datareader(reader_);
+    if (filtered_ != nullptr) p_.get()->delete_contentfilteredtopic(filtered_);
   }
   int matched() const { return matched_.count(); }
   bool WaitForMatch(int n, std::chrono::milliseconds timeout) { return matched_.WaitFor(n, timeout); }
@@ -185,6 +219,7 @@ class Reader : public fdds::DataReaderListener {
   Participant& p_;
   Callback cb_;
   fdds::DataReader* reader_ = nullptr;
+  fdds::ContentFilteredTopic* filtered_ = nullptr;  // ours, when only_for was given
   MatchCounter matched_;
   T sample_;  // reused: only the listener thread touches it
 };

@@ -22,13 +22,16 @@ SampleClient::SampleClient(Participant& p, Identity who, std::string table, uint
   // each owns the request ids whose top byte is its index in the process.
   client_ = g_clients.fetch_add(1) & 0xff;
   next_request_ = (static_cast<uint64_t>(client_) << 56) | 1;
+  // Only this process's replies reach the reader (the topic's filter).
+  const RequesterAddress me{who_.role, who_.id};
   replies_ = std::make_unique<Reader<wire::SampleReplyPubSubType>>(
       p, kSampleReplyTopic, "sample_reply_reader",
-      [this](wire::SampleReply& r, const fdds::SampleInfo&) { OnReply(r); });
+      [this](wire::SampleReply& r, const fdds::SampleInfo&) { OnReply(r); }, &me);
 }
 
 void SampleClient::OnReply(wire::SampleReply& r) {
-  if (r.requester_role() != who_.role || r.requester_id() != who_.id) return;  // someone else's
+  // Someone else's: the filter lets one through only when it could not decode it.
+  if (r.requester_role() != who_.role || r.requester_id() != who_.id) return;
   const uint64_t owner = r.request_id() >> 56;
   if (owner != client_) {
     // A sibling client's reply is the sibling's to check; client 0 counts the

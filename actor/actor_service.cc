@@ -110,7 +110,8 @@ ActorService::ActorService(ProcessContext& ctx)
   next_transition_seq_ = RestartSafeSeqBase();
   batch_seq_ = next_transition_seq_;
   if (cfg.actor().durable_log()) {
-    const fs::path dir = fs::path(ctx.run_dir()) / "actor_log" / ("actor-" + std::to_string(ctx.id()));
+    const fs::path dir =
+        fs::path(ctx.run_dir()) / "actor_log" / ("actor-" + std::to_string(ctx.id()));
     log_ = std::make_unique<BatchLog>(dir.string(), kResendBatches);
     uint64_t transitions = 0;
     for (auto& w : log_->Recover()) {

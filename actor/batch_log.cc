@@ -57,9 +57,10 @@ void BatchLog::Append(const wire::TransitionBatch& w) {
   const uint32_t size = type.getSerializedSizeProvider(&sample)();
   if (size > replay::Wal::kMaxRecordBytes) {
     if (stats_.too_large++ == 0) {
-      spdlog::warn("actor log {}: a {}-byte batch is over the {}-byte record limit; such batches "
-                   "are not logged (lower actor.transitions_per_message)",
-                   dir(), size, replay::Wal::kMaxRecordBytes);
+      spdlog::warn(
+          "actor log {}: a {}-byte batch is over the {}-byte record limit; such batches "
+          "are not logged (lower actor.transitions_per_message)",
+          dir(), size, replay::Wal::kMaxRecordBytes);
     }
     return;
   }

@@ -165,8 +165,8 @@ void CheckRateLimiter(const LoadedConfig& loaded) {
                 FormatNumber(c.replay().error_buffer()) +
                     " is too small: 2 x error_buffer must hold one actor batch of samples "
                     "(actor.transitions_per_message x replay.samples_per_insert) plus one "
-                    "sac.batch_size, " + FormatNumber(need) +
-                    ", or inserts and samples block each other forever");
+                    "sac.batch_size, " +
+                    FormatNumber(need) + ", or inserts and samples block each other forever");
   }
 }
 

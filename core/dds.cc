@@ -1,11 +1,10 @@
 #include "core/dds.h"
 
+#include <fastcdr/Cdr.h>
+#include <fastcdr/FastBuffer.h>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
-
-#include <fastcdr/Cdr.h>
-#include <fastcdr/FastBuffer.h>
 
 #include <cstdlib>
 #include <set>
@@ -123,7 +122,8 @@ Participant::Participant(const config::DdsConfig& cfg) {
   // Writers filter for the readers that use the class only where it is registered.
   if (participant_->register_content_filter_factory(kRequesterFilterClass, &g_requester_filters) !=
       ReturnCode_t::RETCODE_OK) {
-    throw DdsError("cannot register the content filter class " + std::string(kRequesterFilterClass));
+    throw DdsError("cannot register the content filter class " +
+                   std::string(kRequesterFilterClass));
   }
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
@@ -152,8 +152,8 @@ fdds::Topic* Participant::GetTopic(const std::string& name, fdds::TopicDataType*
 }
 
 fdds::ContentFilteredTopic* Participant::FilteredForRequester(const std::string& name,
-                                                           fdds::TopicDataType* type,
-                                                           const RequesterAddress& to) {
+                                                              fdds::TopicDataType* type,
+                                                              const RequesterAddress& to) {
   fdds::Topic* topic = GetTopic(name, type);
   std::string filtered;
   {
@@ -162,8 +162,8 @@ fdds::ContentFilteredTopic* Participant::FilteredForRequester(const std::string&
                std::to_string(filtered_topics_++);
   }
   fdds::ContentFilteredTopic* cft = participant_->create_contentfilteredtopic(
-      filtered, topic, "requester_role = %0 AND requester_id = %1", {to.role, std::to_string(to.id)},
-      kRequesterFilterClass);
+      filtered, topic, "requester_role = %0 AND requester_id = %1",
+      {to.role, std::to_string(to.id)}, kRequesterFilterClass);
   if (cft == nullptr) throw DdsError("cannot create the filtered topic " + filtered);
   return cft;
 }

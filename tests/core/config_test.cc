@@ -100,9 +100,10 @@ TEST(ConfigTest, RateLimiterWindowMustHoldOneBatchEachWay) {
     EXPECT_NE(what.find("12832"), std::string::npos) << what;  // 50 x 256 + 32
   }
   // 2 x 6416 = 12832 fits exactly; no limiter (0) needs no window.
-  EXPECT_NO_THROW(ParseRunConfig(
-      "actor { transitions_per_message: 50 }\nsac { batch_size: 32 }\n"
-      "replay { samples_per_insert: 256 error_buffer: 6416 }\n", "r.pbtxt"));
+  EXPECT_NO_THROW(
+      ParseRunConfig("actor { transitions_per_message: 50 }\nsac { batch_size: 32 }\n"
+                     "replay { samples_per_insert: 256 error_buffer: 6416 }\n",
+                     "r.pbtxt"));
   EXPECT_NO_THROW(ParseRunConfig("replay { samples_per_insert: 0 error_buffer: 0 }", "r.pbtxt"));
 }
 

@@ -44,7 +44,8 @@ TEST(ReplyFilterTest, EachReaderGetsOnlyItsOwnReplies) {
   cfg.set_domain_id(static_cast<uint32_t>(testing::UniqueDomain(31)));
   cfg.set_profiles_file(std::string(MTQ_REPO_ROOT) + "/deploy/dds_profiles.xml");
   dds::Participant server(cfg), clients(cfg);
-  dds::Writer<wire::SampleReplyPubSubType> writer(server, dds::kSampleReplyTopic, "sample_reply_writer");
+  dds::Writer<wire::SampleReplyPubSubType> writer(server, dds::kSampleReplyTopic,
+                                                  "sample_reply_writer");
 
   std::mutex mu;
   std::map<std::string, std::vector<uint64_t>> got;

@@ -109,7 +109,8 @@ TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
   // actor to a few hundred steps a second, so the kill finds its writer
   // blocked and the first run stays within the log's 256-batch window
   // (checked below).
-  WriteConfig("res-actor", 15, R"(cluster {
+  WriteConfig("res-actor", 15,
+              R"(cluster {
   process { role: "replay" }
   process { role: "learner" }
   process { role: "actor" id: 0 }
@@ -119,9 +120,10 @@ sac { num_tasks: 8 batch_size: 32 hidden: 32 }
 replay { min_size_to_sample: 200 samples_per_insert: 256 error_buffer: 8000 flush_interval_ms: 50 }
 learner { publish_every_updates: 50 checkpoint_every_updates: 100000 prefetch_batches: 2 }
 actor { transitions_per_message: 50 eval_every_episodes: 0 max_env_steps: )" +
-                                       std::to_string(kActorSteps) + " }\n");
+                  std::to_string(kActorSteps) + " }\n");
   Up();
-  std::string json = WaitFor([](const std::string& j) { return Counter(j, "replay", "inserts") >= 1000; }, 60);
+  std::string json =
+      WaitFor([](const std::string& j) { return Counter(j, "replay", "inserts") >= 1000; }, 60);
   ASSERT_GE(Counter(json, "replay", "inserts"), 1000) << json;
   // Batches in flight (in the DDS histories, not yet stored): what a kill
   // without the log loses.
@@ -129,7 +131,8 @@ actor { transitions_per_message: 50 eval_every_episodes: 0 max_env_steps: )" +
       << "nothing in flight at the kill: " << json;
   const int64_t actor_pid = Counter(json, "actor", "pid");
   ASSERT_EQ(::kill(static_cast<pid_t>(actor_pid), SIGKILL), 0);
-  for (int i = 0; i < 500 && Alive(actor_pid); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  for (int i = 0; i < 500 && Alive(actor_pid); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   ASSERT_FALSE(Alive(actor_pid));
   const int64_t stored_at_restart = Counter(Status(), "replay", "inserts");
   auto [rc, out] = Mtq("restart actor:0");
@@ -140,12 +143,16 @@ actor { transitions_per_message: 50 eval_every_episodes: 0 max_env_steps: )" +
       log, std::regex("actor log: (\\d+) batches \\((\\d+) transitions\\) of an earlier run"), 20);
   ASSERT_FALSE(rec.empty()) << ReadFile(log);
   const int64_t logged_batches = std::stoll(rec[1]), logged = std::stoll(rec[2]);
-  ASSERT_LT(logged_batches, 256) << "the first run outgrew the log window; the count below would be partial";
-  const auto done = WaitForLogLine(log, std::regex("stopping after \\d+ env steps \\((\\d+) transitions sent\\)"), 90);
+  ASSERT_LT(logged_batches, 256)
+      << "the first run outgrew the log window; the count below would be partial";
+  const auto done = WaitForLogLine(
+      log, std::regex("stopping after \\d+ env steps \\((\\d+) transitions sent\\)"), 90);
   ASSERT_FALSE(done.empty()) << ReadFile(log);
   ASSERT_EQ(std::stoll(done[1]), kActorSteps);
 
-  json = WaitFor([&](const std::string& j) { return Counter(j, "replay", "inserts") >= logged + kActorSteps; }, 60);
+  json = WaitFor(
+      [&](const std::string& j) { return Counter(j, "replay", "inserts") >= logged + kActorSteps; },
+      60);
   const int64_t inserts = Counter(json, "replay", "inserts");
   // Exact: everything the first run logged (received before the kill or
   // resent from the log after it) and the second run's steps, nothing twice.
@@ -153,10 +160,11 @@ actor { transitions_per_message: 50 eval_every_episodes: 0 max_env_steps: )" +
   EXPECT_EQ(Counter(json, "replay", "online_size"), inserts) << json;
   EXPECT_EQ(Counter(json, "replay", "recovered"), 0) << json;
   EXPECT_EQ(SumOf(json, "replay", "dropped"), 0) << json;
-  std::printf("actor kill: the first run logged %lld transitions, %lld stored at the restart; "
-              "%lld resent duplicates dropped; 0 lost\n",
-              static_cast<long long>(logged), static_cast<long long>(stored_at_restart),
-              static_cast<long long>(Counter(json, "replay", "duplicates")));
+  std::printf(
+      "actor kill: the first run logged %lld transitions, %lld stored at the restart; "
+      "%lld resent duplicates dropped; 0 lost\n",
+      static_cast<long long>(logged), static_cast<long long>(stored_at_restart),
+      static_cast<long long>(Counter(json, "replay", "duplicates")));
 }
 
 TEST_F(ResilienceTest, SecondActorGetsTheCurrentPolicyAtOnce) {
@@ -223,7 +231,8 @@ learner { publish_every_updates: 10 checkpoint_every_updates: 1000 prefetch_batc
 )");
   auto [rc, out] = Mtq("up " + config_ + " --detach --host nowhere");
   EXPECT_EQ(rc, 2) << out;
-  EXPECT_NE(out.find("no process has host \"nowhere\" (hosts: edge, hub)"), std::string::npos) << out;
+  EXPECT_NE(out.find("no process has host \"nowhere\" (hosts: edge, hub)"), std::string::npos)
+      << out;
   EXPECT_FALSE(fs::exists(fs::path(run_dir_) / "cluster.json"));
 
   std::tie(rc, out) = Mtq("up " + config_ + " --detach --host hub");
@@ -246,9 +255,11 @@ learner { publish_every_updates: 10 checkpoint_every_updates: 1000 prefetch_batc
   EXPECT_NE(out.find("all 2 processes ready"), std::string::npos) << out;
 
   // The hub's replay stores both edge actors' transitions and its learner trains on them.
-  const std::string json = WaitFor([](const std::string& j) {
-    return Counter(j, "replay", "actors") >= 2 && Counter(j, "learner", "update_step") >= 50;
-  }, 60);
+  const std::string json = WaitFor(
+      [](const std::string& j) {
+        return Counter(j, "replay", "actors") >= 2 && Counter(j, "learner", "update_step") >= 50;
+      },
+      60);
   EXPECT_GE(Counter(json, "replay", "actors"), 2) << json;
   EXPECT_GE(Counter(json, "learner", "update_step"), 50) << json;
   EXPECT_EQ(Row(json, "actor", 0), "") << "the hub launcher lists only its own processes: " << json;

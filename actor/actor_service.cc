@@ -411,14 +411,21 @@ int ActorService::RunLife() {
 void ActorService::DrainWriter(bool wait_all) {
   auto* writer = transitions_->get();
   using eprosima::fastrtps::Duration_t;
-  if (writer->wait_for_acknowledgments(Duration_t(2, 0)) == ReturnCode_t::RETCODE_OK) return;
-  // Done (max_env_steps): under flow control the server may take a while yet;
-  // leaving now would lose what it has not acknowledged.
-  while (wait_all && !StopRequested() && !stop_.load() && transitions_->matched() > 0) {
-    if (writer->wait_for_acknowledgments(Duration_t(1, 0)) == ReturnCode_t::RETCODE_OK) return;
+  // Under flow control the server may take a while yet, and leaving loses
+  // what it has not acknowledged (until a restart resends the log). Done
+  // (max_env_steps): wait while it is matched. Stopping: up to 10 s, inside
+  // the launcher's 15 s before SIGKILL; a cluster going down together stops
+  // the wait at once, as the replay server leaves.
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (writer->wait_for_acknowledgments(Duration_t(1, 0)) != ReturnCode_t::RETCODE_OK) {
+    if (transitions_->matched() == 0 ||
+        (!wait_all && std::chrono::steady_clock::now() >= until) ||
+        (wait_all && (StopRequested() || stop_.load()))) {
+      spdlog::warn("leaving with batches the replay server has not acknowledged{}",
+                   log_ != nullptr ? " (the actor log resends them at the next start)" : "");
+      return;
+    }
   }
-  spdlog::warn("leaving with batches the replay server has not acknowledged{}",
-               log_ != nullptr ? " (the actor log resends them at the next start)" : "");
 }
 
 int ActorService::Run() {

@@ -79,8 +79,8 @@ class ActorService {
   // A replay server (re)joined: resend the recent batches it may lack.
   void ResendRecent();
   // At the end: waits for the replay server to acknowledge the written
-  // batches, 2 s at most unless wait_all (then while it is matched and no
-  // stop is asked).
+  // batches while it is matched: 10 s at most, or (wait_all) until a stop is
+  // asked.
   void DrainWriter(bool wait_all);
   std::string Counters() const;
 

@@ -43,30 +43,45 @@ double LogTime(const std::string& line_start) {
 
 class ResilienceTest : public ClusterTest {};
 
-constexpr int kSteps = 20000;  // the actor's max_env_steps: a known number of transitions
-
-TEST_F(ResilienceTest, ReplayKilledMidRunLosesAndDuplicatesNothing) {
-  // A learner consumes, and samples_per_insert paces the actor to it (a
-  // free-running actor would finish its steps before the kill lands).
-  WriteConfig("res-replay", 11, R"(cluster {
+// replay + learner + one reach actor, tiny networks; `replay` and `actor` are
+// the bodies of those sections.
+std::string ReplayLearnerActor(const std::string& replay, const std::string& actor) {
+  return R"(cluster {
   process { role: "replay" }
   process { role: "learner" }
   process { role: "actor" id: 0 }
 }
 env { tasks: "reach" }
 sac { num_tasks: 8 batch_size: 32 hidden: 32 }
-replay { min_size_to_sample: 200 samples_per_insert: 32 error_buffer: 4000 flush_interval_ms: 50 }
+replay { min_size_to_sample: 200 )" +
+         replay + R"( flush_interval_ms: 50 }
 learner { publish_every_updates: 50 checkpoint_every_updates: 100000 prefetch_batches: 2 }
-actor { transitions_per_message: 20 eval_every_episodes: 0 max_env_steps: )" +
-                                        std::to_string(kSteps) + " }\n");
+actor { eval_every_episodes: 0 )" +
+         actor + " }\n";
+}
+
+// SIGKILL and wait until the process is gone.
+void KillNow(int64_t pid) {
+  ASSERT_EQ(::kill(static_cast<pid_t>(pid), SIGKILL), 0);
+  for (int i = 0; i < 500 && Alive(pid); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_FALSE(Alive(pid));
+}
+
+constexpr int kSteps = 20000;  // the actor's max_env_steps: a known number of transitions
+
+TEST_F(ResilienceTest, ReplayKilledMidRunLosesAndDuplicatesNothing) {
+  // A learner consumes, and samples_per_insert paces the actor to it (a
+  // free-running actor would finish its steps before the kill lands).
+  WriteConfig("res-replay", 11,
+              ReplayLearnerActor("samples_per_insert: 32 error_buffer: 4000",
+                                 "transitions_per_message: 20 max_env_steps: " +
+                                     std::to_string(kSteps)));
   Up();
   std::string json = WaitFor([](const std::string& j) { return Counter(j, "replay", "inserts") >= 2000; }, 30);
   ASSERT_GE(Counter(json, "replay", "inserts"), 2000) << json;
   ASSERT_LT(Counter(json, "actor", "transitions_sent"), kSteps) << "actor finished before the kill: " << json;
-  const int64_t replay_pid = Counter(json, "replay", "pid");
-  ASSERT_EQ(::kill(static_cast<pid_t>(replay_pid), SIGKILL), 0);
-  for (int i = 0; i < 500 && Alive(replay_pid); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  ASSERT_FALSE(Alive(replay_pid));
+  ASSERT_NO_FATAL_FAILURE(KillNow(Counter(json, "replay", "pid")));
   const auto [rc, out] = Mtq("restart replay");
   ASSERT_EQ(rc, 0) << out;
 
@@ -110,17 +125,9 @@ TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
   // blocked and the first run stays within the log's 256-batch window
   // (checked below).
   WriteConfig("res-actor", 15,
-              R"(cluster {
-  process { role: "replay" }
-  process { role: "learner" }
-  process { role: "actor" id: 0 }
-}
-env { tasks: "reach" }
-sac { num_tasks: 8 batch_size: 32 hidden: 32 }
-replay { min_size_to_sample: 200 samples_per_insert: 256 error_buffer: 8000 flush_interval_ms: 50 }
-learner { publish_every_updates: 50 checkpoint_every_updates: 100000 prefetch_batches: 2 }
-actor { transitions_per_message: 50 eval_every_episodes: 0 max_env_steps: )" +
-                  std::to_string(kActorSteps) + " }\n");
+              ReplayLearnerActor("samples_per_insert: 256 error_buffer: 8000",
+                                 "transitions_per_message: 50 max_env_steps: " +
+                                     std::to_string(kActorSteps)));
   Up();
   std::string json =
       WaitFor([](const std::string& j) { return Counter(j, "replay", "inserts") >= 1000; }, 60);
@@ -129,11 +136,7 @@ actor { transitions_per_message: 50 eval_every_episodes: 0 max_env_steps: )" +
   // without the log loses.
   ASSERT_GT(Counter(json, "actor", "transitions_sent"), Counter(json, "replay", "inserts"))
       << "nothing in flight at the kill: " << json;
-  const int64_t actor_pid = Counter(json, "actor", "pid");
-  ASSERT_EQ(::kill(static_cast<pid_t>(actor_pid), SIGKILL), 0);
-  for (int i = 0; i < 500 && Alive(actor_pid); ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  ASSERT_FALSE(Alive(actor_pid));
+  ASSERT_NO_FATAL_FAILURE(KillNow(Counter(json, "actor", "pid")));
   const int64_t stored_at_restart = Counter(Status(), "replay", "inserts");
   auto [rc, out] = Mtq("restart actor:0");
   ASSERT_EQ(rc, 0) << out;

@@ -296,32 +296,35 @@ void ActorService::Publish() {
 
 bool ActorService::WriteBatch(wire::TransitionBatch& w) {
   if (transitions_->matched() == 0) WaitForReplay();
-  if (transitions_->total_matches() > seen_matches_) ResendRecent();
+  // A new batch must not overtake a cut-short resend: it would raise the
+  // server's high-water mark above the batches not yet resent.
+  if (transitions_->total_matches() > seen_matches_ && !ResendRecent()) return false;
   // A false write means the replay server is holding inserts back (flow
   // control) or is gone: wait for it; the batch is never dropped.
   while (!transitions_->Write(w)) {
     ++write_waits_;
     if (StopRequested() || stop_.load()) return false;
     WaitForReplay();
-    if (transitions_->total_matches() > seen_matches_) ResendRecent();
+    if (transitions_->total_matches() > seen_matches_ && !ResendRecent()) return false;
   }
   return true;
 }
 
-void ActorService::ResendRecent() {
+bool ActorService::ResendRecent() {
   const bool first = seen_matches_ == 0;
   seen_matches_ = transitions_->total_matches();
   // A first match needs no resend, unless the batches are an earlier run's.
-  if ((first && !resend_recovered_) || recent_.empty()) return;
-  resend_recovered_ = false;
+  if ((first && !resend_recovered_) || recent_.empty()) return true;
   spdlog::info("a replay server (re)joined: resending the last {} batches", recent_.size());
   for (auto& old : recent_) {
     while (!transitions_->Write(old)) {
-      if (StopRequested() || stop_.load()) return;
+      if (StopRequested() || stop_.load()) return false;  // the log keeps them for the next start
       WaitForReplay();
     }
     ++resent_;
   }
+  resend_recovered_ = false;
+  return true;
 }
 
 void ActorService::WaitForReplay() {
@@ -413,13 +416,14 @@ void ActorService::DrainWriter(bool wait_all) {
   using eprosima::fastrtps::Duration_t;
   // Under flow control the server may take a while yet, and leaving loses
   // what it has not acknowledged (until a restart resends the log). Done
-  // (max_env_steps): wait while it is matched. Stopping: up to 10 s, inside
-  // the launcher's 15 s before SIGKILL; a cluster going down together stops
-  // the wait at once, as the replay server leaves.
-  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  // (max_env_steps): wait while it is matched, 10 min at most (a learner
+  // that stopped sampling holds inserts back for good). Stopping: 10 s, inside
+  // the launcher's 15 s before SIGKILL; a cluster going down together ends the
+  // wait at once, as the replay server leaves.
+  const auto until = std::chrono::steady_clock::now() +
+                     (wait_all ? std::chrono::seconds(600) : std::chrono::seconds(10));
   while (writer->wait_for_acknowledgments(Duration_t(1, 0)) != ReturnCode_t::RETCODE_OK) {
-    if (transitions_->matched() == 0 ||
-        (!wait_all && std::chrono::steady_clock::now() >= until) ||
+    if (transitions_->matched() == 0 || std::chrono::steady_clock::now() >= until ||
         (wait_all && (StopRequested() || stop_.load()))) {
       spdlog::warn("leaving with batches the replay server has not acknowledged{}",
                    log_ != nullptr ? " (the actor log resends them at the next start)" : "");

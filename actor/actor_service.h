@@ -77,10 +77,11 @@ class ActorService {
   // Writes one batch, blocking under flow control; false only when stopping.
   bool WriteBatch(wire::TransitionBatch& w);
   // A replay server (re)joined: resend the recent batches it may lack.
-  void ResendRecent();
+  // False when a stop cut it short (nothing newer may be written then).
+  bool ResendRecent();
   // At the end: waits for the replay server to acknowledge the written
-  // batches while it is matched: 10 s at most, or (wait_all) until a stop is
-  // asked.
+  // batches while it is matched: 10 s at most, or (wait_all) 10 min or until
+  // a stop is asked.
   void DrainWriter(bool wait_all);
   std::string Counters() const;
 

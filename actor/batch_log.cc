@@ -66,8 +66,17 @@ void BatchLog::Append(const wire::TransitionBatch& w) {
   }
   eprosima::fastrtps::rtps::SerializedPayload_t p(size);
   if (!type.serialize(&sample, &p)) throw std::runtime_error("actor log: cannot serialize a batch");
-  wal_.Append(std::string_view(reinterpret_cast<const char*>(p.data), p.length),
-              replay::Wal::Key{0, next_ordinal_++});
+  // A full or failing disk must not stop the actor: the batch still goes to
+  // DDS, it is only not durable (counted, warned once).
+  try {
+    wal_.Append(std::string_view(reinterpret_cast<const char*>(p.data), p.length),
+                replay::Wal::Key{0, next_ordinal_++});
+  } catch (const std::exception& e) {
+    if (stats_.write_errors++ == 0) {
+      spdlog::error("actor log {}: {}; batches are not logged while this lasts", dir(), e.what());
+    }
+    return;
+  }
   ++stats_.appended;
   // Every quarter of the window, drop the segments that hold only older batches.
   if (next_ordinal_ > keep_ && next_ordinal_ % std::max<size_t>(1, keep_ / 4) == 0) {

@@ -8,8 +8,9 @@
 // Files: mtq::replay::Wal segments under <run_dir>/actor_log/actor-<id>/, one
 // record per batch (the CDR bytes of the wire sample). Every record reaches
 // the kernel inside Append (so it survives the process's kill -9) and is
-// fdatasync'ed within the flush interval (a machine crash). Segments older
-// than the newest `keep` batches are deleted, so the disk use is bounded.
+// fdatasync'ed within the flush interval (a machine crash); an Append that
+// meets the flusher's fdatasync waits for it. Segments older than the newest
+// `keep` batches are deleted, so the disk use is bounded.
 #ifndef MTQ_ACTOR_BATCH_LOG_H_
 #define MTQ_ACTOR_BATCH_LOG_H_
 
@@ -29,6 +30,7 @@ class BatchLog {
     uint64_t recovered = 0;
     uint64_t unreadable = 0;  // recovered records that did not decode
     uint64_t too_large = 0;   // batches over the WAL's record limit, not logged
+    uint64_t write_errors = 0;  // I/O errors: not logged, the actor goes on
   };
 
   BatchLog(const std::string& dir, size_t keep);

@@ -153,20 +153,33 @@ void CheckCluster(const LoadedConfig& loaded) {
 
 // The replay's samples-per-insert limiter admits whole batches. Inserts stop
 // when the samples lag by more than error_buffer, samples when they lead by
-// more; if one actor batch plus one learner batch does not fit the window
-// between (2 x error_buffer), both sides wait for each other forever.
+// more, and nothing is sampled below min_size_to_sample. Two windows must
+// hold, or inserts and samples wait for each other forever:
+//  - running: one actor batch plus one learner batch within 2 x error_buffer;
+//  - start-up: the batch that crosses min_size_to_sample (up to
+//    transitions_per_message - 1 items over it) within error_buffer.
 void CheckRateLimiter(const LoadedConfig& loaded) {
   const auto& c = loaded.config();
   const double spi = c.replay().samples_per_insert();
   if (spi <= 0) return;
-  const double need = spi * c.actor().transitions_per_message() + c.sac().batch_size();
-  if (2.0 * c.replay().error_buffer() < need) {
+  const double eb = c.replay().error_buffer();
+  const double tpm = c.actor().transitions_per_message();
+  const double running = spi * tpm + c.sac().batch_size();
+  const double start = spi * (tpm - 1);
+  if (2.0 * eb < running) {
     loaded.Fail("replay.error_buffer",
-                FormatNumber(c.replay().error_buffer()) +
+                FormatNumber(eb) +
                     " is too small: 2 x error_buffer must hold one actor batch of samples "
                     "(actor.transitions_per_message x replay.samples_per_insert) plus one "
                     "sac.batch_size, " +
-                    FormatNumber(need) + ", or inserts and samples block each other forever");
+                    FormatNumber(running) + ", or inserts and samples block each other");
+  }
+  if (eb < start) {
+    loaded.Fail("replay.error_buffer",
+                FormatNumber(eb) +
+                    " is too small: the insert that crosses min_size_to_sample may carry "
+                    "(actor.transitions_per_message - 1) x replay.samples_per_insert = " +
+                    FormatNumber(start) + " samples over it, and nothing samples before");
   }
 }
 

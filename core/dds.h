@@ -179,6 +179,7 @@ class Reader : public fdds::DataReaderListener {
     }
     reader_ = p.subscriber()->create_datareader_with_profile(t, profile, this);
     if (reader_ == nullptr) {
+      if (filtered_ != nullptr) p.get()->delete_contentfilteredtopic(filtered_);
       throw DdsError("cannot create reader on " + topic + " with profile '" + profile + "'");
     }
   }

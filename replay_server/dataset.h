@@ -65,7 +65,8 @@ Batch KeepNewestPerTask(const Batch& data, int64_t keep);
 
 // A uniform random `keep` items of each task (all of a task with fewer),
 // without replacement, in the export's order, prior_q with them; the same
-// seed picks the same items. Unlike KeepNewestPerTask this keeps the buffer's
+// seed picks the same items (with the same standard library:
+// std::uniform_int_distribution is implementation-defined). Unlike KeepNewestPerTask this keeps the buffer's
 // mix: the newest items of a long pretraining are the latest policy's, and
 // for a task that policy fails the older (e.g. expert-mixed) successes are
 // the only good states the prior has. keep <= 0 keeps everything; throws like

@@ -17,9 +17,9 @@
 // what lockstep mode is for); in exchange it uses both cores.
 //
 // Where it differs from lockstep (single_life/life.h), by design:
-//   - the SAC buffer holds the whole prior dataset, not the last
-//     single_life.prior_transitions (ship a trimmed prior: mtq-prior
-//     --keep-per-task);
+//   - the SAC buffer holds the whole prior dataset, not lockstep's
+//     single_life.prior_transitions share of each task (ship a trimmed
+//     prior: mtq-prior --keep-per-task);
 //   - the learner publishes every 5 updates (lockstep_k is lockstep's);
 //   - the learner waits for the first discriminator (lockstep trains from
 //     learning_starts with the untrained D); D starts at min_online (512) and

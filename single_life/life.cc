@@ -41,7 +41,11 @@ std::vector<int64_t> OfTask(const mtq::Batch& src, int only_task) {
 // The SAC buffer's prior part: at most `keep` items (all when keep < 0) of
 // only_task's data, or of every task's, shared evenly and the newest of each.
 // An even share, not the plain last `keep`: an export lists the tasks one
-// after another, so its tail is the last tasks' alone.
+// after another, so its tail is the last tasks' alone. The newest of each
+// task are the final policy's: for a prior larger than `keep`, trim it first
+// with mtq-prior's uniform sample (the shipped prior is 7,500 a task), or the
+// buffer loses the older good states (docs/results.md, session 4). A share a
+// task cannot fill is not handed to the others.
 mtq::Batch BufferPrior(const mtq::Batch& prior, int64_t keep, int only_task) {
   mtq::Batch mine = Subset(prior, OfTask(prior, only_task));
   if (keep < 0 || mine.size <= keep) return mine;

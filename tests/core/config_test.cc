@@ -99,11 +99,20 @@ TEST(ConfigTest, RateLimiterWindowMustHoldOneBatchEachWay) {
         << what;
     EXPECT_NE(what.find("12832"), std::string::npos) << what;  // 50 x 256 + 32
   }
-  // 2 x 6416 = 12832 fits exactly; no limiter (0) needs no window.
-  EXPECT_NO_THROW(
-      ParseRunConfig("actor { transitions_per_message: 50 }\nsac { batch_size: 32 }\n"
-                     "replay { samples_per_insert: 256 error_buffer: 6416 }\n",
-                     "r.pbtxt"));
+  // Start-up: the batch crossing min_size_to_sample may be 49 x 256 = 12544
+  // samples over it, and nothing samples before: 8000 passes the running
+  // window (16000 >= 12832) but not this one; 12544 fits exactly.
+  const std::string head = "actor { transitions_per_message: 50 }\nsac { batch_size: 32 }\n";
+  try {
+    ParseRunConfig(head + "replay { samples_per_insert: 256 error_buffer: 8000 }\n", "r.pbtxt");
+    FAIL() << "accepted a limiter that stalls before sampling starts";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("crosses min_size_to_sample"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_NO_THROW(ParseRunConfig(
+      head + "replay { samples_per_insert: 256 error_buffer: 12544 }\n", "r.pbtxt"));
+  // No limiter (0) needs no window.
   EXPECT_NO_THROW(ParseRunConfig("replay { samples_per_insert: 0 error_buffer: 0 }", "r.pbtxt"));
 }
 

@@ -53,6 +53,7 @@ TEST(ReplyFilterTest, EachReaderGetsOnlyItsOwnReplies) {
     return std::make_unique<dds::Reader<wire::SampleReplyPubSubType>>(
         clients, dds::kSampleReplyTopic, "sample_reply_reader",
         [&, name](wire::SampleReply& r, const dds::fdds::SampleInfo&) {
+          if (r.header().run_id() != "filter-test") return;  // a cluster test's, on a shared domain
           std::lock_guard<std::mutex> lock(mu);
           got[name].push_back(r.request_id());
         },

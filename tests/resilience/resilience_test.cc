@@ -121,11 +121,12 @@ TEST_F(ResilienceTest, ReplayKilledMidRunLosesAndDuplicatesNothing) {
 TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
   constexpr int kActorSteps = 4000;  // max_env_steps of each run
   // samples_per_insert 256 at batch 32: 8 updates per transition hold the
-  // actor to a few hundred steps a second, so the kill finds its writer
-  // blocked and the first run stays within the log's 256-batch window
-  // (checked below).
+  // replay server to a few hundred inserts a second, so the kill finds
+  // batches the server has not acknowledged (the actor acting, or done and
+  // waiting for them), and the first run stays within the log's 256-batch
+  // window (checked below).
   WriteConfig("res-actor", 15,
-              ReplayLearnerActor("samples_per_insert: 256 error_buffer: 8000",
+              ReplayLearnerActor("samples_per_insert: 256 error_buffer: 13000",
                                  "transitions_per_message: 50 max_env_steps: " +
                                      std::to_string(kActorSteps)));
   Up();

@@ -60,6 +60,16 @@ actor { eval_every_episodes: 0 )" +
          actor + " }\n";
 }
 
+// The sections after the layout of the churn and two-host tests: a reach
+// actor paced by a light limiter, a learner publishing often.
+constexpr char kReachTraining[] = R"(
+env { tasks: "reach" }
+sac { num_tasks: 8 batch_size: 32 hidden: 32 }
+replay { min_size_to_sample: 200 samples_per_insert: 16 error_buffer: 4000 flush_interval_ms: 50 }
+actor { transitions_per_message: 20 eval_every_episodes: 0 }
+learner { publish_every_updates: 10 checkpoint_every_updates: 1000 prefetch_batches: 2 }
+)";
+
 // SIGKILL and wait until the process is gone.
 void KillNow(int64_t pid) {
   ASSERT_EQ(::kill(static_cast<pid_t>(pid), SIGKILL), 0);
@@ -176,13 +186,7 @@ TEST_F(ResilienceTest, SecondActorGetsTheCurrentPolicyAtOnce) {
   process { role: "replay" }
   process { role: "learner" }
   process { role: "actor" id: 0 }
-}
-env { tasks: "reach" }
-sac { num_tasks: 8 batch_size: 32 hidden: 32 }
-replay { min_size_to_sample: 200 samples_per_insert: 16 error_buffer: 4000 flush_interval_ms: 50 }
-actor { transitions_per_message: 20 eval_every_episodes: 0 }
-learner { publish_every_updates: 10 checkpoint_every_updates: 1000 prefetch_batches: 2 }
-)");
+})" + std::string(kReachTraining));
   Up();
   std::string json = WaitFor([](const std::string& j) { return Counter(j, "learner", "policy_version") >= 5; }, 60);
   const int64_t version = Counter(json, "learner", "policy_version");
@@ -226,13 +230,7 @@ TEST_F(ResilienceTest, LaunchersOnTwoHostsFormOneCluster) {
   process { role: "learner" host: "hub" }
   process { role: "actor" id: 0 host: "edge" }
   process { role: "actor" id: 1 host: "edge" }
-}
-env { tasks: "reach" }
-sac { num_tasks: 8 batch_size: 32 hidden: 32 }
-replay { min_size_to_sample: 200 samples_per_insert: 16 error_buffer: 4000 flush_interval_ms: 50 }
-actor { transitions_per_message: 20 eval_every_episodes: 0 }
-learner { publish_every_updates: 10 checkpoint_every_updates: 1000 prefetch_batches: 2 }
-)");
+})" + std::string(kReachTraining));
   auto [rc, out] = Mtq("up " + config_ + " --detach --host nowhere");
   EXPECT_EQ(rc, 2) << out;
   EXPECT_NE(out.find("no process has host \"nowhere\" (hosts: edge, hub)"), std::string::npos)

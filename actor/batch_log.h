@@ -28,8 +28,8 @@ class BatchLog {
   struct Stats {
     uint64_t appended = 0;
     uint64_t recovered = 0;
-    uint64_t unreadable = 0;  // recovered records that did not decode
-    uint64_t too_large = 0;   // batches over the WAL's record limit, not logged
+    uint64_t unreadable = 0;    // recovered records that did not decode
+    uint64_t too_large = 0;     // batches over the WAL's record limit, not logged
     uint64_t write_errors = 0;  // I/O errors: not logged, the actor goes on
   };
 

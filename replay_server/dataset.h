@@ -63,14 +63,13 @@ bool PriorQRange(const DatasetMeta& meta, float* lo, float* hi);
 // one value per item.
 Batch KeepNewestPerTask(const Batch& data, int64_t keep);
 
-// A uniform random `keep` items of each task (all of a task with fewer),
-// without replacement, in the export's order, prior_q with them; the same
-// seed picks the same items (with the same standard library:
-// std::uniform_int_distribution is implementation-defined). Unlike KeepNewestPerTask this keeps the buffer's
-// mix: the newest items of a long pretraining are the latest policy's, and
-// for a task that policy fails the older (e.g. expert-mixed) successes are
-// the only good states the prior has. keep <= 0 keeps everything; throws like
-// KeepNewestPerTask.
+// A uniform random `keep` items of each task (all of a task with fewer), without
+// replacement, in the export's order, prior_q with them. The same seed picks the same
+// items with the same standard library (std::uniform_int_distribution is
+// implementation-defined). Unlike KeepNewestPerTask this keeps the buffer's mix: the
+// newest items of a long pretraining are the latest policy's, and for a task that policy
+// fails the older (e.g. expert-mixed) successes are the only good states the prior has.
+// keep <= 0 keeps everything; throws like KeepNewestPerTask.
 Batch SampleUniformPerTask(const Batch& data, int64_t keep, uint64_t seed);
 
 // q_norm = (q - min) / (max - min) over the given raw Q values; all 0 when

@@ -110,8 +110,8 @@ TEST(ConfigTest, RateLimiterWindowMustHoldOneBatchEachWay) {
     EXPECT_NE(std::string(e.what()).find("crosses min_size_to_sample"), std::string::npos)
         << e.what();
   }
-  EXPECT_NO_THROW(ParseRunConfig(
-      head + "replay { samples_per_insert: 256 error_buffer: 12544 }\n", "r.pbtxt"));
+  EXPECT_NO_THROW(
+      ParseRunConfig(head + "replay { samples_per_insert: 256 error_buffer: 12544 }\n", "r.pbtxt"));
   // No limiter (0) needs no window.
   EXPECT_NO_THROW(ParseRunConfig("replay { samples_per_insert: 0 error_buffer: 0 }", "r.pbtxt"));
 }

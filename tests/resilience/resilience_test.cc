@@ -83,10 +83,10 @@ constexpr int kSteps = 20000;  // the actor's max_env_steps: a known number of t
 TEST_F(ResilienceTest, ReplayKilledMidRunLosesAndDuplicatesNothing) {
   // A learner consumes, and samples_per_insert paces the actor to it (a
   // free-running actor would finish its steps before the kill lands).
-  WriteConfig("res-replay", 11,
-              ReplayLearnerActor("samples_per_insert: 32 error_buffer: 4000",
-                                 "transitions_per_message: 20 max_env_steps: " +
-                                     std::to_string(kSteps)));
+  WriteConfig(
+      "res-replay", 11,
+      ReplayLearnerActor("samples_per_insert: 32 error_buffer: 4000",
+                         "transitions_per_message: 20 max_env_steps: " + std::to_string(kSteps)));
   Up();
   std::string json = WaitFor([](const std::string& j) { return Counter(j, "replay", "inserts") >= 2000; }, 30);
   ASSERT_GE(Counter(json, "replay", "inserts"), 2000) << json;
@@ -136,9 +136,9 @@ TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
   // waiting for them), and the first run stays within the log's 256-batch
   // window (checked below).
   WriteConfig("res-actor", 15,
-              ReplayLearnerActor("samples_per_insert: 256 error_buffer: 13000",
-                                 "transitions_per_message: 50 max_env_steps: " +
-                                     std::to_string(kActorSteps)));
+              ReplayLearnerActor(
+                  "samples_per_insert: 256 error_buffer: 13000",
+                  "transitions_per_message: 50 max_env_steps: " + std::to_string(kActorSteps)));
   Up();
   std::string json =
       WaitFor([](const std::string& j) { return Counter(j, "replay", "inserts") >= 1000; }, 60);

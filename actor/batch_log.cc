@@ -23,6 +23,7 @@ BatchLog::BatchLog(const std::string& dir, size_t keep) : wal_(LogOptions(dir)),
 
 std::vector<wire::TransitionBatch> BatchLog::Recover() {
   std::deque<wire::TransitionBatch> newest;
+  uint64_t unreadable = 0;
   wire::TransitionBatchPubSubType type;
   wal_.Recover([&](std::string_view payload) -> std::optional<replay::Wal::Key> {
     const replay::Wal::Key key{0, next_ordinal_++};
@@ -37,16 +38,15 @@ std::vector<wire::TransitionBatch> BatchLog::Recover() {
       ok = false;
     }
     if (!ok) {
-      ++stats_.unreadable;
+      ++unreadable;
       return key;
     }
     newest.push_back(std::move(w));
     if (newest.size() > keep_) newest.pop_front();
     return key;
   });
-  stats_.recovered = newest.size();
-  if (stats_.unreadable > 0) {
-    spdlog::warn("actor log {}: {} records did not decode; skipped", dir(), stats_.unreadable);
+  if (unreadable > 0) {
+    spdlog::warn("actor log {}: {} records did not decode; skipped", dir(), unreadable);
   }
   return {std::make_move_iterator(newest.begin()), std::make_move_iterator(newest.end())};
 }
@@ -56,7 +56,7 @@ void BatchLog::Append(const wire::TransitionBatch& w) {
   auto& sample = const_cast<wire::TransitionBatch&>(w);  // serialize() takes void*
   const uint32_t size = type.getSerializedSizeProvider(&sample)();
   if (size > replay::Wal::kMaxRecordBytes) {
-    if (stats_.too_large++ == 0) {
+    if (too_large_++ == 0) {
       spdlog::warn(
           "actor log {}: a {}-byte batch is over the {}-byte record limit; such batches "
           "are not logged (lower actor.transitions_per_message)",
@@ -67,17 +67,16 @@ void BatchLog::Append(const wire::TransitionBatch& w) {
   eprosima::fastrtps::rtps::SerializedPayload_t p(size);
   if (!type.serialize(&sample, &p)) throw std::runtime_error("actor log: cannot serialize a batch");
   // A full or failing disk must not stop the actor: the batch still goes to
-  // DDS, it is only not durable (counted, warned once).
+  // DDS, it is only not durable.
   try {
     wal_.Append(std::string_view(reinterpret_cast<const char*>(p.data), p.length),
                 replay::Wal::Key{0, next_ordinal_++});
   } catch (const std::exception& e) {
-    if (stats_.write_errors++ == 0) {
+    if (write_errors_++ == 0) {
       spdlog::error("actor log {}: {}; batches are not logged while this lasts", dir(), e.what());
     }
     return;
   }
-  ++stats_.appended;
   // Every quarter of the window, drop the segments that hold only older batches.
   if (next_ordinal_ > keep_ && next_ordinal_ % std::max<size_t>(1, keep_ / 4) == 0) {
     wal_.DeleteEvictedSegments({next_ordinal_ - keep_});

@@ -25,14 +25,6 @@ namespace mtq::actor {
 
 class BatchLog {
  public:
-  struct Stats {
-    uint64_t appended = 0;
-    uint64_t recovered = 0;
-    uint64_t unreadable = 0;    // recovered records that did not decode
-    uint64_t too_large = 0;     // batches over the WAL's record limit, not logged
-    uint64_t write_errors = 0;  // I/O errors: not logged, the actor goes on
-  };
-
   BatchLog(const std::string& dir, size_t keep);
   BatchLog(const BatchLog&) = delete;
   BatchLog& operator=(const BatchLog&) = delete;
@@ -40,18 +32,18 @@ class BatchLog {
   // The newest `keep` batches of earlier runs of this actor, oldest first.
   // Call once, before the first Append.
   std::vector<wire::TransitionBatch> Recover();
+  // Batches over the WAL's record limit, and any on an I/O error, are not
+  // logged (warned once each); the actor goes on.
   void Append(const wire::TransitionBatch& w);
-  // Makes everything appended durable (fdatasync); for a clean stop.
-  void Flush() { wal_.Flush(); }
 
-  Stats stats() const { return stats_; }
   const std::string& dir() const { return wal_.dir(); }
 
  private:
   replay::Wal wal_;
   const size_t keep_;
   uint64_t next_ordinal_ = 0;  // records logged so far, recovered ones included
-  Stats stats_;
+  uint64_t too_large_ = 0;
+  uint64_t write_errors_ = 0;
 };
 
 }  // namespace mtq::actor

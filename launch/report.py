@@ -27,10 +27,11 @@ except ImportError:  # pyenv's python3 may lack Debian's python3-matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-METHOD_ORDER = ["mt-qwale", "qwale-single-task", "mt-sac-finetune", "mt-sac-frozen"]
+METHOD_ORDER = ["mt-qwale", "mt-qwale-env-reward", "qwale-single-task", "mt-sac-finetune",
+                "mt-sac-frozen"]
 TASK_ORDER = ["pick-place", "window-open", "window-close", "drawer-open", "drawer-close",
               "push", "button-press-topdown", "reach"]
-COLORS = {"mt-qwale": "tab:blue", "qwale-single-task": "tab:purple",
+COLORS = {"mt-qwale": "tab:blue", "mt-qwale-env-reward": "tab:cyan", "qwale-single-task": "tab:purple",
           "mt-sac-finetune": "tab:orange", "mt-sac-frozen": "tab:gray"}
 
 

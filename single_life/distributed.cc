@@ -9,7 +9,9 @@ namespace mtq::single_life {
 
 using SL = mtq::config::SingleLifeConfig;
 
-bool RunsDistributed(Method m) { return m == SL::MT_QWALE || m == SL::MT_SAC_FINETUNE; }
+bool RunsDistributed(Method m) {
+  return m == SL::MT_QWALE || m == SL::MT_SAC_FINETUNE || m == SL::MT_QWALE_ENV_REWARD;
+}
 
 std::string LifeDirName(const std::string& task, Method m, bool mask_goal, uint64_t seed) {
   return task + "_" + MethodName(m) + "_" + (mask_goal ? "on" : "off") + "_" + std::to_string(seed);
@@ -27,7 +29,7 @@ mtq::config::RunConfig DistributedLifeConfig(const mtq::config::RunConfig& base,
   namespace fs = std::filesystem;
   const std::string dataset = (fs::path(prior_dir) / "prior.mtqd").string();
   const std::string checkpoint = (fs::path(prior_dir) / "checkpoint.bin").string();
-  const bool qwale = method == SL::MT_QWALE;
+  const bool qwale = UsesDiscriminator(method);
   const SL& sl = base.single_life();
 
   mtq::config::RunConfig c;
@@ -53,6 +55,8 @@ mtq::config::RunConfig DistributedLifeConfig(const mtq::config::RunConfig& base,
   c.mutable_single_life()->add_methods(method);
   c.mutable_single_life()->set_trial_seed(seed);
   c.mutable_single_life()->set_prior_dir(prior_dir);
+  // The learner reads the switch; the method fixes it for the life.
+  c.mutable_single_life()->set_add_env_reward(AddsEnvReward(method, sl));
 
   auto* r = c.mutable_replay();
   r->set_prior_dataset(dataset);

@@ -37,8 +37,9 @@
 
 namespace mtq::single_life {
 
-// Methods the distributed mode runs: MT-QWALE and MT-SAC fine-tune. (Frozen
-// does not learn, so lockstep already is its distributed result.)
+// Methods the distributed mode runs: MT-QWALE (with or without the env
+// reward) and MT-SAC fine-tune. (Frozen does not learn, so lockstep already is
+// its distributed result.)
 bool RunsDistributed(Method m);
 
 // The cluster config of one life, derived from the single-life config `base`

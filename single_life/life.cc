@@ -118,7 +118,8 @@ LifeResult RunLife(const LifeOptions& o) {
   const auto& cfg = o.config;
   const SL& sl = cfg.single_life();
   const bool trains = o.method != SL::MT_SAC_FROZEN;
-  const bool qwale = o.method == SL::MT_QWALE || o.method == SL::QWALE_SINGLE_TASK;
+  const bool qwale = UsesDiscriminator(o.method);
+  const bool env_reward = AddsEnvReward(o.method, sl);
 
   mtq::tasks::TaskOptions topt = mtq::tasks::OptionsFromConfig(cfg.env());
   topt.novelty_radius = cfg.env().novelty_radius() > 0 ? cfg.env().novelty_radius() : 0.3f;
@@ -207,7 +208,7 @@ LifeResult RunLife(const LifeOptions& o) {
       }
       if (buffer.online_size() >= static_cast<int64_t>(sl.learning_starts())) {
         buffer.Sample(batch, &sample_rng, &sac_batch);
-        if (qwale) disc->RelabelRewards(&sac_batch, sl.reward_scale(), sl.add_env_reward());
+        if (qwale) disc->RelabelRewards(&sac_batch, sl.reward_scale(), env_reward);
         float sum = 0;
         for (float x : sac_batch.reward) sum += x;
         res.mean_train_reward = sum / std::max(1, sac_batch.size);

@@ -16,6 +16,9 @@
 //                      transition stored as terminal.
 //   QWALE_SINGLE_TASK  the same with only the life task's prior transitions
 //                      (buffer and discriminator), no off-task data.
+//   MT_QWALE_ENV_REWARD  MT_QWALE with the env reward added to the relabelled
+//                      reward (the seed's variant; MT_QWALE adds it only when
+//                      single_life.add_env_reward).
 //   MT_SAC_FINETUNE    the same online SAC on the env reward, no discriminator.
 //   MT_SAC_FROZEN      the prior policy acting (stochastic), no updates.
 #ifndef MTQ_SINGLE_LIFE_LIFE_H_

@@ -34,18 +34,28 @@ std::string MethodName(Method m) {
     case SL::MT_SAC_FINETUNE: return "mt-sac-finetune";
     case SL::MT_SAC_FROZEN: return "mt-sac-frozen";
     case SL::QWALE_SINGLE_TASK: return "qwale-single-task";
+    case SL::MT_QWALE_ENV_REWARD: return "mt-qwale-env-reward";
   }
   return "unknown";
 }
 
 bool ParseMethod(const std::string& name, Method* m) {
-  for (Method c : {SL::MT_QWALE, SL::MT_SAC_FINETUNE, SL::MT_SAC_FROZEN, SL::QWALE_SINGLE_TASK}) {
+  for (Method c : {SL::MT_QWALE, SL::MT_SAC_FINETUNE, SL::MT_SAC_FROZEN, SL::QWALE_SINGLE_TASK,
+                   SL::MT_QWALE_ENV_REWARD}) {
     if (name == MethodName(c) || name == SL::Method_Name(c)) {
       *m = c;
       return true;
     }
   }
   return false;
+}
+
+bool UsesDiscriminator(Method m) {
+  return m == SL::MT_QWALE || m == SL::QWALE_SINGLE_TASK || m == SL::MT_QWALE_ENV_REWARD;
+}
+
+bool AddsEnvReward(Method m, const SL& sl) {
+  return m == SL::MT_QWALE_ENV_REWARD || sl.add_env_reward();
 }
 
 std::string ResultKey(const std::string& task, Method m, bool mask_goal, uint64_t seed) {

@@ -172,7 +172,8 @@ int main(int argc, char** argv) {
         flags->AddInt("trials", &trials, "trials per task (default single_life.trials_per_task)");
         flags->AddInt("max-steps", &max_steps, "step limit per life (default single_life.max_steps)");
         flags->AddString("methods", &methods_flag,
-                         "comma-separated: mt-qwale,mt-sac-finetune,mt-sac-frozen,qwale-single-task");
+                         "comma-separated: mt-qwale,mt-sac-finetune,mt-sac-frozen,qwale-single-task,"
+                         "mt-qwale-env-reward");
         flags->AddString("prior-dir", &prior_dir_flag, "prior folder (default single_life.prior_dir)");
         flags->AddBool("plan-distributed", &plan_distributed,
                        "write the distributed mode's per-life configs and print them; run nothing");

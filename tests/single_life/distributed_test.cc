@@ -56,6 +56,17 @@ TEST(DistributedLife, QwaleConfigWiresTheFourRoles) {
   EXPECT_EQ(c.discriminator().prior_checkpoint(), "/p/checkpoint.bin");
 }
 
+TEST(DistributedLife, EnvRewardVariantIsQwaleWithTheSwitchOn) {
+  const auto plain = sl::DistributedLifeConfig(Base(), "push", SL::MT_QWALE, false, 1, "/p");
+  EXPECT_FALSE(plain.single_life().add_env_reward());
+  const auto c = sl::DistributedLifeConfig(Base(), "push", SL::MT_QWALE_ENV_REWARD, false, 1, "/p");
+  EXPECT_EQ(Count(c, "discriminator"), 1);
+  EXPECT_TRUE(c.learner().qwale_reward());
+  EXPECT_TRUE(c.single_life().add_env_reward());
+  EXPECT_EQ(c.single_life().methods(0), SL::MT_QWALE_ENV_REWARD);
+  EXPECT_EQ(c.discriminator().prior_checkpoint(), "/p/checkpoint.bin");
+}
+
 TEST(DistributedLife, FinetuneHasNoDiscriminatorAndFrozenIsRefused) {
   const auto c = sl::DistributedLifeConfig(Base(), "push", SL::MT_SAC_FINETUNE, false, 1, "/p");
   EXPECT_EQ(Count(c, "discriminator"), 0);

@@ -193,6 +193,29 @@ TEST(SingleLife, DiscriminatorRewardsReachTheLearner) {
   EXPECT_NE(rq.trajectory, rf.trajectory);  // different rewards -> different policy -> different life
 }
 
+TEST(SingleLife, EnvRewardVariantAddsTheEnvRewardToDs) {
+  // The same life until learning starts; then the seed's variant trains on
+  // D's reward plus the env reward, so its batches' mean reward differs from
+  // MT-QWALE's.
+  auto q = Options(SL::MT_QWALE, 5), e = Options(SL::MT_QWALE_ENV_REWARD, 5);
+  q.config.mutable_single_life()->set_max_steps(150);
+  e.config.mutable_single_life()->set_max_steps(150);
+  const auto rq = sl::RunLife(q), re = sl::RunLife(e);
+  if (rq.success || re.success) GTEST_SKIP() << "life ended before learning";
+  EXPECT_EQ(re.disc_updates, rq.disc_updates);
+  EXPECT_EQ(re.sac_updates, rq.sac_updates);
+  EXPECT_NE(re.mean_train_reward, rq.mean_train_reward);
+  EXPECT_EQ(sl::MethodName(re.method), "mt-qwale-env-reward");
+  SL::Method parsed;
+  ASSERT_TRUE(sl::ParseMethod("mt-qwale-env-reward", &parsed));
+  EXPECT_EQ(parsed, SL::MT_QWALE_ENV_REWARD);
+  // add_env_reward turns plain MT-QWALE into the same life.
+  q.config.mutable_single_life()->set_add_env_reward(true);
+  const auto rq2 = sl::RunLife(q);
+  EXPECT_EQ(rq2.trajectory, re.trajectory);
+  EXPECT_EQ(rq2.mean_train_reward, re.mean_train_reward);
+}
+
 namespace {
 // Two tasks: task 0's prior states near +1, task 1's near -1, online near 0.
 void TwoTaskBatches(mtq::Batch* prior, mtq::Batch* online, std::mt19937_64& rng) {

@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <chrono>
 #include <filesystem>
 
 #include "core/config.h"
@@ -129,7 +131,19 @@ int DiscriminatorService::Run() {
   status_->SetState("ready");
   Batch prior, online;
   bool have_prior = false;
+  using Clock = std::chrono::steady_clock;
+  const auto period = dc.max_updates_per_s() > 0
+                          ? std::chrono::duration_cast<Clock::duration>(
+                                std::chrono::duration<double>(1.0 / dc.max_updates_per_s()))
+                          : Clock::duration::zero();
+  Clock::time_point next_update = Clock::now();
   while (!StopRequested()) {
+    if (period > Clock::duration::zero() && Clock::now() < next_update) {
+      const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(
+          next_update - Clock::now());
+      SleepOrStop(static_cast<int>(std::clamp<int64_t>(wait.count(), 1, 50)));
+      continue;
+    }
     // The single life: from min_online on, one update per online transition
     // (as in lockstep), not as fast as the core allows.
     if (frozen_ != nullptr && (online_seen_.load() < dc.min_online() ||
@@ -147,6 +161,8 @@ int DiscriminatorService::Run() {
     if (prior.prior_q.empty()) prior.prior_q.assign(prior.size, 0.f);
     const float loss = disc_->Update(prior, online, Baseline(), dc.life_task());
     ++life_updates_;
+    // Paced from the later of the planned time and now: a stall is not made up in a burst.
+    next_update = std::max(next_update, Clock::now() - period) + period;
     last_loss_ = loss;
     have_prior = false;
     const uint64_t n = ++updates_;

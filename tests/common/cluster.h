@@ -54,6 +54,9 @@ inline int64_t SumOf(const std::string& json, const std::string& role, const std
   return sum;
 }
 
+// The test cluster's discriminator pace (discriminator.max_updates_per_s).
+inline constexpr int kDiscriminatorUpdatesPerS = 200;
+
 // The four-role cluster of the pipeline and fuzz tests: replay (with the
 // embedded prior), learner, one reach actor, discriminator, tiny networks.
 // `limiter` sets the replay's samples_per_insert and error_buffer.
@@ -71,7 +74,8 @@ replay { prior_dataset: "deploy/prior/prior.mtqd" min_size_to_sample: 200 )" +
 actor { transitions_per_message: 20 eval_every_episodes: 0 }
 learner { publish_every_updates: 10 checkpoint_every_updates: )" +
          std::to_string(checkpoint_every_updates) + R"( prefetch_batches: 2 }
-discriminator { batch_size: 32 min_online: 32 hidden: 16 }
+discriminator { batch_size: 32 min_online: 32 hidden: 16 max_updates_per_s: )" +
+         std::to_string(kDiscriminatorUpdatesPerS) + R"( }
 )";
 }
 

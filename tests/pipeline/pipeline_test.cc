@@ -26,6 +26,7 @@ class PipelineTest : public ClusterTest {
 };
 
 TEST_F(PipelineTest, UpTrainsPublishesResumesAndDownLeavesNothing) {
+  const auto t_up = std::chrono::steady_clock::now();
   Up();
 
   // Transitions reach the replay server, the learner updates, actors get new policies.
@@ -40,6 +41,10 @@ TEST_F(PipelineTest, UpTrainsPublishesResumesAndDownLeavesNothing) {
   EXPECT_GT(Counter(json, "replay", "online_size"), 200) << json;
   EXPECT_GE(Counter(json, "actor", "policy_version"), 5) << json;
   EXPECT_GT(Counter(json, "discriminator", "updates"), 0) << json;
+  // discriminator.max_updates_per_s holds it back (unpaced, it made ~25 times the learner's
+  // updates in the fuzz test).
+  const double up_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_up).count();
+  EXPECT_LE(Counter(json, "discriminator", "updates"), kDiscriminatorUpdatesPerS * up_s + 10) << json;
   for (const char* role : {"replay", "learner", "actor", "discriminator"}) {
     EXPECT_GT(Pid(json, role), 0) << role << " missing in " << json;
   }

@@ -1,6 +1,8 @@
 #include "replay_server/rate_limiter.h"
 
 #include <algorithm>
+#include <filesystem>
+#include <fstream>
 #include <stdexcept>
 #include <string>
 
@@ -137,6 +139,43 @@ void RateLimiter::Restore(const State& s) {
     state_ = s;
   }
   cv_.notify_all();
+}
+
+RateLimiter::State RateLimiter::ResumeFrom(State recovered,
+                                           const std::optional<State>& saved) const {
+  double diff = Offset(spi_, min_size_);
+  if (saved) {
+    diff = static_cast<double>(saved->inserts) * spi_ - static_cast<double>(saved->samples);
+    diff = std::clamp(diff, min_diff_, max_diff_);
+  }
+  recovered.samples = std::max<int64_t>(
+      0, static_cast<int64_t>(static_cast<double>(recovered.inserts) * spi_ - diff));
+  return recovered;
+}
+
+namespace {
+constexpr const char* kStateMagic = "mtq-rate-limiter-v1";
+}  // namespace
+
+bool WriteLimiterState(const std::string& path, const RateLimiter::State& s) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    out << kStateMagic << ' ' << s.inserts << ' ' << s.deletes << ' ' << s.samples << '\n';
+    if (!out.flush()) return false;
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  return !ec;
+}
+
+std::optional<RateLimiter::State> ReadLimiterState(const std::string& path) {
+  std::ifstream in(path);
+  std::string magic;
+  RateLimiter::State s;
+  if (!(in >> magic >> s.inserts >> s.deletes >> s.samples) || magic != kStateMagic) return {};
+  if (s.inserts < 0 || s.deletes < 0 || s.samples < 0 || s.deletes > s.inserts) return {};
+  return s;
 }
 
 }  // namespace mtq::replay

@@ -15,6 +15,8 @@
 #include <condition_variable>
 #include <cstdint>
 #include <mutex>
+#include <optional>
+#include <string>
 
 namespace mtq::replay {
 
@@ -68,6 +70,12 @@ class RateLimiter {
   State state() const;
   // Replaces the counters (recovery after restart).
   void Restore(const State& s);
+  // The counters to Restore after a restart: `recovered` holds the inserts
+  // and deletes found on disk; samples is set so that diff is `saved`'s
+  // (clamped to the window), or the middle of the window without one. Keeping
+  // diff, not the sample count, is right whichever of the two lost its tail:
+  // inserts after the snapshot came with their share of samples.
+  State ResumeFrom(State recovered, const std::optional<State>& saved) const;
 
  private:
   bool CanSampleLocked(int64_t n) const;  // requires mu_
@@ -83,6 +91,13 @@ class RateLimiter {
   State state_;                 // guarded by mu_
   bool cancelled_ = false;      // guarded by mu_
 };
+
+// The counters in a small text file, so that a restarted replay server
+// resumes the ratio where it stood (replay_wal/limiter.state).
+// Write is atomic (temporary file + rename) and returns false on an I/O
+// error; Read returns nullopt for a missing or malformed file.
+bool WriteLimiterState(const std::string& path, const RateLimiter::State& s);
+std::optional<RateLimiter::State> ReadLimiterState(const std::string& path);
 
 }  // namespace mtq::replay
 

@@ -249,6 +249,7 @@ int ReplayService::Run() {
     }
     if (std::chrono::steady_clock::now() - last_metrics > std::chrono::seconds(1)) {
       WriteMetrics();
+      store_->SaveLimiterState();
       last_metrics = std::chrono::steady_clock::now();
     }
   }

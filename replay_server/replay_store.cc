@@ -130,17 +130,20 @@ void ReplayStore::Recover() {
     return Wal::Key{w.task, ordinal};
   });
   if (skipped) spdlog::warn("replay: skipped {} WAL records while recovering", skipped);
-  // Rate limiter: the restored items count as inserts, with the sample count
-  // set so that the limiter starts at the middle of its window.
+  // Rate limiter: the restored items count as inserts; the sample count puts
+  // the limiter where the last saved state had it (the middle of its window
+  // without one).
   RateLimiter::State s;
   for (const Table& t : online_) {
     s.inserts += static_cast<int64_t>(t.inserted());
     s.deletes += static_cast<int64_t>(t.inserted()) - t.size();
   }
-  const double mid = options_.samples_per_insert * static_cast<double>(options_.min_size_to_sample);
-  s.samples = std::max<int64_t>(
-      0, static_cast<int64_t>(static_cast<double>(s.inserts) * options_.samples_per_insert - mid));
-  limiter_.Restore(s);
+  const auto saved = ReadLimiterState(LimiterStatePath());
+  limiter_.Restore(limiter_.ResumeFrom(s, saved));
+  if (saved) {
+    spdlog::info("replay: rate limiter resumed from {} (samples {} of {} inserts then)",
+                 LimiterStatePath(), saved->samples, saved->inserts);
+  }
   wal_->SetPreamble([this] { return EncodeHighWater(next_seq_); });  // runs under mu_ (Append)
   if (recovered_ || !next_seq_.empty()) {
     spdlog::info("replay: recovered {} transitions from {} ({} actors)", recovered_,
@@ -418,7 +421,18 @@ void ReplayStore::Flush() {
   if (wal_) wal_->Flush();
 }
 
+std::string ReplayStore::LimiterStatePath() const {
+  return (std::filesystem::path(options_.wal_dir) / "limiter.state").string();
+}
+
+void ReplayStore::SaveLimiterState() {
+  if (options_.wal_dir.empty()) return;
+  if (!WriteLimiterState(LimiterStatePath(), limiter_.state()) && !limiter_state_warned_.exchange(true))
+    spdlog::warn("replay: cannot write {} (warned once)", LimiterStatePath());
+}
+
 void ReplayStore::Shutdown() {
+  SaveLimiterState();
   limiter_.Cancel();
   std::lock_guard<std::mutex> lock(mu_);
   if (shut_down_) return;

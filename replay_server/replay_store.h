@@ -16,6 +16,7 @@
 #ifndef MTQ_REPLAY_SERVER_REPLAY_STORE_H_
 #define MTQ_REPLAY_SERVER_REPLAY_STORE_H_
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <map>
@@ -143,7 +144,10 @@ class ReplayStore {
   void ExportOnline(const std::string& path, DatasetMeta meta = {}) const;
 
   void Flush();     // WAL write + fdatasync now (no-op without persistence)
-  void Shutdown();  // cancels rate-limiter waits, flushes and closes the WAL. Idempotent.
+  void Shutdown();  // saves the limiter state, cancels its waits, closes the WAL. Idempotent.
+  // Writes the rate limiter's counters beside the WAL, which the next start
+  // resumes from (no-op without persistence). The service calls it every second.
+  void SaveLimiterState();
 
   RateLimiter& rate_limiter() { return limiter_; }
   ReplayStats stats() const;
@@ -156,12 +160,14 @@ class ReplayStore {
   enum DropKind { kWrongDims, kAbsurd, kNonFinite, kUnknownTask, kDuplicate, kWalError, kKinds };
   void CountDropLocked(DropKind kind, uint64_t n, const std::string& what);  // requires mu_
   void Recover();                                                            // constructor only
+  std::string LimiterStatePath() const;
   void LoadPriorLocked(const Batch& data, const std::string& path);          // requires mu_
   bool SampleLocked(TableKind kind, int n, Batch* out, int task);            // requires mu_
   std::vector<uint64_t> FirstLiveLocked() const;                             // requires mu_
 
   const Options options_;
   RateLimiter limiter_;  // own lock; never acquired while holding mu_ for waiting
+  std::atomic<bool> limiter_state_warned_{false};
 
   mutable std::mutex mu_;  // guards everything below
   std::vector<Table> online_;               // guarded by mu_: one per task

@@ -57,7 +57,8 @@ void RunThenKill9(Fn fn) {
 
 std::vector<std::string> SegmentFiles(const std::string& dir) {
   std::vector<std::string> out;
-  for (const auto& e : fs::directory_iterator(dir)) out.push_back(e.path().string());
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().extension() == ".seg") out.push_back(e.path().string());
   std::sort(out.begin(), out.end());
   return out;
 }
@@ -257,6 +258,47 @@ TEST(PersistenceTest, WithoutPersistenceNothingIsWritten) {
   store.Flush();
   EXPECT_FALSE(store.stats().persist);
   EXPECT_TRUE(fs::is_empty(tmp.path()));
+}
+
+// The limiter's position (diff = inserts * spi - samples) survives a
+// restart: the learner neither gets a burst nor waits, as it would if the
+// limiter restarted at the middle of its window.
+TEST(PersistenceTest, RateLimiterResumesWhereItStood) {
+  TempDir tmp;
+  const std::string wal = tmp / "wal";
+  auto options = [&] {
+    ReplayStore::Options o = WalOptions(wal);
+    o.samples_per_insert = 4;
+    o.min_size_to_sample = 10;
+    o.error_buffer = 200;  // window [-160, 240] around the offset 40
+    return o;
+  };
+  RateLimiter::State before;
+  {
+    ReplayStore store(options());
+    store.Insert(1, 0, MakeBatch(30, 0, 0.f));
+    Batch out;
+    auto sample = [&] {
+      return store.AwaitSample(TableKind::kOnline, 16, std::chrono::milliseconds(0), &out);
+    };
+    for (int k = 0; k < 5; ++k) ASSERT_EQ(sample(), ReplayStore::SampleStatus::kOk);
+    before = store.rate_limiter().state();
+    ASSERT_EQ(before.samples, 80);  // diff 30 * 4 - 80 = 40 = the middle: move off it
+    for (int k = 0; k < 4; ++k) ASSERT_EQ(sample(), ReplayStore::SampleStatus::kOk);
+    before = store.rate_limiter().state();
+    ASSERT_EQ(before.samples, 144);  // diff -24
+  }  // Shutdown saves the state
+  ASSERT_TRUE(fs::exists(fs::path(wal) / "limiter.state"));
+  {
+    ReplayStore store(options());
+    const RateLimiter::State after = store.rate_limiter().state();
+    EXPECT_EQ(after.inserts, before.inserts);
+    EXPECT_EQ(after.samples, before.samples);
+  }
+  // Without the file: the middle of the window, as before the state was kept.
+  fs::remove(fs::path(wal) / "limiter.state");
+  ReplayStore store(options());
+  EXPECT_EQ(store.rate_limiter().state().samples, 30 * 4 - 40);
 }
 
 }  // namespace

@@ -1,11 +1,11 @@
 #include "actor/actor_service.h"
 
-#include <spdlog/spdlog.h>
-
 #include <chrono>
 #include <climits>
 #include <filesystem>
 #include <fstream>
+
+#include <spdlog/spdlog.h>
 
 #include "core/config.h"
 #include "core/json.h"
@@ -79,25 +79,30 @@ ActorService::ActorService(ProcessContext& ctx)
                                        std::to_string(names.size()));
     }
     if (cfg.single_life().methods_size() != 1) {
-      ctx.loaded.Fail("single_life.methods",
-                      "actor.single_life needs exactly one method (the life's, for its result row)");
+      ctx.loaded.Fail(
+          "single_life.methods",
+          "actor.single_life needs exactly one method (the life's, for its result row)");
     }
     const int actors = RoleCount(cfg.cluster(), "actor");
     if (actors > 1) {
-      ctx.loaded.Fail("cluster.process", "actor.single_life runs one life: one actor process, not " +
-                                             std::to_string(actors));
+      ctx.loaded.Fail(
+          "cluster.process",
+          "actor.single_life runs one life: one actor process, not " + std::to_string(actors));
     }
     if (cfg.actor().expert_episodes() > 0 || cfg.actor().random_steps() > 0 ||
         cfg.actor().max_env_steps() > 0) {
-      ctx.loaded.Fail("actor", "actor.single_life takes no expert_episodes, random_steps or "
-                               "max_env_steps (the life's limit is single_life.max_steps)");
+      ctx.loaded.Fail("actor",
+                      "actor.single_life takes no expert_episodes, random_steps or "
+                      "max_env_steps (the life's limit is single_life.max_steps)");
     }
     if (options.novelty_radius <= 0) options.novelty_radius = 0.3f;
-    options.max_episode_steps = static_cast<int>(std::min<uint64_t>(cfg.single_life().max_steps(), INT_MAX));
+    options.max_episode_steps =
+        static_cast<int>(std::min<uint64_t>(cfg.single_life().max_steps(), INT_MAX));
   }
   for (const std::string& name : names) {
     if (tasks::TaskId(name) < 0 || tasks::TaskId(name) >= static_cast<int>(cfg.sac().num_tasks())) {
-      ctx.loaded.Fail("env.tasks", "task '" + name + "' is unknown or its id is not below sac.num_tasks " +
+      ctx.loaded.Fail("env.tasks", "task '" + name +
+                                       "' is unknown or its id is not below sac.num_tasks " +
                                        std::to_string(cfg.sac().num_tasks()));
     }
     Env env;
@@ -168,7 +173,8 @@ ActorService::ActorService(ProcessContext& ctx)
           drops_.Drop("unknown_command", c.command());
         }
       });
-  status_ = std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
+  status_ =
+      std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
 }
 
 ActorService::~ActorService() { status_.reset(); }
@@ -351,7 +357,8 @@ int ActorService::RunLife() {
   status_->SetState("running");
   WaitForReplay();
   // The discriminator counts the online transitions from the first one on.
-  while (life_writer_ != nullptr && life_writer_->matched() == 0 && !StopRequested() && !stop_.load()) {
+  while (life_writer_ != nullptr && life_writer_->matched() == 0 && !StopRequested() &&
+         !stop_.load()) {
     status_->SetState("waiting");
     life_writer_->WaitForMatch(1, std::chrono::milliseconds(200));
   }
@@ -365,9 +372,10 @@ int ActorService::RunLife() {
   single_life::LifeResult res =
       single_life::BeginLife(*env.task, sl.methods(0), cfg.env().mask_goal(), sl.trial_seed());
   const uint32_t stride = std::max<uint32_t>(1, sl.trajectory_stride());
-  spdlog::info("single life: {} seed {} method {}, object at ({:.3f}, {:.3f}, {:.3f}), up to {} steps",
-               res.task, res.seed, single_life::MethodName(res.method), res.object[0],
-               res.object[1], res.object[2], sl.max_steps());
+  spdlog::info(
+      "single life: {} seed {} method {}, object at ({:.3f}, {:.3f}, {:.3f}), up to {} steps",
+      res.task, res.seed, single_life::MethodName(res.method), res.object[0], res.object[1],
+      res.object[2], sl.max_steps());
   uint64_t step = 0;
   bool stopped = false;
   while (step < sl.max_steps()) {

@@ -1,9 +1,9 @@
 #include "actor/batch_log.h"
 
-#include <spdlog/spdlog.h>
-
 #include <cstring>
 #include <deque>
+
+#include <spdlog/spdlog.h>
 
 namespace mtq::actor {
 namespace {

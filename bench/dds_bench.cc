@@ -225,8 +225,8 @@ LatencyResult LatencyRun(int actors, int samples, int warmup, int period_ms, uin
   std::vector<pid_t> sinks;
   const std::string self = SelfExe();
   for (int i = 0; i < actors; ++i) {
-    sinks.push_back(Spawn({self, "dds-sink", "--domain", std::to_string(domain), "--id",
-                           std::to_string(i)}));
+    sinks.push_back(
+        Spawn({self, "dds-sink", "--domain", std::to_string(domain), "--id", std::to_string(i)}));
   }
   const bool matched = writer.WaitForMatch(actors, 60s) && ack_reader.WaitForMatch(actors, 60s);
   if (!matched) {
@@ -332,8 +332,8 @@ int DdsLatency(int argc, char** argv, const std::string& cmdline) {
   const int samples = std::atoi(args.Get("samples", "200").c_str());
   const int warmup = std::atoi(args.Get("warmup", "10").c_str());
   const int period_ms = std::atoi(args.Get("period-ms", "50").c_str());
-  uint32_t domain = static_cast<uint32_t>(
-      std::atoi(args.Get("domain", std::to_string(DefaultDomain())).c_str()));
+  uint32_t domain =
+      static_cast<uint32_t>(std::atoi(args.Get("domain", std::to_string(DefaultDomain())).c_str()));
   if (actor_counts.empty() || samples < 1 || warmup < 0 || period_ms < 0) return LatencyUsage();
   for (int n : actor_counts)
     if (n < 1 || n > 64) return LatencyUsage();
@@ -343,11 +343,13 @@ int DdsLatency(int argc, char** argv, const std::string& cmdline) {
   const bool json = args.Has("json");
   if (!json) {
     std::printf("command: %s\n", cmdline.c_str());
-    std::printf("policy: MT-SAC actor hidden 256x2, 7 tasks, NetParams %zu bytes; one version "
-                "every %d ms, next only after all acks; %d warm-up versions not counted\n",
-                bytes, period_ms, warmup);
-    std::printf("| actors | versions | acks | transport p50 ms | p99 ms | max ms | "
-                "+unpack p50 ms | p99 ms | pack p50 ms | write() p50 ms |\n");
+    std::printf(
+        "policy: MT-SAC actor hidden 256x2, 7 tasks, NetParams %zu bytes; one version "
+        "every %d ms, next only after all acks; %d warm-up versions not counted\n",
+        bytes, period_ms, warmup);
+    std::printf(
+        "| actors | versions | acks | transport p50 ms | p99 ms | max ms | "
+        "+unpack p50 ms | p99 ms | pack p50 ms | write() p50 ms |\n");
     std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   }
   for (int n : actor_counts) {
@@ -417,9 +419,8 @@ ThroughputResult ThroughputRun(bool persist, double seconds, int batch_n, uint32
                                const std::string& replay_bin, const std::string& run_root) {
   ThroughputResult res;
   res.persist = persist;
-  const std::string run_dir =
-      run_root + "/dds-throughput-" + (persist ? "persist" : "nopersist") + "-" +
-      std::to_string(::getpid());
+  const std::string run_dir = run_root + "/dds-throughput-" + (persist ? "persist" : "nopersist") +
+                              "-" + std::to_string(::getpid());
   fs::remove_all(run_dir);
   fs::create_directories(run_dir);
   const std::string cfg_path = run_dir + "/config.pbtxt";
@@ -503,8 +504,7 @@ ThroughputResult ThroughputRun(bool persist, double seconds, int batch_n, uint32
   pub.join();
   res.seconds = static_cast<double>(s2.stamp_ns - s1.stamp_ns) / 1e9;
   res.inserts_per_s = (s2.inserts - s1.inserts) / res.seconds;
-  res.written_per_s =
-      static_cast<double>(w2 - w1) / std::chrono::duration<double>(t2 - t1).count();
+  res.written_per_s = static_cast<double>(w2 - w1) / std::chrono::duration<double>(t2 - t1).count();
   res.written = written.load();
   res.write_failures = failures.load();
   // Everything written reaches the store (RELIABLE): wait for the last inserts.
@@ -531,8 +531,8 @@ int DdsThroughput(int argc, char** argv, const std::string& cmdline) {
   }
   const double seconds = std::atof(args.Get("seconds", "10").c_str());
   const int batch_n = std::atoi(args.Get("batch", "50").c_str());
-  uint32_t domain = static_cast<uint32_t>(
-      std::atoi(args.Get("domain", std::to_string(DefaultDomain())).c_str()));
+  uint32_t domain =
+      static_cast<uint32_t>(std::atoi(args.Get("domain", std::to_string(DefaultDomain())).c_str()));
   const std::string replay_bin =
       args.Get("replay-bin", (fs::path(SelfExe()).parent_path() / "mtq-replay").string());
   const std::string run_root = args.Get("run-root", ResolveRepoPath("runs"));
@@ -545,23 +545,26 @@ int DdsThroughput(int argc, char** argv, const std::string& cmdline) {
   const bool json = args.Has("json");
   if (!json) {
     std::printf("command: %s\n", cmdline.c_str());
-    std::printf("one transitions_writer, %d-transition batches, to %s (samples_per_insert 0), "
-                "%.0f s per mode, counted by the replay's `inserts` status\n",
-                batch_n, replay_bin.c_str(), seconds);
-    std::printf("| persist | transitions/s inserted | transitions/s written | batches/s | "
-                "written | inserted (end) | blocked writes |\n|---|---|---|---|---|---|---|\n");
+    std::printf(
+        "one transitions_writer, %d-transition batches, to %s (samples_per_insert 0), "
+        "%.0f s per mode, counted by the replay's `inserts` status\n",
+        batch_n, replay_bin.c_str(), seconds);
+    std::printf(
+        "| persist | transitions/s inserted | transitions/s written | batches/s | "
+        "written | inserted (end) | blocked writes |\n|---|---|---|---|---|---|---|\n");
   }
   for (bool persist : modes) {
     const ThroughputResult r =
         ThroughputRun(persist, seconds, batch_n, domain++, replay_bin, run_root);
     if (json) {
-      std::printf("{\"bench\": \"dds-throughput\", \"persist\": %s, \"batch\": %d, \"seconds\": "
-                  "%.3f, \"transitions_per_s\": %.0f, \"written_per_s\": %.0f, \"written\": %llu, "
-                  "\"inserted\": %llu, \"blocked_writes\": %llu, \"cmd\": \"%s\"}\n",
-                  persist ? "true" : "false", batch_n, r.seconds, r.inserts_per_s, r.written_per_s,
-                  static_cast<unsigned long long>(r.written),
-                  static_cast<unsigned long long>(r.inserted_total),
-                  static_cast<unsigned long long>(r.write_failures), cmdline.c_str());
+      std::printf(
+          "{\"bench\": \"dds-throughput\", \"persist\": %s, \"batch\": %d, \"seconds\": "
+          "%.3f, \"transitions_per_s\": %.0f, \"written_per_s\": %.0f, \"written\": %llu, "
+          "\"inserted\": %llu, \"blocked_writes\": %llu, \"cmd\": \"%s\"}\n",
+          persist ? "true" : "false", batch_n, r.seconds, r.inserts_per_s, r.written_per_s,
+          static_cast<unsigned long long>(r.written),
+          static_cast<unsigned long long>(r.inserted_total),
+          static_cast<unsigned long long>(r.write_failures), cmdline.c_str());
     } else {
       std::printf("| %s | %.0f | %.0f | %.0f | %llu | %llu | %llu |\n", persist ? "on" : "off",
                   r.inserts_per_s, r.written_per_s, r.inserts_per_s / batch_n,

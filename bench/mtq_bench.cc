@@ -4,14 +4,15 @@
 // prints MT-SAC updates/s and achieved GFLOP/s next to a measured Eigen GEMM
 // peak (256x256x256, float32) on the same machine, and the command line.
 //   mtq-bench dds-latency | dds-throughput ...: transport benchmarks, see bench/dds_bench.cc.
-#include <Eigen/Core>
 #include <chrono>
-#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <random>
 #include <string>
+
+#include <Eigen/Core>
 
 #include "bench/dds_bench.h"
 #include "core/batch.h"
@@ -64,17 +65,28 @@ int Learner(int argc, char** argv, const std::string& cmdline) {
       }
       return argv[++i];
     };
-    if (a == "--batch") batch = std::atoi(next());
-    else if (a == "--hidden") hidden = std::atoi(next());
-    else if (a == "--layers") layers = std::atoi(next());
-    else if (a == "--tasks") tasks = std::atoi(next());
-    else if (a == "--threads") threads = std::atoi(next());
-    else if (a == "--updates") updates = std::atoi(next());
-    else if (a == "--warmup") warmup = std::atoi(next());
-    else if (a == "--embedding") embedding = next();
-    else if (a == "--v1") v1 = true;
-    else if (a == "--json") json = true;
-    else return Usage();
+    if (a == "--batch")
+      batch = std::atoi(next());
+    else if (a == "--hidden")
+      hidden = std::atoi(next());
+    else if (a == "--layers")
+      layers = std::atoi(next());
+    else if (a == "--tasks")
+      tasks = std::atoi(next());
+    else if (a == "--threads")
+      threads = std::atoi(next());
+    else if (a == "--updates")
+      updates = std::atoi(next());
+    else if (a == "--warmup")
+      warmup = std::atoi(next());
+    else if (a == "--embedding")
+      embedding = next();
+    else if (a == "--v1")
+      v1 = true;
+    else if (a == "--json")
+      json = true;
+    else
+      return Usage();
   }
   if (batch < 1 || hidden < 1 || layers < 1 || tasks < 1 || threads < 1 || updates < 1)
     return Usage();
@@ -139,14 +151,15 @@ int Learner(int argc, char** argv, const std::string& cmdline) {
         "\"gflop_per_update\": %.4f, \"gflops\": %.1f, \"gemm_peak_gflops_256\": %.1f, "
         "\"fraction_of_peak\": %.3f, \"cmd\": \"%s\"}\n",
         v1 ? "v1" : "v2", batch, hidden, layers, tasks, threads, Eigen::nbThreads(), blas,
-        embedding.c_str(), updates, secs, cpu_secs, ups, gflop_per_update, gflops, peak, gflops / peak,
-        cmdline.c_str());
+        embedding.c_str(), updates, secs, cpu_secs, ups, gflop_per_update, gflops, peak,
+        gflops / peak, cmdline.c_str());
   } else {
     std::printf("command: %s\n", cmdline.c_str());
-    std::printf("MT-SAC %s: batch %d, hidden %dx%d, tasks %d, embedding %s, threads %d (Eigen %d, "
-                "products by %s)\n",
-                v1 ? "v1" : "v2", batch, hidden, layers, tasks, embedding.c_str(), threads,
-                Eigen::nbThreads(), blas);
+    std::printf(
+        "MT-SAC %s: batch %d, hidden %dx%d, tasks %d, embedding %s, threads %d (Eigen %d, "
+        "products by %s)\n",
+        v1 ? "v1" : "v2", batch, hidden, layers, tasks, embedding.c_str(), threads,
+        Eigen::nbThreads(), blas);
     std::printf("  %.1f updates/s (%.3f ms/update, %d updates in %.3f s wall, %.3f s CPU)\n", ups,
                 1e3 / ups, updates, secs, cpu_secs);
     std::printf("  %.3f GFLOP/update -> %.1f GFLOP/s achieved\n", gflop_per_update, gflops);

@@ -12,8 +12,8 @@
 
 namespace mtq {
 
-inline constexpr int kObsDim = 39;  // Meta-World v2 observation
-inline constexpr int kActDim = 4;   // xyz mocap delta + gripper
+inline constexpr int kObsDim = 39;     // Meta-World v2 observation
+inline constexpr int kActDim = 4;      // xyz mocap delta + gripper
 inline constexpr int kGoalBegin = 36;  // obs[36:39] is the goal
 
 struct Batch {

@@ -60,16 +60,16 @@ void FlagParser::AddDouble(const std::string& name, double* value, const std::st
 }
 
 void FlagParser::AddBool(const std::string& name, bool* value, const std::string& help) {
-  flags_.push_back({name, help, *value ? "true" : "false", true,
-                    [value, name](const std::string& s) {
-                      if (s == "true" || s == "1" || s.empty()) {
-                        *value = true;
-                      } else if (s == "false" || s == "0") {
-                        *value = false;
-                      } else {
-                        throw FlagError("--" + name + ": expected true or false, got '" + s + "'");
-                      }
-                    }});
+  flags_.push_back(
+      {name, help, *value ? "true" : "false", true, [value, name](const std::string& s) {
+         if (s == "true" || s == "1" || s.empty()) {
+           *value = true;
+         } else if (s == "false" || s == "0") {
+           *value = false;
+         } else {
+           throw FlagError("--" + name + ": expected true or false, got '" + s + "'");
+         }
+       }});
 }
 
 const FlagParser::Flag* FlagParser::Find(const std::string& name) const {

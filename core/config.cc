@@ -1,14 +1,14 @@
 #include "core/config.h"
 
-#include <google/protobuf/descriptor.h>
-#include <google/protobuf/io/tokenizer.h>
-#include <google/protobuf/text_format.h>
-
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <set>
 #include <sstream>
+
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/io/tokenizer.h>
+#include <google/protobuf/text_format.h>
 
 namespace mtq {
 namespace {
@@ -137,8 +137,9 @@ void CheckCluster(const LoadedConfig& loaded) {
     const auto& p = cluster.process(i);
     const std::string path = "cluster.process[" + std::to_string(i) + "]";
     if (!IsKnownRole(p.role())) {
-      loaded.Fail(path + ".role", "unknown role '" + p.role() +
-                                      "' (known: actor, replay, learner, discriminator, heartbeat)");
+      loaded.Fail(path + ".role",
+                  "unknown role '" + p.role() +
+                      "' (known: actor, replay, learner, discriminator, heartbeat)");
     }
     if (!seen.insert({p.role(), p.id()}).second) {
       loaded.Fail(path + ".id", "duplicate process " + p.role() + ":" + std::to_string(p.id()));
@@ -146,8 +147,8 @@ void CheckCluster(const LoadedConfig& loaded) {
   }
   const auto& wind = loaded.config().env().dynamics().wind();
   if (wind.size() != 0 && wind.size() != 3) {
-    loaded.Fail("env.dynamics.wind", "needs exactly 3 values (x, y, z), got " +
-                                         std::to_string(wind.size()));
+    loaded.Fail("env.dynamics.wind",
+                "needs exactly 3 values (x, y, z), got " + std::to_string(wind.size()));
   }
 }
 

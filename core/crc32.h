@@ -11,7 +11,9 @@ namespace mtq {
 
 // Continues `crc` (0 to start) over `size` bytes.
 uint32_t Crc32(const void* data, size_t size, uint32_t crc = 0);
-inline uint32_t Crc32(std::string_view s, uint32_t crc = 0) { return Crc32(s.data(), s.size(), crc); }
+inline uint32_t Crc32(std::string_view s, uint32_t crc = 0) {
+  return Crc32(s.data(), s.size(), crc);
+}
 
 }  // namespace mtq
 

@@ -1,13 +1,14 @@
 #include "core/dds.h"
 
-#include <fastcdr/Cdr.h>
-#include <fastcdr/FastBuffer.h>
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
-#include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <cstdlib>
 #include <set>
+
+#include <fastcdr/Cdr.h>
+#include <fastcdr/FastBuffer.h>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <spdlog/spdlog.h>
 
 #include "core/config.h"
 
@@ -114,7 +115,8 @@ bool ReplyIsFor(const eprosima::fastrtps::rtps::SerializedPayload_t& payload,
 Participant::Participant(const config::DdsConfig& cfg) {
   LoadProfilesOnce(ResolveRepoPath(cfg.profiles_file()));
   auto* factory = fdds::DomainParticipantFactory::get_instance();
-  participant_ = factory->create_participant_with_profile(cfg.domain_id(), cfg.participant_profile());
+  participant_ =
+      factory->create_participant_with_profile(cfg.domain_id(), cfg.participant_profile());
   if (participant_ == nullptr) {
     throw DdsError("cannot create DDS participant with profile '" + cfg.participant_profile() +
                    "' on domain " + std::to_string(cfg.domain_id()));

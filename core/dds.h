@@ -6,6 +6,17 @@
 #ifndef MTQ_CORE_DDS_H_
 #define MTQ_CORE_DDS_H_
 
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
@@ -18,17 +29,6 @@
 #include <fastdds/dds/topic/IContentFilterFactory.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
-
-#include <atomic>
-#include <chrono>
-#include <condition_variable>
-#include <functional>
-#include <map>
-#include <memory>
-#include <mutex>
-#include <stdexcept>
-#include <string>
-#include <thread>
 
 #include "idl/config.pb.h"
 #include "idl/mtq_wire.h"
@@ -141,7 +141,9 @@ class Writer : public fdds::DataWriterListener {
   ~Writer() override { p_.publisher()->delete_datawriter(writer_); }
   bool Write(T& sample) { return writer_->write(&sample); }
   int matched() const { return matched_.count(); }
-  bool WaitForMatch(int n, std::chrono::milliseconds timeout) { return matched_.WaitFor(n, timeout); }
+  bool WaitForMatch(int n, std::chrono::milliseconds timeout) {
+    return matched_.WaitFor(n, timeout);
+  }
   fdds::DataWriter* get() const { return writer_; }
   // Readers matched since creation; grows when a reader (re)joins.
   int total_matches() const { return total_matches_.load(); }
@@ -190,7 +192,9 @@ class Reader : public fdds::DataReaderListener {
     if (filtered_ != nullptr) p_.get()->delete_contentfilteredtopic(filtered_);
   }
   int matched() const { return matched_.count(); }
-  bool WaitForMatch(int n, std::chrono::milliseconds timeout) { return matched_.WaitFor(n, timeout); }
+  bool WaitForMatch(int n, std::chrono::milliseconds timeout) {
+    return matched_.WaitFor(n, timeout);
+  }
   void on_subscription_matched(fdds::DataReader*,
                                const fdds::SubscriptionMatchedStatus& info) override {
     matched_.Set(info.current_count);

@@ -46,7 +46,10 @@ class JsonObject {
     body_ << '[';
     for (size_t i = 0; i < values.size(); ++i) {
       if (i) body_ << ',';
-      if (std::isfinite(static_cast<double>(values[i]))) body_ << values[i]; else body_ << "null";
+      if (std::isfinite(static_cast<double>(values[i])))
+        body_ << values[i];
+      else
+        body_ << "null";
     }
     body_ << ']';
     return *this;
@@ -68,10 +71,18 @@ inline std::string JsonEscape(const std::string& s) {
   out.reserve(s.size());
   for (char c : s) {
     switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
       default:
         if (static_cast<unsigned char>(c) < 0x20) {
           char buf[8];

@@ -1,13 +1,13 @@
 #include "core/process.h"
 
-#include <spdlog/spdlog.h>
-
 #include <chrono>
 #include <csignal>
 #include <exception>
 #include <filesystem>
 #include <iostream>
 #include <thread>
+
+#include <spdlog/spdlog.h>
 
 #include "core/logging.h"
 

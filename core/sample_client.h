@@ -49,11 +49,11 @@ class SampleClient {
   mutable std::mutex mu_;
   std::condition_variable cv_;
   std::map<uint64_t, std::chrono::steady_clock::time_point> outstanding_;  // guarded by mu_
-  std::deque<Batch> ready_;                                                 // guarded by mu_
-  uint64_t next_request_ = 1;                                               // guarded by mu_
-  uint64_t seq_ = 0;                                                        // guarded by mu_
-  uint64_t received_ = 0;                                                   // guarded by mu_
-  uint64_t waits_ = 0;                                                      // guarded by mu_
+  std::deque<Batch> ready_;                                                // guarded by mu_
+  uint64_t next_request_ = 1;                                              // guarded by mu_
+  uint64_t seq_ = 0;                                                       // guarded by mu_
+  uint64_t received_ = 0;                                                  // guarded by mu_
+  uint64_t waits_ = 0;                                                     // guarded by mu_
   std::unique_ptr<Reader<wire::SampleReplyPubSubType>> replies_;
 };
 

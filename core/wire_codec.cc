@@ -1,9 +1,9 @@
 #include "core/wire_codec.h"
 
-#include <spdlog/spdlog.h>
-
 #include <chrono>
 #include <cmath>
+
+#include <spdlog/spdlog.h>
 
 #include "core/crc32.h"
 #include "core/json.h"
@@ -32,9 +32,10 @@ bool BatchFromWire(const wire::TransitionBatch& w, Batch* out, std::string* kind
     *detail = "count " + std::to_string(n);
     return false;
   }
-  if (w.obs_dim() != static_cast<uint32_t>(kObsDim) || w.act_dim() != static_cast<uint32_t>(kActDim) ||
-      w.task().size() != n || w.obs().size() != n * kObsDim || w.action().size() != n * kActDim ||
-      w.reward().size() != n || w.next_obs().size() != n * kObsDim || w.terminal().size() != n) {
+  if (w.obs_dim() != static_cast<uint32_t>(kObsDim) ||
+      w.act_dim() != static_cast<uint32_t>(kActDim) || w.task().size() != n ||
+      w.obs().size() != n * kObsDim || w.action().size() != n * kActDim || w.reward().size() != n ||
+      w.next_obs().size() != n * kObsDim || w.terminal().size() != n) {
     *kind = "wrong_dims";
     *detail = "count " + std::to_string(n) + " obs_dim " + std::to_string(w.obs_dim()) +
               " act_dim " + std::to_string(w.act_dim()) + " obs " + std::to_string(w.obs().size());

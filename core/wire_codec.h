@@ -15,8 +15,8 @@
 
 namespace mtq {
 
-inline constexpr uint32_t kMaxWireBatch = 10000;          // transitions per sample
-inline constexpr size_t kMaxWeightsBytes = 64u << 20;     // serialised NetParams
+inline constexpr uint32_t kMaxWireBatch = 10000;       // transitions per sample
+inline constexpr size_t kMaxWeightsBytes = 64u << 20;  // serialised NetParams
 
 // Batch -> wire. prior_q is not part of TransitionBatch (see SampleReply).
 void BatchToWire(const Batch& b, uint64_t first_transition_seq, wire::TransitionBatch* w);
@@ -52,8 +52,6 @@ class DropTally {
 };
 
 }  // namespace mtq
-
-
 
 namespace mtq {
 // True when a control sample is meant for (role, id): target "*", "role" or "role:id".

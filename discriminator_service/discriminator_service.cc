@@ -1,16 +1,16 @@
 #include "discriminator_service/discriminator_service.h"
 
-#include <spdlog/spdlog.h>
-
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
 
+#include <spdlog/spdlog.h>
+
 #include "core/config.h"
 #include "core/json.h"
+#include "core/wire_codec.h"
 #include "learner/checkpointer.h"
 #include "replay_server/dataset.h"
-#include "core/wire_codec.h"
 
 namespace mtq::qwale {
 
@@ -35,7 +35,8 @@ DiscriminatorService::DiscriminatorService(ProcessContext& ctx)
   if (!cfg.discriminator().prior_checkpoint().empty()) {
     const std::string ckpt = ResolveRepoPath(cfg.discriminator().prior_checkpoint());
     const std::string data = ResolveRepoPath(cfg.replay().prior_dataset());
-    if (!fs::exists(ckpt)) ctx.loaded.Fail("discriminator.prior_checkpoint", "file not found: " + ckpt);
+    if (!fs::exists(ckpt))
+      ctx.loaded.Fail("discriminator.prior_checkpoint", "file not found: " + ckpt);
     if (cfg.replay().prior_dataset().empty() || !fs::exists(data)) {
       ctx.loaded.Fail("replay.prior_dataset",
                       "discriminator.prior_checkpoint needs the prior dataset (its Q range): '" +
@@ -56,7 +57,8 @@ DiscriminatorService::DiscriminatorService(ProcessContext& ctx)
         *participant_, dds::kLifeTransitionsTopic, "transitions_reader",
         [this](wire::TransitionBatch& w, const dds::fdds::SampleInfo&) { OnTransitions(w); });
   }
-  status_ = std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
+  status_ =
+      std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
 }
 
 DiscriminatorService::~DiscriminatorService() { status_.reset(); }
@@ -139,8 +141,8 @@ int DiscriminatorService::Run() {
   Clock::time_point next_update = Clock::now();
   while (!StopRequested()) {
     if (period > Clock::duration::zero() && Clock::now() < next_update) {
-      const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(
-          next_update - Clock::now());
+      const auto wait =
+          std::chrono::duration_cast<std::chrono::milliseconds>(next_update - Clock::now());
       SleepOrStop(static_cast<int>(std::clamp<int64_t>(wait.count(), 1, 50)));
       continue;
     }
@@ -168,9 +170,13 @@ int DiscriminatorService::Run() {
     const uint64_t n = ++updates_;
     if (n % dc.publish_every_updates() == 0) Publish();
     if (n % 50 == 0) {
-      metrics_.Write(JsonObject().Add("t", dds::NowNs() * 1e-9).Add("updates", n).Add("loss", loss)
+      metrics_.Write(JsonObject()
+                         .Add("t", dds::NowNs() * 1e-9)
+                         .Add("updates", n)
+                         .Add("loss", loss)
                          .Add("baseline", last_baseline_.load())
-                         .Add("version", version_.load()).str());
+                         .Add("version", version_.load())
+                         .str());
     }
   }
   status_->SetState("stopping");

@@ -49,13 +49,13 @@ class DiscriminatorService {
   std::unique_ptr<sac::MtSac> frozen_;
   QNormaliser norm_;
   std::mutex latest_mu_;
-  Batch latest_;                          // guarded by latest_mu_: 1 item
-  bool have_latest_ = false;              // guarded by latest_mu_
+  Batch latest_;                           // guarded by latest_mu_: 1 item
+  bool have_latest_ = false;               // guarded by latest_mu_
   std::map<uint32_t, uint64_t> next_seq_;  // guarded by latest_mu_: actor -> next unseen seq
-  std::atomic<uint64_t> online_seen_{0};  // distinct online transitions of the life task
+  std::atomic<uint64_t> online_seen_{0};   // distinct online transitions of the life task
   std::atomic<double> last_baseline_{0};
-  uint64_t life_updates_ = 0;             // updates since min_online was reached
-  Batch baseline_input_;                  // the update thread's copy of latest_
+  uint64_t life_updates_ = 0;  // updates since min_online was reached
+  Batch baseline_input_;       // the update thread's copy of latest_
   std::vector<float> q1_;
   DropTally transition_drops_{"transitions"};
 

@@ -1,7 +1,6 @@
 #include "learner/checkpointer.h"
 
 #include <fcntl.h>
-#include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -9,6 +8,8 @@
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
+
+#include <spdlog/spdlog.h>
 
 #include "core/crc32.h"
 

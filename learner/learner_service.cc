@@ -1,8 +1,8 @@
 #include "learner/learner_service.h"
 
-#include <spdlog/spdlog.h>
-
 #include <filesystem>
+
+#include <spdlog/spdlog.h>
 
 #include "core/config.h"
 #include "core/json.h"
@@ -26,7 +26,8 @@ LearnerService::LearnerService(ProcessContext& ctx)
     policy_version_ = c->policy_version();
     // Versions published after that checkpoint may have reached actors: skip past them.
     policy_version_ += cfg.learner().checkpoint_every_updates() /
-                           std::max<uint64_t>(1, cfg.learner().publish_every_updates()) + 2;
+                           std::max<uint64_t>(1, cfg.learner().publish_every_updates()) +
+                       2;
     resumed_from_ = c->update_step();
     spdlog::info("resumed from {}: update step {}, policy version {}", path, c->update_step(),
                  c->policy_version());
@@ -42,7 +43,8 @@ LearnerService::LearnerService(ProcessContext& ctx)
     spdlog::info("no checkpoint in the run folder; initialised from {} (update step {})", init,
                  sac_->update_step());
   } else {
-    spdlog::info("no checkpoint in {}; starting fresh", (fs::path(ctx.run_dir()) / "checkpoints").string());
+    spdlog::info("no checkpoint in {}; starting fresh",
+                 (fs::path(ctx.run_dir()) / "checkpoints").string());
   }
   updates_ = sac_->update_step();
 
@@ -54,9 +56,9 @@ LearnerService::LearnerService(ProcessContext& ctx)
     ctx.loaded.Fail("learner.sample_table",
                     "'" + table + "' is not a table (online, mixed, uniform or prior)");
   }
-  samples_ = std::make_unique<dds::SampleClient>(*participant_, who_, table,
-                                                 cfg.sac().batch_size(),
-                                                 static_cast<int>(cfg.learner().prefetch_batches()));
+  samples_ =
+      std::make_unique<dds::SampleClient>(*participant_, who_, table, cfg.sac().batch_size(),
+                                          static_cast<int>(cfg.learner().prefetch_batches()));
   samples_->set_num_tasks(static_cast<int>(cfg.sac().num_tasks()));
   if (cfg.learner().qwale_reward()) {
     if (RoleCount(cfg.cluster(), "discriminator") == 0 && cfg.cluster().process_size() > 0) {
@@ -94,7 +96,8 @@ LearnerService::LearnerService(ProcessContext& ctx)
         });
   }
   weights_seq_ = RestartSafeSeqBase();
-  status_ = std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
+  status_ =
+      std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
 }
 
 LearnerService::~LearnerService() { status_.reset(); }
@@ -126,7 +129,8 @@ bool LearnerService::RefreshDiscriminator() {
   if (params != nullptr) {
     try {
       disc_->Import(*params);
-      if (disc_version_.load() == 0) spdlog::info("first discriminator received: version {}", version);
+      if (disc_version_.load() == 0)
+        spdlog::info("first discriminator received: version {}", version);
       disc_version_ = version;
     } catch (const std::exception& e) {
       disc_drops_.Drop("bad_params", e.what());
@@ -154,23 +158,24 @@ void LearnerService::SaveCheckpoint(const char* why) {
 }
 
 void LearnerService::WriteMetrics(const sac::UpdateStats& s, double updates_per_s) {
-  const std::string json = JsonObject()
-                               .Add("t", dds::NowNs() * 1e-9)
-                               .Add("update_step", sac_->update_step())
-                               .Add("updates_since_start", sac_->update_step() - resumed_from_.load())
-                               .Add("policy_version", policy_version_.load())
-                               .Add("critic_loss", s.critic_loss)
-                               .Add("actor_loss", s.actor_loss)
-                               .Add("alpha_loss", s.alpha_loss)
-                               .Add("value_loss", s.value_loss)
-                               .Add("mean_q", s.mean_q)
-                               .Add("entropy", s.mean_entropy)
-                               .AddArray("alpha", s.alpha)
-                               .Add("updates_per_s", updates_per_s)
-                               .Add("sample_waits", samples_->waits())
-                               .Add("discriminator_version", disc_version_.load())
-                               .Add("mean_train_reward", mean_train_reward_.load())
-                               .str();
+  const std::string json =
+      JsonObject()
+          .Add("t", dds::NowNs() * 1e-9)
+          .Add("update_step", sac_->update_step())
+          .Add("updates_since_start", sac_->update_step() - resumed_from_.load())
+          .Add("policy_version", policy_version_.load())
+          .Add("critic_loss", s.critic_loss)
+          .Add("actor_loss", s.actor_loss)
+          .Add("alpha_loss", s.alpha_loss)
+          .Add("value_loss", s.value_loss)
+          .Add("mean_q", s.mean_q)
+          .Add("entropy", s.mean_entropy)
+          .AddArray("alpha", s.alpha)
+          .Add("updates_per_s", updates_per_s)
+          .Add("sample_waits", samples_->waits())
+          .Add("discriminator_version", disc_version_.load())
+          .Add("mean_train_reward", mean_train_reward_.load())
+          .str();
   metrics_.Write(json);
 }
 

@@ -20,8 +20,8 @@ TaskNet::TaskNet(EmbeddingKind kind, int num_tasks, int hidden, int layers, int 
   for (int l = 0; l < layers; ++l) sizes.push_back(hidden);
   sizes.push_back(out);
   mlp = nn::MLP(sizes);
-  adam = nn::Adam({static_cast<size_t>(mlp.params().size()), static_cast<size_t>(emb.params().size())},
-                  lr);
+  adam = nn::Adam(
+      {static_cast<size_t>(mlp.params().size()), static_cast<size_t>(emb.params().size())}, lr);
 }
 
 void TaskNet::SetInput(const float* obs, const int32_t* task, const float* act, int batch) {
@@ -139,13 +139,20 @@ MtSac::MtSac(const SacConfig& cfg, uint64_t seed)
 
 TaskNet& MtSac::net(Net n) {
   switch (n) {
-    case Net::kActor: return actor_;
-    case Net::kQ1: return q1_;
-    case Net::kQ2: return q2_;
-    case Net::kValue: return v_;
-    case Net::kQ1Target: return q1t_;
-    case Net::kQ2Target: return q2t_;
-    case Net::kValueTarget: return vt_;
+    case Net::kActor:
+      return actor_;
+    case Net::kQ1:
+      return q1_;
+    case Net::kQ2:
+      return q2_;
+    case Net::kValue:
+      return v_;
+    case Net::kQ1Target:
+      return q1t_;
+    case Net::kQ2Target:
+      return q2t_;
+    case Net::kValueTarget:
+      return vt_;
   }
   throw std::invalid_argument("MtSac::net");
 }
@@ -176,7 +183,8 @@ float MtSac::CriticLoss(const Batch& b, bool grads) {
   if (v1_) {
     vt_.SetInput(b.next_obs.data(), b.task.data(), nullptr, B);
     const Mat& vt = vt_.Forward();
-    ValueTargets(B, b.reward.data(), b.terminal.data(), vt.data(), gamma_, reward_scale_, y_.data());
+    ValueTargets(B, b.reward.data(), b.terminal.data(), vt.data(), gamma_, reward_scale_,
+                 y_.data());
   } else {
     actor_.SetInput(b.next_obs.data(), b.task.data(), nullptr, B);
     head_next_.Forward(actor_.Forward(), eps_next_);
@@ -404,22 +412,20 @@ void MtSac::CriticQ1(const Batch& b, std::vector<float>* q) const {
 }
 
 int64_t MtSac::MacsPerUpdate(int B) const {
-  auto first = [](const nn::MLP& m) {
-    return static_cast<int64_t>(m.sizes()[0]) * m.sizes()[1];
-  };
+  auto first = [](const nn::MLP& m) { return static_cast<int64_t>(m.sizes()[0]) * m.sizes()[1]; };
   const int64_t a = actor_.mlp.MacsPerSample(), q = q1_.mlp.MacsPerSample();
-  const int64_t a_ig = a - first(actor_.mlp);               // input grads, layers > 0
+  const int64_t a_ig = a - first(actor_.mlp);  // input grads, layers > 0
   const int64_t q_ig = q - first(q1_.mlp);
   const int64_t q_act = static_cast<int64_t>(kActDim) * q1_.mlp.sizes()[1];
   int64_t per = 0;
-  per += 2 * (q + q + q_ig);                 // critics: forward, weight grads, input grads
-  per += a + 2 * q + 2 * (q_ig + q_act);     // actor step: forward, critics fwd + input grads
-  per += a + a_ig;                           // actor weight grads + input grads
+  per += 2 * (q + q + q_ig);              // critics: forward, weight grads, input grads
+  per += a + 2 * q + 2 * (q_ig + q_act);  // actor step: forward, critics fwd + input grads
+  per += a + a_ig;                        // actor weight grads + input grads
   if (v1_) {
     const int64_t v = v_.mlp.MacsPerSample();
-    per += v + 2 * v;                        // value target forward, value fwd + weight grads
+    per += v + 2 * v;  // value target forward, value fwd + weight grads
   } else {
-    per += a + 2 * q;                        // next actions + target critics
+    per += a + 2 * q;  // next actions + target critics
   }
   return per * B;
 }

@@ -23,7 +23,7 @@ using EmbeddingKind = mtq::config::SacConfig::Embedding;
 // The fixed value of the embedding of task k (LEARNED: its initial identity-free
 // value is random, so this returns e_k for it).
 std::vector<float> FixedEmbedding(EmbeddingKind kind, int task, int num_tasks);
-std::string EmbeddingName(EmbeddingKind kind);          // "SINE", "ONE_HOT", "LEARNED"
+std::string EmbeddingName(EmbeddingKind kind);           // "SINE", "ONE_HOT", "LEARNED"
 EmbeddingKind ParseEmbeddingName(const std::string& s);  // throws on an unknown name
 
 class TaskEmbedding {

@@ -109,7 +109,8 @@ void WriteDataset(const std::string& path, const Batch& b, const DatasetMeta& me
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   {
     File f(std::fopen(tmp.c_str(), "wb"));
-    if (!f) throw DatasetError(path, std::string("cannot create temp file: ") + std::strerror(errno));
+    if (!f)
+      throw DatasetError(path, std::string("cannot create temp file: ") + std::strerror(errno));
     char pre[16];
     std::memcpy(pre, kMagic, 8);
     PutU32(static_cast<uint32_t>(hdr.size()), pre + 8);
@@ -165,7 +166,8 @@ mtq::data::DatasetHeader ReadHeader(const std::string& path, File* f, uint64_t* 
   if (std::fread(hdr.data(), 1, hdr_len, f->get()) != hdr_len) {
     throw DatasetError(path, "truncated header");
   }
-  if (mtq::Crc32(hdr.data(), hdr.size()) != hdr_crc) throw DatasetError(path, "header crc mismatch");
+  if (mtq::Crc32(hdr.data(), hdr.size()) != hdr_crc)
+    throw DatasetError(path, "header crc mismatch");
   mtq::data::DatasetHeader header;
   if (!header.ParseFromString(hdr)) throw DatasetError(path, "header does not parse");
   if (header.version() != kDatasetVersion) {
@@ -250,8 +252,8 @@ Dataset ReadDataset(const std::string& path) {
     }
   }
   if (pos != payload_size) {
-    throw DatasetError(path, "payload is " + std::to_string(payload_size) + " bytes, columns need " +
-                                 std::to_string(pos));
+    throw DatasetError(path, "payload is " + std::to_string(payload_size) +
+                                 " bytes, columns need " + std::to_string(pos));
   }
   if (crc != header.payload_crc32()) throw DatasetError(path, "payload crc mismatch");
   for (const auto& [k, v] : header.meta()) ds.meta[k] = v;

@@ -12,8 +12,7 @@ namespace {
 double Offset(double spi, int64_t min_size) { return spi * static_cast<double>(min_size); }
 }  // namespace
 
-RateLimiter::RateLimiter(double samples_per_insert, int64_t min_size_to_sample,
-                         double error_buffer)
+RateLimiter::RateLimiter(double samples_per_insert, int64_t min_size_to_sample, double error_buffer)
     : RateLimiter(samples_per_insert, min_size_to_sample,
                   Offset(samples_per_insert, min_size_to_sample) - error_buffer,
                   Offset(samples_per_insert, min_size_to_sample) + error_buffer) {
@@ -47,8 +46,8 @@ bool RateLimiter::CanSampleLocked(int64_t n) const {
 bool RateLimiter::CanInsertLocked(int64_t n) const {
   if (state_.inserts + n - state_.deletes <= min_size_) return true;
   if (spi_ == 0) return true;
-  const double diff = static_cast<double>(state_.inserts + n) * spi_ -
-                      static_cast<double>(state_.samples);
+  const double diff =
+      static_cast<double>(state_.inserts + n) * spi_ - static_cast<double>(state_.samples);
   return diff <= max_diff_;
 }
 

@@ -1,9 +1,9 @@
 #include "replay_server/replay_service.h"
 
-#include <spdlog/spdlog.h>
-
 #include <cmath>
 #include <filesystem>
+
+#include <spdlog/spdlog.h>
 
 #include "core/json.h"
 
@@ -41,7 +41,8 @@ ReplayService::ReplayService(ProcessContext& ctx)
   control_reader_ = std::make_unique<dds::Reader<wire::ControlPubSubType>>(
       *participant_, dds::kControlTopic, "control_reader",
       [this](wire::Control& c, const dds::fdds::SampleInfo&) { OnControl(c); });
-  status_ = std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
+  status_ =
+      std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
   workers_.emplace_back([this] { InsertLoop(); });
   workers_.emplace_back([this] { ServeLoop(true); });
   workers_.emplace_back([this] { ServeLoop(false); });

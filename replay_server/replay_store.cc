@@ -39,10 +39,14 @@ bool ShapeOk(const Batch& b) {
 
 const char* TableKindName(TableKind kind) {
   switch (kind) {
-    case TableKind::kOnline: return "online";
-    case TableKind::kPrior: return "prior";
-    case TableKind::kMixed: return "mixed";
-    case TableKind::kUniform: return "uniform";
+    case TableKind::kOnline:
+      return "online";
+    case TableKind::kPrior:
+      return "prior";
+    case TableKind::kMixed:
+      return "mixed";
+    case TableKind::kUniform:
+      return "uniform";
   }
   return "?";
 }
@@ -334,9 +338,12 @@ ReplayStore::SampleStatus ReplayStore::AwaitSample(TableKind kind, int n,
   }
   if (kind != TableKind::kPrior) {
     switch (limiter_.AwaitAndRecordSample(n, timeout)) {
-      case RateLimiter::Wait::kOk: break;
-      case RateLimiter::Wait::kTimeout: return SampleStatus::kTimeout;
-      case RateLimiter::Wait::kCancelled: return SampleStatus::kCancelled;
+      case RateLimiter::Wait::kOk:
+        break;
+      case RateLimiter::Wait::kTimeout:
+        return SampleStatus::kTimeout;
+      case RateLimiter::Wait::kCancelled:
+        return SampleStatus::kCancelled;
     }
   } else if (limiter_.cancelled()) {
     return SampleStatus::kCancelled;
@@ -427,7 +434,8 @@ std::string ReplayStore::LimiterStatePath() const {
 
 void ReplayStore::SaveLimiterState() {
   if (options_.wal_dir.empty()) return;
-  if (!WriteLimiterState(LimiterStatePath(), limiter_.state()) && !limiter_state_warned_.exchange(true))
+  if (!WriteLimiterState(LimiterStatePath(), limiter_.state()) &&
+      !limiter_state_warned_.exchange(true))
     spdlog::warn("replay: cannot write {} (warned once)", LimiterStatePath());
 }
 

@@ -18,6 +18,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -27,8 +28,6 @@
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <cstddef>  // core/batch.h uses size_t without including it
 
 #include "core/batch.h"
 #include "replay_server/dataset.h"
@@ -93,13 +92,13 @@ class ReplayStore {
     double samples_per_insert = 256;
     double error_buffer = 25600;
     uint64_t seed = 1;
-    int max_batch = 10000;         // larger incoming batches are "absurd_length"
-    int max_sample = 65536;        // Sample()/AwaitSample() refuse larger n (returns false)
-    std::string wal_dir;           // empty: no persistence
-    int flush_interval_ms = 200;   // WAL flush bound
+    int max_batch = 10000;        // larger incoming batches are "absurd_length"
+    int max_sample = 65536;       // Sample()/AwaitSample() refuse larger n (returns false)
+    std::string wal_dir;          // empty: no persistence
+    int flush_interval_ms = 200;  // WAL flush bound
     uint64_t segment_bytes = 64u << 20;
-    std::string prior_dataset;     // empty: no prior table
-    bool mask_prior_goals = false; // goal masking: zero the prior's obs[36:39] on load
+    std::string prior_dataset;      // empty: no prior table
+    bool mask_prior_goals = false;  // goal masking: zero the prior's obs[36:39] on load
   };
   // Options from the run config. The WAL lives in <run_dir>/replay_wal when
   // config.persist() and run_dir is non-empty.
@@ -161,31 +160,31 @@ class ReplayStore {
   void CountDropLocked(DropKind kind, uint64_t n, const std::string& what);  // requires mu_
   void Recover();                                                            // constructor only
   std::string LimiterStatePath() const;
-  void LoadPriorLocked(const Batch& data, const std::string& path);          // requires mu_
-  bool SampleLocked(TableKind kind, int n, Batch* out, int task);            // requires mu_
-  std::vector<uint64_t> FirstLiveLocked() const;                             // requires mu_
+  void LoadPriorLocked(const Batch& data, const std::string& path);  // requires mu_
+  bool SampleLocked(TableKind kind, int n, Batch* out, int task);    // requires mu_
+  std::vector<uint64_t> FirstLiveLocked() const;                     // requires mu_
 
   const Options options_;
   RateLimiter limiter_;  // own lock; never acquired while holding mu_ for waiting
   std::atomic<bool> limiter_state_warned_{false};
 
-  mutable std::mutex mu_;  // guards everything below
-  std::vector<Table> online_;               // guarded by mu_: one per task
-  std::unique_ptr<Table> prior_;            // guarded by mu_: null until loaded
+  mutable std::mutex mu_;                          // guards everything below
+  std::vector<Table> online_;                      // guarded by mu_: one per task
+  std::unique_ptr<Table> prior_;                   // guarded by mu_: null until loaded
   std::vector<std::vector<int64_t>> prior_index_;  // guarded by mu_: task -> prior_ items
-  bool prior_has_q_ = false;                // guarded by mu_
-  bool online_has_q_ = false;               // guarded by mu_
-  HighWaterMarks next_seq_;                 // guarded by mu_: actor -> next expected seq
-  std::mt19937_64 task_rng_;                // guarded by mu_
-  std::unique_ptr<Selector> selector_;      // guarded by mu_
-  DropCounters drops_;                      // guarded by mu_
+  bool prior_has_q_ = false;                       // guarded by mu_
+  bool online_has_q_ = false;                      // guarded by mu_
+  HighWaterMarks next_seq_;                        // guarded by mu_: actor -> next expected seq
+  std::mt19937_64 task_rng_;                       // guarded by mu_
+  std::unique_ptr<Selector> selector_;             // guarded by mu_
+  DropCounters drops_;                             // guarded by mu_
   uint64_t inserts_ = 0, recovered_ = 0, evictions_ = 0, samples_ = 0, seq_gaps_ = 0;  // mu_
-  uint64_t bad_sample_requests_ = 0;        // guarded by mu_
+  uint64_t bad_sample_requests_ = 0;                        // guarded by mu_
   std::chrono::steady_clock::time_point last_log_[kKinds];  // guarded by mu_ (log rate limit)
   uint64_t suppressed_[kKinds] = {};                        // guarded by mu_
-  std::vector<int32_t> eligible_;           // guarded by mu_: scratch for Sample
-  std::vector<int64_t> cumulative_;         // guarded by mu_: scratch for kUniform
-  std::string record_;                      // guarded by mu_: scratch WAL record for Insert
+  std::vector<int32_t> eligible_;                           // guarded by mu_: scratch for Sample
+  std::vector<int64_t> cumulative_;                         // guarded by mu_: scratch for kUniform
+  std::string record_;        // guarded by mu_: scratch WAL record for Insert
   std::unique_ptr<Wal> wal_;  // internally synchronised; Append only under mu_ (preamble)
   bool shut_down_ = false;    // guarded by mu_
 };

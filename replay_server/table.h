@@ -5,10 +5,9 @@
 #ifndef MTQ_REPLAY_SERVER_TABLE_H_
 #define MTQ_REPLAY_SERVER_TABLE_H_
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
-
-#include <cstddef>  // core/batch.h uses size_t without including it
 
 #include "core/batch.h"
 
@@ -16,13 +15,13 @@ namespace mtq::replay {
 
 // One transition, pointing into caller-owned memory (a Batch row, a record).
 struct TransitionView {
-  const float* obs = nullptr;       // kObsDim values
-  const float* action = nullptr;    // kActDim values
+  const float* obs = nullptr;     // kObsDim values
+  const float* action = nullptr;  // kActDim values
   float reward = 0;
   const float* next_obs = nullptr;  // kObsDim values
   uint8_t terminal = 0;
   int32_t task = 0;
-  float prior_q = 0;                // 0 when the source carries none
+  float prior_q = 0;  // 0 when the source carries none
 };
 
 // Row `row` of `batch` (prior_q = 0 when the batch has none).

@@ -95,11 +95,11 @@ class Wal {
     std::string path;
     std::map<int32_t, uint64_t> max_ordinal;  // task -> newest ordinal inside
   };
-  void OpenSegmentLocked();   // requires mu_
+  void OpenSegmentLocked();                        // requires mu_
   void PutRecordLocked(std::string_view payload);  // requires mu_
-  void CloseActiveLocked();   // requires mu_
+  void CloseActiveLocked();                        // requires mu_
   // Writes and syncs with mu_ held throughout (rotation, Close, full buffer).
-  void FlushLocked();         // requires mu_
+  void FlushLocked();  // requires mu_
   // Swaps the buffer out under mu_, takes io_mu_, releases mu_, then writes
   // and syncs: Append waits for a string swap, not for an fdatasync. io_mu_ is
   // taken before mu_ is released, so flushes reach the file in order; it is
@@ -117,9 +117,9 @@ class Wal {
 
   const Options options_;
   mutable std::mutex mu_;
-  std::mutex io_mu_;  // serialises write/fdatasync/close of the active fd; after mu_
-  std::string pending_;   // guarded by io_mu_: handed off but not written (I/O error)
-  bool unsynced_ = false; // guarded by io_mu_: written but not yet fdatasync'ed
+  std::mutex io_mu_;       // serialises write/fdatasync/close of the active fd; after mu_
+  std::string pending_;    // guarded by io_mu_: handed off but not written (I/O error)
+  bool unsynced_ = false;  // guarded by io_mu_: written but not yet fdatasync'ed
   std::condition_variable stop_cv_;
   bool stop_ = false;              // guarded by mu_
   bool closed_ = false;            // guarded by mu_

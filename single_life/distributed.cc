@@ -18,9 +18,8 @@ std::string LifeDirName(const std::string& task, Method m, bool mask_goal, uint6
 }
 
 mtq::config::RunConfig DistributedLifeConfig(const mtq::config::RunConfig& base,
-                                             const std::string& task, Method method,
-                                             bool mask_goal, uint64_t seed,
-                                             const std::string& prior_dir) {
+                                             const std::string& task, Method method, bool mask_goal,
+                                             uint64_t seed, const std::string& prior_dir) {
   if (!RunsDistributed(method))
     throw std::invalid_argument(MethodName(method) + " has no distributed mode (run it lockstep)");
   const int tid = mtq::tasks::TaskId(task);

@@ -47,9 +47,8 @@ bool RunsDistributed(Method m);
 // checkpoint.bin. Throws std::invalid_argument for a method !RunsDistributed
 // or a task outside base.sac.num_tasks.
 mtq::config::RunConfig DistributedLifeConfig(const mtq::config::RunConfig& base,
-                                             const std::string& task, Method method,
-                                             bool mask_goal, uint64_t seed,
-                                             const std::string& prior_dir);
+                                             const std::string& task, Method method, bool mask_goal,
+                                             uint64_t seed, const std::string& prior_dir);
 
 // A file-name-safe form of ResultKey: "drawer-close_mt-qwale_off_100000".
 std::string LifeDirName(const std::string& task, Method m, bool mask_goal, uint64_t seed);

@@ -58,7 +58,10 @@ mtq::Batch BufferPrior(const mtq::Batch& prior, int64_t keep, int only_task) {
 
 void SampleFrom(const mtq::Batch& src, int n, uint64_t* rng, mtq::Batch* out) {
   out->Resize(n);
-  if (!src.prior_q.empty()) out->prior_q.resize(n); else out->prior_q.clear();
+  if (!src.prior_q.empty())
+    out->prior_q.resize(n);
+  else
+    out->prior_q.clear();
   for (int j = 0; j < n; ++j)
     CopyItem(src, static_cast<int64_t>(Next(rng) % static_cast<uint64_t>(src.size)), out, j);
 }
@@ -107,8 +110,10 @@ void MixedBuffer::Sample(int n, uint64_t* rng, mtq::Batch* out, bool online_only
   if (total == 0) throw std::logic_error("MixedBuffer::Sample on an empty buffer");
   for (int j = 0; j < n; ++j) {
     const uint64_t k = Next(rng) % total;
-    if (k < np) CopyItem(prior_, static_cast<int64_t>(k), out, j);
-    else CopyItem(online_, static_cast<int64_t>(k - np), out, j);
+    if (k < np)
+      CopyItem(prior_, static_cast<int64_t>(k), out, j);
+    else
+      CopyItem(online_, static_cast<int64_t>(k - np), out, j);
   }
 }
 

@@ -41,7 +41,7 @@ namespace mtq::single_life {
 // learner checkpoint.
 struct Prior {
   mtq::ckpt::Checkpoint checkpoint;
-  mtq::Batch data;     // prior_q filled (zeros if the file had none)
+  mtq::Batch data;             // prior_q filled (zeros if the file had none)
   float q_min = 0, q_max = 1;  // the raw Q range prior_q was normalised with
 };
 // Reads <dir>/prior.mtqd and <dir>/checkpoint.bin. Throws std::runtime_error.
@@ -52,8 +52,8 @@ struct LifeOptions {
   std::string task;               // task name (its id must be < sac.num_tasks)
   Method method = mtq::config::SingleLifeConfig::MT_QWALE;
   bool mask_goal = false;
-  uint64_t seed = 0;              // layout, networks, sampling, actions
-  const Prior* prior = nullptr;   // required for every method
+  uint64_t seed = 0;             // layout, networks, sampling, actions
+  const Prior* prior = nullptr;  // required for every method
   // Called every progress_every steps (0 = never) with (steps, updates).
   int progress_every = 0;
   std::function<void(uint64_t, uint64_t)> progress;

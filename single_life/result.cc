@@ -30,11 +30,16 @@ using SL = mtq::config::SingleLifeConfig;
 
 std::string MethodName(Method m) {
   switch (m) {
-    case SL::MT_QWALE: return "mt-qwale";
-    case SL::MT_SAC_FINETUNE: return "mt-sac-finetune";
-    case SL::MT_SAC_FROZEN: return "mt-sac-frozen";
-    case SL::QWALE_SINGLE_TASK: return "qwale-single-task";
-    case SL::MT_QWALE_ENV_REWARD: return "mt-qwale-env-reward";
+    case SL::MT_QWALE:
+      return "mt-qwale";
+    case SL::MT_SAC_FINETUNE:
+      return "mt-sac-finetune";
+    case SL::MT_SAC_FROZEN:
+      return "mt-sac-frozen";
+    case SL::QWALE_SINGLE_TASK:
+      return "qwale-single-task";
+    case SL::MT_QWALE_ENV_REWARD:
+      return "mt-qwale-env-reward";
   }
   return "unknown";
 }
@@ -59,8 +64,7 @@ bool AddsEnvReward(Method m, const SL& sl) {
 }
 
 std::string ResultKey(const std::string& task, Method m, bool mask_goal, uint64_t seed) {
-  return task + "|" + MethodName(m) + "|" + (mask_goal ? "on" : "off") + "|" +
-         std::to_string(seed);
+  return task + "|" + MethodName(m) + "|" + (mask_goal ? "on" : "off") + "|" + std::to_string(seed);
 }
 
 namespace {
@@ -81,8 +85,8 @@ std::string Field(const std::string& line, const std::string& key) {
 }  // namespace
 
 std::string ResultKey(const std::string& line) {
-  const std::string t = Field(line, "task"), m = Field(line, "method"),
-                    k = Field(line, "masking"), s = Field(line, "seed");
+  const std::string t = Field(line, "task"), m = Field(line, "method"), k = Field(line, "masking"),
+                    s = Field(line, "seed");
   if (t.empty() || m.empty() || k.empty() || s.empty()) return "";
   return t + "|" + m + "|" + k + "|" + s;
 }
@@ -96,7 +100,10 @@ std::string ResultJson(const LifeResult& r) {
       .Add("seed", r.seed)
       .Add("success", r.success)
       .Add("steps", r.steps);
-  if (r.success) j.Add("steps_to_success", r.steps); else j.AddRaw("steps_to_success", "null");
+  if (r.success)
+    j.Add("steps_to_success", r.steps);
+  else
+    j.AddRaw("steps_to_success", "null");
   j.Add("wall_s", r.wall_s)
       .Add("unstable", r.unstable)
       .Add("sac_updates", r.sac_updates)

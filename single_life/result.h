@@ -33,13 +33,13 @@ struct LifeResult {
   bool mask_goal = false;
   uint64_t seed = 0;
   bool success = false;
-  uint64_t steps = 0;             // env steps taken (= steps to success on success)
+  uint64_t steps = 0;  // env steps taken (= steps to success on success)
   double wall_s = 0;
-  bool unstable = false;          // the life ended on a physics instability
+  bool unstable = false;  // the life ended on a physics instability
   uint64_t sac_updates = 0, disc_updates = 0;
-  float mean_train_reward = 0;    // mean reward of the last SAC batch (after relabelling)
+  float mean_train_reward = 0;  // mean reward of the last SAC batch (after relabelling)
   float last_disc_loss = 0;
-  std::array<double, 3> object{}, goal{};  // the novel layout
+  std::array<double, 3> object{}, goal{};        // the novel layout
   std::vector<std::array<float, 3>> trajectory;  // tcp every trajectory_stride steps + last
 };
 

@@ -9,20 +9,20 @@
 // config of the distributed mode to RUN/lives/<life>/life.pbtxt and prints one
 // JSON line {key, config, run_dir}; `launch/mtq single-life --distributed`
 // starts those clusters one after another.
-#include <spdlog/spdlog.h>
-
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <set>
 #include <sstream>
 
+#include <spdlog/spdlog.h>
+
 #include "actor/tasks/task.h"
+#include "core/json.h"
 #include "core/process.h"
+#include "google/protobuf/text_format.h"
 #include "single_life/distributed.h"
 #include "single_life/life.h"
-#include "google/protobuf/text_format.h"
-#include "core/json.h"
 
 namespace {
 
@@ -51,8 +51,9 @@ int main(int argc, char** argv) {
         if (trials > 0) slc->set_trials_per_task(static_cast<uint32_t>(trials));
         if (max_steps > 0) slc->set_max_steps(static_cast<uint64_t>(max_steps));
         if (slc->lockstep_k() == 0 && !plan_distributed)
-          spdlog::warn("lockstep_k 0: the asynchronous mode is `launch/mtq single-life --distributed`; "
-                       "running lockstep with k = 1");
+          spdlog::warn(
+              "lockstep_k 0: the asynchronous mode is `launch/mtq single-life --distributed`; "
+              "running lockstep with k = 1");
 
         std::vector<std::string> tasks = Split(tasks_flag);
         if (tasks.empty()) tasks.assign(cfg.env().tasks().begin(), cfg.env().tasks().end());
@@ -74,12 +75,16 @@ int main(int argc, char** argv) {
                      mtq::config::SingleLifeConfig::MT_SAC_FROZEN};
 
         std::vector<bool> maskings;
-        if (masking == "both") maskings = {false, true};
-        else if (masking == "off") maskings = {false};
-        else if (masking == "on") maskings = {true};
-        else throw std::invalid_argument("--masking must be both, on or off");
+        if (masking == "both")
+          maskings = {false, true};
+        else if (masking == "off")
+          maskings = {false};
+        else if (masking == "on")
+          maskings = {true};
+        else
+          throw std::invalid_argument("--masking must be both, on or off");
 
-        std::string prior_dir = !prior_dir_flag.empty() ? prior_dir_flag
+        std::string prior_dir = !prior_dir_flag.empty()    ? prior_dir_flag
                                 : slc->prior_dir().empty() ? "deploy/prior"
                                                            : slc->prior_dir();
         prior_dir = mtq::ResolveRepoPath(prior_dir);
@@ -100,8 +105,8 @@ int main(int argc, char** argv) {
             if (!key.empty()) done.insert(key);
           }
         }
-        const size_t total = tasks.size() * slc->trials_per_task() * methods.size() *
-                             maskings.size();
+        const size_t total =
+            tasks.size() * slc->trials_per_task() * methods.size() * maskings.size();
         size_t index = 0, ran = 0, skipped = 0;
         for (const auto& t : tasks) {
           for (uint32_t trial = 0; trial < slc->trials_per_task(); ++trial) {
@@ -123,18 +128,24 @@ int main(int argc, char** argv) {
                     ++skipped;
                     continue;
                   }
-                  const fs::path dir = fs::path(ctx.run_dir()) / "lives" / sl::LifeDirName(t, m, mask, seed);
+                  const fs::path dir =
+                      fs::path(ctx.run_dir()) / "lives" / sl::LifeDirName(t, m, mask, seed);
                   fs::create_directories(dir);
                   const auto life = sl::DistributedLifeConfig(cfg, t, m, mask, seed, prior_dir);
                   std::string text;
                   google::protobuf::TextFormat::PrintToString(life, &text);
                   std::ofstream life_file((dir / "life.pbtxt").string());
-                  life_file << "# One distributed single life, written by mtq-single-life --plan-distributed.\n"
+                  life_file << "# One distributed single life, written by mtq-single-life "
+                               "--plan-distributed.\n"
                             << text;
                   life_file.close();
-                  if (!life_file) throw std::runtime_error("cannot write " + (dir / "life.pbtxt").string());
-                  std::cout << mtq::JsonObject().Add("key", key).Add("config", (dir / "life.pbtxt").string())
-                                   .Add("run_dir", (dir / "run").string()).str()
+                  if (!life_file)
+                    throw std::runtime_error("cannot write " + (dir / "life.pbtxt").string());
+                  std::cout << mtq::JsonObject()
+                                   .Add("key", key)
+                                   .Add("config", (dir / "life.pbtxt").string())
+                                   .Add("run_dir", (dir / "run").string())
+                                   .str()
                             << std::endl;
                   ++ran;
                   continue;
@@ -151,9 +162,8 @@ int main(int argc, char** argv) {
                 out << sl::ResultJson(r) << "\n";
                 out.flush();
                 ++ran;
-                std::cout << "[" << index << "/" << total << "] " << t << " "
-                          << sl::MethodName(m) << " masking " << (mask ? "on" : "off")
-                          << " seed " << seed << ": "
+                std::cout << "[" << index << "/" << total << "] " << t << " " << sl::MethodName(m)
+                          << " masking " << (mask ? "on" : "off") << " seed " << seed << ": "
                           << (r.success ? "success after " + std::to_string(r.steps) + " steps"
                                         : "no success in " + std::to_string(r.steps) + " steps")
                           << " (" << r.wall_s << " s)" << std::endl;
@@ -168,13 +178,17 @@ int main(int argc, char** argv) {
       },
       [&](mtq::FlagParser* flags) {
         flags->AddString("masking", &masking, "goal masking: both|on|off (default both)");
-        flags->AddString("tasks", &tasks_flag, "comma-separated tasks (default env.tasks or the seven)");
+        flags->AddString("tasks", &tasks_flag,
+                         "comma-separated tasks (default env.tasks or the seven)");
         flags->AddInt("trials", &trials, "trials per task (default single_life.trials_per_task)");
-        flags->AddInt("max-steps", &max_steps, "step limit per life (default single_life.max_steps)");
-        flags->AddString("methods", &methods_flag,
-                         "comma-separated: mt-qwale,mt-sac-finetune,mt-sac-frozen,qwale-single-task,"
-                         "mt-qwale-env-reward");
-        flags->AddString("prior-dir", &prior_dir_flag, "prior folder (default single_life.prior_dir)");
+        flags->AddInt("max-steps", &max_steps,
+                      "step limit per life (default single_life.max_steps)");
+        flags->AddString(
+            "methods", &methods_flag,
+            "comma-separated: mt-qwale,mt-sac-finetune,mt-sac-frozen,qwale-single-task,"
+            "mt-qwale-env-reward");
+        flags->AddString("prior-dir", &prior_dir_flag,
+                         "prior folder (default single_life.prior_dir)");
         flags->AddBool("plan-distributed", &plan_distributed,
                        "write the distributed mode's per-life configs and print them; run nothing");
       });

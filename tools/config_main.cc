@@ -41,8 +41,9 @@ int main(int argc, char** argv) {
               << "\",\"domain_id\":" << cfg.dds().domain_id() << ",\"process\":[";
     for (int i = 0; i < cfg.cluster().process_size(); ++i) {
       const auto& p = cfg.cluster().process(i);
-      std::cout << (i ? "," : "")
-                << mtq::JsonObject().Add("role", p.role()).Add("id", p.id()).Add("host", p.host()).str();
+      std::cout
+          << (i ? "," : "")
+          << mtq::JsonObject().Add("role", p.role()).Add("id", p.id()).Add("host", p.host()).str();
     }
     std::cout << "]}\n";
     return 0;

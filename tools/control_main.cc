@@ -16,8 +16,8 @@ int main(int argc, char** argv) {
       [&](mtq::ProcessContext& ctx) {
         if (command.empty()) throw mtq::FlagError("--command is required");
         mtq::dds::Participant participant(ctx.config().dds());
-        mtq::dds::Writer<mtq::wire::ControlPubSubType> writer(
-            participant, mtq::dds::kControlTopic, "control_writer");
+        mtq::dds::Writer<mtq::wire::ControlPubSubType> writer(participant, mtq::dds::kControlTopic,
+                                                              "control_writer");
         // VOLATILE: a reader that is not matched yet would miss the command,
         // so wait until every expected listener is there.
         if (!writer.WaitForMatch(static_cast<int>(readers), std::chrono::milliseconds(wait_ms))) {

@@ -2,11 +2,11 @@
 //   mtq-eval --config run.pbtxt --run-dir RUN [--episodes 5] [--novelty 0] [--stochastic]
 //            [--checkpoint FILE] [--json]
 // Prints a per-task success table and writes <run-dir>/eval.json.
-#include <spdlog/spdlog.h>
-
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+
+#include <spdlog/spdlog.h>
 
 #include "core/process.h"
 #include "learner/checkpointer.h"

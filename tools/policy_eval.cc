@@ -9,8 +9,8 @@
 namespace mtq::tools {
 
 std::vector<TaskEval> EvaluatePolicy(sac::Policy& policy, const std::vector<std::string>& names,
-                                     int episodes, uint64_t seed,
-                                     const tasks::TaskOptions& options, bool deterministic) {
+                                     int episodes, uint64_t seed, const tasks::TaskOptions& options,
+                                     bool deterministic) {
   std::vector<TaskEval> rows;
   std::mt19937_64 rng(seed);
   for (const std::string& name : names) {
@@ -54,8 +54,9 @@ std::string EvalTable(const std::vector<TaskEval>& rows) {
     total += rate;
     std::snprintf(line, sizeof(line), "%-22s %4d/%-4d %12.1f %14s\n", r.task.c_str(), r.successes,
                   r.episodes, r.mean_return,
-                  r.mean_steps_to_success < 0 ? "-"
-                                              : std::to_string(static_cast<int>(r.mean_steps_to_success)).c_str());
+                  r.mean_steps_to_success < 0
+                      ? "-"
+                      : std::to_string(static_cast<int>(r.mean_steps_to_success)).c_str());
     os << line;
   }
   std::snprintf(line, sizeof(line), "%-22s %9.2f\n", "mean success rate",

@@ -23,8 +23,7 @@ struct TaskEval {
 // one rollout at the fixed training layout; stochastic (sampled) actions show
 // how reliably the policy solves it.
 std::vector<TaskEval> EvaluatePolicy(sac::Policy& policy, const std::vector<std::string>& tasks,
-                                     int episodes, uint64_t seed,
-                                     const tasks::TaskOptions& options,
+                                     int episodes, uint64_t seed, const tasks::TaskOptions& options,
                                      bool deterministic = true);
 
 std::string EvalTable(const std::vector<TaskEval>& rows);

@@ -10,9 +10,9 @@
 // final policy's alone, so a task it fails keeps no successes (the session-3
 // prior kept 0 of push's 23,247 goal-reaching transitions that way). The Q
 // range is that of the kept data, which is the prior the lives see.
-#include <spdlog/spdlog.h>
-
 #include <filesystem>
+
+#include <spdlog/spdlog.h>
 
 #include "core/process.h"
 #include "learner/checkpointer.h"
@@ -27,12 +27,14 @@ int main(int argc, char** argv) {
       argc, argv, "prior", "Builds the prior (dataset with prior Q + checkpoint) of a run.",
       [&](mtq::ProcessContext& ctx) {
         namespace fs = std::filesystem;
-        if (dataset.empty() || out.empty()) throw mtq::FlagError("--dataset and --out are required");
+        if (dataset.empty() || out.empty())
+          throw mtq::FlagError("--dataset and --out are required");
         if (keep_rule != "uniform" && keep_rule != "newest")
           throw mtq::FlagError("--keep must be uniform or newest, not '" + keep_rule + "'");
         mtq::ckpt::Checkpoint c;
         if (checkpoint.empty()) {
-          mtq::learner::Checkpointer ckpts((fs::path(ctx.run_dir()) / "checkpoints").string(), 1 << 30);
+          mtq::learner::Checkpointer ckpts((fs::path(ctx.run_dir()) / "checkpoints").string(),
+                                           1 << 30);
           auto latest = ckpts.LoadLatest(&checkpoint);
           if (!latest) throw std::runtime_error("no checkpoint in " + ctx.run_dir());
           c = *latest;
@@ -49,8 +51,10 @@ int main(int argc, char** argv) {
           const int n = std::min(chunk, d.data.size - i0);
           mtq::Batch b;
           b.Resize(n);
-          std::copy_n(d.data.obs.begin() + static_cast<size_t>(i0) * mtq::kObsDim, n * mtq::kObsDim, b.obs.begin());
-          std::copy_n(d.data.action.begin() + static_cast<size_t>(i0) * mtq::kActDim, n * mtq::kActDim, b.action.begin());
+          std::copy_n(d.data.obs.begin() + static_cast<size_t>(i0) * mtq::kObsDim, n * mtq::kObsDim,
+                      b.obs.begin());
+          std::copy_n(d.data.action.begin() + static_cast<size_t>(i0) * mtq::kActDim,
+                      n * mtq::kActDim, b.action.begin());
           std::copy_n(d.data.task.begin() + i0, n, b.task.begin());
           sac.CriticQ1(b, &chunk_q);
           std::copy(chunk_q.begin(), chunk_q.end(), q.begin() + i0);
@@ -86,7 +90,8 @@ int main(int argc, char** argv) {
       [&](mtq::FlagParser* flags) {
         flags->AddString("dataset", &dataset, "dataset exported by the replay server");
         flags->AddString("out", &out, "output folder");
-        flags->AddString("checkpoint", &checkpoint, "learner checkpoint (default: newest of the run)");
+        flags->AddString("checkpoint", &checkpoint,
+                         "learner checkpoint (default: newest of the run)");
         flags->AddInt("keep-per-task", &keep_per_task, "keep N transitions per task (0 = all)");
         flags->AddString("keep", &keep_rule, "which N: uniform (seeded sample) or newest");
       });

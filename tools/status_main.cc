@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
         flags->AddBool("json", &json, "print JSON");
         flags->AddInt("wait-ms", &wait_ms, "how long to listen");
         flags->AddInt("expect", &expect, "wait until N processes reported; exit 1 if not");
-        flags->AddString("state", &require_state, "with --expect: count only processes in this state");
+        flags->AddString("state", &require_state,
+                         "with --expect: count only processes in this state");
       });
 }

@@ -28,8 +28,9 @@ StatusMonitor::StatusMonitor(dds::Participant& p, std::string run_id)
                 auto key = std::make_pair(s.header().role(), s.header().sender_id());
                 ProcessStatus& ps = latest_[key];
                 if (s.header().seq() < ps.seq && s.pid() == ps.pid) return;  // stale
-                ps = {s.header().role(), s.header().sender_id(), s.state(), s.host(), s.pid(),
-                      s.header().seq(), s.header().stamp_ns(), s.counters_json()};
+                ps = {
+                    s.header().role(), s.header().sender_id(), s.state(),        s.host(), s.pid(),
+                    s.header().seq(),  s.header().stamp_ns(),  s.counters_json()};
               }) {}
 
 std::vector<ProcessStatus> StatusMonitor::Snapshot() const {
@@ -109,13 +110,26 @@ struct JsonCheck {
     if (i >= s.size()) return false;
     bool ok = false;
     switch (s[i]) {
-      case '{': ok = Container(depth, '}', true); break;
-      case '[': ok = Container(depth, ']', false); break;
-      case '"': ok = String(); break;
-      case 't': ok = Lit("true"); break;
-      case 'f': ok = Lit("false"); break;
-      case 'n': ok = Lit("null"); break;
-      default: ok = Number();
+      case '{':
+        ok = Container(depth, '}', true);
+        break;
+      case '[':
+        ok = Container(depth, ']', false);
+        break;
+      case '"':
+        ok = String();
+        break;
+      case 't':
+        ok = Lit("true");
+        break;
+      case 'f':
+        ok = Lit("false");
+        break;
+      case 'n':
+        ok = Lit("null");
+        break;
+      default:
+        ok = Number();
     }
     Ws();
     return ok;
@@ -186,8 +200,9 @@ std::string StatusesToJson(const std::vector<ProcessStatus>& statuses) {
 
 std::string StatusesToTable(const std::vector<ProcessStatus>& statuses) {
   std::ostringstream os;
-  os << std::left << std::setw(16) << "ROLE:ID" << std::setw(10) << "STATE" << std::setw(9)
-     << "PID" << std::setw(14) << "HOST" << "COUNTERS\n";
+  os << std::left << std::setw(16) << "ROLE:ID" << std::setw(10) << "STATE" << std::setw(9) << "PID"
+     << std::setw(14) << "HOST"
+     << "COUNTERS\n";
   for (const auto& s : statuses) {
     os << std::left << std::setw(16) << (s.role + ":" + std::to_string(s.id)) << std::setw(10)
        << s.state << std::setw(9) << s.pid << std::setw(14) << s.host << s.counters_json << "\n";

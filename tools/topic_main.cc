@@ -5,14 +5,14 @@
 //   mtq-topic --config run.pbtxt bw mtq/policy         bytes per second
 // --seconds N stops after N seconds (default: until Ctrl-C); --window N
 // samples per hz/bw report.
-#include <fastdds/dds/domain/DomainParticipantListener.hpp>
-
 #include <cmath>
 #include <deque>
 #include <iostream>
 #include <map>
 #include <mutex>
 #include <set>
+
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 
 #include "core/dds.h"
 #include "core/json.h"
@@ -25,8 +25,12 @@ namespace fdds = eprosima::fastdds::dds;
 
 // One line that summarises a sample (large payloads are summarised, not dumped).
 std::string Summary(const wire::MsgHeader& h) {
-  return JsonObject().Add("run", h.run_id()).Add("from", h.role() + ":" + std::to_string(h.sender_id()))
-      .Add("seq", h.seq()).Add("policy_version", h.policy_version()).str();
+  return JsonObject()
+      .Add("run", h.run_id())
+      .Add("from", h.role() + ":" + std::to_string(h.sender_id()))
+      .Add("seq", h.seq())
+      .Add("policy_version", h.policy_version())
+      .str();
 }
 std::string Describe(const wire::Status& s) {
   return Summary(s.header()) + " state=" + s.state() + " " + s.counters_json();
@@ -40,16 +44,20 @@ std::string Describe(const wire::Weights& s) {
          " bytes=" + std::to_string(s.payload().size());
 }
 std::string Describe(const wire::SampleRequest& s) {
-  return Summary(s.header()) + " request=" + std::to_string(s.request_id()) + " table=" + s.table() +
-         " batch=" + std::to_string(s.batch_size());
+  return Summary(s.header()) + " request=" + std::to_string(s.request_id()) +
+         " table=" + s.table() + " batch=" + std::to_string(s.batch_size());
 }
 std::string Describe(const wire::SampleReply& s) {
-  return Summary(s.header()) + " to=" + s.requester_role() + ":" + std::to_string(s.requester_id()) +
-         " request=" + std::to_string(s.request_id()) + " count=" + std::to_string(s.batch().count());
+  return Summary(s.header()) + " to=" + s.requester_role() + ":" +
+         std::to_string(s.requester_id()) + " request=" + std::to_string(s.request_id()) +
+         " count=" + std::to_string(s.batch().count());
 }
-std::string Describe(const wire::Metric& s) { return Summary(s.header()) + " " + s.name() + " " + s.json(); }
+std::string Describe(const wire::Metric& s) {
+  return Summary(s.header()) + " " + s.name() + " " + s.json();
+}
 std::string Describe(const wire::Control& s) {
-  return Summary(s.header()) + " command=" + s.command() + " target=" + s.target() + " args=" + s.args();
+  return Summary(s.header()) + " command=" + s.command() + " target=" + s.target() +
+         " args=" + s.args();
 }
 
 struct Window {
@@ -57,7 +65,9 @@ struct Window {
   std::deque<std::pair<double, uint32_t>> samples;  // (arrival s, bytes), guarded by mu
 };
 
-double Now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+double Now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
 
 template <typename PubSubT>
 int Watch(mtq::dds::Participant& p, const std::string& topic, const std::string& profile,
@@ -81,7 +91,8 @@ int Watch(mtq::dds::Participant& p, const std::string& topic, const std::string&
       std::lock_guard<std::mutex> lock(w.mu);
       const size_t n = w.samples.size();
       if (n < 2) {
-        std::cout << topic << ": no data yet (" << reader.matched() << " writers matched)" << std::endl;
+        std::cout << topic << ": no data yet (" << reader.matched() << " writers matched)"
+                  << std::endl;
       } else {
         const double span = w.samples.back().first - w.samples.front().first;
         double mean = span / (n - 1), var = 0, lo = 1e9, hi = 0, bytes = 0;
@@ -94,11 +105,14 @@ int Watch(mtq::dds::Participant& p, const std::string& topic, const std::string&
         }
         char line[256];
         if (verb == "hz") {
-          std::snprintf(line, sizeof(line), "%s: rate %.2f Hz  min %.4f s  max %.4f s  std dev %.5f s  window %zu",
-                        topic.c_str(), span > 0 ? (n - 1) / span : 0.0, lo, hi, std::sqrt(var / (n - 1)), n);
+          std::snprintf(line, sizeof(line),
+                        "%s: rate %.2f Hz  min %.4f s  max %.4f s  std dev %.5f s  window %zu",
+                        topic.c_str(), span > 0 ? (n - 1) / span : 0.0, lo, hi,
+                        std::sqrt(var / (n - 1)), n);
         } else {
-          std::snprintf(line, sizeof(line), "%s: %.1f KB/s  mean %.1f KB/sample  window %zu", topic.c_str(),
-                        span > 0 ? bytes / span / 1024 : 0.0, bytes / (n - 1) / 1024, n);
+          std::snprintf(line, sizeof(line), "%s: %.1f KB/s  mean %.1f KB/sample  window %zu",
+                        topic.c_str(), span > 0 ? bytes / span / 1024 : 0.0, bytes / (n - 1) / 1024,
+                        n);
         }
         std::cout << line << std::endl;
       }
@@ -168,19 +182,32 @@ int main(int argc, char** argv) {
           throw FlagError("usage: mtq-topic --config C list|echo|hz|bw TOPIC");
         }
         const std::string topic = pos[1];
-        if (topic == mtq::dds::kStatusTopic) return Watch<wire::StatusPubSubType>(participant, topic, "status_reader", verb, seconds, window);
+        if (topic == mtq::dds::kStatusTopic)
+          return Watch<wire::StatusPubSubType>(participant, topic, "status_reader", verb, seconds,
+                                               window);
         if (topic == mtq::dds::kTransitionsTopic) {
           // A monitor must not take part in flow control: best effort, volatile.
-          return Watch<wire::TransitionBatchPubSubType>(participant, topic, "monitor_reader", verb, seconds, window);
+          return Watch<wire::TransitionBatchPubSubType>(participant, topic, "monitor_reader", verb,
+                                                        seconds, window);
         }
         if (topic == mtq::dds::kPolicyTopic || topic == mtq::dds::kDiscriminatorTopic) {
-          return Watch<wire::WeightsPubSubType>(participant, topic, "policy_reader", verb, seconds, window);
+          return Watch<wire::WeightsPubSubType>(participant, topic, "policy_reader", verb, seconds,
+                                                window);
         }
-        if (topic == mtq::dds::kSampleRequestTopic) return Watch<wire::SampleRequestPubSubType>(participant, topic, "sample_request_reader", verb, seconds, window);
-        if (topic == mtq::dds::kSampleReplyTopic) return Watch<wire::SampleReplyPubSubType>(participant, topic, "sample_reply_reader", verb, seconds, window);
-        if (topic == mtq::dds::kMetricsTopic) return Watch<wire::MetricPubSubType>(participant, topic, "metrics_reader", verb, seconds, window);
-        if (topic == mtq::dds::kControlTopic) return Watch<wire::ControlPubSubType>(participant, topic, "control_reader", verb, seconds, window);
-        throw FlagError("unknown topic " + topic + " (mtq/status, mtq/transitions, mtq/policy, mtq/discriminator, "
+        if (topic == mtq::dds::kSampleRequestTopic)
+          return Watch<wire::SampleRequestPubSubType>(participant, topic, "sample_request_reader",
+                                                      verb, seconds, window);
+        if (topic == mtq::dds::kSampleReplyTopic)
+          return Watch<wire::SampleReplyPubSubType>(participant, topic, "sample_reply_reader", verb,
+                                                    seconds, window);
+        if (topic == mtq::dds::kMetricsTopic)
+          return Watch<wire::MetricPubSubType>(participant, topic, "metrics_reader", verb, seconds,
+                                               window);
+        if (topic == mtq::dds::kControlTopic)
+          return Watch<wire::ControlPubSubType>(participant, topic, "control_reader", verb, seconds,
+                                                window);
+        throw FlagError("unknown topic " + topic +
+                        " (mtq/status, mtq/transitions, mtq/policy, mtq/discriminator, "
                         "mtq/sample_request, mtq/sample_reply, mtq/metrics, mtq/control)");
       },
       [&](FlagParser* flags) {

@@ -44,9 +44,9 @@ class DrawerClose : public Task {
     const double d = Dist(obj_, goal_);
     const double d_init = Dist(obj_init_, goal_);
     const double in_place = Tolerance(d, 0, 0.05, std::abs(d_init - 0.05));
-    const double reach_dist = Tolerance(Dist(obj_, tcp_), 0, 0.005,
-                                        std::abs(Dist(obj_init_, tcp_init_) - 0.005),
-                                        Sigmoid::kGaussian);
+    const double reach_dist =
+        Tolerance(Dist(obj_, tcp_), 0, 0.005, std::abs(Dist(obj_init_, tcp_init_) - 0.005),
+                  Sigmoid::kGaussian);
     const double reach = Hamacher(reach_dist, Clip(a[3], 0, 1));
     double r = Hamacher(reach, in_place);
     if (d <= 0.05 + 0.015) r = 1;

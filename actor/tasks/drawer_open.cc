@@ -49,8 +49,7 @@ class DrawerOpen : public Task {
       return std::sqrt(9 * (a[0] - b[0]) * (a[0] - b[0]) + 9 * (a[1] - b[1]) * (a[1] - b[1]) +
                        (a[2] - b[2]) * (a[2] - b[2]));
     };
-    const double caging =
-        Tolerance(scaled(obj_, tcp_), 0, 0.01, scaled(handle_init, tcp_init_));
+    const double caging = Tolerance(scaled(obj_, tcp_), 0, 0.01, scaled(handle_init, tcp_init_));
     *success = handle_error <= 0.03;
     return 5 * (caging + opening);
   }
@@ -69,8 +68,8 @@ class DrawerOpenPolicy : public ScriptedPolicy {
       return policy::Move(p.hand, policy::Add(h, 0, 0, 0.08), 25, -1);  // above
     }
     if (std::abs(p.hand[2] - h[2]) > 0.01) return policy::Move(p.hand, h, 25, -1);  // descend
-    if (p.grip > 0.35) return policy::Move(p.hand, h, 25, 1);  // cage the bar
-    return policy::Move(p.hand, {h[0], p.goal[1], h[2]}, 25, 1);  // pull
+    if (p.grip > 0.35) return policy::Move(p.hand, h, 25, 1);                       // cage the bar
+    return policy::Move(p.hand, {h[0], p.goal[1], h[2]}, 25, 1);                    // pull
   }
 };
 

@@ -38,7 +38,8 @@ struct Args {
 long ParseInt(const std::string& flag, const std::string& v, long lo) {
   char* end = nullptr;
   long x = std::strtol(v.c_str(), &end, 10);
-  if (v.empty() || *end || x < lo) throw UsageError(flag + ": expected an integer >= " + std::to_string(lo) + ", got '" + v + "'");
+  if (v.empty() || *end || x < lo)
+    throw UsageError(flag + ": expected an integer >= " + std::to_string(lo) + ", got '" + v + "'");
   return x;
 }
 
@@ -70,7 +71,8 @@ Args Parse(const std::string& command, int argc, char** argv) {
       const std::string v = value();
       char* end = nullptr;
       a.novelty = std::strtof(v.c_str(), &end);
-      if (v.empty() || *end || !(a.novelty >= 0)) throw UsageError("--novelty: expected a radius >= 0, got '" + v + "'");
+      if (v.empty() || *end || !(a.novelty >= 0))
+        throw UsageError("--novelty: expected a radius >= 0, got '" + v + "'");
     } else if (run && f == "--mask-goal") {
       a.mask_goal = true;
     } else if (run && f == "--stop-on-success") {
@@ -108,18 +110,21 @@ int Run(const Args& a) {
   o.mask_goal = a.mask_goal;
   o.max_episode_steps = a.max_steps;
   const PolicyKind kind = a.policy == "random" ? PolicyKind::kRandom : PolicyKind::kScripted;
-  if (a.json) std::printf("[");
-  else std::printf("%-22s %8s %12s %12s %9s\n", "task", "success", "mean_return", "steps_to_ok", "unstable");
+  if (a.json)
+    std::printf("[");
+  else
+    std::printf("%-22s %8s %12s %12s %9s\n", "task", "success", "mean_return", "steps_to_ok",
+                "unstable");
   bool first = true;
   for (const auto& n : Selected(a)) {
     const EvalResult r = Evaluate(n, kind, a.episodes, a.seed, o, a.stop_on_success);
     if (a.json) {
-      std::printf("%s\n {\"task\": \"%s\", \"policy\": \"%s\", \"episodes\": %d, \"success_rate\": %.4f, "
-                  "\"mean_return\": %.3f, \"mean_steps_to_success\": %.2f, \"unstable\": %d, "
-                  "\"novelty\": %g, \"mask_goal\": %s}",
-                  first ? "" : ",", n.c_str(), a.policy.c_str(), r.episodes, r.success_rate,
-                  r.mean_return, r.mean_steps_to_success, r.unstable, a.novelty,
-                  a.mask_goal ? "true" : "false");
+      std::printf(
+          "%s\n {\"task\": \"%s\", \"policy\": \"%s\", \"episodes\": %d, \"success_rate\": %.4f, "
+          "\"mean_return\": %.3f, \"mean_steps_to_success\": %.2f, \"unstable\": %d, "
+          "\"novelty\": %g, \"mask_goal\": %s}",
+          first ? "" : ",", n.c_str(), a.policy.c_str(), r.episodes, r.success_rate, r.mean_return,
+          r.mean_steps_to_success, r.unstable, a.novelty, a.mask_goal ? "true" : "false");
     } else {
       std::printf("%-22s %7.1f%% %12.2f %12.1f %9d\n", n.c_str(), 100 * r.success_rate,
                   r.mean_return, r.mean_steps_to_success, r.unstable);
@@ -132,18 +137,21 @@ int Run(const Args& a) {
 }
 
 int RunBench(const Args& a) {
-  if (a.json) std::printf("[");
-  else std::printf("%-22s %12s %12s %7s %6s\n", "task", "env_steps/s", "raw_steps/s", "ratio", "ncon");
+  if (a.json)
+    std::printf("[");
+  else
+    std::printf("%-22s %12s %12s %7s %6s\n", "task", "env_steps/s", "raw_steps/s", "ratio", "ncon");
   bool first = true;
   double min_ratio = 1e9;
   for (const auto& n : Selected(a)) {
     const BenchResult b = Bench(n, a.steps);
     min_ratio = std::min(min_ratio, b.ratio);
     if (a.json) {
-      std::printf("%s\n {\"task\": \"%s\", \"steps\": %d, \"env_steps_per_s\": %.1f, "
-                  "\"raw_steps_per_s\": %.1f, \"ratio\": %.4f, \"ncon_mean\": %.1f}",
-                  first ? "" : ",", n.c_str(), b.steps, b.env_steps_per_s, b.raw_steps_per_s,
-                  b.ratio, b.ncon_mean);
+      std::printf(
+          "%s\n {\"task\": \"%s\", \"steps\": %d, \"env_steps_per_s\": %.1f, "
+          "\"raw_steps_per_s\": %.1f, \"ratio\": %.4f, \"ncon_mean\": %.1f}",
+          first ? "" : ",", n.c_str(), b.steps, b.env_steps_per_s, b.raw_steps_per_s, b.ratio,
+          b.ncon_mean);
     } else {
       std::printf("%-22s %12.0f %12.0f %7.3f %6.1f\n", n.c_str(), b.env_steps_per_s,
                   b.raw_steps_per_s, b.ratio, b.ncon_mean);
@@ -151,8 +159,11 @@ int RunBench(const Args& a) {
     std::fflush(stdout);
     first = false;
   }
-  if (a.json) std::printf("\n]\n");
-  else std::printf("min ratio %.3f (goal >= 0.9); raw = %d x mj_step per env step\n", min_ratio, kFrameSkip);
+  if (a.json)
+    std::printf("\n]\n");
+  else
+    std::printf("min ratio %.3f (goal >= 0.9); raw = %d x mj_step per env step\n", min_ratio,
+                kFrameSkip);
   return 0;
 }
 

@@ -29,7 +29,8 @@ TaskSpec Spec() {
 
 class PickPlace : public Task {
  public:
-  PickPlace(int id, const TaskOptions& o) : Task(id, Spec(), o), obj_qpos_(JointQposAdr("objjoint")) {}
+  PickPlace(int id, const TaskOptions& o)
+      : Task(id, Spec(), o), obj_qpos_(JointQposAdr("objjoint")) {}
 
  protected:
   void Place(const Layout& l) override {
@@ -90,7 +91,11 @@ class PickPlacePolicy : public ScriptedPolicy {
 
 }  // namespace
 
-std::unique_ptr<Task> MakePickPlace(int id, const TaskOptions& o) { return Create<PickPlace>(id, o); }
-std::unique_ptr<ScriptedPolicy> MakePickPlacePolicy() { return std::make_unique<PickPlacePolicy>(); }
+std::unique_ptr<Task> MakePickPlace(int id, const TaskOptions& o) {
+  return Create<PickPlace>(id, o);
+}
+std::unique_ptr<ScriptedPolicy> MakePickPlacePolicy() {
+  return std::make_unique<PickPlacePolicy>();
+}
 
 }  // namespace mtq::tasks::internal

@@ -18,7 +18,9 @@ struct Parsed {
 };
 
 inline Parsed Parse(const Observation& o) {
-  return {{o[0], o[1], o[2]}, o[3], {o[4], o[5], o[6]},
+  return {{o[0], o[1], o[2]},
+          o[3],
+          {o[4], o[5], o[6]},
           {o[kGoalBegin], o[kGoalBegin + 1], o[kGoalBegin + 2]}};
 }
 
@@ -26,9 +28,7 @@ inline Vec3 Add(const Vec3& a, double x, double y, double z) {
   return {a[0] + x, a[1] + y, a[2] + z};
 }
 
-inline double DistXY(const Vec3& a, const Vec3& b) {
-  return std::hypot(a[0] - b[0], a[1] - b[1]);
-}
+inline double DistXY(const Vec3& a, const Vec3& b) { return std::hypot(a[0] - b[0], a[1] - b[1]); }
 
 inline double Dist(const Vec3& a, const Vec3& b) {
   return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +

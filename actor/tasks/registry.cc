@@ -5,19 +5,19 @@
 #include "actor/tasks/task.h"
 
 // X(name, Symbol): the task file defines MakeSymbol and MakeSymbolPolicy.
-#define MTQ_TASK_LIST(X)                           \
-  X("pick-place", PickPlace)                       \
-  X("window-open", WindowOpen)                     \
-  X("window-close", WindowClose)                   \
-  X("drawer-open", DrawerOpen)                     \
-  X("drawer-close", DrawerClose)                   \
-  X("push", Push)                                  \
-  X("button-press-topdown", ButtonPressTopdown)    \
+#define MTQ_TASK_LIST(X)                        \
+  X("pick-place", PickPlace)                    \
+  X("window-open", WindowOpen)                  \
+  X("window-close", WindowClose)                \
+  X("drawer-open", DrawerOpen)                  \
+  X("drawer-close", DrawerClose)                \
+  X("push", Push)                               \
+  X("button-press-topdown", ButtonPressTopdown) \
   X("reach", Reach)
 
 namespace mtq::tasks {
 namespace internal {
-#define MTQ_DECLARE(name, Symbol)                                        \
+#define MTQ_DECLARE(name, Symbol)                                         \
   std::unique_ptr<Task> Make##Symbol(int id, const TaskOptions& options); \
   std::unique_ptr<ScriptedPolicy> Make##Symbol##Policy();
 MTQ_TASK_LIST(MTQ_DECLARE)

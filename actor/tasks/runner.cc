@@ -1,8 +1,8 @@
 #include "actor/tasks/runner.h"
 
 #include <algorithm>
-#include <ctime>
 #include <climits>
+#include <ctime>
 #include <vector>
 
 namespace mtq::tasks {

@@ -15,11 +15,11 @@ enum class PolicyKind { kScripted, kRandom };
 struct EvalResult {
   std::string task;
   int episodes = 0;
-  int successes = 0;           // episodes with success at some step
+  int successes = 0;  // episodes with success at some step
   double success_rate = 0;
   double mean_return = 0;
   double mean_steps_to_success = -1;  // over successful episodes; -1 if none
-  int unstable = 0;            // episodes ended by an instability
+  int unstable = 0;                   // episodes ended by an instability
 };
 
 // Runs `episodes` episodes with seeds seed, seed + 1, ... Episodes run to

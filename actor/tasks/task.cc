@@ -11,8 +11,8 @@ namespace mtq::tasks {
 namespace {
 
 // MuJoCo warnings that mean the simulation can no longer be trusted.
-constexpr int kBadWarnings[] = {mjWARN_INERTIA,  mjWARN_CONTACTFULL, mjWARN_CNSTRFULL,
-                                mjWARN_BADQPOS,  mjWARN_BADQVEL,     mjWARN_BADQACC,
+constexpr int kBadWarnings[] = {mjWARN_INERTIA, mjWARN_CONTACTFULL, mjWARN_CNSTRFULL,
+                                mjWARN_BADQPOS, mjWARN_BADQVEL,     mjWARN_BADQACC,
                                 mjWARN_BADCTRL};
 
 // splitmix64: decorrelates (seed, task id) before seeding the generator.
@@ -165,8 +165,7 @@ void Task::Initialize() {
 bool Task::Feasible(const Layout& l) const {
   if (!spec_.object_region.Contains(l.object)) return false;
   if (!spec_.free_goal) return true;
-  return spec_.goal_region.Contains(l.goal) &&
-         DistXY(l.object, l.goal) >= spec_.min_goal_dist_xy;
+  return spec_.goal_region.Contains(l.goal) && DistXY(l.object, l.goal) >= spec_.min_goal_dist_xy;
 }
 
 Layout Task::SampleLayout(uint64_t seed) const {
@@ -201,8 +200,8 @@ void Task::ReadFrame(float* f) {
     tcp_[i] = 0.5 * (rt[i] + lt[i]);
     dist2 += (rt[i] - lt[i]) * (rt[i] - lt[i]);
   }
-  const mjtNum* op = object_site_ >= 0 ? data_->site_xpos + 3 * object_site_
-                                       : data_->xpos + 3 * object_body_;
+  const mjtNum* op =
+      object_site_ >= 0 ? data_->site_xpos + 3 * object_site_ : data_->xpos + 3 * object_body_;
   const mjtNum* oq = data_->xquat + 4 * object_body_;
   for (int i = 0; i < 3; ++i) {
     obj_[i] = op[i];
@@ -262,8 +261,8 @@ void Task::Reset(uint64_t seed) {
 StepResult Task::Step(const Action& action) {
   for (int i = 0; i < kActDim; ++i) {
     if (!std::isfinite(action[i])) {
-      throw std::invalid_argument("task " + spec_.name + ": action[" + std::to_string(i) +
-                                  "] is " + (std::isnan(action[i]) ? "NaN" : "inf") +
+      throw std::invalid_argument("task " + spec_.name + ": action[" + std::to_string(i) + "] is " +
+                                  (std::isnan(action[i]) ? "NaN" : "inf") +
                                   "; actions must be finite");
     }
   }

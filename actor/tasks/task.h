@@ -6,8 +6,6 @@
 #ifndef MTQ_ACTOR_TASKS_TASK_H_
 #define MTQ_ACTOR_TASKS_TASK_H_
 
-#include <mujoco/mujoco.h>
-
 #include <array>
 #include <cstdint>
 #include <memory>
@@ -15,6 +13,8 @@
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include <mujoco/mujoco.h>
 
 #include "core/batch.h"
 
@@ -27,9 +27,9 @@ namespace mtq::tasks {
 using Vec3 = std::array<double, 3>;
 
 // Meta-World constants shared by all tasks.
-inline constexpr double kTimestep = 0.0025;      // s, checked against the scene
-inline constexpr int kFrameSkip = 5;             // mj_step calls per env step
-inline constexpr int kResetIterations = 50;      // (mocap = init, open, 5 substeps)
+inline constexpr double kTimestep = 0.0025;        // s, checked against the scene
+inline constexpr int kFrameSkip = 5;               // mj_step calls per env step
+inline constexpr int kResetIterations = 50;        // (mocap = init, open, 5 substeps)
 inline constexpr double kActionScale = 1.0 / 100;  // mocap delta per unit action
 inline constexpr Vec3 kMocapLow{-0.5, 0.40, 0.05};
 inline constexpr Vec3 kMocapHigh{0.5, 1.0, 0.5};
@@ -42,8 +42,8 @@ struct TaskOptions {
   // free) moved uniformly within r of the training position, on the table
   // and reachable.
   float novelty_radius = 0;
-  bool mask_goal = false;        // zero obs[36:39]
-  int max_episode_steps = 500;   // StepResult.truncated when reached
+  bool mask_goal = false;       // zero obs[36:39]
+  int max_episode_steps = 500;  // StepResult.truncated when reached
   float gravity_scale = 1, friction_scale = 1, mass_scale = 1;
   std::array<float, 3> wind = {0, 0, 0};  // constant force on the task object (N)
 };
@@ -88,17 +88,17 @@ struct Layout {
 // Static description of a task, given by each task file.
 struct TaskSpec {
   std::string name;
-  std::string scene;          // file under actor/assets
-  Vec3 hand_init{};           // initial mocap / hand position
-  Box object_range;           // Meta-World's sampling box for the object
-  bool free_goal = false;     // goal sampled independently of the object
-  Box goal_range;             // Meta-World's goal box (free goals only)
-  bool goal_in_3d = false;    // novelty moves a free goal in a ball (else a disc)
+  std::string scene;            // file under actor/assets
+  Vec3 hand_init{};             // initial mocap / hand position
+  Box object_range;             // Meta-World's sampling box for the object
+  bool free_goal = false;       // goal sampled independently of the object
+  Box goal_range;               // Meta-World's goal box (free goals only)
+  bool goal_in_3d = false;      // novelty moves a free goal in a ball (else a disc)
   double min_goal_dist_xy = 0;  // resample while |object - goal|_xy is smaller
-  Box object_region;          // feasible object positions under novelty
-  Box goal_region;            // feasible goal positions under novelty
-  std::string object_body;    // moving task body: wind, mass scale, quaternion
-  std::string object_site;    // observed position ("" = object_body position)
+  Box object_region;            // feasible object positions under novelty
+  Box goal_region;              // feasible goal positions under novelty
+  std::string object_body;      // moving task body: wind, mass scale, quaternion
+  std::string object_site;      // observed position ("" = object_body position)
 };
 
 // One MuJoCo scene. Not thread-safe; use one Task per thread.
@@ -216,7 +216,7 @@ class RandomPolicy : public ScriptedPolicy {
 // Unknown name: std::invalid_argument listing the valid names.
 std::unique_ptr<Task> MakeTask(std::string_view name, const TaskOptions& options = {});
 const std::vector<std::string>& TaskNames();
-int TaskId(std::string_view name);  // -1 if unknown
+int TaskId(std::string_view name);               // -1 if unknown
 const std::vector<std::string>& MtQwaleTasks();  // the seven of the mission (ids 0..6)
 std::unique_ptr<ScriptedPolicy> MakeScriptedPolicy(std::string_view task_name);
 

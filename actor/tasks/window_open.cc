@@ -40,10 +40,9 @@ class WindowOpen : public Task {
   double Reward(const Action&, bool* success) override {
     const double target_to_obj = std::abs(obj_[0] - goal_[0]);
     const double target_to_obj_init = std::abs(layout_.object[0] - goal_[0]);  // 0.2
-    const double in_place =
-        Tolerance(target_to_obj, 0, 0.05, std::abs(target_to_obj_init - 0.05));
-    const double reach = Tolerance(Dist(obj_, tcp_), 0, 0.02,
-                                   std::abs(Dist(obj_init_, tcp_init_) - 0.02));
+    const double in_place = Tolerance(target_to_obj, 0, 0.05, std::abs(target_to_obj_init - 0.05));
+    const double reach =
+        Tolerance(Dist(obj_, tcp_), 0, 0.02, std::abs(Dist(obj_init_, tcp_init_) - 0.02));
     *success = target_to_obj <= 0.05;
     return 10 * Hamacher(reach, in_place);
   }

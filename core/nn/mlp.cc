@@ -165,8 +165,8 @@ void MLP::Save(NetParams* p, const std::string& prefix) const {
 void MLP::Load(const NetParams& p, const std::string& prefix) {
   auto it = p.meta().find(prefix + "sizes");
   if (it != p.meta().end() && ParseSizes(it->second) != sizes_) {
-    throw std::runtime_error("MLP " + prefix + ": sizes " + it->second + " != " +
-                             JoinSizes(sizes_));
+    throw std::runtime_error("MLP " + prefix + ": sizes " + it->second +
+                             " != " + JoinSizes(sizes_));
   }
   for (int l = 0; l < num_layers(); ++l) {
     const std::string n = prefix + "l" + std::to_string(l);

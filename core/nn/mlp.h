@@ -10,17 +10,18 @@
 #ifndef MTQ_CORE_NN_MLP_H_
 #define MTQ_CORE_NN_MLP_H_
 
-#include <Eigen/Core>
 #include <cstdint>
 #include <random>
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "idl/nn.pb.h"
 
 namespace mtq::nn {
 
-using Mat = Eigen::MatrixXf;        // column-major
+using Mat = Eigen::MatrixXf;  // column-major
 using Vec = Eigen::VectorXf;
 using RowVec = Eigen::RowVectorXf;
 using MatMap = Eigen::Map<Mat>;

@@ -10,7 +10,8 @@
 
 namespace mtq::nn {
 
-void PutTensor(Tensor* t, const std::string& name, const std::vector<int>& shape, const float* data);
+void PutTensor(Tensor* t, const std::string& name, const std::vector<int>& shape,
+               const float* data);
 void PutTensor(NetParams* p, const std::string& name, const std::vector<int>& shape,
                const float* data);
 const Tensor* FindTensor(const NetParams& p, const std::string& name);  // nullptr if absent

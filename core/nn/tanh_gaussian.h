@@ -20,7 +20,7 @@ class TanhGaussianHead {
 
   // Reparameterised sample; keeps what Backward needs.
   void Forward(const MatRef& out, const MatRef& eps);
-  const Mat& action() const { return a_; }    // A x B
+  const Mat& action() const { return a_; }          // A x B
   const RowVec& log_prob() const { return logp_; }  // 1 x B
   // Gradient of (sum_ij d_action_ij a_ij + sum_i d_logp_i logp_i) w.r.t. out.
   void Backward(const MatRef& d_action, const RowVec& d_logp, Mat* d_out) const;

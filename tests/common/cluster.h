@@ -4,7 +4,6 @@
 #ifndef MTQ_TESTS_COMMON_CLUSTER_H_
 #define MTQ_TESTS_COMMON_CLUSTER_H_
 
-#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -12,6 +11,8 @@
 #include <regex>
 #include <string>
 #include <thread>
+
+#include <gtest/gtest.h>
 
 #include "tests/common/subprocess.h"
 
@@ -48,7 +49,8 @@ inline int64_t SumOf(const std::string& json, const std::string& role, const std
   const std::string inner = m[1];
   int64_t sum = 0;
   const std::regex num(": ([0-9]+)");
-  for (auto it = std::sregex_iterator(inner.begin(), inner.end(), num); it != std::sregex_iterator(); ++it) {
+  for (auto it = std::sregex_iterator(inner.begin(), inner.end(), num);
+       it != std::sregex_iterator(); ++it) {
     sum += std::stoll((*it)[1]);
   }
   return sum;
@@ -108,8 +110,8 @@ class ClusterTest : public ::testing::Test {
     ASSERT_EQ(rc, 0) << out;
   }
   std::string Status() {
-    return RunCapture("MTQ_BIN=" + BinDir() + " " + kRoot + "/launch/mtq status --json --wait-ms 3000 --run-dir " +
-                      run_dir_)
+    return RunCapture("MTQ_BIN=" + BinDir() + " " + kRoot +
+                      "/launch/mtq status --json --wait-ms 3000 --run-dir " + run_dir_)
         .second;
   }
   // Polls status until pred(json) or the deadline; returns the last json.

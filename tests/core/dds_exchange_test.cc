@@ -1,9 +1,10 @@
 // Two real processes exchange typed samples over DDS on this host:
 // mtq-heartbeat publishes Status, mtq-status (a separate process) hears it.
-#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <filesystem>
+
+#include <gtest/gtest.h>
 
 #include "tests/common/subprocess.h"
 
@@ -29,12 +30,12 @@ class DdsExchangeTest : public ::testing::Test {
 };
 
 TEST_F(DdsExchangeTest, HeartbeatIsHeardByAnotherProcess) {
-  Subprocess hb({BinDir() + "/mtq-heartbeat", "--config", config_, "--run-dir", dir_.string(),
-                 "--id", "5"},
-                (dir_ / "hb.out").string());
-  const auto [rc, out] = RunCapture(BinDir() + "/mtq-status --config " + config_ +
-                                    " --run-dir " + dir_.string() +
-                                    " --json --expect 1 --wait-ms 10000 --log-level warn");
+  Subprocess hb(
+      {BinDir() + "/mtq-heartbeat", "--config", config_, "--run-dir", dir_.string(), "--id", "5"},
+      (dir_ / "hb.out").string());
+  const auto [rc, out] =
+      RunCapture(BinDir() + "/mtq-status --config " + config_ + " --run-dir " + dir_.string() +
+                 " --json --expect 1 --wait-ms 10000 --log-level warn");
   EXPECT_EQ(rc, 0) << out;
   EXPECT_NE(out.find("\"role\":\"heartbeat\""), std::string::npos) << out;
   EXPECT_NE(out.find("\"id\":5"), std::string::npos) << out;
@@ -72,9 +73,9 @@ TEST_F(DdsExchangeTest, ForeignRunIsNotReported) {
                                 std::to_string(testing::UniqueDomain()) + " }\n");
   Subprocess hb({BinDir() + "/mtq-heartbeat", "--config", other, "--run-dir", dir_.string()},
                 (dir_ / "hb2.out").string());
-  const auto [rc, out] = RunCapture(BinDir() + "/mtq-status --config " + config_ +
-                                    " --run-dir " + dir_.string() +
-                                    " --json --expect 1 --wait-ms 1500 --log-level warn");
+  const auto [rc, out] =
+      RunCapture(BinDir() + "/mtq-status --config " + config_ + " --run-dir " + dir_.string() +
+                 " --json --expect 1 --wait-ms 1500 --log-level warn");
   EXPECT_EQ(rc, 1);
   EXPECT_EQ(out, "[]\n");
 }

@@ -1,19 +1,20 @@
 #include "core/logging.h"
 
-#include <gtest/gtest.h>
-#include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include <gtest/gtest.h>
+#include <spdlog/spdlog.h>
+
 namespace mtq {
 namespace {
 
 TEST(LoggingTest, EveryLineCarriesRoleIdAndGoesToTheRunFolder) {
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("mtq_log_test_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("mtq_log_test_" + std::to_string(::getpid()));
   InitLogging("learner", 3, dir.string(), "debug");
   spdlog::debug("first line");
   spdlog::warn("second line");

@@ -1,12 +1,13 @@
 // The reply topic's requester filter: the CDR peek itself, and two
 // participants in this process where each filtered reader receives only the
 // replies addressed to it (an unfiltered reader sees them all).
-#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cstdlib>
 #include <map>
 #include <mutex>
+
+#include <gtest/gtest.h>
 
 #include "core/dds.h"
 #include "tests/common/subprocess.h"

@@ -2,13 +2,13 @@
 #ifndef MTQ_TESTS_LEARNING_GRAD_CHECK_H_
 #define MTQ_TESTS_LEARNING_GRAD_CHECK_H_
 
-#include <gtest/gtest.h>
-
 #include <algorithm>
 #include <cmath>
 #include <functional>
 #include <random>
 #include <string>
+
+#include <gtest/gtest.h>
 
 #include "core/nn/mlp.h"
 

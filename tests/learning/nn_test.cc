@@ -1,8 +1,8 @@
 // core/nn: layers, head, optimizers, serialisation.
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <random>
+
+#include <gtest/gtest.h>
 
 #include "core/nn/mlp.h"
 #include "core/nn/optim.h"
@@ -84,7 +84,7 @@ TEST(TanhGaussian, LogProbMatchesDoubleFormula) {
   std::mt19937_64 rng(5);
   const int A = 4, B = 6;
   Mat out = RandomMat(rng, 2 * A, B);
-  out(A, 0) = 5.f;    // clamped to 2
+  out(A, 0) = 5.f;        // clamped to 2
   out(A + 1, 1) = -30.f;  // clamped to -20
   Mat eps = RandomMat(rng, A, B);
   TanhGaussianHead head(A);

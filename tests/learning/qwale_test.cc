@@ -1,9 +1,9 @@
 // discriminator_service/qwale: reward, weights, BCE, gradients, learning.
 #include "discriminator_service/qwale.h"
 
-#include <gtest/gtest.h>
-
 #include <cmath>
+
+#include <gtest/gtest.h>
 
 #include "core/nn/random.h"
 #include "tests/learning/grad_check.h"
@@ -16,7 +16,8 @@ TEST(QwaleReward, Formula) {
   EXPECT_NEAR(DiscriminatorReward(0.5f), std::log(2.f), 1e-6);
   EXPECT_NEAR(DiscriminatorReward(1.f), -std::log(1e-10f), 1e-3);  // finite at D = 1
   EXPECT_NEAR(DiscriminatorRewardFromLogit(0.f), std::log(2.f), 1e-6);
-  EXPECT_NEAR(DiscriminatorRewardFromLogit(2.f), DiscriminatorReward(1.f / (1.f + std::exp(-2.f))), 1e-5);
+  EXPECT_NEAR(DiscriminatorRewardFromLogit(2.f), DiscriminatorReward(1.f / (1.f + std::exp(-2.f))),
+              1e-5);
   EXPECT_TRUE(std::isfinite(DiscriminatorRewardFromLogit(100.f)));
 }
 
@@ -26,7 +27,7 @@ TEST(QwaleWeights, HandComputed) {
   std::vector<float> w = PriorWeights(q, task, 4, /*baseline=*/0.5f, /*life_task=*/2, 0.5f);
   EXPECT_FLOAT_EQ(w[0], std::exp(-0.5f));
   EXPECT_FLOAT_EQ(w[1], std::exp(0.5f));
-  EXPECT_FLOAT_EQ(w[2], 0.5f * 1.f);              // other task, q == baseline
+  EXPECT_FLOAT_EQ(w[2], 0.5f * 1.f);  // other task, q == baseline
   EXPECT_FLOAT_EQ(w[3], 0.5f * std::exp(-0.25f));
   const float raw[3] = {-2.f, 2.f, 0.f};
   QNormaliser n = QNormaliser::Fit(raw, 3);
@@ -77,8 +78,9 @@ TEST(QwaleDiscriminator, LossGradient) {
     }
     d.LossAndGrad(x, y.data(), w.data(), true);
     nn::Vec g = d.mlp().grads();
-    EXPECT_EQ(test::CheckGradient("discriminator", &d.mlp().params(), g,
-                                  [&] { return d.LossAndGrad(x, y.data(), w.data(), false); }, 60),
+    EXPECT_EQ(test::CheckGradient(
+                  "discriminator", &d.mlp().params(), g,
+                  [&] { return d.LossAndGrad(x, y.data(), w.data(), false); }, 60),
               0);
   }
 }

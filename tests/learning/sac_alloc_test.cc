@@ -1,12 +1,12 @@
 // MtSac::UpdateInPlace allocates nothing after the first call at a batch size.
 // malloc is interposed (glibc) and counted while g_counting is set.
-#include <gtest/gtest.h>
-
 #include <atomic>
 #include <cstdlib>
 
-#include "learner/sac.h"
+#include <gtest/gtest.h>
+
 #include "discriminator_service/qwale.h"
+#include "learner/sac.h"
 #include "tests/learning/sac_test_util.h"
 
 extern "C" void* __libc_malloc(size_t);
@@ -45,8 +45,8 @@ TEST(SacAlloc, NoHeapAllocationInSteadyState) {
       g_counting = true;
       for (int i = 0; i < 3; ++i) sac.UpdateInPlace(b);
       g_counting = false;
-      EXPECT_EQ(g_mallocs.load(), 0) << SacConfig::Embedding_Name(kind) << " "
-                                     << SacConfig::Version_Name(version);
+      EXPECT_EQ(g_mallocs.load(), 0)
+          << SacConfig::Embedding_Name(kind) << " " << SacConfig::Version_Name(version);
     }
   }
 }

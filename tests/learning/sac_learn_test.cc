@@ -1,10 +1,10 @@
 // In-process, seeded MT-SAC learning test: a 2-D point must reach a goal that
 // depends on the task (the goal is not in the observation, so the task
 // embedding carries it). Near-optimal = return close to the oracle's.
-#include <gtest/gtest.h>
-
 #include <algorithm>
 #include <cmath>
+
+#include <gtest/gtest.h>
 
 #include "core/nn/random.h"
 #include "learner/sac.h"

@@ -2,9 +2,9 @@
 // masking, policy export and checkpoint round trip.
 #include "learner/sac.h"
 
-#include <gtest/gtest.h>
-
 #include <cmath>
+
+#include <gtest/gtest.h>
 
 #include "core/nn/serialize.h"
 #include "tests/learning/grad_check.h"
@@ -58,8 +58,8 @@ TEST(SacTargets, HandComputed) {
   float y[3];
   SoftTargets(3, r, term, q1, q2, logp, alpha, 0.9f, 2.f, y);
   EXPECT_FLOAT_EQ(y[0], 2.f * 1.f + 0.9f * (3.f + 0.2f));    // min 3, -0.2*-1
-  EXPECT_FLOAT_EQ(y[1], 2.f * -2.f);                          // terminal: no bootstrap
-  EXPECT_FLOAT_EQ(y[2], 2.f * 0.5f + 0.9f * (-2.f - 0.5f));   // min -2, -1*0.5
+  EXPECT_FLOAT_EQ(y[1], 2.f * -2.f);                         // terminal: no bootstrap
+  EXPECT_FLOAT_EQ(y[2], 2.f * 0.5f + 0.9f * (-2.f - 0.5f));  // min -2, -1*0.5
   const float vt[3] = {5.f, 6.f, 7.f};
   ValueTargets(3, r, term, vt, 0.5f, 1.f, y);
   EXPECT_FLOAT_EQ(y[0], 1.f + 2.5f);
@@ -115,11 +115,15 @@ TEST_P(SacLossGrad, AllLosses) {
   for (Net n : {Net::kQ1, Net::kQ2}) {
     TaskNet& t = sac.net(n);
     nn::Vec g = t.mlp.grads();
-    EXPECT_EQ(test::CheckGradient("critic mlp", &t.mlp.params(), g, [&] { return sac.CriticLoss(b, false); }), 0);
+    EXPECT_EQ(test::CheckGradient("critic mlp", &t.mlp.params(), g,
+                                  [&] { return sac.CriticLoss(b, false); }),
+              0);
     if (learned) {
       nn::Vec ge = t.emb.grads();
       EXPECT_GT(ge.norm(), 0.f);
-      EXPECT_EQ(test::CheckGradient("critic emb", &t.emb.params(), ge, [&] { return sac.CriticLoss(b, false); }), 0);
+      EXPECT_EQ(test::CheckGradient("critic emb", &t.emb.params(), ge,
+                                    [&] { return sac.CriticLoss(b, false); }),
+                0);
     }
   }
   // actor loss w.r.t. the actor and its embedding
@@ -127,26 +131,36 @@ TEST_P(SacLossGrad, AllLosses) {
   {
     TaskNet& t = sac.net(Net::kActor);
     nn::Vec g = t.mlp.grads();
-    EXPECT_EQ(test::CheckGradient("actor mlp", &t.mlp.params(), g, [&] { return sac.ActorLoss(b, false); }), 0);
+    EXPECT_EQ(test::CheckGradient("actor mlp", &t.mlp.params(), g,
+                                  [&] { return sac.ActorLoss(b, false); }),
+              0);
     if (learned) {
       nn::Vec ge = t.emb.grads();
       EXPECT_GT(ge.norm(), 0.f);
-      EXPECT_EQ(test::CheckGradient("actor emb", &t.emb.params(), ge, [&] { return sac.ActorLoss(b, false); }), 0);
+      EXPECT_EQ(test::CheckGradient("actor emb", &t.emb.params(), ge,
+                                    [&] { return sac.ActorLoss(b, false); }),
+                0);
     }
   }
   sac.ActorLoss(b, false);  // restore the cached log-probs / Q's of the unperturbed actor
   if (!v1) {
     sac.AlphaLoss(b, true);
     nn::Vec g = sac.log_alpha_grad();
-    EXPECT_EQ(test::CheckGradient("alpha", &sac.log_alpha(), g, [&] { return sac.AlphaLoss(b, false); }), 0);
+    EXPECT_EQ(
+        test::CheckGradient("alpha", &sac.log_alpha(), g, [&] { return sac.AlphaLoss(b, false); }),
+        0);
   } else {
     sac.ValueLoss(b, true);
     TaskNet& t = sac.net(Net::kValue);
     nn::Vec g = t.mlp.grads();
-    EXPECT_EQ(test::CheckGradient("value mlp", &t.mlp.params(), g, [&] { return sac.ValueLoss(b, false); }), 0);
+    EXPECT_EQ(test::CheckGradient("value mlp", &t.mlp.params(), g,
+                                  [&] { return sac.ValueLoss(b, false); }),
+              0);
     if (learned) {
       nn::Vec ge = t.emb.grads();
-      EXPECT_EQ(test::CheckGradient("value emb", &t.emb.params(), ge, [&] { return sac.ValueLoss(b, false); }), 0);
+      EXPECT_EQ(test::CheckGradient("value emb", &t.emb.params(), ge,
+                                    [&] { return sac.ValueLoss(b, false); }),
+                0);
     }
   }
 }

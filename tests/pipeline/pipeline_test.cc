@@ -2,13 +2,14 @@
 // server, the learner updates and publishes, actors receive increasing policy
 // versions, metrics are written, status reports every role; kill -9 and
 // restart of the learner resumes from its checkpoint; down leaves nothing.
-#include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <regex>
 #include <thread>
+
+#include <gtest/gtest.h>
 
 #include "tests/common/cluster.h"
 
@@ -33,7 +34,8 @@ TEST_F(PipelineTest, UpTrainsPublishesResumesAndDownLeavesNothing) {
   std::string json = WaitFor(
       [](const std::string& j) {
         return Counter(j, "learner", "update_step") >= 150 &&
-               Counter(j, "actor", "policy_version") >= 5 && Counter(j, "replay", "online_size") > 0 &&
+               Counter(j, "actor", "policy_version") >= 5 &&
+               Counter(j, "replay", "online_size") > 0 &&
                Counter(j, "discriminator", "updates") > 0;
       },
       90);
@@ -43,8 +45,10 @@ TEST_F(PipelineTest, UpTrainsPublishesResumesAndDownLeavesNothing) {
   EXPECT_GT(Counter(json, "discriminator", "updates"), 0) << json;
   // discriminator.max_updates_per_s holds it back (unpaced, it made ~25 times the learner's
   // updates in the fuzz test).
-  const double up_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_up).count();
-  EXPECT_LE(Counter(json, "discriminator", "updates"), kDiscriminatorUpdatesPerS * up_s + 10) << json;
+  const double up_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_up).count();
+  EXPECT_LE(Counter(json, "discriminator", "updates"), kDiscriminatorUpdatesPerS * up_s + 10)
+      << json;
   for (const char* role : {"replay", "learner", "actor", "discriminator"}) {
     EXPECT_GT(Pid(json, role), 0) << role << " missing in " << json;
   }
@@ -60,12 +64,16 @@ TEST_F(PipelineTest, UpTrainsPublishesResumesAndDownLeavesNothing) {
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const auto [rrc, rout] = Mtq("restart learner");
   ASSERT_EQ(rrc, 0) << rout;
-  json = WaitFor([&](const std::string& j) { return Counter(j, "learner", "resumed_from") >= 100 &&
-                                                    Counter(j, "learner", "policy_version") > version_before; },
-                 60);
+  json = WaitFor(
+      [&](const std::string& j) {
+        return Counter(j, "learner", "resumed_from") >= 100 &&
+               Counter(j, "learner", "policy_version") > version_before;
+      },
+      60);
   EXPECT_GE(Counter(json, "learner", "resumed_from"), 100) << json;
   EXPECT_GT(Counter(json, "learner", "policy_version"), version_before) << json;
-  EXPECT_GE(Counter(json, "learner", "update_step"), Counter(json, "learner", "resumed_from")) << json;
+  EXPECT_GE(Counter(json, "learner", "update_step"), Counter(json, "learner", "resumed_from"))
+      << json;
 
   // down stops every process.
   std::vector<pid_t> pids;

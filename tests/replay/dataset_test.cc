@@ -44,7 +44,7 @@ std::string ReadError(const std::string& path) {
 TEST(DatasetTest, WriteReadBitwiseWithPriorQAndMeta) {
   TempDir tmp;
   Batch b = Concat(MakeBatch(50, 0, 0.f, true), MakeBatch(30, 4, 1000.f, true));
-  b.obs[5] = -0.f;  // bit patterns survive
+  b.obs[5] = -0.f;       // bit patterns survive
   b.reward[3] = 1e-40f;  // denormal
   DatasetMeta meta{{"run", "test"}, {"tasks", "reach,push"}};
   WriteDataset(tmp / "d.mtqds", b, meta);

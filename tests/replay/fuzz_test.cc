@@ -110,7 +110,8 @@ TEST(FuzzTest, CorruptedWalNeverCrashesAndYieldsOnlyValidRecords) {
     const std::string dir = tmp / ("w" + std::to_string(round));
     {
       Wal wal({dir, 2048, 0});
-      for (int i = 0; i < 60; ++i) wal.Append("rec-" + std::to_string(i) + std::string(i % 17, '.'));
+      for (int i = 0; i < 60; ++i)
+        wal.Append("rec-" + std::to_string(i) + std::string(i % 17, '.'));
     }
     std::vector<std::string> segs;
     for (const auto& e : fs::directory_iterator(dir)) segs.push_back(e.path().string());
@@ -122,7 +123,9 @@ TEST(FuzzTest, CorruptedWalNeverCrashesAndYieldsOnlyValidRecords) {
         case 0:
           if (!bytes.empty()) bytes[rng() % bytes.size()] ^= static_cast<char>(1 + rng() % 255);
           break;
-        case 1: bytes.resize(rng() % (bytes.size() + 1)); break;
+        case 1:
+          bytes.resize(rng() % (bytes.size() + 1));
+          break;
         case 2:
           for (int j = 0; j < 20; ++j) bytes.push_back(static_cast<char>(rng()));
           break;
@@ -167,13 +170,18 @@ TEST(FuzzTest, CorruptedDatasetGivesDatasetErrorOrIdenticalData) {
       case 0:
         bytes[rng() % bytes.size()] ^= static_cast<char>(1 + rng() % 255);
         break;
-      case 1: bytes.resize(rng() % bytes.size()); break;
-      case 2: bytes.insert(rng() % bytes.size(), 1 + rng() % 8, static_cast<char>(rng())); break;
+      case 1:
+        bytes.resize(rng() % bytes.size());
+        break;
+      case 2:
+        bytes.insert(rng() % bytes.size(), 1 + rng() % 8, static_cast<char>(rng()));
+        break;
     }
     WriteAll(path, bytes);
     try {
       const Dataset d = ReadDataset(path);
-      EXPECT_TRUE(testing::BatchesEqualBitwise(b, d.data)) << round;  // only if the bytes still verify
+      EXPECT_TRUE(testing::BatchesEqualBitwise(b, d.data))
+          << round;  // only if the bytes still verify
     } catch (const DatasetError& e) {
       ++errors;
       EXPECT_EQ(e.path(), path);

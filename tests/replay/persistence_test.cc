@@ -80,7 +80,8 @@ TEST(PersistenceTest, Kill9LosesExactlyTheUnflushedAndDedupeSurvives) {
       store.Insert(1, k, MakeBatch(30, (k / 30) % 2, static_cast<float>(k)));
     }
     store.Flush();
-    store.Insert(1, flushed, MakeBatch(unflushed, 0, static_cast<float>(flushed)));  // in the buffer
+    store.Insert(1, flushed,
+                 MakeBatch(unflushed, 0, static_cast<float>(flushed)));  // in the buffer
   });
   // and a torn partial record at the tail, as a write cut mid-record leaves
   {
@@ -244,7 +245,8 @@ TEST(PersistenceTest, ConcurrentInsertsWithFastFlushAndRotationRecoverExactlyOnc
   ASSERT_EQ(c.size, 4000);
   for (int a = 0; a < 4; ++a) {
     for (int i = 0; i < 1000; ++i) {  // task a's table: actor a's seqs 0..999 in order
-      ASSERT_EQ(c.obs[static_cast<size_t>(a * 1000 + i) * kObsDim], 10000.f * a + i) << a << " " << i;
+      ASSERT_EQ(c.obs[static_cast<size_t>(a * 1000 + i) * kObsDim], 10000.f * a + i)
+          << a << " " << i;
     }
     EXPECT_EQ(store.NextSeq(static_cast<uint32_t>(a)), 1000u);
   }
@@ -287,7 +289,7 @@ TEST(PersistenceTest, RateLimiterResumesWhereItStood) {
     for (int k = 0; k < 4; ++k) ASSERT_EQ(sample(), ReplayStore::SampleStatus::kOk);
     before = store.rate_limiter().state();
     ASSERT_EQ(before.samples, 144);  // diff -24
-  }  // Shutdown saves the state
+  }                                  // Shutdown saves the state
   ASSERT_TRUE(fs::exists(fs::path(wal) / "limiter.state"));
   {
     ReplayStore store(options());

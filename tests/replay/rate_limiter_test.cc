@@ -30,16 +30,16 @@ TEST(RateLimiterTest, NoSampleBeforeMinSize) {
 TEST(RateLimiterTest, KeepsSamplesPerInsertRatio) {
   // spi 2, min size 1, buffer 4: diff = 2*inserts - samples in [2-4, 2+4] = [-2, 6]
   RateLimiter r(2, 1, 4);
-  EXPECT_TRUE(r.CanInsert(1));  // within min size: always
-  r.Insert(1);                  // diff 2
-  EXPECT_TRUE(r.CanInsert(1));  // would be 4
-  EXPECT_TRUE(r.CanInsert(2));  // would be 6
-  EXPECT_FALSE(r.CanInsert(3)); // would be 8 > 6
-  EXPECT_TRUE(r.CanSample(4));  // 2 - 4 = -2 >= -2
+  EXPECT_TRUE(r.CanInsert(1));   // within min size: always
+  r.Insert(1);                   // diff 2
+  EXPECT_TRUE(r.CanInsert(1));   // would be 4
+  EXPECT_TRUE(r.CanInsert(2));   // would be 6
+  EXPECT_FALSE(r.CanInsert(3));  // would be 8 > 6
+  EXPECT_TRUE(r.CanSample(4));   // 2 - 4 = -2 >= -2
   EXPECT_FALSE(r.CanSample(5));
-  r.Sample(4);                  // diff -2
+  r.Sample(4);  // diff -2
   EXPECT_FALSE(r.CanSample(1));
-  r.Insert(1);                  // diff 0
+  r.Insert(1);  // diff 0
   EXPECT_TRUE(r.CanSample(2));
   EXPECT_FALSE(r.CanSample(3));
 }

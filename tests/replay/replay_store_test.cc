@@ -150,15 +150,15 @@ TEST(ReplayStoreTest, MalformedDataCountedAndDropped) {
   store.Insert(1, 0, empty);  // absurd: size 0
   Batch neg = MakeBatch(1, 0, 0.f);
   neg.size = -5;
-  store.Insert(1, 0, neg);  // absurd
-  store.Insert(1, 0, MakeBatch(1001, 0, 0.f));  // absurd: > max_batch
+  store.Insert(1, 0, neg);                           // absurd
+  store.Insert(1, 0, MakeBatch(1001, 0, 0.f));       // absurd: > max_batch
   store.Insert(1, ~0ull - 1, MakeBatch(4, 0, 0.f));  // absurd: seq overflow
 
   Batch mixed = MakeBatch(6, 0, 0.f);
   mixed.obs[static_cast<size_t>(1) * kObsDim + 3] = std::nanf("");
   mixed.next_obs[static_cast<size_t>(2) * kObsDim] = INFINITY;
   mixed.reward[3] = -INFINITY;
-  mixed.task[4] = 3;   // num_tasks = 3
+  mixed.task[4] = 3;  // num_tasks = 3
   mixed.task[5] = -1;
   auto r = store.Insert(1, 0, mixed);
   EXPECT_EQ(r.accepted, 1);
@@ -187,7 +187,7 @@ TEST(ReplayStoreTest, PriorAndMixedSampling) {
   EXPECT_FALSE(store.Sample(TableKind::kPrior, 5, &out, /*task=*/1));
   EXPECT_FALSE(store.Sample(TableKind::kOnline, 5, &out));
 
-  store.Insert(0, 0, MakeBatch(10, 0, 0.f));  // online task 0: 10 items
+  store.Insert(0, 0, MakeBatch(10, 0, 0.f));   // online task 0: 10 items
   store.Insert(0, 10, MakeBatch(10, 1, 0.f));  // online task 1: 10 items, no prior
   ASSERT_TRUE(store.Sample(TableKind::kMixed, 40000, &out));
   int prior_hits = 0, task0 = 0;
@@ -216,7 +216,7 @@ TEST(ReplayStoreTest, PriorAndMixedSampling) {
 TEST(ReplayStoreTest, UniformSamplingWeighsTasksByTheirItems) {
   ReplayStore store(SmallOptions(2, 100));
   store.LoadPrior(MakeBatch(30, 0, 5000.f, true));  // task 0: 30 prior items
-  store.Insert(0, 0, MakeBatch(10, 1, 0.f));         // task 1: 10 online items
+  store.Insert(0, 0, MakeBatch(10, 1, 0.f));        // task 1: 10 online items
   Batch out;
   ASSERT_TRUE(store.Sample(TableKind::kUniform, 40000, &out));
   int task0 = 0;

@@ -24,7 +24,9 @@ inline Batch MakeBatch(int n, int task, float tag, bool with_q = false) {
   b.Resize(n);
   for (int i = 0; i < n; ++i) {
     for (int k = 0; k < kObsDim; ++k) {
-      b.obs[static_cast<size_t>(i) * kObsDim + k] = k == 0 ? tag + i : k == 1 ? task : 0.0078125f * k;
+      b.obs[static_cast<size_t>(i) * kObsDim + k] = k == 0   ? tag + i
+                                                    : k == 1 ? task
+                                                             : 0.0078125f * k;
       b.next_obs[static_cast<size_t>(i) * kObsDim + k] = tag + i + 0.5f + 0.0009765625f * k;
     }
     for (int k = 0; k < kActDim; ++k) b.action[static_cast<size_t>(i) * kActDim + k] = -0.125f * k;

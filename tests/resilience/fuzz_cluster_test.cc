@@ -2,7 +2,6 @@
 // actor, discriminator): an in-test DDS participant publishes thousands of
 // malformed samples; every process survives, keeps working, and the drop
 // counters in `launch/mtq status --json` account for what reached each reader.
-#include <gtest/gtest.h>
 #include <signal.h>
 #include <stdlib.h>
 
@@ -12,6 +11,8 @@
 #include <limits>
 #include <random>
 #include <thread>
+
+#include <gtest/gtest.h>
 
 #include "core/batch.h"
 #include "core/crc32.h"
@@ -65,9 +66,12 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
   // count them.
   WriteConfig(kRun, 21, TinyFourRoleCluster("samples_per_insert: 1 error_buffer: 2000", 1000));
   Up();
-  std::string json = WaitFor([](const std::string& j) {
-    return Counter(j, "actor", "policy_version") >= 3 && Counter(j, "discriminator", "updates") > 0;
-  }, 60);
+  std::string json = WaitFor(
+      [](const std::string& j) {
+        return Counter(j, "actor", "policy_version") >= 3 &&
+               Counter(j, "discriminator", "updates") > 0;
+      },
+      60);
   ASSERT_GE(Counter(json, "actor", "policy_version"), 3) << json;
   const std::string before = json;
 
@@ -76,11 +80,14 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
   dcfg.set_domain_id(static_cast<uint32_t>(domain_));
   dcfg.set_profiles_file(kRoot + "/deploy/dds_profiles.xml");
   dds::Participant p(dcfg);
-  dds::Writer<wire::TransitionBatchPubSubType> transitions(p, dds::kTransitionsTopic, "transitions_writer");
+  dds::Writer<wire::TransitionBatchPubSubType> transitions(p, dds::kTransitionsTopic,
+                                                           "transitions_writer");
   dds::Writer<wire::WeightsPubSubType> policy(p, dds::kPolicyTopic, "policy_writer");
   dds::Writer<wire::WeightsPubSubType> disc(p, dds::kDiscriminatorTopic, "discriminator_writer");
-  dds::Writer<wire::SampleRequestPubSubType> requests(p, dds::kSampleRequestTopic, "sample_request_writer");
-  dds::Writer<wire::SampleReplyPubSubType> replies(p, dds::kSampleReplyTopic, "sample_reply_writer");
+  dds::Writer<wire::SampleRequestPubSubType> requests(p, dds::kSampleRequestTopic,
+                                                      "sample_request_writer");
+  dds::Writer<wire::SampleReplyPubSubType> replies(p, dds::kSampleReplyTopic,
+                                                   "sample_reply_writer");
   dds::Writer<wire::ControlPubSubType> control(p, dds::kControlTopic, "control_writer");
   dds::Writer<wire::StatusPubSubType> status(p, dds::kStatusTopic, "status_writer");
   dds::Writer<wire::MetricPubSubType> metrics(p, dds::kMetricsTopic, "metrics_writer");
@@ -110,7 +117,8 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
     while (junk_on.load()) {
       for (int k = 0; k < 4; ++k) {
         wire::Status st;
-        dds::FillHeader(k == 0 ? foreign : dds::Identity{kRun, k == 1 ? "fuzz" : "", 7}, ++s, 0, &st.header());
+        dds::FillHeader(k == 0 ? foreign : dds::Identity{kRun, k == 1 ? "fuzz" : "", 7}, ++s, 0,
+                        &st.header());
         st.state("running");
         st.pid(k == 3 ? -1 : 4242);
         st.counters_json(k == 1 ? "{\"a\": [1, 2, {\"b\": }" : k == 2 ? "not json" : "}{");
@@ -154,7 +162,8 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
       Send(transitions, w, &sent_t);  // sizes disagree with count
       w = GoodBatch(rng, 2, tseq);
       dds::FillHeader(me, ++seq, 0, &w.header());
-      (round % 2 ? w.obs()[3] : w.reward()[1]) = round % 3 ? nan : std::numeric_limits<float>::infinity();
+      (round % 2 ? w.obs()[3] : w.reward()[1]) =
+          round % 3 ? nan : std::numeric_limits<float>::infinity();
       Send(transitions, w, &sent_t);  // non-finite
       tseq += 2;
       w = GoodBatch(rng, 2, tseq);
@@ -286,10 +295,11 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
   ASSERT_EQ(sent_w, per_round_w * kRounds);
   ASSERT_EQ(sent_req, per_round_req * kRounds);
   ASSERT_EQ(sent_rep, 2 * per_round_rep_each * kRounds);
-  std::printf("fuzz: sent %llu transitions, %llu weights, %llu requests, %llu replies, %llu control, "
-              "%llu other malformed samples\n",
-              (unsigned long long)sent_t, (unsigned long long)sent_w, (unsigned long long)sent_req,
-              (unsigned long long)sent_rep, (unsigned long long)sent_c, (unsigned long long)sent_other);
+  std::printf(
+      "fuzz: sent %llu transitions, %llu weights, %llu requests, %llu replies, %llu control, "
+      "%llu other malformed samples\n",
+      (unsigned long long)sent_t, (unsigned long long)sent_w, (unsigned long long)sent_req,
+      (unsigned long long)sent_rep, (unsigned long long)sent_c, (unsigned long long)sent_other);
 
   // Replay: transitions are KEEP_ALL, so every malformed batch reached it;
   // requests and control are KEEP_LAST 64/32 with a fast listener.
@@ -322,9 +332,11 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
   std::printf("status after the fuzz: %s\n", json.c_str());
   EXPECT_GE(replay_drops(json) - replay0, replay_expect) << json;
   EXPECT_GE(SumOf(json, "replay", "store_dropped") - SumOf(before, "replay", "store_dropped"),
-            4 * kRounds * 95 / 100) << json;  // dup, out-of-order, non-finite, task: counted per batch
-  for (const char* kind : {"foreign_run", "wrong_role", "absurd_length", "wrong_dims", "unknown_table",
-                           "unknown_task", "unknown_command", "non_finite", "duplicates"}) {
+            4 * kRounds * 95 / 100)
+      << json;  // dup, out-of-order, non-finite, task: counted per batch
+  for (const char* kind :
+       {"foreign_run", "wrong_role", "absurd_length", "wrong_dims", "unknown_table", "unknown_task",
+        "unknown_command", "non_finite", "duplicates"}) {
     EXPECT_GT(Counter(json, "replay", kind), 0) << kind << ": " << json;
   }
   // Actor: weights on a KEEP_LAST 1 reader (paced), control.
@@ -344,8 +356,8 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
   // kind must still show up below.
   const int64_t learner_drops = learner_drops_in(json);
   EXPECT_GE(learner_drops, reply_floor) << json;
-  for (const char* kind : {"wrong_dims", "absurd_length", "non_finite", "unknown_task", "unexpected_reply",
-                           "foreign_run"}) {
+  for (const char* kind : {"wrong_dims", "absurd_length", "non_finite", "unknown_task",
+                           "unexpected_reply", "foreign_run"}) {
     EXPECT_GT(Counter(json, "learner", kind), 0) << kind << ": " << json;
   }
   const int64_t disc_drops = disc_drops_in(json);
@@ -354,9 +366,12 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
   // Everyone is alive and still working: updates continue, real policies still reach the actor.
   const int64_t steps = Counter(json, "learner", "update_step");
   const int64_t version = Counter(json, "actor", "policy_version");
-  json = WaitFor([&](const std::string& j) {
-    return Counter(j, "learner", "update_step") > steps + 20 && Counter(j, "actor", "policy_version") > version;
-  }, 30);
+  json = WaitFor(
+      [&](const std::string& j) {
+        return Counter(j, "learner", "update_step") > steps + 20 &&
+               Counter(j, "actor", "policy_version") > version;
+      },
+      30);
   EXPECT_GT(Counter(json, "learner", "update_step"), steps + 20) << json;
   EXPECT_GT(Counter(json, "actor", "policy_version"), version) << json;
   EXPECT_LT(Counter(json, "actor", "policy_version"), 1 << 30) << "a hostile version was accepted";

@@ -7,12 +7,13 @@
 //  - a second actor joining mid-run gets the current policy at once;
 //  - launchers on two "hosts" (--host) form one cluster;
 //  - every binary refuses a bad config with exit code 2 and file:line: field.
-#include <gtest/gtest.h>
 #include <signal.h>
 
 #include <fstream>
 #include <functional>
 #include <regex>
+
+#include <gtest/gtest.h>
 
 #include "tests/common/cluster.h"
 
@@ -88,21 +89,27 @@ TEST_F(ResilienceTest, ReplayKilledMidRunLosesAndDuplicatesNothing) {
       ReplayLearnerActor("samples_per_insert: 32 error_buffer: 4000",
                          "transitions_per_message: 20 max_env_steps: " + std::to_string(kSteps)));
   Up();
-  std::string json = WaitFor([](const std::string& j) { return Counter(j, "replay", "inserts") >= 2000; }, 30);
+  std::string json =
+      WaitFor([](const std::string& j) { return Counter(j, "replay", "inserts") >= 2000; }, 30);
   ASSERT_GE(Counter(json, "replay", "inserts"), 2000) << json;
-  ASSERT_LT(Counter(json, "actor", "transitions_sent"), kSteps) << "actor finished before the kill: " << json;
+  ASSERT_LT(Counter(json, "actor", "transitions_sent"), kSteps)
+      << "actor finished before the kill: " << json;
   ASSERT_NO_FATAL_FAILURE(KillNow(Counter(json, "replay", "pid")));
   const auto [rc, out] = Mtq("restart replay");
   ASSERT_EQ(rc, 0) << out;
 
   // The actor stops by itself at max_env_steps, after its last batch was written.
-  const auto m = WaitForLogLine(run_dir_ + "/logs/actor-0.log", std::regex("stopping after \\d+ env steps \\((\\d+) transitions sent\\)"), 90);
+  const auto m =
+      WaitForLogLine(run_dir_ + "/logs/actor-0.log",
+                     std::regex("stopping after \\d+ env steps \\((\\d+) transitions sent\\)"), 90);
   ASSERT_FALSE(m.empty()) << ReadFile(run_dir_ + "/logs/actor-0.log");
   ASSERT_EQ(std::stoll(m[1]), kSteps);  // no eval episodes: every step is a sent transition
 
-  json = WaitFor([](const std::string& j) {
-    return Counter(j, "replay", "inserts") + Counter(j, "replay", "recovered") >= kSteps;
-  }, 30);
+  json = WaitFor(
+      [](const std::string& j) {
+        return Counter(j, "replay", "inserts") + Counter(j, "replay", "recovered") >= kSteps;
+      },
+      30);
   const int64_t inserts = Counter(json, "replay", "inserts");
   const int64_t recovered = Counter(json, "replay", "recovered");
   EXPECT_GT(recovered, 0) << "nothing came back from the WAL: " << json;
@@ -115,14 +122,17 @@ TEST_F(ResilienceTest, ReplayKilledMidRunLosesAndDuplicatesNothing) {
   EXPECT_LE(inserts + recovered, kSteps) << json;
   EXPECT_GE(inserts + recovered, kSteps - bound) << json;
   std::printf("replay kill: %lld of %d transitions lost (bound %lld)\n",
-              static_cast<long long>(kSteps - inserts - recovered), kSteps, static_cast<long long>(bound));
+              static_cast<long long>(kSteps - inserts - recovered), kSteps,
+              static_cast<long long>(bound));
   // Never stored twice: the table holds exactly the unique transitions.
-  EXPECT_EQ(Counter(json, "replay", "online_size"), inserts + recovered) << "stored twice: " << json;
+  EXPECT_EQ(Counter(json, "replay", "online_size"), inserts + recovered)
+      << "stored twice: " << json;
   EXPECT_EQ(SumOf(json, "replay", "dropped"), 0) << json;
-  std::printf("replay kill: recovered %lld from the WAL, %lld inserted after restart, %lld resent "
-              "duplicates dropped\n",
-              static_cast<long long>(recovered), static_cast<long long>(inserts),
-              static_cast<long long>(Counter(json, "replay", "duplicates")));
+  std::printf(
+      "replay kill: recovered %lld from the WAL, %lld inserted after restart, %lld resent "
+      "duplicates dropped\n",
+      static_cast<long long>(recovered), static_cast<long long>(inserts),
+      static_cast<long long>(Counter(json, "replay", "duplicates")));
 }
 
 // actor.durable_log: kill -9 an actor while flow control holds its batches,
@@ -188,18 +198,21 @@ TEST_F(ResilienceTest, SecondActorGetsTheCurrentPolicyAtOnce) {
   process { role: "actor" id: 0 }
 })" + std::string(kReachTraining));
   Up();
-  std::string json = WaitFor([](const std::string& j) { return Counter(j, "learner", "policy_version") >= 5; }, 60);
+  std::string json = WaitFor(
+      [](const std::string& j) { return Counter(j, "learner", "policy_version") >= 5; }, 60);
   const int64_t version = Counter(json, "learner", "policy_version");
   ASSERT_GE(version, 5) << json;
 
   // Actor 1 is not in the layout: started by hand, as on another host.
   const std::string log = run_dir_ + "/logs/actor-1.log";
-  Subprocess actor({BinDir() + "/mtq-actor", "--config", run_dir_ + "/config.pbtxt", "--run-dir", run_dir_,
-                    "--id", "1", "--log-level", "info"},
+  Subprocess actor({BinDir() + "/mtq-actor", "--config", run_dir_ + "/config.pbtxt", "--run-dir",
+                    run_dir_, "--id", "1", "--log-level", "info"},
                    run_dir_ + "/logs/actor-1.out");
   const auto m = WaitForLogLine(
-      log, std::regex("\\[([^\\]]+)\\] \\[info\\] \\[actor:1[^\\]]*\\] starting[^\\n]*\\n(?:[^\\n]*\\n)*?"
-                      "\\[([^\\]]+)\\] [^\\n]*first policy received: version (\\d+)"),
+      log,
+      std::regex(
+          "\\[([^\\]]+)\\] \\[info\\] \\[actor:1[^\\]]*\\] starting[^\\n]*\\n(?:[^\\n]*\\n)*?"
+          "\\[([^\\]]+)\\] [^\\n]*first policy received: version (\\d+)"),
       20);
   ASSERT_FALSE(m.empty()) << ReadFile(log);
   EXPECT_GE(std::stoll(m[3]), version) << "got an old policy";
@@ -210,15 +223,21 @@ TEST_F(ResilienceTest, SecondActorGetsTheCurrentPolicyAtOnce) {
 
   // The cluster carries on with it, and after it leaves.
   const int64_t steps = Counter(Status(), "learner", "update_step");
-  json = WaitFor([&](const std::string& j) { return Counter(j, "learner", "update_step") > steps + 50 &&
-                                                    Counter(j, "replay", "actors") >= 2; }, 30);
+  json = WaitFor(
+      [&](const std::string& j) {
+        return Counter(j, "learner", "update_step") > steps + 50 &&
+               Counter(j, "replay", "actors") >= 2;
+      },
+      30);
   EXPECT_GE(Counter(json, "replay", "actors"), 2) << json;
   actor.Signal(SIGTERM);
   EXPECT_EQ(actor.Wait(std::chrono::seconds(15)), 0);
   const int64_t steps2 = Counter(Status(), "learner", "update_step");
-  json = WaitFor([&](const std::string& j) { return Counter(j, "learner", "update_step") > steps2 + 50; }, 30);
+  json = WaitFor(
+      [&](const std::string& j) { return Counter(j, "learner", "update_step") > steps2 + 50; }, 30);
   EXPECT_GT(Counter(json, "learner", "update_step"), steps2 + 50) << json;
-  for (const char* role : {"replay", "learner", "actor"}) EXPECT_TRUE(Alive(Counter(json, role, "pid"))) << role;
+  for (const char* role : {"replay", "learner", "actor"})
+    EXPECT_TRUE(Alive(Counter(json, role, "pid"))) << role;
 }
 
 // Two launchers with --host, as on two machines (here one machine, two run
@@ -294,8 +313,8 @@ class ConfigErrorTest : public ::testing::Test {
   void TearDown() override { fs::remove_all(dir_); }
   // Runs `binary --config path`; returns (rc, output).
   std::pair<int, std::string> Run(const std::string& binary, const std::string& path) {
-    return RunCapture("timeout 20 " + BinDir() + "/" + binary + " --config " + path + " --run-dir " +
-                      (dir_ / "run").string() + " --id 0 2>&1");
+    return RunCapture("timeout 20 " + BinDir() + "/" + binary + " --config " + path +
+                      " --run-dir " + (dir_ / "run").string() + " --id 0 2>&1");
   }
   fs::path dir_;
 };
@@ -305,7 +324,8 @@ const char* kBinaries[] = {"mtq-actor", "mtq-replay", "mtq-learner", "mtq-discri
 TEST_F(ConfigErrorTest, EveryBinaryRejectsBadFieldsRangesAndMissingFiles) {
   const std::string dds = "dds { domain_id: " + std::to_string(UniqueDomain(13)) + " }\n";
   const std::vector<BadConfig> cases = {
-      {"unknown_field.pbtxt", "run_id: \"x\"\n" + dds + "learner {\n  publish_every_updates: 10\n  bogus_field: 3\n}\n",
+      {"unknown_field.pbtxt",
+       "run_id: \"x\"\n" + dds + "learner {\n  publish_every_updates: 10\n  bogus_field: 3\n}\n",
        "unknown_field.pbtxt:5:"},
       {"out_of_range.pbtxt", "run_id: \"x\"\n" + dds + "sac {\n  tau: 0.01\n  gamma: 1.5\n}\n",
        "out_of_range.pbtxt:5:3: sac.gamma"},
@@ -335,7 +355,8 @@ TEST_F(ConfigErrorTest, EveryBinaryRejectsBadFieldsRangesAndMissingFiles) {
 TEST_F(ConfigErrorTest, ActorRejectsUnknownTaskAndReplayAMissingPrior) {
   const std::string dds = "dds { domain_id: " + std::to_string(UniqueDomain(14)) + " }\n";
   const std::string task = (dir_ / "task.pbtxt").string();
-  WriteFile(task, "run_id: \"x\"\n" + dds + "sac { num_tasks: 8 }\nenv {\n  tasks: \"reach\"\n  tasks: \"juggle\"\n}\n");
+  WriteFile(task, "run_id: \"x\"\n" + dds +
+                      "sac { num_tasks: 8 }\nenv {\n  tasks: \"reach\"\n  tasks: \"juggle\"\n}\n");
   auto [rc, out] = Run("mtq-actor", task);
   EXPECT_EQ(rc, 2) << out;
   EXPECT_TRUE(std::regex_search(out, std::regex("task\\.pbtxt:[0-9]+:[0-9]+: env\\.tasks"))) << out;
@@ -343,7 +364,8 @@ TEST_F(ConfigErrorTest, ActorRejectsUnknownTaskAndReplayAMissingPrior) {
   EXPECT_EQ(out.find("acting on"), std::string::npos) << out;
 
   const std::string prior = (dir_ / "prior.pbtxt").string();
-  WriteFile(prior, "run_id: \"x\"\n" + dds + "replay {\n  prior_dataset: \"/nonexistent/prior.mtqd\"\n}\n");
+  WriteFile(prior, "run_id: \"x\"\n" + dds +
+                       "replay {\n  prior_dataset: \"/nonexistent/prior.mtqd\"\n}\n");
   std::tie(rc, out) = Run("mtq-replay", prior);
   EXPECT_EQ(rc, 2) << out;
   EXPECT_NE(out.find("prior.pbtxt:4:3: replay.prior_dataset"), std::string::npos) << out;
@@ -352,17 +374,22 @@ TEST_F(ConfigErrorTest, ActorRejectsUnknownTaskAndReplayAMissingPrior) {
 }
 
 TEST_F(ConfigErrorTest, LauncherStartsNothingOnABadConfigOrAnUnknownRole) {
-  const std::string launcher = "MTQ_NO_CURRENT_LINK=1 MTQ_BIN=" + BinDir() + " " + kRoot + "/launch/mtq ";
+  const std::string launcher =
+      "MTQ_NO_CURRENT_LINK=1 MTQ_BIN=" + BinDir() + " " + kRoot + "/launch/mtq ";
   const std::string run = (dir_ / "run").string();
   const std::string path = (dir_ / "cluster.pbtxt").string();
-  WriteFile(path, "run_id: \"x\"\ncluster {\n  process { role: \"replay\" }\n  process { role: \"actor\" bogus: 1 }\n}\n");
+  WriteFile(path,
+            "run_id: \"x\"\ncluster {\n  process { role: \"replay\" }\n  process { role: \"actor\" "
+            "bogus: 1 }\n}\n");
   auto [rc, out] = RunCapture(launcher + "up " + path + " --run-dir " + run + " 2>&1");
   EXPECT_EQ(rc, 2) << out;
   EXPECT_NE(out.find("cluster.pbtxt:4:"), std::string::npos) << out;
   EXPECT_NE(out.find("bogus"), std::string::npos) << out;
   EXPECT_NE(out.find("nothing was started"), std::string::npos) << out;
   EXPECT_FALSE(fs::exists(fs::path(run) / "cluster.json"));
-  WriteFile(path, "run_id: \"x\"\ncluster {\n  process { role: \"replay\" }\n  process { role: \"critic\" id: 1 }\n}\n");
+  WriteFile(path,
+            "run_id: \"x\"\ncluster {\n  process { role: \"replay\" }\n  process { role: "
+            "\"critic\" id: 1 }\n}\n");
   std::tie(rc, out) = RunCapture(launcher + "up " + path + " --run-dir " + run + " 2>&1");
   EXPECT_EQ(rc, 2) << out;
   EXPECT_NE(out.find("cluster.pbtxt:4:"), std::string::npos) << out;

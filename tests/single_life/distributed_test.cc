@@ -1,14 +1,15 @@
 // The distributed single life: the per-life cluster config, and one real life
 // (replay, learner, discriminator, actor as processes, through the launcher)
 // with the embedded prior, ending in a result row.
-#include <gtest/gtest.h>
+#include "single_life/distributed.h"
 
 #include <filesystem>
 #include <fstream>
 #include <regex>
 #include <sstream>
 
-#include "single_life/distributed.h"
+#include <gtest/gtest.h>
+
 #include "tests/common/subprocess.h"
 
 namespace {
@@ -36,7 +37,8 @@ int Count(const mtq::config::RunConfig& c, const std::string& role) {
 
 TEST(DistributedLife, QwaleConfigWiresTheFourRoles) {
   const auto c = sl::DistributedLifeConfig(Base(), "drawer-close", SL::MT_QWALE, true, 7, "/p");
-  for (const char* role : {"replay", "learner", "discriminator", "actor"}) EXPECT_EQ(Count(c, role), 1) << role;
+  for (const char* role : {"replay", "learner", "discriminator", "actor"})
+    EXPECT_EQ(Count(c, role), 1) << role;
   EXPECT_EQ(c.env().tasks_size(), 1);
   EXPECT_EQ(c.env().tasks(0), "drawer-close");
   EXPECT_TRUE(c.env().mask_goal());
@@ -50,9 +52,9 @@ TEST(DistributedLife, QwaleConfigWiresTheFourRoles) {
   EXPECT_EQ(c.learner().sample_table(), "uniform");
   EXPECT_FALSE(c.replay().persist());
   EXPECT_EQ(c.replay().prior_dataset(), "/p/prior.mtqd");
-  EXPECT_EQ(c.replay().min_size_to_sample(), 300u);          // learning_starts
-  EXPECT_FLOAT_EQ(c.replay().samples_per_insert(), 64.f);     // one batch per env step
-  EXPECT_EQ(c.discriminator().life_task(), 4);                // drawer-close's id: the off-task weighting
+  EXPECT_EQ(c.replay().min_size_to_sample(), 300u);        // learning_starts
+  EXPECT_FLOAT_EQ(c.replay().samples_per_insert(), 64.f);  // one batch per env step
+  EXPECT_EQ(c.discriminator().life_task(), 4);  // drawer-close's id: the off-task weighting
   EXPECT_EQ(c.discriminator().prior_checkpoint(), "/p/checkpoint.bin");
 }
 
@@ -90,7 +92,8 @@ int64_t MaxOf(const fs::path& file, const std::string& key) {
   const std::string text = Slurp(file);
   const std::regex re("\"" + key + "\":([0-9]+)");
   int64_t best = -1;
-  for (auto it = std::sregex_iterator(text.begin(), text.end(), re); it != std::sregex_iterator(); ++it)
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), re); it != std::sregex_iterator();
+       ++it)
     best = std::max<int64_t>(best, std::stoll((*it)[1]));
   return best;
 }
@@ -109,10 +112,11 @@ discriminator { batch_size: 64 min_online: 100 }
 single_life { max_steps: 1200 learning_starts: 200 trials_per_task: 1 methods: MT_QWALE prior_dir: "deploy/prior" }
 )");
   const fs::path run = dir / "run";
-  const auto [rc, out] = RunCapture("MTQ_NO_CURRENT_LINK=1 MTQ_BIN=" + mtq::testing::BinDir() + " " +
-                                    root + "/launch/mtq single-life " + config + " --run-dir " +
-                                    run.string() + " --distributed --tasks pick-place --masking off"
-                                    " --no-report 2>&1");
+  const auto [rc, out] =
+      RunCapture("MTQ_NO_CURRENT_LINK=1 MTQ_BIN=" + mtq::testing::BinDir() + " " + root +
+                 "/launch/mtq single-life " + config + " --run-dir " + run.string() +
+                 " --distributed --tasks pick-place --masking off"
+                 " --no-report 2>&1");
   ASSERT_EQ(rc, 0) << out;
   // The row: the same format as lockstep, marked distributed.
   const std::string rows = Slurp(run / "results" / "lives.jsonl");

@@ -1,6 +1,5 @@
 // Single-life runner: a short life with a tiny prior made here, lockstep
 // determinism, the discriminator's rewards and off-task weight, the report.
-#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -9,6 +8,8 @@
 #include <fstream>
 #include <iostream>
 #include <random>
+
+#include <gtest/gtest.h>
 
 #include "actor/tasks/task.h"
 #include "discriminator_service/qwale.h"
@@ -190,7 +191,8 @@ TEST(SingleLife, DiscriminatorRewardsReachTheLearner) {
   EXPECT_GT(rq.disc_updates, 0u);
   EXPECT_GT(rq.sac_updates, 0u);
   EXPECT_NE(rq.mean_train_reward, rf.mean_train_reward);
-  EXPECT_NE(rq.trajectory, rf.trajectory);  // different rewards -> different policy -> different life
+  EXPECT_NE(rq.trajectory,
+            rf.trajectory);  // different rewards -> different policy -> different life
 }
 
 TEST(SingleLife, EnvRewardVariantAddsTheEnvRewardToDs) {

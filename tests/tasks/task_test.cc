@@ -1,13 +1,14 @@
 // Task mechanics: registry, observation layout, control, masking,
 // determinism, novelty sampling, bad input, instability, options.
-#include <gtest/gtest.h>
+#include "actor/tasks/task.h"
 
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <stdexcept>
 
-#include "actor/tasks/task.h"
+#include <gtest/gtest.h>
+
 #include "idl/config.pb.h"
 
 namespace mtq::tasks {
@@ -30,9 +31,9 @@ bool SameBits(const Observation& a, const Observation& b) {
 }
 
 TEST(Registry, IdsAndNames) {
-  const std::vector<std::string> expected = {
-      "pick-place", "window-open", "window-close", "drawer-open",
-      "drawer-close", "push", "button-press-topdown", "reach"};
+  const std::vector<std::string> expected = {"pick-place",           "window-open",  "window-close",
+                                             "drawer-open",          "drawer-close", "push",
+                                             "button-press-topdown", "reach"};
   ASSERT_EQ(TaskNames(), expected);
   for (int i = 0; i < static_cast<int>(expected.size()); ++i) {
     EXPECT_EQ(TaskId(expected[i]), i);
@@ -70,7 +71,7 @@ TEST_P(EachTask, ObservationLayout) {
   }
   EXPECT_NEAR(o[3], 1.0, 1e-3);  // gripper open after reset
   const double qn = o[7] * o[7] + o[8] * o[8] + o[9] * o[9] + o[10] * o[10];
-  EXPECT_NEAR(qn, 1.0, 1e-5);    // unit quaternion, w first
+  EXPECT_NEAR(qn, 1.0, 1e-5);        // unit quaternion, w first
   EXPECT_GT(std::abs(o[7]), 0.99f);  // objects start upright / unrotated
   for (int i = 11; i < 18; ++i) EXPECT_EQ(o[i], 0.0f) << i;
   // previous-frame slot = current frame on reset
@@ -218,9 +219,9 @@ TEST_P(EachTask, NoveltyWithinRadiusOnTableReproducible) {
     EXPECT_LE(l.object[0], kMocapHigh[0]);
     EXPECT_GE(l.object[1], kMocapLow[1]);
     EXPECT_LE(l.object[1], kMocapHigh[1]);
-    const double dg = std::sqrt(std::pow(l.goal[0] - train.goal[0], 2) +
-                                std::pow(l.goal[1] - train.goal[1], 2) +
-                                std::pow(l.goal[2] - train.goal[2], 2));
+    const double dg =
+        std::sqrt(std::pow(l.goal[0] - train.goal[0], 2) + std::pow(l.goal[1] - train.goal[1], 2) +
+                  std::pow(l.goal[2] - train.goal[2], 2));
     EXPECT_LE(dg, r + 1e-9);
     if (s.free_goal) {
       EXPECT_TRUE(s.goal_region.Contains(l.goal));

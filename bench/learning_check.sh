@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Issue 5's learning check: MT-SAC through the DDS pipeline on reach and
-# drawer-close (deploy/configs/learning_check.pbtxt), then every kept
-# checkpoint (the last five, 10,000 updates apart) evaluated for 10 episodes
-# per task with deterministic and with sampled actions.
-#   bench/learning_check.sh [RUN_DIR] [SEED]
+# drawer-close (deploy/configs/learning_check.pbtxt, or CONFIG's env.tasks),
+# then every kept checkpoint (the last five, 10,000 updates apart) evaluated
+# for 10 episodes per task with deterministic and with sampled actions.
+#   bench/learning_check.sh [RUN_DIR] [SEED] [CONFIG]
 # At the fixed training layout a deterministic policy repeats one rollout, so
 # one checkpoint's 10/10 or 0/10 is one sample: the five checkpoints and the
 # sampled actions are what show whether the skill is learned or a lucky snapshot.
@@ -11,29 +11,33 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 RUN=${1:-runs/learning-check}
 SEED=${2:-2}
+BASE=${3:-deploy/configs/learning_check.pbtxt}
 CFG=$(mktemp --suffix .pbtxt)
-sed "s/^seed: .*/seed: $SEED/" deploy/configs/learning_check.pbtxt > "$CFG"
-echo "command: bench/learning_check.sh $RUN $SEED (commit $(git rev-parse --short HEAD))"
+sed "s/^seed: .*/seed: $SEED/" "$BASE" > "$CFG"
+echo "command: bench/learning_check.sh $RUN $SEED $BASE (commit $(git rev-parse --short HEAD))"
 start=$(date +%s)
 ./launch/mtq demo --config "$CFG" --run-dir "$RUN" --episodes 10 --timeout 5400 > "$RUN.out" 2>&1 || {
   tail -n 20 "$RUN.out"; exit 1; }
 echo "pretraining + export: $(( $(date +%s) - start )) s wall"
+# One line per checkpoint and task, then the totals per task: "<mode> <ckpt> <task> k/10".
 for mode in deterministic stochastic; do
   flag=""; [ $mode = stochastic ] && flag="--stochastic"
-  declare -A ok=() n=()
   for c in "$RUN"/checkpoints/ckpt-*.bin; do
-    line=$(build/bin/mtq-eval --config "$RUN/config.pbtxt" --run-dir "$RUN/tmp" --checkpoint "$c" \
-             --episodes 10 --log-level warn $flag --json)
-    for t in reach drawer-close; do
-      s=$(python3 -c "import json,sys; r=[x for x in json.loads(sys.argv[1]) if x['task']==sys.argv[2]][0]; print(r['successes'])" "$line" "$t")
-      ok[$t]=$(( ${ok[$t]:-0} + s )); n[$t]=$(( ${n[$t]:-0} + 10 ))
-      printf "%-12s %s %-14s %2d/10\n" "$mode" "$(basename "$c" .bin)" "$t" "$s"
-    done
+    build/bin/mtq-eval --config "$RUN/config.pbtxt" --run-dir "$RUN/tmp" --checkpoint "$c" \
+      --episodes 10 --log-level warn $flag --json |
+      python3 -c 'import json,sys
+for r in json.loads(sys.stdin.read()):
+    print("%-12s %s %-20s %2d/10" % (sys.argv[1], sys.argv[2], r["task"], r["successes"]))' \
+        "$mode" "$(basename "$c" .bin)"
   done
-  for t in reach drawer-close; do
-    printf "%-12s all kept checkpoints %-14s %d/%d (%.0f%%)\n" "$mode" "$t" "${ok[$t]}" "${n[$t]}" \
-      "$(python3 -c "print(100*${ok[$t]}/${n[$t]})")"
-  done
-  unset ok n
-done
+done | tee "$RUN/learning_check.txt" | python3 -c 'import sys, collections
+ok, n = collections.Counter(), collections.Counter()
+for line in sys.stdin:
+    print(line, end="")
+    mode, _, task, frac = line.split()
+    k, m = frac.split("/")
+    ok[mode, task] += int(k); n[mode, task] += int(m)
+for (mode, task) in ok:
+    print("%-12s all kept checkpoints %-20s %d/%d (%.0f%%)" % (
+        mode, task, ok[mode, task], n[mode, task], 100.0 * ok[mode, task] / n[mode, task]))'
 rm -f "$CFG"

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <stdexcept>
 #include <string>
 
@@ -140,11 +141,26 @@ void RateLimiter::Restore(const State& s) {
   cv_.notify_all();
 }
 
+RateLimiter::Snapshot RateLimiter::snapshot() const {
+  Snapshot s;
+  s.state = state();
+  s.samples_per_insert = spi_;
+  s.min_diff = min_diff_;
+  s.max_diff = max_diff_;
+  return s;
+}
+
+bool RateLimiter::SameWindow(const Snapshot& s) const {
+  // The file holds 17 significant digits: equal doubles read back equal.
+  return s.samples_per_insert == spi_ && s.min_diff == min_diff_ && s.max_diff == max_diff_;
+}
+
 RateLimiter::State RateLimiter::ResumeFrom(State recovered,
-                                           const std::optional<State>& saved) const {
+                                           const std::optional<Snapshot>& saved) const {
   double diff = Offset(spi_, min_size_);
-  if (saved) {
-    diff = static_cast<double>(saved->inserts) * spi_ - static_cast<double>(saved->samples);
+  if (saved && SameWindow(*saved)) {
+    diff = static_cast<double>(saved->state.inserts) * spi_ -
+           static_cast<double>(saved->state.samples);
     diff = std::clamp(diff, min_diff_, max_diff_);
   }
   recovered.samples = std::max<int64_t>(
@@ -153,14 +169,16 @@ RateLimiter::State RateLimiter::ResumeFrom(State recovered,
 }
 
 namespace {
-constexpr const char* kStateMagic = "mtq-rate-limiter-v1";
+constexpr const char* kStateMagic = "mtq-rate-limiter-v2";
 }  // namespace
 
-bool WriteLimiterState(const std::string& path, const RateLimiter::State& s) {
+bool WriteLimiterState(const std::string& path, const RateLimiter::Snapshot& s) {
   const std::string tmp = path + ".tmp";
   {
     std::ofstream out(tmp, std::ios::trunc);
-    out << kStateMagic << ' ' << s.inserts << ' ' << s.deletes << ' ' << s.samples << '\n';
+    out << std::setprecision(17) << kStateMagic << ' ' << s.samples_per_insert << ' ' << s.min_diff
+        << ' ' << s.max_diff << ' ' << s.state.inserts << ' ' << s.state.deletes << ' '
+        << s.state.samples << '\n';
     if (!out.flush()) return false;
   }
   std::error_code ec;
@@ -168,12 +186,17 @@ bool WriteLimiterState(const std::string& path, const RateLimiter::State& s) {
   return !ec;
 }
 
-std::optional<RateLimiter::State> ReadLimiterState(const std::string& path) {
+std::optional<RateLimiter::Snapshot> ReadLimiterState(const std::string& path) {
   std::ifstream in(path);
   std::string magic;
-  RateLimiter::State s;
-  if (!(in >> magic >> s.inserts >> s.deletes >> s.samples) || magic != kStateMagic) return {};
-  if (s.inserts < 0 || s.deletes < 0 || s.samples < 0 || s.deletes > s.inserts) return {};
+  RateLimiter::Snapshot s;
+  RateLimiter::State& c = s.state;
+  if (!(in >> magic >> s.samples_per_insert >> s.min_diff >> s.max_diff >> c.inserts >> c.deletes >>
+        c.samples) ||
+      magic != kStateMagic) {
+    return {};
+  }
+  if (c.inserts < 0 || c.deletes < 0 || c.samples < 0 || c.deletes > c.inserts) return {};
   return s;
 }
 

@@ -70,12 +70,21 @@ class RateLimiter {
   State state() const;
   // Replaces the counters (recovery after restart).
   void Restore(const State& s);
+
+  // The counters with the window they were counted in (what a restart reads).
+  struct Snapshot {
+    State state;
+    double samples_per_insert = 0, min_diff = 0, max_diff = 0;
+  };
+  Snapshot snapshot() const;
+  // Whether `s` was taken by a limiter with this one's ratio and window.
+  bool SameWindow(const Snapshot& s) const;
   // The counters to Restore after a restart: `recovered` holds the inserts
   // and deletes found on disk; samples is set so that diff is `saved`'s
-  // (clamped to the window), or the middle of the window without one. Keeping
-  // diff, not the sample count, is right whichever of the two lost its tail:
-  // inserts after the snapshot came with their share of samples.
-  State ResumeFrom(State recovered, const std::optional<State>& saved) const;
+  // (clamped to the window) when it has this window, else the middle of the
+  // window. Keeping diff, not the sample count, is right whichever of the two
+  // lost its tail: inserts after the snapshot came with their share of samples.
+  State ResumeFrom(State recovered, const std::optional<Snapshot>& saved) const;
 
  private:
   bool CanSampleLocked(int64_t n) const;  // requires mu_
@@ -96,8 +105,8 @@ class RateLimiter {
 // resumes the ratio where it stood (replay_wal/limiter.state).
 // Write is atomic (temporary file + rename) and returns false on an I/O
 // error; Read returns nullopt for a missing or malformed file.
-bool WriteLimiterState(const std::string& path, const RateLimiter::State& s);
-std::optional<RateLimiter::State> ReadLimiterState(const std::string& path);
+bool WriteLimiterState(const std::string& path, const RateLimiter::Snapshot& s);
+std::optional<RateLimiter::Snapshot> ReadLimiterState(const std::string& path);
 
 }  // namespace mtq::replay
 

@@ -144,9 +144,14 @@ void ReplayStore::Recover() {
   }
   const auto saved = ReadLimiterState(LimiterStatePath());
   limiter_.Restore(limiter_.ResumeFrom(s, saved));
-  if (saved) {
+  if (saved && limiter_.SameWindow(*saved)) {
     spdlog::info("replay: rate limiter resumed from {} (samples {} of {} inserts then)",
-                 LimiterStatePath(), saved->samples, saved->inserts);
+                 LimiterStatePath(), saved->state.samples, saved->state.inserts);
+  } else if (saved) {
+    spdlog::warn(
+        "replay: {} was saved under another samples_per_insert or window; the limiter "
+        "starts at the middle of its window",
+        LimiterStatePath());
   }
   wal_->SetPreamble([this] { return EncodeHighWater(next_seq_); });  // runs under mu_ (Append)
   if (recovered_ || !next_seq_.empty()) {
@@ -434,7 +439,7 @@ std::string ReplayStore::LimiterStatePath() const {
 
 void ReplayStore::SaveLimiterState() {
   if (options_.wal_dir.empty()) return;
-  if (!WriteLimiterState(LimiterStatePath(), limiter_.state()) &&
+  if (!WriteLimiterState(LimiterStatePath(), limiter_.snapshot()) &&
       !limiter_state_warned_.exchange(true))
     spdlog::warn("replay: cannot write {} (warned once)", LimiterStatePath());
 }

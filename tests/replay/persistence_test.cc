@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
 #include <set>
 #include <thread>
 
@@ -297,10 +298,52 @@ TEST(PersistenceTest, RateLimiterResumesWhereItStood) {
     EXPECT_EQ(after.inserts, before.inserts);
     EXPECT_EQ(after.samples, before.samples);
   }
+  // A narrower window (error_buffer 50: [-10, 90]) with the same ratio
+  // would clamp diff -24 to -10; but a state saved under another window is
+  // not this run's position at all: the middle of the window.
+  {
+    ReplayStore::Options o = options();
+    o.error_buffer = 50;
+    ReplayStore store(o);
+    EXPECT_EQ(store.rate_limiter().state().samples, 30 * 4 - 40);
+  }
   // Without the file: the middle of the window, as before the state was kept.
   fs::remove(fs::path(wal) / "limiter.state");
   ReplayStore store(options());
   EXPECT_EQ(store.rate_limiter().state().samples, 30 * 4 - 40);
+}
+
+// ResumeFrom clamps a saved diff into the window.
+TEST(RateLimiterStateTest, SavedDiffIsClampedToTheWindow) {
+  const RateLimiter limiter(4, 10, /*min_diff=*/-10, /*max_diff=*/90);
+  RateLimiter::Snapshot saved = limiter.snapshot();
+  saved.state = {100, 0, 700};  // diff 400 - 700 = -300, below the window
+  RateLimiter::State recovered{120, 0, 0};
+  EXPECT_EQ(limiter.ResumeFrom(recovered, saved).samples, 480 + 10);  // diff -10
+  saved.state = {100, 0, 0};                                          // diff 400, above
+  EXPECT_EQ(limiter.ResumeFrom(recovered, saved).samples, 480 - 90);
+  EXPECT_EQ(limiter.ResumeFrom(recovered, std::nullopt).samples, 480 - 40);  // the middle
+}
+
+TEST(RateLimiterStateTest, FileRoundTripsAndRejectsGarbage) {
+  TempDir tmp;
+  const std::string path = tmp / "limiter.state";
+  const RateLimiter limiter(0.3, 7, 1e-9 - 2.1, 1.7);
+  RateLimiter::Snapshot s = limiter.snapshot();
+  s.state = {12345678901, 17, 3000000000};
+  ASSERT_TRUE(WriteLimiterState(path, s));
+  const auto back = ReadLimiterState(path);
+  ASSERT_TRUE(back.has_value());
+  EXPECT_TRUE(limiter.SameWindow(*back));  // doubles survive the text exactly
+  EXPECT_EQ(back->state.inserts, s.state.inserts);
+  EXPECT_EQ(back->state.deletes, s.state.deletes);
+  EXPECT_EQ(back->state.samples, s.state.samples);
+  for (const char* bad : {"", "mtq-rate-limiter-v1 1 2 3\n", "mtq-rate-limiter-v2 1 0 2 5 9 0\n",
+                          "mtq-rate-limiter-v2 1 0 2 5\n"}) {
+    std::ofstream(path, std::ios::trunc) << bad;
+    EXPECT_FALSE(ReadLimiterState(path).has_value()) << bad;
+  }
+  EXPECT_FALSE(ReadLimiterState(tmp / "missing").has_value());
 }
 
 }  // namespace

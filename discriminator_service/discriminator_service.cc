@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <thread>
 
 #include <spdlog/spdlog.h>
 
@@ -134,17 +135,23 @@ int DiscriminatorService::Run() {
   Batch prior, online;
   bool have_prior = false;
   using Clock = std::chrono::steady_clock;
-  const auto period = dc.max_updates_per_s() > 0
-                          ? std::chrono::duration_cast<Clock::duration>(
-                                std::chrono::duration<double>(1.0 / dc.max_updates_per_s()))
-                          : Clock::duration::zero();
+  // The pace cap applies outside a single life only: in one, the online
+  // transitions pace the updates (below), as in lockstep. Rates under 1e-3
+  // are read as 1e-3, so the period fits a duration.
+  const bool paced = frozen_ == nullptr && dc.max_updates_per_s() > 0;
+  const auto period =
+      paced ? std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                  1.0 / std::max(1e-3, static_cast<double>(dc.max_updates_per_s()))))
+            : Clock::duration::zero();
   Clock::time_point next_update = Clock::now();
   while (!StopRequested()) {
-    if (period > Clock::duration::zero() && Clock::now() < next_update) {
-      const auto wait =
-          std::chrono::duration_cast<std::chrono::milliseconds>(next_update - Clock::now());
-      SleepOrStop(static_cast<int>(std::clamp<int64_t>(wait.count(), 1, 50)));
-      continue;
+    if (paced && Clock::now() < next_update) {
+      // Short waits exactly, long ones in 50 ms steps that notice a stop.
+      if (next_update - Clock::now() > std::chrono::milliseconds(50)) {
+        SleepOrStop(50);
+        continue;
+      }
+      std::this_thread::sleep_until(next_update);
     }
     // The single life: from min_online on, one update per online transition
     // (as in lockstep), not as fast as the core allows.

@@ -13,31 +13,41 @@ RUN=${1:-runs/learning-check}
 SEED=${2:-2}
 BASE=${3:-deploy/configs/learning_check.pbtxt}
 CFG=$(mktemp --suffix .pbtxt)
+trap 'rm -f "$CFG"' EXIT
+grep -q '^seed:' "$BASE" || { echo "$BASE has no top-level seed: line to set" >&2; exit 2; }
 sed "s/^seed: .*/seed: $SEED/" "$BASE" > "$CFG"
 echo "command: bench/learning_check.sh $RUN $SEED $BASE (commit $(git rev-parse --short HEAD))"
 start=$(date +%s)
 ./launch/mtq demo --config "$CFG" --run-dir "$RUN" --episodes 10 --timeout 5400 > "$RUN.out" 2>&1 || {
   tail -n 20 "$RUN.out"; exit 1; }
 echo "pretraining + export: $(( $(date +%s) - start )) s wall"
-# One line per checkpoint and task, then the totals per task: "<mode> <ckpt> <task> k/10".
+# One line per mode, checkpoint and task ("<mode> <ckpt> <task> k/10"), then
+# the totals per mode and task; all of it also in $RUN/learning_check.txt.
+OUT="$RUN/learning_check.txt"
+: > "$OUT"
 for mode in deterministic stochastic; do
   flag=""; [ $mode = stochastic ] && flag="--stochastic"
   for c in "$RUN"/checkpoints/ckpt-*.bin; do
-    build/bin/mtq-eval --config "$RUN/config.pbtxt" --run-dir "$RUN/tmp" --checkpoint "$c" \
-      --episodes 10 --log-level warn $flag --json |
-      python3 -c 'import json,sys
-for r in json.loads(sys.stdin.read()):
+    json=$(build/bin/mtq-eval --config "$RUN/config.pbtxt" --run-dir "$RUN/tmp" --checkpoint "$c" \
+             --episodes 10 --log-level warn $flag --json)
+    python3 -c 'import json,sys
+for r in json.loads(sys.argv[3]):
     print("%-12s %s %-20s %2d/10" % (sys.argv[1], sys.argv[2], r["task"], r["successes"]))' \
-        "$mode" "$(basename "$c" .bin)"
+      "$mode" "$(basename "$c" .bin)" "$json" >> "$OUT"
   done
-done | tee "$RUN/learning_check.txt" | python3 -c 'import sys, collections
+done
+totals=$(python3 - "$OUT" <<'PY'
+import collections, sys
 ok, n = collections.Counter(), collections.Counter()
-for line in sys.stdin:
-    print(line, end="")
+for line in open(sys.argv[1]):
     mode, _, task, frac = line.split()
     k, m = frac.split("/")
-    ok[mode, task] += int(k); n[mode, task] += int(m)
-for (mode, task) in ok:
+    ok[mode, task] += int(k)
+    n[mode, task] += int(m)
+for mode, task in ok:
     print("%-12s all kept checkpoints %-20s %d/%d (%.0f%%)" % (
-        mode, task, ok[mode, task], n[mode, task], 100.0 * ok[mode, task] / n[mode, task]))'
-rm -f "$CFG"
+        mode, task, ok[mode, task], n[mode, task], 100.0 * ok[mode, task] / n[mode, task]))
+PY
+)
+echo "$totals" >> "$OUT"
+cat "$OUT"

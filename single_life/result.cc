@@ -45,8 +45,10 @@ std::string MethodName(Method m) {
 }
 
 bool ParseMethod(const std::string& name, Method* m) {
-  for (Method c : {SL::MT_QWALE, SL::MT_SAC_FINETUNE, SL::MT_SAC_FROZEN, SL::QWALE_SINGLE_TASK,
-                   SL::MT_QWALE_ENV_REWARD}) {
+  // Every value of the proto enum, so a new method needs only its MethodName case.
+  for (int i = SL::Method_MIN; i <= SL::Method_MAX; ++i) {
+    if (!SL::Method_IsValid(i)) continue;
+    const Method c = static_cast<Method>(i);
     if (name == MethodName(c) || name == SL::Method_Name(c)) {
       *m = c;
       return true;

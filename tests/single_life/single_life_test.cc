@@ -191,8 +191,23 @@ TEST(SingleLife, DiscriminatorRewardsReachTheLearner) {
   EXPECT_GT(rq.disc_updates, 0u);
   EXPECT_GT(rq.sac_updates, 0u);
   EXPECT_NE(rq.mean_train_reward, rf.mean_train_reward);
-  EXPECT_NE(rq.trajectory,
-            rf.trajectory);  // different rewards -> different policy -> different life
+  // Different rewards -> different policy -> different life.
+  EXPECT_NE(rq.trajectory, rf.trajectory);
+}
+
+TEST(SingleLife, EveryMethodParsesByBothNames) {
+  for (int i = SL::Method_MIN; i <= SL::Method_MAX; ++i) {
+    if (!SL::Method_IsValid(i)) continue;
+    const auto m = static_cast<SL::Method>(i);
+    SL::Method a, b;
+    ASSERT_NE(sl::MethodName(m), "unknown") << i;
+    ASSERT_TRUE(sl::ParseMethod(sl::MethodName(m), &a)) << sl::MethodName(m);
+    ASSERT_TRUE(sl::ParseMethod(SL::Method_Name(m), &b)) << SL::Method_Name(m);
+    EXPECT_EQ(a, m);
+    EXPECT_EQ(b, m);
+  }
+  SL::Method x;
+  EXPECT_FALSE(sl::ParseMethod("mt-qwale-typo", &x));
 }
 
 TEST(SingleLife, EnvRewardVariantAddsTheEnvRewardToDs) {

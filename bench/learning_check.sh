@@ -12,6 +12,7 @@ cd "$(dirname "$0")/.."
 RUN=${1:-runs/learning-check}
 SEED=${2:-2}
 BASE=${3:-deploy/configs/learning_check.pbtxt}
+BIN=${MTQ_BIN:-build/bin}  # as in launch/mtq: binaries copied aside keep a long run safe from rebuilds
 CFG=$(mktemp --suffix .pbtxt)
 trap 'rm -f "$CFG"' EXIT
 grep -q '^seed:' "$BASE" || { echo "$BASE has no top-level seed: line to set" >&2; exit 2; }
@@ -28,7 +29,7 @@ OUT="$RUN/learning_check.txt"
 for mode in deterministic stochastic; do
   flag=""; [ $mode = stochastic ] && flag="--stochastic"
   for c in "$RUN"/checkpoints/ckpt-*.bin; do
-    json=$(build/bin/mtq-eval --config "$RUN/config.pbtxt" --run-dir "$RUN/tmp" --checkpoint "$c" \
+    json=$("$BIN"/mtq-eval --config "$RUN/config.pbtxt" --run-dir "$RUN/tmp" --checkpoint "$c" \
              --episodes 10 --log-level warn $flag --json)
     python3 -c 'import json,sys
 for r in json.loads(sys.argv[3]):

@@ -1,6 +1,6 @@
 // Shared frame of the cluster tests (pipeline, resilience, fuzz): a tiny
-// cluster config in a temp dir, the launcher (up/down/status/restart), and
-// status counters by role.
+// cluster config in a temp dir, the launcher (up/down/status/restart), a
+// live in-process status monitor, and status counters by role.
 #ifndef MTQ_TESTS_COMMON_CLUSTER_H_
 #define MTQ_TESTS_COMMON_CLUSTER_H_
 
@@ -8,13 +8,18 @@
 
 #include <chrono>
 #include <filesystem>
+#include <memory>
 #include <regex>
+#include <sstream>
 #include <string>
 #include <thread>
 
 #include <gtest/gtest.h>
 
+#include "core/dds.h"
+#include "core/json.h"
 #include "tests/common/subprocess.h"
+#include "tools/status_monitor.h"
 
 namespace mtq::testing {
 
@@ -22,11 +27,17 @@ namespace fs = std::filesystem;
 
 inline const std::string kRoot = MTQ_REPO_ROOT;
 
-// The status row of `role`:`id` in `mtq status --json` output ("" if absent).
+// The status row of `role`:`id` in a status JSON array ("" if absent): the
+// launcher's `mtq status --json` (Python's ", " / ": " spacing) or
+// ClusterTest::LiveStatus (compact); both put "role" then "id" first.
 inline std::string Row(const std::string& json, const std::string& role, int id = 0) {
-  const std::string key = "\"role\": \"" + role + "\", \"id\": " + std::to_string(id) + ",";
-  const size_t at = json.find(key);
-  if (at == std::string::npos) return "";
+  std::smatch m;
+  if (!std::regex_search(json, m,
+                         std::regex("\"role\":\\s*\"" + role + "\",\\s*\"id\":\\s*" +
+                                    std::to_string(id) + "\\s*,"))) {
+    return "";
+  }
+  const size_t at = m.position(0);
   const size_t end = json.find("\"role\":", at + 1);
   return json.substr(at, end == std::string::npos ? std::string::npos : end - at);
 }
@@ -36,7 +47,8 @@ inline int64_t Counter(const std::string& json, const std::string& role, const s
                        int id = 0) {
   const std::string row = Row(json, role, id);
   std::smatch m;
-  if (std::regex_search(row, m, std::regex("\"" + key + "\": (-?[0-9]+)"))) return std::stoll(m[1]);
+  if (std::regex_search(row, m, std::regex("\"" + key + "\":\\s*(-?[0-9]+)")))
+    return std::stoll(m[1]);
   return -1;
 }
 
@@ -45,10 +57,10 @@ inline int64_t SumOf(const std::string& json, const std::string& role, const std
                      int id = 0) {
   const std::string row = Row(json, role, id);
   std::smatch m;
-  if (!std::regex_search(row, m, std::regex("\"" + key + "\": \\{([^}]*)\\}"))) return -1;
+  if (!std::regex_search(row, m, std::regex("\"" + key + "\":\\s*\\{([^}]*)\\}"))) return -1;
   const std::string inner = m[1];
   int64_t sum = 0;
-  const std::regex num(": ([0-9]+)");
+  const std::regex num(":\\s*([0-9]+)");
   for (auto it = std::sregex_iterator(inner.begin(), inner.end(), num);
        it != std::sregex_iterator(); ++it) {
     sum += std::stoll((*it)[1]);
@@ -92,11 +104,19 @@ class ClusterTest : public ::testing::Test {
     fs::create_directories(dir_);
     config_ = (dir_ / "tiny.pbtxt").string();
     domain_ = UniqueDomain(salt);
+    run_id_ = run_id;
     WriteFile(config_, "run_id: \"" + run_id + "\"\ndds { domain_id: " + std::to_string(domain_) +
                            " }\n" + body);
     run_dir_ = (dir_ / "run").string();
+    cluster_size_ = 0;
+    for (size_t at = body.find("process {"); at != std::string::npos;
+         at = body.find("process {", at + 1)) {
+      ++cluster_size_;
+    }
   }
   void TearDown() override {
+    monitor_.reset();
+    participant_.reset();
     if (!run_dir_.empty()) Mtq("down");
     if (!dir_.empty() && !HasFailure()) fs::remove_all(dir_);
   }
@@ -109,25 +129,81 @@ class ClusterTest : public ::testing::Test {
     const auto [rc, out] = Mtq("up " + config_ + " --detach");
     ASSERT_EQ(rc, 0) << out;
   }
+  // `launch/mtq status --json`: for the tests of that command and of what the
+  // launcher lists. Each call is a launcher, an mtq-status and a DDS
+  // discovery: seconds on a loaded machine.
   std::string Status() {
     return RunCapture("MTQ_BIN=" + BinDir() + " " + kRoot +
                       "/launch/mtq status --json --wait-ms 3000 --run-dir " + run_dir_)
         .second;
   }
-  // Polls status until pred(json) or the deadline; returns the last json.
+  // The statuses an in-process monitor has seen on mtq/status in the last
+  // kFreshFor (processes publish every 0.5 s; a killed one's last status ages
+  // out, as it drops out of `mtq status`), as a JSON array of rows {"role",
+  // "id", "pid", "state", "counters"}. It waits up to 3 s for a fresh row of
+  // every process in the config. Milliseconds, not a process start per poll,
+  // so the waits below see a counter cross a threshold within ~0.5 s even
+  // under load.
+  std::string LiveStatus() {
+    if (!monitor_) {
+      config::DdsConfig dds_config;
+      dds_config.set_domain_id(domain_);
+      dds_config.set_profiles_file(kRoot + "/deploy/dds_profiles.xml");
+      participant_ = std::make_unique<dds::Participant>(dds_config);
+      monitor_ = std::make_unique<tools::StatusMonitor>(*participant_, run_id_);
+    }
+    constexpr uint64_t kFreshFor = 1'500'000'000;  // ns
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+    std::vector<tools::ProcessStatus> fresh;
+    while (true) {
+      fresh.clear();
+      const uint64_t now = dds::NowNs();
+      for (auto& s : monitor_->Snapshot()) {
+        if (s.stamp_ns + kFreshFor >= now) fresh.push_back(std::move(s));
+      }
+      if (static_cast<int>(fresh.size()) >= cluster_size_ ||
+          std::chrono::steady_clock::now() > until)
+        break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    std::ostringstream json;
+    json << "[";
+    for (size_t i = 0; i < fresh.size(); ++i) {
+      const auto& s = fresh[i];
+      json << (i ? "," : "")
+           << JsonObject()
+                  .Add("role", s.role)
+                  .Add("id", s.id)
+                  .Add("pid", s.pid)
+                  .Add("state", s.state)
+                  .AddRaw("counters", s.counters_json.empty() ? "{}" : s.counters_json)
+                  .str();
+    }
+    json << "]";
+    return json.str();
+  }
+  // Polls LiveStatus until pred(json) or the deadline; returns the last json.
   template <typename Pred>
   std::string WaitFor(Pred pred, int seconds) {
+    return WaitFor(pred, seconds, [this] { return LiveStatus(); });
+  }
+  // The same over another status source (the launcher's Status, say).
+  template <typename Pred, typename Source>
+  std::string WaitFor(Pred pred, int seconds, Source source) {
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
     std::string json;
     while (true) {
-      json = Status();
+      json = source();
       if (pred(json) || std::chrono::steady_clock::now() > until) return json;
-      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
   }
   fs::path dir_;
-  std::string config_, run_dir_;
+  std::string config_, run_dir_, run_id_;
   int domain_ = 0;
+  int cluster_size_ = 0;  // `process {` entries of the config
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<tools::StatusMonitor> monitor_;
 };
 
 }  // namespace mtq::testing

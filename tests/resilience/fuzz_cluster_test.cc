@@ -375,9 +375,12 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
   EXPECT_GT(Counter(json, "learner", "update_step"), steps + 20) << json;
   EXPECT_GT(Counter(json, "actor", "policy_version"), version) << json;
   EXPECT_LT(Counter(json, "actor", "policy_version"), 1 << 30) << "a hostile version was accepted";
+  // And the launcher lists each as alive.
+  const std::string listed = Status();
   for (const char* role : {"replay", "learner", "actor", "discriminator"}) {
     EXPECT_TRUE(Alive(Counter(json, role, "pid"))) << role << " died: " << json;
-    EXPECT_NE(json.find("\"alive\": true"), std::string::npos);
+    EXPECT_NE(Row(listed, role).find("\"alive\": true"), std::string::npos)
+        << role << ": " << listed;
   }
 }
 

@@ -275,12 +275,13 @@ TEST_F(ResilienceTest, LaunchersOnTwoHostsFormOneCluster) {
   ASSERT_EQ(rc, 0) << out;
   EXPECT_NE(out.find("all 2 processes ready"), std::string::npos) << out;
 
-  // The hub's replay stores both edge actors' transitions and its learner trains on them.
+  // The hub's replay stores both edge actors' transitions and its learner
+  // trains on them. Read through the hub's launcher: what it lists is tested.
   const std::string json = WaitFor(
       [](const std::string& j) {
         return Counter(j, "replay", "actors") >= 2 && Counter(j, "learner", "update_step") >= 50;
       },
-      60);
+      60, [this] { return Status(); });
   EXPECT_GE(Counter(json, "replay", "actors"), 2) << json;
   EXPECT_GE(Counter(json, "learner", "update_step"), 50) << json;
   EXPECT_EQ(Row(json, "actor", 0), "") << "the hub launcher lists only its own processes: " << json;

@@ -6,6 +6,7 @@ add_library(mtq_core STATIC
   logging.cc
   process.cc
   crc32.cc
+  atomic_file.cc
 )
 mtq_target_defaults(mtq_core)
 target_link_libraries(mtq_core PUBLIC mtq_proto spdlog::spdlog Threads::Threads)

@@ -1,8 +1,5 @@
 #include "learner/checkpointer.h"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cstring>
 #include <filesystem>
@@ -11,6 +8,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "core/atomic_file.h"
 #include "core/crc32.h"
 
 namespace mtq::learner {
@@ -22,16 +20,6 @@ constexpr char kMagic[8] = {'M', 'T', 'Q', 'C', 'K', 'P', 'T', '1'};
 uint64_t StepOf(const fs::path& p) {
   const std::string name = p.filename().string();  // ckpt-000000123.bin
   return std::stoull(name.substr(5, name.size() - 9));
-}
-
-void WriteAll(int fd, const void* data, size_t n, const std::string& path) {
-  const char* p = static_cast<const char*>(data);
-  while (n > 0) {
-    const ssize_t w = ::write(fd, p, n);
-    if (w < 0) throw std::runtime_error("write " + path + ": " + std::strerror(errno));
-    p += w;
-    n -= static_cast<size_t>(w);
-  }
 }
 
 }  // namespace
@@ -61,29 +49,13 @@ std::string Checkpointer::Save(const ckpt::Checkpoint& c) {
   std::snprintf(name, sizeof(name), "ckpt-%012llu.bin",
                 static_cast<unsigned long long>(c.update_step()));
   const std::string path = (fs::path(dir_) / name).string();
-  const std::string tmp = path + ".tmp";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (fd < 0) throw std::runtime_error("open " + tmp + ": " + std::strerror(errno));
   const uint64_t len = payload.size();
   const uint32_t crc = Crc32(payload);
-  try {
-    WriteAll(fd, kMagic, sizeof(kMagic), tmp);
-    WriteAll(fd, &len, sizeof(len), tmp);
-    WriteAll(fd, &crc, sizeof(crc), tmp);
-    WriteAll(fd, payload.data(), payload.size(), tmp);
-    if (::fsync(fd) != 0) throw std::runtime_error("fsync " + tmp + ": " + std::strerror(errno));
-  } catch (...) {
-    ::close(fd);
-    throw;
-  }
-  ::close(fd);
-  fs::rename(tmp, path);
-  // Make the rename itself durable.
-  const int dfd = ::open(dir_.c_str(), O_RDONLY);
-  if (dfd >= 0) {
-    ::fsync(dfd);
-    ::close(dfd);
-  }
+  const std::string error = WriteFileAtomically(
+      path, {std::string_view(kMagic, sizeof(kMagic)),
+             std::string_view(reinterpret_cast<const char*>(&len), sizeof(len)),
+             std::string_view(reinterpret_cast<const char*>(&crc), sizeof(crc)), payload});
+  if (!error.empty()) throw std::runtime_error("checkpoint not saved: " + error);
   const auto files = List();
   for (size_t i = static_cast<size_t>(keep_); i < files.size(); ++i) fs::remove(files[i]);
   return path;

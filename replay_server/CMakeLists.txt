@@ -12,15 +12,8 @@ add_library(mtq_replay STATIC
   replay_store.cc
 )
 mtq_target_defaults(mtq_replay)
-target_link_libraries(mtq_replay PUBLIC mtq_proto spdlog::spdlog Threads::Threads)
-# crc32 comes from core/; take it from mtq_core once that library builds it,
-# until then compile the one file here.
-get_target_property(_mtq_core_sources mtq_core SOURCES)
-if(_mtq_core_sources MATCHES "crc32\\.cc")
-  target_link_libraries(mtq_replay PUBLIC mtq_core)
-else()
-  target_sources(mtq_replay PRIVATE ${CMAKE_SOURCE_DIR}/core/crc32.cc)
-endif()
+# mtq_core: CRC-32 and atomic file writes.
+target_link_libraries(mtq_replay PUBLIC mtq_core mtq_proto spdlog::spdlog Threads::Threads)
 
 # The DDS service and the process.
 add_library(mtq_replay_service STATIC replay_service.cc)

@@ -1,8 +1,5 @@
 #include "replay_server/dataset.h"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <climits>
@@ -14,6 +11,7 @@
 #include <memory>
 #include <random>
 
+#include "core/atomic_file.h"
 #include "core/crc32.h"
 #include "idl/dataset.pb.h"
 
@@ -106,41 +104,14 @@ void WriteDataset(const std::string& path, const Batch& b, const DatasetMeta& me
   header.set_payload_crc32(crc);
   const std::string hdr = header.SerializeAsString();
 
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    File f(std::fopen(tmp.c_str(), "wb"));
-    if (!f)
-      throw DatasetError(path, std::string("cannot create temp file: ") + std::strerror(errno));
-    char pre[16];
-    std::memcpy(pre, kMagic, 8);
-    PutU32(static_cast<uint32_t>(hdr.size()), pre + 8);
-    PutU32(mtq::Crc32(hdr.data(), hdr.size()), pre + 12);
-    bool ok = std::fwrite(pre, 1, 16, f.get()) == 16 &&
-              std::fwrite(hdr.data(), 1, hdr.size(), f.get()) == hdr.size();
-    for (const auto& [data, bytes] : chunks) {
-      ok = ok && (bytes == 0 || std::fwrite(data, 1, bytes, f.get()) == bytes);
-    }
-    ok = ok && std::fflush(f.get()) == 0 && ::fsync(fileno(f.get())) == 0;
-    if (!ok) {
-      const std::string err = std::strerror(errno);
-      f.reset();
-      std::remove(tmp.c_str());
-      throw DatasetError(path, "write failed: " + err);
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const std::string err = std::strerror(errno);
-    std::remove(tmp.c_str());
-    throw DatasetError(path, "rename failed: " + err);
-  }
-  const std::string dir = fs::path(path).parent_path().empty()
-                              ? std::string(".")
-                              : fs::path(path).parent_path().string();
-  int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
-  if (fd >= 0) {
-    ::fsync(fd);
-    ::close(fd);
-  }
+  char pre[16];
+  std::memcpy(pre, kMagic, 8);
+  PutU32(static_cast<uint32_t>(hdr.size()), pre + 8);
+  PutU32(mtq::Crc32(hdr.data(), hdr.size()), pre + 12);
+  std::vector<std::string_view> parts = {std::string_view(pre, sizeof(pre)), hdr};
+  for (const auto& [data, bytes] : chunks) parts.emplace_back(data, bytes);
+  const std::string error = WriteFileAtomically(path, parts);
+  if (!error.empty()) throw DatasetError(path, error);
 }
 
 namespace {

@@ -1,11 +1,13 @@
 #include "replay_server/rate_limiter.h"
 
 #include <algorithm>
-#include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <sstream>
 #include <stdexcept>
 #include <string>
+
+#include "core/atomic_file.h"
 
 namespace mtq::replay {
 
@@ -173,17 +175,12 @@ constexpr const char* kStateMagic = "mtq-rate-limiter-v2";
 }  // namespace
 
 bool WriteLimiterState(const std::string& path, const RateLimiter::Snapshot& s) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    out << std::setprecision(17) << kStateMagic << ' ' << s.samples_per_insert << ' ' << s.min_diff
-        << ' ' << s.max_diff << ' ' << s.state.inserts << ' ' << s.state.deletes << ' '
-        << s.state.samples << '\n';
-    if (!out.flush()) return false;
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  return !ec;
+  std::ostringstream out;
+  out << std::setprecision(17) << kStateMagic << ' ' << s.samples_per_insert << ' ' << s.min_diff
+      << ' ' << s.max_diff << ' ' << s.state.inserts << ' ' << s.state.deletes << ' '
+      << s.state.samples << '\n';
+  // Rewritten every second: a kill must not tear it, a power cut may lose it.
+  return WriteFileAtomically(path, {out.str()}, Durability::kKillSafe).empty();
 }
 
 std::optional<RateLimiter::Snapshot> ReadLimiterState(const std::string& path) {

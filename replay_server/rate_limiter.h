@@ -103,7 +103,7 @@ class RateLimiter {
 
 // The counters in a small text file, so that a restarted replay server
 // resumes the ratio where it stood (replay_wal/limiter.state).
-// Write is atomic (temporary file + rename) and returns false on an I/O
+// Write is atomic against a kill (WriteFileAtomically, no fsync) and returns false on an I/O
 // error; Read returns nullopt for a missing or malformed file.
 bool WriteLimiterState(const std::string& path, const RateLimiter::Snapshot& s);
 std::optional<RateLimiter::Snapshot> ReadLimiterState(const std::string& path);

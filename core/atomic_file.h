@@ -1,0 +1,28 @@
+// Whole-file replacement that a kill cannot tear: checkpoints, prior
+// datasets and the replay limiter's state all go through it.
+#ifndef MTQ_CORE_ATOMIC_FILE_H_
+#define MTQ_CORE_ATOMIC_FILE_H_
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace mtq {
+
+enum class Durability {
+  kFsync,     // the data and the rename survive a power cut (fsync file, then dir)
+  kKillSafe,  // only a process kill: no fsync, for state rewritten every second
+};
+
+// Writes the concatenation of `parts` to `path` through a temp file beside it
+// (`path`.tmp.<pid>, which no reader of `path` lists) and a rename, so a
+// reader, or a restart after a kill at any moment, sees the old file whole or
+// the new one whole. Returns "" on success, else what failed, naming the file
+// and errno ("write /run/x.tmp.12: No space left on device"); the temp file
+// is then removed and `path` is untouched.
+std::string WriteFileAtomically(const std::string& path, const std::vector<std::string_view>& parts,
+                                Durability durability = Durability::kFsync);
+
+}  // namespace mtq
+
+#endif  // MTQ_CORE_ATOMIC_FILE_H_

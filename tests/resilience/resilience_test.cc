@@ -4,7 +4,8 @@
 //    actor's TRANSIENT_LOCAL history, deduplicated by (actor, seq));
 //  - kill -9 an actor under flow control, restart it: its batch log resends
 //    what its writer held, so nothing it logged is lost;
-//  - a second actor joining mid-run gets the current policy at once;
+//  - a second actor joining mid-run gets the latest policy without a new
+//    publication (the policy topic's durability);
 //  - launchers on two "hosts" (--host) form one cluster;
 //  - every binary refuses a bad config with exit code 2 and file:line: field.
 #include <signal.h>
@@ -158,7 +159,7 @@ TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
   ASSERT_GT(Counter(json, "actor", "transitions_sent"), Counter(json, "replay", "inserts"))
       << "nothing in flight at the kill: " << json;
   ASSERT_NO_FATAL_FAILURE(KillNow(Counter(json, "actor", "pid")));
-  const int64_t stored_at_restart = Counter(Status(), "replay", "inserts");
+  const int64_t stored_at_restart = Counter(LiveStatus(), "replay", "inserts");
   auto [rc, out] = Mtq("restart actor:0");
   ASSERT_EQ(rc, 0) << out;
 
@@ -191,17 +192,25 @@ TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
       static_cast<long long>(Counter(json, "replay", "duplicates")));
 }
 
+// The learner publishes once, at its start, and never again while it trains:
+// an actor that joins later can only have a policy if the policy topic's
+// durability hands it the latest sample at once. No clock is read, so load
+// cannot fail it; the latency is printed for docs/performance.md.
 TEST_F(ResilienceTest, SecondActorGetsTheCurrentPolicyAtOnce) {
+  std::string training = kReachTraining;
+  const std::string every = "publish_every_updates: 10 ";
+  training.replace(training.find(every), every.size(), "publish_every_updates: 1000000 ");
   WriteConfig("res-churn", 12, R"(cluster {
   process { role: "replay" }
   process { role: "learner" }
   process { role: "actor" id: 0 }
-})" + std::string(kReachTraining));
+})" + training);
   Up();
-  std::string json = WaitFor(
-      [](const std::string& j) { return Counter(j, "learner", "policy_version") >= 5; }, 60);
+  std::string json =
+      WaitFor([](const std::string& j) { return Counter(j, "learner", "update_step") >= 100; }, 60);
+  ASSERT_GE(Counter(json, "learner", "update_step"), 100) << json;
   const int64_t version = Counter(json, "learner", "policy_version");
-  ASSERT_GE(version, 5) << json;
+  ASSERT_GE(version, 1) << json;
 
   // Actor 1 is not in the layout: started by hand, as on another host.
   const std::string log = run_dir_ + "/logs/actor-1.log";
@@ -213,16 +222,17 @@ TEST_F(ResilienceTest, SecondActorGetsTheCurrentPolicyAtOnce) {
       std::regex(
           "\\[([^\\]]+)\\] \\[info\\] \\[actor:1[^\\]]*\\] starting[^\\n]*\\n(?:[^\\n]*\\n)*?"
           "\\[([^\\]]+)\\] [^\\n]*first policy received: version (\\d+)"),
-      20);
-  ASSERT_FALSE(m.empty()) << ReadFile(log);
-  EXPECT_GE(std::stoll(m[3]), version) << "got an old policy";
+      30);
+  ASSERT_FALSE(m.empty()) << "no policy reached the late actor: " << ReadFile(log);
+  EXPECT_EQ(std::stoll(m[3]), version) << "not the learner's one published policy";
+  EXPECT_EQ(Counter(LiveStatus(), "learner", "policy_version"), version)
+      << "the learner published again: the test no longer isolates durability";
   const double latency = LogTime(m[2].str() + "]") - LogTime(m[1].str() + "]");
-  std::printf("second actor: policy version %s %.3f s after its start (learner was at %lld)\n",
-              m[3].str().c_str(), latency, static_cast<long long>(version));
-  EXPECT_LE(latency, 1.0) << ReadFile(log);
+  std::printf("second actor: policy version %s %.3f s after its start\n", m[3].str().c_str(),
+              latency);
 
   // The cluster carries on with it, and after it leaves.
-  const int64_t steps = Counter(Status(), "learner", "update_step");
+  const int64_t steps = Counter(LiveStatus(), "learner", "update_step");
   json = WaitFor(
       [&](const std::string& j) {
         return Counter(j, "learner", "update_step") > steps + 50 &&
@@ -232,7 +242,7 @@ TEST_F(ResilienceTest, SecondActorGetsTheCurrentPolicyAtOnce) {
   EXPECT_GE(Counter(json, "replay", "actors"), 2) << json;
   actor.Signal(SIGTERM);
   EXPECT_EQ(actor.Wait(std::chrono::seconds(15)), 0);
-  const int64_t steps2 = Counter(Status(), "learner", "update_step");
+  const int64_t steps2 = Counter(LiveStatus(), "learner", "update_step");
   json = WaitFor(
       [&](const std::string& j) { return Counter(j, "learner", "update_step") > steps2 + 50; }, 30);
   EXPECT_GT(Counter(json, "learner", "update_step"), steps2 + 50) << json;

@@ -13,6 +13,7 @@
 
 #include "core/atomic_file.h"
 #include "core/crc32.h"
+#include "core/little_endian.h"
 #include "idl/dataset.pb.h"
 
 namespace mtq::replay {
@@ -53,15 +54,6 @@ char* ColumnData(Batch& b, const std::string& name) {
   if (name == "task") return reinterpret_cast<char*>(b.task.data());
   if (name == "prior_q") return reinterpret_cast<char*>(b.prior_q.data());
   return nullptr;
-}
-
-void PutU32(uint32_t v, char* p) {
-  for (int i = 0; i < 4; ++i) p[i] = static_cast<char>((v >> (8 * i)) & 0xFF);
-}
-uint32_t GetU32(const char* p) {
-  uint32_t v = 0;
-  for (int i = 0; i < 4; ++i) v |= uint32_t(static_cast<uint8_t>(p[i])) << (8 * i);
-  return v;
 }
 
 void CheckBatch(const std::string& path, const Batch& b) {

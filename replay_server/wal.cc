@@ -13,6 +13,7 @@
 #include <spdlog/spdlog.h>
 
 #include "core/crc32.h"
+#include "core/little_endian.h"
 
 namespace mtq::replay {
 namespace fs = std::filesystem;
@@ -21,15 +22,6 @@ namespace {
 
 constexpr char kMagic[8] = {'M', 'T', 'Q', 'W', 'A', 'L', '1', '\n'};
 constexpr size_t kRecordHeader = 8;
-
-void PutU32(uint32_t v, char* p) {
-  for (int i = 0; i < 4; ++i) p[i] = static_cast<char>((v >> (8 * i)) & 0xFF);
-}
-uint32_t GetU32(const char* p) {
-  uint32_t v = 0;
-  for (int i = 0; i < 4; ++i) v |= uint32_t(static_cast<uint8_t>(p[i])) << (8 * i);
-  return v;
-}
 
 std::runtime_error IoError(const std::string& what, const std::string& path) {
   return std::runtime_error("wal: " + what + " " + path + ": " + std::strerror(errno));

@@ -1,5 +1,6 @@
 #include "actor/actor_service.h"
 
+#include <algorithm>
 #include <chrono>
 #include <climits>
 #include <filesystem>
@@ -110,6 +111,26 @@ ActorService::ActorService(ProcessContext& ctx)
     env.expert = tasks::MakeScriptedPolicy(name);
     env.task_id = env.task->id();
     envs_.push_back(std::move(env));
+  }
+  if (!cfg.actor().single_life()) {
+    episode_counters_path_ = EpisodeCountersPath(ctx.run_dir(), ctx.id());
+    std::string error;
+    const auto saved = ReadEpisodeCounters(episode_counters_path_, &error);
+    if (!error.empty()) spdlog::warn("{}; episode counters start at 0", error);
+    std::string restored;
+    for (Env& env : envs_) {
+      for (const EpisodeCounter& c : saved) {
+        if (c.task_id != env.task_id) continue;
+        env.episodes = c.episodes;
+        env.seed_counter = c.seed_counter;
+        restored += (restored.empty() ? "" : ", ") + env.task->name() + " at episode " +
+                    std::to_string(c.episodes);
+      }
+    }
+    if (!restored.empty()) {
+      spdlog::info("episode counters of an earlier run: {} (from {})", restored,
+                   episode_counters_path_);
+    }
   }
   pending_.Resize(static_cast<int>(cfg.actor().transitions_per_message()));
   next_transition_seq_ = RestartSafeSeqBase();
@@ -255,6 +276,9 @@ void ActorService::AddTransition(const tasks::Observation& obs, const tasks::Act
 void ActorService::EndEpisode(Env* env, const tasks::StepResult& r) {
   ++env->episodes;
   ++episodes_;
+  // Before the metrics row: a kill between the two leaves a gap in the
+  // episode indices, never the same index twice.
+  SaveEpisodeCounters(env);
   const std::string json = JsonObject()
                                .Add("t", dds::NowNs() * 1e-9)
                                .Add("actor", who_.id)
@@ -278,6 +302,20 @@ void ActorService::EndEpisode(Env* env, const tasks::StepResult& r) {
   m.json(json);
   metrics_writer_->Write(m);
   StartEpisode(env);
+}
+
+void ActorService::SaveEpisodeCounters(const Env* finished) {
+  if (episode_counters_path_.empty()) return;
+  std::vector<EpisodeCounter> counters;
+  for (const Env& e : envs_) {
+    // A mid-episode env has already drawn its current episode's seed; a
+    // restart redoes that episode, so it must draw the same one.
+    const uint64_t in_progress = &e == finished ? 0 : 1;
+    counters.push_back(
+        {e.task_id, e.episodes, e.seed_counter - std::min(e.seed_counter, in_progress)});
+  }
+  const std::string error = WriteEpisodeCounters(episode_counters_path_, counters);
+  if (!error.empty()) spdlog::warn("episode counters not saved: {}", error);
 }
 
 void ActorService::Publish() {

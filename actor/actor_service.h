@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "actor/batch_log.h"
+#include "actor/episode_counters.h"
 #include "actor/tasks/task.h"
 #include "core/batch.h"
 #include "core/dds.h"
@@ -72,6 +73,9 @@ class ActorService {
   void AddTransition(const tasks::Observation& obs, const tasks::Action& a, float reward,
                      const tasks::Observation& next, bool terminal, int task_id);
   void EndEpisode(Env* env, const tasks::StepResult& r);
+  // Writes every env's counters as they stand between episodes (`finished`
+  // has just ended one; the others are mid-episode and will redo theirs).
+  void SaveEpisodeCounters(const Env* finished);
   void Publish();
   void WaitForReplay();  // pauses acting while no replay server is matched
   // Writes one batch, blocking under flow control; false only when stopping.
@@ -106,6 +110,8 @@ class ActorService {
   uint64_t log_recovered_ = 0;  // set before the status thread starts
   std::atomic<uint64_t> resent_{0};
   uint64_t metric_seq_ = 0;
+  // EpisodeCountersPath; empty in a single life, which has one episode.
+  std::string episode_counters_path_;
 
   std::atomic<uint64_t> env_steps_{0};
   std::atomic<uint64_t> episodes_{0};

@@ -17,7 +17,7 @@ function(mtq_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T_TIMEOUT})
 endfunction()
 
-foreach(sub core tasks learning replay pipeline single_life resilience)
+foreach(sub core tasks actor learning replay pipeline single_life resilience)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
     add_subdirectory(${sub})
   endif()

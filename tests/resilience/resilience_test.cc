@@ -174,6 +174,22 @@ TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
       log, std::regex("stopping after \\d+ env steps \\((\\d+) transitions sent\\)"), 90);
   ASSERT_FALSE(done.empty()) << ReadFile(log);
   ASSERT_EQ(std::stoll(done[1]), kActorSteps);
+  // The restarted actor went on counting episodes (the expert-mixing schedule
+  // and the reset seeds with them): its episode indices continue the first
+  // run's, none repeats.
+  EXPECT_TRUE(std::regex_search(
+      ReadFile(log), std::regex("episode counters of an earlier run: reach at episode [1-9]")))
+      << ReadFile(log);
+  const std::string rows = ReadFile(run_dir_ + "/metrics/actor-0.jsonl");
+  const std::regex episode_re("\"episode\":(\\d+)");
+  int64_t last = -1, n_rows = 0;
+  for (auto it = std::sregex_iterator(rows.begin(), rows.end(), episode_re);
+       it != std::sregex_iterator(); ++it, ++n_rows) {
+    const int64_t episode = std::stoll((*it)[1]);
+    EXPECT_GT(episode, last) << "episode index repeated or went back after the restart";
+    last = episode;
+  }
+  EXPECT_GE(n_rows, 2 * kActorSteps / 500 - 1) << rows;
 
   json = WaitFor(
       [&](const std::string& j) { return Counter(j, "replay", "inserts") >= logged + kActorSteps; },

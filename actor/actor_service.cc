@@ -8,6 +8,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "core/atomic_file.h"
 #include "core/config.h"
 #include "core/json.h"
 
@@ -114,22 +115,31 @@ ActorService::ActorService(ProcessContext& ctx)
   }
   if (!cfg.actor().single_life()) {
     episode_counters_path_ = EpisodeCountersPath(ctx.run_dir(), ctx.id());
+    RemoveAbandonedTempFiles(fs::path(episode_counters_path_).parent_path().string());
     std::string error;
     const auto saved = ReadEpisodeCounters(episode_counters_path_, &error);
     if (!error.empty()) spdlog::warn("{}; episode counters start at 0", error);
     std::string restored;
-    for (Env& env : envs_) {
-      for (const EpisodeCounter& c : saved) {
-        if (c.task_id != env.task_id) continue;
-        env.episodes = c.episodes;
-        env.seed_counter = c.seed_counter;
-        restored += (restored.empty() ? "" : ", ") + env.task->name() + " at episode " +
-                    std::to_string(c.episodes);
+    uint64_t restored_episodes = 0;
+    for (const EpisodeCounter& c : saved) {
+      auto env = std::find_if(envs_.begin(), envs_.end(),
+                              [&](const Env& e) { return e.task_id == c.task_id; });
+      if (env == envs_.end()) {
+        other_task_counters_.push_back(c);  // kept for a later run that has the task again
+        continue;
       }
+      env->episodes = c.episodes;
+      env->seed_counter = c.seed_counter;
+      restored_episodes += c.episodes;
+      restored += (restored.empty() ? "" : ", ") + env->task->name() + " at episode " +
+                  std::to_string(c.episodes);
     }
     if (!restored.empty()) {
       spdlog::info("episode counters of an earlier run: {} (from {})", restored,
                    episode_counters_path_);
+      // A fresh stream: the same seed would replay the first run's expert
+      // draws and action noise.
+      rng_.seed(cfg.seed() * 1000003 + ctx.id() + restored_episodes * 0x9E3779B97F4A7C15ull);
     }
   }
   pending_.Resize(static_cast<int>(cfg.actor().transitions_per_message()));
@@ -314,8 +324,12 @@ void ActorService::SaveEpisodeCounters(const Env* finished) {
     counters.push_back(
         {e.task_id, e.episodes, e.seed_counter - std::min(e.seed_counter, in_progress)});
   }
+  counters.insert(counters.end(), other_task_counters_.begin(), other_task_counters_.end());
   const std::string error = WriteEpisodeCounters(episode_counters_path_, counters);
-  if (!error.empty()) spdlog::warn("episode counters not saved: {}", error);
+  if (!error.empty() && !counters_warned_) {
+    spdlog::warn("episode counters not saved (warned once): {}", error);
+    counters_warned_ = true;
+  }
 }
 
 void ActorService::Publish() {

@@ -112,6 +112,8 @@ class ActorService {
   uint64_t metric_seq_ = 0;
   // EpisodeCountersPath; empty in a single life, which has one episode.
   std::string episode_counters_path_;
+  std::vector<EpisodeCounter> other_task_counters_;  // saved tasks this run lacks
+  bool counters_warned_ = false;
 
   std::atomic<uint64_t> env_steps_{0};
   std::atomic<uint64_t> episodes_{0};

@@ -1,18 +1,21 @@
 #include "core/atomic_file.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <string>
 
 namespace mtq {
 namespace {
 
-// "<what>: <errno text>", read right after the call that failed.
-std::string Failed(const std::string& what) { return what + ": " + std::strerror(errno); }
+// "<what>: <errno text>"; `err` is errno saved right after the failed call
+// (building `what` may allocate, and allocation may touch errno).
+std::string Failed(int err, const std::string& what) { return what + ": " + std::strerror(err); }
 
 // write(2) until done: it may write less than asked.
 bool WriteAll(int fd, std::string_view data) {
@@ -32,21 +35,31 @@ bool WriteAll(int fd, std::string_view data) {
 std::string WriteFileAtomically(const std::string& path, const std::vector<std::string_view>& parts,
                                 Durability durability) {
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) return Failed("create " + tmp);
+  // 0666 less the umask, as fopen and ofstream create files.
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+  if (fd < 0) {
+    const int err = errno;
+    return Failed(err, "create " + tmp);
+  }
   std::string error;
   for (const auto& part : parts) {
     if (!WriteAll(fd, part)) {
-      error = Failed("write " + tmp);
+      const int err = errno;
+      error = Failed(err, "write " + tmp);
       break;
     }
   }
   if (error.empty() && durability == Durability::kFsync && ::fsync(fd) != 0) {
-    error = Failed("fsync " + tmp);
+    const int err = errno;
+    error = Failed(err, "fsync " + tmp);
   }
-  if (::close(fd) != 0 && error.empty()) error = Failed("close " + tmp);
+  if (::close(fd) != 0 && error.empty()) {
+    const int err = errno;
+    error = Failed(err, "close " + tmp);
+  }
   if (error.empty() && std::rename(tmp.c_str(), path.c_str()) != 0) {
-    error = Failed("rename " + tmp + " to " + path);
+    const int err = errno;
+    error = Failed(err, "rename " + tmp + " to " + path);
   }
   if (!error.empty()) {
     std::remove(tmp.c_str());
@@ -64,6 +77,24 @@ std::string WriteFileAtomically(const std::string& path, const std::vector<std::
     }
   }
   return "";
+}
+
+int RemoveAbandonedTempFiles(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  int removed = 0;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    const size_t at = name.rfind(".tmp.");
+    if (at == std::string::npos || at + 5 >= name.size()) continue;
+    const std::string pid = name.substr(at + 5);
+    if (pid.find_first_not_of("0123456789") != std::string::npos || pid.size() > 9) continue;
+    const pid_t owner = static_cast<pid_t>(std::stol(pid));
+    // kill(pid, 0) fails with ESRCH only when no such process exists.
+    if (owner == ::getpid() || ::kill(owner, 0) == 0 || errno != ESRCH) continue;
+    if (fs::remove(e.path(), ec)) ++removed;
+  }
+  return removed;
 }
 
 }  // namespace mtq

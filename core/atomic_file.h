@@ -17,11 +17,17 @@ enum class Durability {
 // Writes the concatenation of `parts` to `path` through a temp file beside it
 // (`path`.tmp.<pid>, which no reader of `path` lists) and a rename, so a
 // reader, or a restart after a kill at any moment, sees the old file whole or
-// the new one whole. Returns "" on success, else what failed, naming the file
-// and errno ("write /run/x.tmp.12: No space left on device"); the temp file
-// is then removed and `path` is untouched.
+// the new one whole. One writer per path per process (the temp name is per
+// process). Returns "" on success, else what failed, naming the file and
+// errno ("write /run/x.tmp.12: No space left on device"); the temp file is
+// then removed and `path` is untouched.
 std::string WriteFileAtomically(const std::string& path, const std::vector<std::string_view>& parts,
                                 Durability durability = Durability::kFsync);
+
+// Removes the temp files a killed writer left in `dir` (`*.tmp.<pid>` whose
+// process is gone; a live process's are in use). Owners of a folder call it
+// at start. Returns how many it removed.
+int RemoveAbandonedTempFiles(const std::string& dir);
 
 }  // namespace mtq
 

@@ -26,6 +26,10 @@ uint64_t StepOf(const fs::path& p) {
 
 Checkpointer::Checkpointer(std::string dir, int keep) : dir_(std::move(dir)), keep_(keep) {
   fs::create_directories(dir_);
+  // A learner killed inside Save leaves a checkpoint-sized temp file.
+  if (const int n = RemoveAbandonedTempFiles(dir_)) {
+    spdlog::info("checkpoints: removed {} temp files of killed writers in {}", n, dir_);
+  }
 }
 
 std::vector<std::string> Checkpointer::List() const {

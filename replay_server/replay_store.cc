@@ -8,6 +8,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "core/atomic_file.h"
 #include "idl/config.pb.h"
 
 namespace mtq::replay {
@@ -142,6 +143,7 @@ void ReplayStore::Recover() {
     s.inserts += static_cast<int64_t>(t.inserted());
     s.deletes += static_cast<int64_t>(t.inserted()) - t.size();
   }
+  RemoveAbandonedTempFiles(std::filesystem::path(LimiterStatePath()).parent_path().string());
   const auto saved = ReadLimiterState(LimiterStatePath());
   limiter_.Restore(limiter_.ResumeFrom(s, saved));
   if (saved && limiter_.SameWindow(*saved)) {

@@ -6,6 +6,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <memory>
@@ -13,6 +14,8 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -108,15 +111,15 @@ class ClusterTest : public ::testing::Test {
     WriteFile(config_, "run_id: \"" + run_id + "\"\ndds { domain_id: " + std::to_string(domain_) +
                            " }\n" + body);
     run_dir_ = (dir_ / "run").string();
-    cluster_size_ = 0;
-    for (size_t at = body.find("process {"); at != std::string::npos;
-         at = body.find("process {", at + 1)) {
-      ++cluster_size_;
+    processes_.clear();
+    const std::regex process_re("process \\{ role: \"(\\w+)\"(?: id: (\\d+))?");
+    for (auto it = std::sregex_iterator(body.begin(), body.end(), process_re);
+         it != std::sregex_iterator(); ++it) {
+      processes_.emplace_back((*it)[1], (*it)[2].matched ? std::stoi((*it)[2]) : 0);
     }
   }
   void TearDown() override {
-    monitor_.reset();
-    participant_.reset();
+    DropLiveMonitor();
     if (!run_dir_.empty()) Mtq("down");
     if (!dir_.empty() && !HasFailure()) fs::remove_all(dir_);
   }
@@ -141,7 +144,7 @@ class ClusterTest : public ::testing::Test {
   // kFreshFor (processes publish every 0.5 s; a killed one's last status ages
   // out, as it drops out of `mtq status`), as a JSON array of rows {"role",
   // "id", "pid", "state", "counters"}. It waits up to 3 s for a fresh row of
-  // every process in the config. Milliseconds, not a process start per poll,
+  // each (role, id) of the config's layout. Milliseconds, not a process start per poll,
   // so the waits below see a counter cross a threshold within ~0.5 s even
   // under load.
   std::string LiveStatus() {
@@ -149,6 +152,10 @@ class ClusterTest : public ::testing::Test {
       config::DdsConfig dds_config;
       dds_config.set_domain_id(domain_);
       dds_config.set_profiles_file(kRoot + "/deploy/dds_profiles.xml");
+      // UDP only: a test-process participant on shared memory kept a killed
+      // process's port in use past `fastdds shm clean`, so the restarted
+      // process stayed deaf (the replay-kill test stalled in 4 runs of 6).
+      dds_config.set_participant_profile("mtq_participant_udp");
       participant_ = std::make_unique<dds::Participant>(dds_config);
       monitor_ = std::make_unique<tools::StatusMonitor>(*participant_, run_id_);
     }
@@ -161,9 +168,12 @@ class ClusterTest : public ::testing::Test {
       for (auto& s : monitor_->Snapshot()) {
         if (s.stamp_ns + kFreshFor >= now) fresh.push_back(std::move(s));
       }
-      if (static_cast<int>(fresh.size()) >= cluster_size_ ||
-          std::chrono::steady_clock::now() > until)
-        break;
+      const bool all_in = std::all_of(processes_.begin(), processes_.end(), [&](const auto& p) {
+        return std::any_of(fresh.begin(), fresh.end(), [&](const tools::ProcessStatus& st) {
+          return st.role == p.first && static_cast<int>(st.id) == p.second;
+        });
+      });
+      if (all_in || std::chrono::steady_clock::now() > until) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
     std::ostringstream json;
@@ -181,6 +191,10 @@ class ClusterTest : public ::testing::Test {
     }
     json << "]";
     return json.str();
+  }
+  void DropLiveMonitor() {
+    monitor_.reset();
+    participant_.reset();
   }
   // Polls LiveStatus until pred(json) or the deadline; returns the last json.
   template <typename Pred>
@@ -201,7 +215,7 @@ class ClusterTest : public ::testing::Test {
   fs::path dir_;
   std::string config_, run_dir_, run_id_;
   int domain_ = 0;
-  int cluster_size_ = 0;  // `process {` entries of the config
+  std::vector<std::pair<std::string, int>> processes_;  // (role, id) of the config's layout
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<tools::StatusMonitor> monitor_;
 };

@@ -2,8 +2,10 @@
 // and errors that name the file.
 #include "core/atomic_file.h"
 
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -68,6 +70,24 @@ TEST_F(AtomicFileTest, AMissingDirectoryIsAnErrorNamingTheTempFile) {
   EXPECT_EQ(error.rfind("create " + path + ".tmp.", 0), 0u) << error;
   EXPECT_NE(error.find("No such file or directory"), std::string::npos) << error;
   EXPECT_FALSE(fs::exists(path));
+}
+
+TEST_F(AtomicFileTest, AbandonedTempFilesOfDeadWritersAreRemoved) {
+  const pid_t child = ::fork();
+  if (child == 0) ::_exit(0);
+  ASSERT_GT(child, 0);
+  ASSERT_EQ(::waitpid(child, nullptr, 0), child);  // reaped: the pid names no process now
+  const std::string dead = "ckpt.bin.tmp." + std::to_string(child);
+  const std::string mine = "state.tmp." + std::to_string(::getpid());
+  for (const std::string& name : {dead, mine, std::string("init.tmp.1"),
+                                  std::string("notes.tmp.abc"), std::string("wal-1.seg")}) {
+    std::ofstream(dir_ / name) << "x";
+  }
+  EXPECT_EQ(RemoveAbandonedTempFiles(dir_.string()), 1);
+  auto names = Files();
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"init.tmp.1", "notes.tmp.abc", mine, "wal-1.seg"}));
+  EXPECT_EQ(RemoveAbandonedTempFiles((dir_ / "missing").string()), 0);
 }
 
 }  // namespace

@@ -60,6 +60,7 @@ TEST_F(PipelineTest, UpTrainsPublishesResumesAndDownLeavesNothing) {
   // kill -9 the learner, restart it: it resumes from its newest checkpoint and
   // the policy version keeps increasing.
   const int64_t version_before = Counter(json, "learner", "policy_version");
+  ASSERT_GT(Pid(json, "learner"), 1) << json;
   ASSERT_EQ(::kill(static_cast<pid_t>(Pid(json, "learner")), SIGKILL), 0);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const auto [rrc, rout] = Mtq("restart learner");

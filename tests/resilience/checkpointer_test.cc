@@ -91,7 +91,7 @@ TEST_F(CheckpointerTest, TruncatedFallsBackToPrevious) {
 TEST_F(CheckpointerTest, AllCorruptMeansFreshStartAndTempFilesAreIgnored) {
   Checkpointer ck(dir_.string(), 2);
   const std::string a = ck.Save(Make(100));
-  std::ofstream(dir_ / "ckpt-000000000900.bin.tmp") << "half written";
+  std::ofstream(dir_ / "ckpt-000000000900.bin.tmp.12345") << "half written";
   EXPECT_EQ(ck.List().size(), 1u);
   EXPECT_EQ(ck.LoadLatest()->update_step(), 100u);
   std::ofstream(a, std::ios::trunc) << "garbage garbage garbage garbage";

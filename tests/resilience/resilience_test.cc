@@ -74,6 +74,7 @@ learner { publish_every_updates: 10 checkpoint_every_updates: 1000 prefetch_batc
 
 // SIGKILL and wait until the process is gone.
 void KillNow(int64_t pid) {
+  ASSERT_GT(pid, 1) << "no such process row (kill(-1) would hit every process of the user)";
   ASSERT_EQ(::kill(static_cast<pid_t>(pid), SIGKILL), 0);
   for (int i = 0; i < 500 && Alive(pid); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -103,7 +104,9 @@ TEST_F(ResilienceTest, ReplayKilledMidRunLosesAndDuplicatesNothing) {
   const auto m =
       WaitForLogLine(run_dir_ + "/logs/actor-0.log",
                      std::regex("stopping after \\d+ env steps \\((\\d+) transitions sent\\)"), 90);
-  ASSERT_FALSE(m.empty()) << ReadFile(run_dir_ + "/logs/actor-0.log");
+  ASSERT_FALSE(m.empty()) << ReadFile(run_dir_ + "/logs/actor-0.log")
+                          << "\nstatus: " << LiveStatus() << "\nreplay log:\n"
+                          << ReadFile(run_dir_ + "/logs/replay-0.log");
   ASSERT_EQ(std::stoll(m[1]), kSteps);  // no eval episodes: every step is a sent transition
 
   json = WaitFor(
@@ -189,7 +192,9 @@ TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
     EXPECT_GT(episode, last) << "episode index repeated or went back after the restart";
     last = episode;
   }
-  EXPECT_GE(n_rows, 2 * kActorSteps / 500 - 1) << rows;
+  // The second run's 500-step episodes, and at least two of the first run's
+  // (it had taken the 1,000 steps stored before the kill).
+  EXPECT_GE(n_rows, kActorSteps / 500 + 2) << rows;
 
   json = WaitFor(
       [&](const std::string& j) { return Counter(j, "replay", "inserts") >= logged + kActorSteps; },

@@ -11,7 +11,6 @@
 #include <filesystem>
 #include <memory>
 #include <regex>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <utility>
@@ -20,7 +19,6 @@
 #include <gtest/gtest.h>
 
 #include "core/dds.h"
-#include "core/json.h"
 #include "tests/common/subprocess.h"
 #include "tools/status_monitor.h"
 
@@ -142,11 +140,11 @@ class ClusterTest : public ::testing::Test {
   }
   // The statuses an in-process monitor has seen on mtq/status in the last
   // kFreshFor (processes publish every 0.5 s; a killed one's last status ages
-  // out, as it drops out of `mtq status`), as a JSON array of rows {"role",
-  // "id", "pid", "state", "counters"}. It waits up to 3 s for a fresh row of
-  // each (role, id) of the config's layout. Milliseconds, not a process start per poll,
-  // so the waits below see a counter cross a threshold within ~0.5 s even
-  // under load.
+  // out, as it drops out of `mtq status`), as `mtq-status --json` prints them
+  // (tools::StatusesToJson). It waits up to 3 s for a fresh row of each
+  // (role, id) of the config's layout. Milliseconds, not a process start per
+  // poll, so the waits below see a counter cross a threshold within ~0.5 s
+  // even under load.
   std::string LiveStatus() {
     if (!monitor_) {
       config::DdsConfig dds_config;
@@ -176,21 +174,7 @@ class ClusterTest : public ::testing::Test {
       if (all_in || std::chrono::steady_clock::now() > until) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
-    std::ostringstream json;
-    json << "[";
-    for (size_t i = 0; i < fresh.size(); ++i) {
-      const auto& s = fresh[i];
-      json << (i ? "," : "")
-           << JsonObject()
-                  .Add("role", s.role)
-                  .Add("id", s.id)
-                  .Add("pid", s.pid)
-                  .Add("state", s.state)
-                  .AddRaw("counters", s.counters_json.empty() ? "{}" : s.counters_json)
-                  .str();
-    }
-    json << "]";
-    return json.str();
+    return tools::StatusesToJson(fresh);
   }
   void DropLiveMonitor() {
     monitor_.reset();

@@ -115,7 +115,10 @@ ActorService::ActorService(ProcessContext& ctx)
   }
   if (!cfg.actor().single_life()) {
     episode_counters_path_ = EpisodeCountersPath(ctx.run_dir(), ctx.id());
-    RemoveAbandonedTempFiles(fs::path(episode_counters_path_).parent_path().string());
+    const std::string counters_dir = fs::path(episode_counters_path_).parent_path().string();
+    std::error_code ec;
+    fs::create_directories(counters_dir, ec);  // once here, not at every episode end
+    RemoveAbandonedTempFiles(counters_dir);
     std::string error;
     const auto saved = ReadEpisodeCounters(episode_counters_path_, &error);
     if (!error.empty()) spdlog::warn("{}; episode counters start at 0", error);

@@ -25,8 +25,6 @@ std::string WriteEpisodeCounters(const std::string& path,
   for (const auto& c : counters) {
     out << c.task_id << ' ' << c.episodes << ' ' << c.seed_counter << '\n';
   }
-  std::error_code ec;
-  std::filesystem::create_directories(std::filesystem::path(path).parent_path(), ec);
   return WriteFileAtomically(path, {out.str()}, Durability::kKillSafe);
 }
 

@@ -22,7 +22,8 @@ std::string EpisodeCountersPath(const std::string& run_dir, uint32_t actor_id);
 
 // Text ("mtq-actor-episodes-v1", then one "task_id episodes seed_counter"
 // line per task), replaced atomically (a kill cannot tear it; no fsync, it is
-// rewritten at every episode end). Returns "" or what failed.
+// rewritten at every episode end). The folder must exist (the actor creates
+// it once at start). Returns "" or what failed.
 std::string WriteEpisodeCounters(const std::string& path,
                                  const std::vector<EpisodeCounter>& counters);
 // Empty for a missing file; for a malformed one too, with *error set (a

@@ -22,6 +22,7 @@ class EpisodeCountersTest : public ::testing::Test {
     dir_ = fs::temp_directory_path() / ("mtq_episodes_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     path_ = EpisodeCountersPath(dir_.string(), 3);
+    fs::create_directories(fs::path(path_).parent_path());  // as the actor does at start
   }
   void TearDown() override { fs::remove_all(dir_); }
   void WriteRaw(const std::string& text) {

@@ -124,7 +124,7 @@ ActorService::ActorService(ProcessContext& ctx)
     if (!error.empty()) spdlog::warn("{}; episode counters start at 0", error);
     std::string restored;
     uint64_t restored_episodes = 0;
-    for (const EpisodeCounter& c : saved) {
+    for (const EpisodeCounter& c : saved.tasks) {
       auto env = std::find_if(envs_.begin(), envs_.end(),
                               [&](const Env& e) { return e.task_id == c.task_id; });
       if (env == envs_.end()) {
@@ -138,8 +138,11 @@ ActorService::ActorService(ProcessContext& ctx)
                   std::to_string(c.episodes);
     }
     if (!restored.empty()) {
-      spdlog::info("episode counters of an earlier run: {} (from {})", restored,
-                   episode_counters_path_);
+      // random_steps and max_env_steps count over the run folder, as the
+      // learner's max_updates does: the next leg goes on, not over.
+      env_steps_ = saved.env_steps;
+      spdlog::info("episode counters of an earlier run: {}, {} env steps (from {})", restored,
+                   saved.env_steps, episode_counters_path_);
       // A fresh stream: the same seed would replay the first run's expert
       // draws and action noise.
       rng_.seed(cfg.seed() * 1000003 + ctx.id() + restored_episodes * 0x9E3779B97F4A7C15ull);
@@ -319,15 +322,21 @@ void ActorService::EndEpisode(Env* env, const tasks::StepResult& r) {
 
 void ActorService::SaveEpisodeCounters(const Env* finished) {
   if (episode_counters_path_.empty()) return;
-  std::vector<EpisodeCounter> counters;
+  EpisodeCounters counters;
+  counters.env_steps = env_steps_.load();
   for (const Env& e : envs_) {
-    // A mid-episode env has already drawn its current episode's seed; a
-    // restart redoes that episode, so it must draw the same one.
-    const uint64_t in_progress = &e == finished ? 0 : 1;
-    counters.push_back(
-        {e.task_id, e.episodes, e.seed_counter - std::min(e.seed_counter, in_progress)});
+    // A mid-episode env has already drawn its current episode's seed and
+    // counted its steps; a restart redoes that episode, so it must draw the
+    // same seed and count those steps again.
+    const bool in_progress = &e != finished;
+    if (in_progress && !e.eval_episode) {
+      counters.env_steps -= std::min<uint64_t>(counters.env_steps, e.task->steps());
+    }
+    counters.tasks.push_back(
+        {e.task_id, e.episodes, e.seed_counter - std::min<uint64_t>(e.seed_counter, in_progress)});
   }
-  counters.insert(counters.end(), other_task_counters_.begin(), other_task_counters_.end());
+  counters.tasks.insert(counters.tasks.end(), other_task_counters_.begin(),
+                        other_task_counters_.end());
   const std::string error = WriteEpisodeCounters(episode_counters_path_, counters);
   if (!error.empty() && !counters_warned_) {
     spdlog::warn("episode counters not saved (warned once): {}", error);
@@ -500,11 +509,16 @@ int ActorService::Run() {
   for (Env& env : envs_) StartEpisode(&env);
   status_->SetState("running");
   WaitForReplay();
+  // An earlier run's logged batches go out now, not with the first new one:
+  // a restarted actor may have no new one (max_env_steps already reached).
+  if (resend_recovered_ && transitions_->matched() > 0) ResendRecent();
   spdlog::info("acting on {} tasks", envs_.size());
   const uint64_t max_steps = ctx_.config().actor().max_env_steps();
   auto t0 = std::chrono::steady_clock::now();
-  uint64_t steps0 = 0;
-  while (!StopRequested() && !stop_.load()) {
+  uint64_t steps0 = env_steps_.load();  // a restarted actor's count starts where it stood
+  // Checked before stepping: a restarted actor may have reached it already.
+  const auto reached = [&] { return max_steps > 0 && env_steps_.load() >= max_steps; };
+  while (!StopRequested() && !stop_.load() && !reached()) {
     for (Env& env : envs_) StepEnv(&env);
     const auto now = std::chrono::steady_clock::now();
     const double dt = std::chrono::duration<double>(now - t0).count();
@@ -513,7 +527,6 @@ int ActorService::Run() {
       steps0 = env_steps_.load();
       t0 = now;
     }
-    if (max_steps > 0 && env_steps_.load() >= max_steps) break;
   }
   Publish();
   const bool stopped = stop_.load() || StopRequested();

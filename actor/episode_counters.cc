@@ -9,7 +9,8 @@
 
 namespace mtq::actor {
 namespace {
-constexpr const char* kMagic = "mtq-actor-episodes-v1";
+constexpr const char* kMagic = "mtq-actor-episodes-v2";
+constexpr const char* kMagicV1 = "mtq-actor-episodes-v1";  // no env_steps line
 }  // namespace
 
 std::string EpisodeCountersPath(const std::string& run_dir, uint32_t actor_id) {
@@ -18,33 +19,44 @@ std::string EpisodeCountersPath(const std::string& run_dir, uint32_t actor_id) {
       .string();
 }
 
-std::string WriteEpisodeCounters(const std::string& path,
-                                 const std::vector<EpisodeCounter>& counters) {
+std::string WriteEpisodeCounters(const std::string& path, const EpisodeCounters& counters) {
   std::ostringstream out;
-  out << kMagic << '\n';
-  for (const auto& c : counters) {
+  out << kMagic << '\n' << "env_steps " << counters.env_steps << '\n';
+  for (const auto& c : counters.tasks) {
     out << c.task_id << ' ' << c.episodes << ' ' << c.seed_counter << '\n';
   }
   return WriteFileAtomically(path, {out.str()}, Durability::kKillSafe);
 }
 
-std::vector<EpisodeCounter> ReadEpisodeCounters(const std::string& path, std::string* error) {
+EpisodeCounters ReadEpisodeCounters(const std::string& path, std::string* error) {
   error->clear();
   std::ifstream in(path);
   if (!in) return {};
   std::string line;
-  if (!std::getline(in, line) || line != kMagic) {
+  if (!std::getline(in, line) || (line != kMagic && line != kMagicV1)) {
     *error = path + ": not an episode counter file (no " + kMagic + " line)";
     return {};
   }
-  std::vector<EpisodeCounter> counters;
+  EpisodeCounters counters;
   int line_no = 1;
+  if (line == kMagic) {
+    ++line_no;
+    std::string key, rest;
+    int64_t env_steps = -1;  // signed: "-1" must not wrap into a uint
+    std::istringstream fields;
+    if (std::getline(in, line)) fields.str(line);
+    if (!(fields >> key >> env_steps) || key != "env_steps" || env_steps < 0 || (fields >> rest)) {
+      *error = path + ":2: malformed env_steps line \"" + line + "\"";
+      return {};
+    }
+    counters.env_steps = static_cast<uint64_t>(env_steps);
+  }
   while (std::getline(in, line)) {
     ++line_no;
     if (line.empty()) continue;
     std::istringstream fields(line);
     EpisodeCounter c;
-    int64_t episodes = -1, seed_counter = -1;  // signed: "-1" must not wrap into a uint
+    int64_t episodes = -1, seed_counter = -1;
     std::string rest;
     if (!(fields >> c.task_id >> episodes >> seed_counter) || (fields >> rest) || c.task_id < 0 ||
         episodes < 0 || episodes > UINT32_MAX || seed_counter < 0) {
@@ -53,7 +65,7 @@ std::vector<EpisodeCounter> ReadEpisodeCounters(const std::string& path, std::st
     }
     c.episodes = static_cast<uint32_t>(episodes);
     c.seed_counter = static_cast<uint64_t>(seed_counter);
-    counters.push_back(c);
+    counters.tasks.push_back(c);
   }
   return counters;
 }

@@ -143,7 +143,8 @@ TEST_F(ResilienceTest, ReplayKilledMidRunLosesAndDuplicatesNothing) {
 // restart it: the batches its writer held unacknowledged come back from its
 // log, so the replay server stores every transition the actor logged, once.
 TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
-  constexpr int kActorSteps = 4000;  // max_env_steps of each run
+  constexpr int kActorSteps = 4000;  // max_env_steps of the first run
+  constexpr int kTotalSteps = 6000;  // and of both, for the second
   // samples_per_insert 256 at batch 32: 8 updates per transition hold the
   // replay server to a few hundred inserts a second, so the kill finds
   // batches the server has not acknowledged (the actor acting, or done and
@@ -163,6 +164,15 @@ TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
       << "nothing in flight at the kill: " << json;
   ASSERT_NO_FATAL_FAILURE(KillNow(Counter(json, "actor", "pid")));
   const int64_t stored_at_restart = Counter(LiveStatus(), "replay", "inserts");
+  // The restart is a second leg with a larger budget, as a user extends a
+  // run: the first run has often taken all its steps by the kill (its
+  // batches wait on flow control), and the second must still have some.
+  const std::string run_config = run_dir_ + "/config.pbtxt";
+  std::string text = ReadFile(run_config);
+  const std::string budget = "max_env_steps: " + std::to_string(kActorSteps);
+  ASSERT_NE(text.find(budget), std::string::npos) << text;
+  text.replace(text.find(budget), budget.size(), "max_env_steps: " + std::to_string(kTotalSteps));
+  std::ofstream(run_config) << text;
   auto [rc, out] = Mtq("restart actor:0");
   ASSERT_EQ(rc, 0) << out;
 
@@ -173,16 +183,26 @@ TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
   const int64_t logged_batches = std::stoll(rec[1]), logged = std::stoll(rec[2]);
   ASSERT_LT(logged_batches, 256)
       << "the first run outgrew the log window; the count below would be partial";
-  const auto done = WaitForLogLine(
-      log, std::regex("stopping after \\d+ env steps \\((\\d+) transitions sent\\)"), 90);
-  ASSERT_FALSE(done.empty()) << ReadFile(log);
-  ASSERT_EQ(std::stoll(done[1]), kActorSteps);
   // The restarted actor went on counting episodes (the expert-mixing schedule
-  // and the reset seeds with them): its episode indices continue the first
-  // run's, none repeats.
-  EXPECT_TRUE(std::regex_search(
-      ReadFile(log), std::regex("episode counters of an earlier run: reach at episode [1-9]")))
-      << ReadFile(log);
+  // and the reset seeds with them) and env steps (max_env_steps with them).
+  const auto counters = WaitForLogLine(
+      log,
+      std::regex("episode counters of an earlier run: reach at episode (\\d+), (\\d+) env steps"),
+      20);
+  ASSERT_FALSE(counters.empty()) << ReadFile(log);
+  const int64_t episodes_before = std::stoll(counters[1]), steps_before = std::stoll(counters[2]);
+  // The first run had taken the 1,000 steps stored before the kill: two
+  // finished 500-step episodes at least, and only finished ones count.
+  EXPECT_GE(episodes_before, 2);
+  EXPECT_GE(steps_before, 1000);
+  EXPECT_EQ(steps_before % 500, 0);
+  const auto done = WaitForLogLine(
+      log, std::regex("stopping after (\\d+) env steps \\((\\d+) transitions sent\\)"), 90);
+  ASSERT_FALSE(done.empty()) << ReadFile(log);
+  // max_env_steps counts both runs: the second takes only what was left.
+  EXPECT_EQ(std::stoll(done[1]), kTotalSteps);
+  const int64_t second_run_sent = std::stoll(done[2]);
+  ASSERT_EQ(second_run_sent, kTotalSteps - steps_before);
   const std::string rows = ReadFile(run_dir_ + "/metrics/actor-0.jsonl");
   const std::regex episode_re("\"episode\":(\\d+)");
   int64_t last = -1, n_rows = 0;
@@ -192,24 +212,28 @@ TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
     EXPECT_GT(episode, last) << "episode index repeated or went back after the restart";
     last = episode;
   }
-  // The second run's 500-step episodes, and at least two of the first run's
-  // (it had taken the 1,000 steps stored before the kill).
-  EXPECT_GE(n_rows, kActorSteps / 500 + 2) << rows;
+  // Both runs' episodes, indices 1..12 (a kill between saving the counters
+  // and writing the row may leave one gap).
+  EXPECT_EQ(last, kTotalSteps / 500) << rows;
+  EXPECT_GE(n_rows, kTotalSteps / 500 - 1) << rows;
 
   json = WaitFor(
-      [&](const std::string& j) { return Counter(j, "replay", "inserts") >= logged + kActorSteps; },
+      [&](const std::string& j) {
+        return Counter(j, "replay", "inserts") >= logged + second_run_sent;
+      },
       60);
   const int64_t inserts = Counter(json, "replay", "inserts");
   // Exact: everything the first run logged (received before the kill or
   // resent from the log after it) and the second run's steps, nothing twice.
-  EXPECT_EQ(inserts, logged + kActorSteps) << json;
+  EXPECT_EQ(inserts, logged + second_run_sent) << json;
   EXPECT_EQ(Counter(json, "replay", "online_size"), inserts) << json;
   EXPECT_EQ(Counter(json, "replay", "recovered"), 0) << json;
   EXPECT_EQ(SumOf(json, "replay", "dropped"), 0) << json;
   std::printf(
       "actor kill: the first run logged %lld transitions, %lld stored at the restart; "
-      "%lld resent duplicates dropped; 0 lost\n",
+      "the second took the %lld steps left of 6,000; %lld resent duplicates dropped; 0 lost\n",
       static_cast<long long>(logged), static_cast<long long>(stored_at_restart),
+      static_cast<long long>(second_run_sent),
       static_cast<long long>(Counter(json, "replay", "duplicates")));
 }
 

@@ -137,10 +137,10 @@ ActorService::ActorService(ProcessContext& ctx)
       restored += (restored.empty() ? "" : ", ") + env->task->name() + " at episode " +
                   std::to_string(c.episodes);
     }
+    // random_steps and max_env_steps count over the run folder, as the
+    // learner's max_updates does: the next leg goes on, not over.
+    env_steps_ = saved.env_steps;
     if (!restored.empty()) {
-      // random_steps and max_env_steps count over the run folder, as the
-      // learner's max_updates does: the next leg goes on, not over.
-      env_steps_ = saved.env_steps;
       spdlog::info("episode counters of an earlier run: {}, {} env steps (from {})", restored,
                    saved.env_steps, episode_counters_path_);
       // A fresh stream: the same seed would replay the first run's expert
@@ -328,7 +328,7 @@ void ActorService::SaveEpisodeCounters(const Env* finished) {
     // A mid-episode env has already drawn its current episode's seed and
     // counted its steps; a restart redoes that episode, so it must draw the
     // same seed and count those steps again.
-    const bool in_progress = &e != finished;
+    const bool in_progress = finished != nullptr && &e != finished;
     if (in_progress && !e.eval_episode) {
       counters.env_steps -= std::min<uint64_t>(counters.env_steps, e.task->steps());
     }
@@ -530,6 +530,9 @@ int ActorService::Run() {
   }
   Publish();
   const bool stopped = stop_.load() || StopRequested();
+  // The budget's last steps were mid-episode in some envs: count them, or a
+  // restart with the same budget would take them again.
+  if (!stopped) SaveEpisodeCounters(nullptr);
   status_->SetState(stopped ? "stopped" : "done");
   DrainWriter(/*wait_all=*/!stopped);
   spdlog::info("stopping after {} env steps ({} transitions sent), {} episodes", env_steps_.load(),

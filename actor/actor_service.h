@@ -75,6 +75,7 @@ class ActorService {
   void EndEpisode(Env* env, const tasks::StepResult& r);
   // Writes every env's counters as they stand between episodes (`finished`
   // has just ended one; the others are mid-episode and will redo theirs).
+  // nullptr: max_env_steps is spent, nothing is redone, every step counts.
   void SaveEpisodeCounters(const Env* finished);
   void Publish();
   void WaitForReplay();  // pauses acting while no replay server is matched

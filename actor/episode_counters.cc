@@ -34,7 +34,8 @@ EpisodeCounters ReadEpisodeCounters(const std::string& path, std::string* error)
   if (!in) return {};
   std::string line;
   if (!std::getline(in, line) || (line != kMagic && line != kMagicV1)) {
-    *error = path + ": not an episode counter file (no " + kMagic + " line)";
+    *error = path + ": not an episode counter file (first line \"" + line.substr(0, 40) +
+             "\", not " + kMagic + " or " + kMagicV1 + ")";
     return {};
   }
   EpisodeCounters counters;
@@ -44,6 +45,7 @@ EpisodeCounters ReadEpisodeCounters(const std::string& path, std::string* error)
     std::string key, rest;
     int64_t env_steps = -1;  // signed: "-1" must not wrap into a uint
     std::istringstream fields;
+    line.clear();  // a file that ends after the magic line must not quote it
     if (std::getline(in, line)) fields.str(line);
     if (!(fields >> key >> env_steps) || key != "env_steps" || env_steps < 0 || (fields >> rest)) {
       *error = path + ":2: malformed env_steps line \"" + line + "\"";

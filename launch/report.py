@@ -173,11 +173,13 @@ def read_jsonl(path):
 
 
 def continued(xs):
-    """A resumed actor counts its env steps from 0 again: continue each leg
-    from where the previous one ended."""
+    """Actors of run folders before session 7 counted their env steps from 0
+    again after a restart: continue such a leg from where the previous one
+    ended. A resumed count (now the rule) may dip by the steps of the
+    episodes a restart redoes; that is no new leg."""
     out, offset, prev = [], 0, None
     for x in xs:
-        if prev is not None and x < prev:
+        if prev is not None and x < prev / 2:
             offset += prev
         out.append(x + offset)
         prev = x

@@ -78,6 +78,12 @@ TEST_F(EpisodeCountersTest, CorruptIsAFreshStartWithTheReason) {
   WriteRaw("something else\n0 1 1\n");
   EXPECT_TRUE(ReadEpisodeCounters(path_, &error).tasks.empty());
   EXPECT_NE(error.find("not an episode counter file"), std::string::npos) << error;
+  WriteRaw("mtq-actor-episodes-v2");  // cut short after the magic line
+  EXPECT_TRUE(ReadEpisodeCounters(path_, &error).tasks.empty());
+  EXPECT_NE(error.find(path_ + ":2: malformed env_steps line \"\""), std::string::npos) << error;
+  WriteRaw("mtq-actor-episodes-v3\nenv_steps 5\n");  // a later format is named, not guessed at
+  EXPECT_TRUE(ReadEpisodeCounters(path_, &error).tasks.empty());
+  EXPECT_NE(error.find("first line \"mtq-actor-episodes-v3\""), std::string::npos) << error;
   for (const char* line : {"env_steps -1", "env_steps", "steps 5", "env_steps 5 6", ""}) {
     WriteRaw(std::string("mtq-actor-episodes-v2\n") + line + "\n3 2 2\n");
     const EpisodeCounters back = ReadEpisodeCounters(path_, &error);

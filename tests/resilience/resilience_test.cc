@@ -13,6 +13,10 @@
 #include <fstream>
 #include <functional>
 #include <regex>
+#include <string>
+#include <thread>
+#include <tuple>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -144,7 +148,9 @@ TEST_F(ResilienceTest, ReplayKilledMidRunLosesAndDuplicatesNothing) {
 // log, so the replay server stores every transition the actor logged, once.
 TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
   constexpr int kActorSteps = 4000;  // max_env_steps of the first run
-  constexpr int kTotalSteps = 6000;  // and of both, for the second
+  // And of both runs, for the second: not a multiple of the 500-step
+  // episode, so the second run ends mid-episode, and those steps count too.
+  constexpr int kTotalSteps = 5750;
   // samples_per_insert 256 at batch 32: 8 updates per transition hold the
   // replay server to a few hundred inserts a second, so the kill finds
   // batches the server has not acknowledged (the actor acting, or done and
@@ -172,7 +178,7 @@ TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
   const std::string budget = "max_env_steps: " + std::to_string(kActorSteps);
   ASSERT_NE(text.find(budget), std::string::npos) << text;
   text.replace(text.find(budget), budget.size(), "max_env_steps: " + std::to_string(kTotalSteps));
-  std::ofstream(run_config) << text;
+  ASSERT_TRUE(static_cast<bool>(std::ofstream(run_config) << text)) << run_config;
   auto [rc, out] = Mtq("restart actor:0");
   ASSERT_EQ(rc, 0) << out;
 
@@ -212,8 +218,8 @@ TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
     EXPECT_GT(episode, last) << "episode index repeated or went back after the restart";
     last = episode;
   }
-  // Both runs' episodes, indices 1..12 (a kill between saving the counters
-  // and writing the row may leave one gap).
+  // Both runs' finished episodes, indices 1..11 (a kill between saving the
+  // counters and writing the row may leave one gap).
   EXPECT_EQ(last, kTotalSteps / 500) << rows;
   EXPECT_GE(n_rows, kTotalSteps / 500 - 1) << rows;
 
@@ -231,10 +237,32 @@ TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
   EXPECT_EQ(SumOf(json, "replay", "dropped"), 0) << json;
   std::printf(
       "actor kill: the first run logged %lld transitions, %lld stored at the restart; "
-      "the second took the %lld steps left of 6,000; %lld resent duplicates dropped; 0 lost\n",
+      "the second took the %lld steps left of %d; %lld resent duplicates dropped; 0 lost\n",
       static_cast<long long>(logged), static_cast<long long>(stored_at_restart),
-      static_cast<long long>(second_run_sent),
+      static_cast<long long>(second_run_sent), kTotalSteps,
       static_cast<long long>(Counter(json, "replay", "duplicates")));
+
+  // A third leg with the budget unchanged has nothing left: it takes no
+  // step, and resends its log at start (duplicates, which the server drops)
+  // though it has no new batch to send them with.
+  const int64_t duplicates = Counter(json, "replay", "duplicates");
+  std::tie(rc, out) = Mtq("restart actor:0");
+  ASSERT_EQ(rc, 0) << out;
+  const std::regex stop_re("stopping after (\\d+) env steps \\((\\d+) transitions sent\\)");
+  std::vector<std::smatch> stops;
+  std::string text3;
+  for (int i = 0; i < 600 && stops.size() < 2; ++i) {
+    if (i > 0) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    text3 = ReadFile(log);
+    stops.assign(std::sregex_iterator(text3.begin(), text3.end(), stop_re), std::sregex_iterator());
+  }
+  ASSERT_EQ(stops.size(), 2u) << text3;
+  EXPECT_EQ(stops[1][1].str(), std::to_string(kTotalSteps)) << text3;
+  EXPECT_EQ(stops[1][2].str(), "0") << text3;
+  json = WaitFor(
+      [&](const std::string& j) { return Counter(j, "replay", "duplicates") > duplicates; }, 30);
+  EXPECT_GT(Counter(json, "replay", "duplicates"), duplicates) << "the third leg resent nothing";
+  EXPECT_EQ(Counter(json, "replay", "inserts"), inserts) << json;
 }
 
 // The learner publishes once, at its start, and never again while it trains:

@@ -19,7 +19,8 @@ struct EpisodeCounter {
 };
 
 struct EpisodeCounters {
-  uint64_t env_steps = 0;  // training env steps of the finished episodes
+  // Training env steps taken, less those of the episodes a restart redoes.
+  uint64_t env_steps = 0;
   std::vector<EpisodeCounter> tasks;
 };
 

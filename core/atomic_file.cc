@@ -13,9 +13,15 @@
 namespace mtq {
 namespace {
 
-// "<what>: <errno text>"; `err` is errno saved right after the failed call
-// (building `what` may allocate, and allocation may touch errno).
-std::string Failed(int err, const std::string& what) { return what + ": " + std::strerror(err); }
+// "<step> <file>[ to <to>]: <errno text>", called right after the failed
+// call: errno is read first, as building the message allocates, and
+// allocation may touch errno.
+std::string Failed(const char* step, const std::string& file, const std::string& to = "") {
+  const int err = errno;
+  std::string what = std::string(step) + " " + file;
+  if (!to.empty()) what += " to " + to;
+  return what + ": " + std::strerror(err);
+}
 
 // write(2) until done: it may write less than asked.
 bool WriteAll(int fd, std::string_view data) {
@@ -37,29 +43,20 @@ std::string WriteFileAtomically(const std::string& path, const std::vector<std::
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   // 0666 less the umask, as fopen and ofstream create files.
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
-  if (fd < 0) {
-    const int err = errno;
-    return Failed(err, "create " + tmp);
-  }
+  if (fd < 0) return Failed("create", tmp);
   std::string error;
   for (const auto& part : parts) {
     if (!WriteAll(fd, part)) {
-      const int err = errno;
-      error = Failed(err, "write " + tmp);
+      error = Failed("write", tmp);
       break;
     }
   }
   if (error.empty() && durability == Durability::kFsync && ::fsync(fd) != 0) {
-    const int err = errno;
-    error = Failed(err, "fsync " + tmp);
+    error = Failed("fsync", tmp);
   }
-  if (::close(fd) != 0 && error.empty()) {
-    const int err = errno;
-    error = Failed(err, "close " + tmp);
-  }
+  if (::close(fd) != 0 && error.empty()) error = Failed("close", tmp);
   if (error.empty() && std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int err = errno;
-    error = Failed(err, "rename " + tmp + " to " + path);
+    error = Failed("rename", tmp, path);
   }
   if (!error.empty()) {
     std::remove(tmp.c_str());

@@ -117,7 +117,8 @@ class ClusterTest : public ::testing::Test {
     }
   }
   void TearDown() override {
-    DropLiveMonitor();
+    monitor_.reset();  // before its participant
+    participant_.reset();
     if (!run_dir_.empty()) Mtq("down");
     if (!dir_.empty() && !HasFailure()) fs::remove_all(dir_);
   }
@@ -175,10 +176,6 @@ class ClusterTest : public ::testing::Test {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
     return tools::StatusesToJson(fresh);
-  }
-  void DropLiveMonitor() {
-    monitor_.reset();
-    participant_.reset();
   }
   // Polls LiveStatus until pred(json) or the deadline; returns the last json.
   template <typename Pred>

@@ -27,17 +27,23 @@ namespace {
 
 bool Alive(int64_t pid) { return pid > 0 && ::kill(static_cast<pid_t>(pid), 0) == 0; }
 
-// Polls `path` until a line matches `re`; returns the match (empty on timeout).
-std::smatch WaitForLogLine(const std::string& path, const std::regex& re, int seconds) {
+// Polls `path` (at least once) until `re` has matched `occurrence` times;
+// returns that match (empty on timeout). It refers into a copy of the file
+// that the next call replaces: read it first.
+std::smatch WaitForLogLine(const std::string& path, const std::regex& re, int seconds,
+                           size_t occurrence = 1) {
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
-  static std::string text;  // the match refers into it
-  std::smatch m;
-  while (std::chrono::steady_clock::now() < until) {
+  static std::string text;
+  do {
     text = ReadFile(path);
-    if (std::regex_search(text, m, re)) return m;
+    size_t n = 0;
+    for (auto it = std::sregex_iterator(text.begin(), text.end(), re); it != std::sregex_iterator();
+         ++it) {
+      if (++n == occurrence) return *it;
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return m;
+  } while (std::chrono::steady_clock::now() < until);
+  return std::smatch();
 }
 
 // "[2026-12-13 10:21:48.465]" -> seconds of the day.
@@ -202,8 +208,8 @@ TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
   EXPECT_GE(episodes_before, 2);
   EXPECT_GE(steps_before, 1000);
   EXPECT_EQ(steps_before % 500, 0);
-  const auto done = WaitForLogLine(
-      log, std::regex("stopping after (\\d+) env steps \\((\\d+) transitions sent\\)"), 90);
+  const std::regex stop_re("stopping after (\\d+) env steps \\((\\d+) transitions sent\\)");
+  const auto done = WaitForLogLine(log, stop_re, 90);
   ASSERT_FALSE(done.empty()) << ReadFile(log);
   // max_env_steps counts both runs: the second takes only what was left.
   EXPECT_EQ(std::stoll(done[1]), kTotalSteps);
@@ -248,17 +254,12 @@ TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
   const int64_t duplicates = Counter(json, "replay", "duplicates");
   std::tie(rc, out) = Mtq("restart actor:0");
   ASSERT_EQ(rc, 0) << out;
-  const std::regex stop_re("stopping after (\\d+) env steps \\((\\d+) transitions sent\\)");
-  std::vector<std::smatch> stops;
-  std::string text3;
-  for (int i = 0; i < 600 && stops.size() < 2; ++i) {
-    if (i > 0) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    text3 = ReadFile(log);
-    stops.assign(std::sregex_iterator(text3.begin(), text3.end(), stop_re), std::sregex_iterator());
-  }
-  ASSERT_EQ(stops.size(), 2u) << text3;
-  EXPECT_EQ(stops[1][1].str(), std::to_string(kTotalSteps)) << text3;
-  EXPECT_EQ(stops[1][2].str(), "0") << text3;
+  const auto last_stop = WaitForLogLine(log, stop_re, 60, /*occurrence=*/2);
+  ASSERT_FALSE(last_stop.empty()) << ReadFile(log);
+  const std::string last_steps = last_stop[1], last_sent = last_stop[2];  // before the next read
+  EXPECT_TRUE(WaitForLogLine(log, stop_re, 0, /*occurrence=*/3).empty()) << ReadFile(log);
+  EXPECT_EQ(last_steps, std::to_string(kTotalSteps)) << ReadFile(log);
+  EXPECT_EQ(last_sent, "0") << ReadFile(log);
   json = WaitFor(
       [&](const std::string& j) { return Counter(j, "replay", "duplicates") > duplicates; }, 30);
   EXPECT_GT(Counter(json, "replay", "duplicates"), duplicates) << "the third leg resent nothing";

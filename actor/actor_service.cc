@@ -113,41 +113,7 @@ ActorService::ActorService(ProcessContext& ctx)
     env.task_id = env.task->id();
     envs_.push_back(std::move(env));
   }
-  if (!cfg.actor().single_life()) {
-    episode_counters_path_ = EpisodeCountersPath(ctx.run_dir(), ctx.id());
-    const std::string counters_dir = fs::path(episode_counters_path_).parent_path().string();
-    std::error_code ec;
-    fs::create_directories(counters_dir, ec);  // once here, not at every episode end
-    RemoveAbandonedTempFiles(counters_dir);
-    std::string error;
-    const auto saved = ReadEpisodeCounters(episode_counters_path_, &error);
-    if (!error.empty()) spdlog::warn("{}; episode counters start at 0", error);
-    std::string restored;
-    uint64_t restored_episodes = 0;
-    for (const EpisodeCounter& c : saved.tasks) {
-      auto env = std::find_if(envs_.begin(), envs_.end(),
-                              [&](const Env& e) { return e.task_id == c.task_id; });
-      if (env == envs_.end()) {
-        other_task_counters_.push_back(c);  // kept for a later run that has the task again
-        continue;
-      }
-      env->episodes = c.episodes;
-      env->seed_counter = c.seed_counter;
-      restored_episodes += c.episodes;
-      restored += (restored.empty() ? "" : ", ") + env->task->name() + " at episode " +
-                  std::to_string(c.episodes);
-    }
-    // random_steps and max_env_steps count over the run folder, as the
-    // learner's max_updates does: the next leg goes on, not over.
-    env_steps_ = saved.env_steps;
-    if (!restored.empty()) {
-      spdlog::info("episode counters of an earlier run: {}, {} env steps (from {})", restored,
-                   saved.env_steps, episode_counters_path_);
-      // A fresh stream: the same seed would replay the first run's expert
-      // draws and action noise.
-      rng_.seed(cfg.seed() * 1000003 + ctx.id() + restored_episodes * 0x9E3779B97F4A7C15ull);
-    }
-  }
+  if (!cfg.actor().single_life()) RestoreEpisodeCounters();
   pending_.Resize(static_cast<int>(cfg.actor().transitions_per_message()));
   next_transition_seq_ = RestartSafeSeqBase();
   batch_seq_ = next_transition_seq_;
@@ -318,6 +284,43 @@ void ActorService::EndEpisode(Env* env, const tasks::StepResult& r) {
   m.json(json);
   metrics_writer_->Write(m);
   StartEpisode(env);
+}
+
+void ActorService::RestoreEpisodeCounters() {
+  const auto& cfg = ctx_.config();
+  episode_counters_path_ = EpisodeCountersPath(ctx_.run_dir(), ctx_.id());
+  const std::string counters_dir = fs::path(episode_counters_path_).parent_path().string();
+  std::error_code ec;
+  fs::create_directories(counters_dir, ec);  // once here, not at every episode end
+  RemoveAbandonedTempFiles(counters_dir);
+  std::string error;
+  const auto saved = ReadEpisodeCounters(episode_counters_path_, &error);
+  if (!error.empty()) spdlog::warn("{}; episode counters start at 0", error);
+  std::string restored;
+  uint64_t restored_episodes = 0;
+  for (const EpisodeCounter& c : saved.tasks) {
+    auto env = std::find_if(envs_.begin(), envs_.end(),
+                            [&](const Env& e) { return e.task_id == c.task_id; });
+    if (env == envs_.end()) {
+      other_task_counters_.push_back(c);  // kept for a later run that has the task again
+      continue;
+    }
+    env->episodes = c.episodes;
+    env->seed_counter = c.seed_counter;
+    restored_episodes += c.episodes;
+    restored += (restored.empty() ? "" : ", ") + env->task->name() + " at episode " +
+                std::to_string(c.episodes);
+  }
+  // random_steps and max_env_steps count over the run folder, as the
+  // learner's max_updates does: the next leg goes on, not over.
+  env_steps_ = saved.env_steps;
+  if (!restored.empty()) {
+    spdlog::info("episode counters of an earlier run: {}, {} env steps (from {})", restored,
+                 saved.env_steps, episode_counters_path_);
+    // A fresh stream: the same seed would replay the first run's expert
+    // draws and action noise.
+    rng_.seed(cfg.seed() * 1000003 + ctx_.id() + restored_episodes * 0x9E3779B97F4A7C15ull);
+  }
 }
 
 void ActorService::SaveEpisodeCounters(const Env* finished) {

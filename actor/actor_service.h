@@ -73,6 +73,8 @@ class ActorService {
   void AddTransition(const tasks::Observation& obs, const tasks::Action& a, float reward,
                      const tasks::Observation& next, bool terminal, int task_id);
   void EndEpisode(Env* env, const tasks::StepResult& r);
+  // Reads the counters an earlier run left in actor_log/ (none: all at 0).
+  void RestoreEpisodeCounters();
   // Writes every env's counters as they stand between episodes (`finished`
   // has just ended one; the others are mid-episode and will redo theirs).
   // nullptr: max_env_steps is spent, nothing is redone, every step counts.

@@ -325,19 +325,14 @@ void ActorService::RestoreEpisodeCounters() {
 
 void ActorService::SaveEpisodeCounters(const Env* finished) {
   if (episode_counters_path_.empty()) return;
-  EpisodeCounters counters;
-  counters.env_steps = env_steps_.load();
+  std::vector<EnvProgress> progress;
   for (const Env& e : envs_) {
-    // A mid-episode env has already drawn its current episode's seed and
-    // counted its steps; a restart redoes that episode, so it must draw the
-    // same seed and count those steps again.
-    const bool in_progress = finished != nullptr && &e != finished;
-    if (in_progress && !e.eval_episode) {
-      counters.env_steps -= std::min<uint64_t>(counters.env_steps, e.task->steps());
-    }
-    counters.tasks.push_back(
-        {e.task_id, e.episodes, e.seed_counter - std::min<uint64_t>(e.seed_counter, in_progress)});
+    progress.push_back({e.task_id, e.episodes, e.seed_counter,
+                        static_cast<uint64_t>(e.task->steps()), e.eval_episode});
   }
+  EpisodeCounters counters = CountersBetweenEpisodes(
+      env_steps_.load(), progress,
+      finished == nullptr ? kBudgetSpent : static_cast<int>(finished - envs_.data()));
   counters.tasks.insert(counters.tasks.end(), other_task_counters_.begin(),
                         other_task_counters_.end());
   const std::string error = WriteEpisodeCounters(episode_counters_path_, counters);

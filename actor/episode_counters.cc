@@ -1,5 +1,6 @@
 #include "actor/episode_counters.h"
 
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -17,6 +18,22 @@ std::string EpisodeCountersPath(const std::string& run_dir, uint32_t actor_id) {
   return (std::filesystem::path(run_dir) / "actor_log" /
           ("actor-" + std::to_string(actor_id) + ".episodes"))
       .string();
+}
+
+EpisodeCounters CountersBetweenEpisodes(uint64_t env_steps, const std::vector<EnvProgress>& envs,
+                                        int finished) {
+  EpisodeCounters counters;
+  counters.env_steps = env_steps;
+  for (size_t i = 0; i < envs.size(); ++i) {
+    const EnvProgress& e = envs[i];
+    const bool in_progress = finished != kBudgetSpent && static_cast<int>(i) != finished;
+    if (in_progress && !e.eval_episode) {
+      counters.env_steps -= std::min(counters.env_steps, e.steps_in_episode);
+    }
+    counters.tasks.push_back(
+        {e.task_id, e.episodes, e.seed_counter - std::min<uint64_t>(e.seed_counter, in_progress)});
+  }
+  return counters;
 }
 
 std::string WriteEpisodeCounters(const std::string& path, const EpisodeCounters& counters) {

@@ -24,6 +24,25 @@ struct EpisodeCounters {
   std::vector<EpisodeCounter> tasks;
 };
 
+// One env's place in its schedule, as the actor holds it.
+struct EnvProgress {
+  int task_id = 0;
+  uint32_t episodes = 0;          // finished episodes
+  uint64_t seed_counter = 0;      // resets done, the current episode's included
+  uint64_t steps_in_episode = 0;  // of the current episode, so far
+  bool eval_episode = false;      // an eval episode's steps are not training steps
+};
+
+// The counters to save with `env_steps` training steps taken. `finished` is
+// the index of the env that has just ended an episode (before its next
+// reset); every other env is mid-episode and a restart redoes its episode,
+// so that episode's seed is given back and its training steps are not
+// counted. kBudgetSpent: max_env_steps is reached, nothing will be redone and
+// every step counts.
+constexpr int kBudgetSpent = -1;
+EpisodeCounters CountersBetweenEpisodes(uint64_t env_steps, const std::vector<EnvProgress>& envs,
+                                        int finished);
+
 // <run_dir>/actor_log/actor-<id>.episodes
 std::string EpisodeCountersPath(const std::string& run_dir, uint32_t actor_id);
 

@@ -1,5 +1,7 @@
 // actor/episode_counters: round trip, and a missing or corrupt file gives a
-// fresh start (with the reason) rather than a crash or a wrong schedule.
+// fresh start (with the reason) rather than a crash or a wrong schedule; what
+// is saved between episodes when other envs are mid-episode, mid-eval, or the
+// budget is spent.
 #include "actor/episode_counters.h"
 
 #include <unistd.h>
@@ -99,6 +101,55 @@ TEST_F(EpisodeCountersTest, CorruptIsAFreshStartWithTheReason) {
     EXPECT_EQ(back.env_steps, 0u) << line;
     EXPECT_NE(error.find(path_ + ":4: malformed counter line"), std::string::npos) << error;
   }
+}
+
+// Two tasks: task 0 (index 0) has just ended its 4th episode at step 500 of
+// it; task 5 is 120 steps into its 3rd. A restart redoes task 5's episode:
+// it must draw the same seed (seed_counter given back) and count its steps
+// again (not counted now); task 0's finished episode stays counted.
+TEST(CountersBetweenEpisodesTest, AMidEpisodeEnvGivesBackItsSeedAndItsSteps) {
+  const EpisodeCounters c =
+      CountersBetweenEpisodes(2620, {{0, 4, 4, 500, false}, {5, 2, 3, 120, false}}, /*finished=*/0);
+  EXPECT_EQ(c.env_steps, 2500u);
+  ASSERT_EQ(c.tasks.size(), 2u);
+  EXPECT_EQ(c.tasks[0].task_id, 0);
+  EXPECT_EQ(c.tasks[0].episodes, 4u);
+  EXPECT_EQ(c.tasks[0].seed_counter, 4u);
+  EXPECT_EQ(c.tasks[1].task_id, 5);
+  EXPECT_EQ(c.tasks[1].episodes, 2u);
+  EXPECT_EQ(c.tasks[1].seed_counter, 2u);
+  // The other way round: task 5's env is the finished one.
+  const EpisodeCounters d =
+      CountersBetweenEpisodes(2620, {{0, 4, 5, 120, false}, {5, 3, 3, 500, false}}, /*finished=*/1);
+  EXPECT_EQ(d.env_steps, 2500u);
+  EXPECT_EQ(d.tasks[0].seed_counter, 4u);
+  EXPECT_EQ(d.tasks[1].seed_counter, 3u);
+}
+
+// An eval episode's steps were never counted (no transition is sent), so a
+// mid-eval env takes nothing off the count; it still gives back its seed.
+TEST(CountersBetweenEpisodesTest, AMidEvalEnvTakesNoStepsOff) {
+  const EpisodeCounters c =
+      CountersBetweenEpisodes(2500, {{0, 4, 4, 500, false}, {5, 9, 10, 120, true}}, /*finished=*/0);
+  EXPECT_EQ(c.env_steps, 2500u);
+  EXPECT_EQ(c.tasks[1].episodes, 9u);
+  EXPECT_EQ(c.tasks[1].seed_counter, 9u);
+}
+
+// max_env_steps reached mid-episode everywhere: nothing is redone, so every
+// step counts and no seed is given back (a restart with the same budget
+// takes no step; one with a larger budget starts fresh episodes).
+TEST(CountersBetweenEpisodesTest, ASpentBudgetCountsEveryStep) {
+  const EpisodeCounters c =
+      CountersBetweenEpisodes(4000, {{0, 4, 5, 250, false}, {5, 3, 4, 250, false}}, kBudgetSpent);
+  EXPECT_EQ(c.env_steps, 4000u);
+  EXPECT_EQ(c.tasks[0].seed_counter, 5u);
+  EXPECT_EQ(c.tasks[1].seed_counter, 4u);
+  // Neither count goes below zero, whatever it is given.
+  const EpisodeCounters d =
+      CountersBetweenEpisodes(100, {{0, 0, 1, 0, false}, {5, 0, 0, 300, false}}, 0);
+  EXPECT_EQ(d.env_steps, 0u);
+  EXPECT_EQ(d.tasks[1].seed_counter, 0u);
 }
 
 // The schedule the counters resume: p_start (n - i) / n, then 0.

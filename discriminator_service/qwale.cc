@@ -25,10 +25,14 @@ QNormaliser QNormaliser::Fit(const float* q, size_t n) {
   return qn;
 }
 
+float TaskWeight(int32_t task, int life_task, float off_task_weight) {
+  return life_task < 0 || task == life_task ? 1.f : off_task_weight;
+}
+
 void PriorWeights(const float* q, const int32_t* task, int n, float baseline, int life_task,
                   float off_task_weight, float* out) {
   for (int i = 0; i < n; ++i) {
-    const float tw = task[i] == life_task ? 1.f : off_task_weight;
+    const float tw = TaskWeight(task[i], life_task, off_task_weight);
     out[i] = tw * std::exp(q[i] - baseline);
   }
 }
@@ -96,7 +100,8 @@ float Discriminator::Update(const Batch& prior, const Batch& online, float basel
     PriorWeights(prior.prior_q.data(), prior.task.data(), np, baseline, life_task,
                  cfg_.off_task_weight(), w_.data());
   } else {
-    for (int i = 0; i < np; ++i) w_[i] = prior.task[i] == life_task ? 1.f : cfg_.off_task_weight();
+    for (int i = 0; i < np; ++i)
+      w_[i] = TaskWeight(prior.task[i], life_task, cfg_.off_task_weight());
   }
   float loss;
   if (!cfg_.mixup()) {

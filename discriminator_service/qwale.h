@@ -35,8 +35,11 @@ struct QNormaliser {
   float operator()(float q) const { return hi > lo ? (q - lo) / (hi - lo) : 0.f; }
 };
 
-// Weight of prior sample i: task_weight_i * exp(q_i - baseline), task_weight_i =
-// off_task_weight when task[i] != life_task, else 1. q: normalised prior Q.
+// 1 for the life's own task, and for every task when life_task < 0 (no
+// life: no task is "another"); off_task_weight otherwise.
+float TaskWeight(int32_t task, int life_task, float off_task_weight);
+// Weight of prior sample i: TaskWeight(task[i]) * exp(q_i - baseline).
+// q: normalised prior Q.
 std::vector<float> PriorWeights(const float* q, const int32_t* task, int n, float baseline,
                                 int life_task, float off_task_weight);
 void PriorWeights(const float* q, const int32_t* task, int n, float baseline, int life_task,

@@ -29,6 +29,11 @@ TEST(QwaleWeights, HandComputed) {
   EXPECT_FLOAT_EQ(w[1], std::exp(0.5f));
   EXPECT_FLOAT_EQ(w[2], 0.5f * 1.f);  // other task, q == baseline
   EXPECT_FLOAT_EQ(w[3], 0.5f * std::exp(-0.25f));
+  // No life (life_task -1, a cluster outside a single life): no task is
+  // another's, every weight is exp(q - b) alone.
+  w = PriorWeights(q, task, 4, 0.5f, /*life_task=*/-1, 0.5f);
+  EXPECT_FLOAT_EQ(w[2], 1.f);
+  EXPECT_FLOAT_EQ(w[3], std::exp(-0.25f));
   const float raw[3] = {-2.f, 2.f, 0.f};
   QNormaliser n = QNormaliser::Fit(raw, 3);
   EXPECT_FLOAT_EQ(n(-2.f), 0.f);

@@ -4,7 +4,6 @@
 #include <chrono>
 #include <climits>
 #include <filesystem>
-#include <fstream>
 
 #include <spdlog/spdlog.h>
 
@@ -468,10 +467,9 @@ int ActorService::RunLife() {
   } else {
     const fs::path dir = fs::path(ctx_.run_dir()) / "results";
     fs::create_directories(dir);
-    std::ofstream out(dir / "lives.jsonl", std::ios::app);
-    out << single_life::ResultJson(res) << "\n";
-    out.flush();
-    if (!out) throw std::runtime_error("could not append to " + (dir / "lives.jsonl").string());
+    const std::string error =
+        single_life::AppendResultLine((dir / "lives.jsonl").string(), single_life::ResultJson(res));
+    if (!error.empty()) throw std::runtime_error(error);
     spdlog::info("single life over: success {} after {} steps ({:.0f} s, policy version {})",
                  res.success, step, res.wall_s, policy_.version());
   }

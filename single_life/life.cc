@@ -77,8 +77,10 @@ Prior LoadPrior(const std::string& dir) {
   if (!fs::exists(ckpt)) throw std::runtime_error("no prior checkpoint " + ckpt);
   mtq::replay::Dataset d = mtq::replay::ReadDataset(data);
   p.data = std::move(d.data);
-  if (p.data.prior_q.empty()) p.data.prior_q.assign(p.data.size, 0.f);
-  mtq::replay::PriorQRange(d.meta, &p.q_min, &p.q_max);  // absent: Prior's defaults [0, 1]
+  p.has_q = !p.data.prior_q.empty();
+  if (!p.has_q) p.data.prior_q.assign(p.data.size, 0.f);
+  // Absent: Prior's defaults [0, 1].
+  p.has_q = mtq::replay::PriorQRange(d.meta, &p.q_min, &p.q_max) && p.has_q;
   p.checkpoint = mtq::learner::Checkpointer::Read(ckpt);
   return p;
 }
@@ -152,6 +154,11 @@ LifeResult RunLife(const LifeOptions& o) {
   mtq::Batch disc_prior;
   mtq::qwale::QNormaliser norm{o.prior->q_min, o.prior->q_max};
   if (qwale) {
+    // As the distributed discriminator does (discriminator_service.cc).
+    if (!o.prior->has_q)
+      throw std::runtime_error(std::string(MethodName(o.method)) +
+                               " needs a prior with the frozen critic's Q and its range (an "
+                               "mtq-prior export), not a plain replay export");
     frozen = std::make_unique<mtq::sac::MtSac>(cfg.sac(), o.seed * 2 + 2);
     frozen->Load(o.prior->checkpoint);
     disc = std::make_unique<mtq::qwale::Discriminator>(cfg.discriminator(), o.seed * 2 + 3);

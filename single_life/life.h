@@ -43,6 +43,9 @@ struct Prior {
   mtq::ckpt::Checkpoint checkpoint;
   mtq::Batch data;             // prior_q filled (zeros if the file had none)
   float q_min = 0, q_max = 1;  // the raw Q range prior_q was normalised with
+  // The file had prior_q and its range (an mtq-prior export). Without them
+  // the weights exp(q - b) are meaningless: the QWALE methods refuse it.
+  bool has_q = false;
 };
 // Reads <dir>/prior.mtqd and <dir>/checkpoint.bin. Throws std::runtime_error.
 Prior LoadPrior(const std::string& dir);

@@ -1,6 +1,12 @@
 #include "single_life/result.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <sstream>
 
 #include "actor/tasks/task.h"
@@ -86,11 +92,72 @@ std::string Field(const std::string& line, const std::string& key) {
 }
 }  // namespace
 
+namespace {
+// One JSON object, whole: brackets balance outside strings and the last
+// bracket closes the first. A row a kill cut short is not.
+bool IsWholeObject(const std::string& line) {
+  size_t end = line.find_last_not_of(" \t\r\n");
+  if (line.empty() || line[0] != '{' || end == std::string::npos || line[end] != '}') return false;
+  int depth = 0;
+  bool in_string = false, escaped = false;
+  for (size_t i = 0; i <= end; ++i) {
+    const char c = line[i];
+    if (in_string) {
+      if (escaped) {
+        escaped = false;
+      } else if (c == '\\') {
+        escaped = true;
+      } else if (c == '"') {
+        in_string = false;
+      }
+      continue;
+    }
+    if (c == '"') {
+      in_string = true;
+    } else if (c == '{' || c == '[') {
+      ++depth;
+    } else if (c == '}' || c == ']') {
+      if (--depth < 0) return false;
+      if (depth == 0 && i != end) return false;
+    }
+  }
+  return depth == 0 && !in_string;
+}
+}  // namespace
+
 std::string ResultKey(const std::string& line) {
+  if (!IsWholeObject(line)) return "";
   const std::string t = Field(line, "task"), m = Field(line, "method"), k = Field(line, "masking"),
                     s = Field(line, "seed");
   if (t.empty() || m.empty() || k.empty() || s.empty()) return "";
   return t + "|" + m + "|" + k + "|" + s;
+}
+
+std::string AppendResultLine(const std::string& path, const std::string& json) {
+  const int fd = ::open(path.c_str(), O_RDWR | O_APPEND | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) return "cannot open " + path + ": " + std::strerror(errno);
+  std::string text;
+  struct stat st {};
+  char last = '\n';
+  if (::fstat(fd, &st) == 0 && st.st_size > 0 && ::pread(fd, &last, 1, st.st_size - 1) == 1 &&
+      last != '\n') {
+    text = "\n";  // the cut row stays a line of its own, which readers skip
+  }
+  text += json;
+  text += '\n';
+  std::string error;
+  for (size_t done = 0; done < text.size();) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      error = "cannot append to " + path + ": " + (n < 0 ? std::strerror(errno) : "short write");
+      break;
+    }
+    done += static_cast<size_t>(n);
+  }
+  if (::close(fd) != 0 && error.empty())
+    error = "cannot close " + path + ": " + std::strerror(errno);
+  return error;
 }
 
 std::string ResultJson(const LifeResult& r) {

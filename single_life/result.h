@@ -52,8 +52,13 @@ void RecordTcp(const mtq::tasks::Task& task, LifeResult* r);
 // One JSON line (no newline): task, method, masking ("on"/"off"), seed,
 // success, steps, steps_to_success (null on failure), wall_s, ... trajectory.
 std::string ResultJson(const LifeResult& r);
+// Appends one row and its newline to results/lives.jsonl in one write(2),
+// so a kill cannot leave half of it; should an earlier row have been cut
+// (a full disk), a newline first, so that the new row is a line of its own.
+// Returns "" or what failed.
+std::string AppendResultLine(const std::string& path, const std::string& json);
 // Key "task|method|masking|seed" of a JSON line written by ResultJson ("" if
-// the line is not one).
+// the line is not one, or not whole: a resumed run redoes a cut row's life).
 std::string ResultKey(const std::string& json_line);
 std::string ResultKey(const std::string& task, Method m, bool mask_goal, uint64_t seed);
 

@@ -158,9 +158,8 @@ int main(int argc, char** argv) {
                 o.seed = seed;
                 o.prior = &prior;
                 const sl::LifeResult r = sl::RunLife(o);
-                std::ofstream out(file, std::ios::app);
-                out << sl::ResultJson(r) << "\n";
-                out.flush();
+                const std::string error = sl::AppendResultLine(file.string(), sl::ResultJson(r));
+                if (!error.empty()) throw std::runtime_error(error);
                 ++ran;
                 std::cout << "[" << index << "/" << total << "] " << t << " " << sl::MethodName(m)
                           << " masking " << (mask ? "on" : "off") << " seed " << seed << ": "

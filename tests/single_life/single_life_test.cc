@@ -112,6 +112,34 @@ sl::LifeOptions Options(SL::Method m, uint64_t seed) {
 
 }  // namespace
 
+// A plain replay export (no prior_q, no Q range) as the prior: the QWALE
+// methods refuse it, where weights of exp(0 - raw Q) would silently train D on
+// online data alone; fine-tune, which needs no Q, still loads it.
+TEST(SingleLife, QwaleRefusesAPriorWithoutQ) {
+  EXPECT_TRUE(TinyPrior().has_q);
+  const fs::path d = fs::path(TinyPriorDir()).string() + "_noq";
+  fs::remove_all(d);
+  fs::create_directories(d);
+  fs::copy_file(fs::path(TinyPriorDir()) / "checkpoint.bin", d / "checkpoint.bin");
+  mtq::replay::Dataset ds = mtq::replay::ReadDataset(TinyPriorDir() + "/prior.mtqd");
+  ds.data.prior_q.clear();
+  mtq::replay::WriteDataset((d / "prior.mtqd").string(), ds.data, {});
+  const sl::Prior plain = sl::LoadPrior(d.string());
+  EXPECT_FALSE(plain.has_q);
+  EXPECT_EQ(plain.data.size, TinyPrior().data.size);
+  sl::LifeOptions o = Options(SL::MT_QWALE, 3);
+  o.prior = &plain;
+  try {
+    sl::RunLife(o);
+    ADD_FAILURE() << "a Q-less prior was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("mt-qwale needs a prior with the frozen critic's Q"),
+              std::string::npos)
+        << e.what();
+  }
+  fs::remove_all(d);
+}
+
 // The SAC buffer's prior part shares prior_transitions evenly among the
 // tasks (each task's newest) instead of taking the export's tail, which is
 // the last tasks' alone.
@@ -162,6 +190,36 @@ TEST(SingleLife, ShortLifeCompletesAndRecords) {
   EXPECT_EQ(sl::ResultKey(j), sl::ResultKey("drawer-close", SL::MT_QWALE, false, 1));
   EXPECT_NE(j.find("\"success\":"), std::string::npos);
   EXPECT_NE(j.find("\"trajectory\":[["), std::string::npos);
+}
+
+// A row a kill cut short is not a finished life (the resumed run redoes it,
+// where report.py skips the line), and the next row does not glue onto it.
+TEST(SingleLife, ACutRowIsNotDoneAndTheNextRowIsALineOfItsOwn) {
+  sl::LifeResult r;
+  r.task = "drawer-close";
+  r.method = SL::MT_QWALE;
+  r.seed = 5;
+  r.trajectory = {{0.1f, 0.6f, 0.2f}, {0.2f, 0.6f, 0.2f}};
+  const std::string j = sl::ResultJson(r);
+  const std::string key = sl::ResultKey("drawer-close", SL::MT_QWALE, false, 5);
+  ASSERT_EQ(sl::ResultKey(j), key);
+  for (size_t n = 1; n < j.size(); ++n) EXPECT_EQ(sl::ResultKey(j.substr(0, n)), "") << n;
+  EXPECT_EQ(sl::ResultKey(j + "}"), "");
+  EXPECT_EQ(sl::ResultKey(j + " \r"), key);
+
+  const fs::path file = fs::temp_directory_path() / ("mtq_sl_rows_" + std::to_string(getpid()));
+  fs::remove(file);
+  ASSERT_EQ(sl::AppendResultLine(file.string(), j), "");       // creates it
+  { std::ofstream(file, std::ios::app) << j.substr(0, 120); }  // a cut row
+  ASSERT_EQ(sl::AppendResultLine(file.string(), j), "");
+  ASSERT_EQ(sl::AppendResultLine(file.string(), j), "");
+  std::ifstream in(file);
+  std::vector<std::string> keys;
+  for (std::string line; std::getline(in, line);) keys.push_back(sl::ResultKey(line));
+  EXPECT_EQ(keys, (std::vector<std::string>{key, "", key, key}));
+  fs::remove(file);
+  EXPECT_NE(sl::AppendResultLine("/nonexistent-dir/lives.jsonl", j).find("cannot open"),
+            std::string::npos);
 }
 
 TEST(SingleLife, LockstepIsDeterministic) {

@@ -76,14 +76,54 @@ TEST_F(PipelineTest, UpTrainsPublishesResumesAndDownLeavesNothing) {
   EXPECT_GE(Counter(json, "learner", "update_step"), Counter(json, "learner", "resumed_from"))
       << json;
 
-  // down stops every process.
   std::vector<pid_t> pids;
   for (const char* role : {"replay", "learner", "actor", "discriminator"}) {
     pids.push_back(static_cast<pid_t>(Pid(json, role)));
   }
+  // A second `up` on a running folder (a launcher killed without `down`, then
+  // rerun) would start a second replay server on the same WAL: refused, and
+  // the running processes are left as they are.
+  const std::string cluster_json = ReadFile(run_dir_ + "/cluster.json");
+  const auto [urc, uout] = Mtq("up " + config_ + " --detach");
+  EXPECT_EQ(urc, 2) << uout;
+  EXPECT_NE(uout.find("replay:0 (pid " + std::to_string(pids[0]) + ")"), std::string::npos) << uout;
+  EXPECT_NE(uout.find("still running; `launch/mtq down --run-dir"), std::string::npos) << uout;
+  EXPECT_EQ(ReadFile(run_dir_ + "/cluster.json"), cluster_json);
+  for (pid_t p : pids) EXPECT_EQ(::kill(p, 0), 0) << "pid " << p << " was stopped";
+
+  // down stops every process.
   const auto [drc, dout] = Mtq("down");
   EXPECT_EQ(drc, 0) << dout;
   for (pid_t p : pids) EXPECT_NE(::kill(p, 0), 0) << "pid " << p << " still alive";
+}
+
+// A job runner's SIGTERM to the launcher of a long pretraining (`mtq demo`,
+// the protocol's first stage) takes the cluster down with it: the cluster's
+// processes run in their own sessions and would otherwise outlive it.
+TEST_F(PipelineTest, DemoStoppedBySigtermTakesItsClusterDown) {
+  const std::string out = (fs::path(dir_) / "demo.out").string();
+  Subprocess demo(
+      {"/usr/bin/env", "MTQ_NO_CURRENT_LINK=1", "MTQ_BIN=" + BinDir(), kRoot + "/launch/mtq",
+       "demo", "--config", config_, "--run-dir", run_dir_, "--timeout", "300"},
+      out);
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (ReadFile(out).find("all 4 processes ready") == std::string::npos &&
+         std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  const std::string cluster_json = ReadFile(run_dir_ + "/cluster.json");
+  std::vector<pid_t> pids;
+  const std::regex pid_re("\"pid\": (\\d+)");
+  for (auto it = std::sregex_iterator(cluster_json.begin(), cluster_json.end(), pid_re);
+       it != std::sregex_iterator(); ++it) {
+    pids.push_back(static_cast<pid_t>(std::stoll((*it)[1])));
+  }
+  ASSERT_EQ(pids.size(), 4u) << ReadFile(out);
+  for (pid_t p : pids) ASSERT_EQ(::kill(p, 0), 0) << "pid " << p << " not running";
+  demo.Signal(SIGTERM);
+  EXPECT_EQ(demo.Wait(std::chrono::seconds(30)), 1) << ReadFile(out);
+  EXPECT_NE(ReadFile(out).find("mtq: error: interrupted"), std::string::npos) << ReadFile(out);
+  for (pid_t p : pids) EXPECT_NE(::kill(p, 0), 0) << "pid " << p << " outlived the launcher";
 }
 
 TEST_F(PipelineTest, BadConfigStartsNothing) {

@@ -244,6 +244,9 @@ void ActorService::StepEnv(Env* env) {
 void ActorService::AddTransition(const tasks::Observation& obs, const tasks::Action& a,
                                  float reward, const tasks::Observation& next, bool terminal,
                                  int task_id) {
+  // Full only when a stop cut the last Publish short: this transition is
+  // one the next start redoes (its episode counters were not saved past it).
+  if (pending_n_ == pending_.size) return;
   const int i = pending_n_++;
   std::copy(obs.begin(), obs.end(), pending_.obs.begin() + i * kObsDim);
   std::copy(a.begin(), a.end(), pending_.action.begin() + i * kActDim);
@@ -348,8 +351,11 @@ void ActorService::Publish() {
   wire::TransitionBatch w;
   dds::FillHeader(who_, ++batch_seq_, policy_.version(), &w.header());
   BatchToWire(view, next_transition_seq_, &w);
-  // Logged first: if the write blocks and the process dies, the next start resends it.
-  if (log_ != nullptr) log_->Append(w);
+  // Logged first: if the write blocks and the process dies, the next start
+  // resends it. Once: a stop that cut the write short leaves it pending, and
+  // the final Publish tries it again.
+  if (log_ != nullptr && !pending_logged_) log_->Append(w);
+  pending_logged_ = true;
   if (!WriteBatch(w)) return;
   // The discriminator's copy: never blocks the life (its reader takes at once).
   if (life_writer_ != nullptr && !life_writer_->Write(w)) ++life_write_failures_;
@@ -358,6 +364,7 @@ void ActorService::Publish() {
   next_transition_seq_ += pending_n_;
   transitions_sent_ += static_cast<uint64_t>(pending_n_);
   pending_n_ = 0;
+  pending_logged_ = false;
   ++batches_sent_;
 }
 
@@ -514,8 +521,12 @@ int ActorService::Run() {
   uint64_t steps0 = env_steps_.load();  // a restarted actor's count starts where it stood
   // Checked before stepping: a restarted actor may have reached it already.
   const auto reached = [&] { return max_steps > 0 && env_steps_.load() >= max_steps; };
-  while (!StopRequested() && !stop_.load() && !reached()) {
-    for (Env& env : envs_) StepEnv(&env);
+  const auto stopping = [&] { return StopRequested() || stop_.load(); };
+  while (!stopping() && !reached()) {
+    for (Env& env : envs_) {
+      if (stopping()) break;  // a blocked write returned on it: the batch is still pending
+      StepEnv(&env);
+    }
     const auto now = std::chrono::steady_clock::now();
     const double dt = std::chrono::duration<double>(now - t0).count();
     if (dt > 2.0) {

@@ -98,6 +98,7 @@ class ActorService {
   std::mt19937_64 rng_;
   Batch pending_;
   int pending_n_ = 0;
+  bool pending_logged_ = false;  // pending_ is in the durable log already
   uint64_t next_transition_seq_ = 0;
   uint64_t batch_seq_ = 0;
   // The last kResendBatches batches written, oldest first: what a restarted

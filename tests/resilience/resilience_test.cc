@@ -20,6 +20,7 @@
 
 #include <gtest/gtest.h>
 
+#include "actor/batch_log.h"
 #include "tests/common/cluster.h"
 
 namespace mtq::testing {
@@ -270,6 +271,50 @@ TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
 // an actor that joins later can only have a policy if the policy topic's
 // durability hands it the latest sample at once. No clock is read, so load
 // cannot fail it; the latency is printed for docs/performance.md.
+// SIGTERM (`mtq down`) while flow control holds an actor's write: the write
+// returns on the stop with its batch still pending. The actor's other envs
+// must not step on (they appended past the full batch, out of bounds), and
+// the pending batch, logged once before the write, must not be logged again
+// by the final publish. Three envs, no learner: the replay server holds the
+// actor once min_size_to_sample + error_buffer / samples_per_insert are in.
+TEST_F(ResilienceTest, ActorStoppedWhileFlowControlHoldsItLogsEachBatchOnceAndWhole) {
+  constexpr int kPerMessage = 20;
+  WriteConfig("res-stop", 16, R"(cluster {
+  process { role: "replay" }
+  process { role: "actor" id: 0 }
+}
+env { tasks: "reach" tasks: "drawer-close" tasks: "window-close" }
+sac { num_tasks: 8 batch_size: 32 hidden: 32 }
+replay { min_size_to_sample: 200 samples_per_insert: 16 error_buffer: 400 flush_interval_ms: 50 }
+actor { eval_every_episodes: 0 transitions_per_message: )" +
+                                      std::to_string(kPerMessage) + " }\n");
+  Up();
+  std::string json =
+      WaitFor([](const std::string& j) { return Counter(j, "actor", "write_waits") >= 3; }, 60);
+  ASSERT_GE(Counter(json, "actor", "write_waits"), 3) << "the actor was never held: " << json;
+  const int64_t pid = Counter(json, "actor", "pid");
+  ASSERT_GT(pid, 1) << json;
+  ASSERT_EQ(::kill(static_cast<pid_t>(pid), SIGTERM), 0);
+  for (int i = 0; i < 3000 && Alive(pid); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_FALSE(Alive(pid)) << "the actor did not stop within 30 s";
+  const std::string log = ReadFile(run_dir_ + "/logs/actor-0.log");
+  EXPECT_NE(log.find("stopping after"), std::string::npos) << "no clean stop: " << log;
+
+  actor::BatchLog batch_log(run_dir_ + "/actor_log/actor-0", 1 << 20);
+  const std::vector<wire::TransitionBatch> logged = batch_log.Recover();
+  ASSERT_FALSE(logged.empty());
+  uint64_t next_seq = 0;
+  for (const auto& b : logged) {
+    EXPECT_GE(b.count(), 1u);
+    EXPECT_LE(b.count(), static_cast<uint32_t>(kPerMessage)) << "a batch past its buffer";
+    EXPECT_GE(b.first_transition_seq(), next_seq) << "a batch logged twice, or out of order";
+    next_seq = b.first_transition_seq() + b.count();
+  }
+  std::printf("actor stopped under flow control: %zu batches logged, the last ending at seq %llu\n",
+              logged.size(), static_cast<unsigned long long>(next_seq));
+}
+
 TEST_F(ResilienceTest, SecondActorGetsTheCurrentPolicyAtOnce) {
   std::string training = kReachTraining;
   const std::string every = "publish_every_updates: 10 ";

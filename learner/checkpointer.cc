@@ -4,6 +4,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <optional>
 #include <stdexcept>
 
 #include <spdlog/spdlog.h>
@@ -17,9 +19,18 @@ namespace {
 namespace fs = std::filesystem;
 constexpr char kMagic[8] = {'M', 'T', 'Q', 'C', 'K', 'P', 'T', '1'};
 
-uint64_t StepOf(const fs::path& p) {
-  const std::string name = p.filename().string();  // ckpt-000000123.bin
-  return std::stoull(name.substr(5, name.size() - 9));
+// "ckpt-000000123.bin" -> 123; nullopt for any other name (a stray
+// "ckpt-old.bin" must not stop the learner).
+std::optional<uint64_t> StepOf(const fs::path& p) {
+  const std::string name = p.filename().string();
+  if (name.size() <= 9 || name.rfind("ckpt-", 0) != 0 || p.extension() != ".bin")
+    return std::nullopt;
+  const std::string digits = name.substr(5, name.size() - 9);
+  if (digits.size() > 19 ||
+      !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+    return std::nullopt;
+  }
+  return std::stoull(digits);
 }
 
 }  // namespace
@@ -33,17 +44,13 @@ Checkpointer::Checkpointer(std::string dir, int keep) : dir_(std::move(dir)), ke
 }
 
 std::vector<std::string> Checkpointer::List() const {
-  std::vector<fs::path> files;
+  std::vector<std::pair<uint64_t, std::string>> files;
   for (const auto& e : fs::directory_iterator(dir_)) {
-    const std::string n = e.path().filename().string();
-    if (n.rfind("ckpt-", 0) == 0 && e.path().extension() == ".bin" && n.size() > 9) {
-      files.push_back(e.path());
-    }
+    if (const auto step = StepOf(e.path())) files.emplace_back(*step, e.path().string());
   }
-  std::sort(files.begin(), files.end(),
-            [](const fs::path& a, const fs::path& b) { return StepOf(a) > StepOf(b); });
+  std::sort(files.begin(), files.end(), std::greater<>());
   std::vector<std::string> out;
-  for (const auto& f : files) out.push_back(f.string());
+  for (auto& f : files) out.push_back(std::move(f.second));
   return out;
 }
 
@@ -60,8 +67,14 @@ std::string Checkpointer::Save(const ckpt::Checkpoint& c) {
              std::string_view(reinterpret_cast<const char*>(&len), sizeof(len)),
              std::string_view(reinterpret_cast<const char*>(&crc), sizeof(crc)), payload});
   if (!error.empty()) throw std::runtime_error("checkpoint not saved: " + error);
-  const auto files = List();
-  for (size_t i = static_cast<size_t>(keep_); i < files.size(); ++i) fs::remove(files[i]);
+  // The newest keep_ at or below this step. Files above it are ones that did
+  // not verify at start (a valid one would have been resumed from): counted,
+  // they would push out the new checkpoints of the fresh start.
+  int kept = 0;
+  for (const std::string& f : List()) {
+    if (*StepOf(f) > c.update_step()) continue;
+    if (++kept > keep_) fs::remove(f);
+  }
   return path;
 }
 

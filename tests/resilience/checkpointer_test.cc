@@ -98,5 +98,27 @@ TEST_F(CheckpointerTest, AllCorruptMeansFreshStartAndTempFilesAreIgnored) {
   EXPECT_FALSE(ck.LoadLatest().has_value());
 }
 
+// No checkpoint verifies, so the learner starts afresh at step 0 while the
+// corrupt files of higher steps are still there: retention must not count
+// them, or it deletes each new checkpoint as it is written. A stray file of
+// another name is neither listed nor a crash.
+TEST_F(CheckpointerTest, AFreshStartBesideCorruptFilesKeepsItsOwnCheckpoints) {
+  Checkpointer ck(dir_.string(), 2);
+  for (uint64_t step : {4800, 4900, 5000}) {
+    std::ofstream(ck.Save(Make(step)), std::ios::trunc) << "flipped to garbage";
+  }
+  std::ofstream(dir_ / "ckpt-old.bin") << "a user's copy";
+  EXPECT_EQ(ck.List().size(), 2u);  // 5000 and 4900: 4800 went by retention
+  EXPECT_FALSE(ck.LoadLatest().has_value());
+  EXPECT_TRUE(fs::exists(ck.Save(Make(100))));
+  EXPECT_EQ(ck.LoadLatest()->update_step(), 100u);
+  ck.Save(Make(200));
+  ck.Save(Make(300));
+  EXPECT_FALSE(fs::exists(dir_ / "ckpt-000000000100.bin"));  // the fresh run's own retention
+  EXPECT_EQ(ck.LoadLatest()->update_step(), 300u);
+  EXPECT_EQ(ck.List().size(), 4u);  // 5000, 4900 (corrupt, kept), 300, 200
+  EXPECT_TRUE(fs::exists(dir_ / "ckpt-old.bin"));
+}
+
 }  // namespace
 }  // namespace mtq::learner

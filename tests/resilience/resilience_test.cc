@@ -279,7 +279,8 @@ TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
 // actor once min_size_to_sample + error_buffer / samples_per_insert are in.
 TEST_F(ResilienceTest, ActorStoppedWhileFlowControlHoldsItLogsEachBatchOnceAndWhole) {
   constexpr int kPerMessage = 20;
-  WriteConfig("res-stop", 16, R"(cluster {
+  WriteConfig("res-stop", 16,
+              R"(cluster {
   process { role: "replay" }
   process { role: "actor" id: 0 }
 }
@@ -287,7 +288,7 @@ env { tasks: "reach" tasks: "drawer-close" tasks: "window-close" }
 sac { num_tasks: 8 batch_size: 32 hidden: 32 }
 replay { min_size_to_sample: 200 samples_per_insert: 16 error_buffer: 400 flush_interval_ms: 50 }
 actor { eval_every_episodes: 0 transitions_per_message: )" +
-                                      std::to_string(kPerMessage) + " }\n");
+                  std::to_string(kPerMessage) + " }\n");
   Up();
   std::string json =
       WaitFor([](const std::string& j) { return Counter(j, "actor", "write_waits") >= 3; }, 60);

@@ -188,7 +188,14 @@ int LearnerService::Run() {
   uint64_t window_n0 = sac_->update_step();
   Batch batch;
   sac::UpdateStats stats;
-  bool done = false;
+  // Checked before the first update: a learner restarted on a finished run
+  // (the next leg of a demo, a protocol rerun) must not run past it.
+  bool done = lc.max_updates() > 0 && sac_->update_step() >= lc.max_updates();
+  if (done) {
+    status_->SetState("done");
+    spdlog::info("max_updates {} already reached at update {}", lc.max_updates(),
+                 sac_->update_step());
+  }
   while (!StopRequested()) {
     if (done) {
       SleepOrStop(100);

@@ -373,6 +373,50 @@ TEST_F(ResilienceTest, SecondActorGetsTheCurrentPolicyAtOnce) {
 // Two launchers with --host, as on two machines (here one machine, two run
 // folders): "hub" runs replay and learner, "edge" the actors. DDS discovery
 // joins them into one cluster; each launcher owns only its host's processes.
+// A learner restarted on a run that has reached max_updates (the next leg of
+// a demo, a protocol rerun) is done at once: it did one more update and
+// saved ckpt-(max + 1) at every restart.
+TEST_F(ResilienceTest, LearnerRestartedAfterMaxUpdatesStaysAtIt) {
+  constexpr int kMaxUpdates = 300;
+  WriteConfig("res-max", 17,
+              R"(cluster {
+  process { role: "replay" }
+  process { role: "learner" }
+  process { role: "actor" id: 0 }
+}
+env { tasks: "reach" }
+sac { num_tasks: 8 batch_size: 32 hidden: 32 }
+replay { min_size_to_sample: 200 flush_interval_ms: 50 }
+actor { transitions_per_message: 20 eval_every_episodes: 0 }
+learner { publish_every_updates: 50 checkpoint_every_updates: 100 prefetch_batches: 2 max_updates: )" +
+                  std::to_string(kMaxUpdates) + " }\n");
+  Up();
+  const auto done = [](const std::string& j) {
+    return std::regex_search(Row(j, "learner"), std::regex("\"state\":\\s*\"done\""));
+  };
+  std::string json = WaitFor(done, 60);
+  ASSERT_TRUE(done(json)) << json;
+  EXPECT_EQ(Counter(json, "learner", "update_step"), kMaxUpdates) << json;
+  auto [rc, out] = Mtq("restart learner");
+  ASSERT_EQ(rc, 0) << out;
+  ASSERT_FALSE(WaitForLogLine(run_dir_ + "/logs/learner-0.log",
+                              std::regex("max_updates 300 already reached at update 300"), 30)
+                   .empty())
+      << ReadFile(run_dir_ + "/logs/learner-0.log");
+  json = WaitFor(done, 30);
+  EXPECT_TRUE(done(json)) << json;
+  EXPECT_EQ(Counter(json, "learner", "update_step"), kMaxUpdates) << json;
+  std::tie(rc, out) = Mtq("down");
+  ASSERT_EQ(rc, 0) << out;
+  const std::string newest = "ckpt-" + std::string(9, '0') + std::to_string(kMaxUpdates) + ".bin";
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(run_dir_ + "/checkpoints"))
+    names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  ASSERT_FALSE(names.empty());
+  EXPECT_EQ(names.back(), newest) << "a checkpoint past max_updates";
+}
+
 TEST_F(ResilienceTest, LaunchersOnTwoHostsFormOneCluster) {
   WriteConfig("res-hosts", 13, R"(cluster {
   process { role: "replay" host: "hub" }

@@ -390,12 +390,22 @@ bool ActorService::ResendRecent() {
   // A first match needs no resend, unless the batches are an earlier run's.
   if ((first && !resend_recovered_) || recent_.empty()) return true;
   spdlog::info("a replay server (re)joined: resending the last {} batches", recent_.size());
-  for (auto& old : recent_) {
-    while (!transitions_->Write(old)) {
-      if (StopRequested() || stop_.load()) return false;  // the log keeps them for the next start
-      WaitForReplay();
+  size_t i = 0;
+  while (i < recent_.size()) {
+    if (transitions_->Write(recent_[i])) {
+      ++resent_;
+      ++i;
+      continue;
     }
-    ++resent_;
+    if (StopRequested() || stop_.load()) return false;  // the log keeps them for the next start
+    WaitForReplay();
+    if (transitions_->total_matches() > seen_matches_) {
+      // Another server joined while this one was gone: it lacks the batches
+      // already resent too.
+      seen_matches_ = transitions_->total_matches();
+      spdlog::info("another replay server joined mid-resend: resending from the first batch");
+      i = 0;
+    }
   }
   resend_recovered_ = false;
   return true;

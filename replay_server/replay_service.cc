@@ -103,7 +103,17 @@ void ReplayService::InsertLoop() {
     }
     if (store_->rate_limiter().cancelled()) return;
     ++batches_in_;
-    store_->Insert(w.header().sender_id(), w.first_transition_seq(), b);  // counts its own drops
+    // Counts its own drops. On a WAL error the batch is tried again until the
+    // disk takes it: meanwhile later batches wait in the DDS histories and
+    // flow control holds the actors, rather than the rows being lost.
+    while (store_->Insert(w.header().sender_id(), w.first_transition_seq(), b).wal_failed) {
+      ++wal_retries_;
+      std::unique_lock<std::mutex> lock(mu_);
+      if (cv_.wait_for(lock, std::chrono::milliseconds(500), [this] { return stopping_; }) ||
+          StopRequested()) {
+        return;
+      }
+    }
   }
 }
 
@@ -214,6 +224,7 @@ std::string ReplayService::Counters() const {
       .Add("replies", replies_.load())
       .Add("batches_in", batches_in_.load())
       .Add("insert_waits", insert_waits_.load())
+      .Add("wal_retries", wal_retries_.load())
       .Add("actors", s.actors)
       .AddRaw("dropped", drops_.ToJson())
       .AddRaw("store_dropped", store_drops.str())

@@ -55,6 +55,7 @@ class ReplayService {
   std::atomic<uint64_t> replies_{0};
   std::atomic<uint64_t> batches_in_{0};
   std::atomic<uint64_t> insert_waits_{0};
+  std::atomic<uint64_t> wal_retries_{0};  // a batch tried again after a WAL error
 
   MetricsFile metrics_;
   std::unique_ptr<dds::Participant> participant_;

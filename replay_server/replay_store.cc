@@ -236,10 +236,13 @@ InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch
           EncodeTransitionTo(actor, seq, t, has_q, &record_);
           wal_->Append(record_, Wal::Key{t.task, table.inserted()});
         } catch (const std::exception& e) {
-          // not stored and the mark not advanced: a resend can still bring it
+          // Not stored, and nothing after it either: a later row would move
+          // the mark past it, and the retry of this batch (InsertResult)
+          // would find it a duplicate.
           CountDropLocked(kWalError, 1, e.what());
           ++r.dropped;
-          continue;
+          r.wal_failed = true;
+          break;
         }
       }
       next = seq + 1;

@@ -65,6 +65,10 @@ struct InsertResult {
   int accepted = 0;
   int duplicates = 0;
   int dropped = 0;  // invalid (not counting duplicates)
+  // A WAL append failed (disk full, I/O error): that row and the rest of the
+  // batch were not taken and the actor's mark stands before them. Insert the
+  // same batch again later; the rows before it come back as duplicates.
+  bool wal_failed = false;
 };
 
 struct ReplayStats {

@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -206,6 +207,52 @@ TEST(PersistenceTest, EvictedSegmentsAreDeletedAndMarksSurvive) {
   EXPECT_EQ(store.NextSeq(1), 100u);
   EXPECT_EQ(store.Insert(1, 0, MakeBatch(100, 0, 0.f)).duplicates, 100);
   EXPECT_EQ(store.NextSeq(2), 1000u);
+}
+
+// One WAL append fails and the next would succeed (a transient I/O error;
+// here the next segment's name is taken, so exactly one rotation fails): the
+// row is not stored and neither is the rest of its batch, whose mark stays
+// before them; the same batch again stores exactly those. Before, the rows
+// after the failed one were taken, the mark moved past it, and the retry
+// found it a duplicate: lost for good.
+TEST(PersistenceTest, AWalErrorTakesNothingAfterItAndTheRetryStoresTheRest) {
+  TempDir tmp;
+  const std::string wal = tmp / "wal";
+  auto options = [&] {
+    ReplayStore::Options o = WalOptions(wal);
+    o.num_tasks = 1;
+    o.capacity_per_task = 1000;
+    o.segment_bytes = 4096;  // ~11 transitions per segment: rotations inside a batch
+    return o;
+  };
+  {
+    ReplayStore store(options());
+    ASSERT_EQ(store.Insert(1, 0, MakeBatch(30, 0, 0.f)).accepted, 30);
+    // wal-<16 digits>.seg: the next index after the newest segment.
+    const std::string newest = fs::path(SegmentFiles(wal).back()).stem().string();
+    char next_name[64];
+    std::snprintf(next_name, sizeof(next_name), "wal-%016llu.seg",
+                  std::stoull(newest.substr(4)) + 1);
+    const fs::path blocker = fs::path(wal) / next_name;
+    fs::create_directory(blocker);  // O_EXCL creation of that segment fails once
+    const Batch next = MakeBatch(30, 0, 30.f);
+    const InsertResult failed = store.Insert(1, 30, next);
+    fs::remove(blocker);  // before recovery reads the folder
+    EXPECT_TRUE(failed.wal_failed);
+    EXPECT_LT(failed.accepted, 30);
+    EXPECT_EQ(failed.dropped, 1);
+    EXPECT_EQ(store.NextSeq(1), 30u + static_cast<uint64_t>(failed.accepted));
+    const InsertResult retry = store.Insert(1, 30, next);
+    EXPECT_FALSE(retry.wal_failed);
+    EXPECT_EQ(retry.duplicates, failed.accepted);
+    EXPECT_EQ(retry.accepted, 30 - failed.accepted);
+    EXPECT_EQ(store.stats().inserts, 60u);
+  }
+  ReplayStore store(options());
+  std::vector<float> expect;
+  for (int i = 0; i < 60; ++i) expect.push_back(static_cast<float>(i));
+  EXPECT_EQ(Seqs(store.Contents(TableKind::kOnline)), expect);
+  EXPECT_EQ(store.NextSeq(1), 60u);
 }
 
 TEST(PersistenceTest, ConcurrentInsertsWithFastFlushAndRotationRecoverExactlyOnce) {

@@ -369,7 +369,7 @@ void ActorService::Publish() {
 }
 
 bool ActorService::WriteBatch(wire::TransitionBatch& w) {
-  if (transitions_->matched() == 0) WaitForReplay();
+  if (transitions_->reliable_matched() == 0) WaitForReplay();
   // A new batch must not overtake a cut-short resend: it would raise the
   // server's high-water mark above the batches not yet resent.
   if (transitions_->total_matches() > seen_matches_ && !ResendRecent()) return false;
@@ -413,13 +413,16 @@ bool ActorService::ResendRecent() {
 
 void ActorService::WaitForReplay() {
   bool logged = false;
-  while (transitions_->matched() == 0 && !StopRequested() && !stop_.load()) {
+  // Reliable readers only: a best-effort monitor (mtq-topic) stores nothing,
+  // and acting for it alone would push the batches out of the resend window.
+  while (transitions_->reliable_matched() == 0 && !StopRequested() && !stop_.load()) {
     if (!logged) {
       spdlog::warn("no replay server matched on {}; pausing", dds::kTransitionsTopic);
       logged = true;
       status_->SetState("waiting");
     }
-    transitions_->WaitForMatch(1, std::chrono::milliseconds(200));
+    // Until the next match (a monitor may hold the count above 0).
+    transitions_->WaitForMatch(transitions_->matched() + 1, std::chrono::milliseconds(200));
   }
   if (logged) {
     spdlog::info("replay server matched; resuming");
@@ -508,7 +511,7 @@ void ActorService::DrainWriter(bool wait_all) {
   const auto until = std::chrono::steady_clock::now() +
                      (wait_all ? std::chrono::seconds(600) : std::chrono::seconds(10));
   while (writer->wait_for_acknowledgments(Duration_t(1, 0)) != ReturnCode_t::RETCODE_OK) {
-    if (transitions_->matched() == 0 || std::chrono::steady_clock::now() >= until ||
+    if (transitions_->reliable_matched() == 0 || std::chrono::steady_clock::now() >= until ||
         (wait_all && (StopRequested() || stop_.load()))) {
       spdlog::warn("leaving with batches the replay server has not acknowledged{}",
                    log_ != nullptr ? " (the actor log resends them at the next start)" : "");
@@ -524,7 +527,7 @@ int ActorService::Run() {
   WaitForReplay();
   // An earlier run's logged batches go out now, not with the first new one:
   // a restarted actor may have no new one (max_env_steps already reached).
-  if (resend_recovered_ && transitions_->matched() > 0) ResendRecent();
+  if (resend_recovered_ && transitions_->reliable_matched() > 0) ResendRecent();
   spdlog::info("acting on {} tasks", envs_.size());
   const uint64_t max_steps = ctx_.config().actor().max_env_steps();
   auto t0 = std::chrono::steady_clock::now();

@@ -112,11 +112,31 @@ bool ReplyIsFor(const eprosima::fastrtps::rtps::SerializedPayload_t& payload,
   }
 }
 
+void ReaderRegistry::on_subscriber_discovery(fdds::DomainParticipant*,
+                                             eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) {
+  using Status = eprosima::fastrtps::rtps::ReaderDiscoveryInfo::DISCOVERY_STATUS;
+  std::lock_guard<std::mutex> lock(mu_);
+  const auto& guid = info.info.guid();
+  if (info.status == Status::REMOVED_READER) {
+    reliable_.erase(guid);
+  } else {
+    reliable_[guid] = info.info.m_qos.m_reliability.kind == fdds::RELIABLE_RELIABILITY_QOS;
+  }
+}
+
+bool ReaderRegistry::Reliable(const eprosima::fastrtps::rtps::GUID_t& reader) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  const auto it = reliable_.find(reader);
+  return it == reliable_.end() || it->second;
+}
+
 Participant::Participant(const config::DdsConfig& cfg) {
   LoadProfilesOnce(ResolveRepoPath(cfg.profiles_file()));
   auto* factory = fdds::DomainParticipantFactory::get_instance();
-  participant_ =
-      factory->create_participant_with_profile(cfg.domain_id(), cfg.participant_profile());
+  // No status goes to the participant's listener (StatusMask::none()): it is
+  // there for the discovery callbacks, which every mask gets.
+  participant_ = factory->create_participant_with_profile(
+      cfg.domain_id(), cfg.participant_profile(), &readers_, fdds::StatusMask::none());
   if (participant_ == nullptr) {
     throw DdsError("cannot create DDS participant with profile '" + cfg.participant_profile() +
                    "' on domain " + std::to_string(cfg.domain_id()));

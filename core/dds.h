@@ -13,11 +13,13 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <thread>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -85,6 +87,23 @@ bool ReplyIsFor(const eprosima::fastrtps::rtps::SerializedPayload_t& payload,
 uint64_t NowNs();
 void FillHeader(const Identity& who, uint64_t seq, uint64_t policy_version, wire::MsgHeader* h);
 
+// The QoS reliability of every reader discovered in the domain, by GUID:
+// what a writer needs to tell a reliable reader (a replay server) from a
+// best-effort one (mtq-topic's monitor), since Fast DDS 2.9 does not report
+// a matched reader's QoS (get_matched_subscription_data is unsupported).
+class ReaderRegistry : public fdds::DomainParticipantListener {
+ public:
+  void on_subscriber_discovery(fdds::DomainParticipant*,
+                               eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override;
+  // True if reliable, false if best effort; unknown (not discovered yet):
+  // true, so that a race with discovery errs the way the actors did before.
+  bool Reliable(const eprosima::fastrtps::rtps::GUID_t& reader) const;
+
+ private:
+  mutable std::mutex mu_;
+  std::map<eprosima::fastrtps::rtps::GUID_t, bool> reliable_;  // guarded by mu_
+};
+
 // One DomainParticipant per process, from the profiles file and the domain id
 // of the config. Owns the publisher, subscriber and topics.
 class Participant {
@@ -95,6 +114,7 @@ class Participant {
   Participant& operator=(const Participant&) = delete;
 
   fdds::DomainParticipant* get() const { return participant_; }
+  const ReaderRegistry& readers() const { return readers_; }
   fdds::Publisher* publisher() const { return publisher_; }
   fdds::Subscriber* subscriber() const { return subscriber_; }
   // Registers the type on first use and returns the one Topic of that name.
@@ -106,6 +126,7 @@ class Participant {
                                                    const RequesterAddress& to);
 
  private:
+  ReaderRegistry readers_;  // the participant's listener: outlives it
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
@@ -141,6 +162,15 @@ class Writer : public fdds::DataWriterListener {
   ~Writer() override { p_.publisher()->delete_datawriter(writer_); }
   bool Write(T& sample) { return writer_->write(&sample); }
   int matched() const { return matched_.count(); }
+  // The matched readers that are reliable: on mtq/transitions, the replay
+  // servers, without the best-effort monitors that never take part in flow
+  // control or store anything.
+  int reliable_matched() const {
+    std::lock_guard<std::mutex> lock(readers_mu_);
+    int n = 0;
+    for (const auto& g : matched_readers_) n += p_.readers().Reliable(g) ? 1 : 0;
+    return n;
+  }
   bool WaitForMatch(int n, std::chrono::milliseconds timeout) {
     return matched_.WaitFor(n, timeout);
   }
@@ -149,6 +179,12 @@ class Writer : public fdds::DataWriterListener {
   int total_matches() const { return total_matches_.load(); }
   void on_publication_matched(fdds::DataWriter*,
                               const fdds::PublicationMatchedStatus& info) override {
+    {
+      std::lock_guard<std::mutex> lock(readers_mu_);
+      const auto guid = eprosima::fastrtps::rtps::iHandle2GUID(info.last_subscription_handle);
+      if (info.current_count_change > 0) matched_readers_.insert(guid);
+      if (info.current_count_change < 0) matched_readers_.erase(guid);
+    }
     total_matches_.store(info.total_count);
     matched_.Set(info.current_count);
   }
@@ -158,6 +194,8 @@ class Writer : public fdds::DataWriterListener {
   fdds::DataWriter* writer_ = nullptr;
   MatchCounter matched_;
   std::atomic<int> total_matches_{0};
+  mutable std::mutex readers_mu_;
+  std::set<eprosima::fastrtps::rtps::GUID_t> matched_readers_;  // guarded by readers_mu_
 };
 
 // Calls `on_sample` from the DDS listener thread for every valid sample.

@@ -10,6 +10,7 @@
 //  - every binary refuses a bad config with exit code 2 and file:line: field.
 #include <signal.h>
 
+#include <atomic>
 #include <fstream>
 #include <functional>
 #include <regex>
@@ -314,6 +315,58 @@ actor { eval_every_episodes: 0 transitions_per_message: )" +
   }
   std::printf("actor stopped under flow control: %zu batches logged, the last ending at seq %llu\n",
               logged.size(), static_cast<unsigned long long>(next_seq));
+}
+
+// A best-effort monitor of mtq/transitions (mtq-topic hz) is no replay
+// server: while the only replay server is gone, the actor pauses as it does
+// without the monitor, instead of acting on for the monitor alone (its
+// batches pushed out of the 256-batch resend window, lost at the rejoin).
+TEST_F(ResilienceTest, AMonitorDoesNotKeepTheActorActingWithoutAReplayServer) {
+  WriteConfig("res-monitor", 18, R"(cluster {
+  process { role: "replay" }
+  process { role: "actor" id: 0 }
+}
+env { tasks: "reach" }
+sac { num_tasks: 8 batch_size: 32 hidden: 32 }
+replay { min_size_to_sample: 200 samples_per_insert: 0 flush_interval_ms: 50 }
+actor { transitions_per_message: 20 eval_every_episodes: 0 }
+)");
+  Up();
+  std::string json =
+      WaitFor([](const std::string& j) { return Counter(j, "replay", "inserts") >= 500; }, 60);
+  ASSERT_GE(Counter(json, "replay", "inserts"), 500) << json;
+  config::DdsConfig dcfg;
+  dcfg.set_domain_id(static_cast<uint32_t>(domain_));
+  dcfg.set_profiles_file(kRoot + "/deploy/dds_profiles.xml");
+  dcfg.set_participant_profile("mtq_participant_udp");  // see LiveStatus
+  dds::Participant p(dcfg);
+  std::atomic<int> seen{0};
+  dds::Reader<wire::TransitionBatchPubSubType> monitor(
+      p, dds::kTransitionsTopic, "monitor_reader",
+      [&](wire::TransitionBatch&, const dds::fdds::SampleInfo&) { ++seen; });
+  ASSERT_TRUE(monitor.WaitForMatch(1, std::chrono::seconds(10)));
+  for (int i = 0; i < 500 && seen.load() == 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_GT(seen.load(), 0) << "the monitor sees no batch";
+
+  ASSERT_NO_FATAL_FAILURE(KillNow(Counter(json, "replay", "pid")));
+  const auto waiting = [](const std::string& j) {
+    return std::regex_search(Row(j, "actor"), std::regex("\"state\":\\s*\"waiting\""));
+  };
+  json = WaitFor(waiting, 30);
+  EXPECT_TRUE(waiting(json)) << "the actor acts on for the monitor alone: " << json;
+  // Paused: its step count stands still while the server is gone.
+  const int64_t steps = Counter(json, "actor", "env_steps");
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  EXPECT_LE(Counter(LiveStatus(), "actor", "env_steps"), steps + 50);
+
+  auto [rc, out] = Mtq("restart replay");
+  ASSERT_EQ(rc, 0) << out;
+  json = WaitFor(
+      [&](const std::string& j) { return Counter(j, "actor", "env_steps") > steps + 500; }, 60);
+  EXPECT_GT(Counter(json, "actor", "env_steps"), steps + 500)
+      << "the actor did not resume: " << json;
+  EXPECT_FALSE(waiting(json)) << json;
 }
 
 TEST_F(ResilienceTest, SecondActorGetsTheCurrentPolicyAtOnce) {

@@ -5,6 +5,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -13,6 +14,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <map>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
@@ -105,7 +108,31 @@ inline void WriteFile(const std::string& path, const std::string& text) {
 }
 
 // A domain id per test process so that concurrent tests never see each other.
-inline int UniqueDomain(int salt = 0) { return 100 + (::getpid() * 7 + salt) % 120; }
+// A DDS domain (100-219) no other test process holds: the first free one
+// from a pid- and salt-dependent start, held by an flock on
+// /tmp/mtq-test-domain-<d>.lock until the process exits. The same salt gives
+// the same domain within a process. (A plain hash of pid and salt let two
+// concurrent cluster tests share a domain now and then: their actors then
+// wrote to both replay servers and their clients crossed.)
+inline int UniqueDomain(int salt = 0) {
+  static std::mutex mu;
+  static std::map<int, int> by_salt;
+  std::lock_guard<std::mutex> lock(mu);
+  if (const auto it = by_salt.find(salt); it != by_salt.end()) return it->second;
+  const int start = (::getpid() * 7 + salt) % 120;
+  for (int k = 0; k < 120; ++k) {
+    const int d = 100 + (start + k) % 120;
+    const std::string path = "/tmp/mtq-test-domain-" + std::to_string(d) + ".lock";
+    const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+    if (fd < 0) continue;
+    if (::flock(fd, LOCK_EX | LOCK_NB) == 0) {  // kept open: held until exit
+      by_salt[salt] = d;
+      return d;
+    }
+    ::close(fd);
+  }
+  return 100 + start;  // all taken: share one, as before
+}
 
 }  // namespace mtq::testing
 

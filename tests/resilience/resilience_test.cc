@@ -328,26 +328,26 @@ TEST_F(ResilienceTest, AMonitorDoesNotKeepTheActorActingWithoutAReplayServer) {
 }
 env { tasks: "reach" }
 sac { num_tasks: 8 batch_size: 32 hidden: 32 }
-replay { min_size_to_sample: 200 samples_per_insert: 0 flush_interval_ms: 50 }
+replay { min_size_to_sample: 200 samples_per_insert: 16 error_buffer: 400 flush_interval_ms: 50 }
 actor { transitions_per_message: 20 eval_every_episodes: 0 }
 )");
+  // No learner: flow control holds the actor once 225 transitions are in (a
+  // free-running actor, 12,000 steps/s with its log and the WAL, starved the
+  // disk of the tests beside it). Held, its write is what the monitor would
+  // let through once the replay server is gone.
   Up();
   std::string json =
-      WaitFor([](const std::string& j) { return Counter(j, "replay", "inserts") >= 500; }, 60);
-  ASSERT_GE(Counter(json, "replay", "inserts"), 500) << json;
+      WaitFor([](const std::string& j) { return Counter(j, "actor", "write_waits") >= 2; }, 60);
+  ASSERT_GE(Counter(json, "actor", "write_waits"), 2) << json;
   config::DdsConfig dcfg;
   dcfg.set_domain_id(static_cast<uint32_t>(domain_));
   dcfg.set_profiles_file(kRoot + "/deploy/dds_profiles.xml");
   dcfg.set_participant_profile("mtq_participant_udp");  // see LiveStatus
   dds::Participant p(dcfg);
-  std::atomic<int> seen{0};
   dds::Reader<wire::TransitionBatchPubSubType> monitor(
       p, dds::kTransitionsTopic, "monitor_reader",
-      [&](wire::TransitionBatch&, const dds::fdds::SampleInfo&) { ++seen; });
+      [](wire::TransitionBatch&, const dds::fdds::SampleInfo&) {});
   ASSERT_TRUE(monitor.WaitForMatch(1, std::chrono::seconds(10)));
-  for (int i = 0; i < 500 && seen.load() == 0; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  ASSERT_GT(seen.load(), 0) << "the monitor sees no batch";
 
   ASSERT_NO_FATAL_FAILURE(KillNow(Counter(json, "replay", "pid")));
   const auto waiting = [](const std::string& j) {
@@ -362,11 +362,46 @@ actor { transitions_per_message: 20 eval_every_episodes: 0 }
 
   auto [rc, out] = Mtq("restart replay");
   ASSERT_EQ(rc, 0) << out;
+  // Resumed: it resends its recent batches to the new server (and is held
+  // by flow control again).
   json = WaitFor(
-      [&](const std::string& j) { return Counter(j, "actor", "env_steps") > steps + 500; }, 60);
-  EXPECT_GT(Counter(json, "actor", "env_steps"), steps + 500)
-      << "the actor did not resume: " << json;
-  EXPECT_FALSE(waiting(json)) << json;
+      [&](const std::string& j) {
+        return !waiting(j) && Counter(j, "actor", "batches_resent") > 0;
+      },
+      60);
+  EXPECT_FALSE(waiting(json)) << "the actor did not resume: " << json;
+  EXPECT_GT(Counter(json, "actor", "batches_resent"), 0) << json;
+}
+
+// The limiter holds the learner back (its only actor is gone): its sample
+// requests go unanswered, it forgets them after 3 s and asks again. The
+// replay server drops the ones it has held 2.5 s, so when inserts resume it
+// serves the live requests, not a backlog of abandoned ones, each of which
+// would eat a batch of the samples-per-insert budget and reach the learner
+// as an unexpected reply.
+TEST_F(ResilienceTest, AbandonedSampleRequestsAreDroppedNotServedLater) {
+  WriteConfig("res-stale", 19,
+              ReplayLearnerActor("samples_per_insert: 16 error_buffer: 400",
+                                 "transitions_per_message: 20"));
+  Up();
+  std::string json =
+      WaitFor([](const std::string& j) { return Counter(j, "replay", "inserts") >= 1000; }, 60);
+  ASSERT_GE(Counter(json, "replay", "inserts"), 1000) << json;
+  ASSERT_NO_FATAL_FAILURE(KillNow(Counter(json, "actor", "pid")));
+  json =
+      WaitFor([](const std::string& j) { return Counter(j, "replay", "stale_requests") >= 3; }, 30);
+  ASSERT_GE(Counter(json, "replay", "stale_requests"), 3) << json;
+  const int64_t steps = Counter(json, "learner", "update_step");
+  std::printf("held learner at update %lld: %lld abandoned requests dropped\n",
+              static_cast<long long>(steps),
+              static_cast<long long>(Counter(json, "replay", "stale_requests")));
+  auto [rc, out] = Mtq("restart actor:0");
+  ASSERT_EQ(rc, 0) << out;
+  json = WaitFor(
+      [&](const std::string& j) { return Counter(j, "learner", "update_step") > steps + 200; }, 60);
+  EXPECT_GT(Counter(json, "learner", "update_step"), steps + 200) << json;
+  EXPECT_LE(Counter(json, "learner", "unexpected_reply"), 0)  // -1: none counted
+      << "an abandoned request was served: " << json;
 }
 
 TEST_F(ResilienceTest, SecondActorGetsTheCurrentPolicyAtOnce) {

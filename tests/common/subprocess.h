@@ -6,9 +6,11 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdio>
@@ -108,30 +110,42 @@ inline void WriteFile(const std::string& path, const std::string& text) {
 }
 
 // A domain id per test process so that concurrent tests never see each other.
-// A DDS domain (100-219) no other test process holds: the first free one
-// from a pid- and salt-dependent start, held by an flock on
-// /tmp/mtq-test-domain-<d>.lock until the process exits. The same salt gives
-// the same domain within a process. (A plain hash of pid and salt let two
-// concurrent cluster tests share a domain now and then: their actors then
-// wrote to both replay servers and their clients crossed.)
+// A DDS domain (100-219) no other test process holds, and of those the one
+// least recently taken: held by an flock on /tmp/mtq-test-domain-<d>.lock
+// until the process exits, and stamped (mtime) when taken. The same salt
+// gives the same domain within a process. A plain hash of pid and salt let
+// two concurrent cluster tests share a domain now and then (their actors
+// wrote to both replay servers); and a domain reused soon after a test that
+// kill -9'ed a process there can meet the dead process's shared-memory port,
+// which its peers still map (so `fastdds shm clean` keeps it): a new process
+// given that port stays deaf.
 inline int UniqueDomain(int salt = 0) {
   static std::mutex mu;
   static std::map<int, int> by_salt;
   std::lock_guard<std::mutex> lock(mu);
   if (const auto it = by_salt.find(salt); it != by_salt.end()) return it->second;
-  const int start = (::getpid() * 7 + salt) % 120;
-  for (int k = 0; k < 120; ++k) {
-    const int d = 100 + (start + k) % 120;
-    const std::string path = "/tmp/mtq-test-domain-" + std::to_string(d) + ".lock";
-    const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+  auto path = [](int d) { return "/tmp/mtq-test-domain-" + std::to_string(d) + ".lock"; };
+  std::vector<std::pair<int64_t, int>> by_age;  // (last taken, ns; domain), never taken first
+  for (int d = 100; d < 220; ++d) {
+    struct stat st {};
+    const int64_t t =
+        ::stat(path(d).c_str(), &st) == 0
+            ? static_cast<int64_t>(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec
+            : 0;
+    by_age.emplace_back(t, d);
+  }
+  std::sort(by_age.begin(), by_age.end());
+  for (const auto& [age, d] : by_age) {
+    const int fd = ::open(path(d).c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
     if (fd < 0) continue;
     if (::flock(fd, LOCK_EX | LOCK_NB) == 0) {  // kept open: held until exit
+      ::futimens(fd, nullptr);                  // taken now
       by_salt[salt] = d;
       return d;
     }
     ::close(fd);
   }
-  return 100 + start;  // all taken: share one, as before
+  return 100 + (::getpid() * 7 + salt) % 120;  // all taken: share one, as before
 }
 
 }  // namespace mtq::testing

@@ -21,11 +21,7 @@ SampleClient::SampleClient(Participant& p, Identity who, std::string table, uint
   // Clients of one process share (role, id), so the replies of one reach all:
   // each owns the request ids whose top byte is its index in the process.
   client_ = g_clients.fetch_add(1) & 0xff;
-  // The low 56 bits start at the microseconds since the epoch (2^56 us is
-  // 2,283 years): a restarted process's ids lie above those of its earlier
-  // life, whose late replies are then "unexpected", not taken as answers.
-  next_request_ =
-      (static_cast<uint64_t>(client_) << 56) | (RestartSafeSeqBase() & ((1ull << 56) - 1));
+  next_request_ = (static_cast<uint64_t>(client_) << 56) | 1;
   // Only this process's replies reach the reader (the topic's filter).
   const RequesterAddress me{who_.role, who_.id};
   replies_ = std::make_unique<Reader<wire::SampleReplyPubSubType>>(

@@ -20,19 +20,10 @@
 
 namespace mtq::dds {
 
-// A request unanswered this long is forgotten by its client, which asks
-// again.
-inline constexpr std::chrono::milliseconds kSampleRequestResendAfter{3000};
-// The replay server drops a request it has held this long: served later it
-// would reach nobody and still count against the samples-per-insert budget.
-// A margin under the client's time, so that any reply it does send finds the
-// request still outstanding.
-inline constexpr std::chrono::milliseconds kSampleRequestStaleAfter{2500};
-
 class SampleClient {
  public:
   SampleClient(Participant& p, Identity who, std::string table, uint32_t batch_size, int depth,
-               std::chrono::milliseconds resend_after = kSampleRequestResendAfter);
+               std::chrono::milliseconds resend_after = std::chrono::milliseconds(3000));
   // Replies with a task id outside [0, n) are dropped ("unknown_task"); 0 = unchecked.
   void set_num_tasks(int n) { num_tasks_.store(n); }
   // Waits up to `timeout` for the next batch; false on timeout.

@@ -6,7 +6,6 @@
 #include <spdlog/spdlog.h>
 
 #include "core/json.h"
-#include "core/sample_client.h"
 
 namespace mtq::replay {
 
@@ -140,7 +139,7 @@ void ReplayService::OnRequest(wire::SampleRequest& r) {
     // Only the learner's online/mixed draws are held to samples-per-insert;
     // the discriminator and tools are served as data exists.
     const bool limited = r.header().role() == "learner" && r.table() != "prior";
-    (limited ? limited_queue_ : unlimited_queue_).push_back({r, std::chrono::steady_clock::now()});
+    (limited ? limited_queue_ : unlimited_queue_).push_back(r);
   }
   cv_.notify_all();
 }
@@ -170,15 +169,7 @@ void ReplayService::ServeLoop(bool limited) {
       std::unique_lock<std::mutex> lock(mu_);
       cv_.wait(lock, [&] { return stopping_ || !queue.empty(); });
       if (stopping_) return;
-      // Its requester has given up on it and asked again (while the limiter
-      // held the learner back, say): served, it would only eat the budget.
-      if (std::chrono::steady_clock::now() - queue.front().received >
-          dds::kSampleRequestStaleAfter) {
-        queue.pop_front();
-        ++stale_requests_;
-        continue;
-      }
-      r = queue.front().request;
+      r = queue.front();
     }
     const TableKind kind = *ParseTableKind(r.table());
     bool served = false;
@@ -234,7 +225,6 @@ std::string ReplayService::Counters() const {
       .Add("batches_in", batches_in_.load())
       .Add("insert_waits", insert_waits_.load())
       .Add("wal_retries", wal_retries_.load())
-      .Add("stale_requests", stale_requests_.load())
       .Add("actors", s.actors)
       .AddRaw("dropped", drops_.ToJson())
       .AddRaw("store_dropped", store_drops.str())

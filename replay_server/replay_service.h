@@ -46,21 +46,16 @@ class ReplayService {
 
   std::mutex mu_;
   std::condition_variable cv_;
-  struct QueuedRequest {
-    wire::SampleRequest request;
-    std::chrono::steady_clock::time_point received;
-  };
-  std::deque<QueuedRequest> limited_queue_;    // guarded by mu_
-  std::deque<QueuedRequest> unlimited_queue_;  // guarded by mu_
-  std::deque<std::string> exports_;            // guarded by mu_
-  bool stopping_ = false;                      // guarded by mu_
-  std::mutex reply_mu_;                        // serialises the reply writer
-  uint64_t reply_seq_ = 0;                     // guarded by reply_mu_
+  std::deque<wire::SampleRequest> limited_queue_;    // guarded by mu_
+  std::deque<wire::SampleRequest> unlimited_queue_;  // guarded by mu_
+  std::deque<std::string> exports_;                  // guarded by mu_
+  bool stopping_ = false;                            // guarded by mu_
+  std::mutex reply_mu_;                              // serialises the reply writer
+  uint64_t reply_seq_ = 0;                           // guarded by reply_mu_
   std::atomic<uint64_t> replies_{0};
   std::atomic<uint64_t> batches_in_{0};
   std::atomic<uint64_t> insert_waits_{0};
-  std::atomic<uint64_t> wal_retries_{0};     // a batch tried again after a WAL error
-  std::atomic<uint64_t> stale_requests_{0};  // held past kSampleRequestStaleAfter: dropped
+  std::atomic<uint64_t> wal_retries_{0};  // a batch tried again after a WAL error
 
   MetricsFile metrics_;
   std::unique_ptr<dds::Participant> participant_;

@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -110,6 +111,17 @@ inline void WriteFile(const std::string& path, const std::string& text) {
 }
 
 // A domain id per test process so that concurrent tests never see each other.
+// True while `pid` runs: a zombie has ended (a process another test started
+// is reparented when its launcher exits, and the sandbox's init may reap it
+// seconds later).
+inline bool ProcessRunning(int64_t pid) {
+  if (pid <= 0 || ::kill(static_cast<pid_t>(pid), 0) != 0) return false;
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string text((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
+  const size_t paren = text.rfind(')');
+  return paren == std::string::npos || text.compare(paren + 1, 3, " Z ") != 0;
+}
+
 // A DDS domain (100-219) no other test process holds, and of those the one
 // least recently taken: held by an flock on /tmp/mtq-test-domain-<d>.lock
 // until the process exits, and stamped (mtime) when taken. The same salt

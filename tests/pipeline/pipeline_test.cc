@@ -89,12 +89,12 @@ TEST_F(PipelineTest, UpTrainsPublishesResumesAndDownLeavesNothing) {
   EXPECT_NE(uout.find("replay:0 (pid " + std::to_string(pids[0]) + ")"), std::string::npos) << uout;
   EXPECT_NE(uout.find("still running; `launch/mtq down --run-dir"), std::string::npos) << uout;
   EXPECT_EQ(ReadFile(run_dir_ + "/cluster.json"), cluster_json);
-  for (pid_t p : pids) EXPECT_EQ(::kill(p, 0), 0) << "pid " << p << " was stopped";
+  for (pid_t p : pids) EXPECT_TRUE(ProcessRunning(p)) << "pid " << p << " was stopped";
 
   // down stops every process.
   const auto [drc, dout] = Mtq("down");
   EXPECT_EQ(drc, 0) << dout;
-  for (pid_t p : pids) EXPECT_NE(::kill(p, 0), 0) << "pid " << p << " still alive";
+  for (pid_t p : pids) EXPECT_FALSE(ProcessRunning(p)) << "pid " << p << " still alive";
 }
 
 // A job runner's SIGTERM to the launcher of a long pretraining (`mtq demo`,
@@ -119,11 +119,11 @@ TEST_F(PipelineTest, DemoStoppedBySigtermTakesItsClusterDown) {
     pids.push_back(static_cast<pid_t>(std::stoll((*it)[1])));
   }
   ASSERT_EQ(pids.size(), 4u) << ReadFile(out);
-  for (pid_t p : pids) ASSERT_EQ(::kill(p, 0), 0) << "pid " << p << " not running";
+  for (pid_t p : pids) ASSERT_TRUE(ProcessRunning(p)) << "pid " << p << " not running";
   demo.Signal(SIGTERM);
   EXPECT_EQ(demo.Wait(std::chrono::seconds(30)), 1) << ReadFile(out);
   EXPECT_NE(ReadFile(out).find("mtq: error: interrupted"), std::string::npos) << ReadFile(out);
-  for (pid_t p : pids) EXPECT_NE(::kill(p, 0), 0) << "pid " << p << " outlived the launcher";
+  for (pid_t p : pids) EXPECT_FALSE(ProcessRunning(p)) << "pid " << p << " outlived the launcher";
 }
 
 TEST_F(PipelineTest, BadConfigStartsNothing) {

@@ -26,7 +26,7 @@ namespace {
 constexpr int kRounds = 150;
 constexpr const char* kRun = "res-fuzz";
 
-bool Alive(int64_t pid) { return pid > 0 && ::kill(static_cast<pid_t>(pid), 0) == 0; }
+bool Alive(int64_t pid) { return ProcessRunning(pid); }
 
 // A batch of n transitions with the right sizes and finite values.
 wire::TransitionBatch GoodBatch(std::mt19937& rng, uint32_t n, uint64_t first_seq) {

@@ -27,7 +27,7 @@
 namespace mtq::testing {
 namespace {
 
-bool Alive(int64_t pid) { return pid > 0 && ::kill(static_cast<pid_t>(pid), 0) == 0; }
+bool Alive(int64_t pid) { return ProcessRunning(pid); }
 
 // Polls `path` (at least once) until `re` has matched `occurrence` times;
 // returns that match (empty on timeout). It refers into a copy of the file
@@ -371,37 +371,6 @@ actor { transitions_per_message: 20 eval_every_episodes: 0 }
       60);
   EXPECT_FALSE(waiting(json)) << "the actor did not resume: " << json;
   EXPECT_GT(Counter(json, "actor", "batches_resent"), 0) << json;
-}
-
-// The limiter holds the learner back (its only actor is gone): its sample
-// requests go unanswered, it forgets them after 3 s and asks again. The
-// replay server drops the ones it has held 2.5 s, so when inserts resume it
-// serves the live requests, not a backlog of abandoned ones, each of which
-// would eat a batch of the samples-per-insert budget and reach the learner
-// as an unexpected reply.
-TEST_F(ResilienceTest, AbandonedSampleRequestsAreDroppedNotServedLater) {
-  WriteConfig("res-stale", 19,
-              ReplayLearnerActor("samples_per_insert: 16 error_buffer: 400",
-                                 "transitions_per_message: 20"));
-  Up();
-  std::string json =
-      WaitFor([](const std::string& j) { return Counter(j, "replay", "inserts") >= 1000; }, 60);
-  ASSERT_GE(Counter(json, "replay", "inserts"), 1000) << json;
-  ASSERT_NO_FATAL_FAILURE(KillNow(Counter(json, "actor", "pid")));
-  json =
-      WaitFor([](const std::string& j) { return Counter(j, "replay", "stale_requests") >= 3; }, 30);
-  ASSERT_GE(Counter(json, "replay", "stale_requests"), 3) << json;
-  const int64_t steps = Counter(json, "learner", "update_step");
-  std::printf("held learner at update %lld: %lld abandoned requests dropped\n",
-              static_cast<long long>(steps),
-              static_cast<long long>(Counter(json, "replay", "stale_requests")));
-  auto [rc, out] = Mtq("restart actor:0");
-  ASSERT_EQ(rc, 0) << out;
-  json = WaitFor(
-      [&](const std::string& j) { return Counter(j, "learner", "update_step") > steps + 200; }, 60);
-  EXPECT_GT(Counter(json, "learner", "update_step"), steps + 200) << json;
-  EXPECT_LE(Counter(json, "learner", "unexpected_reply"), 0)  // -1: none counted
-      << "an abandoned request was served: " << json;
 }
 
 TEST_F(ResilienceTest, SecondActorGetsTheCurrentPolicyAtOnce) {

@@ -23,7 +23,8 @@ std::string Failed(const char* step, const std::string& file, const std::string&
   return what + ": " + std::strerror(err);
 }
 
-// write(2) until done: it may write less than asked.
+}  // namespace
+
 bool WriteAll(int fd, std::string_view data) {
   while (!data.empty()) {
     const ssize_t w = ::write(fd, data.data(), data.size());
@@ -35,8 +36,6 @@ bool WriteAll(int fd, std::string_view data) {
   }
   return true;
 }
-
-}  // namespace
 
 std::string WriteFileAtomically(const std::string& path, const std::vector<std::string_view>& parts,
                                 Durability durability) {

@@ -24,6 +24,10 @@ enum class Durability {
 std::string WriteFileAtomically(const std::string& path, const std::vector<std::string_view>& parts,
                                 Durability durability = Durability::kFsync);
 
+// write(2) until all of `data` is written (it may write less than asked),
+// retrying on EINTR; false on an error, with errno set.
+bool WriteAll(int fd, std::string_view data);
+
 // Removes the temp files a killed writer left in `dir` (`*.tmp.<pid>` whose
 // process is gone; a live process's are in use). Owners of a folder call it
 // at start. Returns how many it removed.

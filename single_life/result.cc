@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "actor/tasks/task.h"
+#include "core/atomic_file.h"
 #include "core/json.h"
 
 namespace mtq::single_life {
@@ -90,9 +91,7 @@ std::string Field(const std::string& line, const std::string& key) {
   while (e < line.size() && line[e] != ',' && line[e] != '}') ++e;
   return line.substr(b, e - b);
 }
-}  // namespace
 
-namespace {
 // One JSON object, whole: brackets balance outside strings and the last
 // bracket closes the first. A row a kill cut short is not.
 bool IsWholeObject(const std::string& line) {
@@ -146,15 +145,7 @@ std::string AppendResultLine(const std::string& path, const std::string& json) {
   text += json;
   text += '\n';
   std::string error;
-  for (size_t done = 0; done < text.size();) {
-    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      error = "cannot append to " + path + ": " + (n < 0 ? std::strerror(errno) : "short write");
-      break;
-    }
-    done += static_cast<size_t>(n);
-  }
+  if (!mtq::WriteAll(fd, text)) error = "cannot append to " + path + ": " + std::strerror(errno);
   if (::close(fd) != 0 && error.empty())
     error = "cannot close " + path + ": " + std::strerror(errno);
   return error;

@@ -377,7 +377,7 @@ bool ActorService::WriteBatch(wire::TransitionBatch& w) {
   // control) or is gone: wait for it; the batch is never dropped.
   while (!transitions_->Write(w)) {
     ++write_waits_;
-    if (StopRequested() || stop_.load()) return false;
+    if (Stopping()) return false;
     WaitForReplay();
     if (transitions_->total_matches() > seen_matches_ && !ResendRecent()) return false;
   }
@@ -397,7 +397,7 @@ bool ActorService::ResendRecent() {
       ++i;
       continue;
     }
-    if (StopRequested() || stop_.load()) return false;  // the log keeps them for the next start
+    if (Stopping()) return false;  // the log keeps them for the next start
     WaitForReplay();
     if (transitions_->total_matches() > seen_matches_) {
       // Another server joined while this one was gone: it lacks the batches
@@ -415,7 +415,7 @@ void ActorService::WaitForReplay() {
   bool logged = false;
   // Reliable readers only: a best-effort monitor (mtq-topic) stores nothing,
   // and acting for it alone would push the batches out of the resend window.
-  while (transitions_->reliable_matched() == 0 && !StopRequested() && !stop_.load()) {
+  while (transitions_->reliable_matched() == 0 && !Stopping()) {
     if (!logged) {
       spdlog::warn("no replay server matched on {}; pausing", dds::kTransitionsTopic);
       logged = true;
@@ -438,13 +438,12 @@ int ActorService::RunLife() {
   status_->SetState("running");
   WaitForReplay();
   // The discriminator counts the online transitions from the first one on.
-  while (life_writer_ != nullptr && life_writer_->matched() == 0 && !StopRequested() &&
-         !stop_.load()) {
+  while (life_writer_ != nullptr && life_writer_->matched() == 0 && !Stopping()) {
     status_->SetState("waiting");
     life_writer_->WaitForMatch(1, std::chrono::milliseconds(200));
   }
   // The life starts with the prior policy: never act before the learner's first.
-  while (policy_.version() == 0 && !StopRequested() && !stop_.load()) {
+  while (policy_.version() == 0 && !Stopping()) {
     status_->SetState("waiting");
     SleepOrStop(50);
   }
@@ -460,7 +459,7 @@ int ActorService::RunLife() {
   uint64_t step = 0;
   bool stopped = false;
   while (step < sl.max_steps()) {
-    if (StopRequested() || stop_.load()) {
+    if (Stopping()) {
       stopped = true;
       break;
     }
@@ -512,7 +511,7 @@ void ActorService::DrainWriter(bool wait_all) {
                      (wait_all ? std::chrono::seconds(600) : std::chrono::seconds(10));
   while (writer->wait_for_acknowledgments(Duration_t(1, 0)) != ReturnCode_t::RETCODE_OK) {
     if (transitions_->reliable_matched() == 0 || std::chrono::steady_clock::now() >= until ||
-        (wait_all && (StopRequested() || stop_.load()))) {
+        (wait_all && Stopping())) {
       spdlog::warn("leaving with batches the replay server has not acknowledged{}",
                    log_ != nullptr ? " (the actor log resends them at the next start)" : "");
       return;
@@ -534,10 +533,9 @@ int ActorService::Run() {
   uint64_t steps0 = env_steps_.load();  // a restarted actor's count starts where it stood
   // Checked before stepping: a restarted actor may have reached it already.
   const auto reached = [&] { return max_steps > 0 && env_steps_.load() >= max_steps; };
-  const auto stopping = [&] { return StopRequested() || stop_.load(); };
-  while (!stopping() && !reached()) {
+  while (!Stopping() && !reached()) {
     for (Env& env : envs_) {
-      if (stopping()) break;  // a blocked write returned on it: the batch is still pending
+      if (Stopping()) break;  // a blocked write returned on it: the batch is still pending
       StepEnv(&env);
     }
     const auto now = std::chrono::steady_clock::now();
@@ -549,7 +547,7 @@ int ActorService::Run() {
     }
   }
   Publish();
-  const bool stopped = stop_.load() || StopRequested();
+  const bool stopped = Stopping();
   // The budget's last steps were mid-episode in some envs: count them, or a
   // restart with the same budget would take them again.
   if (!stopped) SaveEpisodeCounters(nullptr);

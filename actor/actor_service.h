@@ -79,6 +79,8 @@ class ActorService {
   // has just ended one; the others are mid-episode and will redo theirs).
   // nullptr: max_env_steps is spent, nothing is redone, every step counts.
   void SaveEpisodeCounters(const Env* finished);
+  // A stop was asked: SIGINT/SIGTERM, or a stop control on mtq/control.
+  bool Stopping() const { return StopRequested() || stop_.load(); }
   void Publish();
   void WaitForReplay();  // pauses acting while no replay server is matched
   // Writes one batch, blocking under flow control; false only when stopping.

@@ -77,10 +77,10 @@ Prior LoadPrior(const std::string& dir) {
   if (!fs::exists(ckpt)) throw std::runtime_error("no prior checkpoint " + ckpt);
   mtq::replay::Dataset d = mtq::replay::ReadDataset(data);
   p.data = std::move(d.data);
-  p.has_q = !p.data.prior_q.empty();
-  if (!p.has_q) p.data.prior_q.assign(p.data.size, 0.f);
-  // Absent: Prior's defaults [0, 1].
-  p.has_q = mtq::replay::PriorQRange(d.meta, &p.q_min, &p.q_max) && p.has_q;
+  const bool has_column = !p.data.prior_q.empty();
+  if (!has_column) p.data.prior_q.assign(p.data.size, 0.f);
+  const bool has_range = mtq::replay::PriorQRange(d.meta, &p.q_min, &p.q_max);  // else [0, 1]
+  p.has_q = has_column && has_range;
   p.checkpoint = mtq::learner::Checkpointer::Read(ckpt);
   return p;
 }

@@ -43,6 +43,12 @@ inline std::string Row(const std::string& json, const std::string& role, int id 
   return json.substr(at, end == std::string::npos ? std::string::npos : end - at);
 }
 
+// True if the status row of `role`:`id` is in `state` ("done", "waiting", ...).
+inline bool InState(const std::string& json, const std::string& role, const std::string& state,
+                    int id = 0) {
+  return std::regex_search(Row(json, role, id), std::regex("\"state\":\\s*\"" + state + "\""));
+}
+
 // The integer value of `key` (first match, so nested "dropped": {...} keys too) or -1.
 inline int64_t Counter(const std::string& json, const std::string& role, const std::string& key,
                        int id = 0) {

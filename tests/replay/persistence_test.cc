@@ -35,6 +35,16 @@ ReplayStore::Options WalOptions(const std::string& dir, int flush_ms = 60000) {
   return o;
 }
 
+// One task, `capacity` items, 4 KiB segments (~11 transitions each): the
+// segment-level tests, where rotations fall inside a batch.
+ReplayStore::Options SmallSegmentOptions(const std::string& dir, int64_t capacity) {
+  ReplayStore::Options o = WalOptions(dir);
+  o.num_tasks = 1;
+  o.capacity_per_task = capacity;
+  o.segment_bytes = 4096;
+  return o;
+}
+
 // Runs fn in a child process that then dies by SIGKILL (no destructors, no
 // stdio flush): what a kill -9 leaves on disk. fn must leak what it creates
 // (a destructor would flush before the kill).
@@ -180,13 +190,7 @@ TEST(PersistenceTest, RestartRestoresTablesBitwiseAcrossRestarts) {
 TEST(PersistenceTest, EvictedSegmentsAreDeletedAndMarksSurvive) {
   TempDir tmp;
   const std::string wal = tmp / "wal";
-  auto options = [&] {
-    ReplayStore::Options o = WalOptions(wal);
-    o.num_tasks = 1;
-    o.capacity_per_task = 50;
-    o.segment_bytes = 4096;  // ~11 transitions per segment
-    return o;
-  };
+  auto options = [&] { return SmallSegmentOptions(wal, 50); };
   Batch before;
   {
     ReplayStore store(options());
@@ -218,13 +222,7 @@ TEST(PersistenceTest, EvictedSegmentsAreDeletedAndMarksSurvive) {
 TEST(PersistenceTest, AWalErrorTakesNothingAfterItAndTheRetryStoresTheRest) {
   TempDir tmp;
   const std::string wal = tmp / "wal";
-  auto options = [&] {
-    ReplayStore::Options o = WalOptions(wal);
-    o.num_tasks = 1;
-    o.capacity_per_task = 1000;
-    o.segment_bytes = 4096;  // ~11 transitions per segment: rotations inside a batch
-    return o;
-  };
+  auto options = [&] { return SmallSegmentOptions(wal, 1000); };
   {
     ReplayStore store(options());
     ASSERT_EQ(store.Insert(1, 0, MakeBatch(30, 0, 0.f)).accepted, 30);

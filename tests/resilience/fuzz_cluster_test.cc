@@ -26,8 +26,6 @@ namespace {
 constexpr int kRounds = 150;
 constexpr const char* kRun = "res-fuzz";
 
-bool Alive(int64_t pid) { return ProcessRunning(pid); }
-
 // A batch of n transitions with the right sizes and finite values.
 wire::TransitionBatch GoodBatch(std::mt19937& rng, uint32_t n, uint64_t first_seq) {
   std::uniform_real_distribution<float> u(-1.f, 1.f);
@@ -378,7 +376,7 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
   // And the launcher lists each as alive.
   const std::string listed = Status();
   for (const char* role : {"replay", "learner", "actor", "discriminator"}) {
-    EXPECT_TRUE(Alive(Counter(json, role, "pid"))) << role << " died: " << json;
+    EXPECT_TRUE(ProcessRunning(Counter(json, role, "pid"))) << role << " died: " << json;
     EXPECT_NE(Row(listed, role).find("\"alive\": true"), std::string::npos)
         << role << ": " << listed;
   }

@@ -27,8 +27,6 @@
 namespace mtq::testing {
 namespace {
 
-bool Alive(int64_t pid) { return ProcessRunning(pid); }
-
 // Polls `path` (at least once) until `re` has matched `occurrence` times;
 // returns that match (empty on timeout). It refers into a copy of the file
 // that the next call replaces: read it first.
@@ -88,9 +86,9 @@ learner { publish_every_updates: 10 checkpoint_every_updates: 1000 prefetch_batc
 void KillNow(int64_t pid) {
   ASSERT_GT(pid, 1) << "no such process row (kill(-1) would hit every process of the user)";
   ASSERT_EQ(::kill(static_cast<pid_t>(pid), SIGKILL), 0);
-  for (int i = 0; i < 500 && Alive(pid); ++i)
+  for (int i = 0; i < 500 && ProcessRunning(pid); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  ASSERT_FALSE(Alive(pid));
+  ASSERT_FALSE(ProcessRunning(pid));
 }
 
 constexpr int kSteps = 20000;  // the actor's max_env_steps: a known number of transitions
@@ -297,9 +295,9 @@ actor { eval_every_episodes: 0 transitions_per_message: )" +
   const int64_t pid = Counter(json, "actor", "pid");
   ASSERT_GT(pid, 1) << json;
   ASSERT_EQ(::kill(static_cast<pid_t>(pid), SIGTERM), 0);
-  for (int i = 0; i < 3000 && Alive(pid); ++i)
+  for (int i = 0; i < 3000 && ProcessRunning(pid); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  ASSERT_FALSE(Alive(pid)) << "the actor did not stop within 30 s";
+  ASSERT_FALSE(ProcessRunning(pid)) << "the actor did not stop within 30 s";
   const std::string log = ReadFile(run_dir_ + "/logs/actor-0.log");
   EXPECT_NE(log.find("stopping after"), std::string::npos) << "no clean stop: " << log;
 
@@ -350,9 +348,7 @@ actor { transitions_per_message: 20 eval_every_episodes: 0 }
   ASSERT_TRUE(monitor.WaitForMatch(1, std::chrono::seconds(10)));
 
   ASSERT_NO_FATAL_FAILURE(KillNow(Counter(json, "replay", "pid")));
-  const auto waiting = [](const std::string& j) {
-    return std::regex_search(Row(j, "actor"), std::regex("\"state\":\\s*\"waiting\""));
-  };
+  const auto waiting = [](const std::string& j) { return InState(j, "actor", "waiting"); };
   json = WaitFor(waiting, 30);
   EXPECT_TRUE(waiting(json)) << "the actor acts on for the monitor alone: " << json;
   // Paused: its step count stands still while the server is gone.
@@ -424,7 +420,7 @@ TEST_F(ResilienceTest, SecondActorGetsTheCurrentPolicyAtOnce) {
       [&](const std::string& j) { return Counter(j, "learner", "update_step") > steps2 + 50; }, 30);
   EXPECT_GT(Counter(json, "learner", "update_step"), steps2 + 50) << json;
   for (const char* role : {"replay", "learner", "actor"})
-    EXPECT_TRUE(Alive(Counter(json, role, "pid"))) << role;
+    EXPECT_TRUE(ProcessRunning(Counter(json, role, "pid"))) << role;
 }
 
 // Two launchers with --host, as on two machines (here one machine, two run
@@ -448,9 +444,7 @@ actor { transitions_per_message: 20 eval_every_episodes: 0 }
 learner { publish_every_updates: 50 checkpoint_every_updates: 100 prefetch_batches: 2 max_updates: )" +
                   std::to_string(kMaxUpdates) + " }\n");
   Up();
-  const auto done = [](const std::string& j) {
-    return std::regex_search(Row(j, "learner"), std::regex("\"state\":\\s*\"done\""));
-  };
+  const auto done = [](const std::string& j) { return InState(j, "learner", "done"); };
   std::string json = WaitFor(done, 60);
   ASSERT_TRUE(done(json)) << json;
   EXPECT_EQ(Counter(json, "learner", "update_step"), kMaxUpdates) << json;

@@ -12,6 +12,9 @@ PACKAGES=(
   default-jre-headless                          # fastddsgen runs on Java
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools  # Fast DDS 2.9
   libmujoco-dev libqhull-dev                    # MuJoCo 2.2 (its CMake config needs qhull)
+  libgl-dev libglx-dev libopengl-dev            # mujocoConfig.cmake calls find_dependency(OpenGL):
+                                                # GL/gl.h, libGLX.so, libOpenGL.so (not pulled in
+                                                # with --no-install-recommends on a minimal system)
   libeigen3-dev libprotobuf-dev protobuf-compiler libspdlog-dev libgtest-dev
   python3 python3-matplotlib                    # launcher and report
 )

@@ -1,82 +1,48 @@
 #include "core/cli.h"
 
-#include <cerrno>
-#include <cstdlib>
+#include <CLI/CLI.hpp>
 #include <iostream>
 #include <sstream>
 
 namespace mtq {
-namespace {
 
-int64_t ParseInt(const std::string& flag, const std::string& text) {
-  char* end = nullptr;
-  errno = 0;
-  const long long v = std::strtoll(text.c_str(), &end, 10);
-  if (text.empty() || *end != '\0' || errno != 0) {
-    throw FlagError("--" + flag + ": expected an integer, got '" + text + "'");
-  }
-  return v;
-}
-
-double ParseDouble(const std::string& flag, const std::string& text) {
-  char* end = nullptr;
-  errno = 0;
-  const double v = std::strtod(text.c_str(), &end);
-  if (text.empty() || *end != '\0' || errno != 0) {
-    throw FlagError("--" + flag + ": expected a number, got '" + text + "'");
-  }
-  return v;
-}
-
-}  // namespace
-
+// The flags are declared on a CLI::App (Debian's libcli11-dev) when parsing,
+// so that FlagParser stays copyable and its declarations cheap.
 FlagParser::FlagParser(std::string program, std::string description)
     : program_(std::move(program)), description_(std::move(description)) {}
 
 void FlagParser::AddString(const std::string& name, std::string* value, const std::string& help) {
-  flags_.push_back({name, help, *value, false, [value](const std::string& s) { *value = s; }});
+  flags_.push_back({name, help, *value, false, [value, name, help](CLI::App* app) {
+                      app->add_option("--" + name, *value, help)->capture_default_str();
+                    }});
 }
 
 void FlagParser::AddInt(const std::string& name, int64_t* value, const std::string& help) {
-  flags_.push_back({name, help, std::to_string(*value), false,
-                    [value, name](const std::string& s) { *value = ParseInt(name, s); }});
+  flags_.push_back({name, help, std::to_string(*value), false, [value, name, help](CLI::App* app) {
+                      app->add_option("--" + name, *value, help)->capture_default_str();
+                    }});
 }
 
 void FlagParser::AddUint(const std::string& name, uint32_t* value, const std::string& help) {
-  flags_.push_back({name, help, std::to_string(*value), false, [value, name](const std::string& s) {
-                      const int64_t v = ParseInt(name, s);
-                      if (v < 0 || v > 0xffffffffLL) {
-                        throw FlagError("--" + name + ": out of range: " + s);
-                      }
-                      *value = static_cast<uint32_t>(v);
+  flags_.push_back({name, help, std::to_string(*value), false, [value, name, help](CLI::App* app) {
+                      app->add_option("--" + name, *value, help)
+                          ->capture_default_str()
+                          ->check(CLI::Range(uint32_t{0}, UINT32_MAX));
                     }});
 }
 
 void FlagParser::AddDouble(const std::string& name, double* value, const std::string& help) {
   std::ostringstream def;
   def << *value;
-  flags_.push_back({name, help, def.str(), false,
-                    [value, name](const std::string& s) { *value = ParseDouble(name, s); }});
+  flags_.push_back({name, help, def.str(), false, [value, name, help](CLI::App* app) {
+                      app->add_option("--" + name, *value, help)->capture_default_str();
+                    }});
 }
 
 void FlagParser::AddBool(const std::string& name, bool* value, const std::string& help) {
   flags_.push_back(
-      {name, help, *value ? "true" : "false", true, [value, name](const std::string& s) {
-         if (s == "true" || s == "1" || s.empty()) {
-           *value = true;
-         } else if (s == "false" || s == "0") {
-           *value = false;
-         } else {
-           throw FlagError("--" + name + ": expected true or false, got '" + s + "'");
-         }
-       }});
-}
-
-const FlagParser::Flag* FlagParser::Find(const std::string& name) const {
-  for (const Flag& f : flags_) {
-    if (f.name == name) return &f;
-  }
-  return nullptr;
+      {name, help, *value ? "true" : "false", true,
+       [value, name, help](CLI::App* app) { app->add_flag("--" + name, *value, help); }});
 }
 
 bool FlagParser::Parse(int argc, char** argv) {
@@ -85,35 +51,20 @@ bool FlagParser::Parse(int argc, char** argv) {
 }
 
 bool FlagParser::Parse(const std::vector<std::string>& args) {
+  CLI::App app(description_, program_);
+  app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);  // last one wins
+  for (const Flag& f : flags_) f.declare(&app);
   positional_.clear();
-  for (size_t i = 0; i < args.size(); ++i) {
-    const std::string& arg = args[i];
-    if (arg == "--help" || arg == "-h") {
-      std::cout << Usage();
-      return false;
-    }
-    if (arg.rfind("--", 0) != 0 || arg == "--") {
-      positional_.push_back(arg);
-      continue;
-    }
-    std::string name = arg.substr(2);
-    std::string value;
-    bool has_value = false;
-    const size_t eq = name.find('=');
-    if (eq != std::string::npos) {
-      value = name.substr(eq + 1);
-      name = name.substr(0, eq);
-      has_value = true;
-    }
-    const Flag* flag = Find(name);
-    if (flag == nullptr) {
-      throw FlagError("unknown flag --" + name + " (see " + program_ + " --help)");
-    }
-    if (!has_value && !flag->is_bool) {
-      if (i + 1 >= args.size()) throw FlagError("--" + name + " needs a value");
-      value = args[++i];
-    }
-    flag->set(value);
+  app.add_option("args", positional_, "positional arguments")
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes them last first
+  try {
+    app.parse(reversed);
+  } catch (const CLI::CallForHelp&) {
+    std::cout << Usage();
+    return false;
+  } catch (const CLI::ParseError& e) {
+    throw FlagError(std::string(e.what()) + " (see " + program_ + " --help)");
   }
   return true;
 }

@@ -1,4 +1,5 @@
-// A small, consistent command-line parser shared by every binary.
+// The command line of every binary, on CLI11 (Debian's libcli11-dev), behind
+// a small interface so that each main declares only its own flags.
 //
 //   mtq::FlagParser flags("mtq-learner", "MT-SAC learner");
 //   mtq::CommonFlags common;
@@ -16,6 +17,10 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+namespace CLI {
+class App;
+}  // namespace CLI
 
 namespace mtq {
 
@@ -46,9 +51,8 @@ class FlagParser {
   struct Flag {
     std::string name, help, default_text;
     bool is_bool = false;
-    std::function<void(const std::string&)> set;
+    std::function<void(CLI::App*)> declare;  // adds the option to the parser
   };
-  const Flag* Find(const std::string& name) const;
 
   std::string program_, description_;
   std::vector<Flag> flags_;

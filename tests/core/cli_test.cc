@@ -38,6 +38,21 @@ TEST(CliTest, RejectsUnknownAndMalformed) {
   EXPECT_THROW(p.Parse(std::vector<std::string>{"--config"}), FlagError);
 }
 
+TEST(CliTest, ExplicitBooleansRepeatsAndSeveralPositionals) {
+  FlagParser p("mtq-test", "test");
+  bool json = true;
+  int64_t n = 0;
+  p.AddBool("json", &json, "json");
+  p.AddInt("n", &n, "n");
+  ASSERT_TRUE(
+      p.Parse(std::vector<std::string>{"echo", "--json=false", "--n", "1", "mtq/status", "--n=7"}));
+  EXPECT_FALSE(json);
+  EXPECT_EQ(n, 7);  // the last one wins
+  EXPECT_EQ(p.positional(), (std::vector<std::string>{"echo", "mtq/status"}));
+  EXPECT_THROW(p.Parse(std::vector<std::string>{"--n", "1.5"}), FlagError);
+  EXPECT_THROW(p.Parse(std::vector<std::string>{"--json=maybe"}), FlagError);
+}
+
 TEST(CliTest, HelpListsFlags) {
   FlagParser p("mtq-test", "does things");
   CommonFlags common;

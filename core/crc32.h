@@ -1,4 +1,4 @@
-// CRC-32 (IEEE 802.3, the zlib polynomial) for checkpoints, WAL records,
+// CRC-32 (IEEE 802.3, computed by zlib) for checkpoints, WAL records,
 // datasets and weight messages.
 #ifndef MTQ_CORE_CRC32_H_
 #define MTQ_CORE_CRC32_H_

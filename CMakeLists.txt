@@ -39,6 +39,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Protobuf REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(GTest REQUIRED)
+find_package(ZLIB REQUIRED)
 
 # Where binaries find the repository's assets (MJCF scenes, DDS profiles)
 # when MTQ_ROOT is not set in the environment.
@@ -50,10 +51,22 @@ function(mtq_target_defaults target)
   target_include_directories(${target} PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 endfunction()
 
+# The layer rule, at every build: a sideways or upward include fails it.
+add_custom_target(check_layers ALL
+  COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_SOURCE_DIR} -P ${CMAKE_SOURCE_DIR}/cmake/check_layers.cmake
+  COMMENT "check_layers: services include libraries only"
+  VERBATIM)
+
 enable_testing()
 
 add_subdirectory(idl)
+# Libraries, lowest layer first: core < tasks < rl, storage. Services include
+# libraries only, never each other (checked at every build: check_layers).
 add_subdirectory(core)
+add_subdirectory(tasks)
+add_subdirectory(rl)
+add_subdirectory(storage)
+# Services (one process each) and operator tools.
 add_subdirectory(actor)
 add_subdirectory(learner)
 add_subdirectory(replay_server)

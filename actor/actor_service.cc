@@ -34,9 +34,9 @@ bool PolicySlot::Offer(const wire::Weights& w, DropTally* drops) {
       return false;
     }
   }
-  std::shared_ptr<sac::Policy> policy;
+  std::shared_ptr<rl::Policy> policy;
   try {
-    policy = std::make_shared<sac::Policy>(sac::Policy::FromParams(params));
+    policy = std::make_shared<rl::Policy>(rl::Policy::FromParams(params));
   } catch (const std::exception& e) {
     drops->Drop("bad_params", e.what());
     return false;
@@ -48,7 +48,7 @@ bool PolicySlot::Offer(const wire::Weights& w, DropTally* drops) {
   return true;
 }
 
-std::shared_ptr<sac::Policy> PolicySlot::Get(uint64_t* version) const {
+std::shared_ptr<rl::Policy> PolicySlot::Get(uint64_t* version) const {
   std::lock_guard<std::mutex> lock(mu_);
   if (version != nullptr) *version = version_;
   return policy_;
@@ -119,7 +119,7 @@ ActorService::ActorService(ProcessContext& ctx)
   if (cfg.actor().durable_log()) {
     const fs::path dir =
         fs::path(ctx.run_dir()) / "actor_log" / ("actor-" + std::to_string(ctx.id()));
-    log_ = std::make_unique<BatchLog>(dir.string(), kResendBatches);
+    log_ = std::make_unique<storage::BatchLog>(dir.string(), kResendBatches);
     uint64_t transitions = 0;
     for (auto& w : log_->Recover()) {
       transitions += w.count();
@@ -182,20 +182,18 @@ ActorService::ActorService(ProcessContext& ctx)
 ActorService::~ActorService() { status_.reset(); }
 
 std::string ActorService::Counters() const {
-  return JsonObject()
-      .Add("env_steps", env_steps_.load())
-      .Add("episodes", episodes_.load())
-      .Add("batches_sent", batches_sent_.load())
-      .Add("transitions_sent", transitions_sent_.load())
-      .Add("write_waits", write_waits_.load())
-      .Add("batches_resent", resent_.load())
-      .Add("log_recovered", log_recovered_)
-      .Add("life_write_failures", life_write_failures_.load())
-      .Add("policy_version", policy_.version())
-      .Add("steps_per_s", steps_per_s_.load())
-      .Add("envs", envs_.size())
-      .AddRaw("dropped", drops_.ToJson())
-      .str();
+  return JsonText(Json{{"env_steps", env_steps_.load()},
+                       {"episodes", episodes_.load()},
+                       {"batches_sent", batches_sent_.load()},
+                       {"transitions_sent", transitions_sent_.load()},
+                       {"write_waits", write_waits_.load()},
+                       {"batches_resent", resent_.load()},
+                       {"log_recovered", log_recovered_},
+                       {"life_write_failures", life_write_failures_.load()},
+                       {"policy_version", policy_.version()},
+                       {"steps_per_s", steps_per_s_.load()},
+                       {"envs", envs_.size()},
+                       {"dropped", ParseJson(drops_.ToJson())}});
 }
 
 void ActorService::StartEpisode(Env* env) {
@@ -217,7 +215,7 @@ void ActorService::StepEnv(Env* env) {
   const tasks::Observation obs = env->task->observation();
   tasks::Action a{};
   uint64_t version = 0;
-  std::shared_ptr<sac::Policy> policy = policy_.Get(&version);
+  std::shared_ptr<rl::Policy> policy = policy_.Get(&version);
   const bool random_phase = env_steps_.load() < ctx_.config().actor().random_steps();
   if (env->expert_episode) {
     a = env->expert->Act(obs);
@@ -263,22 +261,20 @@ void ActorService::EndEpisode(Env* env, const tasks::StepResult& r) {
   // Before the metrics row: a kill between the two leaves a gap in the
   // episode indices, never the same index twice.
   SaveEpisodeCounters(env);
-  const std::string json = JsonObject()
-                               .Add("t", dds::NowNs() * 1e-9)
-                               .Add("actor", who_.id)
-                               .Add("task", env->task->name())
-                               .Add("task_id", env->task_id)
-                               .Add("episode", env->episodes)
-                               .Add("eval", env->eval_episode)
-                               .Add("expert", env->expert_episode)
-                               .Add("return", env->ep_return)
-                               .Add("length", env->task->steps())
-                               .Add("success", env->ep_success)
-                               .Add("first_success_step", env->ep_first_success)
-                               .Add("unstable", r.unstable)
-                               .Add("policy_version", policy_.version())
-                               .Add("env_steps", env_steps_.load())
-                               .str();
+  const std::string json = JsonText(Json{{"t", dds::NowNs() * 1e-9},
+                                         {"actor", who_.id},
+                                         {"task", env->task->name()},
+                                         {"task_id", env->task_id},
+                                         {"episode", env->episodes},
+                                         {"eval", env->eval_episode},
+                                         {"expert", env->expert_episode},
+                                         {"return", env->ep_return},
+                                         {"length", env->task->steps()},
+                                         {"success", env->ep_success},
+                                         {"first_success_step", env->ep_first_success},
+                                         {"unstable", r.unstable},
+                                         {"policy_version", policy_.version()},
+                                         {"env_steps", env_steps_.load()}});
   metrics_.Write(json);
   wire::Metric m;
   dds::FillHeader(who_, ++metric_seq_, policy_.version(), &m.header());
@@ -449,12 +445,12 @@ int ActorService::RunLife() {
   }
   status_->SetState("running");
   env.task->Reset(sl.trial_seed());
-  single_life::LifeResult res =
-      single_life::BeginLife(*env.task, sl.methods(0), cfg.env().mask_goal(), sl.trial_seed());
+  storage::LifeResult res =
+      storage::BeginLife(*env.task, sl.methods(0), cfg.env().mask_goal(), sl.trial_seed());
   const uint32_t stride = std::max<uint32_t>(1, sl.trajectory_stride());
   spdlog::info(
       "single life: {} seed {} method {}, object at ({:.3f}, {:.3f}, {:.3f}), up to {} steps",
-      res.task, res.seed, single_life::MethodName(res.method), res.object[0], res.object[1],
+      res.task, res.seed, storage::MethodName(res.method), res.object[0], res.object[1],
       res.object[2], sl.max_steps());
   uint64_t step = 0;
   bool stopped = false;
@@ -464,7 +460,7 @@ int ActorService::RunLife() {
       break;
     }
     const tasks::Observation obs = env.task->observation();
-    const std::shared_ptr<sac::Policy> policy = policy_.Get(nullptr);
+    const std::shared_ptr<rl::Policy> policy = policy_.Get(nullptr);
     const auto act = policy->Act(obs.data(), env.task_id, /*deterministic=*/false, rng_);
     const tasks::Action a{act[0], act[1], act[2], act[3]};
     const tasks::StepResult r = env.task->Step(a);
@@ -473,12 +469,12 @@ int ActorService::RunLife() {
     // QWALE's biased update: every k-th online transition stored as terminal.
     const bool biased = sl.biased_update_interval() > 0 && step % sl.biased_update_interval() == 0;
     AddTransition(obs, a, r.reward, env.task->observation(), biased, env.task_id);
-    if (step % stride == 0) single_life::RecordTcp(*env.task, &res);
+    if (step % stride == 0) storage::RecordTcp(*env.task, &res);
     if (r.success) res.success = true;
     if (r.unstable) res.unstable = true;
     if (r.success || r.unstable || r.truncated) break;
   }
-  if (step % stride != 0) single_life::RecordTcp(*env.task, &res);
+  if (step % stride != 0) storage::RecordTcp(*env.task, &res);
   res.steps = step;
   res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (stopped) {
@@ -487,7 +483,7 @@ int ActorService::RunLife() {
     const fs::path dir = fs::path(ctx_.run_dir()) / "results";
     fs::create_directories(dir);
     const std::string error =
-        single_life::AppendResultLine((dir / "lives.jsonl").string(), single_life::ResultJson(res));
+        storage::AppendResultLine((dir / "lives.jsonl").string(), storage::ResultJson(res));
     if (!error.empty()) throw std::runtime_error(error);
     spdlog::info("single life over: success {} after {} steps ({:.0f} s, policy version {})",
                  res.success, step, res.wall_s, policy_.version());

@@ -13,16 +13,16 @@
 #include <string>
 #include <vector>
 
-#include "actor/batch_log.h"
 #include "actor/episode_counters.h"
-#include "actor/tasks/task.h"
 #include "core/batch.h"
 #include "core/dds.h"
 #include "core/metrics.h"
 #include "core/process.h"
 #include "core/wire_codec.h"
-#include "learner/sac.h"
-#include "single_life/result.h"
+#include "rl/sac.h"
+#include "storage/batch_log.h"
+#include "storage/life_result.h"
+#include "tasks/task.h"
 
 namespace mtq::actor {
 
@@ -36,13 +36,13 @@ class PolicySlot {
  public:
   // Returns false (and counts the drop) for stale or invalid weights.
   bool Offer(const wire::Weights& w, DropTally* drops);
-  std::shared_ptr<sac::Policy> Get(uint64_t* version) const;
+  std::shared_ptr<rl::Policy> Get(uint64_t* version) const;
   uint64_t version() const;
 
  private:
   mutable std::mutex mu_;
-  std::shared_ptr<sac::Policy> policy_;  // guarded by mu_
-  uint64_t version_ = 0;                 // guarded by mu_
+  std::shared_ptr<rl::Policy> policy_;  // guarded by mu_
+  uint64_t version_ = 0;                // guarded by mu_
 };
 
 class ActorService {
@@ -111,7 +111,7 @@ class ActorService {
   // actor.durable_log: recent_ outlives the process. Batches recovered from
   // an earlier run are resent at the first match too, before any new batch
   // (a new one would raise the server's high-water mark above them).
-  std::unique_ptr<BatchLog> log_;
+  std::unique_ptr<storage::BatchLog> log_;
   bool resend_recovered_ = false;
   uint64_t log_recovered_ = 0;  // set before the status thread starts
   std::atomic<uint64_t> resent_{0};

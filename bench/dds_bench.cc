@@ -34,13 +34,15 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 #include "core/batch.h"
 #include "core/config.h"
 #include "core/dds.h"
+#include "core/json.h"
 #include "core/wire_codec.h"
-#include "learner/sac.h"
+#include "rl/sac.h"
 #include "tools/status_monitor.h"
 
 namespace mtq::bench {
@@ -112,30 +114,14 @@ config::DdsConfig DdsOn(uint32_t domain) {
   return c;
 }
 
-// Where the value of a flat JSON counter ("key": number) starts, or nullptr.
-const char* JsonValue(const std::string& json, const std::string& key) {
-  const std::string k = "\"" + key + "\":";
-  size_t pos = json.find(k);
-  if (pos == std::string::npos) return nullptr;
-  pos += k.size();
-  while (pos < json.size() && json[pos] == ' ') ++pos;
-  return json.c_str() + pos;
-}
-
-// Parses a flat JSON counter out of a status counters object.
-bool JsonNumber(const std::string& json, const std::string& key, double* out) {
-  const char* v = JsonValue(json, key);
-  char* end = nullptr;
-  if (v != nullptr) *out = std::strtod(v, &end);
-  return v != nullptr && end != v;
-}
-
-// Same for a nanosecond stamp (beyond a double's 53 bits).
-bool JsonUint(const std::string& json, const std::string& key, uint64_t* out) {
-  const char* v = JsonValue(json, key);
-  char* end = nullptr;
-  if (v != nullptr) *out = std::strtoull(v, &end, 10);
-  return v != nullptr && end != v;
+// A numeric field of a JSON object (false if absent or not a number).
+template <typename T>
+bool JsonField(const std::string& json, const char* key, T* out) {
+  const Json j = ParseJson(json);
+  if (!j.is_object() || !j.contains(key)) return false;
+  if (std::is_same_v<T, bool> ? !j[key].is_boolean() : !j[key].is_number()) return false;
+  *out = j[key].get<T>();
+  return true;
 }
 
 std::vector<int> ParseIntList(const std::string& s) {
@@ -176,7 +162,7 @@ mtq::nn::NetParams RealPolicyParams() {
   cfg.set_layers(2);
   cfg.set_num_tasks(7);
   cfg.set_batch_size(256);
-  sac::MtSac sac(cfg, 1);
+  mtq::rl::MtSac sac(cfg, 1);
   return sac.ExportPolicy();
 }
 
@@ -210,10 +196,10 @@ LatencyResult LatencyRun(int actors, int samples, int warmup, int period_ms, uin
         Ack a;
         a.sink = m.header().sender_id();
         a.version = m.header().policy_version();
-        JsonUint(m.json(), "stamp", &a.stamp);
-        JsonUint(m.json(), "recv", &a.recv);
-        JsonUint(m.json(), "ready", &a.ready);
-        a.ok = m.json().find("\"ok\": true") != std::string::npos;
+        JsonField(m.json(), "stamp", &a.stamp);
+        JsonField(m.json(), "recv", &a.recv);
+        JsonField(m.json(), "ready", &a.ready);
+        JsonField(m.json(), "ok", &a.ok);
         {
           std::lock_guard<std::mutex> lock(mu);
           acks[a.version].push_back(a);
@@ -297,7 +283,7 @@ int DdsSink(int argc, char** argv) {
   dds::Writer<wire::MetricPubSubType> ack(p, kAckTopic, "metrics_writer");
   if (!ack.WaitForMatch(1, 60s)) return 3;
   uint64_t seq = 0;
-  sac::Policy policy;
+  mtq::rl::Policy policy;
   wire::Metric m;
   dds::Reader<wire::WeightsPubSubType> reader(
       p, dds::kPolicyTopic, "policy_reader", [&](wire::Weights& w, const dds::fdds::SampleInfo&) {
@@ -307,7 +293,7 @@ int DdsSink(int argc, char** argv) {
         bool ok = UnpackWeights(w, &params, &kind);
         if (ok) {
           try {
-            policy = sac::Policy::FromParams(params);
+            policy = mtq::rl::Policy::FromParams(params);
           } catch (const std::exception&) {
             ok = false;
           }
@@ -315,10 +301,11 @@ int DdsSink(int argc, char** argv) {
         const uint64_t ready = dds::NowNs();
         dds::FillHeader(who, ++seq, w.version(), &m.header());
         m.name("policy_ack");
-        m.json("{\"stamp\": " + std::to_string(w.header().stamp_ns()) +
-               ", \"recv\": " + std::to_string(recv) + ", \"ready\": " + std::to_string(ready) +
-               ", \"bytes\": " + std::to_string(w.payload().size()) +
-               ", \"ok\": " + (ok ? "true" : "false") + "}");
+        m.json(JsonText(Json{{"stamp", w.header().stamp_ns()},
+                             {"recv", recv},
+                             {"ready", ready},
+                             {"bytes", w.payload().size()},
+                             {"ok", ok}}));
         ack.Write(m);
       });
   while (!g_stop) std::this_thread::sleep_for(20ms);
@@ -392,7 +379,7 @@ bool ReplayStatus(const tools::StatusMonitor& mon, StatusPoint* out, std::string
     if (state) *state = s.state;
     out->stamp_ns = s.stamp_ns;
     out->seq = s.seq;
-    return JsonNumber(s.counters_json, "inserts", &out->inserts);
+    return JsonField(s.counters_json, "inserts", &out->inserts);
   }
   return false;
 }

@@ -17,7 +17,7 @@
 #include "bench/dds_bench.h"
 #include "core/batch.h"
 #include "core/nn/random.h"
-#include "learner/sac.h"
+#include "rl/sac.h"
 
 namespace {
 
@@ -99,8 +99,8 @@ int Learner(int argc, char** argv, const std::string& cmdline) {
   cfg.set_layers(layers);
   cfg.set_num_tasks(tasks);
   cfg.set_version(v1 ? mtq::config::SacConfig::V1 : mtq::config::SacConfig::V2);
-  cfg.set_embedding(mtq::sac::ParseEmbeddingName(embedding));
-  mtq::sac::MtSac sac(cfg, 0);
+  cfg.set_embedding(mtq::rl::ParseEmbeddingName(embedding));
+  mtq::rl::MtSac sac(cfg, 0);
 
   // A dataset in memory, batches gathered from it by random index (as the
   // PyTorch yardstick does; no env, no replay service).

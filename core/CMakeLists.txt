@@ -9,13 +9,11 @@ add_library(mtq_core STATIC
   atomic_file.cc
 )
 mtq_target_defaults(mtq_core)
-target_link_libraries(mtq_core PUBLIC mtq_proto spdlog::spdlog Threads::Threads)
+target_link_libraries(mtq_core PUBLIC mtq_proto spdlog::spdlog ZLIB::ZLIB Threads::Threads)
 
 # DDS helpers (participant from XML profiles, typed readers/writers, status).
 add_library(mtq_dds STATIC dds.cc wire_codec.cc sample_client.cc)
 mtq_target_defaults(mtq_dds)
 target_link_libraries(mtq_dds PUBLIC mtq_core mtq_wire fastrtps fastcdr)
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt)
-  add_subdirectory(nn)
-endif()
+add_subdirectory(nn)

@@ -58,6 +58,30 @@ inline Batch Subset(const Batch& src, const std::vector<int64_t>& idx) {
   return out;
 }
 
+// One transition, pointing into caller-owned memory (a Batch row, a record).
+struct TransitionView {
+  const float* obs = nullptr;     // kObsDim values
+  const float* action = nullptr;  // kActDim values
+  float reward = 0;
+  const float* next_obs = nullptr;  // kObsDim values
+  uint8_t terminal = 0;
+  int32_t task = 0;
+  float prior_q = 0;  // 0 when the source carries none
+};
+
+// Row `row` of `b` (prior_q = 0 when the batch has none).
+inline TransitionView RowOf(const Batch& b, int row) {
+  TransitionView t;
+  t.obs = b.obs.data() + static_cast<size_t>(row) * kObsDim;
+  t.action = b.action.data() + static_cast<size_t>(row) * kActDim;
+  t.reward = b.reward[row];
+  t.next_obs = b.next_obs.data() + static_cast<size_t>(row) * kObsDim;
+  t.terminal = b.terminal[row];
+  t.task = b.task[row];
+  t.prior_q = b.prior_q.empty() ? 0.f : b.prior_q[row];
+  return t;
+}
+
 // Goal masking (the ablation): zeroes obs[36:39] and next_obs[36:39] of every item.
 inline void MaskGoals(Batch* b) {
   for (int i = 0; i < b->size; ++i) {

@@ -1,100 +1,50 @@
-// A minimal JSON object writer for metrics rows and status counters (flat
-// objects of numbers, strings, booleans and nested raw JSON).
+// JSON for metrics rows, status counters and result files, through
+// nlohmann-json (Debian's nlohmann-json3-dev).
 #ifndef MTQ_CORE_JSON_H_
 #define MTQ_CORE_JSON_H_
 
-#include <cmath>
-#include <cstdint>
-#include <sstream>
+#include <charconv>
+#include <cstdlib>
+#include <map>
+#include <nlohmann/json.hpp>
 #include <string>
-#include <type_traits>
 #include <vector>
 
 namespace mtq {
 
-std::string JsonEscape(const std::string& s);
+// Floats are written in their shortest decimal form (0.1f as 0.1, not as the
+// double 0.10000000149011612): rows stay short and read as they were meant.
+template <typename T, typename SFINAE = void>
+struct JsonSerializer : nlohmann::adl_serializer<T, SFINAE> {};
 
-class JsonObject {
- public:
-  template <typename T>
-  JsonObject& Add(const std::string& key, T value) {
-    Key(key);
-    if constexpr (std::is_same_v<T, bool>) {
-      body_ << (value ? "true" : "false");
-    } else if constexpr (std::is_floating_point_v<T>) {
-      if (std::isfinite(value)) {
-        body_.precision(7);
-        body_ << value;
-      } else {
-        body_ << "null";
-      }
-    } else if constexpr (std::is_integral_v<T>) {
-      body_ << value;
-    } else {
-      body_ << '"' << JsonEscape(std::string(value)) << '"';
-    }
-    return *this;
+template <>
+struct JsonSerializer<float> {
+  template <typename BasicJson>
+  static void to_json(BasicJson& j, float f) {
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof buf, f);
+    *r.ptr = '\0';
+    j = static_cast<double>(std::strtod(buf, nullptr));
   }
-  JsonObject& AddRaw(const std::string& key, const std::string& json) {
-    Key(key);
-    body_ << json;
-    return *this;
+  template <typename BasicJson>
+  static void from_json(const BasicJson& j, float& f) {
+    f = static_cast<float>(j.template get<double>());
   }
-  template <typename T>
-  JsonObject& AddArray(const std::string& key, const std::vector<T>& values) {
-    Key(key);
-    body_ << '[';
-    for (size_t i = 0; i < values.size(); ++i) {
-      if (i) body_ << ',';
-      if (std::isfinite(static_cast<double>(values[i])))
-        body_ << values[i];
-      else
-        body_ << "null";
-    }
-    body_ << ']';
-    return *this;
-  }
-  std::string str() const { return "{" + body_.str() + "}"; }
-
- private:
-  void Key(const std::string& key) {
-    if (!first_) body_ << ',';
-    first_ = false;
-    body_ << '"' << JsonEscape(key) << "\":";
-  }
-  std::ostringstream body_;
-  bool first_ = true;
 };
 
-inline std::string JsonEscape(const std::string& s) {
-  std::string out;
-  out.reserve(s.size());
-  for (char c : s) {
-    switch (c) {
-      case '"':
-        out += "\\\"";
-        break;
-      case '\\':
-        out += "\\\\";
-        break;
-      case '\n':
-        out += "\\n";
-        break;
-      case '\t':
-        out += "\\t";
-        break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof(buf), "\\u%04x", c);
-          out += buf;
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out;
+// Objects keep their keys in the order they were written. Non-finite numbers
+// are written as null.
+using Json =
+    nlohmann::basic_json<nlohmann::ordered_map, std::vector, std::string, bool, std::int64_t,
+                         std::uint64_t, double, std::allocator, JsonSerializer>;
+
+// The text of `j` on one line; invalid UTF-8 in strings is replaced, never thrown.
+inline std::string JsonText(const Json& j) {
+  return j.dump(-1, ' ', false, Json::error_handler_t::replace);
 }
+
+// `text` parsed, or a discarded value (is_discarded()) if it is not JSON; never throws.
+inline Json ParseJson(const std::string& text) { return Json::parse(text, nullptr, false); }
 
 }  // namespace mtq
 

@@ -122,9 +122,9 @@ uint64_t DropTally::Total() const {
 }
 
 std::string DropTally::ToJson() const {
-  JsonObject o;
-  for (const auto& [k, v] : Snapshot()) o.Add(k, v);
-  return o.str();
+  Json o = Json::object();
+  for (const auto& [k, v] : Snapshot()) o[k] = v;
+  return JsonText(o);
 }
 
 }  // namespace mtq

@@ -10,10 +10,10 @@
 #include "core/config.h"
 #include "core/json.h"
 #include "core/wire_codec.h"
-#include "learner/checkpointer.h"
-#include "replay_server/dataset.h"
+#include "rl/checkpointer.h"
+#include "storage/dataset.h"
 
-namespace mtq::qwale {
+namespace mtq::discriminator {
 
 namespace fs = std::filesystem;
 
@@ -22,7 +22,7 @@ DiscriminatorService::DiscriminatorService(ProcessContext& ctx)
       who_{ctx.config().run_id(), "discriminator", ctx.id()},
       metrics_(ctx.run_dir(), "discriminator", ctx.id()) {
   const auto& cfg = ctx.config();
-  disc_ = std::make_unique<Discriminator>(cfg.discriminator(), cfg.seed() + 29);
+  disc_ = std::make_unique<rl::Discriminator>(cfg.discriminator(), cfg.seed() + 29);
   participant_ = std::make_unique<dds::Participant>(cfg.dds());
   writer_ = std::make_unique<dds::Writer<wire::WeightsPubSubType>>(
       *participant_, dds::kDiscriminatorTopic, "discriminator_writer");
@@ -44,9 +44,9 @@ DiscriminatorService::DiscriminatorService(ProcessContext& ctx)
                           data + "' not found");
     }
     try {
-      frozen_ = std::make_unique<sac::MtSac>(cfg.sac(), cfg.seed() + 37);
-      frozen_->Load(learner::Checkpointer::Read(ckpt));
-      if (!replay::PriorQRange(replay::ReadDatasetMeta(data), &norm_.lo, &norm_.hi)) {
+      frozen_ = std::make_unique<rl::MtSac>(cfg.sac(), cfg.seed() + 37);
+      frozen_->Load(rl::Checkpointer::Read(ckpt));
+      if (!storage::PriorQRange(storage::ReadDatasetMeta(data), &norm_.lo, &norm_.hi)) {
         throw std::runtime_error(data + " has no Q range");
       }
     } catch (const std::exception& e) {
@@ -65,18 +65,16 @@ DiscriminatorService::DiscriminatorService(ProcessContext& ctx)
 DiscriminatorService::~DiscriminatorService() { status_.reset(); }
 
 std::string DiscriminatorService::Counters() const {
-  return JsonObject()
-      .Add("updates", updates_.load())
-      .Add("version", version_.load())
-      .Add("loss", last_loss_.load())
-      .Add("prior_batches", prior_->received())
-      .Add("online_batches", online_->received())
-      .AddRaw("dropped_prior", prior_->drops().ToJson())
-      .AddRaw("dropped_online", online_->drops().ToJson())
-      .Add("online_seen", online_seen_.load())
-      .Add("baseline", last_baseline_.load())
-      .AddRaw("dropped_transitions", transition_drops_.ToJson())
-      .str();
+  return JsonText(Json{{"updates", updates_.load()},
+                       {"version", version_.load()},
+                       {"loss", last_loss_.load()},
+                       {"prior_batches", prior_->received()},
+                       {"online_batches", online_->received()},
+                       {"dropped_prior", ParseJson(prior_->drops().ToJson())},
+                       {"dropped_online", ParseJson(online_->drops().ToJson())},
+                       {"online_seen", online_seen_.load()},
+                       {"baseline", last_baseline_.load()},
+                       {"dropped_transitions", ParseJson(transition_drops_.ToJson())}});
 }
 
 void DiscriminatorService::OnTransitions(wire::TransitionBatch& w) {
@@ -177,17 +175,15 @@ int DiscriminatorService::Run() {
     const uint64_t n = ++updates_;
     if (n % dc.publish_every_updates() == 0) Publish();
     if (n % 50 == 0) {
-      metrics_.Write(JsonObject()
-                         .Add("t", dds::NowNs() * 1e-9)
-                         .Add("updates", n)
-                         .Add("loss", loss)
-                         .Add("baseline", last_baseline_.load())
-                         .Add("version", version_.load())
-                         .str());
+      metrics_.Write(JsonText(Json{{"t", dds::NowNs() * 1e-9},
+                                   {"updates", n},
+                                   {"loss", loss},
+                                   {"baseline", last_baseline_.load()},
+                                   {"version", version_.load()}}));
     }
   }
   status_->SetState("stopping");
   return 0;
 }
 
-}  // namespace mtq::qwale
+}  // namespace mtq::discriminator

@@ -17,10 +17,10 @@
 #include "core/metrics.h"
 #include "core/process.h"
 #include "core/sample_client.h"
-#include "discriminator_service/qwale.h"
-#include "learner/sac.h"
+#include "rl/qwale.h"
+#include "rl/sac.h"
 
-namespace mtq::qwale {
+namespace mtq::discriminator {
 
 class DiscriminatorService {
  public:
@@ -37,7 +37,7 @@ class DiscriminatorService {
 
   ProcessContext& ctx_;
   dds::Identity who_;
-  std::unique_ptr<Discriminator> disc_;
+  std::unique_ptr<rl::Discriminator> disc_;
   std::atomic<uint64_t> updates_{0};
   std::atomic<uint64_t> version_{0};
   std::atomic<double> last_loss_{0};
@@ -46,8 +46,8 @@ class DiscriminatorService {
 
   // The distributed single life: frozen critic, its Q range, the newest
   // online transition (written by the transitions reader's thread).
-  std::unique_ptr<sac::MtSac> frozen_;
-  QNormaliser norm_;
+  std::unique_ptr<rl::MtSac> frozen_;
+  rl::QNormaliser norm_;
   std::mutex latest_mu_;
   Batch latest_;                           // guarded by latest_mu_: 1 item
   bool have_latest_ = false;               // guarded by latest_mu_
@@ -67,6 +67,6 @@ class DiscriminatorService {
   std::unique_ptr<dds::StatusReporter> status_;
 };
 
-}  // namespace mtq::qwale
+}  // namespace mtq::discriminator
 
 #endif  // MTQ_DISCRIMINATOR_SERVICE_DISCRIMINATOR_SERVICE_H_

@@ -4,7 +4,7 @@
 int main(int argc, char** argv) {
   return mtq::RunProcess(argc, argv, "discriminator", "QWALE discriminator over DDS.",
                          [](mtq::ProcessContext& ctx) {
-                           mtq::qwale::DiscriminatorService service(ctx);
+                           mtq::discriminator::DiscriminatorService service(ctx);
                            return service.Run();
                          });
 }

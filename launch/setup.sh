@@ -16,7 +16,9 @@ PACKAGES=(
                                                 # GL/gl.h, libGLX.so, libOpenGL.so (not pulled in
                                                 # with --no-install-recommends on a minimal system)
   libeigen3-dev libprotobuf-dev protobuf-compiler libspdlog-dev libgtest-dev
-  python3 python3-matplotlib                    # launcher and report
+  zlib1g-dev                                    # CRC-32 of WAL, dataset and checkpoint files
+  python3 python3-matplotlib python3-pytest     # launcher, report, launcher unit tests
+  nlohmann-json3-dev libcli11-dev               # JSON reading and writing; command lines
 )
 
 missing=()

@@ -19,7 +19,7 @@ LearnerService::LearnerService(ProcessContext& ctx)
                     static_cast<int>(ctx.config().learner().keep_checkpoints())),
       metrics_(ctx.run_dir(), "learner", ctx.id()) {
   const auto& cfg = ctx.config();
-  sac_ = std::make_unique<sac::MtSac>(cfg.sac(), cfg.seed());
+  sac_ = std::make_unique<rl::MtSac>(cfg.sac(), cfg.seed());
   std::string path;
   if (auto c = checkpointer_.LoadLatest(&path)) {
     sac_->Load(*c);
@@ -35,7 +35,7 @@ LearnerService::LearnerService(ProcessContext& ctx)
     const std::string init = ResolveRepoPath(cfg.learner().init_checkpoint());
     if (!fs::exists(init)) ctx.loaded.Fail("learner.init_checkpoint", "file not found: " + init);
     try {
-      sac_->Load(Checkpointer::Read(init));
+      sac_->Load(rl::Checkpointer::Read(init));
     } catch (const std::exception& e) {
       ctx.loaded.Fail("learner.init_checkpoint", init + ": " + e.what());
     }
@@ -68,7 +68,7 @@ LearnerService::LearnerService(ProcessContext& ctx)
       ctx.loaded.Fail("learner.qwale_reward",
                       "needs online data: sample_table 'uniform', 'mixed' or 'online'");
     }
-    disc_ = std::make_unique<qwale::Discriminator>(cfg.discriminator(), cfg.seed() + 31);
+    disc_ = std::make_unique<rl::Discriminator>(cfg.discriminator(), cfg.seed() + 31);
     disc_reader_ = std::make_unique<dds::Reader<wire::WeightsPubSubType>>(
         *participant_, dds::kDiscriminatorTopic, "discriminator_reader",
         [this](wire::Weights& w, const dds::fdds::SampleInfo&) {
@@ -103,19 +103,17 @@ LearnerService::LearnerService(ProcessContext& ctx)
 LearnerService::~LearnerService() { status_.reset(); }
 
 std::string LearnerService::Counters() const {
-  return JsonObject()
-      .Add("update_step", updates_.load())
-      .Add("policy_version", policy_version_.load())
-      .Add("resumed_from", resumed_from_.load())
-      .Add("updates_per_s", updates_per_s_.load())
-      .Add("batches_received", samples_->received())
-      .Add("sample_waits", samples_->waits())
-      .AddRaw("dropped", samples_->drops().ToJson())
-      .Add("discriminator_version", disc_version_.load())
-      .Add("discriminator_waits", disc_waits_.load())
-      .Add("mean_train_reward", mean_train_reward_.load())
-      .AddRaw("dropped_discriminator", disc_drops_.ToJson())
-      .str();
+  return JsonText(Json{{"update_step", updates_.load()},
+                       {"policy_version", policy_version_.load()},
+                       {"resumed_from", resumed_from_.load()},
+                       {"updates_per_s", updates_per_s_.load()},
+                       {"batches_received", samples_->received()},
+                       {"sample_waits", samples_->waits()},
+                       {"dropped", ParseJson(samples_->drops().ToJson())},
+                       {"discriminator_version", disc_version_.load()},
+                       {"discriminator_waits", disc_waits_.load()},
+                       {"mean_train_reward", mean_train_reward_.load()},
+                       {"dropped_discriminator", ParseJson(disc_drops_.ToJson())}});
 }
 
 bool LearnerService::RefreshDiscriminator() {
@@ -157,25 +155,23 @@ void LearnerService::SaveCheckpoint(const char* why) {
   spdlog::info("checkpoint ({}) at update {}: {}", why, sac_->update_step(), path);
 }
 
-void LearnerService::WriteMetrics(const sac::UpdateStats& s, double updates_per_s) {
+void LearnerService::WriteMetrics(const rl::UpdateStats& s, double updates_per_s) {
   const std::string json =
-      JsonObject()
-          .Add("t", dds::NowNs() * 1e-9)
-          .Add("update_step", sac_->update_step())
-          .Add("updates_since_start", sac_->update_step() - resumed_from_.load())
-          .Add("policy_version", policy_version_.load())
-          .Add("critic_loss", s.critic_loss)
-          .Add("actor_loss", s.actor_loss)
-          .Add("alpha_loss", s.alpha_loss)
-          .Add("value_loss", s.value_loss)
-          .Add("mean_q", s.mean_q)
-          .Add("entropy", s.mean_entropy)
-          .AddArray("alpha", s.alpha)
-          .Add("updates_per_s", updates_per_s)
-          .Add("sample_waits", samples_->waits())
-          .Add("discriminator_version", disc_version_.load())
-          .Add("mean_train_reward", mean_train_reward_.load())
-          .str();
+      JsonText(Json{{"t", dds::NowNs() * 1e-9},
+                    {"update_step", sac_->update_step()},
+                    {"updates_since_start", sac_->update_step() - resumed_from_.load()},
+                    {"policy_version", policy_version_.load()},
+                    {"critic_loss", s.critic_loss},
+                    {"actor_loss", s.actor_loss},
+                    {"alpha_loss", s.alpha_loss},
+                    {"value_loss", s.value_loss},
+                    {"mean_q", s.mean_q},
+                    {"entropy", s.mean_entropy},
+                    {"alpha", s.alpha},
+                    {"updates_per_s", updates_per_s},
+                    {"sample_waits", samples_->waits()},
+                    {"discriminator_version", disc_version_.load()},
+                    {"mean_train_reward", mean_train_reward_.load()}});
   metrics_.Write(json);
 }
 
@@ -187,7 +183,7 @@ int LearnerService::Run() {
   auto window_t0 = last_ckpt;
   uint64_t window_n0 = sac_->update_step();
   Batch batch;
-  sac::UpdateStats stats;
+  rl::UpdateStats stats;
   // Checked before the first update: a learner restarted on a finished run
   // (the next leg of a demo, a protocol rerun) must not run past it.
   bool done = lc.max_updates() > 0 && sac_->update_step() >= lc.max_updates();

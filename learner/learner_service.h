@@ -15,9 +15,9 @@
 #include "core/metrics.h"
 #include "core/process.h"
 #include "core/sample_client.h"
-#include "discriminator_service/qwale.h"
-#include "learner/checkpointer.h"
-#include "learner/sac.h"
+#include "rl/checkpointer.h"
+#include "rl/qwale.h"
+#include "rl/sac.h"
 
 namespace mtq::learner {
 
@@ -30,7 +30,7 @@ class LearnerService {
  private:
   void PublishPolicy();
   void SaveCheckpoint(const char* why);
-  void WriteMetrics(const sac::UpdateStats& s, double updates_per_s);
+  void WriteMetrics(const rl::UpdateStats& s, double updates_per_s);
   // learner.qwale_reward: installs the newest discriminator the reader left in
   // pending_disc_; false while none has arrived yet.
   bool RefreshDiscriminator();
@@ -38,8 +38,8 @@ class LearnerService {
 
   ProcessContext& ctx_;
   dds::Identity who_;
-  std::unique_ptr<sac::MtSac> sac_;
-  Checkpointer checkpointer_;
+  std::unique_ptr<rl::MtSac> sac_;
+  rl::Checkpointer checkpointer_;
   std::atomic<uint64_t> policy_version_{0};
   std::atomic<uint64_t> updates_{0};
   std::atomic<uint64_t> resumed_from_{0};
@@ -49,7 +49,7 @@ class LearnerService {
 
   // The QWALE reward (learner.qwale_reward): the reader thread parks the
   // newest weights in pending_disc_; the update thread imports them into disc_.
-  std::unique_ptr<qwale::Discriminator> disc_;
+  std::unique_ptr<rl::Discriminator> disc_;
   std::mutex disc_mu_;
   std::unique_ptr<nn::NetParams> pending_disc_;  // guarded by disc_mu_
   uint64_t pending_disc_version_ = 0;            // guarded by disc_mu_

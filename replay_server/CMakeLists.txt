@@ -1,19 +1,13 @@
 # replay_server: the replay and prior-data server.
-#   mtq_replay: the transport-free logic (tables, selector, rate limiter, WAL,
-#   dataset files, ReplayStore), tested in tests/replay/.
-# The DDS service and main.cc (mtq-replay) are appended below this library.
-
+#   mtq_replay: the transport-free logic (tables, selector, rate limiter,
+#   ReplayStore over storage's WAL and datasets), tested in tests/replay/.
 add_library(mtq_replay STATIC
   table.cc
   rate_limiter.cc
-  wal.cc
-  wal_record.cc
-  dataset.cc
   replay_store.cc
 )
 mtq_target_defaults(mtq_replay)
-# mtq_core: CRC-32 and atomic file writes.
-target_link_libraries(mtq_replay PUBLIC mtq_core mtq_proto spdlog::spdlog Threads::Threads)
+target_link_libraries(mtq_replay PUBLIC mtq_storage mtq_core mtq_proto spdlog::spdlog Threads::Threads)
 
 # The DDS service and the process.
 add_library(mtq_replay_service STATIC replay_service.cc)

@@ -207,32 +207,27 @@ std::string ReplayService::Counters() const {
   int64_t online = 0, prior = 0;
   for (auto v : s.online_size) online += v;
   for (auto v : s.prior_size) prior += v;
-  JsonObject store_drops;
-  store_drops.Add("wrong_dims", s.drops.wrong_dims)
-      .Add("absurd_length", s.drops.absurd_length)
-      .Add("non_finite", s.drops.non_finite)
-      .Add("unknown_task", s.drops.unknown_task)
-      .Add("duplicates", s.drops.duplicates)
-      .Add("wal_errors", s.drops.wal_errors);
-  return JsonObject()
-      .Add("online_size", online)
-      .Add("prior_size", prior)
-      .AddArray("online_size_per_task", s.online_size)
-      .Add("inserts", s.inserts)
-      .Add("recovered", s.recovered)
-      .Add("samples", s.samples)
-      .Add("replies", replies_.load())
-      .Add("batches_in", batches_in_.load())
-      .Add("insert_waits", insert_waits_.load())
-      .Add("wal_retries", wal_retries_.load())
-      .Add("actors", s.actors)
-      .AddRaw("dropped", drops_.ToJson())
-      .AddRaw("store_dropped", store_drops.str())
-      .str();
+  const Json store_drops{
+      {"wrong_dims", s.drops.wrong_dims}, {"absurd_length", s.drops.absurd_length},
+      {"non_finite", s.drops.non_finite}, {"unknown_task", s.drops.unknown_task},
+      {"duplicates", s.drops.duplicates}, {"wal_errors", s.drops.wal_errors}};
+  return JsonText(Json{{"online_size", online},
+                       {"prior_size", prior},
+                       {"online_size_per_task", s.online_size},
+                       {"inserts", s.inserts},
+                       {"recovered", s.recovered},
+                       {"samples", s.samples},
+                       {"replies", replies_.load()},
+                       {"batches_in", batches_in_.load()},
+                       {"insert_waits", insert_waits_.load()},
+                       {"wal_retries", wal_retries_.load()},
+                       {"actors", s.actors},
+                       {"dropped", ParseJson(drops_.ToJson())},
+                       {"store_dropped", store_drops}});
 }
 
 void ReplayService::WriteMetrics() {
-  metrics_.Write(JsonObject().Add("t", dds::NowNs() * 1e-9).AddRaw("counters", Counters()).str());
+  metrics_.Write(JsonText(Json{{"t", dds::NowNs() * 1e-9}, {"counters", ParseJson(Counters())}}));
 }
 
 int ReplayService::Run() {

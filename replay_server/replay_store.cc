@@ -103,23 +103,23 @@ ReplayStore::~ReplayStore() {
 
 void ReplayStore::Recover() {
   std::lock_guard<std::mutex> lock(mu_);
-  wal_ = std::make_unique<Wal>(
-      Wal::Options{options_.wal_dir, options_.segment_bytes, options_.flush_interval_ms});
+  wal_ = std::make_unique<storage::Wal>(
+      storage::Wal::Options{options_.wal_dir, options_.segment_bytes, options_.flush_interval_ms});
   uint64_t skipped = 0;
-  wal_->Recover([&](std::string_view payload) -> std::optional<Wal::Key> {
-    auto rec = DecodeWalRecord(payload);
+  wal_->Recover([&](std::string_view payload) -> std::optional<storage::Wal::Key> {
+    auto rec = storage::DecodeWalRecord(payload);
     if (!rec) {
       ++skipped;
       return std::nullopt;
     }
-    if (auto* marks = std::get_if<HighWaterMarks>(&*rec)) {
+    if (auto* marks = std::get_if<storage::HighWaterMarks>(&*rec)) {
       for (const auto& [actor, next] : *marks) {
         auto& m = next_seq_[actor];
         m = std::max(m, next);
       }
       return std::nullopt;
     }
-    const auto& w = std::get<WalTransition>(*rec);
+    const auto& w = std::get<storage::WalTransition>(*rec);
     auto& next = next_seq_[w.actor];
     if (w.seq < next || w.task < 0 || w.task >= options_.num_tasks) {
       ++skipped;  // duplicate within the log, or a task this config doesn't have
@@ -132,7 +132,7 @@ void ReplayStore::Recover() {
     if (table.Insert(w.View())) ++evictions_;
     online_has_q_ = online_has_q_ || w.has_prior_q;
     ++recovered_;
-    return Wal::Key{w.task, ordinal};
+    return storage::Wal::Key{w.task, ordinal};
   });
   if (skipped) spdlog::warn("replay: skipped {} WAL records while recovering", skipped);
   // Rate limiter: the restored items count as inserts; the sample count puts
@@ -155,7 +155,8 @@ void ReplayStore::Recover() {
         "starts at the middle of its window",
         LimiterStatePath());
   }
-  wal_->SetPreamble([this] { return EncodeHighWater(next_seq_); });  // runs under mu_ (Append)
+  wal_->SetPreamble(
+      [this] { return storage::EncodeHighWater(next_seq_); });  // runs under mu_ (Append)
   if (recovered_ || !next_seq_.empty()) {
     spdlog::info("replay: recovered {} transitions from {} ({} actors)", recovered_,
                  options_.wal_dir, next_seq_.size());
@@ -233,8 +234,8 @@ InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch
       Table& table = online_[static_cast<size_t>(t.task)];
       if (wal_) {
         try {
-          EncodeTransitionTo(actor, seq, t, has_q, &record_);
-          wal_->Append(record_, Wal::Key{t.task, table.inserted()});
+          storage::EncodeTransitionTo(actor, seq, t, has_q, &record_);
+          wal_->Append(record_, storage::Wal::Key{t.task, table.inserted()});
         } catch (const std::exception& e) {
           // Not stored, and nothing after it either: a later row would move
           // the mark past it, and the retry of this batch (InsertResult)
@@ -367,7 +368,7 @@ void ReplayStore::LoadPrior(const Batch& data) {
 }
 
 void ReplayStore::LoadPriorFile(const std::string& path) {
-  Dataset ds = ReadDataset(path);
+  storage::Dataset ds = storage::ReadDataset(path);
   // The learner and the discriminator must see prior and online states alike.
   if (options_.mask_prior_goals) MaskGoals(&ds.data);
   std::lock_guard<std::mutex> lock(mu_);
@@ -377,15 +378,17 @@ void ReplayStore::LoadPriorFile(const std::string& path) {
 }
 
 void ReplayStore::LoadPriorLocked(const Batch& data, const std::string& path) {
-  if (!ShapeOk(data) || data.size < 0) throw DatasetError(path, "batch vectors disagree with size");
+  if (!ShapeOk(data) || data.size < 0)
+    throw storage::DatasetError(path, "batch vectors disagree with size");
   for (int i = 0; i < data.size; ++i) {
     const TransitionView t = RowOf(data, i);
     if (t.task < 0 || t.task >= options_.num_tasks) {
-      throw DatasetError(path, "transition " + std::to_string(i) + " has task id " +
-                                   std::to_string(t.task) + " outside [0, " +
-                                   std::to_string(options_.num_tasks) + ")");
+      throw storage::DatasetError(path, "transition " + std::to_string(i) + " has task id " +
+                                            std::to_string(t.task) + " outside [0, " +
+                                            std::to_string(options_.num_tasks) + ")");
     }
-    if (!Finite(t)) throw DatasetError(path, "transition " + std::to_string(i) + " is not finite");
+    if (!Finite(t))
+      throw storage::DatasetError(path, "transition " + std::to_string(i) + " is not finite");
   }
   for (auto& idx : prior_index_) idx.clear();
   prior_.reset();
@@ -424,11 +427,11 @@ Batch ReplayStore::Contents(TableKind kind) const {
   return out;
 }
 
-void ReplayStore::ExportOnline(const std::string& path, DatasetMeta meta) const {
+void ReplayStore::ExportOnline(const std::string& path, storage::DatasetMeta meta) const {
   const Batch data = Contents(TableKind::kOnline);
   meta.emplace("source", "online");
   meta.emplace("num_tasks", std::to_string(options_.num_tasks));
-  WriteDataset(path, data, meta);
+  storage::WriteDataset(path, data, meta);
   spdlog::info("replay: exported {} online transitions to {}", data.size, path);
 }
 

@@ -30,12 +30,12 @@
 #include <vector>
 
 #include "core/batch.h"
-#include "replay_server/dataset.h"
 #include "replay_server/rate_limiter.h"
 #include "replay_server/selector.h"
 #include "replay_server/table.h"
-#include "replay_server/wal.h"
-#include "replay_server/wal_record.h"
+#include "storage/dataset.h"
+#include "storage/wal.h"
+#include "storage/wal_record.h"
 
 namespace mtq::config {
 class ReplayConfig;
@@ -84,7 +84,7 @@ struct ReplayStats {
   DropCounters drops;
   RateLimiter::State limiter;
   bool persist = false;
-  Wal::Stats wal;  // zero when !persist
+  storage::Wal::Stats wal;  // zero when !persist
 };
 
 class ReplayStore {
@@ -144,7 +144,7 @@ class ReplayStore {
   Batch Contents(TableKind kind) const;
   // Writes Contents(kOnline) as a prior dataset file (atomic). meta gets
   // "source"="online" and "num_tasks" added unless present.
-  void ExportOnline(const std::string& path, DatasetMeta meta = {}) const;
+  void ExportOnline(const std::string& path, storage::DatasetMeta meta = {}) const;
 
   void Flush();     // WAL write + fdatasync now (no-op without persistence)
   void Shutdown();  // saves the limiter state, cancels its waits, closes the WAL. Idempotent.
@@ -178,7 +178,7 @@ class ReplayStore {
   std::vector<std::vector<int64_t>> prior_index_;  // guarded by mu_: task -> prior_ items
   bool prior_has_q_ = false;                       // guarded by mu_
   bool online_has_q_ = false;                      // guarded by mu_
-  HighWaterMarks next_seq_;                        // guarded by mu_: actor -> next expected seq
+  storage::HighWaterMarks next_seq_;               // guarded by mu_: actor -> next expected seq
   std::mt19937_64 task_rng_;                       // guarded by mu_
   std::unique_ptr<Selector> selector_;             // guarded by mu_
   DropCounters drops_;                             // guarded by mu_
@@ -188,9 +188,9 @@ class ReplayStore {
   uint64_t suppressed_[kKinds] = {};                        // guarded by mu_
   std::vector<int32_t> eligible_;                           // guarded by mu_: scratch for Sample
   std::vector<int64_t> cumulative_;                         // guarded by mu_: scratch for kUniform
-  std::string record_;        // guarded by mu_: scratch WAL record for Insert
-  std::unique_ptr<Wal> wal_;  // internally synchronised; Append only under mu_ (preamble)
-  bool shut_down_ = false;    // guarded by mu_
+  std::string record_;                 // guarded by mu_: scratch WAL record for Insert
+  std::unique_ptr<storage::Wal> wal_;  // internally synchronised; Append only under mu_ (preamble)
+  bool shut_down_ = false;             // guarded by mu_
 };
 
 }  // namespace mtq::replay

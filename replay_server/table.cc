@@ -5,18 +5,6 @@
 
 namespace mtq::replay {
 
-TransitionView RowOf(const Batch& b, int row) {
-  TransitionView t;
-  t.obs = b.obs.data() + static_cast<size_t>(row) * kObsDim;
-  t.action = b.action.data() + static_cast<size_t>(row) * kActDim;
-  t.reward = b.reward[row];
-  t.next_obs = b.next_obs.data() + static_cast<size_t>(row) * kObsDim;
-  t.terminal = b.terminal[row];
-  t.task = b.task[row];
-  t.prior_q = b.prior_q.empty() ? 0.f : b.prior_q[row];
-  return t;
-}
-
 Table::Table(int64_t capacity) : capacity_(capacity) {
   if (capacity <= 0) throw std::invalid_argument("Table capacity must be > 0");
   const size_t n = static_cast<size_t>(capacity);

@@ -13,20 +13,6 @@
 
 namespace mtq::replay {
 
-// One transition, pointing into caller-owned memory (a Batch row, a record).
-struct TransitionView {
-  const float* obs = nullptr;     // kObsDim values
-  const float* action = nullptr;  // kActDim values
-  float reward = 0;
-  const float* next_obs = nullptr;  // kObsDim values
-  uint8_t terminal = 0;
-  int32_t task = 0;
-  float prior_q = 0;  // 0 when the source carries none
-};
-
-// Row `row` of `batch` (prior_q = 0 when the batch has none).
-TransitionView RowOf(const Batch& batch, int row);
-
 class Table {
  public:
   explicit Table(int64_t capacity);

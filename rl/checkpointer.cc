@@ -1,4 +1,4 @@
-#include "learner/checkpointer.h"
+#include "rl/checkpointer.h"
 
 #include <algorithm>
 #include <cstring>
@@ -13,7 +13,7 @@
 #include "core/atomic_file.h"
 #include "core/crc32.h"
 
-namespace mtq::learner {
+namespace mtq::rl {
 namespace {
 
 namespace fs = std::filesystem;
@@ -114,4 +114,4 @@ std::optional<ckpt::Checkpoint> Checkpointer::LoadLatest(std::string* path) cons
   return std::nullopt;
 }
 
-}  // namespace mtq::learner
+}  // namespace mtq::rl

@@ -3,8 +3,8 @@
 // Written to a temp file, fsynced and renamed, so a kill at any moment leaves
 // either the old or the new file; a truncated or corrupt file is detected by
 // the CRC and skipped in favour of the previous one. Keeps the newest `keep`.
-#ifndef MTQ_LEARNER_CHECKPOINTER_H_
-#define MTQ_LEARNER_CHECKPOINTER_H_
+#ifndef MTQ_RL_CHECKPOINTER_H_
+#define MTQ_RL_CHECKPOINTER_H_
 
 #include <optional>
 #include <string>
@@ -12,7 +12,7 @@
 
 #include "idl/checkpoint.pb.h"
 
-namespace mtq::learner {
+namespace mtq::rl {
 
 class Checkpointer {
  public:
@@ -31,6 +31,6 @@ class Checkpointer {
   int keep_;
 };
 
-}  // namespace mtq::learner
+}  // namespace mtq::rl
 
-#endif  // MTQ_LEARNER_CHECKPOINTER_H_
+#endif  // MTQ_RL_CHECKPOINTER_H_

@@ -1,4 +1,4 @@
-#include "tools/policy_eval.h"
+#include "rl/policy_eval.h"
 
 #include <cstdio>
 #include <random>
@@ -6,9 +6,9 @@
 
 #include "core/json.h"
 
-namespace mtq::tools {
+namespace mtq::rl {
 
-std::vector<TaskEval> EvaluatePolicy(sac::Policy& policy, const std::vector<std::string>& names,
+std::vector<TaskEval> EvaluatePolicy(rl::Policy& policy, const std::vector<std::string>& names,
                                      int episodes, uint64_t seed, const tasks::TaskOptions& options,
                                      bool deterministic) {
   std::vector<TaskEval> rows;
@@ -71,17 +71,16 @@ std::string EvalJson(const std::vector<TaskEval>& rows) {
   for (size_t i = 0; i < rows.size(); ++i) {
     const auto& r = rows[i];
     os << (i ? "," : "")
-       << JsonObject()
-              .Add("task", r.task)
-              .Add("episodes", r.episodes)
-              .Add("successes", r.successes)
-              .Add("success_rate", r.episodes ? static_cast<double>(r.successes) / r.episodes : 0.0)
-              .Add("mean_return", r.mean_return)
-              .Add("mean_steps_to_success", r.mean_steps_to_success)
-              .str();
+       << JsonText(Json{
+              {"task", r.task},
+              {"episodes", r.episodes},
+              {"successes", r.successes},
+              {"success_rate", r.episodes ? static_cast<double>(r.successes) / r.episodes : 0.0},
+              {"mean_return", r.mean_return},
+              {"mean_steps_to_success", r.mean_steps_to_success}});
   }
   os << "]";
   return os.str();
 }
 
-}  // namespace mtq::tools
+}  // namespace mtq::rl

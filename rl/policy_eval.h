@@ -1,14 +1,14 @@
 // Deterministic evaluation of a learned MT-SAC policy on the task suite.
-#ifndef MTQ_TOOLS_POLICY_EVAL_H_
-#define MTQ_TOOLS_POLICY_EVAL_H_
+#ifndef MTQ_RL_POLICY_EVAL_H_
+#define MTQ_RL_POLICY_EVAL_H_
 
 #include <string>
 #include <vector>
 
-#include "actor/tasks/task.h"
-#include "learner/sac.h"
+#include "rl/sac.h"
+#include "tasks/task.h"
 
-namespace mtq::tools {
+namespace mtq::rl {
 
 struct TaskEval {
   std::string task;
@@ -22,13 +22,13 @@ struct TaskEval {
 // only under novelty), full length. Deterministic actions (the mean) repeat
 // one rollout at the fixed training layout; stochastic (sampled) actions show
 // how reliably the policy solves it.
-std::vector<TaskEval> EvaluatePolicy(sac::Policy& policy, const std::vector<std::string>& tasks,
+std::vector<TaskEval> EvaluatePolicy(rl::Policy& policy, const std::vector<std::string>& tasks,
                                      int episodes, uint64_t seed, const tasks::TaskOptions& options,
                                      bool deterministic = true);
 
 std::string EvalTable(const std::vector<TaskEval>& rows);
 std::string EvalJson(const std::vector<TaskEval>& rows);
 
-}  // namespace mtq::tools
+}  // namespace mtq::rl
 
-#endif  // MTQ_TOOLS_POLICY_EVAL_H_
+#endif  // MTQ_RL_POLICY_EVAL_H_

@@ -1,4 +1,4 @@
-#include "discriminator_service/qwale.h"
+#include "rl/qwale.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include "core/nn/random.h"
 #include "core/nn/serialize.h"
 
-namespace mtq::qwale {
+namespace mtq::rl {
 
 float DiscriminatorReward(float d) { return -std::log(1.f - d + 1e-10f); }
 
@@ -155,4 +155,4 @@ nn::NetParams Discriminator::Export() const {
 
 void Discriminator::Import(const nn::NetParams& p) { mlp_.Load(p, ""); }
 
-}  // namespace mtq::qwale
+}  // namespace mtq::rl

@@ -6,8 +6,8 @@
 //   mixup (lambda ~ Beta(1, 1) = U(0, 1) per sample, random permutation, mixing
 //   inputs, labels and weights).
 //   Reward: r(s) = -log(1 - D(s) + 1e-10).
-#ifndef MTQ_DISCRIMINATOR_SERVICE_QWALE_H_
-#define MTQ_DISCRIMINATOR_SERVICE_QWALE_H_
+#ifndef MTQ_RL_QWALE_H_
+#define MTQ_RL_QWALE_H_
 
 #include <cstdint>
 #include <random>
@@ -19,7 +19,7 @@
 #include "idl/config.pb.h"
 #include "idl/nn.pb.h"
 
-namespace mtq::qwale {
+namespace mtq::rl {
 
 // -log(1 - d + 1e-10)
 float DiscriminatorReward(float d);
@@ -87,6 +87,6 @@ class Discriminator {
   mutable nn::Mat px_, pout_, psa_, psb_;
 };
 
-}  // namespace mtq::qwale
+}  // namespace mtq::rl
 
-#endif  // MTQ_DISCRIMINATOR_SERVICE_QWALE_H_
+#endif  // MTQ_RL_QWALE_H_

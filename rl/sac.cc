@@ -1,4 +1,4 @@
-#include "learner/sac.h"
+#include "rl/sac.h"
 
 #include <cmath>
 #include <sstream>
@@ -7,7 +7,7 @@
 #include "core/nn/random.h"
 #include "core/nn/serialize.h"
 
-namespace mtq::sac {
+namespace mtq::rl {
 
 using mtq::config::SacConfig;
 using nn::Mat;
@@ -430,4 +430,4 @@ int64_t MtSac::MacsPerUpdate(int B) const {
   return per * B;
 }
 
-}  // namespace mtq::sac
+}  // namespace mtq::rl

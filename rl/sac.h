@@ -3,8 +3,8 @@
 // Eigen networks of core/nn. Observation 39 ++ task embedding (m = num_tasks)
 // is the actor's input; the critics see [obs; embedding; action]. Every network
 // has its own embedding (learned ones are trained with that network).
-#ifndef MTQ_LEARNER_SAC_H_
-#define MTQ_LEARNER_SAC_H_
+#ifndef MTQ_RL_SAC_H_
+#define MTQ_RL_SAC_H_
 
 #include <array>
 #include <cstdint>
@@ -18,9 +18,9 @@
 #include "idl/checkpoint.pb.h"
 #include "idl/config.pb.h"
 #include "idl/nn.pb.h"
-#include "learner/sac_embedding.h"
+#include "rl/sac_embedding.h"
 
-namespace mtq::sac {
+namespace mtq::rl {
 
 // An MLP whose input is [obs (39); task embedding (m); action (4) if with_action].
 struct TaskNet {
@@ -136,6 +136,6 @@ class MtSac {
   mutable nn::Mat cq_in_, cq_out_, cq_sa_, cq_sb_;
 };
 
-}  // namespace mtq::sac
+}  // namespace mtq::rl
 
-#endif  // MTQ_LEARNER_SAC_H_
+#endif  // MTQ_RL_SAC_H_

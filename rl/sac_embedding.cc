@@ -1,11 +1,11 @@
-#include "learner/sac_embedding.h"
+#include "rl/sac_embedding.h"
 
 #include <cmath>
 #include <stdexcept>
 
 #include "core/nn/serialize.h"
 
-namespace mtq::sac {
+namespace mtq::rl {
 
 using mtq::config::SacConfig;
 
@@ -75,4 +75,4 @@ void TaskEmbedding::Load(const nn::NetParams& p, const std::string& prefix) {
   if (learned()) nn::GetTensor(p, prefix + "M", params_.size(), params_.data());
 }
 
-}  // namespace mtq::sac
+}  // namespace mtq::rl

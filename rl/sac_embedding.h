@@ -4,8 +4,8 @@
 //   ONE_HOT: e_k
 //   LEARNED: M e_k (column k of an m x m matrix M, Xavier-initialised and
 //            trained by backprop through the network that uses it).
-#ifndef MTQ_LEARNER_SAC_EMBEDDING_H_
-#define MTQ_LEARNER_SAC_EMBEDDING_H_
+#ifndef MTQ_RL_SAC_EMBEDDING_H_
+#define MTQ_RL_SAC_EMBEDDING_H_
 
 #include <cstdint>
 #include <random>
@@ -16,7 +16,7 @@
 #include "idl/config.pb.h"
 #include "idl/nn.pb.h"
 
-namespace mtq::sac {
+namespace mtq::rl {
 
 using EmbeddingKind = mtq::config::SacConfig::Embedding;
 
@@ -62,6 +62,6 @@ class TaskEmbedding {
   nn::Vec params_, grads_;
 };
 
-}  // namespace mtq::sac
+}  // namespace mtq::rl
 
-#endif  // MTQ_LEARNER_SAC_EMBEDDING_H_
+#endif  // MTQ_RL_SAC_EMBEDDING_H_

@@ -3,32 +3,35 @@
 #include <filesystem>
 #include <stdexcept>
 
-#include "actor/tasks/task.h"
+#include "tasks/task.h"
 
 namespace mtq::single_life {
 
 using SL = mtq::config::SingleLifeConfig;
 
-bool RunsDistributed(Method m) {
+bool RunsDistributed(storage::Method m) {
   return m == SL::MT_QWALE || m == SL::MT_SAC_FINETUNE || m == SL::MT_QWALE_ENV_REWARD;
 }
 
-std::string LifeDirName(const std::string& task, Method m, bool mask_goal, uint64_t seed) {
-  return task + "_" + MethodName(m) + "_" + (mask_goal ? "on" : "off") + "_" + std::to_string(seed);
+std::string LifeDirName(const std::string& task, storage::Method m, bool mask_goal, uint64_t seed) {
+  return task + "_" + storage::MethodName(m) + "_" + (mask_goal ? "on" : "off") + "_" +
+         std::to_string(seed);
 }
 
 mtq::config::RunConfig DistributedLifeConfig(const mtq::config::RunConfig& base,
-                                             const std::string& task, Method method, bool mask_goal,
-                                             uint64_t seed, const std::string& prior_dir) {
+                                             const std::string& task, storage::Method method,
+                                             bool mask_goal, uint64_t seed,
+                                             const std::string& prior_dir) {
   if (!RunsDistributed(method))
-    throw std::invalid_argument(MethodName(method) + " has no distributed mode (run it lockstep)");
+    throw std::invalid_argument(storage::MethodName(method) +
+                                " has no distributed mode (run it lockstep)");
   const int tid = mtq::tasks::TaskId(task);
   if (tid < 0 || tid >= static_cast<int>(base.sac().num_tasks()))
     throw std::invalid_argument("task " + task + " is unknown or outside sac.num_tasks");
   namespace fs = std::filesystem;
   const std::string dataset = (fs::path(prior_dir) / "prior.mtqd").string();
   const std::string checkpoint = (fs::path(prior_dir) / "checkpoint.bin").string();
-  const bool qwale = UsesDiscriminator(method);
+  const bool qwale = storage::UsesDiscriminator(method);
   const SL& sl = base.single_life();
 
   mtq::config::RunConfig c;
@@ -55,7 +58,7 @@ mtq::config::RunConfig DistributedLifeConfig(const mtq::config::RunConfig& base,
   c.mutable_single_life()->set_trial_seed(seed);
   c.mutable_single_life()->set_prior_dir(prior_dir);
   // The learner reads the switch; the method fixes it for the life.
-  c.mutable_single_life()->set_add_env_reward(AddsEnvReward(method, sl));
+  c.mutable_single_life()->set_add_env_reward(storage::AddsEnvReward(method, sl));
 
   auto* r = c.mutable_replay();
   r->set_prior_dataset(dataset);

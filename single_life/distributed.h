@@ -33,25 +33,26 @@
 #include <string>
 
 #include "idl/config.pb.h"
-#include "single_life/result.h"
+#include "storage/life_result.h"
 
 namespace mtq::single_life {
 
 // Methods the distributed mode runs: MT-QWALE (with or without the env
 // reward) and MT-SAC fine-tune. (Frozen does not learn, so lockstep already is
 // its distributed result.)
-bool RunsDistributed(Method m);
+bool RunsDistributed(storage::Method m);
 
 // The cluster config of one life, derived from the single-life config `base`
 // (env, sac, discriminator, single_life, dds). prior_dir holds prior.mtqd and
 // checkpoint.bin. Throws std::invalid_argument for a method !RunsDistributed
 // or a task outside base.sac.num_tasks.
 mtq::config::RunConfig DistributedLifeConfig(const mtq::config::RunConfig& base,
-                                             const std::string& task, Method method, bool mask_goal,
-                                             uint64_t seed, const std::string& prior_dir);
+                                             const std::string& task, storage::Method method,
+                                             bool mask_goal, uint64_t seed,
+                                             const std::string& prior_dir);
 
 // A file-name-safe form of ResultKey: "drawer-close_mt-qwale_off_100000".
-std::string LifeDirName(const std::string& task, Method m, bool mask_goal, uint64_t seed);
+std::string LifeDirName(const std::string& task, storage::Method m, bool mask_goal, uint64_t seed);
 
 }  // namespace mtq::single_life
 

@@ -10,12 +10,12 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "actor/tasks/task.h"
 #include "core/json.h"
-#include "discriminator_service/qwale.h"
-#include "learner/checkpointer.h"
-#include "learner/sac.h"
-#include "replay_server/dataset.h"
+#include "rl/checkpointer.h"
+#include "rl/qwale.h"
+#include "rl/sac.h"
+#include "storage/dataset.h"
+#include "tasks/task.h"
 
 namespace mtq::single_life {
 namespace {
@@ -53,7 +53,7 @@ mtq::Batch BufferPrior(const mtq::Batch& prior, int64_t keep, int only_task) {
   const int64_t share = keep / static_cast<int64_t>(tasks.size());
   if (share == 0) return Subset(mine, {});
   mine.prior_q.clear();
-  return mtq::replay::KeepNewestPerTask(mine, share);
+  return storage::KeepNewestPerTask(mine, share);
 }
 
 void SampleFrom(const mtq::Batch& src, int n, uint64_t* rng, mtq::Batch* out) {
@@ -75,13 +75,13 @@ Prior LoadPrior(const std::string& dir) {
   const std::string ckpt = (fs::path(dir) / "checkpoint.bin").string();
   if (!fs::exists(data)) throw std::runtime_error("no prior dataset " + data);
   if (!fs::exists(ckpt)) throw std::runtime_error("no prior checkpoint " + ckpt);
-  mtq::replay::Dataset d = mtq::replay::ReadDataset(data);
+  storage::Dataset d = storage::ReadDataset(data);
   p.data = std::move(d.data);
   const bool has_column = !p.data.prior_q.empty();
   if (!has_column) p.data.prior_q.assign(p.data.size, 0.f);
-  const bool has_range = mtq::replay::PriorQRange(d.meta, &p.q_min, &p.q_max);  // else [0, 1]
+  const bool has_range = storage::PriorQRange(d.meta, &p.q_min, &p.q_max);  // else [0, 1]
   p.has_q = has_column && has_range;
-  p.checkpoint = mtq::learner::Checkpointer::Read(ckpt);
+  p.checkpoint = mtq::rl::Checkpointer::Read(ckpt);
   return p;
 }
 
@@ -119,14 +119,14 @@ void MixedBuffer::Sample(int n, uint64_t* rng, mtq::Batch* out, bool online_only
   }
 }
 
-LifeResult RunLife(const LifeOptions& o) {
+storage::LifeResult RunLife(const LifeOptions& o) {
   if (!o.prior) throw std::invalid_argument("RunLife: no prior");
   const auto t0 = std::chrono::steady_clock::now();
   const auto& cfg = o.config;
   const SL& sl = cfg.single_life();
   const bool trains = o.method != SL::MT_SAC_FROZEN;
-  const bool qwale = UsesDiscriminator(o.method);
-  const bool env_reward = AddsEnvReward(o.method, sl);
+  const bool qwale = storage::UsesDiscriminator(o.method);
+  const bool env_reward = storage::AddsEnvReward(o.method, sl);
 
   mtq::tasks::TaskOptions topt = mtq::tasks::OptionsFromConfig(cfg.env());
   topt.novelty_radius = cfg.env().novelty_radius() > 0 ? cfg.env().novelty_radius() : 0.3f;
@@ -139,29 +139,29 @@ LifeResult RunLife(const LifeOptions& o) {
                                 ") outside the prior's num_tasks");
   task->Reset(o.seed);
 
-  LifeResult res = BeginLife(*task, o.method, o.mask_goal, o.seed);
+  storage::LifeResult res = storage::BeginLife(*task, o.method, o.mask_goal, o.seed);
 
-  mtq::sac::MtSac sac(cfg.sac(), o.seed * 2 + 1);
+  mtq::rl::MtSac sac(cfg.sac(), o.seed * 2 + 1);
   sac.Load(o.prior->checkpoint);
-  mtq::sac::Policy policy = mtq::sac::Policy::FromParams(sac.ExportPolicy());
+  mtq::rl::Policy policy = mtq::rl::Policy::FromParams(sac.ExportPolicy());
 
   // The buffer and, for QWALE, the frozen critic, the discriminator and its prior.
   const int only_task = o.method == SL::QWALE_SINGLE_TASK ? tid : -1;
   MixedBuffer buffer(o.prior->data, static_cast<int64_t>(sl.prior_transitions()), only_task,
                      o.mask_goal);
-  std::unique_ptr<mtq::sac::MtSac> frozen;
-  std::unique_ptr<mtq::qwale::Discriminator> disc;
+  std::unique_ptr<mtq::rl::MtSac> frozen;
+  std::unique_ptr<mtq::rl::Discriminator> disc;
   mtq::Batch disc_prior;
-  mtq::qwale::QNormaliser norm{o.prior->q_min, o.prior->q_max};
+  mtq::rl::QNormaliser norm{o.prior->q_min, o.prior->q_max};
   if (qwale) {
     // As the distributed discriminator does (discriminator_service.cc).
     if (!o.prior->has_q)
-      throw std::runtime_error(std::string(MethodName(o.method)) +
+      throw std::runtime_error(std::string(storage::MethodName(o.method)) +
                                " needs a prior with the frozen critic's Q and its range (an "
                                "mtq-prior export), not a plain replay export");
-    frozen = std::make_unique<mtq::sac::MtSac>(cfg.sac(), o.seed * 2 + 2);
+    frozen = std::make_unique<mtq::rl::MtSac>(cfg.sac(), o.seed * 2 + 2);
     frozen->Load(o.prior->checkpoint);
-    disc = std::make_unique<mtq::qwale::Discriminator>(cfg.discriminator(), o.seed * 2 + 3);
+    disc = std::make_unique<mtq::rl::Discriminator>(cfg.discriminator(), o.seed * 2 + 3);
     disc_prior = Subset(o.prior->data, OfTask(o.prior->data, only_task));
     if (o.mask_goal) mtq::MaskGoals(&disc_prior);
     if (disc_prior.size == 0) throw std::runtime_error("no prior data for the discriminator");
@@ -188,7 +188,7 @@ LifeResult RunLife(const LifeOptions& o) {
     const mtq::tasks::StepResult r = task->Step(act);
     ++step;
     const mtq::tasks::Observation& next = task->observation();
-    if (step % stride == 0) RecordTcp(*task, &res);
+    if (step % stride == 0) storage::RecordTcp(*task, &res);
     if (r.success) {
       res.success = true;
       break;
@@ -226,14 +226,14 @@ LifeResult RunLife(const LifeOptions& o) {
         res.mean_train_reward = sum / std::max(1, sac_batch.size);
         sac.UpdateInPlace(sac_batch);
         ++res.sac_updates;
-        if (res.sac_updates % k == 0) policy = mtq::sac::Policy::FromParams(sac.ExportPolicy());
+        if (res.sac_updates % k == 0) policy = mtq::rl::Policy::FromParams(sac.ExportPolicy());
       }
     }
     obs = next;
     if (o.progress && o.progress_every > 0 && step % o.progress_every == 0)
       o.progress(step, res.sac_updates);
   }
-  if (step % stride != 0) RecordTcp(*task, &res);
+  if (step % stride != 0) storage::RecordTcp(*task, &res);
   res.steps = step;
   res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;

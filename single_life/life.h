@@ -33,7 +33,7 @@
 #include "core/batch.h"
 #include "idl/checkpoint.pb.h"
 #include "idl/config.pb.h"
-#include "single_life/result.h"
+#include "storage/life_result.h"
 
 namespace mtq::single_life {
 
@@ -53,7 +53,7 @@ Prior LoadPrior(const std::string& dir);
 struct LifeOptions {
   mtq::config::RunConfig config;  // env, sac, discriminator, single_life
   std::string task;               // task name (its id must be < sac.num_tasks)
-  Method method = mtq::config::SingleLifeConfig::MT_QWALE;
+  storage::Method method = mtq::config::SingleLifeConfig::MT_QWALE;
   bool mask_goal = false;
   uint64_t seed = 0;             // layout, networks, sampling, actions
   const Prior* prior = nullptr;  // required for every method
@@ -62,7 +62,7 @@ struct LifeOptions {
   std::function<void(uint64_t, uint64_t)> progress;
 };
 
-LifeResult RunLife(const LifeOptions& options);
+storage::LifeResult RunLife(const LifeOptions& options);
 
 // --- Pieces of a life, public for the tests. ---------------------------------
 // The SAC buffer: at most `prior_keep` prior transitions (of `only_task` when

@@ -17,12 +17,12 @@
 
 #include <spdlog/spdlog.h>
 
-#include "actor/tasks/task.h"
 #include "core/json.h"
 #include "core/process.h"
 #include "google/protobuf/text_format.h"
 #include "single_life/distributed.h"
 #include "single_life/life.h"
+#include "tasks/task.h"
 
 namespace {
 
@@ -61,14 +61,14 @@ int main(int argc, char** argv) {
         for (const auto& t : tasks)
           if (mtq::tasks::TaskId(t) < 0) throw std::invalid_argument("unknown task " + t);
 
-        std::vector<sl::Method> methods;
+        std::vector<mtq::storage::Method> methods;
         for (const auto& m : Split(methods_flag)) {
-          sl::Method x;
-          if (!sl::ParseMethod(m, &x)) throw std::invalid_argument("unknown method " + m);
+          mtq::storage::Method x;
+          if (!mtq::storage::ParseMethod(m, &x)) throw std::invalid_argument("unknown method " + m);
           methods.push_back(x);
         }
         if (methods.empty())
-          for (int m : slc->methods()) methods.push_back(static_cast<sl::Method>(m));
+          for (int m : slc->methods()) methods.push_back(static_cast<mtq::storage::Method>(m));
         if (methods.empty())
           methods = {mtq::config::SingleLifeConfig::MT_QWALE,
                      mtq::config::SingleLifeConfig::MT_SAC_FINETUNE,
@@ -101,7 +101,7 @@ int main(int argc, char** argv) {
           std::ifstream in(file);
           std::string line;
           while (std::getline(in, line)) {
-            const std::string key = sl::ResultKey(line);
+            const std::string key = mtq::storage::ResultKey(line);
             if (!key.empty()) done.insert(key);
           }
         }
@@ -113,17 +113,18 @@ int main(int argc, char** argv) {
             // One seed per task x trial: every method and masking lives in the same layout.
             const uint64_t seed = cfg.seed() * 100000 + trial;
             for (bool mask : maskings) {
-              for (sl::Method m : methods) {
+              for (mtq::storage::Method m : methods) {
                 ++index;
                 if (mtq::StopRequested()) return 130;
-                const std::string key = sl::ResultKey(t, m, mask, seed);
+                const std::string key = mtq::storage::ResultKey(t, m, mask, seed);
                 if (done.count(key)) {
                   ++skipped;
                   continue;
                 }
                 if (plan_distributed) {
                   if (!sl::RunsDistributed(m)) {  // the launcher runs it lockstep
-                    std::cout << mtq::JsonObject().Add("lockstep_method", sl::MethodName(m)).str()
+                    std::cout << mtq::JsonText(
+                                     mtq::Json{{"lockstep_method", mtq::storage::MethodName(m)}})
                               << std::endl;
                     ++skipped;
                     continue;
@@ -141,11 +142,9 @@ int main(int argc, char** argv) {
                   life_file.close();
                   if (!life_file)
                     throw std::runtime_error("cannot write " + (dir / "life.pbtxt").string());
-                  std::cout << mtq::JsonObject()
-                                   .Add("key", key)
-                                   .Add("config", (dir / "life.pbtxt").string())
-                                   .Add("run_dir", (dir / "run").string())
-                                   .str()
+                  std::cout << mtq::JsonText(mtq::Json{{"key", key},
+                                                       {"config", (dir / "life.pbtxt").string()},
+                                                       {"run_dir", (dir / "run").string()}})
                             << std::endl;
                   ++ran;
                   continue;
@@ -157,12 +156,14 @@ int main(int argc, char** argv) {
                 o.mask_goal = mask;
                 o.seed = seed;
                 o.prior = &prior;
-                const sl::LifeResult r = sl::RunLife(o);
-                const std::string error = sl::AppendResultLine(file.string(), sl::ResultJson(r));
+                const mtq::storage::LifeResult r = sl::RunLife(o);
+                const std::string error =
+                    mtq::storage::AppendResultLine(file.string(), mtq::storage::ResultJson(r));
                 if (!error.empty()) throw std::runtime_error(error);
                 ++ran;
-                std::cout << "[" << index << "/" << total << "] " << t << " " << sl::MethodName(m)
-                          << " masking " << (mask ? "on" : "off") << " seed " << seed << ": "
+                std::cout << "[" << index << "/" << total << "] " << t << " "
+                          << mtq::storage::MethodName(m) << " masking " << (mask ? "on" : "off")
+                          << " seed " << seed << ": "
                           << (r.success ? "success after " + std::to_string(r.steps) + " steps"
                                         : "no success in " + std::to_string(r.steps) + " steps")
                           << " (" << r.wall_s << " s)" << std::endl;

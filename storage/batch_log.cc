@@ -1,15 +1,15 @@
-#include "actor/batch_log.h"
+#include "storage/batch_log.h"
 
 #include <cstring>
 #include <deque>
 
 #include <spdlog/spdlog.h>
 
-namespace mtq::actor {
+namespace mtq::storage {
 namespace {
 
-replay::Wal::Options LogOptions(const std::string& dir) {
-  replay::Wal::Options o;
+Wal::Options LogOptions(const std::string& dir) {
+  Wal::Options o;
   o.dir = dir;
   o.segment_bytes = 1u << 20;  // fine-grained deletion: a 50-transition batch is ~17 KB
   o.flush_interval_ms = 200;
@@ -25,8 +25,8 @@ std::vector<wire::TransitionBatch> BatchLog::Recover() {
   std::deque<wire::TransitionBatch> newest;
   uint64_t unreadable = 0;
   wire::TransitionBatchPubSubType type;
-  wal_.Recover([&](std::string_view payload) -> std::optional<replay::Wal::Key> {
-    const replay::Wal::Key key{0, next_ordinal_++};
+  wal_.Recover([&](std::string_view payload) -> std::optional<Wal::Key> {
+    const Wal::Key key{0, next_ordinal_++};
     eprosima::fastrtps::rtps::SerializedPayload_t p(static_cast<uint32_t>(payload.size()));
     std::memcpy(p.data, payload.data(), payload.size());
     p.length = static_cast<uint32_t>(payload.size());
@@ -55,12 +55,12 @@ void BatchLog::Append(const wire::TransitionBatch& w) {
   wire::TransitionBatchPubSubType type;
   auto& sample = const_cast<wire::TransitionBatch&>(w);  // serialize() takes void*
   const uint32_t size = type.getSerializedSizeProvider(&sample)();
-  if (size > replay::Wal::kMaxRecordBytes) {
+  if (size > Wal::kMaxRecordBytes) {
     if (too_large_++ == 0) {
       spdlog::warn(
           "actor log {}: a {}-byte batch is over the {}-byte record limit; such batches "
           "are not logged (lower actor.transitions_per_message)",
-          dir(), size, replay::Wal::kMaxRecordBytes);
+          dir(), size, Wal::kMaxRecordBytes);
     }
     return;
   }
@@ -70,7 +70,7 @@ void BatchLog::Append(const wire::TransitionBatch& w) {
   // DDS, it is only not durable.
   try {
     wal_.Append(std::string_view(reinterpret_cast<const char*>(p.data), p.length),
-                replay::Wal::Key{0, next_ordinal_++});
+                Wal::Key{0, next_ordinal_++});
   } catch (const std::exception& e) {
     if (write_errors_++ == 0) {
       spdlog::error("actor log {}: {}; batches are not logged while this lasts", dir(), e.what());
@@ -83,4 +83,4 @@ void BatchLog::Append(const wire::TransitionBatch& w) {
   }
 }
 
-}  // namespace mtq::actor
+}  // namespace mtq::storage

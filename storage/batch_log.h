@@ -5,23 +5,23 @@
 // batches come back at the next start and are resent; the replay server keeps
 // only what it lacks, by (actor id, transition seq).
 //
-// Files: mtq::replay::Wal segments under <run_dir>/actor_log/actor-<id>/, one
+// Files: Wal segments under <run_dir>/actor_log/actor-<id>/, one
 // record per batch (the CDR bytes of the wire sample). Every record reaches
 // the kernel inside Append (so it survives the process's kill -9) and is
 // fdatasync'ed within the flush interval (a machine crash); an Append that
 // meets the flusher's fdatasync waits for it. Segments older than the newest
 // `keep` batches are deleted, so the disk use is bounded.
-#ifndef MTQ_ACTOR_BATCH_LOG_H_
-#define MTQ_ACTOR_BATCH_LOG_H_
+#ifndef MTQ_STORAGE_BATCH_LOG_H_
+#define MTQ_STORAGE_BATCH_LOG_H_
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
 #include "core/dds.h"
-#include "replay_server/wal.h"
+#include "storage/wal.h"
 
-namespace mtq::actor {
+namespace mtq::storage {
 
 class BatchLog {
  public:
@@ -39,13 +39,13 @@ class BatchLog {
   const std::string& dir() const { return wal_.dir(); }
 
  private:
-  replay::Wal wal_;
+  Wal wal_;
   const size_t keep_;
   uint64_t next_ordinal_ = 0;  // records logged so far, recovered ones included
   uint64_t too_large_ = 0;
   uint64_t write_errors_ = 0;
 };
 
-}  // namespace mtq::actor
+}  // namespace mtq::storage
 
-#endif  // MTQ_ACTOR_BATCH_LOG_H_
+#endif  // MTQ_STORAGE_BATCH_LOG_H_

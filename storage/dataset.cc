@@ -1,4 +1,4 @@
-#include "replay_server/dataset.h"
+#include "storage/dataset.h"
 
 #include <algorithm>
 #include <cerrno>
@@ -16,7 +16,7 @@
 #include "core/little_endian.h"
 #include "idl/dataset.pb.h"
 
-namespace mtq::replay {
+namespace mtq::storage {
 namespace fs = std::filesystem;
 
 namespace {
@@ -290,4 +290,4 @@ Batch SampleUniformPerTask(const Batch& data, int64_t keep, uint64_t seed) {
   return Subset(data, idx);
 }
 
-}  // namespace mtq::replay
+}  // namespace mtq::storage

@@ -6,8 +6,8 @@
 // obs f32x39, action f32x4, reward f32, next_obs f32x39, terminal u8,
 // task i32, and optionally prior_q f32. header.payload_crc32 covers the
 // payload. Writes are atomic (temp file, fsync, rename, fsync dir).
-#ifndef MTQ_REPLAY_SERVER_DATASET_H_
-#define MTQ_REPLAY_SERVER_DATASET_H_
+#ifndef MTQ_STORAGE_DATASET_H_
+#define MTQ_STORAGE_DATASET_H_
 
 #include <map>
 #include <stdexcept>
@@ -16,7 +16,7 @@
 
 #include "core/batch.h"
 
-namespace mtq::replay {
+namespace mtq::storage {
 
 inline constexpr uint32_t kDatasetVersion = 1;
 // header.meta keys written by NormalizePriorQ
@@ -77,6 +77,6 @@ Batch SampleUniformPerTask(const Batch& data, int64_t keep, uint64_t seed);
 // *meta when meta is non-null. Throws std::invalid_argument on NaN/inf.
 std::vector<float> NormalizePriorQ(const std::vector<float>& q, DatasetMeta* meta = nullptr);
 
-}  // namespace mtq::replay
+}  // namespace mtq::storage
 
-#endif  // MTQ_REPLAY_SERVER_DATASET_H_
+#endif  // MTQ_STORAGE_DATASET_H_

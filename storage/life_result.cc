@@ -1,19 +1,18 @@
-#include "single_life/result.h"
+#include "storage/life_result.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
-#include <cstdio>
+#include <cmath>
 #include <cstring>
-#include <sstream>
 
-#include "actor/tasks/task.h"
 #include "core/atomic_file.h"
 #include "core/json.h"
+#include "tasks/task.h"
 
-namespace mtq::single_life {
+namespace mtq::storage {
 
 LifeResult BeginLife(const mtq::tasks::Task& task, Method m, bool mask_goal, uint64_t seed) {
   LifeResult r;
@@ -76,58 +75,18 @@ std::string ResultKey(const std::string& task, Method m, bool mask_goal, uint64_
   return task + "|" + MethodName(m) + "|" + (mask_goal ? "on" : "off") + "|" + std::to_string(seed);
 }
 
-namespace {
-// The value of "key": a string (unquoted) or a bare number; "" if absent.
-std::string Field(const std::string& line, const std::string& key) {
-  const std::string pat = "\"" + key + "\":";
-  const size_t p = line.find(pat);
-  if (p == std::string::npos) return "";
-  size_t b = p + pat.size();
-  if (b < line.size() && line[b] == '"') {
-    const size_t e = line.find('"', b + 1);
-    return e == std::string::npos ? "" : line.substr(b + 1, e - b - 1);
-  }
-  size_t e = b;
-  while (e < line.size() && line[e] != ',' && line[e] != '}') ++e;
-  return line.substr(b, e - b);
-}
-
-// One JSON object, whole: brackets balance outside strings and the last
-// bracket closes the first. A row a kill cut short is not.
-bool IsWholeObject(const std::string& line) {
-  size_t end = line.find_last_not_of(" \t\r\n");
-  if (line.empty() || line[0] != '{' || end == std::string::npos || line[end] != '}') return false;
-  int depth = 0;
-  bool in_string = false, escaped = false;
-  for (size_t i = 0; i <= end; ++i) {
-    const char c = line[i];
-    if (in_string) {
-      if (escaped) {
-        escaped = false;
-      } else if (c == '\\') {
-        escaped = true;
-      } else if (c == '"') {
-        in_string = false;
-      }
-      continue;
-    }
-    if (c == '"') {
-      in_string = true;
-    } else if (c == '{' || c == '[') {
-      ++depth;
-    } else if (c == '}' || c == ']') {
-      if (--depth < 0) return false;
-      if (depth == 0 && i != end) return false;
-    }
-  }
-  return depth == 0 && !in_string;
-}
-}  // namespace
-
 std::string ResultKey(const std::string& line) {
-  if (!IsWholeObject(line)) return "";
-  const std::string t = Field(line, "task"), m = Field(line, "method"), k = Field(line, "masking"),
-                    s = Field(line, "seed");
+  // A row a kill cut short does not parse: its life is redone.
+  const Json row = ParseJson(line);
+  if (!row.is_object()) return "";
+  const auto text = [&](const char* key) -> std::string {
+    const auto it = row.find(key);
+    if (it == row.end()) return "";
+    if (it->is_string()) return it->get<std::string>();
+    if (it->is_number_unsigned()) return std::to_string(it->get<uint64_t>());
+    return "";
+  };
+  const std::string t = text("task"), m = text("method"), k = text("masking"), s = text("seed");
   if (t.empty() || m.empty() || k.empty() || s.empty()) return "";
   return t + "|" + m + "|" + k + "|" + s;
 }
@@ -152,37 +111,28 @@ std::string AppendResultLine(const std::string& path, const std::string& json) {
 }
 
 std::string ResultJson(const LifeResult& r) {
-  mtq::JsonObject j;
-  j.Add("task", r.task)
-      .Add("task_id", mtq::tasks::TaskId(r.task))
-      .Add("method", MethodName(r.method))
-      .Add("masking", r.mask_goal ? "on" : "off")
-      .Add("seed", r.seed)
-      .Add("success", r.success)
-      .Add("steps", r.steps);
-  if (r.success)
-    j.Add("steps_to_success", r.steps);
-  else
-    j.AddRaw("steps_to_success", "null");
-  j.Add("wall_s", r.wall_s)
-      .Add("unstable", r.unstable)
-      .Add("sac_updates", r.sac_updates)
-      .Add("disc_updates", r.disc_updates)
-      .Add("mean_train_reward", r.mean_train_reward)
-      .Add("last_disc_loss", r.last_disc_loss)
-      .AddArray("object", std::vector<double>(r.object.begin(), r.object.end()))
-      .AddArray("goal", std::vector<double>(r.goal.begin(), r.goal.end()));
-  std::ostringstream t;
-  t << '[';
-  char buf[64];
-  for (size_t i = 0; i < r.trajectory.size(); ++i) {
-    const auto& p = r.trajectory[i];
-    std::snprintf(buf, sizeof buf, "%s[%.4f,%.4f,%.4f]", i ? "," : "", p[0], p[1], p[2]);
-    t << buf;
-  }
-  t << ']';
-  j.AddRaw("trajectory", t.str());
-  return j.str();
+  // Trajectory points to 0.1 mm: enough for the plots, a quarter of the bytes.
+  const auto mm = [](float x) { return std::round(static_cast<double>(x) * 1e4) / 1e4; };
+  Json trajectory = Json::array();
+  for (const auto& p : r.trajectory) trajectory.push_back({mm(p[0]), mm(p[1]), mm(p[2])});
+  const Json row{{"task", r.task},
+                 {"task_id", mtq::tasks::TaskId(r.task)},
+                 {"method", MethodName(r.method)},
+                 {"masking", r.mask_goal ? "on" : "off"},
+                 {"seed", r.seed},
+                 {"success", r.success},
+                 {"steps", r.steps},
+                 {"steps_to_success", r.success ? Json(r.steps) : Json(nullptr)},
+                 {"wall_s", r.wall_s},
+                 {"unstable", r.unstable},
+                 {"sac_updates", r.sac_updates},
+                 {"disc_updates", r.disc_updates},
+                 {"mean_train_reward", r.mean_train_reward},
+                 {"last_disc_loss", r.last_disc_loss},
+                 {"object", r.object},
+                 {"goal", r.goal},
+                 {"trajectory", trajectory}};
+  return JsonText(row);
 }
 
-}  // namespace mtq::single_life
+}  // namespace mtq::storage

@@ -2,18 +2,18 @@
 // (single_life/life.h) and the distributed mode's actor (actor.single_life):
 // both write the same JSON line to results/lives.jsonl, which launch/report.py
 // reads and a resumed protocol skips by ResultKey.
-#ifndef MTQ_SINGLE_LIFE_RESULT_H_
-#define MTQ_SINGLE_LIFE_RESULT_H_
+#ifndef MTQ_STORAGE_LIFE_RESULT_H_
+#define MTQ_STORAGE_LIFE_RESULT_H_
 
 #include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
 
-#include "actor/tasks/task.h"
 #include "idl/config.pb.h"
+#include "tasks/task.h"
 
-namespace mtq::single_life {
+namespace mtq::storage {
 
 using Method = mtq::config::SingleLifeConfig::Method;
 
@@ -62,6 +62,6 @@ std::string AppendResultLine(const std::string& path, const std::string& json);
 std::string ResultKey(const std::string& json_line);
 std::string ResultKey(const std::string& task, Method m, bool mask_goal, uint64_t seed);
 
-}  // namespace mtq::single_life
+}  // namespace mtq::storage
 
-#endif  // MTQ_SINGLE_LIFE_RESULT_H_
+#endif  // MTQ_STORAGE_LIFE_RESULT_H_

@@ -1,4 +1,4 @@
-#include "replay_server/wal.h"
+#include "storage/wal.h"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -15,7 +15,7 @@
 #include "core/crc32.h"
 #include "core/little_endian.h"
 
-namespace mtq::replay {
+namespace mtq::storage {
 namespace fs = std::filesystem;
 
 namespace {
@@ -373,4 +373,4 @@ Wal::Stats Wal::stats() const {
   return stats_;
 }
 
-}  // namespace mtq::replay
+}  // namespace mtq::storage

@@ -18,8 +18,8 @@
 // Every new segment starts with the payload returned by the preamble callback
 // (the store writes its dedupe high-water marks there), so deleting older
 // segments never loses state. Thread-safe.
-#ifndef MTQ_REPLAY_SERVER_WAL_H_
-#define MTQ_REPLAY_SERVER_WAL_H_
+#ifndef MTQ_STORAGE_WAL_H_
+#define MTQ_STORAGE_WAL_H_
 
 #include <condition_variable>
 #include <cstdint>
@@ -32,7 +32,7 @@
 #include <thread>
 #include <vector>
 
-namespace mtq::replay {
+namespace mtq::storage {
 
 class Wal {
  public:
@@ -134,6 +134,6 @@ class Wal {
   std::thread flusher_;
 };
 
-}  // namespace mtq::replay
+}  // namespace mtq::storage
 
-#endif  // MTQ_REPLAY_SERVER_WAL_H_
+#endif  // MTQ_STORAGE_WAL_H_

@@ -1,8 +1,8 @@
-#include "replay_server/wal_record.h"
+#include "storage/wal_record.h"
 
 #include <cstring>
 
-namespace mtq::replay {
+namespace mtq::storage {
 namespace {
 
 static_assert(sizeof(float) == 4, "f32");
@@ -107,4 +107,4 @@ std::optional<WalRecord> DecodeWalRecord(std::string_view payload) {
   return std::nullopt;
 }
 
-}  // namespace mtq::replay
+}  // namespace mtq::storage

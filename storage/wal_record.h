@@ -4,8 +4,8 @@
 //                f32 action[4], f32 next_obs[39]        (355 bytes)
 //   kHighWater:  u8 type=2, u32 n, n x (u32 actor, u64 next_seq)
 // All little-endian.
-#ifndef MTQ_REPLAY_SERVER_WAL_RECORD_H_
-#define MTQ_REPLAY_SERVER_WAL_RECORD_H_
+#ifndef MTQ_STORAGE_WAL_RECORD_H_
+#define MTQ_STORAGE_WAL_RECORD_H_
 
 #include <array>
 #include <cstdint>
@@ -15,9 +15,9 @@
 #include <string_view>
 #include <variant>
 
-#include "replay_server/table.h"
+#include "core/batch.h"
 
-namespace mtq::replay {
+namespace mtq::storage {
 
 enum class WalRecordType : uint8_t { kTransition = 1, kHighWater = 2 };
 
@@ -51,6 +51,6 @@ std::string EncodeHighWater(const HighWaterMarks& marks);
 using WalRecord = std::variant<WalTransition, HighWaterMarks>;
 std::optional<WalRecord> DecodeWalRecord(std::string_view payload);
 
-}  // namespace mtq::replay
+}  // namespace mtq::storage
 
-#endif  // MTQ_REPLAY_SERVER_WAL_RECORD_H_
+#endif  // MTQ_STORAGE_WAL_RECORD_H_

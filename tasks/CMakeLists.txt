@@ -1,5 +1,6 @@
-# actor/tasks: the MuJoCo task suite (library mtq_tasks, CLI mtq-tasks).
-# A task = one scene in actor/assets + one .cc here + one line in registry.cc.
+# tasks: the MuJoCo task suite (library mtq_tasks, namespace mtq::tasks).
+# A task = one scene in tasks/assets + one .cc here + one line in registry.cc.
+# Depends on core only (configs); the CLI is tools/tasks_main.cc (mtq-tasks).
 add_library(mtq_tasks STATIC
   task.cc
   registry.cc
@@ -16,7 +17,3 @@ add_library(mtq_tasks STATIC
 )
 mtq_target_defaults(mtq_tasks)
 target_link_libraries(mtq_tasks PUBLIC mujoco::mujoco mtq_proto)
-
-add_executable(mtq-tasks main.cc)
-mtq_target_defaults(mtq-tasks)
-target_link_libraries(mtq-tasks PRIVATE mtq_tasks)

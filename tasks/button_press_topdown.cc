@@ -1,8 +1,8 @@
 // button-press-topdown (Meta-World sawyer_button_press_topdown_v2): press
 // the button down by 0.0935. Success: |button_z - target_z| <= 0.02.
-#include "actor/tasks/policy_util.h"
-#include "actor/tasks/registry.h"
-#include "actor/tasks/reward.h"
+#include "tasks/policy_util.h"
+#include "tasks/registry.h"
+#include "tasks/reward.h"
 
 namespace mtq::tasks::internal {
 namespace {

@@ -2,8 +2,8 @@
 #include <climits>
 #include <stdexcept>
 
-#include "actor/tasks/task.h"
 #include "idl/config.pb.h"
+#include "tasks/task.h"
 
 namespace mtq::tasks {
 

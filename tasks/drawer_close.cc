@@ -1,8 +1,8 @@
 // drawer-close (Meta-World sawyer_drawer_close_v2): the drawer starts open by
 // 0.15; push the handle along +y to the closed position. Success: d <= 0.065.
-#include "actor/tasks/policy_util.h"
-#include "actor/tasks/registry.h"
-#include "actor/tasks/reward.h"
+#include "tasks/policy_util.h"
+#include "tasks/registry.h"
+#include "tasks/reward.h"
 
 namespace mtq::tasks::internal {
 namespace {

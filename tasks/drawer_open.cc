@@ -1,8 +1,8 @@
 // drawer-open (Meta-World sawyer_drawer_open_v2): pull the handle along -y
 // to the target (0.19 of travel). Success: |handle - target| <= 0.03.
-#include "actor/tasks/policy_util.h"
-#include "actor/tasks/registry.h"
-#include "actor/tasks/reward.h"
+#include "tasks/policy_util.h"
+#include "tasks/registry.h"
+#include "tasks/reward.h"
 
 namespace mtq::tasks::internal {
 namespace {

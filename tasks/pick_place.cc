@@ -1,8 +1,8 @@
 // pick-place (Meta-World sawyer_pick_place_v2): grasp the cylinder and carry
 // it to a goal in the air. Success: |obj - goal| <= 0.07.
-#include "actor/tasks/policy_util.h"
-#include "actor/tasks/registry.h"
-#include "actor/tasks/reward.h"
+#include "tasks/policy_util.h"
+#include "tasks/registry.h"
+#include "tasks/reward.h"
 
 namespace mtq::tasks::internal {
 namespace {

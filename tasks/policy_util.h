@@ -1,12 +1,12 @@
 // Helpers for the scripted experts: observation fields and the
 // proportional move of Meta-World's policies, clip(p * (to - from), -1, 1).
-#ifndef MTQ_ACTOR_TASKS_POLICY_UTIL_H_
-#define MTQ_ACTOR_TASKS_POLICY_UTIL_H_
+#ifndef MTQ_TASKS_POLICY_UTIL_H_
+#define MTQ_TASKS_POLICY_UTIL_H_
 
 #include <algorithm>
 #include <cmath>
 
-#include "actor/tasks/task.h"
+#include "tasks/task.h"
 
 namespace mtq::tasks::policy {
 
@@ -46,4 +46,4 @@ inline Action Move(const Vec3& from, const Vec3& to, double p, double grip) {
 
 }  // namespace mtq::tasks::policy
 
-#endif  // MTQ_ACTOR_TASKS_POLICY_UTIL_H_
+#endif  // MTQ_TASKS_POLICY_UTIL_H_

@@ -1,8 +1,8 @@
 // push (Meta-World sawyer_push_v2): move the cylinder along the table to a
 // goal. Success: |obj - goal| <= 0.05.
-#include "actor/tasks/policy_util.h"
-#include "actor/tasks/registry.h"
-#include "actor/tasks/reward.h"
+#include "tasks/policy_util.h"
+#include "tasks/registry.h"
+#include "tasks/reward.h"
 
 namespace mtq::tasks::internal {
 namespace {

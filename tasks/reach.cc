@@ -1,8 +1,8 @@
 // reach (Meta-World sawyer_reach_v2): move the TCP to a goal in the air.
 // Success: |tcp - goal| <= 0.05.
-#include "actor/tasks/policy_util.h"
-#include "actor/tasks/registry.h"
-#include "actor/tasks/reward.h"
+#include "tasks/policy_util.h"
+#include "tasks/registry.h"
+#include "tasks/reward.h"
 
 namespace mtq::tasks::internal {
 namespace {

@@ -2,7 +2,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "actor/tasks/task.h"
+#include "tasks/task.h"
 
 // X(name, Symbol): the task file defines MakeSymbol and MakeSymbolPolicy.
 #define MTQ_TASK_LIST(X)                        \

@@ -1,10 +1,10 @@
 // Internal: how the registry builds a task (registry.cc holds the list).
-#ifndef MTQ_ACTOR_TASKS_REGISTRY_H_
-#define MTQ_ACTOR_TASKS_REGISTRY_H_
+#ifndef MTQ_TASKS_REGISTRY_H_
+#define MTQ_TASKS_REGISTRY_H_
 
 #include <memory>
 
-#include "actor/tasks/task.h"
+#include "tasks/task.h"
 
 namespace mtq::tasks::internal {
 
@@ -18,4 +18,4 @@ std::unique_ptr<Task> Create(int id, const TaskOptions& options) {
 
 }  // namespace mtq::tasks::internal
 
-#endif  // MTQ_ACTOR_TASKS_REGISTRY_H_
+#endif  // MTQ_TASKS_REGISTRY_H_

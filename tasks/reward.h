@@ -1,7 +1,7 @@
 // Meta-World v2 reward helpers (metaworld/envs/mujoco/utils/reward_utils.py):
 // tolerance with gaussian / long_tail sigmoids and the hamacher product.
-#ifndef MTQ_ACTOR_TASKS_REWARD_H_
-#define MTQ_ACTOR_TASKS_REWARD_H_
+#ifndef MTQ_TASKS_REWARD_H_
+#define MTQ_TASKS_REWARD_H_
 
 #include <cmath>
 
@@ -35,4 +35,4 @@ inline double Clip(double x, double lo, double hi) { return x < lo ? lo : (x > h
 
 }  // namespace mtq::tasks::reward
 
-#endif  // MTQ_ACTOR_TASKS_REWARD_H_
+#endif  // MTQ_TASKS_REWARD_H_

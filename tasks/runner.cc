@@ -1,4 +1,4 @@
-#include "actor/tasks/runner.h"
+#include "tasks/runner.h"
 
 #include <algorithm>
 #include <climits>

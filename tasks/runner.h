@@ -1,12 +1,12 @@
 // Library side of the mtq-tasks CLI: policy evaluation and the benchmark of
 // env steps against a raw mj_step loop on the same compiled model.
-#ifndef MTQ_ACTOR_TASKS_RUNNER_H_
-#define MTQ_ACTOR_TASKS_RUNNER_H_
+#ifndef MTQ_TASKS_RUNNER_H_
+#define MTQ_TASKS_RUNNER_H_
 
 #include <cstdint>
 #include <string>
 
-#include "actor/tasks/task.h"
+#include "tasks/task.h"
 
 namespace mtq::tasks {
 
@@ -43,4 +43,4 @@ BenchResult Bench(std::string_view task, int steps = 2000, int repeats = 5);
 
 }  // namespace mtq::tasks
 
-#endif  // MTQ_ACTOR_TASKS_RUNNER_H_
+#endif  // MTQ_TASKS_RUNNER_H_

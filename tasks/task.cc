@@ -1,6 +1,6 @@
 // Common task machinery: model loading, mocap control, reset, observation,
 // instability detection and layout sampling.
-#include "actor/tasks/task.h"
+#include "tasks/task.h"
 
 #include <algorithm>
 #include <cmath>
@@ -68,7 +68,7 @@ std::string Task::AssetDir() {
 #else
                                    ".";
 #endif
-  return base + "/actor/assets";
+  return base + "/tasks/assets";
 }
 
 Task::Task(int id, TaskSpec spec, const TaskOptions& options)
@@ -76,11 +76,12 @@ Task::Task(int id, TaskSpec spec, const TaskOptions& options)
   CheckOptions(options_);
   const std::string path = AssetDir() + "/" + spec_.scene;
   char error[1024] = "";
-  model_ = mj_loadXML(path.c_str(), nullptr, error, sizeof(error));
+  model_.reset(mj_loadXML(path.c_str(), nullptr, error, sizeof(error)));
   if (!model_) {
     throw std::runtime_error("task " + spec_.name + ": cannot load " + path + ": " + error);
   }
-  data_ = mj_makeData(model_);
+  data_.reset(mj_makeData(model_.get()));
+  if (!data_) throw std::runtime_error("task " + spec_.name + ": mj_makeData failed");
   if (model_->opt.timestep != kTimestep) {
     throw std::runtime_error("task " + spec_.name + ": scene timestep is not 0.0025");
   }
@@ -95,32 +96,29 @@ Task::Task(int id, TaskSpec spec, const TaskOptions& options)
   goal_site_ = SiteId("goal");
   object_body_ = BodyId(spec_.object_body.c_str());
   object_site_ = spec_.object_site.empty() ? -1 : SiteId(spec_.object_site.c_str());
-  if (model_->nu != 2 || mj_name2id(model_, mjOBJ_ACTUATOR, "r_close") != 0 ||
-      mj_name2id(model_, mjOBJ_ACTUATOR, "l_close") != 1) {
+  if (model_->nu != 2 || mj_name2id(model_.get(), mjOBJ_ACTUATOR, "r_close") != 0 ||
+      mj_name2id(model_.get(), mjOBJ_ACTUATOR, "l_close") != 1) {
     throw std::runtime_error("task " + spec_.name + ": expected actuators r_close, l_close");
   }
   ApplyDynamics();
 }
 
-Task::~Task() {
-  if (data_) mj_deleteData(data_);
-  if (model_) mj_deleteModel(model_);
-}
+Task::~Task() = default;
 
 int Task::BodyId(const char* name) const {
-  int id = mj_name2id(model_, mjOBJ_BODY, name);
+  int id = mj_name2id(model_.get(), mjOBJ_BODY, name);
   if (id < 0) throw std::runtime_error("task " + spec_.name + ": no body " + name);
   return id;
 }
 
 int Task::SiteId(const char* name) const {
-  int id = mj_name2id(model_, mjOBJ_SITE, name);
+  int id = mj_name2id(model_.get(), mjOBJ_SITE, name);
   if (id < 0) throw std::runtime_error("task " + spec_.name + ": no site " + name);
   return id;
 }
 
 int Task::JointQposAdr(const char* name) const {
-  int id = mj_name2id(model_, mjOBJ_JOINT, name);
+  int id = mj_name2id(model_.get(), mjOBJ_JOINT, name);
   if (id < 0) throw std::runtime_error("task " + spec_.name + ": no joint " + name);
   return model_->jnt_qposadr[id];
 }
@@ -216,7 +214,7 @@ void Task::ReadFrame(float* f) {
 void Task::Reset(uint64_t seed) {
   layout_ = SampleLayout(seed);
   goal_ = layout_.goal;
-  mj_resetData(model_, data_);
+  mj_resetData(model_.get(), data_.get());
   Place(layout_);
   SetGoalMarker(goal_);
 
@@ -233,7 +231,7 @@ void Task::Reset(uint64_t seed) {
     mp[0] = h[0], mp[1] = h[1], mp[2] = h[2];
     mq[0] = 1, mq[1] = mq[2] = mq[3] = 0;
     data_->ctrl[0] = -1, data_->ctrl[1] = 1;
-    for (int k = 0; k < kFrameSkip; ++k) mj_step(model_, data_);
+    for (int k = 0; k < kFrameSkip; ++k) mj_step(model_.get(), data_.get());
   }
 
   steps_ = 0;
@@ -282,7 +280,7 @@ StepResult Task::Step(const Action& action) {
   mq[0] = 1, mq[1] = mq[2] = mq[3] = 0;
   data_->ctrl[0] = a[3];
   data_->ctrl[1] = -a[3];
-  for (int k = 0; k < kFrameSkip; ++k) mj_step(model_, data_);
+  for (int k = 0; k < kFrameSkip; ++k) mj_step(model_.get(), data_.get());
 
   StepResult r;
   if (WarningCount() != warnings_at_reset_) {

@@ -1,10 +1,10 @@
 // The mtqwale task suite: Meta-World v2 manipulation tasks on our own MuJoCo
-// scenes (actor/assets/*.xml). One Task owns one mjModel/mjData; the common
+// scenes (tasks/assets/*.xml). One Task owns one mjModel/mjData; the common
 // base class does the control, reset, observation and instability handling,
-// and each task file (actor/tasks/<task>.cc) defines only its layout,
+// and each task file (tasks/<task>.cc) defines only its layout,
 // observed object, reward, success and scripted expert.
-#ifndef MTQ_ACTOR_TASKS_TASK_H_
-#define MTQ_ACTOR_TASKS_TASK_H_
+#ifndef MTQ_TASKS_TASK_H_
+#define MTQ_TASKS_TASK_H_
 
 #include <array>
 #include <cstdint>
@@ -88,7 +88,7 @@ struct Layout {
 // Static description of a task, given by each task file.
 struct TaskSpec {
   std::string name;
-  std::string scene;            // file under actor/assets
+  std::string scene;            // file under tasks/assets
   Vec3 hand_init{};             // initial mocap / hand position
   Box object_range;             // Meta-World's sampling box for the object
   bool free_goal = false;       // goal sampled independently of the object
@@ -130,10 +130,10 @@ class Task {
   Layout SampleLayout(uint64_t seed) const;
 
   // Raw access (benchmark, tests).
-  const mjModel* model() const { return model_; }
-  mjData* data() { return data_; }
+  const mjModel* model() const { return model_.get(); }
+  mjData* data() { return data_.get(); }
 
-  // Directory of the MJCF scenes: $MTQ_ROOT/actor/assets, else the source tree.
+  // Directory of the MJCF scenes: $MTQ_ROOT/tasks/assets, else the source tree.
   static std::string AssetDir();
 
   // Called once by the registry after construction: samples the training
@@ -167,8 +167,15 @@ class Task {
   Vec3 tcp_{}, obj_{}, goal_{};
   Vec3 tcp_init_{}, obj_init_{}, left_pad_init_{}, right_pad_init_{};
   Layout layout_, training_;
-  mjModel* model_ = nullptr;
-  mjData* data_ = nullptr;
+  // Owned: freed however the constructor or the Task ends.
+  struct ModelDeleter {
+    void operator()(mjModel* m) const { mj_deleteModel(m); }
+  };
+  struct DataDeleter {
+    void operator()(mjData* d) const { mj_deleteData(d); }
+  };
+  std::unique_ptr<mjModel, ModelDeleter> model_;
+  std::unique_ptr<mjData, DataDeleter> data_;
 
  private:
   bool Feasible(const Layout& l) const;
@@ -228,4 +235,4 @@ inline double Uniform01(std::mt19937_64& rng) {
 
 }  // namespace mtq::tasks
 
-#endif  // MTQ_ACTOR_TASKS_TASK_H_
+#endif  // MTQ_TASKS_TASK_H_

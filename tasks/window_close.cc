@@ -1,8 +1,8 @@
 // window-close (Meta-World sawyer_window_close_v2): the sash starts open by
 // 0.2; push its handle along -x back to the base. Success: x distance <= 0.05.
-#include "actor/tasks/policy_util.h"
-#include "actor/tasks/registry.h"
-#include "actor/tasks/reward.h"
+#include "tasks/policy_util.h"
+#include "tasks/registry.h"
+#include "tasks/reward.h"
 
 namespace mtq::tasks::internal {
 namespace {

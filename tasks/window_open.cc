@@ -1,8 +1,8 @@
 // window-open (Meta-World sawyer_window_open_v2): push the sash handle along
 // +x by 0.2. Success: |handle_x - target_x| <= 0.05.
-#include "actor/tasks/policy_util.h"
-#include "actor/tasks/registry.h"
-#include "actor/tasks/reward.h"
+#include "tasks/policy_util.h"
+#include "tasks/registry.h"
+#include "tasks/reward.h"
 
 namespace mtq::tasks::internal {
 namespace {

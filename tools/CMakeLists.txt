@@ -19,18 +19,18 @@ add_executable(mtq-control control_main.cc)
 mtq_target_defaults(mtq-control)
 target_link_libraries(mtq-control PRIVATE mtq_dds)
 
-# Policy evaluation (needs the task suite and the learner).
-add_library(mtq_policy_eval STATIC policy_eval.cc)
-mtq_target_defaults(mtq_policy_eval)
-target_link_libraries(mtq_policy_eval PUBLIC mtq_tasks mtq_sac mtq_core)
-
 add_executable(mtq-eval eval_main.cc)
 mtq_target_defaults(mtq-eval)
-target_link_libraries(mtq-eval PRIVATE mtq_policy_eval mtq_learner)
+target_link_libraries(mtq-eval PRIVATE mtq_rl)
 
 add_executable(mtq-prior prior_main.cc)
 mtq_target_defaults(mtq-prior)
-target_link_libraries(mtq-prior PRIVATE mtq_learner mtq_replay)
+target_link_libraries(mtq-prior PRIVATE mtq_rl mtq_storage)
+
+# The task suite on its own (scripted/random policies, novelty, speed).
+add_executable(mtq-tasks tasks_main.cc)
+mtq_target_defaults(mtq-tasks)
+target_link_libraries(mtq-tasks PRIVATE mtq_tasks)
 
 add_executable(mtq-topic topic_main.cc)
 mtq_target_defaults(mtq-topic)

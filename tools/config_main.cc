@@ -37,15 +37,13 @@ int main(int argc, char** argv) {
       std::cerr << "mtq-config: unknown command " << command << "\n";
       return 2;
     }
-    std::cout << "{\"run_id\":\"" << mtq::JsonEscape(cfg.run_id())
-              << "\",\"domain_id\":" << cfg.dds().domain_id() << ",\"process\":[";
-    for (int i = 0; i < cfg.cluster().process_size(); ++i) {
-      const auto& p = cfg.cluster().process(i);
-      std::cout
-          << (i ? "," : "")
-          << mtq::JsonObject().Add("role", p.role()).Add("id", p.id()).Add("host", p.host()).str();
-    }
-    std::cout << "]}\n";
+    mtq::Json processes = mtq::Json::array();
+    for (const auto& p : cfg.cluster().process())
+      processes.push_back({{"role", p.role()}, {"id", p.id()}, {"host", p.host()}});
+    std::cout << mtq::JsonText(mtq::Json{{"run_id", cfg.run_id()},
+                                         {"domain_id", cfg.dds().domain_id()},
+                                         {"process", processes}})
+              << "\n";
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "mtq-config: " << e.what() << "\n";

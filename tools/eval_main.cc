@@ -9,8 +9,8 @@
 #include <spdlog/spdlog.h>
 
 #include "core/process.h"
-#include "learner/checkpointer.h"
-#include "tools/policy_eval.h"
+#include "rl/checkpointer.h"
+#include "rl/policy_eval.h"
 
 int main(int argc, char** argv) {
   int64_t episodes = 5;
@@ -24,17 +24,17 @@ int main(int argc, char** argv) {
         const auto& cfg = ctx.config();
         mtq::ckpt::Checkpoint c;
         if (!checkpoint.empty()) {
-          c = mtq::learner::Checkpointer::Read(checkpoint);
+          c = mtq::rl::Checkpointer::Read(checkpoint);
         } else {
-          mtq::learner::Checkpointer ckpts(
+          mtq::rl::Checkpointer ckpts(
               (std::filesystem::path(ctx.run_dir()) / "checkpoints").string(), 1 << 30);
           auto latest = ckpts.LoadLatest(&checkpoint);
           if (!latest) throw std::runtime_error("no checkpoint in " + ctx.run_dir());
           c = *latest;
         }
-        mtq::sac::MtSac sac(cfg.sac(), cfg.seed());
+        mtq::rl::MtSac sac(cfg.sac(), cfg.seed());
         sac.Load(c);
-        mtq::sac::Policy policy = mtq::sac::Policy::FromParams(sac.ExportPolicy());
+        mtq::rl::Policy policy = mtq::rl::Policy::FromParams(sac.ExportPolicy());
         std::vector<std::string> tasks(cfg.env().tasks().begin(), cfg.env().tasks().end());
         if (tasks.empty()) tasks = mtq::tasks::MtQwaleTasks();
         mtq::tasks::TaskOptions options = mtq::tasks::OptionsFromConfig(cfg.env());
@@ -42,11 +42,11 @@ int main(int argc, char** argv) {
         spdlog::info("evaluating {} (update {}) on {} tasks x {} episodes, {} actions", checkpoint,
                      c.update_step(), tasks.size(), episodes,
                      stochastic ? "sampled" : "deterministic");
-        const auto rows = mtq::tools::EvaluatePolicy(policy, tasks, static_cast<int>(episodes),
-                                                     cfg.seed() + 100000, options, !stochastic);
+        const auto rows = mtq::rl::EvaluatePolicy(policy, tasks, static_cast<int>(episodes),
+                                                  cfg.seed() + 100000, options, !stochastic);
         std::ofstream(std::filesystem::path(ctx.run_dir()) / "eval.json")
-            << mtq::tools::EvalJson(rows) << "\n";
-        std::cout << (json ? mtq::tools::EvalJson(rows) + "\n" : mtq::tools::EvalTable(rows));
+            << mtq::rl::EvalJson(rows) << "\n";
+        std::cout << (json ? mtq::rl::EvalJson(rows) + "\n" : mtq::rl::EvalTable(rows));
         return 0;
       },
       [&](mtq::FlagParser* flags) {

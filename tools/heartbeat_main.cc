@@ -17,7 +17,9 @@ int main(int argc, char** argv) {
         std::atomic<int64_t> sent{0};
         mtq::dds::StatusReporter status(
             participant, {ctx.config().run_id(), "heartbeat", ctx.id()},
-            [&] { return mtq::JsonObject().Add("beats", sent.load()).str(); },
+            [&] {
+              return mtq::JsonText(mtq::Json{{"beats", sent.load()}});
+            },
             std::chrono::milliseconds(period_ms));
         status.SetState("running");
         while (!mtq::SleepOrStop(static_cast<int>(period_ms))) {

@@ -15,9 +15,9 @@
 #include <spdlog/spdlog.h>
 
 #include "core/process.h"
-#include "learner/checkpointer.h"
-#include "learner/sac.h"
-#include "replay_server/dataset.h"
+#include "rl/checkpointer.h"
+#include "rl/sac.h"
+#include "storage/dataset.h"
 
 int main(int argc, char** argv) {
   std::string dataset, out, checkpoint;
@@ -33,17 +33,16 @@ int main(int argc, char** argv) {
           throw mtq::FlagError("--keep must be uniform or newest, not '" + keep_rule + "'");
         mtq::ckpt::Checkpoint c;
         if (checkpoint.empty()) {
-          mtq::learner::Checkpointer ckpts((fs::path(ctx.run_dir()) / "checkpoints").string(),
-                                           1 << 30);
+          mtq::rl::Checkpointer ckpts((fs::path(ctx.run_dir()) / "checkpoints").string(), 1 << 30);
           auto latest = ckpts.LoadLatest(&checkpoint);
           if (!latest) throw std::runtime_error("no checkpoint in " + ctx.run_dir());
           c = *latest;
         } else {
-          c = mtq::learner::Checkpointer::Read(checkpoint);
+          c = mtq::rl::Checkpointer::Read(checkpoint);
         }
-        mtq::sac::MtSac sac(ctx.config().sac(), ctx.config().seed());
+        mtq::rl::MtSac sac(ctx.config().sac(), ctx.config().seed());
         sac.Load(c);
-        mtq::replay::Dataset d = mtq::replay::ReadDataset(dataset);
+        mtq::storage::Dataset d = mtq::storage::ReadDataset(dataset);
         // Q1 in chunks (the critic's buffers are sized per batch).
         std::vector<float> q(d.data.size), chunk_q;
         const int chunk = 4096;
@@ -63,8 +62,8 @@ int main(int argc, char** argv) {
           d.data.prior_q = std::move(q);  // the raw Q travels with its items
           const uint64_t seed = ctx.config().seed();
           mtq::Batch kept = keep_rule == "newest"
-                                ? mtq::replay::KeepNewestPerTask(d.data, keep_per_task)
-                                : mtq::replay::SampleUniformPerTask(d.data, keep_per_task, seed);
+                                ? mtq::storage::KeepNewestPerTask(d.data, keep_per_task)
+                                : mtq::storage::SampleUniformPerTask(d.data, keep_per_task, seed);
           spdlog::info("kept {} {} transitions per task: {} of {}", keep_rule, keep_per_task,
                        kept.size, d.data.size);
           q = std::move(kept.prior_q);
@@ -73,17 +72,17 @@ int main(int argc, char** argv) {
           d.meta["keep_rule"] = keep_rule;
           if (keep_rule == "uniform") d.meta["keep_seed"] = std::to_string(seed);
         }
-        mtq::replay::DatasetMeta meta = d.meta;
-        d.data.prior_q = mtq::replay::NormalizePriorQ(q, &meta);
+        mtq::storage::DatasetMeta meta = d.meta;
+        d.data.prior_q = mtq::storage::NormalizePriorQ(q, &meta);
         meta["checkpoint_update_step"] = std::to_string(c.update_step());
         meta["source_dataset"] = dataset;
         fs::create_directories(out);
-        mtq::replay::WriteDataset((fs::path(out) / "prior.mtqd").string(), d.data, meta);
-        mtq::learner::Checkpointer copy(out, 1 << 30);
+        mtq::storage::WriteDataset((fs::path(out) / "prior.mtqd").string(), d.data, meta);
+        mtq::rl::Checkpointer copy(out, 1 << 30);
         const std::string ck = copy.Save(c);
         fs::rename(ck, fs::path(out) / "checkpoint.bin");
         spdlog::info("prior: {} transitions, Q range [{}, {}], checkpoint of update {} -> {}",
-                     d.data.size, meta[mtq::replay::kMetaQMin], meta[mtq::replay::kMetaQMax],
+                     d.data.size, meta[mtq::storage::kMetaQMin], meta[mtq::storage::kMetaQMax],
                      c.update_step(), out);
         return 0;
       },

@@ -50,124 +50,11 @@ uint64_t StatusMonitor::malformed_dropped() const {
   return malformed_;
 }
 
-namespace {
-
-// A small strict JSON validator (RFC 8259 syntax), depth-limited.
-struct JsonCheck {
-  const std::string& s;
-  size_t i = 0;
-  void Ws() {
-    while (i < s.size() && (s[i] == ' ' || s[i] == '\t' || s[i] == '\n' || s[i] == '\r')) ++i;
-  }
-  bool Lit(const char* w) {
-    const size_t n = std::strlen(w);
-    if (s.compare(i, n, w) != 0) return false;
-    i += n;
-    return true;
-  }
-  bool String() {
-    if (i >= s.size() || s[i] != '"') return false;
-    for (++i; i < s.size(); ++i) {
-      const unsigned char c = static_cast<unsigned char>(s[i]);
-      if (c == '"') {
-        ++i;
-        return true;
-      }
-      if (c < 0x20) return false;
-      if (c == '\\') {
-        if (++i >= s.size()) return false;
-        if (s[i] == 'u') {
-          for (int k = 0; k < 4; ++k) {
-            if (++i >= s.size() || !std::isxdigit(static_cast<unsigned char>(s[i]))) return false;
-          }
-        } else if (std::strchr("\"\\/bfnrt", s[i]) == nullptr || s[i] == 0) {
-          return false;
-        }
-      }
-    }
-    return false;
-  }
-  bool Number() {
-    const size_t start = i;
-    if (i < s.size() && s[i] == '-') ++i;
-    auto digits = [&] {
-      const size_t d = i;
-      while (i < s.size() && std::isdigit(static_cast<unsigned char>(s[i]))) ++i;
-      return i > d;
-    };
-    if (!digits()) return false;
-    if (i < s.size() && s[i] == '.' && (++i, !digits())) return false;
-    if (i < s.size() && (s[i] == 'e' || s[i] == 'E')) {
-      ++i;
-      if (i < s.size() && (s[i] == '+' || s[i] == '-')) ++i;
-      if (!digits()) return false;
-    }
-    return i > start;
-  }
-  bool Value(int depth) {
-    if (depth > 16) return false;
-    Ws();
-    if (i >= s.size()) return false;
-    bool ok = false;
-    switch (s[i]) {
-      case '{':
-        ok = Container(depth, '}', true);
-        break;
-      case '[':
-        ok = Container(depth, ']', false);
-        break;
-      case '"':
-        ok = String();
-        break;
-      case 't':
-        ok = Lit("true");
-        break;
-      case 'f':
-        ok = Lit("false");
-        break;
-      case 'n':
-        ok = Lit("null");
-        break;
-      default:
-        ok = Number();
-    }
-    Ws();
-    return ok;
-  }
-  bool Container(int depth, char close, bool object) {
-    ++i;
-    Ws();
-    if (i < s.size() && s[i] == close) {
-      ++i;
-      return true;
-    }
-    while (true) {
-      if (object) {
-        Ws();
-        if (!String()) return false;
-        Ws();
-        if (i >= s.size() || s[i++] != ':') return false;
-      }
-      if (!Value(depth + 1)) return false;
-      if (i >= s.size()) return false;
-      if (s[i] == ',') {
-        ++i;
-        continue;
-      }
-      if (s[i] != close) return false;
-      ++i;
-      return true;
-    }
-  }
-};
-
-}  // namespace
-
+// Json::accept validates without building a value, iteratively, so a hostile
+// sample nested a million deep costs no stack.
 bool IsJsonObject(const std::string& s) {
-  JsonCheck c{s};
-  c.Ws();
-  if (c.i >= s.size() || s[c.i] != '{') return false;
-  return c.Value(0) && c.i == s.size();
+  const size_t first = s.find_first_not_of(" \t\r\n");
+  return first != std::string::npos && s[first] == '{' && Json::accept(s);
 }
 
 uint64_t StatusMonitor::foreign_dropped() const {
@@ -177,25 +64,20 @@ uint64_t StatusMonitor::foreign_dropped() const {
 
 std::string StatusesToJson(const std::vector<ProcessStatus>& statuses) {
   const uint64_t now = dds::NowNs();
-  std::ostringstream os;
-  os << "[";
-  for (size_t i = 0; i < statuses.size(); ++i) {
-    const auto& s = statuses[i];
-    if (i) os << ",";
-    const std::string counters = s.counters_json.empty() ? "{}" : s.counters_json;
-    os << JsonObject()
-              .Add("role", s.role)
-              .Add("id", s.id)
-              .Add("state", s.state)
-              .Add("host", s.host)
-              .Add("pid", s.pid)
-              .Add("seq", s.seq)
-              .Add("age_s", now > s.stamp_ns ? (now - s.stamp_ns) * 1e-9 : 0.0)
-              .AddRaw("counters", counters)
-              .str();
+  Json rows = Json::array();
+  for (const auto& s : statuses) {
+    Json counters = ParseJson(s.counters_json);  // validated on receipt; {} when absent
+    if (counters.is_discarded()) counters = Json::object();
+    rows.push_back(Json{{"role", s.role},
+                        {"id", s.id},
+                        {"state", s.state},
+                        {"host", s.host},
+                        {"pid", s.pid},
+                        {"seq", s.seq},
+                        {"age_s", now > s.stamp_ns ? (now - s.stamp_ns) * 1e-9 : 0.0},
+                        {"counters", counters}});
   }
-  os << "]";
-  return os.str();
+  return JsonText(rows);
 }
 
 std::string StatusesToTable(const std::vector<ProcessStatus>& statuses) {

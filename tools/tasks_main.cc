@@ -9,8 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "actor/tasks/runner.h"
-#include "actor/tasks/task.h"
+#include "core/json.h"
+#include "tasks/runner.h"
+#include "tasks/task.h"
 
 namespace {
 
@@ -119,12 +120,16 @@ int Run(const Args& a) {
   for (const auto& n : Selected(a)) {
     const EvalResult r = Evaluate(n, kind, a.episodes, a.seed, o, a.stop_on_success);
     if (a.json) {
-      std::printf(
-          "%s\n {\"task\": \"%s\", \"policy\": \"%s\", \"episodes\": %d, \"success_rate\": %.4f, "
-          "\"mean_return\": %.3f, \"mean_steps_to_success\": %.2f, \"unstable\": %d, "
-          "\"novelty\": %g, \"mask_goal\": %s}",
-          first ? "" : ",", n.c_str(), a.policy.c_str(), r.episodes, r.success_rate, r.mean_return,
-          r.mean_steps_to_success, r.unstable, a.novelty, a.mask_goal ? "true" : "false");
+      const mtq::Json row{{"task", n},
+                          {"policy", a.policy},
+                          {"episodes", r.episodes},
+                          {"success_rate", r.success_rate},
+                          {"mean_return", r.mean_return},
+                          {"mean_steps_to_success", r.mean_steps_to_success},
+                          {"unstable", r.unstable},
+                          {"novelty", a.novelty},
+                          {"mask_goal", a.mask_goal}};
+      std::printf("%s\n %s", first ? "" : ",", mtq::JsonText(row).c_str());
     } else {
       std::printf("%-22s %7.1f%% %12.2f %12.1f %9d\n", n.c_str(), 100 * r.success_rate,
                   r.mean_return, r.mean_steps_to_success, r.unstable);
@@ -147,11 +152,13 @@ int RunBench(const Args& a) {
     const BenchResult b = Bench(n, a.steps);
     min_ratio = std::min(min_ratio, b.ratio);
     if (a.json) {
-      std::printf(
-          "%s\n {\"task\": \"%s\", \"steps\": %d, \"env_steps_per_s\": %.1f, "
-          "\"raw_steps_per_s\": %.1f, \"ratio\": %.4f, \"ncon_mean\": %.1f}",
-          first ? "" : ",", n.c_str(), b.steps, b.env_steps_per_s, b.raw_steps_per_s, b.ratio,
-          b.ncon_mean);
+      const mtq::Json row{{"task", n},
+                          {"steps", b.steps},
+                          {"env_steps_per_s", b.env_steps_per_s},
+                          {"raw_steps_per_s", b.raw_steps_per_s},
+                          {"ratio", b.ratio},
+                          {"ncon_mean", b.ncon_mean}};
+      std::printf("%s\n %s", first ? "" : ",", mtq::JsonText(row).c_str());
     } else {
       std::printf("%-22s %12.0f %12.0f %7.3f %6.1f\n", n.c_str(), b.env_steps_per_s,
                   b.raw_steps_per_s, b.ratio, b.ncon_mean);

@@ -25,12 +25,10 @@ namespace fdds = eprosima::fastdds::dds;
 
 // One line that summarises a sample (large payloads are summarised, not dumped).
 std::string Summary(const wire::MsgHeader& h) {
-  return JsonObject()
-      .Add("run", h.run_id())
-      .Add("from", h.role() + ":" + std::to_string(h.sender_id()))
-      .Add("seq", h.seq())
-      .Add("policy_version", h.policy_version())
-      .str();
+  return mtq::JsonText(mtq::Json{{"run", h.run_id()},
+                                 {"from", h.role() + ":" + std::to_string(h.sender_id())},
+                                 {"seq", h.seq()},
+                                 {"policy_version", h.policy_version()}});
 }
 std::string Describe(const wire::Status& s) {
   return Summary(s.header()) + " state=" + s.state() + " " + s.counters_json();

@@ -1,6 +1,6 @@
-// Helpers shared by the replay tests: deterministic transitions and temp dirs.
-#ifndef MTQ_TESTS_REPLAY_TEST_UTIL_H_
-#define MTQ_TESTS_REPLAY_TEST_UTIL_H_
+// Helpers shared by the replay and storage tests: deterministic transitions and temp dirs.
+#ifndef MTQ_TESTS_COMMON_BATCHES_H_
+#define MTQ_TESTS_COMMON_BATCHES_H_
 
 #include <unistd.h>
 
@@ -13,7 +13,7 @@
 
 #include "core/batch.h"
 
-namespace mtq::replay::testing {
+namespace mtq::testing {
 
 // A batch of n transitions whose values encode (task, tag + i) so that rows
 // can be identified after sampling: obs[0] = tag + i, obs[1] = task. Every
@@ -81,6 +81,6 @@ class TempDir {
   std::filesystem::path path_;
 };
 
-}  // namespace mtq::replay::testing
+}  // namespace mtq::testing
 
-#endif  // MTQ_TESTS_REPLAY_TEST_UTIL_H_
+#endif  // MTQ_TESTS_COMMON_BATCHES_H_

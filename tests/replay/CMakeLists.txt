@@ -4,8 +4,6 @@ mtq_add_test(replay_test
     table_test.cc
     selector_test.cc
     rate_limiter_test.cc
-    wal_test.cc
-    dataset_test.cc
     replay_store_test.cc
     persistence_test.cc
     fuzz_test.cc

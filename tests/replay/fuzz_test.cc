@@ -7,10 +7,10 @@
 
 #include <gtest/gtest.h>
 
-#include "replay_server/dataset.h"
 #include "replay_server/replay_store.h"
-#include "replay_server/wal.h"
-#include "tests/replay/test_util.h"
+#include "storage/dataset.h"
+#include "storage/wal.h"
+#include "tests/common/batches.h"
 
 namespace mtq::replay {
 namespace {
@@ -109,7 +109,7 @@ TEST(FuzzTest, CorruptedWalNeverCrashesAndYieldsOnlyValidRecords) {
   for (int round = 0; round < 40; ++round) {
     const std::string dir = tmp / ("w" + std::to_string(round));
     {
-      Wal wal({dir, 2048, 0});
+      storage::Wal wal({dir, 2048, 0});
       for (int i = 0; i < 60; ++i)
         wal.Append("rec-" + std::to_string(i) + std::string(i % 17, '.'));
     }
@@ -133,7 +133,7 @@ TEST(FuzzTest, CorruptedWalNeverCrashesAndYieldsOnlyValidRecords) {
       WriteAll(seg, bytes);
     }
     std::vector<std::string> got;
-    Wal wal({dir, 2048, 0});
+    storage::Wal wal({dir, 2048, 0});
     ASSERT_NO_THROW(wal.Recover([&](std::string_view p) {
       got.emplace_back(p);
       return std::nullopt;
@@ -147,7 +147,7 @@ TEST(FuzzTest, CorruptedWalNeverCrashesAndYieldsOnlyValidRecords) {
     // and a second recovery (after the cuts) gives the same records
     wal.Close();
     std::vector<std::string> again;
-    Wal wal2({dir, 2048, 0});
+    storage::Wal wal2({dir, 2048, 0});
     wal2.Recover([&](std::string_view p) {
       again.emplace_back(p);
       return std::nullopt;
@@ -160,7 +160,7 @@ TEST(FuzzTest, CorruptedDatasetGivesDatasetErrorOrIdenticalData) {
   TempDir tmp;
   const std::string path = tmp / "d";
   const Batch b = MakeBatch(40, 1, 0.f, true);
-  WriteDataset(path, b, {{"k", "v"}});
+  storage::WriteDataset(path, b, {{"k", "v"}});
   const std::string good = ReadAll(path);
   std::mt19937_64 rng(7);
   int errors = 0;
@@ -179,10 +179,10 @@ TEST(FuzzTest, CorruptedDatasetGivesDatasetErrorOrIdenticalData) {
     }
     WriteAll(path, bytes);
     try {
-      const Dataset d = ReadDataset(path);
+      const storage::Dataset d = storage::ReadDataset(path);
       EXPECT_TRUE(testing::BatchesEqualBitwise(b, d.data))
           << round;  // only if the bytes still verify
-    } catch (const DatasetError& e) {
+    } catch (const storage::DatasetError& e) {
       ++errors;
       EXPECT_EQ(e.path(), path);
       EXPECT_FALSE(e.reason().empty());

@@ -13,7 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "replay_server/replay_store.h"
-#include "tests/replay/test_util.h"
+#include "tests/common/batches.h"
 
 namespace mtq::replay {
 namespace {

@@ -7,7 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "idl/config.pb.h"
-#include "tests/replay/test_util.h"
+#include "tests/common/batches.h"
 
 namespace mtq::replay {
 namespace {
@@ -210,7 +210,7 @@ TEST(ReplayStoreTest, PriorAndMixedSampling) {
   for (int i = 0; i < out.size; ++i) EXPECT_EQ(out.task[i], 1);
 
   Batch bad = MakeBatch(2, 5, 0.f);
-  EXPECT_THROW(store.LoadPrior(bad), DatasetError);
+  EXPECT_THROW(store.LoadPrior(bad), storage::DatasetError);
 }
 
 TEST(ReplayStoreTest, UniformSamplingWeighsTasksByTheirItems) {
@@ -233,7 +233,7 @@ TEST(ReplayStoreTest, ExportThenLoadIsIdentical) {
   a.Insert(0, 0, MakeBatch(25, 0, 0.f));  // wraps the ring
   a.Insert(0, 25, MakeBatch(7, 2, 100.f));
   a.ExportOnline(tmp / "prior.mtqds", {{"run", "t"}});
-  const Dataset ds = ReadDataset(tmp / "prior.mtqds");
+  const storage::Dataset ds = storage::ReadDataset(tmp / "prior.mtqds");
   EXPECT_EQ(ds.meta.at("source"), "online");
   EXPECT_EQ(ds.meta.at("num_tasks"), "3");
   EXPECT_EQ(ds.meta.at("run"), "t");
@@ -247,7 +247,7 @@ TEST(ReplayStoreTest, ExportThenLoadIsIdentical) {
   EXPECT_EQ(b.stats().prior_size, (std::vector<int64_t>{20, 0, 7}));
 
   o.prior_dataset = tmp / "nope.mtqds";
-  EXPECT_THROW(ReplayStore c(o), DatasetError);
+  EXPECT_THROW(ReplayStore c(o), storage::DatasetError);
 }
 
 TEST(ReplayStoreTest, AwaitSampleFollowsRateLimiter) {

@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/replay/test_util.h"
+#include "tests/common/batches.h"
 
 namespace mtq::replay {
 namespace {

@@ -1,8 +1,6 @@
 # Kill and resume anything (issue 6): checkpoints, replay kill -9, actor churn,
 # hostile samples on every topic, config errors. The cluster tests use the
 # launcher and the real binaries on loopback, each on its own DDS domain.
-mtq_add_test(checkpointer_test SOURCES checkpointer_test.cc LIBS mtq_learner TIMEOUT 30)
-
 mtq_add_test(resilience_test SOURCES resilience_test.cc LIBS mtq_core mtq_tools mtq_actor TIMEOUT 240)
 target_compile_definitions(resilience_test PRIVATE MTQ_REPO_ROOT="${CMAKE_SOURCE_DIR}")
 add_dependencies(resilience_test mtq-actor mtq-replay mtq-learner mtq-discriminator mtq-status mtq-config)

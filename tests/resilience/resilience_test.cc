@@ -21,7 +21,7 @@
 
 #include <gtest/gtest.h>
 
-#include "actor/batch_log.h"
+#include "storage/batch_log.h"
 #include "tests/common/cluster.h"
 
 namespace mtq::testing {
@@ -301,7 +301,7 @@ actor { eval_every_episodes: 0 transitions_per_message: )" +
   const std::string log = ReadFile(run_dir_ + "/logs/actor-0.log");
   EXPECT_NE(log.find("stopping after"), std::string::npos) << "no clean stop: " << log;
 
-  actor::BatchLog batch_log(run_dir_ + "/actor_log/actor-0", 1 << 20);
+  storage::BatchLog batch_log(run_dir_ + "/actor_log/actor-0", 1 << 20);
   const std::vector<wire::TransitionBatch> logged = batch_log.Recover();
   ASSERT_FALSE(logged.empty());
   uint64_t next_seq = 0;

@@ -1,7 +1,7 @@
 // Learner checkpoints: a corrupt (flipped byte) or truncated newest file is
 // detected by its CRC and LoadLatest falls back to the previous one; only the
 // newest `keep` files are kept; a stray temp file from a kill mid-write is ignored.
-#include "learner/checkpointer.h"
+#include "rl/checkpointer.h"
 
 #include <unistd.h>
 
@@ -10,7 +10,7 @@
 
 #include <gtest/gtest.h>
 
-namespace mtq::learner {
+namespace mtq::rl {
 namespace {
 
 namespace fs = std::filesystem;
@@ -121,4 +121,17 @@ TEST_F(CheckpointerTest, AFreshStartBesideCorruptFilesKeepsItsOwnCheckpoints) {
 }
 
 }  // namespace
-}  // namespace mtq::learner
+}  // namespace mtq::rl
+
+namespace mtq::rl {
+namespace {
+
+// The shipped prior checkpoint was checksummed by an earlier build.
+TEST(ShippedPriorTest, CheckpointWrittenByAnEarlierBuildVerifies) {
+  const ckpt::Checkpoint c =
+      Checkpointer::Read(std::string(MTQ_REPO_ROOT) + "/deploy/prior/checkpoint.bin");
+  EXPECT_GT(c.update_step(), 0u);
+}
+
+}  // namespace
+}  // namespace mtq::rl

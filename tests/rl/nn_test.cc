@@ -9,7 +9,7 @@
 #include "core/nn/random.h"
 #include "core/nn/serialize.h"
 #include "core/nn/tanh_gaussian.h"
-#include "tests/learning/grad_check.h"
+#include "tests/rl/grad_check.h"
 
 namespace mtq::nn {
 namespace {

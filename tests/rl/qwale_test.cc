@@ -1,14 +1,14 @@
 // discriminator_service/qwale: reward, weights, BCE, gradients, learning.
-#include "discriminator_service/qwale.h"
+#include "rl/qwale.h"
 
 #include <cmath>
 
 #include <gtest/gtest.h>
 
 #include "core/nn/random.h"
-#include "tests/learning/grad_check.h"
+#include "tests/rl/grad_check.h"
 
-namespace mtq::qwale {
+namespace mtq::rl {
 namespace {
 
 TEST(QwaleReward, Formula) {
@@ -168,4 +168,4 @@ TEST(QwaleDiscriminator, ExportImport) {
 }
 
 }  // namespace
-}  // namespace mtq::qwale
+}  // namespace mtq::rl

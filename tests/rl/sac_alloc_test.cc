@@ -5,9 +5,9 @@
 
 #include <gtest/gtest.h>
 
-#include "discriminator_service/qwale.h"
-#include "learner/sac.h"
-#include "tests/learning/sac_test_util.h"
+#include "rl/qwale.h"
+#include "rl/sac.h"
+#include "tests/rl/sac_test_util.h"
 
 extern "C" void* __libc_malloc(size_t);
 extern "C" void* __libc_calloc(size_t, size_t);
@@ -27,7 +27,7 @@ extern "C" void* realloc(void* p, size_t n) {
   return __libc_realloc(p, n);
 }
 
-namespace mtq::sac {
+namespace mtq::rl {
 namespace {
 
 using mtq::config::SacConfig;
@@ -53,7 +53,7 @@ TEST(SacAlloc, NoHeapAllocationInSteadyState) {
 
 TEST(QwaleAlloc, NoHeapAllocationInSteadyState) {
   mtq::config::DiscriminatorConfig cfg;
-  mtq::qwale::Discriminator d(cfg, 1);
+  mtq::rl::Discriminator d(cfg, 1);
   Batch p = test::RandomBatch(1, 256, 7), o = test::RandomBatch(2, 256, 7);
   p.prior_q.assign(256, 0.5f);
   d.Update(p, o, 0.2f, 1);
@@ -67,4 +67,4 @@ TEST(QwaleAlloc, NoHeapAllocationInSteadyState) {
 }
 
 }  // namespace
-}  // namespace mtq::sac
+}  // namespace mtq::rl

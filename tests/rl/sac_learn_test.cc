@@ -7,9 +7,9 @@
 #include <gtest/gtest.h>
 
 #include "core/nn/random.h"
-#include "learner/sac.h"
+#include "rl/sac.h"
 
-namespace mtq::sac {
+namespace mtq::rl {
 namespace {
 
 using mtq::config::SacConfig;
@@ -145,4 +145,4 @@ TEST(SacLearning, PointReachesTaskGoalNearOptimally) {
 }
 
 }  // namespace
-}  // namespace mtq::sac
+}  // namespace mtq::rl

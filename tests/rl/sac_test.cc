@@ -1,16 +1,16 @@
 // learner/sac: embeddings, losses (finite differences), targets, terminal
 // masking, policy export and checkpoint round trip.
-#include "learner/sac.h"
+#include "rl/sac.h"
 
 #include <cmath>
 
 #include <gtest/gtest.h>
 
 #include "core/nn/serialize.h"
-#include "tests/learning/grad_check.h"
-#include "tests/learning/sac_test_util.h"
+#include "tests/rl/grad_check.h"
+#include "tests/rl/sac_test_util.h"
 
-namespace mtq::sac {
+namespace mtq::rl {
 namespace {
 
 using mtq::config::SacConfig;
@@ -274,4 +274,4 @@ TEST(SacUpdate, StatsAreFiniteAndAlphaMoves) {
 }
 
 }  // namespace
-}  // namespace mtq::sac
+}  // namespace mtq::rl

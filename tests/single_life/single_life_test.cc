@@ -11,12 +11,12 @@
 
 #include <gtest/gtest.h>
 
-#include "actor/tasks/task.h"
-#include "discriminator_service/qwale.h"
-#include "learner/checkpointer.h"
-#include "learner/sac.h"
-#include "replay_server/dataset.h"
+#include "rl/checkpointer.h"
+#include "rl/qwale.h"
+#include "rl/sac.h"
 #include "single_life/life.h"
+#include "storage/dataset.h"
+#include "tasks/task.h"
 
 namespace fs = std::filesystem;
 namespace sl = mtq::single_life;
@@ -55,10 +55,10 @@ const std::string& TinyPriorDir() {
     fs::remove_all(d);
     fs::create_directories(d);
     const auto cfg = TinyConfig();
-    mtq::sac::MtSac sac(cfg.sac(), 11);
+    mtq::rl::MtSac sac(cfg.sac(), 11);
     mtq::ckpt::Checkpoint c;
     sac.Save(&c);
-    mtq::learner::Checkpointer ck(d.string(), 1 << 30);
+    mtq::rl::Checkpointer ck(d.string(), 1 << 30);
     fs::rename(ck.Save(c), d / "checkpoint.bin");
 
     mtq::Batch b;
@@ -87,9 +87,9 @@ const std::string& TinyPriorDir() {
     }
     std::vector<float> q;
     sac.CriticQ1(b, &q);
-    mtq::replay::DatasetMeta meta;
-    b.prior_q = mtq::replay::NormalizePriorQ(q, &meta);
-    mtq::replay::WriteDataset((d / "prior.mtqd").string(), b, meta);
+    mtq::storage::DatasetMeta meta;
+    b.prior_q = mtq::storage::NormalizePriorQ(q, &meta);
+    mtq::storage::WriteDataset((d / "prior.mtqd").string(), b, meta);
     return d.string();
   }();
   return dir;
@@ -121,9 +121,9 @@ TEST(SingleLife, QwaleRefusesAPriorWithoutQ) {
   fs::remove_all(d);
   fs::create_directories(d);
   fs::copy_file(fs::path(TinyPriorDir()) / "checkpoint.bin", d / "checkpoint.bin");
-  mtq::replay::Dataset ds = mtq::replay::ReadDataset(TinyPriorDir() + "/prior.mtqd");
+  mtq::storage::Dataset ds = mtq::storage::ReadDataset(TinyPriorDir() + "/prior.mtqd");
   ds.data.prior_q.clear();
-  mtq::replay::WriteDataset((d / "prior.mtqd").string(), ds.data, {});
+  mtq::storage::WriteDataset((d / "prior.mtqd").string(), ds.data, {});
   const sl::Prior plain = sl::LoadPrior(d.string());
   EXPECT_FALSE(plain.has_q);
   EXPECT_EQ(plain.data.size, TinyPrior().data.size);
@@ -170,7 +170,7 @@ TEST(SingleLife, TinyPriorLoads) {
 }
 
 TEST(SingleLife, ShortLifeCompletesAndRecords) {
-  const sl::LifeResult r = sl::RunLife(Options(SL::MT_QWALE, 1));
+  const mtq::storage::LifeResult r = sl::RunLife(Options(SL::MT_QWALE, 1));
   EXPECT_EQ(r.task, "drawer-close");
   EXPECT_GE(r.steps, 1u);
   EXPECT_LE(r.steps, 300u);
@@ -185,9 +185,10 @@ TEST(SingleLife, ShortLifeCompletesAndRecords) {
   if (r.steps > 50) {
     EXPECT_GT(r.disc_updates, 0u);
   }
-  const std::string j = sl::ResultJson(r);
+  const std::string j = mtq::storage::ResultJson(r);
   std::cout << j.substr(0, j.find("\"trajectory\"")) << "\n";
-  EXPECT_EQ(sl::ResultKey(j), sl::ResultKey("drawer-close", SL::MT_QWALE, false, 1));
+  EXPECT_EQ(mtq::storage::ResultKey(j),
+            mtq::storage::ResultKey("drawer-close", SL::MT_QWALE, false, 1));
   EXPECT_NE(j.find("\"success\":"), std::string::npos);
   EXPECT_NE(j.find("\"trajectory\":[["), std::string::npos);
 }
@@ -195,30 +196,30 @@ TEST(SingleLife, ShortLifeCompletesAndRecords) {
 // A row a kill cut short is not a finished life (the resumed run redoes it,
 // where report.py skips the line), and the next row does not glue onto it.
 TEST(SingleLife, ACutRowIsNotDoneAndTheNextRowIsALineOfItsOwn) {
-  sl::LifeResult r;
+  mtq::storage::LifeResult r;
   r.task = "drawer-close";
   r.method = SL::MT_QWALE;
   r.seed = 5;
   r.trajectory = {{0.1f, 0.6f, 0.2f}, {0.2f, 0.6f, 0.2f}};
-  const std::string j = sl::ResultJson(r);
-  const std::string key = sl::ResultKey("drawer-close", SL::MT_QWALE, false, 5);
-  ASSERT_EQ(sl::ResultKey(j), key);
-  for (size_t n = 1; n < j.size(); ++n) EXPECT_EQ(sl::ResultKey(j.substr(0, n)), "") << n;
-  EXPECT_EQ(sl::ResultKey(j + "}"), "");
-  EXPECT_EQ(sl::ResultKey(j + " \r"), key);
+  const std::string j = mtq::storage::ResultJson(r);
+  const std::string key = mtq::storage::ResultKey("drawer-close", SL::MT_QWALE, false, 5);
+  ASSERT_EQ(mtq::storage::ResultKey(j), key);
+  for (size_t n = 1; n < j.size(); ++n) EXPECT_EQ(mtq::storage::ResultKey(j.substr(0, n)), "") << n;
+  EXPECT_EQ(mtq::storage::ResultKey(j + "}"), "");
+  EXPECT_EQ(mtq::storage::ResultKey(j + " \r"), key);
 
   const fs::path file = fs::temp_directory_path() / ("mtq_sl_rows_" + std::to_string(getpid()));
   fs::remove(file);
-  ASSERT_EQ(sl::AppendResultLine(file.string(), j), "");       // creates it
-  { std::ofstream(file, std::ios::app) << j.substr(0, 120); }  // a cut row
-  ASSERT_EQ(sl::AppendResultLine(file.string(), j), "");
-  ASSERT_EQ(sl::AppendResultLine(file.string(), j), "");
+  ASSERT_EQ(mtq::storage::AppendResultLine(file.string(), j), "");  // creates it
+  { std::ofstream(file, std::ios::app) << j.substr(0, 120); }       // a cut row
+  ASSERT_EQ(mtq::storage::AppendResultLine(file.string(), j), "");
+  ASSERT_EQ(mtq::storage::AppendResultLine(file.string(), j), "");
   std::ifstream in(file);
   std::vector<std::string> keys;
-  for (std::string line; std::getline(in, line);) keys.push_back(sl::ResultKey(line));
+  for (std::string line; std::getline(in, line);) keys.push_back(mtq::storage::ResultKey(line));
   EXPECT_EQ(keys, (std::vector<std::string>{key, "", key, key}));
   fs::remove(file);
-  EXPECT_NE(sl::AppendResultLine("/nonexistent-dir/lives.jsonl", j).find("cannot open"),
+  EXPECT_NE(mtq::storage::AppendResultLine("/nonexistent-dir/lives.jsonl", j).find("cannot open"),
             std::string::npos);
 }
 
@@ -226,16 +227,16 @@ TEST(SingleLife, LockstepIsDeterministic) {
   for (SL::Method m : {SL::MT_QWALE, SL::MT_SAC_FINETUNE, SL::MT_SAC_FROZEN}) {
     auto o = Options(m, 7);
     o.mask_goal = m == SL::MT_QWALE;
-    const sl::LifeResult a = sl::RunLife(o), b = sl::RunLife(o);
-    EXPECT_EQ(a.success, b.success) << sl::MethodName(m);
-    EXPECT_EQ(a.steps, b.steps) << sl::MethodName(m);
-    EXPECT_EQ(a.trajectory, b.trajectory) << sl::MethodName(m);
-    EXPECT_EQ(a.mean_train_reward, b.mean_train_reward) << sl::MethodName(m);
-    EXPECT_EQ(a.last_disc_loss, b.last_disc_loss) << sl::MethodName(m);
+    const mtq::storage::LifeResult a = sl::RunLife(o), b = sl::RunLife(o);
+    EXPECT_EQ(a.success, b.success) << mtq::storage::MethodName(m);
+    EXPECT_EQ(a.steps, b.steps) << mtq::storage::MethodName(m);
+    EXPECT_EQ(a.trajectory, b.trajectory) << mtq::storage::MethodName(m);
+    EXPECT_EQ(a.mean_train_reward, b.mean_train_reward) << mtq::storage::MethodName(m);
+    EXPECT_EQ(a.last_disc_loss, b.last_disc_loss) << mtq::storage::MethodName(m);
     // Another seed: another layout and another life.
     o.seed = 8;
-    const sl::LifeResult c = sl::RunLife(o);
-    EXPECT_NE(a.trajectory, c.trajectory) << sl::MethodName(m);
+    const mtq::storage::LifeResult c = sl::RunLife(o);
+    EXPECT_NE(a.trajectory, c.trajectory) << mtq::storage::MethodName(m);
   }
 }
 
@@ -258,14 +259,15 @@ TEST(SingleLife, EveryMethodParsesByBothNames) {
     if (!SL::Method_IsValid(i)) continue;
     const auto m = static_cast<SL::Method>(i);
     SL::Method a, b;
-    ASSERT_NE(sl::MethodName(m), "unknown") << i;
-    ASSERT_TRUE(sl::ParseMethod(sl::MethodName(m), &a)) << sl::MethodName(m);
-    ASSERT_TRUE(sl::ParseMethod(SL::Method_Name(m), &b)) << SL::Method_Name(m);
+    ASSERT_NE(mtq::storage::MethodName(m), "unknown") << i;
+    ASSERT_TRUE(mtq::storage::ParseMethod(mtq::storage::MethodName(m), &a))
+        << mtq::storage::MethodName(m);
+    ASSERT_TRUE(mtq::storage::ParseMethod(SL::Method_Name(m), &b)) << SL::Method_Name(m);
     EXPECT_EQ(a, m);
     EXPECT_EQ(b, m);
   }
   SL::Method x;
-  EXPECT_FALSE(sl::ParseMethod("mt-qwale-typo", &x));
+  EXPECT_FALSE(mtq::storage::ParseMethod("mt-qwale-typo", &x));
 }
 
 TEST(SingleLife, EnvRewardVariantAddsTheEnvRewardToDs) {
@@ -280,9 +282,9 @@ TEST(SingleLife, EnvRewardVariantAddsTheEnvRewardToDs) {
   EXPECT_EQ(re.disc_updates, rq.disc_updates);
   EXPECT_EQ(re.sac_updates, rq.sac_updates);
   EXPECT_NE(re.mean_train_reward, rq.mean_train_reward);
-  EXPECT_EQ(sl::MethodName(re.method), "mt-qwale-env-reward");
+  EXPECT_EQ(mtq::storage::MethodName(re.method), "mt-qwale-env-reward");
   SL::Method parsed;
-  ASSERT_TRUE(sl::ParseMethod("mt-qwale-env-reward", &parsed));
+  ASSERT_TRUE(mtq::storage::ParseMethod("mt-qwale-env-reward", &parsed));
   EXPECT_EQ(parsed, SL::MT_QWALE_ENV_REWARD);
   // add_env_reward turns plain MT-QWALE into the same life.
   q.config.mutable_single_life()->set_add_env_reward(true);
@@ -313,7 +315,7 @@ TEST(SingleLife, DiscriminatorWeightsChangeRewardsAndOffTaskWeightApplies) {
   // The weights themselves.
   const float q[2] = {0.7f, 0.7f};
   const int32_t task[2] = {0, 1};
-  const auto w = mtq::qwale::PriorWeights(q, task, 2, 0.2f, 0, 0.5f);
+  const auto w = mtq::rl::PriorWeights(q, task, 2, 0.2f, 0, 0.5f);
   EXPECT_NEAR(w[0], std::exp(0.5f), 1e-5);
   EXPECT_NEAR(w[1], 0.5f * std::exp(0.5f), 1e-5);
 
@@ -326,7 +328,7 @@ TEST(SingleLife, DiscriminatorWeightsChangeRewardsAndOffTaskWeightApplies) {
     c.set_mixup(false);
     c.set_lr(3e-3f);
     c.set_off_task_weight(off_task_weight);
-    mtq::qwale::Discriminator d(c, 1);
+    mtq::rl::Discriminator d(c, 1);
     std::mt19937_64 rng(2);
     mtq::Batch prior, online;
     TwoTaskBatches(&prior, &online, rng);

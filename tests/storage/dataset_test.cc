@@ -1,4 +1,4 @@
-#include "replay_server/dataset.h"
+#include "storage/dataset.h"
 
 #include <cmath>
 #include <filesystem>
@@ -6,9 +6,9 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/replay/test_util.h"
+#include "tests/common/batches.h"
 
-namespace mtq::replay {
+namespace mtq::storage {
 namespace {
 
 namespace fs = std::filesystem;
@@ -32,8 +32,8 @@ Batch Concat(const Batch& a, const Batch& b) {
 // the reason of the DatasetError thrown by ReadDataset(path), "" if none
 std::string ReadError(const std::string& path) {
   try {
-    ReadDataset(path);
-  } catch (const DatasetError& e) {
+    storage::ReadDataset(path);
+  } catch (const storage::DatasetError& e) {
     EXPECT_EQ(e.path(), path);
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos);
     return e.reason();
@@ -46,9 +46,9 @@ TEST(DatasetTest, WriteReadBitwiseWithPriorQAndMeta) {
   Batch b = Concat(MakeBatch(50, 0, 0.f, true), MakeBatch(30, 4, 1000.f, true));
   b.obs[5] = -0.f;       // bit patterns survive
   b.reward[3] = 1e-40f;  // denormal
-  DatasetMeta meta{{"run", "test"}, {"tasks", "reach,push"}};
-  WriteDataset(tmp / "d.mtqds", b, meta);
-  const Dataset d = ReadDataset(tmp / "d.mtqds");
+  storage::DatasetMeta meta{{"run", "test"}, {"tasks", "reach,push"}};
+  storage::WriteDataset(tmp / "d.mtqds", b, meta);
+  const storage::Dataset d = storage::ReadDataset(tmp / "d.mtqds");
   EXPECT_TRUE(BatchesEqualBitwise(b, d.data));
   EXPECT_EQ(d.meta, meta);
   EXPECT_FALSE(fs::exists(tmp / "d.mtqds.tmp." + std::to_string(::getpid())));
@@ -57,35 +57,35 @@ TEST(DatasetTest, WriteReadBitwiseWithPriorQAndMeta) {
 TEST(DatasetTest, WithoutPriorQAndEmpty) {
   TempDir tmp;
   const Batch b = MakeBatch(7, 1, 3.f, false);
-  WriteDataset(tmp / "a", b);
-  const Dataset d = ReadDataset(tmp / "a");
+  storage::WriteDataset(tmp / "a", b);
+  const storage::Dataset d = storage::ReadDataset(tmp / "a");
   EXPECT_TRUE(d.data.prior_q.empty());
   EXPECT_TRUE(BatchesEqualBitwise(b, d.data));
   Batch empty;
-  WriteDataset(tmp / "e", empty);
-  EXPECT_EQ(ReadDataset(tmp / "e").data.size, 0);
+  storage::WriteDataset(tmp / "e", empty);
+  EXPECT_EQ(storage::ReadDataset(tmp / "e").data.size, 0);
 }
 
 TEST(DatasetTest, RewriteReplacesAtomically) {
   TempDir tmp;
-  WriteDataset(tmp / "d", MakeBatch(5, 0, 0.f));
+  storage::WriteDataset(tmp / "d", MakeBatch(5, 0, 0.f));
   const Batch b2 = MakeBatch(9, 2, 50.f);
-  WriteDataset(tmp / "d", b2);
-  EXPECT_TRUE(BatchesEqualBitwise(b2, ReadDataset(tmp / "d").data));
+  storage::WriteDataset(tmp / "d", b2);
+  EXPECT_TRUE(BatchesEqualBitwise(b2, storage::ReadDataset(tmp / "d").data));
 }
 
 TEST(DatasetTest, InconsistentBatchRejectedOnWrite) {
   TempDir tmp;
   Batch b = MakeBatch(5, 0, 0.f);
   b.obs.pop_back();
-  EXPECT_THROW(WriteDataset(tmp / "d", b), DatasetError);
+  EXPECT_THROW(storage::WriteDataset(tmp / "d", b), storage::DatasetError);
   EXPECT_FALSE(fs::exists(tmp / "d"));
 }
 
 TEST(DatasetTest, CorruptFilesGiveClearErrors) {
   TempDir tmp;
   const std::string path = tmp / "d";
-  WriteDataset(path, MakeBatch(20, 0, 0.f, true));
+  storage::WriteDataset(path, MakeBatch(20, 0, 0.f, true));
   const auto size = fs::file_size(path);
   std::string bytes;
   {
@@ -126,17 +126,17 @@ TEST(DatasetTest, CorruptFilesGiveClearErrors) {
 }
 
 TEST(DatasetTest, NormalizePriorQ) {
-  DatasetMeta meta;
-  const auto q = NormalizePriorQ({-2.f, 0.f, 6.f, 2.f}, &meta);
+  storage::DatasetMeta meta;
+  const auto q = storage::NormalizePriorQ({-2.f, 0.f, 6.f, 2.f}, &meta);
   EXPECT_EQ(q, (std::vector<float>{0.f, 0.25f, 1.f, 0.5f}));
   EXPECT_EQ(meta[kMetaQMin], "-2");
   EXPECT_EQ(meta[kMetaQMax], "6");
-  EXPECT_EQ(NormalizePriorQ({3.f, 3.f}), (std::vector<float>{0.f, 0.f}));
-  EXPECT_TRUE(NormalizePriorQ({}).empty());
-  EXPECT_THROW(NormalizePriorQ({1.f, std::nanf("")}), std::invalid_argument);
+  EXPECT_EQ(storage::NormalizePriorQ({3.f, 3.f}), (std::vector<float>{0.f, 0.f}));
+  EXPECT_TRUE(storage::NormalizePriorQ({}).empty());
+  EXPECT_THROW(storage::NormalizePriorQ({1.f, std::nanf("")}), std::invalid_argument);
   // min/max text round-trips the float exactly
-  DatasetMeta m2;
-  NormalizePriorQ({0.1f, 123.456f}, &m2);
+  storage::DatasetMeta m2;
+  storage::NormalizePriorQ({0.1f, 123.456f}, &m2);
   EXPECT_EQ(std::stof(m2[kMetaQMin]), 0.1f);
   EXPECT_EQ(std::stof(m2[kMetaQMax]), 123.456f);
 }
@@ -149,7 +149,7 @@ TEST(DatasetTest, KeepNewestPerTaskKeepsEachTasksTailInOrder) {
   for (int i = 0; i < 3; ++i) CopyItem(b, i, &data, 5 + i);
   for (int i = 0; i < 8; ++i) data.action[i * kActDim + 3] = 0.5f * i;  // distinct per item
   data.prior_q = {0, 1, 2, 3, 4, 5, 6, 7};
-  Batch kept = KeepNewestPerTask(data, 2);
+  Batch kept = storage::KeepNewestPerTask(data, 2);
   ASSERT_EQ(kept.size, 4);
   const std::vector<float>& kept_q = kept.prior_q;
   EXPECT_EQ(kept_q, (std::vector<float>{3, 4, 6, 7}));
@@ -163,12 +163,12 @@ TEST(DatasetTest, KeepNewestPerTaskKeepsEachTasksTailInOrder) {
     EXPECT_EQ(kept.terminal[j], data.terminal[i]);
   }
   // keep above a task's count keeps all of it; keep <= 0 keeps everything.
-  kept = KeepNewestPerTask(data, 4);
+  kept = storage::KeepNewestPerTask(data, 4);
   EXPECT_EQ(kept_q, (std::vector<float>{1, 2, 3, 4, 5, 6, 7}));
-  kept = KeepNewestPerTask(data, 0);
+  kept = storage::KeepNewestPerTask(data, 0);
   EXPECT_EQ(kept.size, 8);
   data.prior_q = {1.f};
-  EXPECT_THROW(KeepNewestPerTask(data, 2), std::invalid_argument);
+  EXPECT_THROW(storage::KeepNewestPerTask(data, 2), std::invalid_argument);
 }
 
 TEST(DatasetTest, SampleUniformPerTaskKeepsASeededSubsetOfEachTaskInOrder) {
@@ -179,7 +179,7 @@ TEST(DatasetTest, SampleUniformPerTaskKeepsASeededSubsetOfEachTaskInOrder) {
   for (int i = 0; i < 10; ++i) CopyItem(b, i, &data, 40 + i);
   for (int i = 0; i < 50; ++i) data.prior_q.push_back(static_cast<float>(i));
 
-  Batch kept = SampleUniformPerTask(data, 12, 7);
+  Batch kept = storage::SampleUniformPerTask(data, 12, 7);
   ASSERT_EQ(kept.size, 22);  // 12 of task 1, all 10 of task 3
   int task1 = 0, old_half = 0;
   for (int j = 0; j < kept.size; ++j) {
@@ -199,12 +199,26 @@ TEST(DatasetTest, SampleUniformPerTaskKeepsASeededSubsetOfEachTaskInOrder) {
   // Not the newest: some of task 1's older half survives (newest-12 keeps none).
   EXPECT_GT(old_half, 0);
   // Seeded: the same seed picks the same items, another seed other items.
-  EXPECT_EQ(SampleUniformPerTask(data, 12, 7).prior_q, kept.prior_q);
-  EXPECT_NE(SampleUniformPerTask(data, 12, 8).prior_q, kept.prior_q);
-  EXPECT_EQ(SampleUniformPerTask(data, 0, 7).size, 50);
+  EXPECT_EQ(storage::SampleUniformPerTask(data, 12, 7).prior_q, kept.prior_q);
+  EXPECT_NE(storage::SampleUniformPerTask(data, 12, 8).prior_q, kept.prior_q);
+  EXPECT_EQ(storage::SampleUniformPerTask(data, 0, 7).size, 50);
   data.prior_q = {1.f};
-  EXPECT_THROW(SampleUniformPerTask(data, 2, 7), std::invalid_argument);
+  EXPECT_THROW(storage::SampleUniformPerTask(data, 2, 7), std::invalid_argument);
 }
 
 }  // namespace
-}  // namespace mtq::replay
+}  // namespace mtq::storage
+
+namespace mtq::storage {
+namespace {
+
+// The shipped prior was written (and checksummed) by an earlier build: it must
+// still verify, block by block, with today's CRC.
+TEST(ShippedPriorTest, DatasetWrittenByAnEarlierBuildLoads) {
+  const Dataset d = ReadDataset(std::string(MTQ_REPO_ROOT) + "/deploy/prior/prior.mtqd");
+  EXPECT_GT(d.data.size, 0);
+  EXPECT_EQ(d.data.prior_q.size(), static_cast<size_t>(d.data.size));
+}
+
+}  // namespace
+}  // namespace mtq::storage

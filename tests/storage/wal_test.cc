@@ -1,5 +1,6 @@
-#include "replay_server/wal.h"
+#include "storage/wal.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -7,10 +8,10 @@
 
 #include <gtest/gtest.h>
 
-#include "replay_server/wal_record.h"
-#include "tests/replay/test_util.h"
+#include "storage/wal_record.h"
+#include "tests/common/batches.h"
 
-namespace mtq::replay {
+namespace mtq::storage {
 namespace {
 
 namespace fs = std::filesystem;
@@ -25,7 +26,7 @@ std::vector<std::string> Segments(const std::string& dir) {
 
 std::vector<std::string> RecoverAll(const std::string& dir) {
   std::vector<std::string> got;
-  Wal wal({dir, 1 << 20, 0});
+  storage::Wal wal({dir, 1 << 20, 0});
   wal.Recover([&](std::string_view p) {
     got.emplace_back(p);
     return std::nullopt;
@@ -36,7 +37,7 @@ std::vector<std::string> RecoverAll(const std::string& dir) {
 TEST(WalTest, AppendFlushRecover) {
   TempDir tmp;
   {
-    Wal wal({tmp.path(), 1 << 20, 0});
+    storage::Wal wal({tmp.path(), 1 << 20, 0});
     wal.Recover([](std::string_view) { return std::nullopt; });
     for (int i = 0; i < 100; ++i) wal.Append("record " + std::to_string(i));
     wal.Flush();
@@ -52,7 +53,7 @@ TEST(WalTest, AppendFlushRecover) {
 TEST(WalTest, RotatesAtSegmentSize) {
   TempDir tmp;
   {
-    Wal wal({tmp.path(), 1000, 0});
+    storage::Wal wal({tmp.path(), 1000, 0});
     for (int i = 0; i < 100; ++i) wal.Append(std::string(100, 'a' + i % 26));
   }
   EXPECT_GE(Segments(tmp.path()).size(), 10u);
@@ -65,14 +66,14 @@ TEST(WalTest, RotatesAtSegmentSize) {
 TEST(WalTest, TornTailIsCutAndLaterAppendsGoToANewSegment) {
   TempDir tmp;
   {
-    Wal wal({tmp.path(), 1 << 20, 0});
+    storage::Wal wal({tmp.path(), 1 << 20, 0});
     for (int i = 0; i < 10; ++i) wal.Append("r" + std::to_string(i));
   }
   const std::string seg = Segments(tmp.path()).back();
   const auto size = fs::file_size(seg);
   fs::resize_file(seg, size - 1);  // tear the last record
   {
-    Wal wal({tmp.path(), 1 << 20, 0});
+    storage::Wal wal({tmp.path(), 1 << 20, 0});
     std::vector<std::string> got;
     wal.Recover([&](std::string_view p) {
       got.emplace_back(p);
@@ -91,7 +92,7 @@ TEST(WalTest, TornTailIsCutAndLaterAppendsGoToANewSegment) {
 TEST(WalTest, CorruptRecordDetectedByCrc) {
   TempDir tmp;
   {
-    Wal wal({tmp.path(), 1 << 20, 0});
+    storage::Wal wal({tmp.path(), 1 << 20, 0});
     for (int i = 0; i < 5; ++i) wal.Append("payload-" + std::to_string(i));
   }
   const std::string seg = Segments(tmp.path()).back();
@@ -108,8 +109,8 @@ TEST(WalTest, CorruptRecordDetectedByCrc) {
 
 TEST(WalTest, WithoutRecoverOldSegmentsAreNotOverwritten) {
   TempDir tmp;
-  { Wal({tmp.path(), 1 << 20, 0}).Append("first"); }
-  { Wal({tmp.path(), 1 << 20, 0}).Append("second"); }  // no Recover call
+  { storage::Wal({tmp.path(), 1 << 20, 0}).Append("first"); }
+  { storage::Wal({tmp.path(), 1 << 20, 0}).Append("second"); }  // no Recover call
   EXPECT_EQ(RecoverAll(tmp.path()), (std::vector<std::string>{"first", "second"}));
 }
 
@@ -124,7 +125,7 @@ TEST(WalTest, GarbageSegmentHeaderIsRemoved) {
 
 TEST(WalTest, BackgroundFlushWithinInterval) {
   TempDir tmp;
-  Wal wal({tmp.path(), 1 << 20, 10});
+  storage::Wal wal({tmp.path(), 1 << 20, 10});
   wal.Append("x");
   for (int i = 0; i < 200 && wal.stats().flushes == 0; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -136,7 +137,7 @@ TEST(WalTest, PreambleStartsEverySegment) {
   TempDir tmp;
   int calls = 0;
   {
-    Wal wal({tmp.path(), 200, 0});
+    storage::Wal wal({tmp.path(), 200, 0});
     wal.SetPreamble([&] { return "pre" + std::to_string(calls++); });
     for (int i = 0; i < 10; ++i) wal.Append(std::string(50, 'x'));
   }
@@ -148,9 +149,9 @@ TEST(WalTest, PreambleStartsEverySegment) {
 
 TEST(WalTest, DeletesOnlyClosedFullyEvictedSegments) {
   TempDir tmp;
-  Wal wal({tmp.path(), 100, 0});
+  storage::Wal wal({tmp.path(), 100, 0});
   // ~4 records of (8 + 16) bytes per segment; task 0 ordinals 0..19
-  for (uint64_t i = 0; i < 20; ++i) wal.Append(std::string(16, 'r'), Wal::Key{0, i});
+  for (uint64_t i = 0; i < 20; ++i) wal.Append(std::string(16, 'r'), storage::Wal::Key{0, i});
   const size_t before = Segments(tmp.path()).size();
   ASSERT_GE(before, 4u);
   wal.DeleteEvictedSegments({0});  // nothing evicted
@@ -162,7 +163,7 @@ TEST(WalTest, DeletesOnlyClosedFullyEvictedSegments) {
   wal.DeleteEvictedSegments({1000});  // all evicted: the active segment stays
   EXPECT_EQ(Segments(tmp.path()).size(), 1u);
   // a task missing from the vector counts as live
-  wal.Append(std::string(16, 'r'), Wal::Key{3, 0});
+  wal.Append(std::string(16, 'r'), storage::Wal::Key{3, 0});
   wal.Append(std::string(90, 'r'));  // rotate
   wal.DeleteEvictedSegments({1000});
   EXPECT_EQ(Segments(tmp.path()).size(), 2u);
@@ -170,35 +171,40 @@ TEST(WalTest, DeletesOnlyClosedFullyEvictedSegments) {
 
 TEST(WalRecordTest, TransitionRoundTrip) {
   const Batch b = testing::MakeBatch(2, 3, 7.f, true);
-  const std::string enc = EncodeTransition(9, 1234567890123ull, RowOf(b, 1), true);
-  auto rec = DecodeWalRecord(enc);
+  const std::string enc = storage::EncodeTransition(9, 1234567890123ull, RowOf(b, 1), true);
+  auto rec = storage::DecodeWalRecord(enc);
   ASSERT_TRUE(rec.has_value());
-  const auto& w = std::get<WalTransition>(*rec);
+  const auto& w = std::get<storage::WalTransition>(*rec);
   EXPECT_EQ(w.actor, 9u);
   EXPECT_EQ(w.seq, 1234567890123ull);
   EXPECT_TRUE(w.has_prior_q);
   Batch out;
   out.Resize(1);
   out.prior_q.resize(1);
-  Table t(1);
-  t.Insert(w.View());
-  t.Get(0, &out, 0);
+  const TransitionView v = w.View();
+  std::copy(v.obs, v.obs + kObsDim, out.obs.begin());
+  std::copy(v.action, v.action + kActDim, out.action.begin());
+  std::copy(v.next_obs, v.next_obs + kObsDim, out.next_obs.begin());
+  out.reward[0] = v.reward;
+  out.terminal[0] = v.terminal;
+  out.task[0] = v.task;
+  out.prior_q[0] = v.prior_q;
   EXPECT_TRUE(testing::RowsEqualBitwise(b, 1, out, 0));
   EXPECT_EQ(out.prior_q[0], b.prior_q[1]);
 }
 
 TEST(WalRecordTest, HighWaterRoundTripAndMalformed) {
-  HighWaterMarks m{{1, 10}, {7, 99}};
-  auto rec = DecodeWalRecord(EncodeHighWater(m));
+  storage::HighWaterMarks m{{1, 10}, {7, 99}};
+  auto rec = storage::DecodeWalRecord(storage::EncodeHighWater(m));
   ASSERT_TRUE(rec.has_value());
-  EXPECT_EQ(std::get<HighWaterMarks>(*rec), m);
-  EXPECT_FALSE(DecodeWalRecord("").has_value());
-  EXPECT_FALSE(DecodeWalRecord(std::string("\x01short", 6)).has_value());
-  EXPECT_FALSE(DecodeWalRecord(std::string("\x09", 1)).has_value());
-  std::string hw = EncodeHighWater(m);
+  EXPECT_EQ(std::get<storage::HighWaterMarks>(*rec), m);
+  EXPECT_FALSE(storage::DecodeWalRecord("").has_value());
+  EXPECT_FALSE(storage::DecodeWalRecord(std::string("\x01short", 6)).has_value());
+  EXPECT_FALSE(storage::DecodeWalRecord(std::string("\x09", 1)).has_value());
+  std::string hw = storage::EncodeHighWater(m);
   hw.pop_back();
-  EXPECT_FALSE(DecodeWalRecord(hw).has_value());
+  EXPECT_FALSE(storage::DecodeWalRecord(hw).has_value());
 }
 
 }  // namespace
-}  // namespace mtq::replay
+}  // namespace mtq::storage

@@ -2,8 +2,8 @@
 // novelty; a random policy does not (except on reach).
 #include <gtest/gtest.h>
 
-#include "actor/tasks/runner.h"
-#include "actor/tasks/task.h"
+#include "tasks/runner.h"
+#include "tasks/task.h"
 
 namespace mtq::tasks {
 namespace {

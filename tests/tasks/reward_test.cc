@@ -1,4 +1,4 @@
-#include "actor/tasks/reward.h"
+#include "tasks/reward.h"
 
 #include <gtest/gtest.h>
 

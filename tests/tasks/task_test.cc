@@ -1,6 +1,6 @@
 // Task mechanics: registry, observation layout, control, masking,
 // determinism, novelty sampling, bad input, instability, options.
-#include "actor/tasks/task.h"
+#include "tasks/task.h"
 
 #include <cmath>
 #include <cstring>

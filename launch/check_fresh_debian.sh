@@ -5,12 +5,14 @@
 # debian:bookworm container would. Catches packages that setup.sh forgets
 # because this development image happens to ship them.
 #
-#   launch/check_fresh_debian.sh [--root DIR] [--reuse] [test|demo|both]
+#   launch/check_fresh_debian.sh [--root DIR] [--reuse] [--commit REV] [test|demo|both]
 #
 #   --root DIR  where the root is made (default /tmp/mtq-fresh-debian); it is
 #               deleted first unless --reuse is given
 #   --reuse     keep an existing root's base system (saves the debootstrap,
 #               about 2 minutes); the project copy inside is always new
+#   --commit REV  check the tree of commit REV (git archive) instead of the
+#               working tree
 #   test|demo|both  which README command(s) to run (default test)
 #
 # Needs root (debootstrap, chroot, mounts) and Debian's package archive.
@@ -21,14 +23,16 @@ cd "$(dirname "$0")/.."
 
 ROOT_DIR=/tmp/mtq-fresh-debian
 REUSE=0
+COMMIT=""
 WHAT=test
 MIRROR=${MTQ_DEBIAN_MIRROR:-http://deb.debian.org/debian}
 while [ $# -gt 0 ]; do
   case "$1" in
     --root) ROOT_DIR=$2; shift 2 ;;
     --reuse) REUSE=1; shift ;;
+    --commit) COMMIT=$2; shift 2 ;;
     test|demo|both) WHAT=$1; shift ;;
-    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
     *) echo "check_fresh_debian: unknown argument: $1" >&2; exit 2 ;;
   esac
 done
@@ -56,8 +60,12 @@ base_done=$(date +%s)
 # The project, as a clone would see it (no build/, no runs/).
 rm -rf "$ROOT_DIR/src"
 mkdir -p "$ROOT_DIR/src"
-git ls-files -z --cached --others --exclude-standard |
-  tar --null -T - -cf - | tar -xf - -C "$ROOT_DIR/src"
+if [ -n "$COMMIT" ]; then
+  git archive "$COMMIT" | tar -xf - -C "$ROOT_DIR/src"
+else
+  git ls-files -z --cached --others --exclude-standard |
+    tar --null -T - -cf - | tar -xf - -C "$ROOT_DIR/src"
+fi
 
 mount -t proc proc "$ROOT_DIR/proc"
 mount -t sysfs sys "$ROOT_DIR/sys"

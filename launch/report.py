@@ -13,10 +13,15 @@ actor-*.jsonl (pretraining curves). Writes RUN_DIR/report/:
 Nothing is typed in by hand: every number comes from the files.
 """
 import glob
-import json
 import os
 import statistics
 import sys
+
+# The launcher's package (launch/mtqlib, beside this script): the key of a life
+# and the reading of JSON-lines files are the launcher's.
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from mtqlib import jsonl  # noqa: E402
+from mtqlib.lives import life_key  # noqa: E402
 
 try:
     import matplotlib
@@ -36,18 +41,11 @@ COLORS = {"mt-qwale": "tab:blue", "mt-qwale-env-reward": "tab:cyan", "qwale-sing
 
 
 def load_lives(run):
-    path = os.path.join(run, "results", "lives.jsonl")
+    """The rows of RUN/results/lives.jsonl, one per life (the last one when a
+    life has several; lines cut by an interruption are skipped)."""
     lives = {}
-    with open(path) as f:
-        for line in f:
-            line = line.strip()
-            if not line:
-                continue
-            try:
-                r = json.loads(line)
-            except json.JSONDecodeError:
-                continue  # a line cut by an interruption
-            lives[(r["task"], r["method"], r["masking"], r["seed"])] = r  # last one wins
+    for r in jsonl.rows(os.path.join(run, "results", "lives.jsonl")):
+        lives[life_key(r)] = r  # last one wins
     return list(lives.values())
 
 
@@ -162,14 +160,7 @@ def trajectory_figure(lives, masking, out):
 
 
 def read_jsonl(path):
-    rows = []
-    with open(path) as f:
-        for line in f:
-            try:
-                rows.append(json.loads(line))
-            except json.JSONDecodeError:
-                pass
-    return rows
+    return list(jsonl.rows(path))
 
 
 def continued(xs):

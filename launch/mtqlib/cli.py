@@ -1,0 +1,129 @@
+"""mtq: the one launcher of mtqwale.
+
+  launch/mtq test                         build and run the test suite (ctest)
+  launch/mtq demo [--run-dir DIR]         short MT-SAC pretraining on 7 tasks + prior export
+  launch/mtq up CONFIG [--run-dir DIR] [--detach] [--host NAME]
+                                          start the cluster's processes (--host: only those
+                                          whose `host` is NAME; run it on each machine)
+  launch/mtq hosts CONFIG                 the cluster's hosts, their processes and commands
+  launch/mtq down [--run-dir DIR]         stop them cleanly (SIGTERM, then SIGKILL)
+  launch/mtq status [--run-dir DIR] [--json]
+  launch/mtq restart ROLE[:ID] [--run-dir DIR]
+  launch/mtq single-life CONFIG [--run-dir DIR] [--distributed]
+  launch/mtq report RUN_DIR
+  launch/mtq protocol --run-dir RUN      pretrain -> prior -> single lives -> report (resumable)
+
+The run folder holds config.pbtxt (the copy every process reads), cluster.json
+(pids), logs/, metrics/, checkpoints/, data/. `runs/current` points at the
+latest run so that down/status/restart need no --run-dir.
+"""
+import argparse
+import os
+import sys
+
+from .cluster import cmd_down, cmd_hosts, cmd_restart, cmd_status, cmd_up
+from .demo import cmd_demo
+from .errors import LaunchError
+from .lives import cmd_protocol, cmd_report, cmd_single_life
+from .paths import ROOT
+from .suite import cmd_test
+
+# Each returns its exit status (None: 0) or raises LaunchError.
+COMMANDS = {"single-life": cmd_single_life, "report": cmd_report, "protocol": cmd_protocol,
+            "up": cmd_up, "hosts": cmd_hosts, "down": cmd_down, "status": cmd_status,
+            "restart": cmd_restart, "test": cmd_test, "demo": cmd_demo}
+
+
+def parser():
+    ap = argparse.ArgumentParser(prog="mtq", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    p = sub.add_parser("up")
+    p.add_argument("config")
+    p.add_argument("--run-dir")
+    p.add_argument("--detach", action="store_true", help="return once all processes are ready")
+    p.add_argument("--ready-timeout", type=float, default=60)
+    p.add_argument("--log-level", default="info")
+    p.add_argument("--host", help="start only the processes whose host is NAME")
+    p = sub.add_parser("hosts")
+    p.add_argument("config")
+    p = sub.add_parser("down")
+    p.add_argument("--run-dir")
+    p = sub.add_parser("status")
+    p.add_argument("--run-dir")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--wait-ms", type=int, default=5000)
+    p = sub.add_parser("restart")
+    p.add_argument("target", help="role or role:id")
+    p.add_argument("--run-dir")
+    p.add_argument("--log-level", default="info")
+    p = sub.add_parser("demo")
+    p.add_argument("--config", default=os.path.join(ROOT, "deploy", "configs", "demo.pbtxt"))
+    p.add_argument("--run-dir")
+    p.add_argument("--episodes", type=int, default=3)
+    p.add_argument("--timeout", type=float, default=1800)
+    p.add_argument("--keep-per-task", type=int, default=0,
+                   help="the prior keeps a uniform sample of N transitions per task (0 = all)")
+    p.add_argument("--log-level", default="info")
+    p = sub.add_parser("test")
+    p.add_argument("-j", "--jobs", type=int, default=1)
+    p.add_argument("-R", "--filter")
+    p = sub.add_parser("single-life")
+    p.add_argument("config", nargs="?",
+                   default=os.path.join(ROOT, "deploy", "configs", "single_life.pbtxt"))
+    p.add_argument("--run-dir")
+    p.add_argument("--masking", default="both", choices=["both", "on", "off"])
+    p.add_argument("--tasks", help="comma-separated (default: the config's / the seven)")
+    p.add_argument("--trials", type=int)
+    p.add_argument("--max-steps", type=int)
+    p.add_argument("--methods", help="comma-separated: mt-qwale,mt-sac-finetune,mt-sac-frozen,"
+                   "qwale-single-task,mt-qwale-env-reward")
+    p.add_argument("--prior-dir")
+    p.add_argument("--distributed", action="store_true",
+                   help="asynchronous: each life a DDS cluster of real processes")
+    p.add_argument("--life-timeout", type=float, default=7200)
+    p.add_argument("--no-report", action="store_true")
+    p.add_argument("--log-level", default="info")
+    p = sub.add_parser("report")
+    p.add_argument("run_dir")
+    p = sub.add_parser("protocol", help="pretrain -> prior -> single lives -> report (resumable)")
+    p.add_argument("--run-dir", required=True)
+    p.add_argument("--pretrain-config",
+                   default=os.path.join(ROOT, "deploy", "configs", "pretrain_long.pbtxt"))
+    p.add_argument("--config", default=os.path.join(ROOT, "deploy", "configs", "single_life.pbtxt"))
+    p.add_argument("--masking", default="both", choices=["both", "on", "off"])
+    p.add_argument("--tasks")
+    p.add_argument("--trials", type=int)
+    p.add_argument("--max-steps", type=int)
+    p.add_argument("--methods")
+    p.add_argument("--timeout", type=float, default=7200)
+    p.add_argument("--prior-keep-per-task", type=int, default=7500,
+                   help="the prior's uniform sample per task, as the shipped prior's (0 = all)")
+    p.add_argument("--distributed", action="store_true", help="lives as DDS clusters (asynchronous)")
+    p.add_argument("--life-timeout", type=float, default=7200)
+    p.add_argument("--log-level", default="info")
+    return ap
+
+
+def error_lines(e):
+    """The `mtq: error:` lines of e. Each error used to be printed where it
+    happened, so one raised while another unwound (a `down` in a finally that
+    fails too) follows it: the chain of errors, oldest first."""
+    msgs = []
+    while e is not None:
+        if isinstance(e, LaunchError) and e.msg is not None:
+            msgs.append("mtq: error: " + e.msg)
+        e = e.__context__
+    return msgs[::-1]
+
+
+def main(argv=None):
+    """Runs the command of argv (sys.argv[1:] when None) and exits with its status."""
+    args = parser().parse_args(argv)
+    try:
+        rc = COMMANDS[args.cmd](args)
+    except LaunchError as e:
+        for line in error_lines(e):
+            print(line, file=sys.stderr)
+        sys.exit(e.code)
+    sys.exit(rc)

@@ -1,0 +1,268 @@
+"""A cluster on this machine: its config (validated by mtq-config), its state
+file (RUN/cluster.json: what was started, with pids), and the commands that
+start, watch, stop and restart it."""
+import argparse
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+from .errors import LaunchError
+from .paths import ROOT, binary, current_run
+from .processes import alive, cmdline, shm_clean, start_process, stop_pids
+
+# Start order: servers first so clients find them.
+ROLE_ORDER = ["replay", "learner", "discriminator", "actor", "heartbeat"]
+
+
+def read_cluster(config):
+    """Validates the config with mtq-config (file:line:field on error) and returns the cluster."""
+    p = subprocess.run([binary("mtq-config"), "--config", config, "cluster"],
+                       capture_output=True, text=True)
+    if p.returncode != 0:
+        sys.stderr.write(p.stderr)
+        raise LaunchError("invalid config; nothing was started", 2)
+    return json.loads(p.stdout)
+
+
+def load_state(run_dir):
+    path = os.path.join(run_dir, "cluster.json")
+    if not os.path.exists(path):
+        raise LaunchError("%s has no cluster.json; was it started with `mtq up`?" % run_dir)
+    with open(path) as f:
+        return json.load(f)
+
+
+def save_state(run_dir, state):
+    # Written aside and renamed: a reader never sees half a file.
+    tmp = os.path.join(run_dir, "cluster.json.tmp")
+    with open(tmp, "w") as f:
+        json.dump(state, f, indent=1)
+    os.replace(tmp, os.path.join(run_dir, "cluster.json"))
+
+
+def live_processes(run_dir):
+    """What run_dir's cluster.json lists as started and not stopped that still
+    runs on this machine (its command line names run_dir: a reused pid does not)."""
+    try:
+        with open(os.path.join(run_dir, "cluster.json")) as f:
+            state = json.load(f)
+    except (OSError, ValueError):
+        return []
+    running = []
+    for p in state.get("processes", []):
+        if p.get("stopped") or not alive(p["pid"]):
+            continue
+        argv = cmdline(p["pid"])
+        if argv is not None and run_dir.encode() in argv:
+            running.append(p)
+    return running
+
+
+def refuse_if_running(run_dir):
+    """A launcher killed without `down` leaves its processes running: a second
+    replay server on the same WAL, a second learner on the same checkpoints."""
+    running = live_processes(run_dir)
+    if running:
+        raise LaunchError(
+            "%s: %s from an earlier start still running; `launch/mtq down --run-dir %s` first"
+            % (run_dir, ", ".join("%s:%d (pid %d)" % (p["role"], p["id"], p["pid"])
+                                  for p in running), run_dir), 2)
+
+
+def status_snapshot(run_dir, wait_ms=1500, expect=0, state=""):
+    cmd = [binary("mtq-status"), "--config", os.path.join(run_dir, "config.pbtxt"),
+           "--run-dir", os.path.join(run_dir, "tmp"), "--json", "--wait-ms", str(wait_ms),
+           "--log-level", "error"]
+    if expect:
+        cmd += ["--expect", str(expect)]
+    if state:
+        cmd += ["--state", state]
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    try:
+        return json.loads(p.stdout or "[]")
+    except json.JSONDecodeError:
+        return []
+
+
+def processes_of_host(cluster, host, config):
+    """The cluster's processes for `host` (every process when host is None)."""
+    if host is None:
+        return cluster["process"]
+    mine = [p for p in cluster["process"] if p.get("host", "localhost") == host]
+    if not mine:
+        hosts = sorted({p.get("host", "localhost") for p in cluster["process"]})
+        raise LaunchError("%s: no process has host \"%s\" (hosts: %s); nothing was started"
+                          % (config, host, ", ".join(hosts)), 2)
+    return mine
+
+
+def cmd_hosts(args):
+    config = os.path.abspath(args.config)
+    cluster = read_cluster(config)
+    by_host = {}
+    for p in cluster["process"]:
+        by_host.setdefault(p.get("host", "localhost"), []).append("%s:%d" % (p["role"], p["id"]))
+    for host, procs in sorted(by_host.items()):
+        print("%-20s %s" % (host, " ".join(procs)))
+        print("%-20s   launch/mtq up %s --host %s --run-dir RUN" % ("", args.config, host))
+
+
+def up(args, wait=True):
+    """Starts the cluster of args.config in args.run_dir (a new runs/DATE
+    without), waits until it is ready and, unless detached or not `wait`,
+    supervises it. Returns (run_dir, state)."""
+    config = os.path.abspath(args.config)
+    cluster = read_cluster(config)
+    if not cluster["process"]:
+        raise LaunchError("%s: cluster has no process entries" % config, 2)
+    # On several machines each launcher starts its host's share; DDS
+    # discovery joins them into one cluster on dds.domain_id.
+    local = processes_of_host(cluster, getattr(args, "host", None), config)
+    run_dir = os.path.abspath(args.run_dir or os.path.join(
+        ROOT, "runs", time.strftime("%Y%m%d-%H%M%S")))
+    refuse_if_running(run_dir)
+    for sub in ("logs", "metrics", "checkpoints", "data", "tmp"):
+        os.makedirs(os.path.join(run_dir, sub), exist_ok=True)
+    shutil.copyfile(config, os.path.join(run_dir, "config.pbtxt"))
+    # Tests and tools that always pass --run-dir set MTQ_NO_CURRENT_LINK=1 so
+    # that they leave runs/current (someone else's run) alone.
+    if not os.environ.get("MTQ_NO_CURRENT_LINK"):
+        os.makedirs(os.path.join(ROOT, "runs"), exist_ok=True)
+        link = os.path.join(ROOT, "runs", "current")
+        if os.path.islink(link) or os.path.exists(link):
+            os.remove(link)
+        os.symlink(run_dir, link)
+    procs = sorted(local, key=lambda p: (ROLE_ORDER.index(p["role"]), p["id"]))
+    state = {"run_dir": run_dir, "config": config, "host": getattr(args, "host", None),
+             "cluster_size": len(cluster["process"]), "processes": []}
+    for p in procs:
+        pid = start_process(run_dir, p, args.log_level)
+        state["processes"].append(dict(p, pid=pid))
+        save_state(run_dir, state)
+    print("mtq: started %d processes in %s" % (len(procs), run_dir))
+    # Ready = every process started here reports on mtq/status (other hosts'
+    # processes report on the same topic and are not counted).
+    mine = {(p["role"], p["id"]) for p in procs}
+    deadline = time.time() + args.ready_timeout
+    ready = []
+    while time.time() < deadline:
+        dead = [p for p in state["processes"] if not alive(p["pid"])]
+        if dead:
+            stop_pids([p["pid"] for p in state["processes"]])
+            raise LaunchError("%s:%d died during start-up; see %s/logs/%s-%d.out" % (
+                dead[0]["role"], dead[0]["id"], run_dir, dead[0]["role"], dead[0]["id"]))
+        snap = status_snapshot(run_dir, wait_ms=1000, expect=len(cluster["process"]))
+        ready = [s for s in snap if (s["role"], s["id"]) in mine
+                 and s["state"] in ("ready", "running", "waiting", "done")]
+        if len(ready) >= len(procs):
+            break
+    if len(ready) < len(procs):
+        stop_pids([p["pid"] for p in state["processes"]])
+        seen = {(s["role"], s["id"]) for s in ready}
+        missing = ["%s:%d" % (p["role"], p["id"]) for p in procs if (p["role"], p["id"]) not in seen]
+        raise LaunchError("not ready after %.0f s: %s" % (args.ready_timeout, ", ".join(missing)))
+    print("mtq: all %d processes ready" % len(procs))
+    if getattr(args, "detach", False) or not wait:
+        return run_dir, state
+    supervise(run_dir, state)
+    return run_dir, state
+
+
+def cmd_up(args):
+    up(args)
+
+
+def supervise(run_dir, state, until=None):
+    """Foreground: Ctrl-C stops everything; a process dying unexpectedly stops the cluster."""
+    stopping = {"flag": False}
+
+    def on_signal(sig, frame):
+        stopping["flag"] = True
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    try:
+        while not stopping["flag"]:
+            if until is not None and until():
+                break
+            state = load_state(run_dir)  # restart may have changed pids
+            for p in state["processes"]:
+                if not alive(p["pid"]) and not p.get("stopped"):
+                    stop_pids([q["pid"] for q in state["processes"]])
+                    raise LaunchError("%s:%d (pid %d) died unexpectedly; see %s/logs/%s-%d.log" % (
+                        p["role"], p["id"], p["pid"], run_dir, p["role"], p["id"]))
+            time.sleep(0.5)
+    finally:
+        state = load_state(run_dir)
+        stop_pids([p["pid"] for p in state["processes"]])
+        shm_clean()
+    print("mtq: stopped")
+
+
+def cmd_down(args):
+    run_dir = current_run(args.run_dir)
+    state = load_state(run_dir)
+    pids = [p["pid"] for p in state["processes"]]
+    for p in state["processes"]:
+        p["stopped"] = True
+    save_state(run_dir, state)
+    stop_pids(pids)
+    shm_clean()
+    left = [p for p in pids if alive(p)]
+    if left:
+        raise LaunchError("still running: %s" % left)
+    print("mtq: stopped %d processes of %s" % (len(pids), run_dir))
+
+
+def down(run_dir):
+    """`mtq down --run-dir run_dir`: for the commands that take their own cluster down."""
+    cmd_down(argparse.Namespace(run_dir=run_dir))
+
+
+def cmd_status(args):
+    run_dir = current_run(args.run_dir)
+    state = load_state(run_dir)
+    # Wait for the whole cluster's reports: with --host, other hosts' processes
+    # report too, and counting them would end the wait before ours are in.
+    expect = max(len(state["processes"]), state.get("cluster_size", 0))
+    snap = {(s["role"], s["id"]): s for s in status_snapshot(run_dir, wait_ms=args.wait_ms,
+                                                              expect=expect)}
+    rows = []
+    for p in state["processes"]:
+        s = snap.get((p["role"], p["id"]), {})
+        rows.append({"role": p["role"], "id": p["id"], "pid": p["pid"],
+                     "alive": alive(p["pid"]), "state": s.get("state", "unknown"),
+                     "counters": s.get("counters", {})})
+    if args.json:
+        print(json.dumps(rows))
+    else:
+        print("%-16s %-8s %-8s %-9s %s" % ("ROLE:ID", "PID", "ALIVE", "STATE", "COUNTERS"))
+        for r in rows:
+            print("%-16s %-8d %-8s %-9s %s" % ("%s:%d" % (r["role"], r["id"]), r["pid"],
+                                              r["alive"], r["state"], json.dumps(r["counters"])))
+
+
+def cmd_restart(args):
+    run_dir = current_run(args.run_dir)
+    state = load_state(run_dir)
+    role, _, pid_id = args.target.partition(":")
+    targets = [p for p in state["processes"]
+               if p["role"] == role and (pid_id == "" or p["id"] == int(pid_id))]
+    if not targets:
+        raise LaunchError("no process %s in %s" % (args.target, run_dir))
+    for p in targets:
+        p["stopped"] = True  # the supervisor must not treat this as a crash
+    save_state(run_dir, state)
+    stop_pids([p["pid"] for p in targets])
+    # A killed process leaves its shared-memory port behind; a new process
+    # that reuses it can stay deaf to the cluster. Clean the zombies (what no
+    # live process holds) first.
+    shm_clean()
+    for p in targets:
+        p["pid"] = start_process(run_dir, p, args.log_level)
+        p["stopped"] = False
+        print("mtq: restarted %s:%d as pid %d" % (p["role"], p["id"], p["pid"]))
+    save_state(run_dir, state)

@@ -1,0 +1,112 @@
+"""`mtq demo`: a short MT-SAC pretraining on the seven tasks, the prior export
+and an evaluation of the final policy."""
+import argparse
+import os
+import sys
+import time
+
+from . import jsonl
+from .cluster import down, load_state, status_snapshot, up
+from .errors import LaunchError
+from .paths import ROOT
+from .processes import alive, raise_on_sigterm, run_tool
+
+
+def progress_line(snap):
+    by_role = {}
+    for s in snap:
+        by_role.setdefault(s["role"], []).append(s.get("counters", {}))
+    learner = (by_role.get("learner") or [{}])[0]
+    replay = (by_role.get("replay") or [{}])[0]
+    steps = sum(c.get("env_steps", 0) for c in by_role.get("actor", []))
+    return "updates %6d  policy v%-4d  replay %7d  env steps %7d  updates/s %5.0f" % (
+        learner.get("update_step", 0), learner.get("policy_version", 0),
+        replay.get("online_size", 0), steps, learner.get("updates_per_s", 0))
+
+
+def episode_success(run_dir):
+    """Per-task success of the evaluation episodes the actors logged (last 5 per task)."""
+    per_task = {}
+    mdir = os.path.join(run_dir, "metrics")
+    for name in sorted(os.listdir(mdir)):
+        if not name.startswith("actor-"):
+            continue
+        for r in jsonl.rows(os.path.join(mdir, name)):
+            if r.get("eval"):
+                per_task.setdefault(r["task"], []).append(bool(r["success"]))
+    return {t: v[-5:] for t, v in per_task.items()}
+
+
+def cmd_demo(args):
+    """Pretrain MT-SAC on the seven tasks, export the prior, evaluate, print the table."""
+    config = os.path.abspath(args.config)
+    run_dir = os.path.abspath(args.run_dir or os.path.join(
+        ROOT, "runs", "demo-" + time.strftime("%Y%m%d-%H%M%S")))
+    up_args = argparse.Namespace(config=config, run_dir=run_dir, detach=True,
+                                 ready_timeout=60, log_level=args.log_level)
+    raise_on_sigterm()
+    t0 = time.time()
+    known = {}
+    try:
+        run_dir, state = up(up_args, wait=False)
+        last = 0
+        while True:
+            state = load_state(run_dir)
+            dead = [p for p in state["processes"] if not alive(p["pid"])]
+            if dead:
+                raise RuntimeError("%s:%d died; see %s/logs/" % (dead[0]["role"], dead[0]["id"], run_dir))
+            snap = status_snapshot(run_dir, wait_ms=5000, expect=len(state["processes"]))
+            # A snapshot can miss a busy process: keep its last known status.
+            for s in snap:
+                known[(s["role"], s["id"])] = s
+            if time.time() - last > 10:
+                print("[%4.0fs] %s" % (time.time() - t0, progress_line(list(known.values()))),
+                      flush=True)
+                last = time.time()
+            if any(s["role"] == "learner" and s["state"] == "done" for s in snap):
+                break
+            if time.time() - t0 > args.timeout:
+                raise RuntimeError("demo did not finish in %.0f s" % args.timeout)
+            time.sleep(1)
+        print("mtq: pretraining done in %.0f s; exporting the replay buffer" % (time.time() - t0))
+        online = os.path.join(run_dir, "data", "online.mtqd")
+        if os.path.exists(online):
+            os.remove(online)  # a resumed run's old export must not pass for this one
+        cfg = os.path.join(run_dir, "config.pbtxt")
+        listeners = sum(1 for p in state["processes"] if p["role"] in ("actor", "replay"))
+        if run_tool("mtq-control", "--config", cfg, "--run-dir", os.path.join(run_dir, "tmp"),
+                    "--log-level", "warn", "--target", "replay", "--command", "export_prior",
+                    "--args", online, "--readers", str(listeners), "--wait-ms", "20000").returncode:
+            raise RuntimeError("could not send export_prior to the replay server")
+        deadline = time.time() + 60
+        while not os.path.exists(online) and time.time() < deadline:
+            time.sleep(0.2)
+        if not os.path.exists(online):
+            raise RuntimeError("replay server did not export %s" % online)
+    except (KeyboardInterrupt, RuntimeError) as e:
+        if os.path.exists(os.path.join(run_dir, "cluster.json")):
+            down(run_dir)
+        raise LaunchError(str(e) if isinstance(e, RuntimeError) else "interrupted")
+    down(run_dir)
+    p = run_tool("mtq-prior", "--config", cfg, "--run-dir", run_dir, "--log-level", "warn",
+                 "--dataset", online, "--out", os.path.join(run_dir, "prior"),
+                 "--keep-per-task", str(getattr(args, "keep_per_task", 0)))
+    if p.returncode != 0:
+        raise LaunchError("prior export failed")
+    print("mtq: prior written to %s/prior (prior.mtqd + checkpoint.bin)" % run_dir)
+    acting = episode_success(run_dir)
+    if acting:
+        print("\nEvaluation episodes logged by the actors during training (last 5 per task):")
+        for t, v in sorted(acting.items()):
+            print("  %-22s %d/%d" % (t, sum(v), len(v)))
+    print("\nFinal policy, deterministic, %d episodes per task at the training positions:" % args.episodes)
+    p = run_tool("mtq-eval", "--config", cfg, "--run-dir", run_dir, "--log-level", "warn",
+                 "--episodes", str(args.episodes), capture=True)
+    sys.stdout.write(p.stdout)
+    with open(os.path.join(run_dir, "eval.txt"), "w") as f:
+        f.write(p.stdout)
+    if p.returncode != 0:
+        sys.stderr.write(p.stderr)
+        raise LaunchError("evaluation failed")
+    print("mtq: demo finished in %.0f s; run folder %s (eval.json, eval.txt, metrics/, prior/)" % (
+        time.time() - t0, run_dir))

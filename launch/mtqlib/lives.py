@@ -1,0 +1,185 @@
+"""Single lives: the key of a life, the rows of results/lives.jsonl, lives as
+DDS clusters (distributed) or in mtq-single-life (lockstep), the protocol and
+the report."""
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+from . import jsonl
+from .cluster import down, live_processes, up
+from .demo import cmd_demo
+from .errors import LaunchError
+from .paths import ROOT
+from .processes import alive, raise_on_sigterm, run_tool
+
+
+def life_key(row):
+    """The key of a single life, "task|method|masking|seed": the one that
+    mtq-single-life (storage::ResultKey) gives each life of its plan, computed
+    from a results row (a missing field counts as "")."""
+    return "|".join([row.get("task", ""), row.get("method", ""), row.get("masking", ""),
+                     str(row.get("seed", ""))])
+
+
+def life_row(run_dir, key):
+    """The row the life's actor wrote to its own results file, or None (the
+    last of its rows when there are several)."""
+    path = os.path.join(run_dir, "results", "lives.jsonl")
+    row = None
+    if os.path.exists(path):
+        for r in jsonl.rows(path):
+            if life_key(r) == key:
+                row = r
+    return row
+
+
+def run_distributed_life(life, results, log_level, timeout):
+    """One life as a DDS cluster (replay, learner, [discriminator], actor): up,
+    wait for the actor to finish its life, append its row to `results`, down.
+
+    A life whose actor wrote its row before an interruption (in the teardown,
+    before the append) is kept, not rerun: a distributed life does not repeat.
+    Otherwise the life's folder is started afresh: a half-run life must not
+    resume (its learner checkpoint is no longer the prior)."""
+    run_dir = life["run_dir"]
+    if live_processes(run_dir):  # an interrupted launcher's cluster
+        down(run_dir)
+    row = life_row(run_dir, life["key"])
+    if row is None:
+        if os.path.exists(run_dir):
+            shutil.rmtree(run_dir)
+        up_args = argparse.Namespace(config=life["config"], run_dir=run_dir, detach=True,
+                                     ready_timeout=60, log_level=log_level)
+        t0 = time.time()
+        try:
+            run_dir, state = up(up_args, wait=False)
+            actor = [p for p in state["processes"] if p["role"] == "actor"][0]
+            while alive(actor["pid"]):
+                dead = [p for p in state["processes"]
+                        if p["role"] != "actor" and not alive(p["pid"])]
+                if dead:
+                    raise RuntimeError("%s:%d died; see %s/logs/" % (
+                        dead[0]["role"], dead[0]["id"], run_dir))
+                if time.time() - t0 > timeout:
+                    raise RuntimeError("life did not end in %.0f s" % timeout)
+                time.sleep(0.5)
+        finally:
+            if os.path.exists(os.path.join(run_dir, "cluster.json")):
+                down(run_dir)
+        row = life_row(run_dir, life["key"])
+    if row is None:
+        raise RuntimeError("the actor wrote no result row for %s; see %s/logs/actor-0.log" % (
+            life["key"], run_dir))
+    row = dict(row, mode="distributed")
+    # The actor cannot know the updates; the metrics files (every 100 SAC / 50 D updates) do.
+    for key, name, field in (("sac_updates", "learner-0.jsonl", "updates_since_start"),
+                             ("disc_updates", "discriminator-0.jsonl", "updates")):
+        mpath = os.path.join(run_dir, "metrics", name)
+        if os.path.exists(mpath):
+            with open(mpath) as f:
+                vals = [json.loads(l).get(field, 0) for l in f if l.strip()]
+            row[key] = vals[-1] if vals else 0
+    with open(results, "a") as f:
+        f.write(json.dumps(row, separators=(",", ":")) + "\n")
+    return row
+
+
+def run_lockstep_lives(argv):
+    """mtq-single-life in the foreground; interrupted, it is stopped with us
+    (its unfinished life is redone on the rerun: a lockstep life repeats)."""
+    try:
+        rc = run_tool("mtq-single-life", *argv).returncode
+    except KeyboardInterrupt:
+        raise LaunchError("interrupted")
+    if rc != 0:
+        raise LaunchError(None, rc)  # mtq-single-life said why
+
+
+def run_report(run_dir):
+    """launch/report.py RUN (a script of its own: matplotlib); its exit status."""
+    return subprocess.call([sys.executable, os.path.join(ROOT, "launch", "report.py"), run_dir])
+
+
+def cmd_single_life(args):
+    """Single lives of every task x trial x method x masking (resumable), then the report."""
+    run_dir = os.path.abspath(args.run_dir or os.path.join(ROOT, "runs", "single-life"))
+    os.makedirs(run_dir, exist_ok=True)
+    # A SIGTERM that killed only this launcher would leave mtq-single-life (or
+    # a life's cluster) running beside the rerun: unwind instead.
+    raise_on_sigterm()
+    argv = ["--config", os.path.abspath(args.config), "--run-dir", run_dir,
+            "--masking", args.masking, "--log-level", args.log_level]
+    for flag, value in (("--tasks", args.tasks), ("--trials", args.trials),
+                        ("--max-steps", args.max_steps), ("--methods", args.methods),
+                        ("--prior-dir", args.prior_dir)):
+        if value:
+            argv += [flag, str(value)]
+    if getattr(args, "distributed", False):
+        p = run_tool("mtq-single-life", *(argv + ["--plan-distributed"]), capture=True)
+        if p.returncode != 0:
+            sys.stderr.write(p.stderr)
+            raise LaunchError(None, p.returncode)
+        plan = [json.loads(l) for l in p.stdout.splitlines() if l.startswith("{")]
+        lives = [x for x in plan if "key" in x]
+        lockstep = sorted({x["lockstep_method"] for x in plan if "lockstep_method" in x})
+        results = os.path.join(run_dir, "results", "lives.jsonl")
+        os.makedirs(os.path.dirname(results), exist_ok=True)
+        print("mtq: %d distributed lives to run" % len(lives))
+        for i, life in enumerate(lives):
+            try:
+                row = run_distributed_life(life, results, args.log_level, args.life_timeout)
+            except (RuntimeError, KeyboardInterrupt) as e:
+                raise LaunchError("%s: %s" % (
+                    life["key"], e if isinstance(e, RuntimeError) else "interrupted"))
+            print("[%d/%d] %s: %s (%.0f s)" % (
+                i + 1, len(lives), life["key"],
+                "success after %d steps" % row["steps"] if row["success"]
+                else "no success in %d steps" % row["steps"], row["wall_s"]), flush=True)
+        # Methods that do not learn have no distributed mode: they run lockstep
+        # (the same life either way), into the same results file.
+        argv_l = [a for a in argv]
+        if "--methods" in argv_l:
+            k = argv_l.index("--methods")
+            del argv_l[k:k + 2]
+        if lockstep:
+            run_lockstep_lives(argv_l + ["--methods", ",".join(lockstep)])
+    else:
+        run_lockstep_lives(argv)
+    if not args.no_report:
+        return run_report(run_dir)
+
+
+def cmd_protocol(args):
+    """The whole protocol, resumable: pretrain -> prior -> single lives -> report.
+
+    RUN/pretrain is an ordinary demo run (a restart resumes the learner from its
+    checkpoint and the replay server from its WAL); RUN/lives skips the lives
+    already in results/lives.jsonl.
+    """
+    run_dir = os.path.abspath(args.run_dir)
+    pre = os.path.join(run_dir, "pretrain")
+    prior = os.path.join(pre, "prior")
+    if os.path.exists(os.path.join(prior, "checkpoint.bin")):
+        print("mtq: protocol: prior exists in %s; skipping pretraining" % prior)
+    else:
+        print("mtq: protocol: pretraining (%s)" % args.pretrain_config)
+        # Trimmed as the shipped prior is: lockstep keeps an even share of
+        # single_life.prior_transitions (the newest of each task, so a large
+        # prior loses its older good states) and the distributed mode all of it.
+        cmd_demo(argparse.Namespace(config=args.pretrain_config, run_dir=pre, episodes=5,
+                                    timeout=args.timeout, log_level=args.log_level,
+                                    keep_per_task=args.prior_keep_per_task))
+    print("mtq: protocol: single lives")
+    return cmd_single_life(argparse.Namespace(
+        config=args.config, run_dir=os.path.join(run_dir, "lives"), masking=args.masking,
+        tasks=args.tasks, trials=args.trials, max_steps=args.max_steps, methods=args.methods,
+        prior_dir=prior, no_report=False, log_level=args.log_level,
+        distributed=args.distributed, life_timeout=args.life_timeout))
+
+
+def cmd_report(args):
+    return run_report(args.run_dir)

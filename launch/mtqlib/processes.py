@@ -1,0 +1,99 @@
+"""The cluster's processes on this machine: start, stop, alive (a zombie is
+dead), what /proc says of them, the launcher's own signals."""
+import os
+import shutil
+import signal
+import subprocess
+import time
+
+from .paths import ROOT, binary
+
+ROLE_BINARY = {
+    "actor": "mtq-actor",
+    "replay": "mtq-replay",
+    "learner": "mtq-learner",
+    "discriminator": "mtq-discriminator",
+    "heartbeat": "mtq-heartbeat",
+}
+
+
+def cmdline(pid):
+    """The argv of pid as /proc has it (bytes), or None when it cannot be read."""
+    try:
+        with open("/proc/%d/cmdline" % pid, "rb") as f:
+            return f.read().split(b"\0")
+    except OSError:
+        return None
+
+
+def proc_state(pid):
+    """The state letter of /proc/PID/stat ("R", "S", "Z", ...), or None when it
+    cannot be read."""
+    try:
+        with open("/proc/%d/stat" % pid) as f:
+            # The command name in parentheses may hold spaces and ")".
+            return f.read().rpartition(")")[2].split()[0]
+    except (OSError, IndexError):
+        return None
+
+
+def alive(pid):
+    try:
+        os.kill(pid, 0)
+    except OSError:
+        return False
+    try:  # a zombie child of ours is dead
+        done, _ = os.waitpid(pid, os.WNOHANG)
+        return done == 0
+    except ChildProcessError:
+        pass
+    # Someone else's zombie is dead too: a detached launcher's processes are
+    # reparented, and not every init reaps them at once. Unreadable: alive.
+    return proc_state(pid) != "Z"
+
+
+def start_process(run_dir, proc, log_level="info"):
+    role, pid_id = proc["role"], proc["id"]
+    cmd = [binary(ROLE_BINARY[role]), "--config", os.path.join(run_dir, "config.pbtxt"),
+           "--run-dir", run_dir, "--id", str(pid_id), "--log-level", log_level]
+    out = open(os.path.join(run_dir, "logs", "%s-%d.out" % (role, pid_id)), "ab")
+    p = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, start_new_session=True,
+                         env=dict(os.environ, MTQ_ROOT=ROOT))
+    return p.pid
+
+
+def stop_pids(pids, timeout=15.0):
+    """SIGTERM to each process group, SIGKILL to what still runs after timeout."""
+    for pid in pids:
+        try:
+            os.killpg(pid, signal.SIGTERM)
+        except OSError:
+            pass
+    deadline = time.time() + timeout
+    while time.time() < deadline and any(alive(p) for p in pids):
+        time.sleep(0.1)
+    for pid in pids:
+        if alive(pid):
+            try:
+                os.killpg(pid, signal.SIGKILL)
+            except OSError:
+                pass
+
+
+def shm_clean():
+    if shutil.which("fastdds"):
+        subprocess.run(["fastdds", "shm", "clean"], capture_output=True)
+
+
+def run_tool(name, *argv, capture=False):
+    cmd = [binary(name)] + list(argv)
+    if capture:
+        return subprocess.run(cmd, capture_output=True, text=True)
+    return subprocess.run(cmd)
+
+
+def raise_on_sigterm():
+    """SIGTERM (e.g. from a job runner) unwinds like Ctrl-C, so clusters are taken down."""
+    def handler(sig, frame):
+        raise KeyboardInterrupt
+    signal.signal(signal.SIGTERM, handler)

@@ -1,0 +1,28 @@
+"""mtqlib.demo: what the demo prints from the actors' metrics and the statuses."""
+from mtqlib.demo import episode_success, progress_line
+
+
+def test_episode_success_keeps_the_last_five_evaluations_per_task(tmp_path):
+    m = tmp_path / "metrics"
+    m.mkdir()
+    lines = ['{"eval": true, "task": "push", "success": %s}\n' % ("true" if i % 2 else "false")
+             for i in range(7)]
+    lines.insert(3, '{"eval": true, "task": "push", "succ\n')  # cut short by a kill
+    lines.append('{"eval": false, "task": "reach", "success": true}\n')  # training episode
+    (m / "actor-0.jsonl").write_text("".join(lines))
+    (m / "actor-1.jsonl").write_text('{"eval": true, "task": "reach", "success": true}\n')
+    (m / "learner-0.jsonl").write_text('{"eval": true, "task": "x", "success": true}\n')
+    assert episode_success(str(tmp_path)) == {"push": [False, True, False, True, False],
+                                             "reach": [True]}
+
+
+def test_progress_line():
+    snap = [{"role": "learner", "id": 0, "counters": {"update_step": 1200, "policy_version": 12,
+                                                      "updates_per_s": 88.4}},
+            {"role": "replay", "id": 0, "counters": {"online_size": 5000}},
+            {"role": "actor", "id": 0, "counters": {"env_steps": 300}},
+            {"role": "actor", "id": 1, "counters": {"env_steps": 200}}]
+    assert progress_line(snap) == ("updates   1200  policy v12    replay    5000  "
+                                   "env steps     500  updates/s    88")
+    assert progress_line([]) == ("updates      0  policy v0     replay       0  "
+                                 "env steps       0  updates/s     0")

@@ -1,0 +1,115 @@
+"""mtqlib.lives: the key of a life (one function for the launcher and the
+report), the rows of results/lives.jsonl, a life kept rather than rerun, and
+the single-life command's argv and exit status through the launcher."""
+import glob
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from conftest import LAUNCH
+from mtqlib.lives import life_key, life_row, run_distributed_life
+
+ROW = {"task": "drawer-close", "method": "mt-qwale", "masking": "off", "seed": 3,
+       "success": True, "steps": 120, "steps_to_success": 120, "wall_s": 1.5}
+
+
+def write_lines(path, lines):
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "w") as f:
+        f.write("".join(lines))
+
+
+def test_life_key():
+    # As mtq-single-life (storage::ResultKey) keys the lives of its plan.
+    assert life_key(ROW) == "drawer-close|mt-qwale|off|3"
+    assert life_key(dict(ROW, seed=0)) == "drawer-close|mt-qwale|off|0"
+    assert life_key({"task": "push", "seed": 1}) == "push|||1"
+    assert life_key({}) == "|||"
+
+
+def test_life_row_skips_a_cut_line_and_keeps_the_last_row(tmp_path):
+    path = str(tmp_path / "results" / "lives.jsonl")
+    other = dict(ROW, method="mt-sac-finetune")
+    write_lines(path, [json.dumps(ROW) + "\n",
+                       '{"task": "drawer-close", "method": "mt-qwale", "masking": "off", "se\n',
+                       json.dumps(other) + "\n",
+                       "\n",
+                       json.dumps(dict(ROW, steps=999)) + "\n",
+                       # the last row, cut before its newline
+                       '{"task": "drawer-close", "method": "mt-qwale", "masking": "off", '
+                       '"seed": 3'])
+    assert life_row(str(tmp_path), "drawer-close|mt-qwale|off|3") == dict(ROW, steps=999)
+    assert life_row(str(tmp_path), life_key(other)) == other
+    assert life_row(str(tmp_path), "drawer-close|mt-qwale|on|3") is None
+
+
+def test_life_row_without_a_results_file(tmp_path):
+    assert life_row(str(tmp_path), life_key(ROW)) is None
+
+
+def test_a_life_whose_row_is_written_is_kept_not_rerun(tmp_path):
+    # Interrupted between the actor's row and the append: no cluster is
+    # started (none could be: there is no build), the row is appended.
+    run = tmp_path / "lives" / "l0" / "run"
+    write_lines(str(run / "results" / "lives.jsonl"), [json.dumps(ROW) + "\n"])
+    write_lines(str(run / "metrics" / "learner-0.jsonl"),
+                ['{"updates_since_start": 100}\n', '{"updates_since_start": 200}\n', "\n"])
+    results = tmp_path / "results" / "lives.jsonl"
+    results.parent.mkdir()
+    life = {"key": life_key(ROW), "config": "/nonexistent.pbtxt", "run_dir": str(run)}
+    row = run_distributed_life(life, str(results), "info", 10)
+    assert row == dict(ROW, mode="distributed", sac_updates=200)
+    assert results.read_text() == json.dumps(row, separators=(",", ":")) + "\n"
+
+
+def test_the_key_is_computed_in_one_place():
+    sources = glob.glob(os.path.join(LAUNCH, "**", "*.py"), recursive=True) + [
+        os.path.join(LAUNCH, "mtq")]
+    joins = [p for p in sources if '"|".join' in open(p).read()]
+    assert joins == [os.path.join(LAUNCH, "mtqlib", "lives.py")]
+    assert '"|".join' in open(joins[0]).read().split("def life_key")[1].split("\ndef ")[0]
+
+
+def matplotlib_python():
+    for py in (sys.executable, "/usr/bin/python3"):
+        if os.path.exists(py) and subprocess.run([py, "-c", "import matplotlib"],
+                                                 capture_output=True).returncode == 0:
+            return py
+    return None
+
+
+def test_report_keeps_one_row_per_life_key(tmp_path):
+    py = matplotlib_python()
+    if py is None:
+        pytest.skip("no matplotlib (python3-matplotlib)")
+    rows = [dict(ROW, seed=1, success=False), dict(ROW, seed=2), dict(ROW, seed=1)]
+    write_lines(str(tmp_path / "results" / "lives.jsonl"),
+                [json.dumps(r) + "\n" for r in rows] + ['{"task": "push", "meth\n'])
+    # As `launch/mtq report` runs it: a script, its own folder on sys.path.
+    p = subprocess.run([py, os.path.join(LAUNCH, "report.py"), str(tmp_path)],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    summary = (tmp_path / "report" / "summary.md").read_text()
+    assert "2 lives." in summary  # seed 1 twice: its last row counts
+    assert "| drawer-close | mt-qwale | off | 2 | 1.00 | 120 | 120 | - |" in summary
+
+
+def test_single_life_passes_its_options_and_exits_with_the_tools_status(tmp_path, bin_dir, mtq):
+    bin_dir("mtq-single-life", 'for a in "$@"; do echo "$a"; done > %s/argv\nexit 7\n' % tmp_path)
+    run = tmp_path / "run"
+    r = mtq("single-life", "c.pbtxt", "--run-dir", run, "--tasks", "push,reach", "--trials", 2,
+            "--masking", "off", "--no-report")
+    assert (r.returncode, r.stdout, r.stderr) == (7, "", "")  # mtq-single-life said why
+    assert (tmp_path / "argv").read_text().split("\n")[:-1] == [
+        "--config", os.path.abspath("c.pbtxt"), "--run-dir", str(run), "--masking", "off",
+        "--log-level", "info", "--tasks", "push,reach", "--trials", "2"]
+
+
+def test_a_failed_distributed_plan_is_the_tools_error(tmp_path, bin_dir, mtq):
+    bin_dir("mtq-single-life", 'echo "mtq-single-life: lockstep_k 0: no plan" >&2\nexit 3\n')
+    r = mtq("single-life", "c.pbtxt", "--run-dir", tmp_path / "run", "--distributed")
+    assert (r.returncode, r.stdout) == (3, "")
+    assert r.stderr == "mtq-single-life: lockstep_k 0: no plan\n"

@@ -83,7 +83,9 @@ class PushPolicy : public ScriptedPolicy {
       return policy::Move(p.hand, p.obj, 25, -1);
     }
     if (p.grip > 0.5) return policy::Move(p.hand, p.obj, 25, 1);
-    return policy::Move(p.hand, {p.goal[0], p.goal[1], p.obj[2] + 0.005}, 25, 1);
+    // Along the table at the goal's height (the puck's centre): relative to the
+    // puck, a firm grasp would lift it a little more at every step.
+    return policy::Move(p.hand, {p.goal[0], p.goal[1], p.goal[2] + 0.005}, 25, 1);
   }
 };
 

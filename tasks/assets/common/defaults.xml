@@ -21,6 +21,12 @@
       <geom contype="2" conaffinity="13" group="0" friction="1 0.005 0.0001"
             rgba="0.2 0.2 0.25 1"/>
     </default>
+    <!-- The finger pads: Meta-World's pad contact (condim 4, friction 2,
+         solimp 0.95 0.99 0.01, solref 0.01 1). -->
+    <default class="pad">
+      <geom contype="2" conaffinity="13" group="0" condim="4" friction="2 0.1 0.002"
+            solimp="0.95 0.99 0.01" solref="0.01 1" rgba="0.2 0.2 0.25 1"/>
+    </default>
     <default class="object">
       <geom contype="4" conaffinity="3" group="0" friction="1 0.1 0.002"
             rgba="0.8 0.2 0.2 1"/>

@@ -46,9 +46,17 @@ DiscriminatorService::DiscriminatorService(ProcessContext& ctx)
     try {
       frozen_ = std::make_unique<rl::MtSac>(cfg.sac(), cfg.seed() + 37);
       frozen_->Load(rl::Checkpointer::Read(ckpt));
-      if (!storage::PriorQRange(storage::ReadDatasetMeta(data), &norm_.lo, &norm_.hi)) {
+      storage::Dataset prior = storage::ReadDataset(data);
+      if (!storage::PriorQRange(prior.meta, &norm_.lo, &norm_.hi)) {
         throw std::runtime_error(data + " has no Q range");
       }
+      // Per-task ranges over the whole prior, on what D sees (masked lives:
+      // the masked states, as the replay server serves them).
+      masked_ = cfg.env().mask_goal();
+      if (masked_) MaskGoals(&prior.data);
+      const std::vector<float> raw =
+          rl::PriorRawQ(prior.data, *frozen_, masked_, norm_.lo, norm_.hi);
+      qnorm_ = rl::TaskQNormaliser::Fit(raw.data(), prior.data.task.data(), raw.size());
     } catch (const std::exception& e) {
       ctx.loaded.Fail("discriminator.prior_checkpoint", e.what());
     }
@@ -114,7 +122,7 @@ float DiscriminatorService::Baseline() {
     baseline_input_ = latest_;  // same sizes every time: no allocation after the first
   }
   frozen_->CriticQ1(baseline_input_, &q1_);
-  const float b = norm_(q1_[0]);
+  const float b = qnorm_(baseline_input_.task[0], q1_[0]);  // in the life task's range
   last_baseline_ = b;
   return b;
 }
@@ -164,7 +172,12 @@ int DiscriminatorService::Run() {
     }
     if (!online_->Next(&online, std::chrono::milliseconds(200))) continue;
     if (static_cast<uint32_t>(online.size) < std::min(dc.min_online(), dc.batch_size())) continue;
-    // q from the dataset; b from the frozen critic when there is one, else 0.
+    // q from the dataset (recomputed on masked states in masked lives), each
+    // in its task's range; b from the frozen critic when there is one, else 0.
+    if (frozen_ != nullptr && (masked_ || !prior.prior_q.empty())) {
+      prior.prior_q = rl::PriorRawQ(prior, *frozen_, masked_, norm_.lo, norm_.hi);
+      qnorm_.Apply(&prior);
+    }
     if (prior.prior_q.empty()) prior.prior_q.assign(prior.size, 0.f);
     const float loss = disc_->Update(prior, online, Baseline(), dc.life_task());
     ++life_updates_;

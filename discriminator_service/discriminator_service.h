@@ -47,7 +47,9 @@ class DiscriminatorService {
   // The distributed single life: frozen critic, its Q range, the newest
   // online transition (written by the transitions reader's thread).
   std::unique_ptr<rl::MtSac> frozen_;
-  rl::QNormaliser norm_;
+  rl::QNormaliser norm_;       // the prior file's one range (its prior_q column)
+  rl::TaskQNormaliser qnorm_;  // per-task ranges of the raw Q
+  bool masked_ = false;        // env.mask_goal: Q recomputed on masked states
   std::mutex latest_mu_;
   Batch latest_;                           // guarded by latest_mu_: 1 item
   bool have_latest_ = false;               // guarded by latest_mu_

@@ -19,7 +19,10 @@ LearnerService::LearnerService(ProcessContext& ctx)
                     static_cast<int>(ctx.config().learner().keep_checkpoints())),
       metrics_(ctx.run_dir(), "learner", ctx.id()) {
   const auto& cfg = ctx.config();
-  sac_ = std::make_unique<rl::MtSac>(cfg.sac(), cfg.seed());
+  // On the discriminator's rewards (scaled by single_life.reward_scale), SAC adds no scale of its own.
+  sac_ = std::make_unique<rl::MtSac>(
+      cfg.learner().qwale_reward() ? rl::SacConfigForRelabelledRewards(cfg.sac()) : cfg.sac(),
+      cfg.seed());
   std::string path;
   if (auto c = checkpointer_.LoadLatest(&path)) {
     sac_->Load(*c);
@@ -206,7 +209,8 @@ int LearnerService::Run() {
         continue;
       }
       const auto& sl = ctx_.config().single_life();
-      disc_->RelabelRewards(&batch, sl.reward_scale(), sl.add_env_reward());
+      const auto method = sl.methods_size() > 0 ? sl.methods(0) : config::SingleLifeConfig::MT_QWALE;
+      disc_->RelabelRewards(&batch, sl.reward_scale(), rl::EnvRewardOf(method, sl));
       double sum = 0;
       for (float r : batch.reward) sum += r;
       mean_train_reward_ = sum / batch.size;

@@ -25,6 +25,57 @@ QNormaliser QNormaliser::Fit(const float* q, size_t n) {
   return qn;
 }
 
+TaskQNormaliser TaskQNormaliser::Fit(const float* raw_q, const int32_t* task, size_t n) {
+  TaskQNormaliser t;
+  t.all_ = QNormaliser::Fit(raw_q, n);
+  for (size_t i = 0; i < n; ++i) {
+    auto [it, fresh] = t.per_task_.try_emplace(task[i], QNormaliser{raw_q[i], raw_q[i]});
+    if (!fresh) {
+      it->second.lo = std::min(it->second.lo, raw_q[i]);
+      it->second.hi = std::max(it->second.hi, raw_q[i]);
+    }
+  }
+  return t;
+}
+
+const QNormaliser& TaskQNormaliser::Of(int32_t task) const {
+  const auto it = per_task_.find(task);
+  return it == per_task_.end() ? all_ : it->second;
+}
+
+void TaskQNormaliser::Apply(Batch* prior) const {
+  for (int i = 0; i < prior->size; ++i)
+    prior->prior_q[i] = (*this)(prior->task[i], prior->prior_q[i]);
+}
+
+void DenormaliseQ(float lo, float hi, std::vector<float>* q) {
+  for (float& x : *q) x = x * (hi - lo) + lo;
+}
+
+std::vector<float> PriorRawQ(const Batch& prior, const MtSac& frozen, bool masked, float lo,
+                             float hi) {
+  std::vector<float> q;
+  if (masked) {
+    frozen.CriticQ1(prior, &q);
+  } else {
+    if (prior.prior_q.size() != static_cast<size_t>(prior.size))
+      throw std::invalid_argument("PriorRawQ: the prior has no prior_q column");
+    q = prior.prior_q;
+    DenormaliseQ(lo, hi, &q);
+  }
+  return q;
+}
+
+EnvReward EnvRewardOf(config::SingleLifeConfig::Method m, const config::SingleLifeConfig& sl) {
+  if (m == config::SingleLifeConfig::MT_QWALE_ENV_REWARD) return EnvReward::kOutsideScale;
+  return sl.add_env_reward() ? EnvReward::kInsideScale : EnvReward::kNone;
+}
+
+config::SacConfig SacConfigForRelabelledRewards(config::SacConfig sac) {
+  sac.set_reward_scale(1);
+  return sac;
+}
+
 float TaskWeight(int32_t task, int life_task, float off_task_weight) {
   return life_task < 0 || task == life_task ? 1.f : off_task_weight;
 }
@@ -135,13 +186,23 @@ void Discriminator::Predict(const Batch& b, std::vector<float>* d) const {
   for (int i = 0; i < b.size; ++i) (*d)[i] = 1.f / (1.f + std::exp(-pout_(0, i)));
 }
 
-void Discriminator::RelabelRewards(Batch* b, float reward_scale, bool add_env_reward) const {
+void Discriminator::RelabelRewards(Batch* b, float reward_scale, EnvReward env) const {
   px_.resize(in_dim(), b->size);
   FillInput(*b, &px_, 0);
   mlp_.Predict(px_, &pout_, &psa_, &psb_);
   for (int i = 0; i < b->size; ++i) {
-    const float r = reward_scale * DiscriminatorRewardFromLogit(pout_(0, i));
-    b->reward[i] = add_env_reward ? r + b->reward[i] : r;
+    const float d = DiscriminatorRewardFromLogit(pout_(0, i));
+    switch (env) {
+      case EnvReward::kNone:
+        b->reward[i] = reward_scale * d;
+        break;
+      case EnvReward::kInsideScale:
+        b->reward[i] = reward_scale * (d + b->reward[i]);
+        break;
+      case EnvReward::kOutsideScale:
+        b->reward[i] = reward_scale * d + b->reward[i];
+        break;
+    }
   }
 }
 

@@ -57,8 +57,7 @@ mtq::config::RunConfig DistributedLifeConfig(const mtq::config::RunConfig& base,
   c.mutable_single_life()->add_methods(method);
   c.mutable_single_life()->set_trial_seed(seed);
   c.mutable_single_life()->set_prior_dir(prior_dir);
-  // The learner reads the switch; the method fixes it for the life.
-  c.mutable_single_life()->set_add_env_reward(storage::AddsEnvReward(method, sl));
+  // The learner relabels as the method and single_life.add_env_reward say (rl::EnvRewardOf).
 
   auto* r = c.mutable_replay();
   r->set_prior_dataset(dataset);

@@ -56,6 +56,9 @@ mtq::Batch BufferPrior(const mtq::Batch& prior, int64_t keep, int only_task) {
   return storage::KeepNewestPerTask(mine, share);
 }
 
+// A uniform draw in [0, 1) from the buffer's generator.
+double Uniform(uint64_t* rng) { return static_cast<double>(Next(rng) >> 11) * 0x1.0p-53; }
+
 void SampleFrom(const mtq::Batch& src, int n, uint64_t* rng, mtq::Batch* out) {
   out->Resize(n);
   if (!src.prior_q.empty())
@@ -67,6 +70,22 @@ void SampleFrom(const mtq::Batch& src, int n, uint64_t* rng, mtq::Batch* out) {
 }
 
 }  // namespace
+
+void SampleShared(const mtq::Batch& own, const mtq::Batch& other, float own_share, int n,
+                  uint64_t* rng, mtq::Batch* out) {
+  if (own.size == 0 && other.size == 0) throw std::logic_error("SampleShared: no data");
+  out->Resize(n);
+  const bool with_q = !own.prior_q.empty() || !other.prior_q.empty();
+  if (with_q)
+    out->prior_q.resize(n);
+  else
+    out->prior_q.clear();
+  for (int j = 0; j < n; ++j) {
+    const bool from_own = other.size == 0 || (own.size > 0 && Uniform(rng) < own_share);
+    const mtq::Batch& src = from_own ? own : other;
+    CopyItem(src, static_cast<int64_t>(Next(rng) % static_cast<uint64_t>(src.size)), out, j);
+  }
+}
 
 Prior LoadPrior(const std::string& dir) {
   namespace fs = std::filesystem;
@@ -104,6 +123,34 @@ void MixedBuffer::Add(const float* obs, const float* act, float reward, const fl
   ++online_.size;
 }
 
+void MixedBuffer::SampleOwnShare(int n, int own_task, float own_share, uint64_t* rng,
+                                 mtq::Batch* out) const {
+  if (own_prior_task_ != own_task) {  // split once: the prior part never changes
+    own_prior_ = OfTask(prior_, own_task);
+    other_prior_.clear();
+    for (int64_t i = 0; i < prior_.size; ++i)
+      if (prior_.task[i] != own_task) other_prior_.push_back(i);
+    own_prior_task_ = own_task;
+  }
+  out->Resize(n);
+  out->prior_q.clear();
+  const uint64_t own_total = own_prior_.size() + static_cast<uint64_t>(online_.size);
+  for (int j = 0; j < n; ++j) {
+    const bool from_own =
+        other_prior_.empty() || (own_total > 0 && Uniform(rng) < own_share);
+    if (!from_own) {
+      CopyItem(prior_, other_prior_[Next(rng) % other_prior_.size()], out, j);
+      continue;
+    }
+    if (own_total == 0) throw std::logic_error("MixedBuffer::SampleOwnShare on an empty buffer");
+    const uint64_t k = Next(rng) % own_total;
+    if (k < own_prior_.size())
+      CopyItem(prior_, own_prior_[k], out, j);
+    else
+      CopyItem(online_, static_cast<int64_t>(k - own_prior_.size()), out, j);
+  }
+}
+
 void MixedBuffer::Sample(int n, uint64_t* rng, mtq::Batch* out, bool online_only) const {
   out->Resize(n);
   out->prior_q.clear();
@@ -126,7 +173,9 @@ storage::LifeResult RunLife(const LifeOptions& o) {
   const SL& sl = cfg.single_life();
   const bool trains = o.method != SL::MT_SAC_FROZEN;
   const bool qwale = storage::UsesDiscriminator(o.method);
-  const bool env_reward = storage::AddsEnvReward(o.method, sl);
+  const mtq::rl::EnvReward env_reward = mtq::rl::EnvRewardOf(o.method, sl);
+  // The life task's share of D's prior samples and of SAC batches (< 0: uniform).
+  const bool shared = sl.own_task_share() >= 0 && o.method != SL::QWALE_SINGLE_TASK;
 
   mtq::tasks::TaskOptions topt = mtq::tasks::OptionsFromConfig(cfg.env());
   topt.novelty_radius = cfg.env().novelty_radius() > 0 ? cfg.env().novelty_radius() : 0.3f;
@@ -141,7 +190,8 @@ storage::LifeResult RunLife(const LifeOptions& o) {
 
   storage::LifeResult res = storage::BeginLife(*task, o.method, o.mask_goal, o.seed);
 
-  mtq::rl::MtSac sac(cfg.sac(), o.seed * 2 + 1);
+  mtq::rl::MtSac sac(qwale ? mtq::rl::SacConfigForRelabelledRewards(cfg.sac()) : cfg.sac(),
+                     o.seed * 2 + 1);
   sac.Load(o.prior->checkpoint);
   mtq::rl::Policy policy = mtq::rl::Policy::FromParams(sac.ExportPolicy());
 
@@ -151,8 +201,8 @@ storage::LifeResult RunLife(const LifeOptions& o) {
                      o.mask_goal);
   std::unique_ptr<mtq::rl::MtSac> frozen;
   std::unique_ptr<mtq::rl::Discriminator> disc;
-  mtq::Batch disc_prior;
-  mtq::rl::QNormaliser norm{o.prior->q_min, o.prior->q_max};
+  mtq::Batch disc_prior, disc_own, disc_other;
+  mtq::rl::TaskQNormaliser qnorm;
   if (qwale) {
     // As the distributed discriminator does (discriminator_service.cc).
     if (!o.prior->has_q)
@@ -165,6 +215,18 @@ storage::LifeResult RunLife(const LifeOptions& o) {
     disc_prior = Subset(o.prior->data, OfTask(o.prior->data, only_task));
     if (o.mask_goal) mtq::MaskGoals(&disc_prior);
     if (disc_prior.size == 0) throw std::runtime_error("no prior data for the discriminator");
+    disc_prior.prior_q =
+        mtq::rl::PriorRawQ(disc_prior, *frozen, o.mask_goal, o.prior->q_min, o.prior->q_max);
+    qnorm = mtq::rl::TaskQNormaliser::Fit(disc_prior.prior_q.data(), disc_prior.task.data(),
+                                          disc_prior.prior_q.size());
+    qnorm.Apply(&disc_prior);
+    if (shared) {
+      std::vector<int64_t> other;
+      for (int64_t i = 0; i < disc_prior.size; ++i)
+        if (disc_prior.task[i] != tid) other.push_back(i);
+      disc_own = Subset(disc_prior, OfTask(disc_prior, tid));
+      disc_other = Subset(disc_prior, other);
+    }
   }
   if (trains && buffer.prior_size() == 0 && sl.learning_starts() == 0)
     throw std::runtime_error("empty SAC buffer");
@@ -206,20 +268,27 @@ storage::LifeResult RunLife(const LifeOptions& o) {
       buffer.Add(obs.data(), act.data(), r.reward, next.data(), biased, tid);
 
       if (qwale && buffer.online_size() >= static_cast<int64_t>(cfg.discriminator().min_online())) {
-        // Baseline: the frozen prior critic's normalised Q1 of the latest transition.
+        // Baseline: the frozen prior critic's Q1 of the latest transition (as
+        // D sees it), in the life task's range.
         std::copy(obs.begin(), obs.end(), latest.obs.begin());
         std::copy(next.begin(), next.end(), latest.next_obs.begin());
         std::copy(act.begin(), act.end(), latest.action.begin());
         latest.task[0] = tid;
         frozen->CriticQ1(latest, &q1);
-        const float baseline = norm(q1[0]);
-        SampleFrom(disc_prior, dbatch, &sample_rng, &dp_batch);
+        const float baseline = qnorm(tid, q1[0]);
+        if (shared)
+          SampleShared(disc_own, disc_other, sl.own_task_share(), dbatch, &sample_rng, &dp_batch);
+        else
+          SampleFrom(disc_prior, dbatch, &sample_rng, &dp_batch);
         buffer.Sample(dbatch, &sample_rng, &do_batch, /*online_only=*/true);
         res.last_disc_loss = disc->Update(dp_batch, do_batch, baseline, tid);
         ++res.disc_updates;
       }
       if (buffer.online_size() >= static_cast<int64_t>(sl.learning_starts())) {
-        buffer.Sample(batch, &sample_rng, &sac_batch);
+        if (shared)
+          buffer.SampleOwnShare(batch, tid, sl.own_task_share(), &sample_rng, &sac_batch);
+        else
+          buffer.Sample(batch, &sample_rng, &sac_batch);
         if (qwale) disc->RelabelRewards(&sac_batch, sl.reward_scale(), env_reward);
         float sum = 0;
         for (float x : sac_batch.reward) sum += x;

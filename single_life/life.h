@@ -16,9 +16,13 @@
 //                      transition stored as terminal.
 //   QWALE_SINGLE_TASK  the same with only the life task's prior transitions
 //                      (buffer and discriminator), no off-task data.
-//   MT_QWALE_ENV_REWARD  MT_QWALE with the env reward added to the relabelled
-//                      reward (the seed's variant; MT_QWALE adds it only when
-//                      single_life.add_env_reward).
+//   MT_QWALE_ENV_REWARD  reward_scale * r_D + r_env (the seed's variant);
+//                      MT_QWALE trains on reward_scale * (r_D + r_env) as
+//                      the official QWALE code does on dense tasks, or on
+//                      reward_scale * r_D with single_life.add_env_reward off.
+//   Prior Q is normalised per task (the life task's range for b and its own
+//   samples, each other task's sample with its own), computed on the inputs
+//   the discriminator sees (masked lives: the masked states).
 //   MT_SAC_FINETUNE    the same online SAC on the env reward, no discriminator.
 //   MT_SAC_FROZEN      the prior policy acting (stochastic), no updates.
 #ifndef MTQ_SINGLE_LIFE_LIFE_H_
@@ -65,6 +69,11 @@ struct LifeOptions {
 storage::LifeResult RunLife(const LifeOptions& options);
 
 // --- Pieces of a life, public for the tests. ---------------------------------
+// Draws n items, each from `own` with probability own_share (when it has any),
+// else from `other` (when it has any).
+void SampleShared(const mtq::Batch& own, const mtq::Batch& other, float own_share, int n,
+                  uint64_t* rng_state, mtq::Batch* out);
+
 // The SAC buffer: at most `prior_keep` prior transitions (of `only_task` when
 // >= 0, else an even share of each task, each task's newest) followed by the
 // online ones, sampled uniformly with replacement.
@@ -74,6 +83,10 @@ class MixedBuffer {
   void Add(const float* obs, const float* act, float reward, const float* next_obs, bool terminal,
            int task);
   void Sample(int n, uint64_t* rng_state, mtq::Batch* out, bool online_only = false) const;
+  // Each item from the life task's own data (its prior and the online ones)
+  // with probability own_share, else from the other tasks' prior.
+  void SampleOwnShare(int n, int own_task, float own_share, uint64_t* rng_state,
+                      mtq::Batch* out) const;
   int64_t prior_size() const { return prior_.size; }
   int64_t online_size() const { return online_.size; }
   const mtq::Batch& prior() const { return prior_; }
@@ -81,6 +94,9 @@ class MixedBuffer {
 
  private:
   mtq::Batch prior_, online_;
+  // SampleOwnShare's split of prior_ by task, made at its first call.
+  mutable int own_prior_task_ = -1;
+  mutable std::vector<int64_t> own_prior_, other_prior_;
 };
 
 }  // namespace mtq::single_life

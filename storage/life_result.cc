@@ -67,10 +67,6 @@ bool UsesDiscriminator(Method m) {
   return m == SL::MT_QWALE || m == SL::QWALE_SINGLE_TASK || m == SL::MT_QWALE_ENV_REWARD;
 }
 
-bool AddsEnvReward(Method m, const SL& sl) {
-  return m == SL::MT_QWALE_ENV_REWARD || sl.add_env_reward();
-}
-
 std::string ResultKey(const std::string& task, Method m, bool mask_goal, uint64_t seed) {
   return task + "|" + MethodName(m) + "|" + (mask_goal ? "on" : "off") + "|" + std::to_string(seed);
 }

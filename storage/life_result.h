@@ -23,9 +23,6 @@ std::string MethodName(Method m);
 bool ParseMethod(const std::string& name, Method* m);  // accepts the names above
 // Whether the method trains a discriminator and relabels rewards with it.
 bool UsesDiscriminator(Method m);
-// Whether the relabelled reward adds the env reward: the method's own choice
-// (mt-qwale-env-reward) or single_life.add_env_reward.
-bool AddsEnvReward(Method m, const mtq::config::SingleLifeConfig& sl);
 
 struct LifeResult {
   std::string task;

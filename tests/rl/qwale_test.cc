@@ -7,6 +7,7 @@
 
 #include "core/nn/random.h"
 #include "tests/rl/grad_check.h"
+#include "tests/rl/sac_test_util.h"
 
 namespace mtq::rl {
 namespace {
@@ -115,7 +116,7 @@ TEST(QwaleDiscriminator, SeparatesTwoClouds) {
   // rewards: higher on prior-like states, scale and env reward applied
   mtq::Batch r = prior;
   std::fill(r.reward.begin(), r.reward.end(), 1.f);
-  d.RelabelRewards(&r, 10.f, true);
+  d.RelabelRewards(&r, 10.f, EnvReward::kOutsideScale);
   std::vector<float> dp;
   d.Predict(prior, &dp);
   EXPECT_NEAR(r.reward[0], 10.f * DiscriminatorReward(dp[0]) + 1.f, 1e-3f * r.reward[0]);
@@ -165,6 +166,88 @@ TEST(QwaleDiscriminator, ExportImport) {
   a.Predict(x, &pa);
   b.Predict(x, &pb);
   EXPECT_EQ(pa, pb);
+}
+
+TEST(QwaleTaskQ, EachTaskItsOwnRangeAndTheGlobalOneForAnUnseenTask) {
+  // Task 0's Q spans [-800, -600], task 1's [1000, 1800]: one range over
+  // both would put all of task 0 within 0-0.08 (nearly flat weights).
+  const float raw[5] = {-800.f, -700.f, -600.f, 1000.f, 1800.f};
+  const int32_t task[5] = {0, 0, 0, 1, 1};
+  const TaskQNormaliser n = TaskQNormaliser::Fit(raw, task, 5);
+  EXPECT_FLOAT_EQ(n(0, -800.f), 0.f);
+  EXPECT_FLOAT_EQ(n(0, -700.f), 0.5f);
+  EXPECT_FLOAT_EQ(n(0, -600.f), 1.f);
+  EXPECT_FLOAT_EQ(n(1, 1400.f), 0.5f);
+  EXPECT_FLOAT_EQ(n(1, 2200.f), 1.5f);  // a baseline outside the range is not clipped
+  EXPECT_FLOAT_EQ(n(5, -800.f), 0.f);   // no samples of task 5: the range over all
+  EXPECT_FLOAT_EQ(n(5, 1800.f), 1.f);
+  mtq::Batch b;
+  b.Resize(5);
+  b.prior_q.assign(raw, raw + 5);
+  std::copy(task, task + 5, b.task.begin());
+  n.Apply(&b);
+  EXPECT_EQ(b.prior_q, (std::vector<float>{0.f, 0.5f, 1.f, 0.f, 1.f}));
+  std::vector<float> q{0.f, 0.25f, 1.f};
+  DenormaliseQ(-866.f, 1768.f, &q);
+  EXPECT_FLOAT_EQ(q[0], -866.f);
+  EXPECT_FLOAT_EQ(q[1], -866.f + 0.25f * 2634.f);
+  EXPECT_FLOAT_EQ(q[2], 1768.f);
+}
+
+TEST(QwaleTaskQ, PriorRawQReadsTheColumnBackOrAsksTheCriticOnMaskedStates) {
+  const auto cfg = mtq::test::SmallSacConfig(16, 3);
+  MtSac frozen(cfg, 3);
+  mtq::Batch prior = mtq::test::RandomBatch(5, 8, 3);
+  prior.prior_q = {0.f, 0.5f, 1.f, 0.25f, 0.f, 1.f, 0.5f, 0.75f};
+  const std::vector<float> unmasked = PriorRawQ(prior, frozen, false, -10.f, 10.f);
+  EXPECT_FLOAT_EQ(unmasked[1], 0.f);
+  EXPECT_FLOAT_EQ(unmasked[2], 10.f);
+  mtq::MaskGoals(&prior);
+  std::vector<float> critic;
+  frozen.CriticQ1(prior, &critic);
+  EXPECT_EQ(PriorRawQ(prior, frozen, true, -10.f, 10.f), critic);
+  prior.prior_q.clear();
+  EXPECT_THROW(PriorRawQ(prior, frozen, false, -10.f, 10.f), std::invalid_argument);
+}
+
+TEST(QwaleRelabel, EnvRewardInsideOrOutsideTheScale) {
+  mtq::config::DiscriminatorConfig cfg;
+  Discriminator d(cfg, 1);
+  std::mt19937_64 rng(1);
+  const mtq::Batch x = Cloud(rng, 6, 0.f, 0.f, 1.f, 0);
+  mtq::Batch none = x, inside = x, outside = x;
+  for (mtq::Batch* b : {&none, &inside, &outside}) b->reward.assign(6, 3.f);
+  d.RelabelRewards(&none, 10.f, EnvReward::kNone);
+  d.RelabelRewards(&inside, 10.f, EnvReward::kInsideScale);
+  d.RelabelRewards(&outside, 10.f, EnvReward::kOutsideScale);
+  for (int i = 0; i < 6; ++i) {
+    const float rd = none.reward[i] / 10.f;  // -log(1 - D(s))
+    EXPECT_GT(rd, 0.f);
+    EXPECT_NEAR(inside.reward[i], 10.f * (rd + 3.f), 1e-4);   // the official QWALE code
+    EXPECT_NEAR(outside.reward[i], 10.f * rd + 3.f, 1e-4);    // the seed's variant
+  }
+  using SL = mtq::config::SingleLifeConfig;
+  SL sl;
+  EXPECT_TRUE(sl.add_env_reward());  // on by default: every task here is dense
+  EXPECT_EQ(EnvRewardOf(SL::MT_QWALE, sl), EnvReward::kInsideScale);
+  EXPECT_EQ(EnvRewardOf(SL::QWALE_SINGLE_TASK, sl), EnvReward::kInsideScale);
+  EXPECT_EQ(EnvRewardOf(SL::MT_QWALE_ENV_REWARD, sl), EnvReward::kOutsideScale);
+  sl.set_add_env_reward(false);
+  EXPECT_EQ(EnvRewardOf(SL::MT_QWALE, sl), EnvReward::kNone);
+  EXPECT_EQ(EnvRewardOf(SL::MT_QWALE_ENV_REWARD, sl), EnvReward::kOutsideScale);
+}
+
+TEST(QwaleRelabel, SacAddsNoScaleOfItsOwnToRelabelledRewards) {
+  // SAC v1 with reward_scale unset scales by 2: on the discriminator's reward
+  // (already x single_life.reward_scale) that made it x20.
+  auto cfg = mtq::test::SmallSacConfig(16, 3);
+  cfg.set_version(mtq::config::SacConfig::V1);
+  cfg.clear_reward_scale();
+  EXPECT_FLOAT_EQ(MtSac(cfg, 1).reward_scale(), 2.f);
+  EXPECT_FLOAT_EQ(MtSac(SacConfigForRelabelledRewards(cfg), 1).reward_scale(), 1.f);
+  cfg.set_version(mtq::config::SacConfig::V2);
+  cfg.set_reward_scale(5.f);
+  EXPECT_FLOAT_EQ(MtSac(SacConfigForRelabelledRewards(cfg), 1).reward_scale(), 1.f);
 }
 
 }  // namespace

@@ -57,11 +57,11 @@ TEST(QwaleAlloc, NoHeapAllocationInSteadyState) {
   Batch p = test::RandomBatch(1, 256, 7), o = test::RandomBatch(2, 256, 7);
   p.prior_q.assign(256, 0.5f);
   d.Update(p, o, 0.2f, 1);
-  d.RelabelRewards(&o, 10.f, false);
+  d.RelabelRewards(&o, 10.f, EnvReward::kNone);
   g_mallocs = 0;
   g_counting = true;
   d.Update(p, o, 0.2f, 1);
-  d.RelabelRewards(&o, 10.f, false);
+  d.RelabelRewards(&o, 10.f, EnvReward::kNone);
   g_counting = false;
   EXPECT_EQ(g_mallocs.load(), 0);
 }

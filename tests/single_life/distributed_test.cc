@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "rl/qwale.h"
 #include "tests/common/subprocess.h"
 
 namespace {
@@ -58,13 +59,15 @@ TEST(DistributedLife, QwaleConfigWiresTheFourRoles) {
   EXPECT_EQ(c.discriminator().prior_checkpoint(), "/p/checkpoint.bin");
 }
 
-TEST(DistributedLife, EnvRewardVariantIsQwaleWithTheSwitchOn) {
+TEST(DistributedLife, EnvRewardVariantIsQwaleWithTheSeedsScaling) {
   const auto plain = sl::DistributedLifeConfig(Base(), "push", SL::MT_QWALE, false, 1, "/p");
-  EXPECT_FALSE(plain.single_life().add_env_reward());
+  EXPECT_EQ(mtq::rl::EnvRewardOf(plain.single_life().methods(0), plain.single_life()),
+            mtq::rl::EnvReward::kInsideScale);
   const auto c = sl::DistributedLifeConfig(Base(), "push", SL::MT_QWALE_ENV_REWARD, false, 1, "/p");
   EXPECT_EQ(Count(c, "discriminator"), 1);
   EXPECT_TRUE(c.learner().qwale_reward());
-  EXPECT_TRUE(c.single_life().add_env_reward());
+  EXPECT_EQ(mtq::rl::EnvRewardOf(c.single_life().methods(0), c.single_life()),
+            mtq::rl::EnvReward::kOutsideScale);
   EXPECT_EQ(c.single_life().methods(0), SL::MT_QWALE_ENV_REWARD);
   EXPECT_EQ(c.discriminator().prior_checkpoint(), "/p/checkpoint.bin");
 }

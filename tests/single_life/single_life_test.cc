@@ -2,6 +2,7 @@
 // determinism, the discriminator's rewards and off-task weight, the report.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -270,6 +271,41 @@ TEST(SingleLife, EveryMethodParsesByBothNames) {
   EXPECT_FALSE(mtq::storage::ParseMethod("mt-qwale-typo", &x));
 }
 
+TEST(SingleLife, SampleSharedDrawsTheOwnShare) {
+  mtq::Batch own, other;
+  own.Resize(3);
+  other.Resize(5);
+  own.task.assign(3, 2);
+  other.task.assign(5, 0);
+  uint64_t rng = 7;
+  mtq::Batch out;
+  sl::SampleShared(own, other, 0.8f, 5000, &rng, &out);
+  const auto owns = std::count(out.task.begin(), out.task.end(), 2);
+  EXPECT_NEAR(owns / 5000.0, 0.8, 0.03);
+  sl::SampleShared(own, other, 0.f, 100, &rng, &out);
+  EXPECT_EQ(std::count(out.task.begin(), out.task.end(), 2), 0);
+  sl::SampleShared(own, mtq::Batch(), 0.f, 10, &rng, &out);  // nothing else to draw
+  EXPECT_EQ(std::count(out.task.begin(), out.task.end(), 2), 10);
+}
+
+TEST(SingleLife, MixedBufferOwnShareCountsTheOnlineDataAsTheLifeTasks) {
+  mtq::Batch prior;
+  prior.Resize(40);
+  for (int i = 0; i < 40; ++i) prior.task[i] = i % 4;  // 10 of task 1
+  sl::MixedBuffer buffer(prior, -1, -1, false);
+  std::vector<float> obs(mtq::kObsDim, 0.f), act(mtq::kActDim, 0.f);
+  for (int i = 0; i < 10; ++i) buffer.Add(obs.data(), act.data(), 9.f, obs.data(), false, 1);
+  uint64_t rng = 3;
+  mtq::Batch out;
+  buffer.SampleOwnShare(8000, 1, 0.5f, &rng, &out);
+  const auto own = std::count(out.task.begin(), out.task.end(), 1);
+  const auto online = std::count(out.reward.begin(), out.reward.end(), 9.f);
+  EXPECT_NEAR(own / 8000.0, 0.5, 0.03);
+  EXPECT_NEAR(online / static_cast<double>(own), 0.5, 0.05);  // own prior and online alike
+  buffer.Sample(8000, &rng, &out);  // the seed's design: uniform, task 1 has 20 of 50
+  EXPECT_NEAR(std::count(out.task.begin(), out.task.end(), 1) / 8000.0, 0.4, 0.03);
+}
+
 TEST(SingleLife, EnvRewardVariantAddsTheEnvRewardToDs) {
   // The same life until learning starts; then the seed's variant trains on
   // D's reward plus the env reward, so its batches' mean reward differs from
@@ -286,11 +322,13 @@ TEST(SingleLife, EnvRewardVariantAddsTheEnvRewardToDs) {
   SL::Method parsed;
   ASSERT_TRUE(mtq::storage::ParseMethod("mt-qwale-env-reward", &parsed));
   EXPECT_EQ(parsed, SL::MT_QWALE_ENV_REWARD);
-  // add_env_reward turns plain MT-QWALE into the same life.
-  q.config.mutable_single_life()->set_add_env_reward(true);
-  const auto rq2 = sl::RunLife(q);
-  EXPECT_EQ(rq2.trajectory, re.trajectory);
-  EXPECT_EQ(rq2.mean_train_reward, re.mean_train_reward);
+  // MT-QWALE's default adds the env reward inside the scale (the official
+  // code), the seed's variant outside it; with the switch off, D's reward alone.
+  q.config.mutable_single_life()->set_add_env_reward(false);
+  const auto rq_off = sl::RunLife(q);
+  EXPECT_EQ(rq_off.sac_updates, rq.sac_updates);
+  EXPECT_NE(rq_off.mean_train_reward, rq.mean_train_reward);
+  EXPECT_NE(rq_off.mean_train_reward, re.mean_train_reward);
 }
 
 namespace {
@@ -333,10 +371,10 @@ TEST(SingleLife, DiscriminatorWeightsChangeRewardsAndOffTaskWeightApplies) {
     mtq::Batch prior, online;
     TwoTaskBatches(&prior, &online, rng);
     mtq::Batch sac = prior;
-    d.RelabelRewards(&sac, 10, false);
+    d.RelabelRewards(&sac, 10, mtq::rl::EnvReward::kNone);
     *reward_before = sac.reward[0];
     for (int it = 0; it < 300; ++it) d.Update(prior, online, 0.5f, /*life_task=*/0);
-    d.RelabelRewards(&sac, 10, false);
+    d.RelabelRewards(&sac, 10, mtq::rl::EnvReward::kNone);
     *reward_after = sac.reward[0];  // a task-0 prior state
     std::vector<float> p;
     d.Predict(prior, &p);

@@ -1,5 +1,6 @@
 # tasks: the MuJoCo task suite (library mtq_tasks, namespace mtq::tasks).
-# A task = one scene in tasks/assets + one .cc here + one line in registry.cc.
+# A task = one scene in tasks/assets + its code here (one .cc per scene: the
+# open/close pairs share theirs) + one line in registry.cc.
 # Depends on core only (configs); the CLI is tools/tasks_main.cc (mtq-tasks).
 add_library(mtq_tasks STATIC
   task.cc
@@ -7,10 +8,8 @@ add_library(mtq_tasks STATIC
   config.cc
   runner.cc
   pick_place.cc
-  window_open.cc
-  window_close.cc
-  drawer_open.cc
-  drawer_close.cc
+  window.cc
+  drawer.cc
   push.cc
   button_press_topdown.cc
   reach.cc

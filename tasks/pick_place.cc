@@ -1,6 +1,7 @@
 // pick-place (Meta-World sawyer_pick_place_v2): grasp the cylinder and carry
 // it to a goal in the air. Success: |obj - goal| <= 0.07.
 #include "tasks/policy_util.h"
+#include "tasks/puck_task.h"
 #include "tasks/registry.h"
 #include "tasks/reward.h"
 
@@ -12,33 +13,18 @@ using policy::Dist;
 using policy::DistXY;
 
 TaskSpec Spec() {
-  TaskSpec s;
-  s.name = "pick-place";
-  s.scene = "puck.xml";
-  s.hand_init = {0, 0.6, 0.2};
-  s.object_range = {{-0.1, 0.6, 0.02}, {0.1, 0.7, 0.02}};
-  s.free_goal = true;
+  TaskSpec s = PuckSpec("pick-place");
   s.goal_range = {{-0.1, 0.8, 0.05}, {0.1, 0.9, 0.3}};
   s.goal_in_3d = true;
-  s.min_goal_dist_xy = 0.15;
-  s.object_region = {{-0.4, 0.45, 0.02}, {0.4, 0.9, 0.02}};
   s.goal_region = {{-0.4, 0.45, 0.05}, {0.4, 0.95, 0.35}};
-  s.object_body = "obj";
   return s;
 }
 
-class PickPlace : public Task {
+class PickPlace : public PuckTask {
  public:
-  PickPlace(int id, const TaskOptions& o)
-      : Task(id, Spec(), o), obj_qpos_(JointQposAdr("objjoint")) {}
+  PickPlace(int id, const TaskOptions& o) : PuckTask(id, Spec(), o) {}
 
  protected:
-  void Place(const Layout& l) override {
-    mjtNum* q = data_->qpos + obj_qpos_;
-    q[0] = l.object[0], q[1] = l.object[1], q[2] = l.object[2];
-    q[3] = 1, q[4] = q[5] = q[6] = 0;
-  }
-
   double Reward(const Action& a, bool* success) override {
     const double obj_to_target = Dist(obj_, goal_);
     const double tcp_to_obj = Dist(obj_, tcp_);
@@ -67,9 +53,6 @@ class PickPlace : public Task {
     *success = obj_to_target <= 0.07;
     return r;
   }
-
- private:
-  int obj_qpos_;
 };
 
 // Approach above the object, descend, close, carry to the goal.

@@ -1,6 +1,7 @@
 // push (Meta-World sawyer_push_v2): move the cylinder along the table to a
 // goal. Success: |obj - goal| <= 0.05.
 #include "tasks/policy_util.h"
+#include "tasks/puck_task.h"
 #include "tasks/registry.h"
 #include "tasks/reward.h"
 
@@ -12,33 +13,19 @@ using policy::Dist;
 using policy::DistXY;
 
 TaskSpec Spec() {
-  TaskSpec s;
-  s.name = "push";
-  s.scene = "puck.xml";
-  s.hand_init = {0, 0.6, 0.2};
-  s.object_range = {{-0.1, 0.6, 0.02}, {0.1, 0.7, 0.02}};
-  s.free_goal = true;
+  TaskSpec s = PuckSpec("push");
   s.goal_range = {{-0.1, 0.8, 0.01}, {0.1, 0.9, 0.02}};
-  s.min_goal_dist_xy = 0.15;
-  s.object_region = {{-0.4, 0.45, 0.02}, {0.4, 0.9, 0.02}};
   s.goal_region = {{-0.4, 0.45, 0.0}, {0.4, 0.95, 0.05}};
-  s.object_body = "obj";
   return s;
 }
 
-class Push : public Task {
+class Push : public PuckTask {
  public:
-  Push(int id, const TaskOptions& o) : Task(id, Spec(), o), obj_qpos_(JointQposAdr("objjoint")) {}
+  Push(int id, const TaskOptions& o) : PuckTask(id, Spec(), o) {}
 
  protected:
   // Meta-World replaces the goal's z by the object's
   Vec3 GoalFor(const Layout& l) const override { return {l.goal[0], l.goal[1], l.object[2]}; }
-
-  void Place(const Layout& l) override {
-    mjtNum* q = data_->qpos + obj_qpos_;
-    q[0] = l.object[0], q[1] = l.object[1], q[2] = l.object[2];
-    q[3] = 1, q[4] = q[5] = q[6] = 0;
-  }
 
   double Reward(const Action& a, bool* success) override {
     const double tcp_to_obj = Dist(obj_, tcp_);
@@ -66,9 +53,6 @@ class Push : public Task {
     *success = target_to_obj <= 0.05;
     return r;
   }
-
- private:
-  int obj_qpos_;
 };
 
 // Meta-World's push policy grasps the puck and drags it along the table.

@@ -36,14 +36,7 @@ class PickPlace : public PuckTask {
     const double left_margin = std::abs(std::abs(obj_[1] - left_pad_init_[1]) - 0.05);
     const double right_caging = Tolerance(obj_[1] - rp[1], 0.015, 0.05, right_margin);
     const double left_caging = Tolerance(lp[1] - obj_[1], 0.015, 0.05, left_margin);
-    const double y_caging = Hamacher(left_caging, right_caging);
-    const double xz = std::hypot(tcp_[0] - obj_[0], tcp_[2] - obj_[2]);
-    const double xz_margin =
-        std::hypot(obj_init_[0] - tcp_init_[0], obj_init_[2] - tcp_init_[2]) - 0.005;
-    const double xz_caging = Tolerance(xz, 0, 0.005, xz_margin);
-    const double caging = Hamacher(y_caging, xz_caging);
-    const double gripping = caging > 0.97 ? Clip(a[3], 0, 1) : 0.0;
-    const double grasp = (Hamacher(caging, gripping) + caging) / 2;
+    const double grasp = CagedGrasp(Hamacher(left_caging, right_caging), a[3]);
 
     double r = Hamacher(grasp, in_place);
     if (tcp_to_obj < 0.02 && GripperOpening() > 0 && obj_[2] - 0.01 > obj_init_[2]) {

@@ -4,6 +4,9 @@
 #ifndef MTQ_TASKS_PUCK_TASK_H_
 #define MTQ_TASKS_PUCK_TASK_H_
 
+#include <cmath>
+
+#include "tasks/reward.h"
 #include "tasks/task.h"
 
 namespace mtq::tasks::internal {
@@ -31,6 +34,19 @@ class PuckTask : public Task {
     mjtNum* q = data_->qpos + obj_qpos_;
     q[0] = l.object[0], q[1] = l.object[1], q[2] = l.object[2];
     q[3] = 1, q[4] = q[5] = q[6] = 0;
+  }
+
+  // The second half of Meta-World's _gripper_caging_reward (obj_radius 0.015,
+  // xz_thresh 0.005, high density), given the task's own y caging: the TCP
+  // over the puck in x-z, gripping once caged, averaged with the caging.
+  double CagedGrasp(double y_caging, float grip_action) const {
+    const double xz_margin =
+        std::hypot(obj_init_[0] - tcp_init_[0], obj_init_[2] - tcp_init_[2]) - 0.005;
+    const double xz_caging =
+        reward::Tolerance(std::hypot(tcp_[0] - obj_[0], tcp_[2] - obj_[2]), 0, 0.005, xz_margin);
+    const double caging = reward::Hamacher(y_caging, xz_caging);
+    const double gripping = caging > 0.97 ? reward::Clip(grip_action, 0, 1) : 0.0;
+    return (reward::Hamacher(caging, gripping) + caging) / 2;
   }
 
  private:

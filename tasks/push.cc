@@ -38,14 +38,7 @@ class Push : public PuckTask {
       const double margin = std::abs(std::abs(pad_y[i] - obj_init_[1]) - 0.05);
       caging_lr[i] = Tolerance(std::abs(pad_y[i] - obj_[1]), 0.015, 0.05, margin);
     }
-    const double caging_y = Hamacher(caging_lr[0], caging_lr[1]);
-    const double xz_margin =
-        std::hypot(obj_init_[0] - tcp_init_[0], obj_init_[2] - tcp_init_[2]) - 0.005;
-    const double caging_xz =
-        Tolerance(std::hypot(tcp_[0] - obj_[0], tcp_[2] - obj_[2]), 0, 0.005, xz_margin);
-    const double caging = Hamacher(caging_y, caging_xz);
-    const double gripping = caging > 0.97 ? Clip(a[3], 0, 1) : 0.0;
-    const double grasped = (Hamacher(caging, gripping) + caging) / 2;
+    const double grasped = CagedGrasp(Hamacher(caging_lr[0], caging_lr[1]), a[3]);
 
     double r = 2 * grasped;
     if (tcp_to_obj < 0.02 && GripperOpening() > 0) r += 1 + r + 5 * in_place;

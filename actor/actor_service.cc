@@ -113,35 +113,26 @@ ActorService::ActorService(ProcessContext& ctx)
     envs_.push_back(std::move(env));
   }
   if (!cfg.actor().single_life()) RestoreEpisodeCounters();
-  pending_.Resize(static_cast<int>(cfg.actor().transitions_per_message()));
-  next_transition_seq_ = RestartSafeSeqBase();
-  batch_seq_ = next_transition_seq_;
-  if (cfg.actor().durable_log()) {
-    const fs::path dir =
-        fs::path(ctx.run_dir()) / "actor_log" / ("actor-" + std::to_string(ctx.id()));
-    log_ = std::make_unique<storage::BatchLog>(dir.string(), kResendBatches);
-    uint64_t transitions = 0;
-    for (auto& w : log_->Recover()) {
-      transitions += w.count();
-      // Seqs are time-based, so a new run's are above an old run's; kept so anyway.
-      next_transition_seq_ = std::max(next_transition_seq_, w.first_transition_seq() + w.count());
-      batch_seq_ = std::max(batch_seq_, w.header().seq());
-      recent_.push_back(std::move(w));
-    }
-    log_recovered_ = recent_.size();
-    resend_recovered_ = !recent_.empty();
-    if (resend_recovered_) {
-      spdlog::info("actor log: {} batches ({} transitions) of an earlier run to resend from {}",
-                   recent_.size(), transitions, dir.string());
-    }
-  }
-
   participant_ = std::make_unique<dds::Participant>(cfg.dds());
-  transitions_ = std::make_unique<dds::Writer<wire::TransitionBatchPubSubType>>(
-      *participant_, dds::kTransitionsTopic, "transitions_writer");
+  transitions_ = std::make_unique<DdsBatchChannel>(std::make_unique<DdsBatchChannel::WriterType>(
+      *participant_, dds::kTransitionsTopic, "transitions_writer"));
+  PublisherOptions publishing;
+  publishing.who = who_;
+  publishing.batch_size = static_cast<int>(cfg.actor().transitions_per_message());
+  publishing.first_seq = RestartSafeSeqBase();
+  if (cfg.actor().durable_log()) {
+    publishing.log_dir =
+        (fs::path(ctx.run_dir()) / "actor_log" / ("actor-" + std::to_string(ctx.id()))).string();
+  }
+  publisher_ = std::make_unique<TransitionPublisher>(
+      transitions_.get(), std::move(publishing),
+      PublisherHooks{[this] { return Stopping(); }, [this] { return policy_.version(); },
+                     [this](const char* state) { status_->SetState(state); }});
   if (cfg.actor().single_life() && RoleCount(cfg.cluster(), "discriminator") > 0) {
-    life_writer_ = std::make_unique<dds::Writer<wire::TransitionBatchPubSubType>>(
-        *participant_, dds::kLifeTransitionsTopic, "transitions_writer");
+    // The discriminator's copy of the life's batches.
+    life_channel_ = std::make_unique<DdsBatchChannel>(std::make_unique<DdsBatchChannel::WriterType>(
+        *participant_, dds::kLifeTransitionsTopic, "transitions_writer"));
+    publisher_->set_copy(life_channel_.get());
   }
   metrics_writer_ = std::make_unique<dds::Writer<wire::MetricPubSubType>>(
       *participant_, dds::kMetricsTopic, "metrics_writer");
@@ -184,12 +175,12 @@ ActorService::~ActorService() { status_.reset(); }
 std::string ActorService::Counters() const {
   return JsonText(Json{{"env_steps", env_steps_.load()},
                        {"episodes", episodes_.load()},
-                       {"batches_sent", batches_sent_.load()},
-                       {"transitions_sent", transitions_sent_.load()},
-                       {"write_waits", write_waits_.load()},
-                       {"batches_resent", resent_.load()},
-                       {"log_recovered", log_recovered_},
-                       {"life_write_failures", life_write_failures_.load()},
+                       {"batches_sent", publisher_->batches_sent()},
+                       {"transitions_sent", publisher_->transitions_sent()},
+                       {"write_waits", publisher_->write_waits()},
+                       {"batches_resent", publisher_->resent()},
+                       {"log_recovered", publisher_->log_recovered()},
+                       {"life_write_failures", publisher_->copy_failures()},
                        {"policy_version", policy_.version()},
                        {"steps_per_s", steps_per_s_.load()},
                        {"envs", envs_.size()},
@@ -233,26 +224,11 @@ void ActorService::StepEnv(Env* env) {
   }
   if (!env->eval_episode) {
     // Time limits and instabilities are not terminal states.
-    AddTransition(obs, a, r.reward, env->task->observation(), false, env->task_id);
+    publisher_->Add(obs.data(), a.data(), r.reward, env->task->observation().data(), false,
+                    env->task_id);
     ++env_steps_;
   }
   if (r.truncated) EndEpisode(env, r);
-}
-
-void ActorService::AddTransition(const tasks::Observation& obs, const tasks::Action& a,
-                                 float reward, const tasks::Observation& next, bool terminal,
-                                 int task_id) {
-  // Full only when a stop cut the last Publish short: this transition is
-  // one the next start redoes (its episode counters were not saved past it).
-  if (pending_n_ == pending_.size) return;
-  const int i = pending_n_++;
-  std::copy(obs.begin(), obs.end(), pending_.obs.begin() + i * kObsDim);
-  std::copy(a.begin(), a.end(), pending_.action.begin() + i * kActDim);
-  pending_.reward[i] = reward;
-  std::copy(next.begin(), next.end(), pending_.next_obs.begin() + i * kObsDim);
-  pending_.terminal[i] = terminal ? 1 : 0;
-  pending_.task[i] = task_id;
-  if (pending_n_ == pending_.size) Publish();
 }
 
 void ActorService::EndEpisode(Env* env, const tasks::StepResult& r) {
@@ -340,103 +316,17 @@ void ActorService::SaveEpisodeCounters(const Env* finished) {
   }
 }
 
-void ActorService::Publish() {
-  if (pending_n_ == 0) return;
-  Batch view = pending_;
-  view.size = pending_n_;
-  wire::TransitionBatch w;
-  dds::FillHeader(who_, ++batch_seq_, policy_.version(), &w.header());
-  BatchToWire(view, next_transition_seq_, &w);
-  // Logged first: if the write blocks and the process dies, the next start
-  // resends it. Once: a stop that cut the write short leaves it pending, and
-  // the final Publish tries it again.
-  if (log_ != nullptr && !pending_logged_) log_->Append(w);
-  pending_logged_ = true;
-  if (!WriteBatch(w)) return;
-  // The discriminator's copy: never blocks the life (its reader takes at once).
-  if (life_writer_ != nullptr && !life_writer_->Write(w)) ++life_write_failures_;
-  recent_.push_back(std::move(w));
-  if (recent_.size() > kResendBatches) recent_.pop_front();
-  next_transition_seq_ += pending_n_;
-  transitions_sent_ += static_cast<uint64_t>(pending_n_);
-  pending_n_ = 0;
-  pending_logged_ = false;
-  ++batches_sent_;
-}
-
-bool ActorService::WriteBatch(wire::TransitionBatch& w) {
-  if (transitions_->reliable_matched() == 0) WaitForReplay();
-  // A new batch must not overtake a cut-short resend: it would raise the
-  // server's high-water mark above the batches not yet resent.
-  if (transitions_->total_matches() > seen_matches_ && !ResendRecent()) return false;
-  // A false write means the replay server is holding inserts back (flow
-  // control) or is gone: wait for it; the batch is never dropped.
-  while (!transitions_->Write(w)) {
-    ++write_waits_;
-    if (Stopping()) return false;
-    WaitForReplay();
-    if (transitions_->total_matches() > seen_matches_ && !ResendRecent()) return false;
-  }
-  return true;
-}
-
-bool ActorService::ResendRecent() {
-  const bool first = seen_matches_ == 0;
-  seen_matches_ = transitions_->total_matches();
-  // A first match needs no resend, unless the batches are an earlier run's.
-  if ((first && !resend_recovered_) || recent_.empty()) return true;
-  spdlog::info("a replay server (re)joined: resending the last {} batches", recent_.size());
-  size_t i = 0;
-  while (i < recent_.size()) {
-    if (transitions_->Write(recent_[i])) {
-      ++resent_;
-      ++i;
-      continue;
-    }
-    if (Stopping()) return false;  // the log keeps them for the next start
-    WaitForReplay();
-    if (transitions_->total_matches() > seen_matches_) {
-      // Another server joined while this one was gone: it lacks the batches
-      // already resent too.
-      seen_matches_ = transitions_->total_matches();
-      spdlog::info("another replay server joined mid-resend: resending from the first batch");
-      i = 0;
-    }
-  }
-  resend_recovered_ = false;
-  return true;
-}
-
-void ActorService::WaitForReplay() {
-  bool logged = false;
-  // Reliable readers only: a best-effort monitor (mtq-topic) stores nothing,
-  // and acting for it alone would push the batches out of the resend window.
-  while (transitions_->reliable_matched() == 0 && !Stopping()) {
-    if (!logged) {
-      spdlog::warn("no replay server matched on {}; pausing", dds::kTransitionsTopic);
-      logged = true;
-      status_->SetState("waiting");
-    }
-    // Until the next match (a monitor may hold the count above 0).
-    transitions_->WaitForMatch(transitions_->matched() + 1, std::chrono::milliseconds(200));
-  }
-  if (logged) {
-    spdlog::info("replay server matched; resuming");
-    status_->SetState("running");
-  }
-}
-
 int ActorService::RunLife() {
   const auto& cfg = ctx_.config();
   const auto& sl = cfg.single_life();
   Env& env = envs_[0];
   const auto t0 = std::chrono::steady_clock::now();
   status_->SetState("running");
-  WaitForReplay();
+  publisher_->WaitForReplay();
   // The discriminator counts the online transitions from the first one on.
-  while (life_writer_ != nullptr && life_writer_->matched() == 0 && !Stopping()) {
+  while (life_channel_ != nullptr && life_channel_->matched() == 0 && !Stopping()) {
     status_->SetState("waiting");
-    life_writer_->WaitForMatch(1, std::chrono::milliseconds(200));
+    life_channel_->WaitForMatch(1, std::chrono::milliseconds(200));
   }
   // The life starts with the prior policy: never act before the learner's first.
   while (policy_.version() == 0 && !Stopping()) {
@@ -468,7 +358,8 @@ int ActorService::RunLife() {
     env_steps_ = step;
     // QWALE's biased update: every k-th online transition stored as terminal.
     const bool biased = sl.biased_update_interval() > 0 && step % sl.biased_update_interval() == 0;
-    AddTransition(obs, a, r.reward, env.task->observation(), biased, env.task_id);
+    publisher_->Add(obs.data(), a.data(), r.reward, env.task->observation().data(), biased,
+                    env.task_id);
     if (step % stride == 0) storage::RecordTcp(*env.task, &res);
     if (r.success) res.success = true;
     if (r.unstable) res.unstable = true;
@@ -488,41 +379,20 @@ int ActorService::RunLife() {
     spdlog::info("single life over: success {} after {} steps ({:.0f} s, policy version {})",
                  res.success, step, res.wall_s, policy_.version());
   }
-  Publish();  // after the row: a stalled learner cannot hold the result back
+  publisher_->Publish();  // after the row: a stalled learner cannot hold the result back
   status_->SetState(stopped ? "stopped" : "done");
-  transitions_->get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
+  publisher_->WaitAcknowledged(std::chrono::seconds(2));
   return 0;
-}
-
-void ActorService::DrainWriter(bool wait_all) {
-  auto* writer = transitions_->get();
-  using eprosima::fastrtps::Duration_t;
-  // Under flow control the server may take a while yet, and leaving loses
-  // what it has not acknowledged (until a restart resends the log). Done
-  // (max_env_steps): wait while it is matched, 10 min at most (a learner
-  // that stopped sampling holds inserts back for good). Stopping: 10 s, inside
-  // the launcher's 15 s before SIGKILL; a cluster going down together ends the
-  // wait at once, as the replay server leaves.
-  const auto until = std::chrono::steady_clock::now() +
-                     (wait_all ? std::chrono::seconds(600) : std::chrono::seconds(10));
-  while (writer->wait_for_acknowledgments(Duration_t(1, 0)) != ReturnCode_t::RETCODE_OK) {
-    if (transitions_->reliable_matched() == 0 || std::chrono::steady_clock::now() >= until ||
-        (wait_all && Stopping())) {
-      spdlog::warn("leaving with batches the replay server has not acknowledged{}",
-                   log_ != nullptr ? " (the actor log resends them at the next start)" : "");
-      return;
-    }
-  }
 }
 
 int ActorService::Run() {
   if (ctx_.config().actor().single_life()) return RunLife();
   for (Env& env : envs_) StartEpisode(&env);
   status_->SetState("running");
-  WaitForReplay();
+  publisher_->WaitForReplay();
   // An earlier run's logged batches go out now, not with the first new one:
   // a restarted actor may have no new one (max_env_steps already reached).
-  if (resend_recovered_ && transitions_->reliable_matched() > 0) ResendRecent();
+  publisher_->ResendRecoveredIfMatched();
   spdlog::info("acting on {} tasks", envs_.size());
   const uint64_t max_steps = ctx_.config().actor().max_env_steps();
   auto t0 = std::chrono::steady_clock::now();
@@ -542,15 +412,15 @@ int ActorService::Run() {
       t0 = now;
     }
   }
-  Publish();
+  publisher_->Publish();
   const bool stopped = Stopping();
   // The budget's last steps were mid-episode in some envs: count them, or a
   // restart with the same budget would take them again.
   if (!stopped) SaveEpisodeCounters(nullptr);
   status_->SetState(stopped ? "stopped" : "done");
-  DrainWriter(/*wait_all=*/!stopped);
+  publisher_->Drain(/*wait_all=*/!stopped);
   spdlog::info("stopping after {} env steps ({} transitions sent), {} episodes", env_steps_.load(),
-               transitions_sent_.load(), episodes_.load());
+               publisher_->transitions_sent(), episodes_.load());
   return 0;
 }
 

@@ -1,6 +1,6 @@
 // The actor process: runs task environments with the latest policy it has
-// received on mtq/policy and publishes transitions in batches on
-// mtq/transitions; reports every episode on mtq/metrics and in
+// received on mtq/policy (the acting loop) and hands the transitions to its
+// TransitionPublisher (batches on mtq/transitions); reports every episode on mtq/metrics and in
 // <run_dir>/metrics/actor-<id>.jsonl.
 #ifndef MTQ_ACTOR_ACTOR_SERVICE_H_
 #define MTQ_ACTOR_ACTOR_SERVICE_H_
@@ -14,13 +14,13 @@
 #include <vector>
 
 #include "actor/episode_counters.h"
+#include "actor/transition_publisher.h"
 #include "core/batch.h"
 #include "core/dds.h"
 #include "core/metrics.h"
 #include "core/process.h"
 #include "core/wire_codec.h"
 #include "rl/sac.h"
-#include "storage/batch_log.h"
 #include "storage/life_result.h"
 #include "tasks/task.h"
 
@@ -69,9 +69,6 @@ class ActorService {
   int RunLife();
   void StartEpisode(Env* env);
   void StepEnv(Env* env);
-  // Appends one transition to the pending batch (publishing a full batch).
-  void AddTransition(const tasks::Observation& obs, const tasks::Action& a, float reward,
-                     const tasks::Observation& next, bool terminal, int task_id);
   void EndEpisode(Env* env, const tasks::StepResult& r);
   // Reads the counters an earlier run left in actor_log/ (none: all at 0).
   void RestoreEpisodeCounters();
@@ -81,40 +78,12 @@ class ActorService {
   void SaveEpisodeCounters(const Env* finished);
   // A stop was asked: SIGINT/SIGTERM, or a stop control on mtq/control.
   bool Stopping() const { return StopRequested() || stop_.load(); }
-  void Publish();
-  void WaitForReplay();  // pauses acting while no replay server is matched
-  // Writes one batch, blocking under flow control; false only when stopping.
-  bool WriteBatch(wire::TransitionBatch& w);
-  // A replay server (re)joined: resend the recent batches it may lack.
-  // False when a stop cut it short (nothing newer may be written then).
-  bool ResendRecent();
-  // At the end: waits for the replay server to acknowledge the written
-  // batches while it is matched: 10 s at most, or (wait_all) 10 min or until
-  // a stop is asked.
-  void DrainWriter(bool wait_all);
   std::string Counters() const;
 
   ProcessContext& ctx_;
   dds::Identity who_;
   std::vector<Env> envs_;
   std::mt19937_64 rng_;
-  Batch pending_;
-  int pending_n_ = 0;
-  bool pending_logged_ = false;  // pending_ is in the durable log already
-  uint64_t next_transition_seq_ = 0;
-  uint64_t batch_seq_ = 0;
-  // The last kResendBatches batches written, oldest first: what a restarted
-  // replay server may have lost (its reader queue and unflushed WAL tail).
-  static constexpr size_t kResendBatches = 256;
-  std::deque<wire::TransitionBatch> recent_;
-  int seen_matches_ = 0;
-  // actor.durable_log: recent_ outlives the process. Batches recovered from
-  // an earlier run are resent at the first match too, before any new batch
-  // (a new one would raise the server's high-water mark above them).
-  std::unique_ptr<storage::BatchLog> log_;
-  bool resend_recovered_ = false;
-  uint64_t log_recovered_ = 0;  // set before the status thread starts
-  std::atomic<uint64_t> resent_{0};
   uint64_t metric_seq_ = 0;
   // EpisodeCountersPath; empty in a single life, which has one episode.
   std::string episode_counters_path_;
@@ -123,9 +92,6 @@ class ActorService {
 
   std::atomic<uint64_t> env_steps_{0};
   std::atomic<uint64_t> episodes_{0};
-  std::atomic<uint64_t> batches_sent_{0};
-  std::atomic<uint64_t> transitions_sent_{0};  // in batches write() accepted
-  std::atomic<uint64_t> write_waits_{0};
   std::atomic<double> steps_per_s_{0};
   std::atomic<bool> stop_{false};
   PolicySlot policy_;
@@ -133,11 +99,10 @@ class ActorService {
   MetricsFile metrics_;
 
   std::unique_ptr<dds::Participant> participant_;
-  std::unique_ptr<dds::Writer<wire::TransitionBatchPubSubType>> transitions_;
-  // actor.single_life with a discriminator in the cluster: the same batches
-  // on mtq/life_transitions.
-  std::unique_ptr<dds::Writer<wire::TransitionBatchPubSubType>> life_writer_;
-  std::atomic<uint64_t> life_write_failures_{0};
+  // mtq/transitions, and in a single life with a discriminator the same
+  // batches on mtq/life_transitions; the publisher batches, logs and resends.
+  std::unique_ptr<DdsBatchChannel> transitions_, life_channel_;
+  std::unique_ptr<TransitionPublisher> publisher_;
   std::unique_ptr<dds::Writer<wire::MetricPubSubType>> metrics_writer_;
   std::unique_ptr<dds::Reader<wire::WeightsPubSubType>> policy_reader_;
   std::unique_ptr<dds::Reader<wire::ControlPubSubType>> control_reader_;

@@ -1,30 +1,23 @@
 // mtq-config: validates a run config and prints what the launcher needs.
 //   mtq-config --config run.pbtxt check     exit 2 with file:line:field on error
 //   mtq-config --config run.pbtxt cluster   the process list as JSON
+#include <CLI/CLI.hpp>
 #include <iostream>
 
 #include "core/config.h"
 #include "core/json.h"
 
 int main(int argc, char** argv) {
+  CLI::App app("Validates a run config and prints what the launcher needs.", "mtq-config");
   std::string path, command = "check";
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--config" && i + 1 < argc) {
-      path = argv[++i];
-    } else if (a == "--help") {
-      std::cout << "Usage: mtq-config --config FILE [check|cluster]\n";
-      return 0;
-    } else if (a.rfind("--", 0) != 0) {
-      command = a;
-    } else {
-      std::cerr << "mtq-config: unknown flag " << a << "\n";
-      return 2;
-    }
-  }
-  if (path.empty()) {
-    std::cerr << "mtq-config: --config is required\n";
-    return 2;
+  app.add_option("--config", path, "run config, Protobuf text format (.pbtxt)")->required();
+  app.add_option("command", command, "check: validate; cluster: the process list as JSON")
+      ->check(CLI::IsMember({"check", "cluster"}))
+      ->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;  // help on stdout; an error's message on stderr, exit 2
   }
   try {
     const mtq::LoadedConfig loaded = mtq::LoadRunConfig(path);
@@ -32,10 +25,6 @@ int main(int argc, char** argv) {
     if (command == "check") {
       std::cout << path << ": ok\n";
       return 0;
-    }
-    if (command != "cluster") {
-      std::cerr << "mtq-config: unknown command " << command << "\n";
-      return 2;
     }
     mtq::Json processes = mtq::Json::array();
     for (const auto& p : cfg.cluster().process())

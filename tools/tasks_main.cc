@@ -1,10 +1,12 @@
-// mtq-tasks: list the tasks, evaluate a policy, benchmark the physics.
+// mtq-tasks: list the tasks, evaluate a policy, benchmark the physics (CLI11 subcommands).
 //   mtq-tasks list
 //   mtq-tasks run --task NAME|all --policy scripted|random --episodes N --seed S
 //                 [--novelty R] [--mask-goal] [--max-steps N] [--stop-on-success] [--json]
 //   mtq-tasks bench [--task NAME|all] [--steps N] [--json]
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -17,17 +19,6 @@ namespace {
 
 using namespace mtq::tasks;
 
-constexpr const char* kUsage =
-    "usage:\n"
-    "  mtq-tasks list\n"
-    "  mtq-tasks run --task NAME|all --policy scripted|random [--episodes N] [--seed S]\n"
-    "                [--novelty R] [--mask-goal] [--max-steps N] [--stop-on-success] [--json]\n"
-    "  mtq-tasks bench [--task NAME|all] [--steps N] [--json]\n";
-
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
 struct Args {
   std::string task = "all", policy = "scripted";
   int episodes = 10, steps = 2000, max_steps = 500;
@@ -36,60 +27,12 @@ struct Args {
   bool mask_goal = false, json = false, stop_on_success = false;
 };
 
-long ParseInt(const std::string& flag, const std::string& v, long lo) {
-  char* end = nullptr;
-  long x = std::strtol(v.c_str(), &end, 10);
-  if (v.empty() || *end || x < lo)
-    throw UsageError(flag + ": expected an integer >= " + std::to_string(lo) + ", got '" + v + "'");
-  return x;
-}
-
-Args Parse(const std::string& command, int argc, char** argv) {
-  Args a;
-  for (int i = 2; i < argc; ++i) {
-    const std::string f = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw UsageError(f + " needs a value");
-      return argv[++i];
-    };
-    const bool run = command == "run";
-    if (f == "--task") {
-      a.task = value();
-    } else if (f == "--json") {
-      a.json = true;
-    } else if (run && f == "--policy") {
-      a.policy = value();
-      if (a.policy != "scripted" && a.policy != "random") {
-        throw UsageError("--policy: expected scripted or random, got '" + a.policy + "'");
-      }
-    } else if (run && f == "--episodes") {
-      a.episodes = static_cast<int>(ParseInt(f, value(), 1));
-    } else if (run && f == "--seed") {
-      a.seed = static_cast<uint64_t>(ParseInt(f, value(), 0));
-    } else if (run && f == "--max-steps") {
-      a.max_steps = static_cast<int>(ParseInt(f, value(), 1));
-    } else if (run && f == "--novelty") {
-      const std::string v = value();
-      char* end = nullptr;
-      a.novelty = std::strtof(v.c_str(), &end);
-      if (v.empty() || *end || !(a.novelty >= 0))
-        throw UsageError("--novelty: expected a radius >= 0, got '" + v + "'");
-    } else if (run && f == "--mask-goal") {
-      a.mask_goal = true;
-    } else if (run && f == "--stop-on-success") {
-      a.stop_on_success = true;
-    } else if (!run && f == "--steps") {
-      a.steps = static_cast<int>(ParseInt(f, value(), 1));
-    } else {
-      throw UsageError("unknown flag '" + f + "' for '" + command + "'");
-    }
-  }
-  if (a.task != "all" && TaskId(a.task) < 0) {
-    std::string valid;
-    for (const auto& n : TaskNames()) valid += (valid.empty() ? "" : ", ") + n;
-    throw UsageError("unknown task '" + a.task + "'; valid tasks: all, " + valid);
-  }
-  return a;
+// --task: "all" or one of the suite's names.
+std::string CheckTask(const std::string& task) {
+  if (task == "all" || TaskId(task) >= 0) return "";
+  std::string valid;
+  for (const auto& n : TaskNames()) valid += (valid.empty() ? "" : ", ") + n;
+  return "unknown task '" + task + "'; valid tasks: all, " + valid;
 }
 
 std::vector<std::string> Selected(const Args& a) {
@@ -177,28 +120,48 @@ int RunBench(const Args& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::fputs(kUsage, stderr);
-    return 2;
+  CLI::App app("The MuJoCo task suite on its own: scripted or random policies, novelty, speed.",
+               "mtq-tasks");
+  app.require_subcommand(1);
+  Args a;
+  app.add_subcommand("list", "the tasks, their ids and training layouts");
+  CLI::App* run = app.add_subcommand("run", "episodes of a scripted or random policy");
+  CLI::App* bench = app.add_subcommand("bench", "env steps per second against raw mj_step");
+  for (CLI::App* sub : {run, bench}) {
+    sub->add_option("--task", a.task, "a task name, or all")
+        ->check(CheckTask)
+        ->capture_default_str();
+    sub->add_flag("--json", a.json, "one JSON object per task");
   }
-  const std::string command = argv[1];
+  run->add_option("--policy", a.policy, "scripted or random")
+      ->check(CLI::IsMember({"scripted", "random"}))
+      ->capture_default_str();
+  run->add_option("--episodes", a.episodes, "episodes per task")
+      ->check(CLI::Range(1, std::numeric_limits<int>::max()))
+      ->capture_default_str();
+  run->add_option("--seed", a.seed, "first episode's seed")->capture_default_str();
+  run->add_option("--novelty", a.novelty, "objects moved within this radius (m)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  run->add_flag("--mask-goal", a.mask_goal, "zero the goal in the observation");
+  run->add_option("--max-steps", a.max_steps, "steps per episode")
+      ->check(CLI::Range(1, std::numeric_limits<int>::max()))
+      ->capture_default_str();
+  run->add_flag("--stop-on-success", a.stop_on_success, "end an episode at its first success");
+  bench->add_option("--steps", a.steps, "steps per repeat")
+      ->check(CLI::Range(1, std::numeric_limits<int>::max()))
+      ->capture_default_str();
   try {
-    if (command == "list") {
-      if (argc > 2) throw UsageError("list takes no flags");
-      return List();
-    }
-    if (command == "run") return Run(Parse(command, argc, argv));
-    if (command == "bench") return RunBench(Parse(command, argc, argv));
-    if (command == "-h" || command == "--help" || command == "help") {
-      std::fputs(kUsage, stdout);
-      return 0;
-    }
-    throw UsageError("unknown command '" + command + "'");
-  } catch (const UsageError& e) {
-    std::fprintf(stderr, "mtq-tasks: %s\n%s", e.what(), kUsage);
-    return 2;
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;  // help on stdout; an error's message on stderr, exit 2
+  }
+  try {
+    if (run->parsed()) return Run(a);
+    if (bench->parsed()) return RunBench(a);
+    return List();
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "mtq-tasks: error: %s\n", e.what());
+    std::fprintf(stderr, "mtq-tasks: %s\n", e.what());
     return 1;
   }
 }

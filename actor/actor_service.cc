@@ -139,10 +139,7 @@ ActorService::ActorService(ProcessContext& ctx)
   policy_reader_ = std::make_unique<dds::Reader<wire::WeightsPubSubType>>(
       *participant_, dds::kPolicyTopic, "policy_reader",
       [this](wire::Weights& w, const dds::fdds::SampleInfo&) {
-        if (w.header().run_id() != who_.run_id) {
-          drops_.Drop("foreign_run", w.header().run_id());
-          return;
-        }
+        if (!OfRun(w.header(), who_.run_id, &drops_)) return;
         if (w.kind() != "actor") {
           drops_.Drop("wrong_kind", w.kind());
           return;
@@ -155,10 +152,7 @@ ActorService::ActorService(ProcessContext& ctx)
   control_reader_ = std::make_unique<dds::Reader<wire::ControlPubSubType>>(
       *participant_, dds::kControlTopic, "control_reader",
       [this](wire::Control& c, const dds::fdds::SampleInfo&) {
-        if (c.header().run_id() != who_.run_id) {
-          drops_.Drop("foreign_run", c.header().run_id());
-          return;
-        }
+        if (!OfRun(c.header(), who_.run_id, &drops_)) return;
         if (!ControlTargets(c, "actor", who_.id)) return;
         if (c.command() == "stop") {
           stop_ = true;

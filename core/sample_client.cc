@@ -41,10 +41,7 @@ void SampleClient::OnReply(wire::SampleReply& r) {
                   "request " + std::to_string(r.request_id()) + " (no such client)");
     return;
   }
-  if (r.header().run_id() != who_.run_id) {
-    drops_.Drop("foreign_run", r.header().run_id());
-    return;
-  }
+  if (!OfRun(r.header(), who_.run_id, &drops_)) return;
   Batch b;
   std::string kind, detail;
   if (!BatchFromWire(r.batch(), &b, &kind, &detail)) {

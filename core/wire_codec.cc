@@ -121,6 +121,12 @@ uint64_t DropTally::Total() const {
   return t;
 }
 
+bool OfRun(const wire::MsgHeader& h, const std::string& run_id, DropTally* drops) {
+  if (h.run_id() == run_id) return true;
+  drops->Drop("foreign_run", h.run_id());
+  return false;
+}
+
 std::string DropTally::ToJson() const {
   Json o = Json::object();
   for (const auto& [k, v] : Snapshot()) o[k] = v;

@@ -51,6 +51,11 @@ class DropTally {
   RateLimitedLog log_;
 };
 
+// The one run filter: true when a sample's header is of `run_id`; a sample of
+// another run (a second cluster on the domain, a stranger) is counted in
+// `drops` as foreign_run, logged at most once a second, and to be dropped.
+bool OfRun(const wire::MsgHeader& h, const std::string& run_id, DropTally* drops);
+
 }  // namespace mtq
 
 namespace mtq {

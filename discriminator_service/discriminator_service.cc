@@ -86,10 +86,7 @@ std::string DiscriminatorService::Counters() const {
 }
 
 void DiscriminatorService::OnTransitions(wire::TransitionBatch& w) {
-  if (w.header().run_id() != who_.run_id) {
-    transition_drops_.Drop("foreign_run", w.header().run_id());
-    return;
-  }
+  if (!OfRun(w.header(), who_.run_id, &transition_drops_)) return;
   Batch b;
   std::string kind, detail;
   if (!BatchFromWire(w, &b, &kind, &detail) ||

@@ -19,7 +19,8 @@ LearnerService::LearnerService(ProcessContext& ctx)
                     static_cast<int>(ctx.config().learner().keep_checkpoints())),
       metrics_(ctx.run_dir(), "learner", ctx.id()) {
   const auto& cfg = ctx.config();
-  // On the discriminator's rewards (scaled by single_life.reward_scale), SAC adds no scale of its own.
+  // On the discriminator's rewards (scaled by single_life.reward_scale), SAC adds no scale of its
+  // own.
   sac_ = std::make_unique<rl::MtSac>(
       cfg.learner().qwale_reward() ? rl::SacConfigForRelabelledRewards(cfg.sac()) : cfg.sac(),
       cfg.seed());
@@ -75,10 +76,7 @@ LearnerService::LearnerService(ProcessContext& ctx)
     disc_reader_ = std::make_unique<dds::Reader<wire::WeightsPubSubType>>(
         *participant_, dds::kDiscriminatorTopic, "discriminator_reader",
         [this](wire::Weights& w, const dds::fdds::SampleInfo&) {
-          if (w.header().run_id() != who_.run_id) {
-            disc_drops_.Drop("foreign_run", w.header().run_id());
-            return;
-          }
+          if (!OfRun(w.header(), who_.run_id, &disc_drops_)) return;
           if (w.kind() != "discriminator") {
             disc_drops_.Drop("wrong_kind", w.kind());
             return;
@@ -209,7 +207,8 @@ int LearnerService::Run() {
         continue;
       }
       const auto& sl = ctx_.config().single_life();
-      const auto method = sl.methods_size() > 0 ? sl.methods(0) : config::SingleLifeConfig::MT_QWALE;
+      const auto method =
+          sl.methods_size() > 0 ? sl.methods(0) : config::SingleLifeConfig::MT_QWALE;
       disc_->RelabelRewards(&batch, sl.reward_scale(), rl::EnvRewardOf(method, sl));
       double sum = 0;
       for (float r : batch.reward) sum += r;

@@ -63,10 +63,7 @@ ReplayService::~ReplayService() {
 }
 
 bool ReplayService::ValidateTransitions(const wire::TransitionBatch& w, Batch* b) {
-  if (w.header().run_id() != who_.run_id) {
-    drops_.Drop("foreign_run", w.header().run_id());
-    return false;
-  }
+  if (!OfRun(w.header(), who_.run_id, &drops_)) return false;
   if (w.header().role() != "actor") {
     drops_.Drop("wrong_role", w.header().role());
     return false;
@@ -118,10 +115,7 @@ void ReplayService::InsertLoop() {
 }
 
 void ReplayService::OnRequest(wire::SampleRequest& r) {
-  if (r.header().run_id() != who_.run_id) {
-    drops_.Drop("foreign_run", r.header().run_id());
-    return;
-  }
+  if (!OfRun(r.header(), who_.run_id, &drops_)) return;
   if (r.batch_size() == 0 || r.batch_size() > kMaxWireBatch) {
     drops_.Drop("absurd_length", "batch_size " + std::to_string(r.batch_size()));
     return;
@@ -145,10 +139,7 @@ void ReplayService::OnRequest(wire::SampleRequest& r) {
 }
 
 void ReplayService::OnControl(wire::Control& c) {
-  if (c.header().run_id() != who_.run_id) {
-    drops_.Drop("foreign_run", c.header().run_id());
-    return;
-  }
+  if (!OfRun(c.header(), who_.run_id, &drops_)) return;
   if (!ControlTargets(c, "replay", who_.id)) return;
   if (c.command() == "stop") {
     RequestStop();

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "core/dds.h"
+#include "core/wire_codec.h"
 #include "tests/common/subprocess.h"
 
 namespace mtq {
@@ -24,6 +25,19 @@ wire::SampleReply Reply(const std::string& role, uint32_t id, uint64_t request) 
   r.batch().count(1);
   r.batch().obs().assign(39, 0.5f);
   return r;
+}
+
+TEST(RunFilterTest, OtherRunsAreCountedAndDropped) {
+  DropTally drops("test");
+  wire::MsgHeader h;
+  h.run_id("run-a");
+  EXPECT_TRUE(OfRun(h, "run-a", &drops));
+  EXPECT_EQ(drops.Total(), 0u);
+  h.run_id("run-b");
+  EXPECT_FALSE(OfRun(h, "run-a", &drops));
+  h.run_id("");
+  EXPECT_FALSE(OfRun(h, "run-a", &drops));
+  EXPECT_EQ(drops.Snapshot().at("foreign_run"), 2u);
 }
 
 TEST(ReplyFilterTest, PeeksTheAddressFromTheCdr) {

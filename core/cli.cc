@@ -55,7 +55,7 @@ bool FlagParser::Parse(const std::vector<std::string>& args) {
   app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);  // last one wins
   for (const Flag& f : flags_) f.declare(&app);
   positional_.clear();
-  app.add_option("args", positional_, "positional arguments")
+  app.add_option("positional", positional_, "positional arguments")
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes them last first
   try {

@@ -4,7 +4,6 @@
 #define MTQ_CORE_JSON_H_
 
 #include <charconv>
-#include <cstdlib>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -23,8 +22,9 @@ struct JsonSerializer<float> {
   static void to_json(BasicJson& j, float f) {
     char buf[32];
     const auto r = std::to_chars(buf, buf + sizeof buf, f);
-    *r.ptr = '\0';
-    j = static_cast<double>(std::strtod(buf, nullptr));
+    double d = f;
+    std::from_chars(buf, r.ptr, d);  // locale-independent, as to_chars
+    j = d;
   }
   template <typename BasicJson>
   static void from_json(const BasicJson& j, float& f) {

@@ -56,7 +56,18 @@ std::vector<float> PriorRawQ(const Batch& prior, const MtSac& frozen, bool maske
                              float hi) {
   std::vector<float> q;
   if (masked) {
-    frozen.CriticQ1(prior, &q);
+    // In slices: the whole prior at once would hold its activations (about
+    // 200 MB for the shipped one) at the same time.
+    constexpr int kSlice = 4096;
+    q.reserve(prior.size);
+    std::vector<float> part;
+    std::vector<int64_t> idx;
+    for (int64_t at = 0; at < prior.size; at += kSlice) {
+      idx.clear();
+      for (int64_t i = at; i < std::min<int64_t>(prior.size, at + kSlice); ++i) idx.push_back(i);
+      frozen.CriticQ1(Subset(prior, idx), &part);
+      q.insert(q.end(), part.begin(), part.end());
+    }
   } else {
     if (prior.prior_q.size() != static_cast<size_t>(prior.size))
       throw std::invalid_argument("PriorRawQ: the prior has no prior_q column");

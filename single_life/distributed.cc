@@ -25,6 +25,9 @@ mtq::config::RunConfig DistributedLifeConfig(const mtq::config::RunConfig& base,
   if (!RunsDistributed(method))
     throw std::invalid_argument(storage::MethodName(method) +
                                 " has no distributed mode (run it lockstep)");
+  if (base.single_life().own_task_share() >= 0)
+    throw std::invalid_argument(
+        "single_life.own_task_share is for lockstep lives; the distributed mode samples uniformly");
   const int tid = mtq::tasks::TaskId(task);
   if (tid < 0 || tid >= static_cast<int>(base.sac().num_tasks()))
     throw std::invalid_argument("task " + task + " is unknown or outside sac.num_tasks");

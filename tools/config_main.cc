@@ -10,6 +10,7 @@
 int main(int argc, char** argv) {
   CLI::App app("Validates a run config and prints what the launcher needs.", "mtq-config");
   std::string path, command = "check";
+  app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);  // last one wins
   app.add_option("--config", path, "run config, Protobuf text format (.pbtxt)")->required();
   app.add_option("command", command, "check: validate; cluster: the process list as JSON")
       ->check(CLI::IsMember({"check", "cluster"}))

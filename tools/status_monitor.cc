@@ -50,11 +50,20 @@ uint64_t StatusMonitor::malformed_dropped() const {
   return malformed_;
 }
 
-// Json::accept validates without building a value, iteratively, so a hostile
-// sample nested a million deep costs no stack.
+// Nesting deeper than this is refused: nlohmann's parser is iterative, but
+// copying and printing a value recurse, and so does the launcher's json.loads.
+constexpr int kMaxJsonDepth = 16;
+
 bool IsJsonObject(const std::string& s) {
-  const size_t first = s.find_first_not_of(" \t\r\n");
-  return first != std::string::npos && s[first] == '{' && Json::accept(s);
+  bool too_deep = false;
+  const Json j = Json::parse(
+      s,
+      [&](int depth, Json::parse_event_t, Json&) {
+        if (depth > kMaxJsonDepth) too_deep = true;
+        return !too_deep;  // discards the rest at once
+      },
+      /*allow_exceptions=*/false);
+  return !too_deep && j.is_object();
 }
 
 uint64_t StatusMonitor::foreign_dropped() const {

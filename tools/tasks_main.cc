@@ -123,6 +123,7 @@ int main(int argc, char** argv) {
   CLI::App app("The MuJoCo task suite on its own: scripted or random policies, novelty, speed.",
                "mtq-tasks");
   app.require_subcommand(1);
+  app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);  // last one wins
   Args a;
   app.add_subcommand("list", "the tasks, their ids and training layouts");
   CLI::App* run = app.add_subcommand("run", "episodes of a scripted or random policy");

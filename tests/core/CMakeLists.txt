@@ -7,3 +7,4 @@ target_compile_definitions(dds_exchange_test PRIVATE MTQ_TESTDATA="${CMAKE_CURRE
 # The reply topic's requester filter (in-process participants, no binaries).
 mtq_add_test(reply_filter_test SOURCES reply_filter_test.cc LIBS mtq_dds TIMEOUT 60)
 target_compile_definitions(reply_filter_test PRIVATE MTQ_REPO_ROOT="${CMAKE_SOURCE_DIR}")
+mtq_add_test(status_json_test SOURCES status_json_test.cc LIBS mtq_tools TIMEOUT 30)

@@ -26,6 +26,7 @@ TEST(Crc32Test, ChainingEqualsOnePass) {
     chained = Crc32(data.data() + at, std::min<size_t>(777, data.size() - at), chained);
   EXPECT_EQ(chained, whole);
   EXPECT_EQ(Crc32(data.data(), 0, whole), whole);  // no bytes: unchanged
+  EXPECT_EQ(Crc32(nullptr, 0, whole), whole);      // zlib alone would say 0
 }
 
 }  // namespace

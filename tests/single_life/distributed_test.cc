@@ -72,6 +72,13 @@ TEST(DistributedLife, EnvRewardVariantIsQwaleWithTheSeedsScaling) {
   EXPECT_EQ(c.discriminator().prior_checkpoint(), "/p/checkpoint.bin");
 }
 
+TEST(DistributedLife, OwnTaskShareIsRefusedNotIgnored) {
+  auto base = Base();
+  base.mutable_single_life()->set_own_task_share(0.5f);
+  EXPECT_THROW(sl::DistributedLifeConfig(base, "push", SL::MT_QWALE, false, 1, "/p"),
+               std::invalid_argument);
+}
+
 TEST(DistributedLife, FinetuneHasNoDiscriminatorAndFrozenIsRefused) {
   const auto c = sl::DistributedLifeConfig(Base(), "push", SL::MT_SAC_FINETUNE, false, 1, "/p");
   EXPECT_EQ(Count(c, "discriminator"), 0);

@@ -53,14 +53,7 @@ class PickPlacePolicy : public ScriptedPolicy {
  public:
   Action Act(const Observation& o) override {
     const auto p = policy::Parse(o);
-    const bool at_object = Dist(p.hand, p.obj) < 0.02;
-    if (!at_object) {
-      if (DistXY(p.hand, p.obj) > 0.012) {
-        return policy::Move(p.hand, policy::Add(p.obj, 0, 0, 0.08), 25, -1);
-      }
-      return policy::Move(p.hand, p.obj, 25, -1);
-    }
-    if (p.grip > 0.5) return policy::Move(p.hand, p.obj, 25, 1);  // wait for the fingers
+    if (const auto grasping = GraspPuck(p)) return *grasping;
     return policy::Move(p.hand, p.goal, 25, 1);
   }
 };

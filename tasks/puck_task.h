@@ -5,11 +5,28 @@
 #define MTQ_TASKS_PUCK_TASK_H_
 
 #include <cmath>
+#include <optional>
 
+#include "tasks/policy_util.h"
 #include "tasks/reward.h"
 #include "tasks/task.h"
 
 namespace mtq::tasks::internal {
+
+// The puck experts' grasp, Meta-World's: above the puck (8 cm) until aligned
+// within 1.2 cm in x-y, down onto it with the gripper open, then close and
+// wait for the fingers; nullopt once they have closed on it (the expert's
+// own move follows).
+inline std::optional<Action> GraspPuck(const policy::Parsed& p) {
+  if (policy::Dist(p.hand, p.obj) >= 0.02) {
+    if (policy::DistXY(p.hand, p.obj) > 0.012) {
+      return policy::Move(p.hand, policy::Add(p.obj, 0, 0, 0.08), 25, -1);
+    }
+    return policy::Move(p.hand, p.obj, 25, -1);
+  }
+  if (p.grip > 0.5) return policy::Move(p.hand, p.obj, 25, 1);  // wait for the fingers
+  return std::nullopt;
+}
 
 // The puck tasks' common spec; each task adds its goal range and region.
 inline TaskSpec PuckSpec(const char* name) {

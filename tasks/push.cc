@@ -53,13 +53,7 @@ class PushPolicy : public ScriptedPolicy {
  public:
   Action Act(const Observation& o) override {
     const auto p = policy::Parse(o);
-    if (Dist(p.hand, p.obj) >= 0.02) {
-      if (DistXY(p.hand, p.obj) > 0.012) {
-        return policy::Move(p.hand, policy::Add(p.obj, 0, 0, 0.08), 25, -1);
-      }
-      return policy::Move(p.hand, p.obj, 25, -1);
-    }
-    if (p.grip > 0.5) return policy::Move(p.hand, p.obj, 25, 1);
+    if (const auto grasping = GraspPuck(p)) return *grasping;
     // Along the table at the goal's height (the puck's centre): relative to the
     // puck, a firm grasp would lift it a little more at every step.
     return policy::Move(p.hand, {p.goal[0], p.goal[1], p.goal[2] + 0.005}, 25, 1);

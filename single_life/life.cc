@@ -38,6 +38,14 @@ std::vector<int64_t> OfTask(const mtq::Batch& src, int only_task) {
   return idx;
 }
 
+// Item indices of src that belong to any task but `task`.
+std::vector<int64_t> OfOtherTasks(const mtq::Batch& src, int task) {
+  std::vector<int64_t> idx;
+  for (int64_t i = 0; i < src.size; ++i)
+    if (src.task[i] != task) idx.push_back(i);
+  return idx;
+}
+
 // The SAC buffer's prior part: at most `keep` items (all when keep < 0) of
 // only_task's data, or of every task's, shared evenly and the newest of each.
 // An even share, not the plain last `keep`: an export lists the tasks one
@@ -58,16 +66,6 @@ mtq::Batch BufferPrior(const mtq::Batch& prior, int64_t keep, int only_task) {
 
 // A uniform draw in [0, 1) from the buffer's generator.
 double Uniform(uint64_t* rng) { return static_cast<double>(Next(rng) >> 11) * 0x1.0p-53; }
-
-void SampleFrom(const mtq::Batch& src, int n, uint64_t* rng, mtq::Batch* out) {
-  out->Resize(n);
-  if (!src.prior_q.empty())
-    out->prior_q.resize(n);
-  else
-    out->prior_q.clear();
-  for (int j = 0; j < n; ++j)
-    CopyItem(src, static_cast<int64_t>(Next(rng) % static_cast<uint64_t>(src.size)), out, j);
-}
 
 }  // namespace
 
@@ -123,21 +121,17 @@ void MixedBuffer::Add(const float* obs, const float* act, float reward, const fl
   ++online_.size;
 }
 
-void MixedBuffer::SampleOwnShare(int n, int own_task, float own_share, uint64_t* rng,
-                                 mtq::Batch* out) const {
-  if (own_prior_task_ != own_task) {  // split once: the prior part never changes
-    own_prior_ = OfTask(prior_, own_task);
-    other_prior_.clear();
-    for (int64_t i = 0; i < prior_.size; ++i)
-      if (prior_.task[i] != own_task) other_prior_.push_back(i);
-    own_prior_task_ = own_task;
-  }
+void MixedBuffer::SetLifeTask(int task) {
+  own_prior_ = OfTask(prior_, task);
+  other_prior_ = OfOtherTasks(prior_, task);
+}
+
+void MixedBuffer::SampleOwnShare(int n, float own_share, uint64_t* rng, mtq::Batch* out) const {
   out->Resize(n);
   out->prior_q.clear();
   const uint64_t own_total = own_prior_.size() + static_cast<uint64_t>(online_.size);
   for (int j = 0; j < n; ++j) {
-    const bool from_own =
-        other_prior_.empty() || (own_total > 0 && Uniform(rng) < own_share);
+    const bool from_own = other_prior_.empty() || (own_total > 0 && Uniform(rng) < own_share);
     if (!from_own) {
       CopyItem(prior_, other_prior_[Next(rng) % other_prior_.size()], out, j);
       continue;
@@ -199,9 +193,13 @@ storage::LifeResult RunLife(const LifeOptions& o) {
   const int only_task = o.method == SL::QWALE_SINGLE_TASK ? tid : -1;
   MixedBuffer buffer(o.prior->data, static_cast<int64_t>(sl.prior_transitions()), only_task,
                      o.mask_goal);
+  if (shared) buffer.SetLifeTask(tid);
   std::unique_ptr<mtq::rl::MtSac> frozen;
   std::unique_ptr<mtq::rl::Discriminator> disc;
-  mtq::Batch disc_prior, disc_own, disc_other;
+  // D's prior samples: the life task's and the others', drawn own_share : 1 - own_share
+  // (shared), else all of them as one (disc_own, share 1).
+  mtq::Batch disc_own, disc_other;
+  const float own_share = shared ? sl.own_task_share() : 1.f;
   mtq::rl::TaskQNormaliser qnorm;
   if (qwale) {
     // As the distributed discriminator does (discriminator_service.cc).
@@ -212,7 +210,7 @@ storage::LifeResult RunLife(const LifeOptions& o) {
     frozen = std::make_unique<mtq::rl::MtSac>(cfg.sac(), o.seed * 2 + 2);
     frozen->Load(o.prior->checkpoint);
     disc = std::make_unique<mtq::rl::Discriminator>(cfg.discriminator(), o.seed * 2 + 3);
-    disc_prior = Subset(o.prior->data, OfTask(o.prior->data, only_task));
+    mtq::Batch disc_prior = Subset(o.prior->data, OfTask(o.prior->data, only_task));
     if (o.mask_goal) mtq::MaskGoals(&disc_prior);
     if (disc_prior.size == 0) throw std::runtime_error("no prior data for the discriminator");
     disc_prior.prior_q =
@@ -221,11 +219,10 @@ storage::LifeResult RunLife(const LifeOptions& o) {
                                           disc_prior.prior_q.size());
     qnorm.Apply(&disc_prior);
     if (shared) {
-      std::vector<int64_t> other;
-      for (int64_t i = 0; i < disc_prior.size; ++i)
-        if (disc_prior.task[i] != tid) other.push_back(i);
       disc_own = Subset(disc_prior, OfTask(disc_prior, tid));
-      disc_other = Subset(disc_prior, other);
+      disc_other = Subset(disc_prior, OfOtherTasks(disc_prior, tid));
+    } else {
+      disc_own = std::move(disc_prior);
     }
   }
   if (trains && buffer.prior_size() == 0 && sl.learning_starts() == 0)
@@ -276,17 +273,14 @@ storage::LifeResult RunLife(const LifeOptions& o) {
         latest.task[0] = tid;
         frozen->CriticQ1(latest, &q1);
         const float baseline = qnorm(tid, q1[0]);
-        if (shared)
-          SampleShared(disc_own, disc_other, sl.own_task_share(), dbatch, &sample_rng, &dp_batch);
-        else
-          SampleFrom(disc_prior, dbatch, &sample_rng, &dp_batch);
+        SampleShared(disc_own, disc_other, own_share, dbatch, &sample_rng, &dp_batch);
         buffer.Sample(dbatch, &sample_rng, &do_batch, /*online_only=*/true);
         res.last_disc_loss = disc->Update(dp_batch, do_batch, baseline, tid);
         ++res.disc_updates;
       }
       if (buffer.online_size() >= static_cast<int64_t>(sl.learning_starts())) {
         if (shared)
-          buffer.SampleOwnShare(batch, tid, sl.own_task_share(), &sample_rng, &sac_batch);
+          buffer.SampleOwnShare(batch, own_share, &sample_rng, &sac_batch);
         else
           buffer.Sample(batch, &sample_rng, &sac_batch);
         if (qwale) disc->RelabelRewards(&sac_batch, sl.reward_scale(), env_reward);

@@ -83,10 +83,11 @@ class MixedBuffer {
   void Add(const float* obs, const float* act, float reward, const float* next_obs, bool terminal,
            int task);
   void Sample(int n, uint64_t* rng_state, mtq::Batch* out, bool online_only = false) const;
+  // Splits the prior part by the life's task, for SampleOwnShare.
+  void SetLifeTask(int task);
   // Each item from the life task's own data (its prior and the online ones)
   // with probability own_share, else from the other tasks' prior.
-  void SampleOwnShare(int n, int own_task, float own_share, uint64_t* rng_state,
-                      mtq::Batch* out) const;
+  void SampleOwnShare(int n, float own_share, uint64_t* rng_state, mtq::Batch* out) const;
   int64_t prior_size() const { return prior_.size; }
   int64_t online_size() const { return online_.size; }
   const mtq::Batch& prior() const { return prior_; }
@@ -94,9 +95,7 @@ class MixedBuffer {
 
  private:
   mtq::Batch prior_, online_;
-  // SampleOwnShare's split of prior_ by task, made at its first call.
-  mutable int own_prior_task_ = -1;
-  mutable std::vector<int64_t> own_prior_, other_prior_;
+  std::vector<int64_t> own_prior_, other_prior_;  // SetLifeTask's split of prior_
 };
 
 }  // namespace mtq::single_life

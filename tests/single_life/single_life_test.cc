@@ -297,7 +297,8 @@ TEST(SingleLife, MixedBufferOwnShareCountsTheOnlineDataAsTheLifeTasks) {
   for (int i = 0; i < 10; ++i) buffer.Add(obs.data(), act.data(), 9.f, obs.data(), false, 1);
   uint64_t rng = 3;
   mtq::Batch out;
-  buffer.SampleOwnShare(8000, 1, 0.5f, &rng, &out);
+  buffer.SetLifeTask(1);
+  buffer.SampleOwnShare(8000, 0.5f, &rng, &out);
   const auto own = std::count(out.task.begin(), out.task.end(), 1);
   const auto online = std::count(out.reward.begin(), out.reward.end(), 9.f);
   EXPECT_NEAR(own / 8000.0, 0.5, 0.03);

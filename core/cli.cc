@@ -52,7 +52,7 @@ bool FlagParser::Parse(int argc, char** argv) {
 
 bool FlagParser::Parse(const std::vector<std::string>& args) {
   CLI::App app(description_, program_);
-  app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);  // last one wins
+  UseLastOfRepeatedFlags(&app);
   for (const Flag& f : flags_) f.declare(&app);
   positional_.clear();
   app.add_option("positional", positional_, "positional arguments")
@@ -79,6 +79,19 @@ std::string FlagParser::Usage() const {
   }
   os << "  --help\n      print this help\n";
   return os.str();
+}
+
+void UseLastOfRepeatedFlags(CLI::App* app) {
+  app->option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+}
+
+std::optional<int> ParseCommandLine(CLI::App* app, int argc, char** argv) {
+  try {
+    app->parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app->exit(e) == 0 ? 0 : 2;
+  }
+  return std::nullopt;
 }
 
 void CommonFlags::Register(FlagParser* parser) {

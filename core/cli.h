@@ -14,6 +14,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -58,6 +59,13 @@ class FlagParser {
   std::vector<Flag> flags_;
   std::vector<std::string> positional_;
 };
+
+// For binaries that declare their own CLI11 app (subcommands, positional
+// commands): a repeated flag takes its last value, as FlagParser's do.
+void UseLastOfRepeatedFlags(CLI::App* app);
+// Parses argv into `app`. Returns the exit code when the binary should stop:
+// 0 after --help (printed on stdout), 2 after a usage error (on stderr).
+std::optional<int> ParseCommandLine(CLI::App* app, int argc, char** argv);
 
 // The flags every process takes.
 struct CommonFlags {

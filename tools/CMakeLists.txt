@@ -30,7 +30,7 @@ target_link_libraries(mtq-prior PRIVATE mtq_rl mtq_storage)
 # The task suite on its own (scripted/random policies, novelty, speed).
 add_executable(mtq-tasks tasks_main.cc)
 mtq_target_defaults(mtq-tasks)
-target_link_libraries(mtq-tasks PRIVATE mtq_tasks)
+target_link_libraries(mtq-tasks PRIVATE mtq_tasks mtq_core)
 
 add_executable(mtq-topic topic_main.cc)
 mtq_target_defaults(mtq-topic)

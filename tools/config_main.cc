@@ -4,22 +4,19 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "core/cli.h"
 #include "core/config.h"
 #include "core/json.h"
 
 int main(int argc, char** argv) {
   CLI::App app("Validates a run config and prints what the launcher needs.", "mtq-config");
   std::string path, command = "check";
-  app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);  // last one wins
+  mtq::UseLastOfRepeatedFlags(&app);
   app.add_option("--config", path, "run config, Protobuf text format (.pbtxt)")->required();
   app.add_option("command", command, "check: validate; cluster: the process list as JSON")
       ->check(CLI::IsMember({"check", "cluster"}))
       ->capture_default_str();
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;  // help on stdout; an error's message on stderr, exit 2
-  }
+  if (const auto exit_code = mtq::ParseCommandLine(&app, argc, argv)) return *exit_code;
   try {
     const mtq::LoadedConfig loaded = mtq::LoadRunConfig(path);
     const auto& cfg = loaded.config();

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "core/cli.h"
 #include "core/json.h"
 #include "tasks/runner.h"
 #include "tasks/task.h"
@@ -123,7 +124,7 @@ int main(int argc, char** argv) {
   CLI::App app("The MuJoCo task suite on its own: scripted or random policies, novelty, speed.",
                "mtq-tasks");
   app.require_subcommand(1);
-  app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);  // last one wins
+  mtq::UseLastOfRepeatedFlags(&app);
   Args a;
   app.add_subcommand("list", "the tasks, their ids and training layouts");
   CLI::App* run = app.add_subcommand("run", "episodes of a scripted or random policy");
@@ -152,11 +153,7 @@ int main(int argc, char** argv) {
   bench->add_option("--steps", a.steps, "steps per repeat")
       ->check(CLI::Range(1, std::numeric_limits<int>::max()))
       ->capture_default_str();
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;  // help on stdout; an error's message on stderr, exit 2
-  }
+  if (const auto exit_code = mtq::ParseCommandLine(&app, argc, argv)) return *exit_code;
   try {
     if (run->parsed()) return Run(a);
     if (bench->parsed()) return RunBench(a);

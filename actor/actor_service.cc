@@ -178,7 +178,7 @@ std::string ActorService::Counters() const {
                        {"policy_version", policy_.version()},
                        {"steps_per_s", steps_per_s_.load()},
                        {"envs", envs_.size()},
-                       {"dropped", ParseJson(drops_.ToJson())}});
+                       {"dropped", drops_.ToJson()}});
 }
 
 void ActorService::StartEpisode(Env* env) {

@@ -127,10 +127,10 @@ bool OfRun(const wire::MsgHeader& h, const std::string& run_id, DropTally* drops
   return false;
 }
 
-std::string DropTally::ToJson() const {
+Json DropTally::ToJson() const {
   Json o = Json::object();
   for (const auto& [k, v] : Snapshot()) o[k] = v;
-  return JsonText(o);
+  return o;
 }
 
 }  // namespace mtq

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/batch.h"
+#include "core/json.h"
 #include "core/logging.h"
 #include "idl/mtq_wire.h"
 #include "idl/nn.pb.h"
@@ -42,7 +43,7 @@ class DropTally {
   void Drop(const std::string& kind, const std::string& detail, uint64_t n = 1);
   std::map<std::string, uint64_t> Snapshot() const;
   uint64_t Total() const;
-  std::string ToJson() const;  // {"kind": count, ...}
+  Json ToJson() const;  // {"kind": count, ...}
 
  private:
   std::string what_;

@@ -78,11 +78,11 @@ std::string DiscriminatorService::Counters() const {
                        {"loss", last_loss_.load()},
                        {"prior_batches", prior_->received()},
                        {"online_batches", online_->received()},
-                       {"dropped_prior", ParseJson(prior_->drops().ToJson())},
-                       {"dropped_online", ParseJson(online_->drops().ToJson())},
+                       {"dropped_prior", prior_->drops().ToJson()},
+                       {"dropped_online", online_->drops().ToJson()},
                        {"online_seen", online_seen_.load()},
                        {"baseline", last_baseline_.load()},
-                       {"dropped_transitions", ParseJson(transition_drops_.ToJson())}});
+                       {"dropped_transitions", transition_drops_.ToJson()}});
 }
 
 void DiscriminatorService::OnTransitions(wire::TransitionBatch& w) {

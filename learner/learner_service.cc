@@ -73,6 +73,9 @@ LearnerService::LearnerService(ProcessContext& ctx)
                       "needs online data: sample_table 'uniform', 'mixed' or 'online'");
     }
     disc_ = std::make_unique<rl::Discriminator>(cfg.discriminator(), cfg.seed() + 31);
+    const auto& sl = cfg.single_life();
+    env_reward_ = rl::EnvRewardOf(
+        sl.methods_size() > 0 ? sl.methods(0) : config::SingleLifeConfig::MT_QWALE, sl);
     disc_reader_ = std::make_unique<dds::Reader<wire::WeightsPubSubType>>(
         *participant_, dds::kDiscriminatorTopic, "discriminator_reader",
         [this](wire::Weights& w, const dds::fdds::SampleInfo&) {
@@ -110,11 +113,11 @@ std::string LearnerService::Counters() const {
                        {"updates_per_s", updates_per_s_.load()},
                        {"batches_received", samples_->received()},
                        {"sample_waits", samples_->waits()},
-                       {"dropped", ParseJson(samples_->drops().ToJson())},
+                       {"dropped", samples_->drops().ToJson()},
                        {"discriminator_version", disc_version_.load()},
                        {"discriminator_waits", disc_waits_.load()},
                        {"mean_train_reward", mean_train_reward_.load()},
-                       {"dropped_discriminator", ParseJson(disc_drops_.ToJson())}});
+                       {"dropped_discriminator", disc_drops_.ToJson()}});
 }
 
 bool LearnerService::RefreshDiscriminator() {
@@ -206,10 +209,7 @@ int LearnerService::Run() {
         SleepOrStop(20);
         continue;
       }
-      const auto& sl = ctx_.config().single_life();
-      const auto method =
-          sl.methods_size() > 0 ? sl.methods(0) : config::SingleLifeConfig::MT_QWALE;
-      disc_->RelabelRewards(&batch, sl.reward_scale(), rl::EnvRewardOf(method, sl));
+      disc_->RelabelRewards(&batch, ctx_.config().single_life().reward_scale(), env_reward_);
       double sum = 0;
       for (float r : batch.reward) sum += r;
       mean_train_reward_ = sum / batch.size;

@@ -50,6 +50,7 @@ class LearnerService {
   // The QWALE reward (learner.qwale_reward): the reader thread parks the
   // newest weights in pending_disc_; the update thread imports them into disc_.
   std::unique_ptr<rl::Discriminator> disc_;
+  rl::EnvReward env_reward_ = rl::EnvReward::kNone;  // the life's method and add_env_reward
   std::mutex disc_mu_;
   std::unique_ptr<nn::NetParams> pending_disc_;  // guarded by disc_mu_
   uint64_t pending_disc_version_ = 0;            // guarded by disc_mu_

@@ -193,7 +193,7 @@ void ReplayService::Reply(const wire::SampleRequest& r, const Batch& b) {
   ++replies_;
 }
 
-std::string ReplayService::Counters() const {
+Json ReplayService::CounterValues() const {
   const ReplayStats s = store_->stats();
   int64_t online = 0, prior = 0;
   for (auto v : s.online_size) online += v;
@@ -202,23 +202,23 @@ std::string ReplayService::Counters() const {
       {"wrong_dims", s.drops.wrong_dims}, {"absurd_length", s.drops.absurd_length},
       {"non_finite", s.drops.non_finite}, {"unknown_task", s.drops.unknown_task},
       {"duplicates", s.drops.duplicates}, {"wal_errors", s.drops.wal_errors}};
-  return JsonText(Json{{"online_size", online},
-                       {"prior_size", prior},
-                       {"online_size_per_task", s.online_size},
-                       {"inserts", s.inserts},
-                       {"recovered", s.recovered},
-                       {"samples", s.samples},
-                       {"replies", replies_.load()},
-                       {"batches_in", batches_in_.load()},
-                       {"insert_waits", insert_waits_.load()},
-                       {"wal_retries", wal_retries_.load()},
-                       {"actors", s.actors},
-                       {"dropped", ParseJson(drops_.ToJson())},
-                       {"store_dropped", store_drops}});
+  return Json{{"online_size", online},
+              {"prior_size", prior},
+              {"online_size_per_task", s.online_size},
+              {"inserts", s.inserts},
+              {"recovered", s.recovered},
+              {"samples", s.samples},
+              {"replies", replies_.load()},
+              {"batches_in", batches_in_.load()},
+              {"insert_waits", insert_waits_.load()},
+              {"wal_retries", wal_retries_.load()},
+              {"actors", s.actors},
+              {"dropped", drops_.ToJson()},
+              {"store_dropped", store_drops}};
 }
 
 void ReplayService::WriteMetrics() {
-  metrics_.Write(JsonText(Json{{"t", dds::NowNs() * 1e-9}, {"counters", ParseJson(Counters())}}));
+  metrics_.Write(JsonText(Json{{"t", dds::NowNs() * 1e-9}, {"counters", CounterValues()}}));
 }
 
 int ReplayService::Run() {

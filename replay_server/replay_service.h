@@ -37,7 +37,8 @@ class ReplayService {
   void ServeLoop(bool limited);
   void Reply(const wire::SampleRequest& r, const Batch& b);
   void WriteMetrics();
-  std::string Counters() const;
+  Json CounterValues() const;
+  std::string Counters() const { return JsonText(CounterValues()); }
 
   ProcessContext& ctx_;
   dds::Identity who_;

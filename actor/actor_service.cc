@@ -96,6 +96,7 @@ ActorService::ActorService(ProcessContext& ctx)
                       "actor.single_life takes no expert_episodes, random_steps or "
                       "max_env_steps (the life's limit is single_life.max_steps)");
     }
+    options.layout = tasks::LayoutKind::kNominal;  // the novelty is always around nominal
     if (options.novelty_radius <= 0) options.novelty_radius = 0.3f;
     options.max_episode_steps =
         static_cast<int>(std::min<uint64_t>(cfg.single_life().max_steps(), INT_MAX));

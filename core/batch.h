@@ -25,9 +25,13 @@ struct Batch {
   std::vector<uint8_t> terminal;  // size; 1 = true terminal (no bootstrap)
   std::vector<int32_t> task;      // size; task id 0..num_tasks-1
   std::vector<float> prior_q;     // size or empty: normalised prior-critic Q
+  // Rows [0, demo_count) are demonstrations (the replay server's demo table):
+  // the learner's behaviour-cloning term reads them.
+  int demo_count = 0;
 
   void Resize(int n) {
     size = n;
+    demo_count = std::min(demo_count, n);
     obs.resize(static_cast<size_t>(n) * kObsDim);
     action.resize(static_cast<size_t>(n) * kActDim);
     reward.resize(n);

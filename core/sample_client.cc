@@ -1,5 +1,7 @@
 #include "core/sample_client.h"
 
+#include <algorithm>
+
 namespace mtq::dds {
 namespace {
 
@@ -55,6 +57,12 @@ void SampleClient::OnReply(wire::SampleReply& r) {
     }
     b.prior_q.assign(r.prior_q().begin(), r.prior_q().end());
   }
+  if (r.demo_count() > static_cast<uint32_t>(b.size)) {
+    drops_.Drop("wrong_dims", "demo_count " + std::to_string(r.demo_count()) + " > size " +
+                                  std::to_string(b.size));
+    return;
+  }
+  b.demo_count = static_cast<int>(r.demo_count());
   // Values too: a reply is trusted no more than any other sample.
   if (!BatchValuesValid(b, num_tasks_.load(), &kind, &detail)) {
     drops_.Drop(kind, "request " + std::to_string(r.request_id()) + ": " + detail);
@@ -84,6 +92,7 @@ void SampleClient::TopUpLocked() {
     r.batch_size(batch_size_);
     r.table(table_);
     r.task(-1);
+    r.demo_count(std::min(demo_count_, batch_size_));
     outstanding_[id] = now;
     requests_.Write(r);
   }
@@ -106,6 +115,16 @@ bool SampleClient::Next(Batch* out, std::chrono::milliseconds timeout) {
   ready_.pop_front();
   TopUpLocked();
   return true;
+}
+
+void SampleClient::set_table(const std::string& table) {
+  std::lock_guard<std::mutex> lock(mu_);
+  table_ = table;
+}
+
+void SampleClient::set_demo_count(uint32_t n) {
+  std::lock_guard<std::mutex> lock(mu_);
+  demo_count_ = n;
 }
 
 uint64_t SampleClient::received() const {

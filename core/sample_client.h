@@ -26,6 +26,11 @@ class SampleClient {
                std::chrono::milliseconds resend_after = std::chrono::milliseconds(3000));
   // Replies with a task id outside [0, n) are dropped ("unknown_task"); 0 = unchecked.
   void set_num_tasks(int n) { num_tasks_.store(n); }
+  // What requests made from now on ask for (batches already asked for or
+  // ready keep theirs): the table, and how many rows of each batch come from
+  // the demo table (clamped to the batch size).
+  void set_table(const std::string& table);
+  void set_demo_count(uint32_t n);
   // Waits up to `timeout` for the next batch; false on timeout.
   bool Next(Batch* out, std::chrono::milliseconds timeout);
   uint64_t received() const;
@@ -37,8 +42,9 @@ class SampleClient {
   void TopUpLocked();  // requires mu_
 
   Identity who_;
-  std::string table_;
+  std::string table_;  // guarded by mu_
   uint32_t batch_size_;
+  uint32_t demo_count_ = 0;  // guarded by mu_
   int depth_;
   uint64_t client_ = 0;  // index in this process: the top byte of our request ids
   std::chrono::milliseconds resend_after_;

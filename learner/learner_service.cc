@@ -1,5 +1,6 @@
 #include "learner/learner_service.h"
 
+#include <cmath>
 #include <filesystem>
 
 #include <spdlog/spdlog.h>
@@ -64,6 +65,14 @@ LearnerService::LearnerService(ProcessContext& ctx)
       std::make_unique<dds::SampleClient>(*participant_, who_, table, cfg.sac().batch_size(),
                                           static_cast<int>(cfg.learner().prefetch_batches()));
   samples_->set_num_tasks(static_cast<int>(cfg.sac().num_tasks()));
+  const bool uses_demos = cfg.learner().demo_share() > 0 || cfg.learner().demo_share_final() > 0 ||
+                          cfg.learner().bc_warmstart_updates() > 0;
+  if (uses_demos && cfg.replay().demo_episodes_per_task() == 0) {
+    ctx.loaded.Fail(cfg.learner().bc_warmstart_updates() > 0 ? "learner.bc_warmstart_updates"
+                                                             : "learner.demo_share",
+                    "draws demonstrations, but replay.demo_episodes_per_task is 0 (no demo table)");
+  }
+  SetPhase(sac_->update_step());
   if (cfg.learner().qwale_reward()) {
     if (RoleCount(cfg.cluster(), "discriminator") == 0 && cfg.cluster().process_size() > 0) {
       ctx.loaded.Fail("learner.qwale_reward", "the cluster has no discriminator process");
@@ -105,6 +114,38 @@ LearnerService::LearnerService(ProcessContext& ctx)
 }
 
 LearnerService::~LearnerService() { status_.reset(); }
+
+float DemoShare(const config::LearnerConfig& lc, uint64_t update_step) {
+  if (update_step < lc.bc_warmstart_updates()) return 1.f;
+  const float start = lc.demo_share();
+  const float end = lc.demo_share_final() >= 0 ? lc.demo_share_final() : start;
+  const uint64_t n = lc.demo_share_decay_updates();
+  const uint64_t t = update_step - lc.bc_warmstart_updates();
+  if (n == 0 || t >= n) return n == 0 ? start : end;
+  return start + (end - start) * static_cast<float>(t) / static_cast<float>(n);
+}
+
+void LearnerService::SetPhase(uint64_t step) {
+  const auto& lc = ctx_.config().learner();
+  const bool warm = step < lc.bc_warmstart_updates();
+  const uint32_t batch = ctx_.config().sac().batch_size();
+  const auto demo_rows =
+      static_cast<uint32_t>(std::lround(DemoShare(lc, step) * static_cast<float>(batch)));
+  if (!phase_set_ || warm != warm_start_ || demo_rows != demo_rows_) {
+    if (!phase_set_ || warm != warm_start_) {
+      spdlog::info("{} from update {}, {} demo rows per batch",
+                   warm ? "behaviour-cloning warm start" : "reinforcement learning", step,
+                   demo_rows);
+    }
+    phase_set_ = true;
+    warm_start_ = warm;
+    demo_rows_ = demo_rows;
+    samples_->set_table(warm ? "demo" : lc.sample_table());
+    samples_->set_demo_count(demo_rows);
+    sac_->set_actor_objective(warm ? rl::ActorObjective::kBehaviourCloning
+                                   : rl::ActorObjective::kSac);
+  }
+}
 
 std::string LearnerService::Counters() const {
   return JsonText(Json{{"update_step", updates_.load()},
@@ -171,6 +212,10 @@ void LearnerService::WriteMetrics(const rl::UpdateStats& s, double updates_per_s
                     {"value_loss", s.value_loss},
                     {"mean_q", s.mean_q},
                     {"entropy", s.mean_entropy},
+                    {"bc_loss", s.bc_loss},
+                    {"bc_filtered", s.bc_filtered},
+                    {"demo_rows", demo_rows_},
+                    {"warm_start", warm_start_},
                     {"alpha", s.alpha},
                     {"updates_per_s", updates_per_s},
                     {"sample_waits", samples_->waits()},
@@ -217,6 +262,7 @@ int LearnerService::Run() {
     stats = sac_->Update(batch);
     updates_ = sac_->update_step();
     const uint64_t step = sac_->update_step();
+    SetPhase(step);
     if (step % lc.publish_every_updates() == 0) PublishPolicy();
     const auto now = std::chrono::steady_clock::now();
     if (step % 100 == 0) {

@@ -15,11 +15,16 @@
 #include "core/metrics.h"
 #include "core/process.h"
 #include "core/sample_client.h"
+#include "idl/config.pb.h"
 #include "rl/checkpointer.h"
 #include "rl/qwale.h"
 #include "rl/sac.h"
 
 namespace mtq::learner {
+
+// The share of a batch drawn from the demo table at an update step: 1 during
+// the warm start, then demo_share decayed linearly to demo_share_final.
+float DemoShare(const config::LearnerConfig& lc, uint64_t update_step);
 
 class LearnerService {
  public:
@@ -28,6 +33,8 @@ class LearnerService {
   int Run();
 
  private:
+  // The warm start or RL, and the batch's demo rows, for the next update at `step`.
+  void SetPhase(uint64_t step);
   void PublishPolicy();
   void SaveCheckpoint(const char* why);
   void WriteMetrics(const rl::UpdateStats& s, double updates_per_s);
@@ -45,6 +52,8 @@ class LearnerService {
   std::atomic<uint64_t> resumed_from_{0};
   std::atomic<double> updates_per_s_{0};
   uint64_t weights_seq_ = 0;
+  bool phase_set_ = false, warm_start_ = false;  // the update thread's, like sac_
+  uint32_t demo_rows_ = 0;
   MetricsFile metrics_;
 
   // The QWALE reward (learner.qwale_reward): the reader thread parks the

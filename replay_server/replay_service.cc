@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include "core/json.h"
+#include "storage/demo_file.h"
 
 namespace mtq::replay {
 
@@ -25,6 +26,23 @@ ReplayService::ReplayService(ProcessContext& ctx)
     }
   }
   opts.mask_prior_goals = cfg.env().mask_goal();  // the actors mask their observations alike
+  if (cfg.replay().demo_episodes_per_task() > 0) {
+    if (ctx.run_dir().empty()) ctx.loaded.Fail("replay.demo_episodes_per_task", "needs a run folder");
+    opts.demo_dataset = (fs::path(ctx.run_dir()) / "demos.mtqd").string();
+    std::vector<std::string> tasks(cfg.env().tasks().begin(), cfg.env().tasks().end());
+    if (tasks.empty()) tasks = mtq::tasks::MtQwaleTasks();
+    tasks::DemoOptions demo;
+    demo.episodes = static_cast<int>(cfg.replay().demo_episodes_per_task());
+    demo.action_noise = cfg.replay().demo_action_noise();
+    demo.seed = cfg.seed() + 23;
+    tasks::TaskOptions topt = tasks::OptionsFromConfig(cfg.env());
+    topt.mask_goal = false;  // the experts read the goal; the store masks on load
+    const auto made = storage::EnsureDemoFile(opts.demo_dataset, tasks, topt, demo);
+    if (made.recorded) {
+      spdlog::info("recorded {} demonstration transitions into {}", made.transitions,
+                   opts.demo_dataset);
+    }
+  }
   store_ = std::make_unique<ReplayStore>(opts);
   const ReplayStats s = store_->stats();
   spdlog::info("replay store ready: {} transitions recovered from the WAL, persistence {}",
@@ -132,7 +150,7 @@ void ReplayService::OnRequest(wire::SampleRequest& r) {
     std::lock_guard<std::mutex> lock(mu_);
     // Only the learner's online/mixed draws are held to samples-per-insert;
     // the discriminator and tools are served as data exists.
-    const bool limited = r.header().role() == "learner" && r.table() != "prior";
+    const bool limited = r.header().role() == "learner" && RateLimited(*ParseTableKind(r.table()));
     (limited ? limited_queue_ : unlimited_queue_).push_back(r);
   }
   cv_.notify_all();
@@ -165,12 +183,14 @@ void ReplayService::ServeLoop(bool limited) {
     const TableKind kind = *ParseTableKind(r.table());
     bool served = false;
     if (limited) {
-      const auto st = store_->AwaitSample(kind, static_cast<int>(r.batch_size()),
-                                          std::chrono::milliseconds(200), &b, r.task());
+      const auto st =
+          store_->AwaitSample(kind, static_cast<int>(r.batch_size()), std::chrono::milliseconds(200),
+                              &b, r.task(), static_cast<int>(r.demo_count()));
       served = st == ReplayStore::SampleStatus::kOk;
       if (st == ReplayStore::SampleStatus::kCancelled) return;
     } else {
-      served = store_->Sample(kind, static_cast<int>(r.batch_size()), &b, r.task());
+      served = store_->Sample(kind, static_cast<int>(r.batch_size()), &b, r.task(),
+                              static_cast<int>(r.demo_count()));
       if (!served) std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     if (!served) continue;  // not enough data yet: keep the request, try again
@@ -187,6 +207,7 @@ void ReplayService::Reply(const wire::SampleRequest& r, const Batch& b) {
   reply.request_id(r.request_id());
   BatchToWire(b, 0, &reply.batch());
   reply.prior_q().assign(b.prior_q.begin(), b.prior_q.end());
+  reply.demo_count(static_cast<uint32_t>(b.demo_count));
   std::lock_guard<std::mutex> lock(reply_mu_);
   dds::FillHeader(who_, ++reply_seq_, 0, &reply.header());
   reply_writer_->Write(reply);
@@ -198,12 +219,15 @@ Json ReplayService::CounterValues() const {
   int64_t online = 0, prior = 0;
   for (auto v : s.online_size) online += v;
   for (auto v : s.prior_size) prior += v;
+  int64_t demo = 0;
+  for (auto v : s.demo_size) demo += v;
   const Json store_drops{
       {"wrong_dims", s.drops.wrong_dims}, {"absurd_length", s.drops.absurd_length},
       {"non_finite", s.drops.non_finite}, {"unknown_task", s.drops.unknown_task},
       {"duplicates", s.drops.duplicates}, {"wal_errors", s.drops.wal_errors}};
   return Json{{"online_size", online},
               {"prior_size", prior},
+              {"demo_size", demo},
               {"online_size_per_task", s.online_size},
               {"inserts", s.inserts},
               {"recovered", s.recovered},

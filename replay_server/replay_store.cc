@@ -38,6 +38,8 @@ bool ShapeOk(const Batch& b) {
 
 }  // namespace
 
+bool RateLimited(TableKind kind) { return kind != TableKind::kPrior && kind != TableKind::kDemo; }
+
 const char* TableKindName(TableKind kind) {
   switch (kind) {
     case TableKind::kOnline:
@@ -48,6 +50,8 @@ const char* TableKindName(TableKind kind) {
       return "mixed";
     case TableKind::kUniform:
       return "uniform";
+    case TableKind::kDemo:
+      return "demo";
   }
   return "?";
 }
@@ -57,6 +61,7 @@ std::optional<TableKind> ParseTableKind(std::string_view name) {
   if (name == "prior") return TableKind::kPrior;
   if (name == "mixed") return TableKind::kMixed;
   if (name == "uniform") return TableKind::kUniform;
+  if (name == "demo") return TableKind::kDemo;
   return std::nullopt;
 }
 
@@ -88,8 +93,8 @@ ReplayStore::ReplayStore(Options options)
   if (options_.max_batch < 1) throw std::invalid_argument("ReplayStore: max_batch < 1");
   online_.reserve(options_.num_tasks);
   for (int t = 0; t < options_.num_tasks; ++t) online_.emplace_back(options_.capacity_per_task);
-  prior_index_.resize(options_.num_tasks);
   if (!options_.prior_dataset.empty()) LoadPriorFile(options_.prior_dataset);
+  if (!options_.demo_dataset.empty()) LoadDemoFile(options_.demo_dataset);
   if (!options_.wal_dir.empty()) Recover();
 }
 
@@ -270,67 +275,84 @@ std::vector<uint64_t> ReplayStore::FirstLiveLocked() const {
   return first;
 }
 
-bool ReplayStore::Sample(TableKind kind, int n, Batch* out, int task) {
+bool ReplayStore::Sample(TableKind kind, int n, Batch* out, int task, int demo_n) {
   std::lock_guard<std::mutex> lock(mu_);
-  return SampleLocked(kind, n, out, task);
+  return SampleLocked(kind, n, out, task, demo_n);
 }
 
-bool ReplayStore::SampleLocked(TableKind kind, int n, Batch* out, int task) {
-  const bool use_prior = kind != TableKind::kOnline;
-  const bool use_online = kind != TableKind::kPrior;
-  auto prior_n = [&](int t) -> int64_t {
-    return use_prior ? static_cast<int64_t>(prior_index_[static_cast<size_t>(t)].size()) : 0;
+bool ReplayStore::SampleLocked(TableKind kind, int n, Batch* out, int task, int demo_n) {
+  auto fail = [&] {
+    out->Resize(0);
+    out->prior_q.clear();
+    out->demo_count = 0;
+    return false;
   };
+  if (n < 1 || n > options_.max_sample || task >= options_.num_tasks || demo_n < 0) {
+    ++bad_sample_requests_;
+    return fail();
+  }
+  if (kind == TableKind::kDemo) demo_n = n;
+  demo_n = std::min(demo_n, n);
+  if (demo_.empty() && kind != TableKind::kDemo) demo_n = 0;  // no demo table: all from `kind`
+  const bool use_prior = kind == TableKind::kPrior || kind == TableKind::kMixed ||
+                         kind == TableKind::kUniform;
+  const bool use_online = kind == TableKind::kOnline || kind == TableKind::kMixed ||
+                          kind == TableKind::kUniform;
+  auto prior_n = [&](int t) -> int64_t { return use_prior ? prior_.size(t) : 0; };
   auto online_n = [&](int t) -> int64_t {
     return use_online ? online_[static_cast<size_t>(t)].size() : 0;
   };
+  // Eligible tasks: demo_eligible_ for the demo rows, eligible_ for the others.
+  demo_eligible_.clear();
   eligible_.clear();
-  if (n < 1 || n > options_.max_sample || task >= options_.num_tasks) {
-    ++bad_sample_requests_;
-    out->Resize(0);
-    out->prior_q.clear();
-    return false;
-  }
   for (int t = 0; t < options_.num_tasks; ++t) {
-    if ((task < 0 || t == task) && prior_n(t) + online_n(t) > 0) eligible_.push_back(t);
+    if (task >= 0 && t != task) continue;
+    if (demo_.size(t) > 0) demo_eligible_.push_back(t);
+    if (prior_n(t) + online_n(t) > 0) eligible_.push_back(t);
   }
-  if (eligible_.empty()) {
-    out->Resize(0);
-    out->prior_q.clear();
-    return false;
-  }
+  if ((demo_n > 0 && demo_eligible_.empty()) || (n > demo_n && eligible_.empty())) return fail();
   out->Resize(n);
-  const bool with_q = (use_prior && prior_has_q_) || (use_online && online_has_q_);
+  out->demo_count = demo_n;
+  const bool with_q = (use_prior && prior_.has_q()) || (use_online && online_has_q_) ||
+                      (demo_n > 0 && demo_.has_q());
   if (with_q) {
     out->prior_q.assign(static_cast<size_t>(n), 0.f);
   } else {
     out->prior_q.clear();
   }
-  std::uniform_int_distribution<size_t> pick_task(0, eligible_.size() - 1);
-  // kUniform: a task with probability proportional to its items.
-  int64_t total = 0;
-  if (kind == TableKind::kUniform) {
-    cumulative_.clear();
-    for (int t : eligible_) cumulative_.push_back(total += prior_n(t) + online_n(t));
+  for (int i = 0; i < demo_n; ++i) {
+    std::uniform_int_distribution<size_t> pick(0, demo_eligible_.size() - 1);
+    const int t = demo_eligible_[demo_eligible_.size() == 1 ? 0 : pick(task_rng_)];
+    demo_.Get(t, selector_->Select(demo_.size(t)), out, i);
+    if (with_q && !demo_.has_q()) out->prior_q[static_cast<size_t>(i)] = 0.f;
   }
-  std::uniform_int_distribution<int64_t> pick_item(0, std::max<int64_t>(total, 1) - 1);
-  for (int i = 0; i < n; ++i) {
-    int t;
+  if (n > demo_n) {
+    std::uniform_int_distribution<size_t> pick_task(0, eligible_.size() - 1);
+    // kUniform: a task with probability proportional to its items.
+    int64_t total = 0;
     if (kind == TableKind::kUniform) {
-      const int64_t k = pick_item(task_rng_);
-      t = eligible_[static_cast<size_t>(
-          std::upper_bound(cumulative_.begin(), cumulative_.end(), k) - cumulative_.begin())];
-    } else {
-      t = eligible_[eligible_.size() == 1 ? 0 : pick_task(task_rng_)];
+      cumulative_.clear();
+      for (int t : eligible_) cumulative_.push_back(total += prior_n(t) + online_n(t));
     }
-    const int64_t p = prior_n(t);
-    const int64_t j = selector_->Select(p + online_n(t));
-    if (j < p) {
-      prior_->Get(prior_index_[static_cast<size_t>(t)][static_cast<size_t>(j)], out, i);
-      if (with_q && !prior_has_q_) out->prior_q[static_cast<size_t>(i)] = 0.f;
-    } else {
-      online_[static_cast<size_t>(t)].Get(j - p, out, i);
-      if (with_q && !online_has_q_) out->prior_q[static_cast<size_t>(i)] = 0.f;
+    std::uniform_int_distribution<int64_t> pick_item(0, std::max<int64_t>(total, 1) - 1);
+    for (int i = demo_n; i < n; ++i) {
+      int t;
+      if (kind == TableKind::kUniform) {
+        const int64_t k = pick_item(task_rng_);
+        t = eligible_[static_cast<size_t>(
+            std::upper_bound(cumulative_.begin(), cumulative_.end(), k) - cumulative_.begin())];
+      } else {
+        t = eligible_[eligible_.size() == 1 ? 0 : pick_task(task_rng_)];
+      }
+      const int64_t p = prior_n(t);
+      const int64_t j = selector_->Select(p + online_n(t));
+      if (j < p) {
+        prior_.Get(t, j, out, i);
+        if (with_q && !prior_.has_q()) out->prior_q[static_cast<size_t>(i)] = 0.f;
+      } else {
+        online_[static_cast<size_t>(t)].Get(j - p, out, i);
+        if (with_q && !online_has_q_) out->prior_q[static_cast<size_t>(i)] = 0.f;
+      }
     }
   }
   samples_ += static_cast<uint64_t>(n);
@@ -339,7 +361,7 @@ bool ReplayStore::SampleLocked(TableKind kind, int n, Batch* out, int task) {
 
 ReplayStore::SampleStatus ReplayStore::AwaitSample(TableKind kind, int n,
                                                    std::chrono::milliseconds timeout, Batch* out,
-                                                   int task) {
+                                                   int task, int demo_n) {
   if (n < 1 || n > options_.max_sample) {
     std::lock_guard<std::mutex> lock(mu_);
     ++bad_sample_requests_;
@@ -347,7 +369,7 @@ ReplayStore::SampleStatus ReplayStore::AwaitSample(TableKind kind, int n,
     out->prior_q.clear();
     return SampleStatus::kEmpty;
   }
-  if (kind != TableKind::kPrior) {
+  if (RateLimited(kind)) {
     switch (limiter_.AwaitAndRecordSample(n, timeout)) {
       case RateLimiter::Wait::kOk:
         break;
@@ -359,25 +381,43 @@ ReplayStore::SampleStatus ReplayStore::AwaitSample(TableKind kind, int n,
   } else if (limiter_.cancelled()) {
     return SampleStatus::kCancelled;
   }
-  return Sample(kind, n, out, task) ? SampleStatus::kOk : SampleStatus::kEmpty;
+  return Sample(kind, n, out, task, demo_n) ? SampleStatus::kOk : SampleStatus::kEmpty;
 }
 
 void ReplayStore::LoadPrior(const Batch& data) {
+  ValidateStatic(data, "<memory>");
   std::lock_guard<std::mutex> lock(mu_);
-  LoadPriorLocked(data, "<memory>");
+  prior_.Load(data, options_.num_tasks);
 }
 
 void ReplayStore::LoadPriorFile(const std::string& path) {
   storage::Dataset ds = storage::ReadDataset(path);
   // The learner and the discriminator must see prior and online states alike.
   if (options_.mask_prior_goals) MaskGoals(&ds.data);
+  ValidateStatic(ds.data, path);
   std::lock_guard<std::mutex> lock(mu_);
-  LoadPriorLocked(ds.data, path);
+  prior_.Load(ds.data, options_.num_tasks);
   spdlog::info("replay: loaded {} prior transitions from {}{}", ds.data.size, path,
                options_.mask_prior_goals ? ", goals masked" : "");
 }
 
-void ReplayStore::LoadPriorLocked(const Batch& data, const std::string& path) {
+void ReplayStore::LoadDemos(const Batch& data) {
+  ValidateStatic(data, "<memory>");
+  std::lock_guard<std::mutex> lock(mu_);
+  demo_.Load(data, options_.num_tasks);
+}
+
+void ReplayStore::LoadDemoFile(const std::string& path) {
+  storage::Dataset ds = storage::ReadDataset(path);
+  if (options_.mask_prior_goals) MaskGoals(&ds.data);
+  ValidateStatic(ds.data, path);
+  std::lock_guard<std::mutex> lock(mu_);
+  demo_.Load(ds.data, options_.num_tasks);
+  spdlog::info("replay: loaded {} demonstration transitions from {}{}", ds.data.size, path,
+               options_.mask_prior_goals ? ", goals masked" : "");
+}
+
+void ReplayStore::ValidateStatic(const Batch& data, const std::string& path) const {
   if (!ShapeOk(data) || data.size < 0)
     throw storage::DatasetError(path, "batch vectors disagree with size");
   for (int i = 0; i < data.size; ++i) {
@@ -390,34 +430,29 @@ void ReplayStore::LoadPriorLocked(const Batch& data, const std::string& path) {
     if (!Finite(t))
       throw storage::DatasetError(path, "transition " + std::to_string(i) + " is not finite");
   }
-  for (auto& idx : prior_index_) idx.clear();
-  prior_.reset();
-  prior_has_q_ = !data.prior_q.empty();
-  if (data.size == 0) return;
-  prior_ = std::make_unique<Table>(data.size);
-  for (int i = 0; i < data.size; ++i) {
-    const TransitionView t = RowOf(data, i);
-    prior_->Insert(t);
-    prior_index_[static_cast<size_t>(t.task)].push_back(i);
-  }
 }
 
 Batch ReplayStore::Contents(TableKind kind) const {
   std::lock_guard<std::mutex> lock(mu_);
-  const bool use_prior = kind != TableKind::kOnline && prior_;
-  const bool use_online = kind != TableKind::kPrior;
-  int64_t total = use_prior ? prior_->size() : 0;
+  const bool use_demo = kind == TableKind::kDemo;
+  const bool use_prior = (kind == TableKind::kPrior || kind == TableKind::kMixed) && !prior_.empty();
+  const bool use_online = kind == TableKind::kOnline || kind == TableKind::kMixed;
+  int64_t total = (use_prior ? prior_.size() : 0) + (use_demo ? demo_.size() : 0);
   if (use_online) {
     for (const Table& t : online_) total += t.size();
   }
   Batch out;
   out.Resize(static_cast<int>(total));
-  if ((use_prior && prior_has_q_) || (use_online && online_has_q_)) {
+  if ((use_prior && prior_.has_q()) || (use_online && online_has_q_) ||
+      (use_demo && demo_.has_q())) {
     out.prior_q.assign(static_cast<size_t>(total), 0.f);
   }
   int row = 0;
+  if (use_demo) {
+    for (int64_t i = 0; i < demo_.size(); ++i) demo_.GetInOrder(i, &out, row++);
+  }
   if (use_prior) {
-    for (int64_t i = 0; i < prior_->size(); ++i) prior_->Get(i, &out, row++);
+    for (int64_t i = 0; i < prior_.size(); ++i) prior_.GetInOrder(i, &out, row++);
   }
   if (use_online) {
     for (const Table& t : online_) {
@@ -428,7 +463,22 @@ Batch ReplayStore::Contents(TableKind kind) const {
 }
 
 void ReplayStore::ExportOnline(const std::string& path, storage::DatasetMeta meta) const {
-  const Batch data = Contents(TableKind::kOnline);
+  // The demonstrations first (the oldest rows of each task), then the online tables.
+  Batch data = Contents(TableKind::kDemo);
+  const Batch online = Contents(TableKind::kOnline);
+  meta.emplace("demo_transitions", std::to_string(data.size));
+  if (data.size == 0) {
+    data = online;
+  } else {
+    const int demos = data.size;
+    data.Resize(demos + online.size);
+    if (!data.prior_q.empty() || !online.prior_q.empty())
+      data.prior_q.resize(static_cast<size_t>(data.size), 0.f);
+    Batch src = online;
+    if (!data.prior_q.empty() && src.prior_q.empty()) src.prior_q.assign(src.size, 0.f);
+    for (int i = 0; i < online.size; ++i) CopyItem(src, i, &data, demos + i);
+  }
+  data.demo_count = 0;
   meta.emplace("source", "online");
   meta.emplace("num_tasks", std::to_string(options_.num_tasks));
   storage::WriteDataset(path, data, meta);
@@ -466,7 +516,10 @@ ReplayStats ReplayStore::stats() const {
   s.limiter = limiter_.state();
   std::lock_guard<std::mutex> lock(mu_);
   for (const Table& t : online_) s.online_size.push_back(t.size());
-  for (const auto& idx : prior_index_) s.prior_size.push_back(static_cast<int64_t>(idx.size()));
+  for (int t = 0; t < options_.num_tasks; ++t) {
+    s.prior_size.push_back(prior_.size(t));
+    s.demo_size.push_back(demo_.size(t));
+  }
   s.inserts = inserts_;
   s.recovered = recovered_;
   s.evictions = evictions_;

@@ -43,8 +43,12 @@ class ReplayConfig;
 
 namespace mtq::replay {
 
-enum class TableKind { kOnline, kPrior, kMixed, kUniform };
-const char* TableKindName(TableKind kind);  // "online" | "prior" | "mixed" | "uniform"
+// kDemo: the demonstrations alone (a learner's behaviour-cloning warm start).
+enum class TableKind { kOnline, kPrior, kMixed, kUniform, kDemo };
+const char* TableKindName(TableKind kind);  // "online" | "prior" | "mixed" | "uniform" | "demo"
+// Whether the learner's draws from the kind wait for the samples-per-insert
+// limiter: the read-only tables alone (prior, demo) do not.
+bool RateLimited(TableKind kind);
 std::optional<TableKind> ParseTableKind(std::string_view name);  // nullopt if unknown
 
 // Dropped incoming data, by kind. Units: wrong_dims and absurd_length count
@@ -74,6 +78,7 @@ struct InsertResult {
 struct ReplayStats {
   std::vector<int64_t> online_size;  // per task
   std::vector<int64_t> prior_size;   // per task
+  std::vector<int64_t> demo_size;    // per task
   uint64_t inserts = 0;              // accepted online transitions (this process)
   uint64_t recovered = 0;            // transitions restored from the WAL at start
   uint64_t evictions = 0;            // FIFO overwrites
@@ -102,6 +107,7 @@ class ReplayStore {
     int flush_interval_ms = 200;  // WAL flush bound
     uint64_t segment_bytes = 64u << 20;
     std::string prior_dataset;      // empty: no prior table
+    std::string demo_dataset;       // empty: no demo table
     bool mask_prior_goals = false;  // goal masking: zero the prior's obs[36:39] on load
   };
   // Options from the run config. The WAL lives in <run_dir>/replay_wal when
@@ -121,29 +127,35 @@ class ReplayStore {
   InsertResult Insert(uint32_t actor, uint64_t first_seq, const Batch& batch);
 
   // n items into *out (resized to n). task >= 0 restricts to that task.
-  // Returns false (out->size = 0) when no eligible item exists or n is not in
-  // [1, max_sample]. out->prior_q
+  // The first demo_n rows (out->demo_count) come from the demo table,
+  // task-balanced, the others from `kind` (kDemo: all n; without a demo
+  // table demo_n is ignored). Returns false (out->size = 0) when no eligible
+  // item exists or n is not in [1, max_sample]. out->prior_q
   // is filled (size n) when the sampled population can carry prior_q (a prior
   // table with prior_q for kPrior/kMixed, online inserts with prior_q for
   // kOnline/kMixed); items without one read 0. Not rate limited.
-  bool Sample(TableKind kind, int n, Batch* out, int task = -1);
+  bool Sample(TableKind kind, int n, Batch* out, int task = -1, int demo_n = 0);
 
   enum class SampleStatus { kOk, kTimeout, kCancelled, kEmpty };
-  // kOnline/kMixed: waits for the rate limiter (which then counts n samples),
-  // then samples. kPrior is not rate limited.
+  // Rate-limited kinds (RateLimited) wait for the limiter, which then counts
+  // n samples (demo rows included: it paces updates), then sample.
   SampleStatus AwaitSample(TableKind kind, int n, std::chrono::milliseconds timeout, Batch* out,
-                           int task = -1);
+                           int task = -1, int demo_n = 0);
 
   // Replaces the read-only prior table. Throws DatasetError (path "<memory>"
   // or the file's) on task ids outside [0, num_tasks) or non-finite values.
   void LoadPrior(const Batch& data);
   void LoadPriorFile(const std::string& path);
+  // Replaces the read-only demo table, validated as LoadPrior.
+  void LoadDemos(const Batch& data);
+  void LoadDemoFile(const std::string& path);
 
   // Every item of the kind: kOnline = task 0's table oldest first, then task 1's...;
-  // kPrior = file order; kMixed = prior then online.
+  // kPrior, kDemo = file order; kMixed = prior then online.
   Batch Contents(TableKind kind) const;
-  // Writes Contents(kOnline) as a prior dataset file (atomic). meta gets
-  // "source"="online" and "num_tasks" added unless present.
+  // Writes Contents(kDemo) then Contents(kOnline) as a prior dataset file
+  // (atomic): the demonstrations are prior data like the rest. meta gets
+  // "source"="online", "num_tasks" and "demo_transitions" added unless present.
   void ExportOnline(const std::string& path, storage::DatasetMeta meta = {}) const;
 
   void Flush();     // WAL write + fdatasync now (no-op without persistence)
@@ -164,8 +176,9 @@ class ReplayStore {
   void CountDropLocked(DropKind kind, uint64_t n, const std::string& what);  // requires mu_
   void Recover();                                                            // constructor only
   std::string LimiterStatePath() const;
-  void LoadPriorLocked(const Batch& data, const std::string& path);  // requires mu_
-  bool SampleLocked(TableKind kind, int n, Batch* out, int task);    // requires mu_
+  // Throws DatasetError(path) on shape, task ids or non-finite values.
+  void ValidateStatic(const Batch& data, const std::string& path) const;
+  bool SampleLocked(TableKind kind, int n, Batch* out, int task, int demo_n);  // requires mu_
   std::vector<uint64_t> FirstLiveLocked() const;                     // requires mu_
 
   const Options options_;
@@ -174,9 +187,8 @@ class ReplayStore {
 
   mutable std::mutex mu_;                          // guards everything below
   std::vector<Table> online_;                      // guarded by mu_: one per task
-  std::unique_ptr<Table> prior_;                   // guarded by mu_: null until loaded
-  std::vector<std::vector<int64_t>> prior_index_;  // guarded by mu_: task -> prior_ items
-  bool prior_has_q_ = false;                       // guarded by mu_
+  TaskIndexedTable prior_;                         // guarded by mu_: empty until loaded
+  TaskIndexedTable demo_;                          // guarded by mu_: empty until loaded
   bool online_has_q_ = false;                      // guarded by mu_
   storage::HighWaterMarks next_seq_;               // guarded by mu_: actor -> next expected seq
   std::mt19937_64 task_rng_;                       // guarded by mu_
@@ -187,6 +199,7 @@ class ReplayStore {
   std::chrono::steady_clock::time_point last_log_[kKinds];  // guarded by mu_ (log rate limit)
   uint64_t suppressed_[kKinds] = {};                        // guarded by mu_
   std::vector<int32_t> eligible_;                           // guarded by mu_: scratch for Sample
+  std::vector<int32_t> demo_eligible_;                      // guarded by mu_: scratch for Sample
   std::vector<int64_t> cumulative_;                         // guarded by mu_: scratch for kUniform
   std::string record_;                 // guarded by mu_: scratch WAL record for Insert
   std::unique_ptr<storage::Wal> wal_;  // internally synchronised; Append only under mu_ (preamble)

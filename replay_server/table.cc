@@ -66,4 +66,17 @@ void Table::Get(int64_t i, Batch* out, int out_row) const {
   if (!out->prior_q.empty()) out->prior_q[r] = t.prior_q;
 }
 
+void TaskIndexedTable::Load(const Batch& data, int num_tasks) {
+  index_.assign(static_cast<size_t>(num_tasks), {});
+  table_.reset();
+  has_q_ = !data.prior_q.empty();
+  if (data.size == 0) return;
+  table_ = std::make_unique<Table>(data.size);
+  for (int i = 0; i < data.size; ++i) {
+    const TransitionView t = RowOf(data, i);
+    table_->Insert(t);
+    index_[static_cast<size_t>(t.task)].push_back(i);
+  }
+}
+
 }  // namespace mtq::replay

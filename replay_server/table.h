@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "core/batch.h"
@@ -45,6 +46,33 @@ class Table {
   std::vector<float> obs_, action_, reward_, next_obs_, prior_q_;
   std::vector<uint8_t> terminal_;
   std::vector<int32_t> task_;
+};
+
+// A read-only table (the prior dataset, the demonstrations) with the items of
+// each task indexed, for task-balanced sampling. Not thread-safe, like Table.
+class TaskIndexedTable {
+ public:
+  // Replaces the contents. data must be valid: task ids in [0, num_tasks).
+  void Load(const Batch& data, int num_tasks);
+  bool empty() const { return table_ == nullptr; }
+  int64_t size() const { return table_ ? table_->size() : 0; }
+  int64_t size(int task) const {
+    return task < static_cast<int>(index_.size())
+               ? static_cast<int64_t>(index_[static_cast<size_t>(task)].size())
+               : 0;
+  }
+  bool has_q() const { return has_q_; }
+  // Item j of task `task` into row out_row of out (as Table::Get).
+  void Get(int task, int64_t j, Batch* out, int out_row) const {
+    table_->Get(index_[static_cast<size_t>(task)][static_cast<size_t>(j)], out, out_row);
+  }
+  // Item i in load order.
+  void GetInOrder(int64_t i, Batch* out, int out_row) const { table_->Get(i, out, out_row); }
+
+ private:
+  std::unique_ptr<Table> table_;              // null until loaded with items
+  std::vector<std::vector<int64_t>> index_;  // task -> items of table_
+  bool has_q_ = false;
 };
 
 }  // namespace mtq::replay

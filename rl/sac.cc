@@ -224,15 +224,16 @@ float MtSac::ActorLoss(const Batch& b, bool grads) {
   ComputeAlpha(b);
   actor_.SetInput(b.obs.data(), b.task.data(), nullptr, B);
   head_.Forward(actor_.Forward(), eps_);
+  const nn::RowVec& logp = head_.log_prob();
+  // The warm start still evaluates Q (the v1 value target reads it) but takes no gradient from it.
+  const bool q_grads = grads && objective_ == ActorObjective::kSac;
   q1_.SetInput(b.obs.data(), b.task.data(), head_.action().data(), B);
   q2_.SetInput(b.obs.data(), b.task.data(), head_.action().data(), B);
   const Mat& qa = q1_.Forward();
   const Mat& qb = q2_.Forward();
   minq_new_.resize(B);
   minq_new_ = qa.row(0).cwiseMin(qb.row(0));
-  const nn::RowVec& logp = head_.log_prob();
-  const float loss = (alpha_s_.cwiseProduct(logp) - minq_new_).sum() / B;
-  if (grads) {
+  if (q_grads) {
     dq1_.resize(1, B);
     dq2_.resize(1, B);
     const float s = -1.f / B;
@@ -244,15 +245,53 @@ float MtSac::ActorLoss(const Batch& b, bool grads) {
     q1_.mlp.Backward(dq1_, false, &d_act_, q1_.act_row(), kActDim);
     q2_.mlp.Backward(dq2_, false, &d_act2_, q2_.act_row(), kActDim);
     d_act_ += d_act2_;
+  } else if (grads) {
+    d_act_.setZero(kActDim, B);
+  }
+  float loss = objective_ == ActorObjective::kSac
+                   ? (alpha_s_.cwiseProduct(logp) - minq_new_).sum() / B
+                   : alpha_s_.cwiseProduct(logp).sum() / B;
+  if (grads) {
     dlogp_.resize(B);
     dlogp_ = alpha_s_ * (1.f / B);
     head_.Backward(d_act_, dlogp_, &d_out_);
+  }
+  loss += AddBehaviourCloning(b, grads);
+  if (grads) {
     actor_.ZeroGrad();
     const bool learned = actor_.emb.learned();
     actor_.mlp.Backward(d_out_, true, learned ? &d_in_ : nullptr, kObsDim, m_);
     if (learned) actor_.emb.Accumulate(b.task.data(), B, d_in_);
   }
   return loss;
+}
+
+float MtSac::AddBehaviourCloning(const Batch& b, bool grads) {
+  const int D = std::min(b.demo_count, b.size);
+  const bool cloning = objective_ == ActorObjective::kBehaviourCloning;
+  stats_.bc_loss = 0;
+  bc_kept_ = 1.f;
+  if (D <= 0 || (!cloning && cfg_.bc_weight() <= 0)) return 0.f;
+  // TD3+BC's scaling: the weight is relative to the batch's mean |Q|, held constant.
+  const float scale = cloning ? 1.f : cfg_.bc_weight() * minq_new_.cwiseAbs().mean();
+  const bool filter = !cloning && cfg_.bc_q_filter() && q1_cache_.size() >= D;
+  const Mat& out = actor_.mlp.output();
+  double loss = 0;
+  int kept = 0;
+  for (int i = 0; i < D; ++i) {
+    // Clone only where the critic rates the demo action at least as high as the policy's.
+    if (filter && q1_cache_(i) < minq_new_(i)) continue;
+    ++kept;
+    for (int j = 0; j < kActDim; ++j) {
+      const float t = std::tanh(out(j, i));
+      const float diff = t - b.action[static_cast<size_t>(i) * kActDim + j];
+      loss += diff * diff;
+      if (grads) d_out_(j, i) += scale * 2.f * diff * (1.f - t * t) / D;
+    }
+  }
+  bc_kept_ = static_cast<float>(kept) / D;
+  stats_.bc_loss = static_cast<float>(loss / D);
+  return scale * stats_.bc_loss;
 }
 
 float MtSac::AlphaLoss(const Batch& b, bool grads) {
@@ -303,6 +342,7 @@ const UpdateStats& MtSac::UpdateInPlace(const Batch& b) {
   q2_.AdamStep();
   stats_.mean_q = q1_cache_.mean();
   stats_.actor_loss = ActorLoss(b, true);
+  stats_.bc_filtered = bc_kept_;
   nn::ClipGradNorm({&actor_.mlp.grads(), &actor_.emb.grads()}, cfg_.grad_clip_actor());
   actor_.AdamStep();
   stats_.mean_entropy = -head_.log_prob().mean();

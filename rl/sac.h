@@ -76,12 +76,23 @@ class Policy {
 struct UpdateStats {
   float critic_loss = 0, actor_loss = 0, alpha_loss = 0, value_loss = 0, mean_q = 0,
         mean_entropy = 0;
+  float bc_loss = 0;        // the behaviour-cloning term (0 without demo rows)
+  float bc_filtered = 0;    // share of demo rows the Q-filter kept (1 without a filter)
   std::vector<float> alpha;  // per task (v1: the fixed temperature)
+};
+
+// What the actor step optimises.
+enum class ActorObjective {
+  kSac,                // alpha logp - min Q (+ the BC term on demo rows when bc_weight > 0)
+  kBehaviourCloning,   // the warm start: alpha logp + ||tanh(mu) - a_demo||^2 on demo rows
 };
 
 class MtSac {
  public:
   MtSac(const mtq::config::SacConfig& cfg, uint64_t seed);
+
+  void set_actor_objective(ActorObjective o) { objective_ = o; }
+  ActorObjective actor_objective() const { return objective_; }
 
   // One update on a batch (any size >= 1; tasks in [0, num_tasks)). After the
   // first call at a batch size, UpdateInPlace allocates nothing; Update copies
@@ -107,7 +118,7 @@ class MtSac {
   // loss trains; noise is the one of the last SampleNoise.
   void SampleNoise(int batch);
   float CriticLoss(const mtq::Batch& b, bool grads);  // q1, q2 (+ their embeddings)
-  float ActorLoss(const mtq::Batch& b, bool grads);   // actor (+ embedding)
+  float ActorLoss(const mtq::Batch& b, bool grads);   // actor (+ embedding), BC term included
   float AlphaLoss(const mtq::Batch& b, bool grads);   // v2; log-probs of the last ActorLoss
   float ValueLoss(const mtq::Batch& b, bool grads);   // v1; uses the last ActorLoss' samples
   enum class Net { kActor, kQ1, kQ2, kValue, kQ1Target, kQ2Target, kValueTarget };
@@ -131,7 +142,12 @@ class MtSac {
   nn::TanhGaussianHead head_{kActDim}, head_next_{kActDim};
   nn::Mat eps_, eps_next_, d_act_, d_act2_, d_out_, d_in_, dq1_, dq2_;
   nn::RowVec y_, alpha_s_, minq_new_, dlogp_, q1_cache_;
+  // Adds the BC term of the demo rows to the loss and (grads) to d_out_.
+  float AddBehaviourCloning(const mtq::Batch& b, bool grads);
+
   uint64_t step_ = 0;
+  ActorObjective objective_ = ActorObjective::kSac;
+  float bc_kept_ = 1.f;
   UpdateStats stats_;
   mutable nn::Mat cq_in_, cq_out_, cq_sa_, cq_sb_;
 };

@@ -172,6 +172,7 @@ storage::LifeResult RunLife(const LifeOptions& o) {
   const bool shared = sl.own_task_share() >= 0 && o.method != SL::QWALE_SINGLE_TASK;
 
   mtq::tasks::TaskOptions topt = mtq::tasks::OptionsFromConfig(cfg.env());
+  topt.layout = mtq::tasks::LayoutKind::kNominal;  // the novelty is always around nominal
   topt.novelty_radius = cfg.env().novelty_radius() > 0 ? cfg.env().novelty_radius() : 0.3f;
   topt.mask_goal = o.mask_goal;
   topt.max_episode_steps = static_cast<int>(std::min<uint64_t>(sl.max_steps(), INT_MAX));

@@ -8,6 +8,7 @@ add_library(mtq_storage STATIC
   dataset.cc
   batch_log.cc
   life_result.cc
+  demo_file.cc
 )
 mtq_target_defaults(mtq_storage)
 target_link_libraries(mtq_storage PUBLIC mtq_core mtq_dds mtq_tasks mtq_proto spdlog::spdlog Threads::Threads)

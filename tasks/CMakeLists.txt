@@ -7,6 +7,7 @@ add_library(mtq_tasks STATIC
   registry.cc
   config.cc
   runner.cc
+  demonstrations.cc
   pick_place.cc
   window.cc
   drawer.cc

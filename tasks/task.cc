@@ -142,9 +142,7 @@ void Task::ApplyDynamics() {
   for (int k = 0; k < 3; ++k) model_->body_inertia[3 * object_body_ + k] *= options_.mass_scale;
 }
 
-void Task::Initialize() {
-  // the training layout: one draw from Meta-World's ranges, fixed per task
-  std::mt19937_64 rng(1000 + id_);
+Layout Task::DrawFromRanges(std::mt19937_64& rng) const {
   Layout l;
   for (int tries = 0; tries < 100000; ++tries) {
     for (int i = 0; i < 3; ++i) {
@@ -156,7 +154,13 @@ void Task::Initialize() {
     l.goal = GoalFor(l);
     if (!spec_.free_goal || DistXY(l.object, l.goal) >= spec_.min_goal_dist_xy) break;
   }
-  training_ = l;
+  return l;
+}
+
+void Task::Initialize() {
+  // the training layout: one draw from Meta-World's ranges, fixed per task
+  std::mt19937_64 rng(1000 + id_);
+  training_ = DrawFromRanges(rng);
   Reset(0);
 }
 
@@ -167,6 +171,10 @@ bool Task::Feasible(const Layout& l) const {
 }
 
 Layout Task::SampleLayout(uint64_t seed) const {
+  if (options_.layout == LayoutKind::kMetaWorld) {
+    std::mt19937_64 rng(Mix(seed ^ Mix(static_cast<uint64_t>(id_) + 0x6d7772)));
+    return DrawFromRanges(rng);
+  }
   const double r = options_.novelty_radius;
   if (r <= 0) return training_;
   std::mt19937_64 rng(Mix(seed ^ Mix(static_cast<uint64_t>(id_) + 0x6d7471)));

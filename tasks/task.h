@@ -37,10 +37,17 @@ inline constexpr Vec3 kMocapHigh{0.5, 1.0, 0.5};
 inline constexpr double kTableXMin = -0.7, kTableXMax = 0.7;
 inline constexpr double kTableYMin = 0.15, kTableYMax = 1.15;
 
+// Where Reset puts the objects.
+enum class LayoutKind {
+  kNominal,    // the training layout, or within novelty_radius of it when > 0
+  kMetaWorld,  // a fresh draw from Meta-World v2's own ranges (TaskSpec) per seed
+};
+
 struct TaskOptions {
-  // 0 = fixed training layout; r > 0 = objects (and the goal where it is
-  // free) moved uniformly within r of the training position, on the table
-  // and reachable.
+  LayoutKind layout = LayoutKind::kNominal;
+  // kNominal only. 0 = fixed training layout; r > 0 = objects (and the goal
+  // where it is free) moved uniformly within r of the training position, on
+  // the table and reachable.
   float novelty_radius = 0;
   bool mask_goal = false;       // zero obs[36:39]
   int max_episode_steps = 500;  // StepResult.truncated when reached
@@ -113,8 +120,7 @@ class Task {
   const TaskSpec& spec() const { return spec_; }
   const TaskOptions& options() const { return options_; }
 
-  // Starts an episode: training layout when novelty_radius == 0, else a
-  // layout sampled from the seed. Then 50 reset iterations of the hand.
+  // Starts an episode in SampleLayout(seed). Then 50 reset iterations of the hand.
   void Reset(uint64_t seed);
   // One env step (frame_skip substeps). Actions are clipped to [-1, 1].
   // Throws std::invalid_argument on NaN/inf (nothing reaches the physics) and
@@ -126,7 +132,8 @@ class Task {
   int steps() const { return steps_; }
   const Layout& layout() const { return layout_; }
   const Layout& training_layout() const { return training_; }
-  // The layout Reset(seed) uses: the training layout, or a novelty sample.
+  // The layout Reset(seed) uses: the training layout, a novelty sample or a
+  // draw from Meta-World's ranges (options().layout).
   Layout SampleLayout(uint64_t seed) const;
 
   // Raw access (benchmark, tests).
@@ -179,6 +186,9 @@ class Task {
 
  private:
   bool Feasible(const Layout& l) const;
+  // One draw from Meta-World's ranges (object_range, goal_range), redrawn
+  // while a free goal is nearer than min_goal_dist_xy.
+  Layout DrawFromRanges(std::mt19937_64& rng) const;
   void ApplyDynamics();
   void ReadFrame(float* frame);  // obs 0:18 of the current state
   int WarningCount() const;

@@ -1,0 +1,60 @@
+#include "tasks/demonstrations.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+namespace mtq::tasks {
+
+namespace {
+
+// Standard normal from two uniforms (Box-Muller): portable across standard
+// libraries, unlike std::normal_distribution, so demos are the same everywhere.
+float Normal(std::mt19937_64& rng) {
+  const double u1 = std::max(Uniform01(rng), 1e-300);
+  const double u2 = Uniform01(rng);
+  return static_cast<float>(std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2));
+}
+
+}  // namespace
+
+DemoStats CollectDemonstrations(std::string_view name, const TaskOptions& task_options,
+                                const DemoOptions& options, Batch* out) {
+  auto task = MakeTask(name, task_options);
+  auto expert = MakeScriptedPolicy(name);
+  DemoStats stats;
+  const uint64_t task_salt = static_cast<uint64_t>(task->id()) * 0x9E3779B97F4A7C15ull;
+  for (int e = 0; e < options.episodes; ++e) {
+    const uint64_t seed = options.seed * 1000003ull + task_salt + static_cast<uint64_t>(e);
+    std::mt19937_64 noise(seed ^ 0x64656d6fULL);
+    task->Reset(seed);
+    expert->Reset();
+    bool success = false;
+    for (;;) {
+      const Observation obs = task->observation();
+      Action a = expert->Act(obs);
+      if (options.action_noise > 0) {
+        for (float& x : a) x = std::clamp(x + options.action_noise * Normal(noise), -1.f, 1.f);
+      }
+      const StepResult r = task->Step(a);
+      if (r.unstable) break;  // the physics was reset: the step is not a transition
+      const size_t i = static_cast<size_t>(out->size);
+      out->Resize(out->size + 1);
+      std::copy(obs.begin(), obs.end(), out->obs.begin() + i * kObsDim);
+      std::copy(a.begin(), a.end(), out->action.begin() + i * kActDim);
+      out->reward[i] = r.reward;
+      const Observation& next = task->observation();
+      std::copy(next.begin(), next.end(), out->next_obs.begin() + i * kObsDim);
+      out->terminal[i] = 0;
+      out->task[i] = task->id();
+      ++stats.transitions;
+      success = success || r.success;
+      if (r.truncated) break;
+    }
+    ++stats.episodes;
+    if (success) ++stats.successes;
+  }
+  return stats;
+}
+
+}  // namespace mtq::tasks

@@ -33,7 +33,7 @@ bool SleepOrStop(int ms) {
 }
 
 int RunProcess(int argc, char** argv, const std::string& role, const std::string& description,
-               const ProcessBody& body, const ExtraFlags& extra_flags) {
+               const ProcessBody& body, const ExtraFlags& extra_flags, bool config_required) {
   ProcessContext ctx;
   ctx.role = role;
   try {
@@ -41,8 +41,8 @@ int RunProcess(int argc, char** argv, const std::string& role, const std::string
     ctx.flags.Register(&parser);
     if (extra_flags) extra_flags(&parser);
     if (!parser.Parse(argc, argv)) return 0;
-    if (ctx.flags.config.empty()) throw FlagError("--config is required");
-    ctx.loaded = LoadRunConfig(ctx.flags.config);
+    if (ctx.flags.config.empty() && config_required) throw FlagError("--config is required");
+    if (!ctx.flags.config.empty()) ctx.loaded = LoadRunConfig(ctx.flags.config);
     std::filesystem::create_directories(ctx.flags.run_dir);
     InitLogging(role, ctx.flags.id, ctx.flags.run_dir, ctx.flags.log_level);
   } catch (const std::exception& e) {

@@ -37,8 +37,11 @@ bool SleepOrStop(int ms);
 using ProcessBody = std::function<int(ProcessContext&)>;
 using ExtraFlags = std::function<void(FlagParser*)>;
 
+// config_required = false: a tool that can run without --config (ctx.config()
+// is then the defaults and ctx.loaded.file() is empty).
 int RunProcess(int argc, char** argv, const std::string& role, const std::string& description,
-               const ProcessBody& body, const ExtraFlags& extra_flags = nullptr);
+               const ProcessBody& body, const ExtraFlags& extra_flags = nullptr,
+               bool config_required = true);
 
 }  // namespace mtq
 

@@ -4,6 +4,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <google/protobuf/text_format.h>
+
 #include "core/nn/random.h"
 #include "core/nn/serialize.h"
 
@@ -14,12 +16,12 @@ using nn::Mat;
 
 // --- TaskNet ----------------------------------------------------------------
 TaskNet::TaskNet(EmbeddingKind kind, int num_tasks, int hidden, int layers, int out,
-                 bool with_action_in, float lr)
+                 bool with_action_in, float lr, bool layer_norm)
     : emb(kind, num_tasks), with_action(with_action_in) {
   std::vector<int> sizes{kObsDim + num_tasks + (with_action ? kActDim : 0)};
   for (int l = 0; l < layers; ++l) sizes.push_back(hidden);
   sizes.push_back(out);
-  mlp = nn::MLP(sizes);
+  mlp = nn::MLP(sizes, layer_norm);
   adam = nn::Adam(
       {static_cast<size_t>(mlp.params().size()), static_cast<size_t>(emb.params().size())}, lr);
 }
@@ -116,14 +118,15 @@ MtSac::MtSac(const SacConfig& cfg, uint64_t seed)
   const int H = static_cast<int>(cfg.hidden()), L = static_cast<int>(cfg.layers());
   const EmbeddingKind kind = cfg.embedding();
   actor_ = TaskNet(kind, m_, H, L, 2 * kActDim, false, cfg.actor_lr());
-  q1_ = TaskNet(kind, m_, H, L, 1, true, cfg.critic_lr());
-  q2_ = TaskNet(kind, m_, H, L, 1, true, cfg.critic_lr());
+  const bool ln = cfg.critic_layer_norm();
+  q1_ = TaskNet(kind, m_, H, L, 1, true, cfg.critic_lr(), ln);
+  q2_ = TaskNet(kind, m_, H, L, 1, true, cfg.critic_lr(), ln);
   for (TaskNet* n : {&actor_, &q1_, &q2_}) {
     n->mlp.XavierInit(rng_);
     n->emb.Init(rng_);
   }
   if (v1_) {
-    v_ = TaskNet(kind, m_, H, L, 1, false, cfg.value_lr());
+    v_ = TaskNet(kind, m_, H, L, 1, false, cfg.value_lr(), ln);
     v_.mlp.XavierInit(rng_);
     v_.emb.Init(rng_);
     vt_ = v_;
@@ -272,8 +275,11 @@ float MtSac::AddBehaviourCloning(const Batch& b, bool grads) {
   stats_.bc_loss = 0;
   bc_kept_ = 1.f;
   if (D <= 0 || (!cloning && cfg_.bc_weight() <= 0)) return 0.f;
-  // TD3+BC's scaling: the weight is relative to the batch's mean |Q|, held constant.
-  const float scale = cloning ? 1.f : cfg_.bc_weight() * minq_new_.cwiseAbs().mean();
+  // TD3+BC's scaling: the weight is relative to the batch's mean |Q| (of the
+  // critic step's Q(s, a), which the actor does not move).
+  const float mean_abs_q = q1_cache_.size() == b.size ? q1_cache_.cwiseAbs().mean()
+                                                      : minq_new_.cwiseAbs().mean();
+  const float scale = cloning ? 1.f : cfg_.bc_weight() * mean_abs_q;
   const bool filter = !cloning && cfg_.bc_q_filter() && q1_cache_.size() >= D;
   const Mat& out = actor_.mlp.output();
   double loss = 0;
@@ -403,6 +409,10 @@ void MtSac::Save(mtq::ckpt::Checkpoint* c) const {
   meta["sac.num_tasks"] = std::to_string(m_);
   meta["sac.hidden"] = std::to_string(cfg_.hidden());
   meta["sac.layers"] = std::to_string(cfg_.layers());
+  meta["sac.critic_layer_norm"] = cfg_.critic_layer_norm() ? "1" : "0";
+  // What a config-free reader (mtq-eval --checkpoint) needs to rebuild this MtSac.
+  std::string text;
+  if (google::protobuf::TextFormat::PrintToString(cfg_, &text)) meta["sac.config"] = text;
 }
 
 void MtSac::Load(const mtq::ckpt::Checkpoint& c) {
@@ -417,6 +427,8 @@ void MtSac::Load(const mtq::ckpt::Checkpoint& c) {
   check("sac.num_tasks", std::to_string(m_));
   check("sac.hidden", std::to_string(cfg_.hidden()));
   check("sac.layers", std::to_string(cfg_.layers()));
+  if (c.meta().count("sac.critic_layer_norm") || cfg_.critic_layer_norm())
+    check("sac.critic_layer_norm", cfg_.critic_layer_norm() ? "1" : "0");
   auto find = [&](const std::string& name) -> const mtq::ckpt::Module& {
     for (const auto& m : c.module())
       if (m.name() == name) return m;

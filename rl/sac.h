@@ -31,7 +31,7 @@ struct TaskNet {
 
   TaskNet() = default;
   TaskNet(EmbeddingKind kind, int num_tasks, int hidden, int layers, int out, bool with_action,
-          float lr);
+          float lr, bool layer_norm = false);
   int emb_row() const { return kObsDim; }
   int act_row() const { return kObsDim + emb.dim(); }
   // obs: 39 x B column-major (= sample-major Batch::obs); act: 4 x B or null.

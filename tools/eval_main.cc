@@ -1,47 +1,90 @@
-// mtq-eval: evaluates the newest learner checkpoint of a run folder.
-//   mtq-eval --config run.pbtxt --run-dir RUN [--episodes 5] [--novelty 0] [--stochastic]
-//            [--checkpoint FILE] [--json]
+// mtq-eval: evaluates a learned MT-SAC policy with Meta-World's protocol
+// (deterministic actions, a success at any step of a full-length episode).
+//   mtq-eval --checkpoint FILE [--layout training|random|novelty] [--episodes 50] [--json]
+//   mtq-eval --config run.pbtxt --run-dir RUN [...]   (the newest checkpoint of the run)
+// A checkpoint carries its SAC configuration, so --checkpoint needs no config.
+// --layout: training = each task's fixed training layout; random = a new draw
+// from Meta-World v2's ranges per episode; novelty = the single life's layouts
+// (within --novelty, default 0.3 m, of the nominal one). Default: the config's env.
 // Prints a per-task success table and writes <run-dir>/eval.json.
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 
+#include <google/protobuf/text_format.h>
 #include <spdlog/spdlog.h>
 
 #include "core/process.h"
 #include "rl/checkpointer.h"
 #include "rl/policy_eval.h"
 
+namespace {
+
+// The SacConfig the checkpoint was written with, else the run config's.
+mtq::config::SacConfig SacConfigOf(const mtq::ckpt::Checkpoint& c,
+                                   const mtq::config::SacConfig& fallback) {
+  auto it = c.meta().find("sac.config");
+  if (it == c.meta().end()) return fallback;
+  mtq::config::SacConfig cfg;
+  if (!google::protobuf::TextFormat::ParseFromString(it->second, &cfg))
+    throw std::runtime_error("checkpoint: unreadable sac.config");
+  return cfg;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   int64_t episodes = 5;
   double novelty = -1;
   bool json = false;
   bool stochastic = false;
-  std::string checkpoint;
+  std::string checkpoint, layout;
   return mtq::RunProcess(
-      argc, argv, "eval", "Evaluates the newest checkpoint of a run.",
+      argc, argv, "eval", "Evaluates a checkpoint (or the newest one of a run).",
       [&](mtq::ProcessContext& ctx) {
         const auto& cfg = ctx.config();
         mtq::ckpt::Checkpoint c;
         if (!checkpoint.empty()) {
           c = mtq::rl::Checkpointer::Read(checkpoint);
         } else {
+          if (ctx.loaded.file().empty())
+            throw mtq::FlagError("give --checkpoint FILE, or --config and --run-dir");
           mtq::rl::Checkpointer ckpts(
               (std::filesystem::path(ctx.run_dir()) / "checkpoints").string(), 1 << 30);
           auto latest = ckpts.LoadLatest(&checkpoint);
           if (!latest) throw std::runtime_error("no checkpoint in " + ctx.run_dir());
           c = *latest;
         }
-        mtq::rl::MtSac sac(cfg.sac(), cfg.seed());
+        mtq::rl::MtSac sac(SacConfigOf(c, cfg.sac()), cfg.seed());
         sac.Load(c);
         mtq::rl::Policy policy = mtq::rl::Policy::FromParams(sac.ExportPolicy());
         std::vector<std::string> tasks(cfg.env().tasks().begin(), cfg.env().tasks().end());
         if (tasks.empty()) tasks = mtq::tasks::MtQwaleTasks();
         mtq::tasks::TaskOptions options = mtq::tasks::OptionsFromConfig(cfg.env());
-        if (novelty >= 0) options.novelty_radius = static_cast<float>(novelty);
-        spdlog::info("evaluating {} (update {}) on {} tasks x {} episodes, {} actions", checkpoint,
-                     c.update_step(), tasks.size(), episodes,
-                     stochastic ? "sampled" : "deterministic");
+        if (layout == "training") {
+          options.layout = mtq::tasks::LayoutKind::kNominal;
+          options.novelty_radius = 0;
+        } else if (layout == "random") {
+          options.layout = mtq::tasks::LayoutKind::kMetaWorld;
+        } else if (layout == "novelty") {
+          options.layout = mtq::tasks::LayoutKind::kNominal;
+          options.novelty_radius = 0.3f;
+        } else if (!layout.empty()) {
+          throw mtq::FlagError("--layout: '" + layout + "' is not training, random or novelty");
+        }
+        if (novelty >= 0) {
+          options.layout = mtq::tasks::LayoutKind::kNominal;
+          options.novelty_radius = static_cast<float>(novelty);
+        }
+        const std::string where =
+            options.layout == mtq::tasks::LayoutKind::kMetaWorld
+                ? "Meta-World's random layouts"
+                : (options.novelty_radius > 0
+                       ? "layouts within " + std::to_string(options.novelty_radius) + " m"
+                       : "the training layouts");
+        spdlog::info("evaluating {} (update {}) on {} tasks x {} episodes, {} actions, {}",
+                     checkpoint, c.update_step(), tasks.size(), episodes,
+                     stochastic ? "sampled" : "deterministic", where);
         const auto rows = mtq::rl::EvaluatePolicy(policy, tasks, static_cast<int>(episodes),
                                                   cfg.seed() + 100000, options, !stochastic);
         std::ofstream(std::filesystem::path(ctx.run_dir()) / "eval.json")
@@ -51,9 +94,11 @@ int main(int argc, char** argv) {
       },
       [&](mtq::FlagParser* flags) {
         flags->AddInt("episodes", &episodes, "episodes per task");
-        flags->AddDouble("novelty", &novelty, "novelty radius (default: the config's)");
+        flags->AddString("layout", &layout, "training | random | novelty (default: the config's)");
+        flags->AddDouble("novelty", &novelty, "novelty radius in m (implies the nominal layout)");
         flags->AddBool("json", &json, "print JSON");
         flags->AddBool("stochastic", &stochastic, "sample actions instead of taking the mean");
         flags->AddString("checkpoint", &checkpoint, "a checkpoint file (default: the newest)");
-      });
+      },
+      /*config_required=*/false);
 }

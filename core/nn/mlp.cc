@@ -46,7 +46,12 @@ void XavierUniform(std::mt19937_64& rng, float* w, int fan_out, int fan_in) {
   for (size_t i = 0; i < n; ++i) w[i] = (2.0f * Uniform01(rng) - 1.0f) * a;
 }
 
-MLP::MLP(std::vector<int> sizes) : sizes_(std::move(sizes)) {
+namespace {
+constexpr float kLayerNormEps = 1e-5f;
+}  // namespace
+
+MLP::MLP(std::vector<int> sizes, bool layer_norm)
+    : sizes_(std::move(sizes)), layer_norm_(layer_norm) {
   if (sizes_.size() < 2) throw std::invalid_argument("MLP needs at least {in, out}");
   size_t off = 0;
   for (int l = 0; l < num_layers(); ++l) {
@@ -54,17 +59,48 @@ MLP::MLP(std::vector<int> sizes) : sizes_(std::move(sizes)) {
     off += static_cast<size_t>(sizes_[l + 1]) * sizes_[l];
     b_off_.push_back(off);
     off += sizes_[l + 1];
+    g_off_.push_back(off);
+    beta_off_.push_back(off);
+    if (layer_norm_ && l + 1 < num_layers()) {
+      beta_off_.back() += sizes_[l + 1];
+      off += 2 * static_cast<size_t>(sizes_[l + 1]);
+    }
   }
   params_ = Vec::Zero(off);
   grads_ = Vec::Zero(off);
   act_.resize(num_layers());
   dz_.resize(num_layers());
+  if (layer_norm_) {
+    norm_.resize(num_layers());
+    inv_std_.resize(num_layers());
+    for (int l = 0; l + 1 < num_layers(); ++l) ln_gain(l).setOnes();
+  }
 }
 
 void MLP::XavierInit(std::mt19937_64& rng) {
   for (int l = 0; l < num_layers(); ++l) {
     XavierUniform(rng, params_.data() + w_off_[l], sizes_[l + 1], sizes_[l]);
     b(l).setZero();
+    if (layer_norm_ && l + 1 < num_layers()) {
+      ln_gain(l).setOnes();
+      ln_bias(l).setZero();
+    }
+  }
+}
+
+void MLP::LayerNormRelu(int l, Mat* z, Mat* norm, RowVec* inv_std) const {
+  const Eigen::Index H = z->rows(), B = z->cols();
+  const CVecMap g = ln_gain(l), beta = ln_bias(l);
+  if (norm) norm->resize(H, B);
+  if (inv_std) inv_std->resize(B);
+  for (Eigen::Index c = 0; c < B; ++c) {
+    auto col = z->col(c);
+    const float mean = col.mean();
+    const float var = (col.array() - mean).square().mean();
+    const float is = 1.f / std::sqrt(var + kLayerNormEps);
+    if (norm) norm->col(c) = (col.array() - mean) * is;
+    if (inv_std) (*inv_std)(c) = is;
+    col = (((col.array() - mean) * is) * g.array() + beta.array()).max(0.f).matrix();
   }
 }
 
@@ -75,7 +111,10 @@ const Mat& MLP::Forward() {
     Mat& y = act_[l];
     y.resize(sizes_[l + 1], x.cols());
     y.noalias() = W(l) * x;
-    if (l + 1 < L) {
+    if (l + 1 < L && layer_norm_) {
+      y.colwise() += b(l);
+      LayerNormRelu(l, &y, &norm_[l], &inv_std_[l]);
+    } else if (l + 1 < L) {
       y.array() = (y.colwise() + b(l)).array().max(0.f);
     } else {
       y.colwise() += b(l);
@@ -102,6 +141,23 @@ void MLP::Backward(const MatRef& d_out, bool weight_grads, Mat* d_in, int in_row
       d.resize(sizes_[l], B);
       d.noalias() = W(l).transpose() * dz_[l];
       ReluBackward(act_[l - 1], &d);
+      if (layer_norm_) {
+        // d is the gradient at g n + beta; carry it back through the normalisation.
+        const int k = l - 1;
+        const Mat& n = norm_[k];
+        if (weight_grads) {
+          VecMap(grads_.data() + g_off_[k], sizes_[l]) = (d.array() * n.array()).rowwise().sum();
+          VecMap(grads_.data() + beta_off_[k], sizes_[l]) = d.rowwise().sum();
+        }
+        dn_ = d.array().colwise() * ln_gain(k).array();
+        const float H = static_cast<float>(sizes_[l]);
+        const RowVec sum_dn = dn_.colwise().sum();
+        const RowVec sum_dn_n = (dn_.array() * n.array()).colwise().sum();
+        for (Eigen::Index c = 0; c < B; ++c) {
+          d.col(c) = (inv_std_[k](c) / H) *
+                     (H * dn_.col(c).array() - sum_dn(c) - n.col(c).array() * sum_dn_n(c)).matrix();
+        }
+      }
     } else if (d_in) {
       const int rows = in_rows < 0 ? in_dim() - in_row_begin : in_rows;
       d_in->resize(rows, B);
@@ -121,7 +177,10 @@ void MLP::Predict(const MatRef& x, Mat* out, Mat* sa, Mat* sb) const {
     } else {
       y->noalias() = W(l) * *cur;
     }
-    if (l + 1 < L) {
+    if (l + 1 < L && layer_norm_) {
+      y->colwise() += b(l);
+      LayerNormRelu(l, y, nullptr, nullptr);
+    } else if (l + 1 < L) {
       y->array() = (y->colwise() + b(l)).array().max(0.f);
     } else {
       y->colwise() += b(l);
@@ -155,10 +214,15 @@ std::vector<int> ParseSizes(const std::string& s) {
 
 void MLP::Save(NetParams* p, const std::string& prefix) const {
   (*p->mutable_meta())[prefix + "sizes"] = JoinSizes(sizes_);
+  if (layer_norm_) (*p->mutable_meta())[prefix + "layer_norm"] = "1";
   for (int l = 0; l < num_layers(); ++l) {
     const std::string n = prefix + "l" + std::to_string(l);
     PutTensor(p, n + ".W", {sizes_[l + 1], sizes_[l]}, params_.data() + w_off_[l]);
     PutTensor(p, n + ".b", {sizes_[l + 1]}, params_.data() + b_off_[l]);
+    if (layer_norm_ && l + 1 < num_layers()) {
+      PutTensor(p, n + ".ln_g", {sizes_[l + 1]}, params_.data() + g_off_[l]);
+      PutTensor(p, n + ".ln_b", {sizes_[l + 1]}, params_.data() + beta_off_[l]);
+    }
   }
 }
 
@@ -168,11 +232,21 @@ void MLP::Load(const NetParams& p, const std::string& prefix) {
     throw std::runtime_error("MLP " + prefix + ": sizes " + it->second +
                              " != " + JoinSizes(sizes_));
   }
+  const auto ln = p.meta().find(prefix + "layer_norm");
+  const bool file_ln = ln != p.meta().end() && ln->second == "1";
+  if (file_ln != layer_norm_) {
+    throw std::runtime_error("MLP " + prefix + ": layer_norm " + (file_ln ? "on" : "off") +
+                             " in the parameters, " + (layer_norm_ ? "on" : "off") + " here");
+  }
   for (int l = 0; l < num_layers(); ++l) {
     const std::string n = prefix + "l" + std::to_string(l);
     GetTensor(p, n + ".W", static_cast<size_t>(sizes_[l + 1]) * sizes_[l],
               params_.data() + w_off_[l]);
     GetTensor(p, n + ".b", sizes_[l + 1], params_.data() + b_off_[l]);
+    if (layer_norm_ && l + 1 < num_layers()) {
+      GetTensor(p, n + ".ln_g", sizes_[l + 1], params_.data() + g_off_[l]);
+      GetTensor(p, n + ".ln_b", sizes_[l + 1], params_.data() + beta_off_[l]);
+    }
   }
 }
 

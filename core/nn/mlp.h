@@ -47,7 +47,10 @@ class MLP {
  public:
   MLP() = default;
   // sizes = {in, hidden..., out}: Dense+ReLU for each hidden layer, linear output.
-  explicit MLP(std::vector<int> sizes);
+  // layer_norm: Dense -> LayerNorm (gain g, bias beta) -> ReLU in every hidden
+  // layer, as RLPD's and TD-MPC2's critics.
+  explicit MLP(std::vector<int> sizes, bool layer_norm = false);
+  bool layer_norm() const { return layer_norm_; }
 
   int in_dim() const { return sizes_.front(); }
   int out_dim() const { return sizes_.back(); }
@@ -64,6 +67,11 @@ class MLP {
   CVecMap b(int l) const { return CVecMap(params_.data() + b_off_[l], sizes_[l + 1]); }
   MatMap dW(int l) { return MatMap(grads_.data() + w_off_[l], sizes_[l + 1], sizes_[l]); }
   VecMap db(int l) { return VecMap(grads_.data() + b_off_[l], sizes_[l + 1]); }
+  // LayerNorm gain and bias of hidden layer l (layer_norm() only).
+  VecMap ln_gain(int l) { return VecMap(params_.data() + g_off_[l], sizes_[l + 1]); }
+  CVecMap ln_gain(int l) const { return CVecMap(params_.data() + g_off_[l], sizes_[l + 1]); }
+  VecMap ln_bias(int l) { return VecMap(params_.data() + beta_off_[l], sizes_[l + 1]); }
+  CVecMap ln_bias(int l) const { return CVecMap(params_.data() + beta_off_[l], sizes_[l + 1]); }
 
   void XavierInit(std::mt19937_64& rng);  // weights Xavier uniform, biases 0
   void ZeroGrad() { grads_.setZero(); }
@@ -95,18 +103,28 @@ class MLP {
   int64_t MacsPerSample() const;  // multiply-adds of one forward pass per sample
 
   // Tensors "<prefix>l<i>.W" (shape {out, in}, column-major data) and
-  // "<prefix>l<i>.b"; meta "<prefix>sizes" = "in,h,...,out".
+  // "<prefix>l<i>.b" (with LayerNorm also "<prefix>l<i>.ln_g", ".ln_b"); meta
+  // "<prefix>sizes" = "in,h,...,out" and "<prefix>layer_norm" = "1" when on.
   void Save(NetParams* p, const std::string& prefix = "") const;
-  // Throws std::runtime_error when a tensor is missing or its shape differs.
+  // Throws std::runtime_error when a tensor is missing, its shape differs or
+  // the file's LayerNorm setting is not this MLP's.
   void Load(const NetParams& p, const std::string& prefix = "");
 
  private:
+  // y = relu(g (z - mean) / sqrt(var + eps) + beta) over the rows of z, per
+  // column; keeps the normalised z and 1/std in *norm, *inv_std when non-null.
+  void LayerNormRelu(int l, Mat* z, Mat* norm, RowVec* inv_std) const;
+
   std::vector<int> sizes_;
-  std::vector<size_t> w_off_, b_off_;
+  bool layer_norm_ = false;
+  std::vector<size_t> w_off_, b_off_, g_off_, beta_off_;
   Vec params_, grads_;
   Mat in_;
   std::vector<Mat> act_;  // act_[l]: output of layer l (post-ReLU when hidden)
   std::vector<Mat> dz_;   // gradient at layer l's pre-activation
+  std::vector<Mat> norm_;         // LayerNorm: layer l's normalised pre-activation
+  std::vector<RowVec> inv_std_;   // LayerNorm: its 1/std per sample
+  Mat dn_;                        // LayerNorm backward scratch
   Vec ones_;              // batch-sized ones (bias gradients)
 };
 

@@ -22,11 +22,17 @@ Mat RandomMat(std::mt19937_64& rng, int r, int c, float scale = 1.f) {
 
 // loss = sum(out .* R) for a fixed random R: checks Dense (1 layer) and
 // Dense+ReLU stacks, weight and input gradients.
-void CheckMlp(std::vector<int> sizes) {
+void CheckMlp(std::vector<int> sizes, bool layer_norm = false) {
   std::mt19937_64 rng(3);
-  MLP mlp(sizes);
+  MLP mlp(sizes, layer_norm);
   mlp.XavierInit(rng);
   mlp.b(0).setRandom();
+  if (layer_norm) {  // gains and biases away from 1 and 0, so that their gradients are tested
+    for (int l = 0; l + 1 < mlp.num_layers(); ++l) {
+      mlp.ln_gain(l) = Vec::Ones(sizes[l + 1]) + 0.3f * Vec::Random(sizes[l + 1]);
+      mlp.ln_bias(l) = 0.2f * Vec::Random(sizes[l + 1]);
+    }
+  }
   const int B = 5;
   Mat x = RandomMat(rng, sizes.front(), B);
   Mat R = RandomMat(rng, sizes.back(), B);
@@ -58,6 +64,19 @@ void CheckMlp(std::vector<int> sizes) {
 
 TEST(NnGrad, DenseLayer) { CheckMlp({6, 3}); }
 TEST(NnGrad, DenseReluStack) { CheckMlp({6, 9, 7, 3}); }
+TEST(NnGrad, LayerNormReluStack) { CheckMlp({6, 9, 7, 3}, /*layer_norm=*/true); }
+
+TEST(LayerNorm, HiddenLayersAreScaleInvariantAndPredictMatchesForward) {
+  std::mt19937_64 rng(5);
+  MLP mlp({4, 32, 1}, true);
+  mlp.XavierInit(rng);  // biases 0: LayerNorm(W (c x)) = LayerNorm(W x) for any c > 0
+  const Mat x = RandomMat(rng, 4, 6);
+  Mat out, sa, sb;
+  mlp.Predict(x, &out, &sa, &sb);
+  EXPECT_TRUE(out.isApprox(mlp.Forward(x)));
+  const Mat big = mlp.Forward(x * 100.f);
+  EXPECT_LT((big - out).cwiseAbs().maxCoeff(), 1e-3f);
+}
 
 TEST(NnGrad, ReluBackwardMasks) {
   Mat y(1, 4);
@@ -175,6 +194,15 @@ TEST(Serialize, MlpAndAdamRoundTrip) {
   EXPECT_EQ(a.params(), b.params());
   MLP wrong({5, 8, 2});
   EXPECT_THROW(wrong.Load(q, "x."), std::runtime_error);
+  MLP ln_a({5, 7, 2}, true), ln_b({5, 7, 2}, true);
+  ln_a.XavierInit(rng);
+  ln_a.ln_gain(0).setConstant(1.5f);
+  NetParams pl;
+  ln_a.Save(&pl, "x.");
+  ln_b.Load(pl, "x.");
+  EXPECT_EQ(ln_a.params(), ln_b.params());
+  EXPECT_THROW(b.Load(pl, "x."), std::runtime_error) << "LayerNorm parameters into a plain MLP";
+  EXPECT_THROW(ln_b.Load(q, "x."), std::runtime_error) << "plain parameters into a LayerNorm MLP";
   Adam adam({3, 2}, 0.01f), adam2({3, 2}, 0.01f);
   Vec p1 = Vec::Ones(3), g1 = Vec::Constant(3, 0.3f), p2 = Vec::Ones(2), g2 = Vec::Ones(2);
   adam.Step({{&p1, &g1}, {&p2, &g2}});

@@ -170,6 +170,96 @@ INSTANTIATE_TEST_SUITE_P(EmbeddingsAndVersions, SacLossGrad,
                                                               SacConfig::LEARNED),
                                             ::testing::Values(SacConfig::V2, SacConfig::V1)));
 
+// The strong recipe's options: LayerNorm critics and the BC term on demo rows,
+// under both actor objectives.
+class SacStrongGrad : public ::testing::TestWithParam<std::tuple<int, int>> {};
+
+TEST_P(SacStrongGrad, CriticAndActorLosses) {
+  SacConfig cfg = test::SmallSacConfig();
+  cfg.set_embedding(static_cast<SacConfig::Embedding>(std::get<0>(GetParam())));
+  cfg.set_critic_layer_norm(true);
+  cfg.set_bc_weight(0.7f);
+  MtSac sac(cfg, 12);
+  for (int i = 0; i < 3; ++i) sac.Update(test::RandomBatch(200 + i, 8, 3));
+  sac.set_actor_objective(static_cast<ActorObjective>(std::get<1>(GetParam())));
+  Batch b = test::RandomBatch(6, 8, 3);
+  b.demo_count = 5;
+  sac.SampleNoise(b.size);
+  sac.CriticLoss(b, true);
+  for (Net n : {Net::kQ1, Net::kQ2}) {
+    TaskNet& t = sac.net(n);
+    ASSERT_TRUE(t.mlp.layer_norm());
+    nn::Vec g = t.mlp.grads();
+    EXPECT_EQ(test::CheckGradient("critic mlp (LayerNorm)", &t.mlp.params(), g,
+                                  [&] { return sac.CriticLoss(b, false); }),
+              0);
+  }
+  sac.ActorLoss(b, true);
+  TaskNet& a = sac.net(Net::kActor);
+  nn::Vec g = a.mlp.grads();
+  EXPECT_EQ(test::CheckGradient("actor mlp (BC term)", &a.mlp.params(), g,
+                                [&] { return sac.ActorLoss(b, false); }),
+            0);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    EmbeddingsAndObjectives, SacStrongGrad,
+    ::testing::Combine(::testing::Values(SacConfig::SINE, SacConfig::LEARNED),
+                       ::testing::Values(static_cast<int>(ActorObjective::kSac),
+                                         static_cast<int>(ActorObjective::kBehaviourCloning))));
+
+TEST(SacBehaviourCloning, WarmStartClonesTheDemoActions) {
+  SacConfig cfg = test::SmallSacConfig(32);
+  MtSac sac(cfg, 13);
+  sac.set_actor_objective(ActorObjective::kBehaviourCloning);
+  Batch b = test::RandomBatch(7, 64, 3);
+  // a demonstrator whose action is a fixed function of the observation
+  for (int i = 0; i < b.size; ++i) {
+    for (int j = 0; j < kActDim; ++j) {
+      b.action[static_cast<size_t>(i) * kActDim + j] =
+          0.8f * std::tanh(b.obs[static_cast<size_t>(i) * kObsDim + j]);
+    }
+  }
+  b.demo_count = b.size;
+  const float first = sac.Update(b).bc_loss;
+  float last = first;
+  for (int k = 0; k < 1500; ++k) last = sac.Update(b).bc_loss;
+  EXPECT_GT(first, 0.1f);
+  EXPECT_LT(last, 0.1f * first) << "first " << first << " last " << last;
+  Batch none = b;
+  none.demo_count = 0;
+  EXPECT_EQ(sac.Update(none).bc_loss, 0.f) << "no demo rows, no BC term";
+}
+
+TEST(SacBehaviourCloning, QFilterKeepsOnlyDemoActionsTheCriticPrefers) {
+  SacConfig cfg = test::SmallSacConfig();
+  cfg.set_bc_weight(1.f);
+  cfg.set_bc_q_filter(true);
+  MtSac sac(cfg, 14);
+  Batch b = test::RandomBatch(8, 64, 3);
+  b.demo_count = 32;
+  const UpdateStats s = sac.Update(b);
+  EXPECT_GT(s.bc_filtered, 0.f);
+  EXPECT_LT(s.bc_filtered, 1.f) << "a random critic prefers some demo actions, not all";
+  cfg.set_bc_q_filter(false);
+  MtSac unfiltered(cfg, 14);
+  EXPECT_EQ(unfiltered.Update(b).bc_filtered, 1.f);
+}
+
+TEST(SacCheckpoint, LayerNormSettingMustMatch) {
+  SacConfig cfg = test::SmallSacConfig();
+  cfg.set_critic_layer_norm(true);
+  MtSac ln(cfg, 1);
+  mtq::ckpt::Checkpoint c;
+  ln.Save(&c);
+  MtSac same(cfg, 2);
+  EXPECT_NO_THROW(same.Load(c));
+  cfg.set_critic_layer_norm(false);
+  MtSac plain(cfg, 3);
+  EXPECT_THROW(plain.Load(c), std::runtime_error);
+  EXPECT_FALSE(c.meta().at("sac.config").empty()) << "a config-free reader rebuilds from it";
+}
+
 TEST(SacPolicy, ExportMatchesActorAndIsDeterministic) {
   SacConfig cfg = test::SmallSacConfig();
   cfg.set_embedding(SacConfig::LEARNED);

@@ -17,6 +17,6 @@ function(mtq_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T_TIMEOUT})
 endfunction()
 
-foreach(sub layers core tasks rl storage actor replay pipeline single_life resilience)
+foreach(sub layers core tasks rl storage actor replay learner pipeline single_life resilience)
   add_subdirectory(${sub})
 endforeach()

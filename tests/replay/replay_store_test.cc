@@ -286,6 +286,74 @@ TEST(ReplayStoreTest, AwaitSampleFollowsRateLimiter) {
   waiter.join();
 }
 
+TEST(ReplayStoreTest, DemoRowsLeadTheBatchAndComeFromTheDemoTable) {
+  ReplayStore store(SmallOptions());
+  Batch demos = MakeBatch(20, 0, 9000.f);  // obs[0] >= 9000 marks a demo row
+  const Batch more = MakeBatch(20, 2, 9100.f);
+  demos.Resize(40);
+  for (int i = 0; i < 20; ++i) CopyItem(more, i, &demos, 20 + i);
+  store.LoadDemos(demos);
+  store.Insert(0, 0, MakeBatch(30, 1, 0.f));  // online: task 1 only
+  Batch out;
+  ASSERT_TRUE(store.Sample(TableKind::kOnline, 64, &out, -1, /*demo_n=*/24));
+  EXPECT_EQ(out.demo_count, 24);
+  std::set<int> demo_tasks;
+  for (int i = 0; i < out.size; ++i) {
+    const bool demo_row = out.obs[static_cast<size_t>(i) * kObsDim] >= 9000.f;
+    EXPECT_EQ(demo_row, i < 24) << i;
+    if (demo_row) demo_tasks.insert(out.task[i]);
+    if (!demo_row) {
+      EXPECT_EQ(out.task[i], 1);
+    }
+  }
+  EXPECT_EQ(demo_tasks, (std::set<int>{0, 2})) << "task-balanced over the demo table";
+  // the demo table alone, and a task filter that reaches into it
+  ASSERT_TRUE(store.Sample(TableKind::kDemo, 16, &out, /*task=*/2));
+  EXPECT_EQ(out.demo_count, 16);
+  for (int i = 0; i < out.size; ++i) EXPECT_EQ(out.task[i], 2);
+  EXPECT_FALSE(store.Sample(TableKind::kDemo, 16, &out, /*task=*/1)) << "task 1 has no demos";
+  const auto s = store.stats();
+  EXPECT_EQ(s.demo_size, (std::vector<int64_t>{20, 0, 20}));
+  // demo rows ask for no more than the batch
+  ASSERT_TRUE(store.Sample(TableKind::kOnline, 8, &out, -1, 100));
+  EXPECT_EQ(out.demo_count, 8);
+  EXPECT_FALSE(store.Sample(TableKind::kOnline, 8, &out, -1, -1)) << "negative demo rows";
+}
+
+TEST(ReplayStoreTest, WithoutADemoTableDemoRowsAreOnlineRows) {
+  ReplayStore store(SmallOptions());
+  store.Insert(0, 0, MakeBatch(30, 1, 0.f));
+  Batch out;
+  ASSERT_TRUE(store.Sample(TableKind::kOnline, 16, &out, -1, 8));
+  EXPECT_EQ(out.demo_count, 0);
+  EXPECT_FALSE(store.Sample(TableKind::kDemo, 16, &out));
+}
+
+TEST(ReplayStoreTest, DemoTableIsNotRateLimitedAndIsExported) {
+  const TempDir dir;
+  ReplayStore::Options o = SmallOptions(2, 1000);
+  o.min_size_to_sample = 10;
+  o.samples_per_insert = 2;
+  o.error_buffer = 8;
+  ReplayStore store(o);
+  store.LoadDemos(MakeBatch(12, 1, 9000.f, true));
+  Batch out;
+  // nothing online yet: the warm start's draws from the demo table are served anyway
+  EXPECT_EQ(store.AwaitSample(TableKind::kDemo, 4, milliseconds(10), &out),
+            ReplayStore::SampleStatus::kOk);
+  EXPECT_EQ(store.AwaitSample(TableKind::kOnline, 4, milliseconds(10), &out, -1, 2),
+            ReplayStore::SampleStatus::kTimeout);
+  store.Insert(0, 0, MakeBatch(10, 0, 0.f));
+  const std::string path = dir.path() + "/export.mtqd";
+  store.ExportOnline(path);
+  const storage::Dataset ds = storage::ReadDataset(path);
+  ASSERT_EQ(ds.data.size, 22);
+  EXPECT_EQ(ds.meta.at("demo_transitions"), "12");
+  for (int i = 0; i < 12; ++i) EXPECT_GE(ds.data.obs[static_cast<size_t>(i) * kObsDim], 9000.f);
+  ASSERT_EQ(ds.data.prior_q.size(), 22u) << "the demos' prior_q, zeros for the online rows";
+  EXPECT_EQ(ds.data.prior_q[21], 0.f);
+}
+
 TEST(ReplayStoreTest, ConcurrentInsertAndSample) {
   ReplayStore store(SmallOptions(4, 500));
   std::vector<std::thread> actors;

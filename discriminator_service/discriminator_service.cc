@@ -44,8 +44,10 @@ DiscriminatorService::DiscriminatorService(ProcessContext& ctx)
                           data + "' not found");
     }
     try {
-      frozen_ = std::make_unique<rl::MtSac>(cfg.sac(), cfg.seed() + 37);
-      frozen_->Load(rl::Checkpointer::Read(ckpt));
+      const ckpt::Checkpoint prior_ckpt = rl::Checkpointer::Read(ckpt);
+      frozen_ = std::make_unique<rl::MtSac>(rl::WithArchitectureOf(prior_ckpt, cfg.sac()),
+                                            cfg.seed() + 37);
+      frozen_->Load(prior_ckpt);
       storage::Dataset prior = storage::ReadDataset(data);
       if (!storage::PriorQRange(prior.meta, &norm_.lo, &norm_.hi)) {
         throw std::runtime_error(data + " has no Q range");

@@ -105,6 +105,21 @@ std::array<float, 4> Policy::Act(const float* obs39, int task, bool deterministi
   return a;
 }
 
+SacConfig WithArchitectureOf(const mtq::ckpt::Checkpoint& c, SacConfig base) {
+  auto it = c.meta().find("sac.config");
+  if (it == c.meta().end()) return base;
+  SacConfig written;
+  if (!google::protobuf::TextFormat::ParseFromString(it->second, &written))
+    throw std::runtime_error("checkpoint: unreadable sac.config");
+  base.set_version(written.version());
+  base.set_embedding(written.embedding());
+  base.set_hidden(written.hidden());
+  base.set_layers(written.layers());
+  base.set_num_tasks(written.num_tasks());
+  base.set_critic_layer_norm(written.critic_layer_norm());
+  return base;
+}
+
 // --- MtSac --------------------------------------------------------------------
 MtSac::MtSac(const SacConfig& cfg, uint64_t seed)
     : cfg_(cfg),

@@ -81,6 +81,14 @@ struct UpdateStats {
   std::vector<float> alpha;  // per task (v1: the fixed temperature)
 };
 
+// base with the network shape (version, embedding, hidden, layers, num_tasks,
+// critic_layer_norm) of the MtSac that wrote the checkpoint, where the
+// checkpoint says (meta "sac.config"); the learning settings stay base's. For
+// readers of a prior (single lives, the frozen critic) whose config should not
+// have to repeat how the prior was built.
+mtq::config::SacConfig WithArchitectureOf(const mtq::ckpt::Checkpoint& c,
+                                          mtq::config::SacConfig base);
+
 // What the actor step optimises.
 enum class ActorObjective {
   kSac,                // alpha logp - min Q (+ the BC term on demo rows when bc_weight > 0)

@@ -3,6 +3,8 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "rl/checkpointer.h"
+#include "rl/sac.h"
 #include "tasks/task.h"
 
 namespace mtq::single_life {
@@ -51,7 +53,8 @@ mtq::config::RunConfig DistributedLifeConfig(const mtq::config::RunConfig& base,
   c.mutable_env()->add_tasks(task);
   c.mutable_env()->set_mask_goal(mask_goal);
   if (c.env().novelty_radius() <= 0) c.mutable_env()->set_novelty_radius(0.3f);
-  *c.mutable_sac() = base.sac();
+  // The learner starts from the prior's checkpoint: build it the way the prior was built.
+  *c.mutable_sac() = mtq::rl::WithArchitectureOf(mtq::rl::Checkpointer::Read(checkpoint), base.sac());
   *c.mutable_discriminator() = base.discriminator();
   c.mutable_discriminator()->set_life_task(tid);
   if (qwale) c.mutable_discriminator()->set_prior_checkpoint(checkpoint);

@@ -185,7 +185,8 @@ storage::LifeResult RunLife(const LifeOptions& o) {
 
   storage::LifeResult res = storage::BeginLife(*task, o.method, o.mask_goal, o.seed);
 
-  mtq::rl::MtSac sac(qwale ? mtq::rl::SacConfigForRelabelledRewards(cfg.sac()) : cfg.sac(),
+  const mtq::config::SacConfig sac_cfg = mtq::rl::WithArchitectureOf(o.prior->checkpoint, cfg.sac());
+  mtq::rl::MtSac sac(qwale ? mtq::rl::SacConfigForRelabelledRewards(sac_cfg) : sac_cfg,
                      o.seed * 2 + 1);
   sac.Load(o.prior->checkpoint);
   mtq::rl::Policy policy = mtq::rl::Policy::FromParams(sac.ExportPolicy());
@@ -208,7 +209,7 @@ storage::LifeResult RunLife(const LifeOptions& o) {
       throw std::runtime_error(std::string(storage::MethodName(o.method)) +
                                " needs a prior with the frozen critic's Q and its range (an "
                                "mtq-prior export), not a plain replay export");
-    frozen = std::make_unique<mtq::rl::MtSac>(cfg.sac(), o.seed * 2 + 2);
+    frozen = std::make_unique<mtq::rl::MtSac>(sac_cfg, o.seed * 2 + 2);
     frozen->Load(o.prior->checkpoint);
     disc = std::make_unique<mtq::rl::Discriminator>(cfg.discriminator(), o.seed * 2 + 3);
     mtq::Batch disc_prior = Subset(o.prior->data, OfTask(o.prior->data, only_task));

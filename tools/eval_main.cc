@@ -11,27 +11,11 @@
 #include <fstream>
 #include <iostream>
 
-#include <google/protobuf/text_format.h>
 #include <spdlog/spdlog.h>
 
 #include "core/process.h"
 #include "rl/checkpointer.h"
 #include "rl/policy_eval.h"
-
-namespace {
-
-// The SacConfig the checkpoint was written with, else the run config's.
-mtq::config::SacConfig SacConfigOf(const mtq::ckpt::Checkpoint& c,
-                                   const mtq::config::SacConfig& fallback) {
-  auto it = c.meta().find("sac.config");
-  if (it == c.meta().end()) return fallback;
-  mtq::config::SacConfig cfg;
-  if (!google::protobuf::TextFormat::ParseFromString(it->second, &cfg))
-    throw std::runtime_error("checkpoint: unreadable sac.config");
-  return cfg;
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   int64_t episodes = 5;
@@ -55,7 +39,7 @@ int main(int argc, char** argv) {
           if (!latest) throw std::runtime_error("no checkpoint in " + ctx.run_dir());
           c = *latest;
         }
-        mtq::rl::MtSac sac(SacConfigOf(c, cfg.sac()), cfg.seed());
+        mtq::rl::MtSac sac(mtq::rl::WithArchitectureOf(c, cfg.sac()), cfg.seed());
         sac.Load(c);
         mtq::rl::Policy policy = mtq::rl::Policy::FromParams(sac.ExportPolicy());
         std::vector<std::string> tasks(cfg.env().tasks().begin(), cfg.env().tasks().end());

@@ -2,6 +2,7 @@
 and an evaluation of the final policy."""
 import argparse
 import os
+import re
 import sys
 import time
 
@@ -22,6 +23,18 @@ def progress_line(snap):
     return "updates %6d  policy v%-4d  replay %7d  env steps %7d  updates/s %5.0f" % (
         learner.get("update_step", 0), learner.get("policy_version", 0),
         replay.get("online_size", 0), steps, learner.get("updates_per_s", 0))
+
+
+def layout_words(config_path):
+    """Where the run's evaluation puts the objects (its env.layout and novelty_radius)."""
+    with open(config_path) as f:
+        text = f.read()
+    if re.search(r"\blayout\s*:\s*METAWORLD\b", text):
+        return "Meta-World's random layouts (a new one per episode)"
+    m = re.search(r"\bnovelty_radius\s*:\s*([0-9.eE+-]+)", text)
+    if m and float(m.group(1)) > 0:
+        return "layouts moved within %s m" % m.group(1)
+    return "the training positions"
 
 
 def episode_success(run_dir):
@@ -99,7 +112,8 @@ def cmd_demo(args):
         print("\nEvaluation episodes logged by the actors during training (last 5 per task):")
         for t, v in sorted(acting.items()):
             print("  %-22s %d/%d" % (t, sum(v), len(v)))
-    print("\nFinal policy, deterministic, %d episodes per task at the training positions:" % args.episodes)
+    print("\nFinal policy, deterministic, %d episodes per task at %s:" % (
+        args.episodes, layout_words(cfg)))
     p = run_tool("mtq-eval", "--config", cfg, "--run-dir", run_dir, "--log-level", "warn",
                  "--episodes", str(args.episodes), capture=True)
     sys.stdout.write(p.stdout)

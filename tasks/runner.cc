@@ -130,4 +130,45 @@ BenchResult Bench(std::string_view name, int steps, int repeats) {
   return b;
 }
 
+LayoutCoverage NoveltyInsideRanges(std::string_view name, float radius, int samples) {
+  TaskOptions o;
+  o.novelty_radius = radius;
+  auto task = MakeTask(name, o);
+  const TaskSpec& spec = task->spec();
+  // Ranges are boxes that may be flat in z (or x): a small slack keeps the
+  // boundary in, as Meta-World's uniform draws include it.
+  auto inside = [](const Box& b, const Vec3& p) {
+    for (int i = 0; i < 3; ++i) {
+      if (p[i] < b.lo[i] - 1e-9 || p[i] > b.hi[i] + 1e-9) return false;
+    }
+    return true;
+  };
+  auto distance = [](const Box& b, const Vec3& p) {
+    double d2 = 0;
+    for (int i = 0; i < 3; ++i) {
+      const double d = std::max({b.lo[i] - p[i], 0.0, p[i] - b.hi[i]});
+      d2 += d * d;
+    }
+    return std::sqrt(d2);
+  };
+  LayoutCoverage c;
+  std::vector<double> dist;
+  for (int s = 0; s < samples; ++s) {
+    const Layout l = task->SampleLayout(static_cast<uint64_t>(s));
+    dist.push_back(distance(spec.object_range, l.object));
+    const bool obj = inside(spec.object_range, l.object);
+    const bool goal = !spec.free_goal || inside(spec.goal_range, l.goal);
+    c.object += obj;
+    c.goal += goal;
+    c.both += obj && goal;
+  }
+  c.object /= samples;
+  c.goal /= samples;
+  c.both /= samples;
+  std::sort(dist.begin(), dist.end());
+  c.object_distance_median = dist[dist.size() / 2];
+  c.object_distance_p90 = dist[dist.size() * 9 / 10];
+  return c;
+}
+
 }  // namespace mtq::tasks

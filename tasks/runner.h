@@ -41,6 +41,17 @@ struct BenchResult {
 // each chunk the fastest of the repeats.
 BenchResult Bench(std::string_view task, int steps = 2000, int repeats = 5);
 
+// How much of the single life's novelty the random pretraining layouts cover:
+// the share of `samples` novelty layouts (radius r, seeds 0..samples-1) whose
+// object lies in Meta-World's object range, whose goal lies in its goal range
+// (tasks with a free goal; fixtures: 1), and both.
+struct LayoutCoverage {
+  double object = 0, goal = 0, both = 0;
+  double object_distance_median = 0;  // m from the object range (0 inside)
+  double object_distance_p90 = 0;
+};
+LayoutCoverage NoveltyInsideRanges(std::string_view task, float radius, int samples);
+
 }  // namespace mtq::tasks
 
 #endif  // MTQ_TASKS_RUNNER_H_

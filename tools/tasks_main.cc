@@ -1,8 +1,11 @@
 // mtq-tasks: list the tasks, evaluate a policy, benchmark the physics (CLI11 subcommands).
 //   mtq-tasks list
 //   mtq-tasks run --task NAME|all --policy scripted|random --episodes N --seed S
-//                 [--novelty R] [--mask-goal] [--max-steps N] [--stop-on-success] [--json]
+//                 [--layout nominal|metaworld] [--novelty R] [--mask-goal] [--max-steps N]
+//                 [--stop-on-success] [--json]
 //   mtq-tasks bench [--task NAME|all] [--steps N] [--json]
+//   mtq-tasks coverage [--task NAME|all] [--novelty 0.3] [--samples N]
+//       the share of the single life's novelty layouts inside Meta-World's ranges
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstdlib>
@@ -21,8 +24,8 @@ namespace {
 using namespace mtq::tasks;
 
 struct Args {
-  std::string task = "all", policy = "scripted";
-  int episodes = 10, steps = 2000, max_steps = 500;
+  std::string task = "all", policy = "scripted", layout = "nominal";
+  int episodes = 10, steps = 2000, max_steps = 500, samples = 10000;
   uint64_t seed = 0;
   float novelty = 0;
   bool mask_goal = false, json = false, stop_on_success = false;
@@ -51,6 +54,7 @@ int List() {
 
 int Run(const Args& a) {
   TaskOptions o;
+  o.layout = a.layout == "metaworld" ? LayoutKind::kMetaWorld : LayoutKind::kNominal;
   o.novelty_radius = a.novelty;
   o.mask_goal = a.mask_goal;
   o.max_episode_steps = a.max_steps;
@@ -71,6 +75,7 @@ int Run(const Args& a) {
                           {"mean_return", r.mean_return},
                           {"mean_steps_to_success", r.mean_steps_to_success},
                           {"unstable", r.unstable},
+                          {"layout", a.layout},
                           {"novelty", a.novelty},
                           {"mask_goal", a.mask_goal}};
       std::printf("%s\n %s", first ? "" : ",", mtq::JsonText(row).c_str());
@@ -118,6 +123,18 @@ int RunBench(const Args& a) {
   return 0;
 }
 
+int Coverage(const Args& a) {
+  const float r = a.novelty > 0 ? a.novelty : 0.3f;
+  std::printf("%-22s %9s %9s %9s %11s %11s   (novelty r = %.2f m, %d layouts per task)\n",
+              "task", "object", "goal", "both", "median_d_m", "p90_d_m", r, a.samples);
+  for (const auto& n : Selected(a)) {
+    const LayoutCoverage c = NoveltyInsideRanges(n, r, a.samples);
+    std::printf("%-22s %8.1f%% %8.1f%% %8.1f%% %11.3f %11.3f\n", n.c_str(), 100 * c.object,
+                100 * c.goal, 100 * c.both, c.object_distance_median, c.object_distance_p90);
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -129,7 +146,9 @@ int main(int argc, char** argv) {
   app.add_subcommand("list", "the tasks, their ids and training layouts");
   CLI::App* run = app.add_subcommand("run", "episodes of a scripted or random policy");
   CLI::App* bench = app.add_subcommand("bench", "env steps per second against raw mj_step");
-  for (CLI::App* sub : {run, bench}) {
+  CLI::App* coverage = app.add_subcommand(
+      "coverage", "the share of novelty layouts inside Meta-World's random ranges");
+  for (CLI::App* sub : {run, bench, coverage}) {
     sub->add_option("--task", a.task, "a task name, or all")
         ->check(CheckTask)
         ->capture_default_str();
@@ -142,6 +161,13 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, std::numeric_limits<int>::max()))
       ->capture_default_str();
   run->add_option("--seed", a.seed, "first episode's seed")->capture_default_str();
+  run->add_option("--layout", a.layout, "nominal (training layout or --novelty) or metaworld")
+      ->check(CLI::IsMember({"nominal", "metaworld"}))
+      ->capture_default_str();
+  coverage->add_option("--novelty", a.novelty, "the novelty radius (m; default 0.3)");
+  coverage->add_option("--samples", a.samples, "layouts per task")
+      ->check(CLI::Range(1, 10000000))
+      ->capture_default_str();
   run->add_option("--novelty", a.novelty, "objects moved within this radius (m)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
@@ -157,6 +183,7 @@ int main(int argc, char** argv) {
   try {
     if (run->parsed()) return Run(a);
     if (bench->parsed()) return RunBench(a);
+    if (coverage->parsed()) return Coverage(a);
     return List();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "mtq-tasks: %s\n", e.what());

@@ -384,37 +384,37 @@ ReplayStore::SampleStatus ReplayStore::AwaitSample(TableKind kind, int n,
   return Sample(kind, n, out, task, demo_n) ? SampleStatus::kOk : SampleStatus::kEmpty;
 }
 
-void ReplayStore::LoadPrior(const Batch& data) {
-  ValidateStatic(data, "<memory>");
-  std::lock_guard<std::mutex> lock(mu_);
-  prior_.Load(data, options_.num_tasks);
-}
+void ReplayStore::LoadPrior(const Batch& data) { LoadStatic(&prior_, data, "<memory>", "prior"); }
 
 void ReplayStore::LoadPriorFile(const std::string& path) {
-  storage::Dataset ds = storage::ReadDataset(path);
-  // The learner and the discriminator must see prior and online states alike.
-  if (options_.mask_prior_goals) MaskGoals(&ds.data);
-  ValidateStatic(ds.data, path);
-  std::lock_guard<std::mutex> lock(mu_);
-  prior_.Load(ds.data, options_.num_tasks);
-  spdlog::info("replay: loaded {} prior transitions from {}{}", ds.data.size, path,
-               options_.mask_prior_goals ? ", goals masked" : "");
+  LoadStaticFile(&prior_, path, "prior");
 }
 
 void ReplayStore::LoadDemos(const Batch& data) {
-  ValidateStatic(data, "<memory>");
-  std::lock_guard<std::mutex> lock(mu_);
-  demo_.Load(data, options_.num_tasks);
+  LoadStatic(&demo_, data, "<memory>", "demonstration");
 }
 
 void ReplayStore::LoadDemoFile(const std::string& path) {
-  storage::Dataset ds = storage::ReadDataset(path);
-  if (options_.mask_prior_goals) MaskGoals(&ds.data);
-  ValidateStatic(ds.data, path);
+  LoadStaticFile(&demo_, path, "demonstration");
+}
+
+void ReplayStore::LoadStatic(TaskIndexedTable* table, const Batch& data, const std::string& path,
+                             const char* what) {
+  ValidateStatic(data, path);
   std::lock_guard<std::mutex> lock(mu_);
-  demo_.Load(ds.data, options_.num_tasks);
-  spdlog::info("replay: loaded {} demonstration transitions from {}{}", ds.data.size, path,
-               options_.mask_prior_goals ? ", goals masked" : "");
+  table->Load(data, options_.num_tasks);
+  if (path != "<memory>") {
+    spdlog::info("replay: loaded {} {} transitions from {}{}", data.size, what, path,
+                 options_.mask_prior_goals ? ", goals masked" : "");
+  }
+}
+
+void ReplayStore::LoadStaticFile(TaskIndexedTable* table, const std::string& path,
+                                 const char* what) {
+  storage::Dataset ds = storage::ReadDataset(path);
+  // The learner and the discriminator must see these and online states alike.
+  if (options_.mask_prior_goals) MaskGoals(&ds.data);
+  LoadStatic(table, ds.data, path, what);
 }
 
 void ReplayStore::ValidateStatic(const Batch& data, const std::string& path) const {

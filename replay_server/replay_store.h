@@ -178,6 +178,10 @@ class ReplayStore {
   std::string LimiterStatePath() const;
   // Throws DatasetError(path) on shape, task ids or non-finite values.
   void ValidateStatic(const Batch& data, const std::string& path) const;
+  // Validates data and replaces *table (prior_ or demo_) with it; takes mu_.
+  void LoadStatic(TaskIndexedTable* table, const Batch& data, const std::string& path,
+                  const char* what);
+  void LoadStaticFile(TaskIndexedTable* table, const std::string& path, const char* what);
   bool SampleLocked(TableKind kind, int n, Batch* out, int task, int demo_n);  // requires mu_
   std::vector<uint64_t> FirstLiveLocked() const;                     // requires mu_
 

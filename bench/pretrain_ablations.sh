@@ -8,7 +8,7 @@
 # Variants:
 #   strong        the preset as it is
 #   bc_only       the BC warm start alone (max_updates = bc_warmstart_updates)
-#   bc_strong     strong with bc_weight 1.0 and no Q-filter
+#   bc_filtered   bc_weight 0.4 with the Q-filter (the preset's first version)
 #   no_warmstart  no BC warm start (RLPD's recipe: demo share + BC term from update 0)
 #   no_layernorm  critics without LayerNorm
 #   no_bc_term    bc_weight 0 (the demo share and the warm start stay)
@@ -27,10 +27,10 @@ for v in "$@"; do
   case "$v" in
     strong) expr='' ;;
     bc_only) expr='s/max_updates: 100000/max_updates: 30000/' ;;
-    bc_strong) expr='s/bc_weight: 0.4/bc_weight: 1.0/; s/bc_q_filter: true/bc_q_filter: false/' ;;
+    bc_filtered) expr='s/bc_weight: 1.0/bc_weight: 0.4/; s/bc_q_filter: false/bc_q_filter: true/' ;;
     no_warmstart) expr='s/bc_warmstart_updates: 30000/bc_warmstart_updates: 0/' ;;
     no_layernorm) expr='s/critic_layer_norm: true/critic_layer_norm: false/' ;;
-    no_bc_term) expr='s/bc_weight: 0.4/bc_weight: 0/' ;;
+    no_bc_term) expr='s/bc_weight: 1.0/bc_weight: 0/' ;;
     nominal) expr='s/layout: METAWORLD/layout: NOMINAL/' ;;
     *) echo "unknown variant $v" >&2; exit 2 ;;
   esac

@@ -125,6 +125,7 @@ class MLP {
   std::vector<Mat> norm_;         // LayerNorm: layer l's normalised pre-activation
   std::vector<RowVec> inv_std_;   // LayerNorm: its 1/std per sample
   Mat dn_;                        // LayerNorm backward scratch
+  RowVec sum_dn_, sum_dn_n_;      // (per sample), reused: no allocation per pass
   Vec ones_;              // batch-sized ones (bias gradients)
 };
 

@@ -51,6 +51,27 @@ TEST(SacAlloc, NoHeapAllocationInSteadyState) {
   }
 }
 
+// The strong recipe's options: LayerNorm critics, the BC term with its
+// Q-filter on demo rows, and the warm start's objective.
+TEST(SacAlloc, NoHeapAllocationWithLayerNormAndBehaviourCloning) {
+  for (auto objective : {ActorObjective::kSac, ActorObjective::kBehaviourCloning}) {
+    SacConfig cfg = test::SmallSacConfig(256, 7);
+    cfg.set_critic_layer_norm(true);
+    cfg.set_bc_weight(1.f);
+    cfg.set_bc_q_filter(true);
+    MtSac sac(cfg, 1);
+    sac.set_actor_objective(objective);
+    Batch b = test::RandomBatch(1, 256, 7);
+    b.demo_count = 128;
+    sac.UpdateInPlace(b);
+    g_mallocs = 0;
+    g_counting = true;
+    for (int i = 0; i < 3; ++i) sac.UpdateInPlace(b);
+    g_counting = false;
+    EXPECT_EQ(g_mallocs.load(), 0) << static_cast<int>(objective);
+  }
+}
+
 TEST(QwaleAlloc, NoHeapAllocationInSteadyState) {
   mtq::config::DiscriminatorConfig cfg;
   mtq::rl::Discriminator d(cfg, 1);

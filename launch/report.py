@@ -9,6 +9,8 @@ actor-*.jsonl (pretraining curves). Writes RUN_DIR/report/:
   trajectories_<m>.png    end-effector paths, MT-SAC fine-tune vs MT-QWALE, top (x-y)
                           and side (x-z) view, per task, for masking m = off / on
   learning_curves.png     pretraining curves (only when metrics exist)
+  pretraining_curves.png  return and success per task against learner updates (the
+                          actors' episodes; only when metrics exist)
   summary.md              success / steps per task x method x masking
 Nothing is typed in by hand: every number comes from the files.
 """
@@ -219,6 +221,51 @@ def learning_curves_figure(run, out):
     return True
 
 
+def publish_every_updates(run):
+    """learner.publish_every_updates of the run's config (the launcher's copy), else 50."""
+    import re
+    try:
+        with open(os.path.join(run, "config.pbtxt")) as f:
+            m = re.search(r"\bpublish_every_updates\s*:\s*(\d+)", f.read())
+        return int(m.group(1)) if m else 50
+    except OSError:
+        return 50
+
+
+def pretraining_curves_figure(run, out, window=5):
+    """Return (training episodes) and success (evaluation episodes, else all) per
+    task, each a mean over the task's last `window` episodes, against the learner
+    update that made the acting policy (its version x publish_every_updates)."""
+    per_task = {}
+    for path in sorted(glob.glob(os.path.join(run, "metrics", "actor-*.jsonl"))):
+        for r in read_jsonl(path):
+            if isinstance(r.get("success"), bool) and "task" in r and not r.get("expert"):
+                per_task.setdefault(r["task"], []).append(r)
+    if not per_task:
+        return False
+    k = publish_every_updates(run)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for task in ordered(per_task, TASK_ORDER):
+        eps = sorted(per_task[task], key=lambda r: r.get("t", 0))
+        evals = [r for r in eps if r.get("eval")] or eps
+        for ax, rows, key in ((axes[0], [r for r in eps if not r.get("eval")] or eps, "return"),
+                              (axes[1], evals, "success")):
+            xs = [r.get("policy_version", 0) * k for r in rows]
+            vals = [float(r.get(key, 0)) for r in rows]
+            ys = [statistics.mean(vals[max(0, i - window + 1):i + 1]) for i in range(len(vals))]
+            ax.plot(xs, ys, lw=1, label=task)
+    axes[0].set_title("return per episode (mean of the last %d)" % window)
+    axes[1].set_title("success (evaluation episodes, mean of the last %d)" % window)
+    axes[1].set_ylim(-0.05, 1.05)
+    for ax in axes:
+        ax.set_xlabel("learner update of the acting policy (policy version x publish interval)")
+        ax.legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+    return True
+
+
 def summary(lives, run):
     tasks, methods, maskings = groups(lives)
     lines = [f"# Single-life summary: {os.path.abspath(run)}", "",
@@ -262,6 +309,7 @@ def main():
     for k in groups(lives)[2]:
         trajectory_figure(lives, k, os.path.join(out, f"trajectories_{k}.png"))
     learning_curves_figure(run, os.path.join(out, "learning_curves.png"))
+    pretraining_curves_figure(run, os.path.join(out, "pretraining_curves.png"))
     with open(os.path.join(out, "summary.md"), "w") as f:
         f.write(summary(lives, run))
     print(f"report: {out}")

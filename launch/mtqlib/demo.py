@@ -1,5 +1,7 @@
-"""`mtq demo`: a short MT-SAC pretraining on the seven tasks, the prior export
-and an evaluation of the final policy."""
+"""`mtq demo`: a short MT-SAC pretraining on the seven tasks, the prior export,
+an evaluation of the final policy, a short single life from the prior just
+made (MT-QWALE against fine-tune, one task with moved objects) and the report
+(learning curves, the life's end-effector paths) in the run folder."""
 import argparse
 import os
 import re
@@ -23,6 +25,14 @@ def progress_line(snap):
     return "updates %6d  policy v%-4d  replay %7d  env steps %7d  updates/s %5.0f" % (
         learner.get("update_step", 0), learner.get("policy_version", 0),
         replay.get("online_size", 0), steps, learner.get("updates_per_s", 0))
+
+
+def success_so_far(per_task):
+    """One line: the evaluation episodes' successes so far per task (episode_success)."""
+    if not per_task:
+        return "success so far: (no evaluation episode yet)"
+    return "success so far: " + "  ".join(
+        "%s %d/%d" % (t, sum(v), len(v)) for t, v in sorted(per_task.items()))
 
 
 def layout_words(config_path):
@@ -75,6 +85,7 @@ def cmd_demo(args):
             if time.time() - last > 10:
                 print("[%4.0fs] %s" % (time.time() - t0, progress_line(list(known.values()))),
                       flush=True)
+                print("        %s" % success_so_far(episode_success(run_dir)), flush=True)
                 last = time.time()
             if any(s["role"] == "learner" and s["state"] == "done" for s in snap):
                 break
@@ -122,5 +133,24 @@ def cmd_demo(args):
     if p.returncode != 0:
         sys.stderr.write(p.stderr)
         raise LaunchError("evaluation failed")
-    print("mtq: demo finished in %.0f s; run folder %s (eval.json, eval.txt, metrics/, prior/)" % (
-        time.time() - t0, run_dir))
+    if args.life_steps > 0:
+        single_life_from_prior(args, run_dir)
+    print("mtq: demo finished in %.0f s; run folder %s (eval.json, eval.txt, metrics/, prior/%s)" % (
+        time.time() - t0, run_dir, ", results/, report/" if args.life_steps > 0 else ""))
+
+
+def single_life_from_prior(args, run_dir):
+    """One life of args.life_task in a moved layout from RUN/prior, MT-QWALE and
+    MT-SAC fine-tune, lockstep, into RUN/results; then the report of RUN
+    (pretraining curves from RUN/metrics, the lives' figures) in RUN/report."""
+    from .lives import cmd_single_life  # here: lives imports this module at its top
+    print("\nSingle life: %s with its objects moved (within 0.3 m), MT-QWALE against MT-SAC "
+          "fine-tune, up to %d steps each, from the prior just made" % (args.life_task,
+                                                                        args.life_steps))
+    rc = cmd_single_life(argparse.Namespace(
+        config=os.path.join(ROOT, "deploy", "configs", "single_life.pbtxt"), run_dir=run_dir,
+        masking="off", tasks=args.life_task, trials=1, max_steps=args.life_steps,
+        methods="mt-qwale,mt-sac-finetune", prior_dir=os.path.join(run_dir, "prior"),
+        no_report=False, log_level="warn", distributed=False, life_timeout=3600))
+    if rc:
+        raise LaunchError("the single life's report failed (exit code %d)" % rc)

@@ -172,7 +172,8 @@ def cmd_protocol(args):
         # prior loses its older good states) and the distributed mode all of it.
         cmd_demo(argparse.Namespace(config=args.pretrain_config, run_dir=pre, episodes=5,
                                     timeout=args.timeout, log_level=args.log_level,
-                                    keep_per_task=args.prior_keep_per_task))
+                                    keep_per_task=args.prior_keep_per_task,
+                                    life_task=None, life_steps=0))
     print("mtq: protocol: single lives")
     return cmd_single_life(argparse.Namespace(
         config=args.config, run_dir=os.path.join(run_dir, "lives"), masking=args.masking,

@@ -1,5 +1,5 @@
 """mtqlib.demo: what the demo prints from the actors' metrics and the statuses."""
-from mtqlib.demo import episode_success, progress_line
+from mtqlib.demo import episode_success, progress_line, success_so_far
 
 
 def test_episode_success_keeps_the_last_five_evaluations_per_task(tmp_path):
@@ -26,3 +26,9 @@ def test_progress_line():
                                    "env steps     500  updates/s    88")
     assert progress_line([]) == ("updates      0  policy v0     replay       0  "
                                  "env steps       0  updates/s     0")
+
+
+def test_success_so_far():
+    assert success_so_far({}) == "success so far: (no evaluation episode yet)"
+    assert success_so_far({"push": [True, False], "reach": [True]}) == (
+        "success so far: push 1/2  reach 1/1")

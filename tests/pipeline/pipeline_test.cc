@@ -126,6 +126,42 @@ TEST_F(PipelineTest, DemoStoppedBySigtermTakesItsClusterDown) {
   for (pid_t p : pids) EXPECT_FALSE(ProcessRunning(p)) << "pid " << p << " outlived the launcher";
 }
 
+// The README's first command, on a tiny budget: every stage of `mtq demo` runs
+// and writes its files: the demo table, the BC warm start then RL, the prior,
+// the evaluation at random layouts, a single life of MT-QWALE and fine-tune
+// from the prior just made, and the report's figures.
+TEST_F(PipelineTest, DemoStagesRunEndToEndAndWriteTheirFiles) {
+  WriteConfig("demo-test", 9, R"(cluster {
+  process { role: "replay" }
+  process { role: "learner" }
+  process { role: "actor" id: 0 tasks: "drawer-close" tasks: "button-press-topdown" }
+}
+env { tasks: "drawer-close" tasks: "button-press-topdown" layout: METAWORLD }
+sac { batch_size: 32 hidden: 32 bc_weight: 1 critic_layer_norm: true }
+replay { min_size_to_sample: 200 samples_per_insert: 16 error_buffer: 4000
+         demo_episodes_per_task: 2 }
+actor { transitions_per_message: 20 eval_every_episodes: 2 }
+learner { publish_every_updates: 10 checkpoint_every_updates: 100 max_updates: 300
+          prefetch_batches: 2 demo_share: 0.5 bc_warmstart_updates: 150 }
+)");
+  const auto [rc, out] = Mtq("demo --config " + config_ +
+                             " --episodes 1 --life-task drawer-close --life-steps 200 --timeout 240");
+  ASSERT_EQ(rc, 0) << out;
+  const fs::path run(run_dir_);
+  for (const char* f : {"demos.mtqd", "prior/prior.mtqd", "prior/checkpoint.bin", "eval.txt",
+                        "eval.json", "results/lives.jsonl", "report/pretraining_curves.png",
+                        "report/trajectories_off.png", "report/summary.md"}) {
+    EXPECT_TRUE(fs::exists(run / f)) << f << "\n" << out;
+  }
+  const std::string learner_log = ReadFile(run_dir_ + "/logs/learner-0.log");
+  EXPECT_NE(learner_log.find("behaviour-cloning warm start from update 0"), std::string::npos);
+  EXPECT_NE(learner_log.find("reinforcement learning from update 150"), std::string::npos);
+  EXPECT_NE(out.find("Meta-World's random layouts"), std::string::npos) << out;
+  const std::string lives = ReadFile(run_dir_ + "/results/lives.jsonl");
+  EXPECT_NE(lives.find("\"method\":\"mt-qwale\""), std::string::npos) << lives;
+  EXPECT_NE(lives.find("\"method\":\"mt-sac-finetune\""), std::string::npos) << lives;
+}
+
 TEST_F(PipelineTest, BadConfigStartsNothing) {
   WriteFile(config_, "run_id: \"x\"\ncluster {\n  process { role: \"pilot\" }\n}\n");
   const auto [rc, out] = Mtq("up " + config_);

@@ -3,7 +3,6 @@
 #include <filesystem>
 #include <stdexcept>
 
-#include "rl/checkpointer.h"
 #include "rl/sac.h"
 #include "tasks/task.h"
 
@@ -23,7 +22,8 @@ std::string LifeDirName(const std::string& task, storage::Method m, bool mask_go
 mtq::config::RunConfig DistributedLifeConfig(const mtq::config::RunConfig& base,
                                              const std::string& task, storage::Method method,
                                              bool mask_goal, uint64_t seed,
-                                             const std::string& prior_dir) {
+                                             const std::string& prior_dir,
+                                             const mtq::ckpt::Checkpoint* prior_checkpoint) {
   if (!RunsDistributed(method))
     throw std::invalid_argument(storage::MethodName(method) +
                                 " has no distributed mode (run it lockstep)");
@@ -54,7 +54,9 @@ mtq::config::RunConfig DistributedLifeConfig(const mtq::config::RunConfig& base,
   c.mutable_env()->set_mask_goal(mask_goal);
   if (c.env().novelty_radius() <= 0) c.mutable_env()->set_novelty_radius(0.3f);
   // The learner starts from the prior's checkpoint: build it the way the prior was built.
-  *c.mutable_sac() = mtq::rl::WithArchitectureOf(mtq::rl::Checkpointer::Read(checkpoint), base.sac());
+  *c.mutable_sac() = prior_checkpoint != nullptr
+                         ? mtq::rl::WithArchitectureOf(*prior_checkpoint, base.sac())
+                         : base.sac();
   *c.mutable_discriminator() = base.discriminator();
   c.mutable_discriminator()->set_life_task(tid);
   if (qwale) c.mutable_discriminator()->set_prior_checkpoint(checkpoint);

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "rl/qwale.h"
+#include "rl/sac.h"
 #include "tests/common/subprocess.h"
 
 namespace {
@@ -57,6 +58,23 @@ TEST(DistributedLife, QwaleConfigWiresTheFourRoles) {
   EXPECT_FLOAT_EQ(c.replay().samples_per_insert(), 64.f);  // one batch per env step
   EXPECT_EQ(c.discriminator().life_task(), 4);  // drawer-close's id: the off-task weighting
   EXPECT_EQ(c.discriminator().prior_checkpoint(), "/p/checkpoint.bin");
+}
+
+TEST(DistributedLife, TheLearnerIsBuiltAsThePriorWas) {
+  mtq::config::SacConfig prior_cfg;
+  prior_cfg.set_hidden(32);
+  prior_cfg.set_critic_layer_norm(true);
+  mtq::ckpt::Checkpoint prior;
+  mtq::rl::MtSac(prior_cfg, 1).Save(&prior);
+  auto base = Base();
+  base.mutable_sac()->set_critic_lr(1e-4f);
+  const auto c =
+      sl::DistributedLifeConfig(base, "push", SL::MT_SAC_FINETUNE, false, 1, "/p", &prior);
+  EXPECT_EQ(c.sac().hidden(), 32u) << "the prior's shape";
+  EXPECT_TRUE(c.sac().critic_layer_norm());
+  EXPECT_FLOAT_EQ(c.sac().critic_lr(), 1e-4f) << "the life's learning settings";
+  const auto without = sl::DistributedLifeConfig(base, "push", SL::MT_SAC_FINETUNE, false, 1, "/p");
+  EXPECT_EQ(without.sac().hidden(), base.sac().hidden());
 }
 
 TEST(DistributedLife, EnvRewardVariantIsQwaleWithTheSeedsScaling) {

@@ -27,7 +27,8 @@ ReplayService::ReplayService(ProcessContext& ctx)
   }
   opts.mask_prior_goals = cfg.env().mask_goal();  // the actors mask their observations alike
   if (cfg.replay().demo_episodes_per_task() > 0) {
-    if (ctx.run_dir().empty()) ctx.loaded.Fail("replay.demo_episodes_per_task", "needs a run folder");
+    if (ctx.run_dir().empty())
+      ctx.loaded.Fail("replay.demo_episodes_per_task", "needs a run folder");
     opts.demo_dataset = (fs::path(ctx.run_dir()) / "demos.mtqd").string();
     std::vector<std::string> tasks(cfg.env().tasks().begin(), cfg.env().tasks().end());
     if (tasks.empty()) tasks = mtq::tasks::MtQwaleTasks();
@@ -183,9 +184,9 @@ void ReplayService::ServeLoop(bool limited) {
     const TableKind kind = *ParseTableKind(r.table());
     bool served = false;
     if (limited) {
-      const auto st =
-          store_->AwaitSample(kind, static_cast<int>(r.batch_size()), std::chrono::milliseconds(200),
-                              &b, r.task(), static_cast<int>(r.demo_count()));
+      const auto st = store_->AwaitSample(kind, static_cast<int>(r.batch_size()),
+                                          std::chrono::milliseconds(200), &b, r.task(),
+                                          static_cast<int>(r.demo_count()));
       served = st == ReplayStore::SampleStatus::kOk;
       if (st == ReplayStore::SampleStatus::kCancelled) return;
     } else {

@@ -294,10 +294,10 @@ bool ReplayStore::SampleLocked(TableKind kind, int n, Batch* out, int task, int 
   if (kind == TableKind::kDemo) demo_n = n;
   demo_n = std::min(demo_n, n);
   if (demo_.empty() && kind != TableKind::kDemo) demo_n = 0;  // no demo table: all from `kind`
-  const bool use_prior = kind == TableKind::kPrior || kind == TableKind::kMixed ||
-                         kind == TableKind::kUniform;
-  const bool use_online = kind == TableKind::kOnline || kind == TableKind::kMixed ||
-                          kind == TableKind::kUniform;
+  const bool use_prior =
+      kind == TableKind::kPrior || kind == TableKind::kMixed || kind == TableKind::kUniform;
+  const bool use_online =
+      kind == TableKind::kOnline || kind == TableKind::kMixed || kind == TableKind::kUniform;
   auto prior_n = [&](int t) -> int64_t { return use_prior ? prior_.size(t) : 0; };
   auto online_n = [&](int t) -> int64_t {
     return use_online ? online_[static_cast<size_t>(t)].size() : 0;
@@ -386,9 +386,7 @@ ReplayStore::SampleStatus ReplayStore::AwaitSample(TableKind kind, int n,
 
 void ReplayStore::LoadPrior(const Batch& data) { LoadStatic(&prior_, data, "<memory>", "prior"); }
 
-void ReplayStore::LoadPriorFile(const std::string& path) {
-  LoadStaticFile(&prior_, path, "prior");
-}
+void ReplayStore::LoadPriorFile(const std::string& path) { LoadStaticFile(&prior_, path, "prior"); }
 
 void ReplayStore::LoadDemos(const Batch& data) {
   LoadStatic(&demo_, data, "<memory>", "demonstration");
@@ -435,7 +433,8 @@ void ReplayStore::ValidateStatic(const Batch& data, const std::string& path) con
 Batch ReplayStore::Contents(TableKind kind) const {
   std::lock_guard<std::mutex> lock(mu_);
   const bool use_demo = kind == TableKind::kDemo;
-  const bool use_prior = (kind == TableKind::kPrior || kind == TableKind::kMixed) && !prior_.empty();
+  const bool use_prior =
+      (kind == TableKind::kPrior || kind == TableKind::kMixed) && !prior_.empty();
   const bool use_online = kind == TableKind::kOnline || kind == TableKind::kMixed;
   int64_t total = (use_prior ? prior_.size() : 0) + (use_demo ? demo_.size() : 0);
   if (use_online) {

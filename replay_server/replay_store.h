@@ -183,21 +183,21 @@ class ReplayStore {
                   const char* what);
   void LoadStaticFile(TaskIndexedTable* table, const std::string& path, const char* what);
   bool SampleLocked(TableKind kind, int n, Batch* out, int task, int demo_n);  // requires mu_
-  std::vector<uint64_t> FirstLiveLocked() const;                     // requires mu_
+  std::vector<uint64_t> FirstLiveLocked() const;                               // requires mu_
 
   const Options options_;
   RateLimiter limiter_;  // own lock; never acquired while holding mu_ for waiting
   std::atomic<bool> limiter_state_warned_{false};
 
-  mutable std::mutex mu_;                          // guards everything below
-  std::vector<Table> online_;                      // guarded by mu_: one per task
-  TaskIndexedTable prior_;                         // guarded by mu_: empty until loaded
-  TaskIndexedTable demo_;                          // guarded by mu_: empty until loaded
-  bool online_has_q_ = false;                      // guarded by mu_
-  storage::HighWaterMarks next_seq_;               // guarded by mu_: actor -> next expected seq
-  std::mt19937_64 task_rng_;                       // guarded by mu_
-  std::unique_ptr<Selector> selector_;             // guarded by mu_
-  DropCounters drops_;                             // guarded by mu_
+  mutable std::mutex mu_;               // guards everything below
+  std::vector<Table> online_;           // guarded by mu_: one per task
+  TaskIndexedTable prior_;              // guarded by mu_: empty until loaded
+  TaskIndexedTable demo_;               // guarded by mu_: empty until loaded
+  bool online_has_q_ = false;           // guarded by mu_
+  storage::HighWaterMarks next_seq_;    // guarded by mu_: actor -> next expected seq
+  std::mt19937_64 task_rng_;            // guarded by mu_
+  std::unique_ptr<Selector> selector_;  // guarded by mu_
+  DropCounters drops_;                  // guarded by mu_
   uint64_t inserts_ = 0, recovered_ = 0, evictions_ = 0, samples_ = 0, seq_gaps_ = 0;  // mu_
   uint64_t bad_sample_requests_ = 0;                        // guarded by mu_
   std::chrono::steady_clock::time_point last_log_[kKinds];  // guarded by mu_ (log rate limit)

@@ -70,7 +70,7 @@ class TaskIndexedTable {
   void GetInOrder(int64_t i, Batch* out, int out_row) const { table_->Get(i, out, out_row); }
 
  private:
-  std::unique_ptr<Table> table_;              // null until loaded with items
+  std::unique_ptr<Table> table_;             // null until loaded with items
   std::vector<std::vector<int64_t>> index_;  // task -> items of table_
   bool has_q_ = false;
 };

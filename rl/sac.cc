@@ -292,8 +292,8 @@ float MtSac::AddBehaviourCloning(const Batch& b, bool grads) {
   if (D <= 0 || (!cloning && cfg_.bc_weight() <= 0)) return 0.f;
   // TD3+BC's scaling: the weight is relative to the batch's mean |Q| (of the
   // critic step's Q(s, a), which the actor does not move).
-  const float mean_abs_q = q1_cache_.size() == b.size ? q1_cache_.cwiseAbs().mean()
-                                                      : minq_new_.cwiseAbs().mean();
+  const float mean_abs_q =
+      q1_cache_.size() == b.size ? q1_cache_.cwiseAbs().mean() : minq_new_.cwiseAbs().mean();
   const float scale = cloning ? 1.f : cfg_.bc_weight() * mean_abs_q;
   const bool filter = !cloning && cfg_.bc_q_filter() && q1_cache_.size() >= D;
   const Mat& out = actor_.mlp.output();

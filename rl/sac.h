@@ -76,8 +76,8 @@ class Policy {
 struct UpdateStats {
   float critic_loss = 0, actor_loss = 0, alpha_loss = 0, value_loss = 0, mean_q = 0,
         mean_entropy = 0;
-  float bc_loss = 0;        // the behaviour-cloning term (0 without demo rows)
-  float bc_filtered = 0;    // share of demo rows the Q-filter kept (1 without a filter)
+  float bc_loss = 0;         // the behaviour-cloning term (0 without demo rows)
+  float bc_filtered = 0;     // share of demo rows the Q-filter kept (1 without a filter)
   std::vector<float> alpha;  // per task (v1: the fixed temperature)
 };
 
@@ -91,8 +91,8 @@ mtq::config::SacConfig WithArchitectureOf(const mtq::ckpt::Checkpoint& c,
 
 // What the actor step optimises.
 enum class ActorObjective {
-  kSac,                // alpha logp - min Q (+ the BC term on demo rows when bc_weight > 0)
-  kBehaviourCloning,   // the warm start: alpha logp + ||tanh(mu) - a_demo||^2 on demo rows
+  kSac,               // alpha logp - min Q (+ the BC term on demo rows when bc_weight > 0)
+  kBehaviourCloning,  // the warm start: alpha logp + ||tanh(mu) - a_demo||^2 on demo rows
 };
 
 class MtSac {

@@ -49,11 +49,10 @@ bool RunsDistributed(storage::Method m);
 // or a task outside base.sac.num_tasks.
 // prior_checkpoint (the one in prior_dir, when the caller has it loaded): the
 // learner's networks are built as the prior's were (rl::WithArchitectureOf).
-mtq::config::RunConfig DistributedLifeConfig(const mtq::config::RunConfig& base,
-                                             const std::string& task, storage::Method method,
-                                             bool mask_goal, uint64_t seed,
-                                             const std::string& prior_dir,
-                                             const mtq::ckpt::Checkpoint* prior_checkpoint = nullptr);
+mtq::config::RunConfig DistributedLifeConfig(
+    const mtq::config::RunConfig& base, const std::string& task, storage::Method method,
+    bool mask_goal, uint64_t seed, const std::string& prior_dir,
+    const mtq::ckpt::Checkpoint* prior_checkpoint = nullptr);
 
 // A file-name-safe form of ResultKey: "drawer-close_mt-qwale_off_100000".
 std::string LifeDirName(const std::string& task, storage::Method m, bool mask_goal, uint64_t seed);

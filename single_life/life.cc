@@ -185,7 +185,8 @@ storage::LifeResult RunLife(const LifeOptions& o) {
 
   storage::LifeResult res = storage::BeginLife(*task, o.method, o.mask_goal, o.seed);
 
-  const mtq::config::SacConfig sac_cfg = mtq::rl::WithArchitectureOf(o.prior->checkpoint, cfg.sac());
+  const mtq::config::SacConfig sac_cfg =
+      mtq::rl::WithArchitectureOf(o.prior->checkpoint, cfg.sac());
   mtq::rl::MtSac sac(qwale ? mtq::rl::SacConfigForRelabelledRewards(sac_cfg) : sac_cfg,
                      o.seed * 2 + 1);
   sac.Load(o.prior->checkpoint);

@@ -132,8 +132,8 @@ int main(int argc, char** argv) {
                   const fs::path dir =
                       fs::path(ctx.run_dir()) / "lives" / sl::LifeDirName(t, m, mask, seed);
                   fs::create_directories(dir);
-                  const auto life =
-                      sl::DistributedLifeConfig(cfg, t, m, mask, seed, prior_dir, &prior.checkpoint);
+                  const auto life = sl::DistributedLifeConfig(cfg, t, m, mask, seed, prior_dir,
+                                                              &prior.checkpoint);
                   std::string text;
                   google::protobuf::TextFormat::PrintToString(life, &text);
                   std::ofstream life_file((dir / "life.pbtxt").string());

@@ -13,13 +13,13 @@
 namespace mtq::storage {
 
 struct DemoFileResult {
-  bool recorded = false;  // false: the file existed and was kept
-  int64_t transitions = 0;  // recorded only
+  bool recorded = false;                   // false: the file existed and was kept
+  int64_t transitions = 0;                 // recorded only
   std::vector<tasks::DemoStats> per_task;  // recorded only
 };
 
-// Records options.episodes expert episodes of every task into `path`, unless a valid dataset is already there.
-// The meta says what was recorded (tasks, episodes, layout, noise, successes).
+// Records options.episodes expert episodes of every task into `path`, unless a valid dataset is
+// already there. The meta says what was recorded (tasks, episodes, layout, noise, successes).
 // Throws DatasetError when an existing file is unreadable, std::invalid_argument
 // on an unknown task.
 DemoFileResult EnsureDemoFile(const std::string& path, const std::vector<std::string>& tasks,

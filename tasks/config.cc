@@ -10,7 +10,7 @@ namespace mtq::tasks {
 TaskOptions OptionsFromConfig(const mtq::config::EnvConfig& c) {
   TaskOptions o;
   o.layout = c.layout() == mtq::config::EnvConfig::METAWORLD ? LayoutKind::kMetaWorld
-                                                              : LayoutKind::kNominal;
+                                                             : LayoutKind::kNominal;
   o.novelty_radius = c.novelty_radius();
   o.mask_goal = c.mask_goal();
   o.max_episode_steps = c.max_episode_steps() > static_cast<uint32_t>(INT_MAX)

@@ -154,9 +154,9 @@ void MLP::Backward(const MatRef& d_out, bool weight_grads, Mat* d_in, int in_row
         sum_dn_.noalias() = dn_.colwise().sum();
         sum_dn_n_.noalias() = (dn_.array() * n.array()).matrix().colwise().sum();
         for (Eigen::Index c = 0; c < B; ++c) {
-          d.col(c) = (inv_std_[k](c) / H) * (H * dn_.col(c).array() - sum_dn_(c) -
-                                              n.col(c).array() * sum_dn_n_(c))
-                                                 .matrix();
+          d.col(c) =
+              (inv_std_[k](c) / H) *
+              (H * dn_.col(c).array() - sum_dn_(c) - n.col(c).array() * sum_dn_n_(c)).matrix();
         }
       }
     } else if (d_in) {

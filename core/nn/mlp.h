@@ -120,13 +120,13 @@ class MLP {
   std::vector<size_t> w_off_, b_off_, g_off_, beta_off_;
   Vec params_, grads_;
   Mat in_;
-  std::vector<Mat> act_;  // act_[l]: output of layer l (post-ReLU when hidden)
-  std::vector<Mat> dz_;   // gradient at layer l's pre-activation
-  std::vector<Mat> norm_;         // LayerNorm: layer l's normalised pre-activation
-  std::vector<RowVec> inv_std_;   // LayerNorm: its 1/std per sample
-  Mat dn_;                        // LayerNorm backward scratch
-  RowVec sum_dn_, sum_dn_n_;      // (per sample), reused: no allocation per pass
-  Vec ones_;              // batch-sized ones (bias gradients)
+  std::vector<Mat> act_;         // act_[l]: output of layer l (post-ReLU when hidden)
+  std::vector<Mat> dz_;          // gradient at layer l's pre-activation
+  std::vector<Mat> norm_;        // LayerNorm: layer l's normalised pre-activation
+  std::vector<RowVec> inv_std_;  // LayerNorm: its 1/std per sample
+  Mat dn_;                       // LayerNorm backward scratch
+  RowVec sum_dn_, sum_dn_n_;     // (per sample), reused: no allocation per pass
+  Vec ones_;                     // batch-sized ones (bias gradients)
 };
 
 // "46,256,256,8" <-> {46, 256, 256, 8}

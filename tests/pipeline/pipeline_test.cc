@@ -144,8 +144,9 @@ actor { transitions_per_message: 20 eval_every_episodes: 2 }
 learner { publish_every_updates: 10 checkpoint_every_updates: 100 max_updates: 300
           prefetch_batches: 2 demo_share: 0.5 bc_warmstart_updates: 150 }
 )");
-  const auto [rc, out] = Mtq("demo --config " + config_ +
-                             " --episodes 1 --life-task drawer-close --life-steps 200 --timeout 240");
+  const auto [rc, out] =
+      Mtq("demo --config " + config_ +
+          " --episodes 1 --life-task drawer-close --life-steps 200 --timeout 240");
   ASSERT_EQ(rc, 0) << out;
   const fs::path run(run_dir_);
   for (const char* f : {"demos.mtqd", "prior/prior.mtqd", "prior/checkpoint.bin", "eval.txt",

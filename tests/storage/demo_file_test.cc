@@ -8,8 +8,8 @@ namespace mtq::storage {
 namespace {
 
 TEST(DemoFileTest, RecordsOnceThenKeepsTheFile) {
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("mtq_demo_file_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("mtq_demo_file_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   const std::string path = (dir / "demos.mtqd").string();

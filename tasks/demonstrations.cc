@@ -1,22 +1,11 @@
 #include "tasks/demonstrations.h"
 
 #include <algorithm>
-#include <cmath>
 #include <random>
 
+#include "core/nn/random.h"
+
 namespace mtq::tasks {
-
-namespace {
-
-// Standard normal from two uniforms (Box-Muller): portable across standard
-// libraries, unlike std::normal_distribution, so demos are the same everywhere.
-float Normal(std::mt19937_64& rng) {
-  const double u1 = std::max(Uniform01(rng), 1e-300);
-  const double u2 = Uniform01(rng);
-  return static_cast<float>(std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2));
-}
-
-}  // namespace
 
 DemoStats CollectDemonstrations(std::string_view name, const TaskOptions& task_options,
                                 const DemoOptions& options, Batch* out) {
@@ -34,7 +23,10 @@ DemoStats CollectDemonstrations(std::string_view name, const TaskOptions& task_o
       const Observation obs = task->observation();
       Action a = expert->Act(obs);
       if (options.action_noise > 0) {
-        for (float& x : a) x = std::clamp(x + options.action_noise * Normal(noise), -1.f, 1.f);
+        float eps[kActDim];
+        nn::FillNormal(noise, eps, kActDim);  // portable across standard libraries
+        for (int j = 0; j < kActDim; ++j)
+          a[j] = std::clamp(a[j] + options.action_noise * eps[j], -1.f, 1.f);
       }
       const StepResult r = task->Step(a);
       if (r.unstable) break;  // the physics was reset: the step is not a transition

@@ -320,9 +320,10 @@ bool ReplayStore::SampleLocked(TableKind kind, int n, Batch* out, int task, int 
   } else {
     out->prior_q.clear();
   }
+  std::uniform_int_distribution<size_t> pick_demo_task(
+      0, std::max<size_t>(demo_eligible_.size(), 1) - 1);
   for (int i = 0; i < demo_n; ++i) {
-    std::uniform_int_distribution<size_t> pick(0, demo_eligible_.size() - 1);
-    const int t = demo_eligible_[demo_eligible_.size() == 1 ? 0 : pick(task_rng_)];
+    const int t = demo_eligible_[demo_eligible_.size() == 1 ? 0 : pick_demo_task(task_rng_)];
     demo_.Get(t, selector_->Select(demo_.size(t)), out, i);
     if (with_q && !demo_.has_q()) out->prior_q[static_cast<size_t>(i)] = 0.f;
   }

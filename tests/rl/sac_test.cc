@@ -3,6 +3,8 @@
 #include "rl/sac.h"
 
 #include <cmath>
+#include <functional>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -95,6 +97,19 @@ TEST(SacConfigDefaults, V1RewardScaleTwoUnlessSet) {
   EXPECT_EQ(MtSac(test::SmallSacConfig(), 1).reward_scale(), 1.f);
 }
 
+// Finite differences of loss() against the analytic gradients its last call
+// with grads left in t's MLP and, when the embedding is learned, in it too.
+void ExpectGradients(const std::string& what, TaskNet& t, bool learned,
+                     const std::function<float()>& loss) {
+  nn::Vec g = t.mlp.grads();
+  EXPECT_EQ(test::CheckGradient(what + " mlp", &t.mlp.params(), g, loss), 0);
+  if (learned) {
+    nn::Vec ge = t.emb.grads();
+    EXPECT_GT(ge.norm(), 0.f) << what;
+    EXPECT_EQ(test::CheckGradient(what + " emb", &t.emb.params(), ge, loss), 0);
+  }
+}
+
 class SacLossGrad : public ::testing::TestWithParam<std::tuple<int, int>> {};
 
 TEST_P(SacLossGrad, AllLosses) {
@@ -113,35 +128,11 @@ TEST_P(SacLossGrad, AllLosses) {
   // critic loss w.r.t. q1, q2 and their embeddings
   sac.CriticLoss(b, true);
   for (Net n : {Net::kQ1, Net::kQ2}) {
-    TaskNet& t = sac.net(n);
-    nn::Vec g = t.mlp.grads();
-    EXPECT_EQ(test::CheckGradient("critic mlp", &t.mlp.params(), g,
-                                  [&] { return sac.CriticLoss(b, false); }),
-              0);
-    if (learned) {
-      nn::Vec ge = t.emb.grads();
-      EXPECT_GT(ge.norm(), 0.f);
-      EXPECT_EQ(test::CheckGradient("critic emb", &t.emb.params(), ge,
-                                    [&] { return sac.CriticLoss(b, false); }),
-                0);
-    }
+    ExpectGradients("critic", sac.net(n), learned, [&] { return sac.CriticLoss(b, false); });
   }
   // actor loss w.r.t. the actor and its embedding
   sac.ActorLoss(b, true);
-  {
-    TaskNet& t = sac.net(Net::kActor);
-    nn::Vec g = t.mlp.grads();
-    EXPECT_EQ(test::CheckGradient("actor mlp", &t.mlp.params(), g,
-                                  [&] { return sac.ActorLoss(b, false); }),
-              0);
-    if (learned) {
-      nn::Vec ge = t.emb.grads();
-      EXPECT_GT(ge.norm(), 0.f);
-      EXPECT_EQ(test::CheckGradient("actor emb", &t.emb.params(), ge,
-                                    [&] { return sac.ActorLoss(b, false); }),
-                0);
-    }
-  }
+  ExpectGradients("actor", sac.net(Net::kActor), learned, [&] { return sac.ActorLoss(b, false); });
   sac.ActorLoss(b, false);  // restore the cached log-probs / Q's of the unperturbed actor
   if (!v1) {
     sac.AlphaLoss(b, true);
@@ -151,17 +142,8 @@ TEST_P(SacLossGrad, AllLosses) {
         0);
   } else {
     sac.ValueLoss(b, true);
-    TaskNet& t = sac.net(Net::kValue);
-    nn::Vec g = t.mlp.grads();
-    EXPECT_EQ(test::CheckGradient("value mlp", &t.mlp.params(), g,
-                                  [&] { return sac.ValueLoss(b, false); }),
-              0);
-    if (learned) {
-      nn::Vec ge = t.emb.grads();
-      EXPECT_EQ(test::CheckGradient("value emb", &t.emb.params(), ge,
-                                    [&] { return sac.ValueLoss(b, false); }),
-                0);
-    }
+    ExpectGradients("value", sac.net(Net::kValue), learned,
+                    [&] { return sac.ValueLoss(b, false); });
   }
 }
 
@@ -185,21 +167,16 @@ TEST_P(SacStrongGrad, CriticAndActorLosses) {
   Batch b = test::RandomBatch(6, 8, 3);
   b.demo_count = 5;
   sac.SampleNoise(b.size);
+  const bool learned = cfg.embedding() == SacConfig::LEARNED;
   sac.CriticLoss(b, true);
   for (Net n : {Net::kQ1, Net::kQ2}) {
-    TaskNet& t = sac.net(n);
-    ASSERT_TRUE(t.mlp.layer_norm());
-    nn::Vec g = t.mlp.grads();
-    EXPECT_EQ(test::CheckGradient("critic mlp (LayerNorm)", &t.mlp.params(), g,
-                                  [&] { return sac.CriticLoss(b, false); }),
-              0);
+    ASSERT_TRUE(sac.net(n).mlp.layer_norm());
+    ExpectGradients("critic (LayerNorm)", sac.net(n), learned,
+                    [&] { return sac.CriticLoss(b, false); });
   }
   sac.ActorLoss(b, true);
-  TaskNet& a = sac.net(Net::kActor);
-  nn::Vec g = a.mlp.grads();
-  EXPECT_EQ(test::CheckGradient("actor mlp (BC term)", &a.mlp.params(), g,
-                                [&] { return sac.ActorLoss(b, false); }),
-            0);
+  ExpectGradients("actor (BC term)", sac.net(Net::kActor), learned,
+                  [&] { return sac.ActorLoss(b, false); });
 }
 
 INSTANTIATE_TEST_SUITE_P(

@@ -16,6 +16,7 @@ Nothing is typed in by hand: every number comes from the files.
 """
 import glob
 import os
+import re
 import statistics
 import sys
 
@@ -223,7 +224,6 @@ def learning_curves_figure(run, out):
 
 def publish_every_updates(run):
     """learner.publish_every_updates of the run's config (the launcher's copy), else 50."""
-    import re
     try:
         with open(os.path.join(run, "config.pbtxt")) as f:
             m = re.search(r"\bpublish_every_updates\s*:\s*(\d+)", f.read())

@@ -106,8 +106,6 @@ double Pct(std::vector<double> v, double p) {
   return v[lo] + (v[hi] - v[lo]) * (idx - static_cast<double>(lo));
 }
 
-uint32_t DefaultDomain() { return 150 + static_cast<uint32_t>(::getpid() % 70); }
-
 config::DdsConfig DdsOn(uint32_t domain) {
   config::DdsConfig c;
   c.set_domain_id(domain);
@@ -123,38 +121,6 @@ bool JsonField(const std::string& json, const char* key, T* out) {
   *out = j[key].get<T>();
   return true;
 }
-
-std::vector<int> ParseIntList(const std::string& s) {
-  std::vector<int> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) out.push_back(std::atoi(item.c_str()));
-  return out;
-}
-
-struct Args {
-  std::map<std::string, std::string> kv;
-  std::set<std::string> flags;
-  bool Parse(int argc, char** argv, const std::set<std::string>& bool_flags) {
-    for (int i = 2; i < argc; ++i) {
-      std::string a = argv[i];
-      if (a.rfind("--", 0) != 0) return false;
-      a = a.substr(2);
-      if (bool_flags.count(a)) {
-        flags.insert(a);
-      } else {
-        if (i + 1 >= argc) return false;
-        kv[a] = argv[++i];
-      }
-    }
-    return true;
-  }
-  std::string Get(const std::string& k, const std::string& d) const {
-    auto it = kv.find(k);
-    return it == kv.end() ? d : it->second;
-  }
-  bool Has(const std::string& f) const { return flags.count(f) > 0; }
-};
 
 mtq::nn::NetParams RealPolicyParams() {
   config::SacConfig cfg;
@@ -262,20 +228,12 @@ LatencyResult LatencyRun(int actors, int samples, int warmup, int period_ms, uin
   return res;
 }
 
-int LatencyUsage() {
-  std::fprintf(stderr,
-               "usage: mtq-bench dds-latency --actors 1,2,4 [--samples 200] [--warmup 10] "
-               "[--period-ms 50] [--domain D] [--json]\n");
-  return 2;
-}
-
 }  // namespace
 
-int DdsSink(int argc, char** argv) {
-  Args args;
-  if (!args.Parse(argc, argv, {})) return 2;
-  const uint32_t domain = static_cast<uint32_t>(std::atoi(args.Get("domain", "0").c_str()));
-  const uint32_t id = static_cast<uint32_t>(std::atoi(args.Get("id", "0").c_str()));
+uint32_t DefaultDomain() { return 150 + static_cast<uint32_t>(::getpid() % 70); }
+
+int DdsSink(const SinkOptions& o) {
+  const uint32_t domain = o.domain, id = o.id;
   ::signal(SIGTERM, OnSignal);
   ::signal(SIGINT, OnSignal);
   dds::Participant p(DdsOn(domain));
@@ -312,22 +270,14 @@ int DdsSink(int argc, char** argv) {
   return 0;
 }
 
-int DdsLatency(int argc, char** argv, const std::string& cmdline) {
-  Args args;
-  if (!args.Parse(argc, argv, {"json"})) return LatencyUsage();
-  const std::vector<int> actor_counts = ParseIntList(args.Get("actors", "1,2,4"));
-  const int samples = std::atoi(args.Get("samples", "200").c_str());
-  const int warmup = std::atoi(args.Get("warmup", "10").c_str());
-  const int period_ms = std::atoi(args.Get("period-ms", "50").c_str());
-  uint32_t domain =
-      static_cast<uint32_t>(std::atoi(args.Get("domain", std::to_string(DefaultDomain())).c_str()));
-  if (actor_counts.empty() || samples < 1 || warmup < 0 || period_ms < 0) return LatencyUsage();
-  for (int n : actor_counts)
-    if (n < 1 || n > 64) return LatencyUsage();
+int DdsLatency(const LatencyOptions& o, const std::string& cmdline) {
+  const std::vector<int>& actor_counts = o.actors;
+  const int samples = o.samples, warmup = o.warmup, period_ms = o.period_ms;
+  uint32_t domain = o.domain;
 
   const mtq::nn::NetParams params = RealPolicyParams();
   const size_t bytes = params.ByteSizeLong();
-  const bool json = args.Has("json");
+  const bool json = o.json;
   if (!json) {
     std::printf("command: %s\n", cmdline.c_str());
     std::printf(
@@ -508,28 +458,17 @@ ThroughputResult ThroughputRun(bool persist, double seconds, int batch_n, uint32
 
 }  // namespace
 
-int DdsThroughput(int argc, char** argv, const std::string& cmdline) {
-  Args args;
-  if (!args.Parse(argc, argv, {"json", "keep"})) {
-    std::fprintf(stderr,
-                 "usage: mtq-bench dds-throughput [--seconds 10] [--persist on,off] [--batch 50] "
-                 "[--domain D] [--replay-bin PATH] [--run-root DIR] [--json]\n");
-    return 2;
-  }
-  const double seconds = std::atof(args.Get("seconds", "10").c_str());
-  const int batch_n = std::atoi(args.Get("batch", "50").c_str());
-  uint32_t domain =
-      static_cast<uint32_t>(std::atoi(args.Get("domain", std::to_string(DefaultDomain())).c_str()));
-  const std::string replay_bin =
-      args.Get("replay-bin", (fs::path(SelfExe()).parent_path() / "mtq-replay").string());
-  const std::string run_root = args.Get("run-root", ResolveRepoPath("runs"));
+int DdsThroughput(const ThroughputOptions& o, const std::string& cmdline) {
+  const double seconds = o.seconds;
+  const int batch_n = o.batch;
+  uint32_t domain = o.domain;
+  const std::string replay_bin = o.replay_bin.empty()
+                                     ? (fs::path(SelfExe()).parent_path() / "mtq-replay").string()
+                                     : o.replay_bin;
+  const std::string run_root = o.run_root.empty() ? ResolveRepoPath("runs") : o.run_root;
   std::vector<bool> modes;
-  {
-    std::stringstream ss(args.Get("persist", "on,off"));
-    std::string item;
-    while (std::getline(ss, item, ',')) modes.push_back(item == "on" || item == "true");
-  }
-  const bool json = args.Has("json");
+  for (const std::string& m : o.persist) modes.push_back(m == "on");
+  const bool json = o.json;
   if (!json) {
     std::printf("command: %s\n", cmdline.c_str());
     std::printf(

@@ -4,11 +4,13 @@
 // prints MT-SAC updates/s and achieved GFLOP/s next to a measured Eigen GEMM
 // peak (256x256x256, float32) on the same machine, and the command line.
 //   mtq-bench dds-latency | dds-throughput ...: transport benchmarks, see bench/dds_bench.cc.
+#include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
+#include <limits>
 #include <random>
 #include <string>
 
@@ -16,6 +18,7 @@
 
 #include "bench/dds_bench.h"
 #include "core/batch.h"
+#include "core/cli.h"
 #include "core/nn/random.h"
 #include "rl/sac.h"
 
@@ -43,53 +46,17 @@ double GemmPeak(int n) {
   return best;
 }
 
-int Usage() {
-  std::fprintf(stderr,
-               "usage: mtq-bench learner --batch B --hidden H --layers L --tasks T --threads N "
-               "[--updates U] [--warmup W] [--v1] [--embedding SINE|ONE_HOT|LEARNED] [--json]\n"
-               "       mtq-bench dds-latency --actors 1,2,4 [--samples 200] [--json]\n"
-               "       mtq-bench dds-throughput [--seconds 10] [--persist on,off] [--json]\n");
-  return 2;
-}
-
-int Learner(int argc, char** argv, const std::string& cmdline) {
+struct LearnerOptions {
   int batch = 256, hidden = 256, layers = 2, tasks = 7, threads = 1, updates = 300, warmup = 30;
   bool json = false, v1 = false;
   std::string embedding = "SINE";
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> const char* {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "%s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    if (a == "--batch")
-      batch = std::atoi(next());
-    else if (a == "--hidden")
-      hidden = std::atoi(next());
-    else if (a == "--layers")
-      layers = std::atoi(next());
-    else if (a == "--tasks")
-      tasks = std::atoi(next());
-    else if (a == "--threads")
-      threads = std::atoi(next());
-    else if (a == "--updates")
-      updates = std::atoi(next());
-    else if (a == "--warmup")
-      warmup = std::atoi(next());
-    else if (a == "--embedding")
-      embedding = next();
-    else if (a == "--v1")
-      v1 = true;
-    else if (a == "--json")
-      json = true;
-    else
-      return Usage();
-  }
-  if (batch < 1 || hidden < 1 || layers < 1 || tasks < 1 || threads < 1 || updates < 1)
-    return Usage();
+};
+
+int Learner(const LearnerOptions& o, const std::string& cmdline) {
+  const int batch = o.batch, hidden = o.hidden, layers = o.layers, tasks = o.tasks,
+            threads = o.threads, updates = o.updates, warmup = o.warmup;
+  const bool json = o.json, v1 = o.v1;
+  const std::string& embedding = o.embedding;
   Eigen::setNbThreads(threads);  // effective only when Eigen is built with OpenMP
   const char* blas = "eigen";
 
@@ -177,11 +144,80 @@ int main(int argc, char** argv) {
     if (i) cmdline += ' ';
     cmdline += argv[i];
   }
-  if (argc < 2) return Usage();
-  const std::string sub = argv[1];
-  if (sub == "learner") return Learner(argc, argv, cmdline);
-  if (sub == "dds-latency") return mtq::bench::DdsLatency(argc, argv, cmdline);
-  if (sub == "dds-sink") return mtq::bench::DdsSink(argc, argv);
-  if (sub == "dds-throughput") return mtq::bench::DdsThroughput(argc, argv, cmdline);
-  return Usage();
+  CLI::App app("Micro-benchmarks of the learning core and the DDS transport.", "mtq-bench");
+  app.require_subcommand(1);
+  mtq::UseLastOfRepeatedFlags(&app);
+  const auto positive = CLI::Range(1, std::numeric_limits<int>::max());
+
+  LearnerOptions lo;
+  CLI::App* learner = app.add_subcommand("learner", "MT-SAC updates/s beside the GEMM peak");
+  learner->add_option("--batch", lo.batch, "batch size")->check(positive)->capture_default_str();
+  learner->add_option("--hidden", lo.hidden, "hidden width")
+      ->check(positive)
+      ->capture_default_str();
+  learner->add_option("--layers", lo.layers, "hidden layers")
+      ->check(positive)
+      ->capture_default_str();
+  learner->add_option("--tasks", lo.tasks, "tasks")->check(positive)->capture_default_str();
+  learner->add_option("--threads", lo.threads, "Eigen threads (with OpenMP)")
+      ->check(positive)
+      ->capture_default_str();
+  learner->add_option("--updates", lo.updates, "timed updates")
+      ->check(positive)
+      ->capture_default_str();
+  learner->add_option("--warmup", lo.warmup, "untimed updates first")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  learner->add_option("--embedding", lo.embedding, "task embedding")
+      ->check(CLI::IsMember({"SINE", "ONE_HOT", "LEARNED"}))
+      ->capture_default_str();
+  learner->add_flag("--v1", lo.v1, "the seed's SAC v1 (a value network)");
+  learner->add_flag("--json", lo.json, "one JSON object");
+
+  mtq::bench::LatencyOptions lat;
+  CLI::App* latency = app.add_subcommand("dds-latency", "policy broadcast latency to N sinks");
+  latency->add_option("--actors", lat.actors, "sink counts, one run each (1..64)")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  latency->add_option("--samples", lat.samples, "versions timed")
+      ->check(positive)
+      ->capture_default_str();
+  latency->add_option("--warmup", lat.warmup, "versions not counted")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  latency->add_option("--period-ms", lat.period_ms, "between versions")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  latency->add_option("--domain", lat.domain, "DDS domain id")->capture_default_str();
+  latency->add_flag("--json", lat.json, "one JSON object per run");
+
+  mtq::bench::SinkOptions sink;
+  CLI::App* sink_cmd = app.add_subcommand("dds-sink", "");  // spawned by dds-latency; hidden
+  sink_cmd->add_option("--domain", sink.domain, "DDS domain id");
+  sink_cmd->add_option("--id", sink.id, "sink id");
+
+  mtq::bench::ThroughputOptions tp;
+  CLI::App* throughput =
+      app.add_subcommand("dds-throughput", "transitions/s into a real mtq-replay");
+  throughput->add_option("--seconds", tp.seconds, "per mode")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  throughput->add_option("--batch", tp.batch, "transitions per message")
+      ->check(positive)
+      ->capture_default_str();
+  throughput->add_option("--persist", tp.persist, "the replay's WAL on, off, or both in turn")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  throughput->add_option("--domain", tp.domain, "first DDS domain id")->capture_default_str();
+  throughput->add_option("--replay-bin", tp.replay_bin, "mtq-replay (default: beside mtq-bench)");
+  throughput->add_option("--run-root", tp.run_root, "where run folders go (default: runs/)");
+  throughput->add_flag("--json", tp.json, "one JSON object per mode");
+
+  if (const auto exit_code = mtq::ParseCommandLine(&app, argc, argv)) return *exit_code;
+  if (learner->parsed()) return Learner(lo, cmdline);
+  if (latency->parsed()) return mtq::bench::DdsLatency(lat, cmdline);
+  if (sink_cmd->parsed()) return mtq::bench::DdsSink(sink);
+  return mtq::bench::DdsThroughput(tp, cmdline);
 }

@@ -41,6 +41,7 @@ int RunProcess(int argc, char** argv, const std::string& role, const std::string
     ctx.flags.Register(&parser);
     if (extra_flags) extra_flags(&parser);
     if (!parser.Parse(argc, argv)) return 0;
+    ctx.positional = parser.positional();
     if (ctx.flags.config.empty() && config_required) throw FlagError("--config is required");
     if (!ctx.flags.config.empty()) ctx.loaded = LoadRunConfig(ctx.flags.config);
     std::filesystem::create_directories(ctx.flags.run_dir);

@@ -13,6 +13,7 @@
 #include <atomic>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "core/cli.h"
 #include "core/config.h"
@@ -23,6 +24,7 @@ struct ProcessContext {
   std::string role;
   CommonFlags flags;
   LoadedConfig loaded;
+  std::vector<std::string> positional;  // the arguments that are not flags, in order
   const config::RunConfig& config() const { return loaded.config(); }
   const std::string& run_dir() const { return flags.run_dir; }
   uint32_t id() const { return flags.id; }

@@ -152,16 +152,7 @@ int main(int argc, char** argv) {
   return RunProcess(
       argc, argv, "topic", "Lists, echoes and measures the run's DDS topics.",
       [&](ProcessContext& ctx) {
-        // The verb and topic are positional; RunProcess's parser collected them.
-        std::vector<std::string> pos;
-        for (int i = 1; i < argc; ++i) {
-          const std::string a = argv[i];
-          if (a.rfind("--", 0) == 0) {
-            if (a.find('=') == std::string::npos && a != "--help") ++i;  // skip the flag's value
-            continue;
-          }
-          pos.push_back(a);
-        }
+        const std::vector<std::string>& pos = ctx.positional;  // the verb, then the topic
         if (pos.empty()) throw FlagError("usage: mtq-topic --config C list|echo|hz|bw [TOPIC]");
         const std::string verb = pos[0];
         mtq::dds::Participant participant(ctx.config().dds());

@@ -97,40 +97,10 @@ bool UnpackWeights(const wire::Weights& w, nn::NetParams* params, std::string* k
   return true;
 }
 
-void DropTally::Drop(const std::string& kind, const std::string& detail, uint64_t n) {
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    counts_[kind] += n;
-  }
-  uint64_t suppressed = 0;
-  if (log_.Allow(&suppressed)) {
-    spdlog::warn("dropped {} sample ({}): {}{}", what_, kind, detail,
-                 suppressed ? " (+" + std::to_string(suppressed) + " more drops not logged)" : "");
-  }
-}
-
-std::map<std::string, uint64_t> DropTally::Snapshot() const {
-  std::lock_guard<std::mutex> lock(mu_);
-  return counts_;
-}
-
-uint64_t DropTally::Total() const {
-  std::lock_guard<std::mutex> lock(mu_);
-  uint64_t t = 0;
-  for (const auto& [k, v] : counts_) t += v;
-  return t;
-}
-
 bool OfRun(const wire::MsgHeader& h, const std::string& run_id, DropTally* drops) {
   if (h.run_id() == run_id) return true;
   drops->Drop("foreign_run", h.run_id());
   return false;
-}
-
-Json DropTally::ToJson() const {
-  Json o = Json::object();
-  for (const auto& [k, v] : Snapshot()) o[k] = v;
-  return o;
 }
 
 }  // namespace mtq

@@ -6,9 +6,12 @@
 #include <cstdint>
 #include <map>
 #include <mutex>
+#include <set>
 #include <string>
+#include <vector>
 
 #include "core/batch.h"
+#include "core/drop_tally.h"
 #include "core/json.h"
 #include "core/logging.h"
 #include "idl/mtq_wire.h"
@@ -35,22 +38,6 @@ void PackWeights(const nn::NetParams& params, const std::string& kind, uint64_t 
                  wire::Weights* w);
 // Returns false with a kind ("bad_crc", "absurd_length", "unparsable") on failure.
 bool UnpackWeights(const wire::Weights& w, nn::NetParams* params, std::string* kind);
-
-// Dropped samples by kind, logged at most once a second per counter set.
-class DropTally {
- public:
-  explicit DropTally(std::string what) : what_(std::move(what)) {}
-  void Drop(const std::string& kind, const std::string& detail, uint64_t n = 1);
-  std::map<std::string, uint64_t> Snapshot() const;
-  uint64_t Total() const;
-  Json ToJson() const;  // {"kind": count, ...}
-
- private:
-  std::string what_;
-  mutable std::mutex mu_;
-  std::map<std::string, uint64_t> counts_;  // guarded by mu_
-  RateLimitedLog log_;
-};
 
 // The one run filter: true when a sample's header is of `run_id`; a sample of
 // another run (a second cluster on the domain, a stranger) is counted in

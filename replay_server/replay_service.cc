@@ -222,10 +222,6 @@ Json ReplayService::CounterValues() const {
   for (auto v : s.prior_size) prior += v;
   int64_t demo = 0;
   for (auto v : s.demo_size) demo += v;
-  const Json store_drops{
-      {"wrong_dims", s.drops.wrong_dims}, {"absurd_length", s.drops.absurd_length},
-      {"non_finite", s.drops.non_finite}, {"unknown_task", s.drops.unknown_task},
-      {"duplicates", s.drops.duplicates}, {"wal_errors", s.drops.wal_errors}};
   return Json{{"online_size", online},
               {"prior_size", prior},
               {"demo_size", demo},
@@ -239,7 +235,7 @@ Json ReplayService::CounterValues() const {
               {"wal_retries", wal_retries_.load()},
               {"actors", s.actors},
               {"dropped", drops_.ToJson()},
-              {"store_dropped", store_drops}};
+              {"store_dropped", s.drops}};
 }
 
 void ReplayService::WriteMetrics() {

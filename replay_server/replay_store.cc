@@ -14,9 +14,6 @@
 namespace mtq::replay {
 namespace {
 
-constexpr const char* kDropNames[] = {"wrong_dims",   "absurd_length", "non_finite",
-                                      "unknown_task", "duplicate",     "wal_error"};
-
 bool AllFinite(const float* p, size_t n) {
   for (size_t i = 0; i < n; ++i) {
     if (!std::isfinite(p[i])) return false;
@@ -168,29 +165,6 @@ void ReplayStore::Recover() {
   }
 }
 
-void ReplayStore::CountDropLocked(DropKind kind, uint64_t n, const std::string& what) {
-  uint64_t* counters[] = {&drops_.wrong_dims,   &drops_.absurd_length, &drops_.non_finite,
-                          &drops_.unknown_task, &drops_.duplicates,    &drops_.wal_errors};
-  *counters[kind] += n;
-  // log at most once per second per kind, with the count suppressed since
-  const auto now = std::chrono::steady_clock::now();
-  if (last_log_[kind].time_since_epoch().count() != 0 &&
-      now - last_log_[kind] < std::chrono::seconds(1)) {
-    suppressed_[kind] += n;
-    return;
-  }
-  const uint64_t before = suppressed_[kind];
-  suppressed_[kind] = 0;
-  last_log_[kind] = now;
-  if (kind == kDuplicate) {
-    spdlog::info("replay: dropped {} {} ({}; {} more since the last report)", n, kDropNames[kind],
-                 what, before);
-  } else {
-    spdlog::warn("replay: dropped {} {} ({}; {} more since the last report)", n, kDropNames[kind],
-                 what, before);
-  }
-}
-
 InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch& batch) {
   InsertResult r;
   int64_t evicted = 0;
@@ -203,12 +177,12 @@ InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch
     auto who = [actor] { return "actor " + std::to_string(actor); };  // only built to log
     if (batch.size <= 0 || batch.size > options_.max_batch ||
         first_seq > std::numeric_limits<uint64_t>::max() - static_cast<uint64_t>(batch.size)) {
-      CountDropLocked(kAbsurd, 1, who() + ", size " + std::to_string(batch.size));
+      drops_.Drop(drop::kAbsurdLength, who() + ", size " + std::to_string(batch.size));
       r.dropped = std::max(batch.size, 1);
       return r;
     }
     if (!ShapeOk(batch)) {
-      CountDropLocked(kWrongDims, 1, who() + ", size " + std::to_string(batch.size));
+      drops_.Drop(drop::kWrongDims, who() + ", size " + std::to_string(batch.size));
       r.dropped = batch.size;
       return r;
     }
@@ -225,13 +199,13 @@ InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch
       if (seq > next) seq_gaps_ += seq - next;
       const TransitionView t = RowOf(batch, i);
       if (t.task < 0 || t.task >= options_.num_tasks) {
-        CountDropLocked(kUnknownTask, 1, who() + ", task " + std::to_string(t.task));
+        drops_.Drop(drop::kUnknownTask, who() + ", task " + std::to_string(t.task));
         ++r.dropped;
         next = seq + 1;
         continue;
       }
       if (!Finite(t)) {
-        CountDropLocked(kNonFinite, 1, who() + ", seq " + std::to_string(seq));
+        drops_.Drop(drop::kNonFinite, who() + ", seq " + std::to_string(seq));
         ++r.dropped;
         next = seq + 1;
         continue;
@@ -245,7 +219,7 @@ InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch
           // Not stored, and nothing after it either: a later row would move
           // the mark past it, and the retry of this batch (InsertResult)
           // would find it a duplicate.
-          CountDropLocked(kWalError, 1, e.what());
+          drops_.Drop(drop::kWalErrors, e.what());
           ++r.dropped;
           r.wal_failed = true;
           break;
@@ -256,8 +230,8 @@ InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch
       ++r.accepted;
     }
     if (r.duplicates) {
-      CountDropLocked(kDuplicate, static_cast<uint64_t>(r.duplicates),
-                      who() + ", seqs from " + std::to_string(first_seq));
+      drops_.Drop(drop::kDuplicates, who() + ", seqs from " + std::to_string(first_seq),
+                  static_cast<uint64_t>(r.duplicates));
     }
     inserts_ += static_cast<uint64_t>(r.accepted);
     evictions_ += static_cast<uint64_t>(evicted);
@@ -527,15 +501,10 @@ ReplayStats ReplayStore::stats() const {
   s.seq_gaps = seq_gaps_;
   s.bad_sample_requests = bad_sample_requests_;
   s.actors = next_seq_.size();
-  s.drops = drops_;
+  s.drops = drops_.Snapshot();
   s.persist = wal_ != nullptr;
   if (wal_) s.wal = wal_->stats();
   return s;
-}
-
-DropCounters ReplayStore::drops() const {
-  std::lock_guard<std::mutex> lock(mu_);
-  return drops_;
 }
 
 uint64_t ReplayStore::NextSeq(uint32_t actor) const {

@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "core/batch.h"
+#include "core/drop_tally.h"
 #include "replay_server/rate_limiter.h"
 #include "replay_server/selector.h"
 #include "replay_server/table.h"
@@ -53,17 +54,22 @@ std::optional<TableKind> ParseTableKind(std::string_view name);  // nullopt if u
 
 // Dropped incoming data, by kind. Units: wrong_dims and absurd_length count
 // batches (their size can't be trusted); the others count transitions.
-struct DropCounters {
-  uint64_t wrong_dims = 0;     // vectors disagree with batch.size (obs != size*39, ...)
-  uint64_t absurd_length = 0;  // size <= 0, size > max_batch, or seq range overflows
-  uint64_t non_finite = 0;     // NaN/inf in obs, action, reward, next_obs or prior_q
-  uint64_t unknown_task = 0;   // task id outside [0, num_tasks)
-  uint64_t duplicates = 0;     // seq below the actor's high-water mark (resent or reordered)
-  uint64_t wal_errors = 0;     // could not be logged (disk); not inserted, may be resent
-  uint64_t Total() const {
-    return wrong_dims + absurd_length + non_finite + unknown_task + duplicates + wal_errors;
-  }
-};
+// The store's drop kinds (its DropTally's counters, "store_dropped" in the
+// replay server's status):
+//   wrong_dims     vectors disagree with batch.size (obs != size*39, ...)
+//   absurd_length  size <= 0, size > max_batch, or seq range overflows
+//   non_finite     NaN/inf in obs, action, reward, next_obs or prior_q
+//   unknown_task   task id outside [0, num_tasks)
+//   duplicates     seq below the actor's high-water mark (resent or reordered)
+//   wal_errors     could not be logged (disk); not inserted, may be resent
+namespace drop {
+inline constexpr char kWrongDims[] = "wrong_dims";
+inline constexpr char kAbsurdLength[] = "absurd_length";
+inline constexpr char kNonFinite[] = "non_finite";
+inline constexpr char kUnknownTask[] = "unknown_task";
+inline constexpr char kDuplicates[] = "duplicates";
+inline constexpr char kWalErrors[] = "wal_errors";
+}  // namespace drop
 
 struct InsertResult {
   int accepted = 0;
@@ -76,17 +82,17 @@ struct InsertResult {
 };
 
 struct ReplayStats {
-  std::vector<int64_t> online_size;  // per task
-  std::vector<int64_t> prior_size;   // per task
-  std::vector<int64_t> demo_size;    // per task
-  uint64_t inserts = 0;              // accepted online transitions (this process)
-  uint64_t recovered = 0;            // transitions restored from the WAL at start
-  uint64_t evictions = 0;            // FIFO overwrites
-  uint64_t samples = 0;              // sampled items, all kinds
-  uint64_t bad_sample_requests = 0;  // n outside [1, max_sample] or task out of range
-  uint64_t seq_gaps = 0;             // transitions an actor skipped (seq jumped ahead)
-  uint64_t actors = 0;               // distinct actor ids seen
-  DropCounters drops;
+  std::vector<int64_t> online_size;       // per task
+  std::vector<int64_t> prior_size;        // per task
+  std::vector<int64_t> demo_size;         // per task
+  uint64_t inserts = 0;                   // accepted online transitions (this process)
+  uint64_t recovered = 0;                 // transitions restored from the WAL at start
+  uint64_t evictions = 0;                 // FIFO overwrites
+  uint64_t samples = 0;                   // sampled items, all kinds
+  uint64_t bad_sample_requests = 0;       // n outside [1, max_sample] or task out of range
+  uint64_t seq_gaps = 0;                  // transitions an actor skipped (seq jumped ahead)
+  uint64_t actors = 0;                    // distinct actor ids seen
+  std::map<std::string, uint64_t> drops;  // by drop kind
   RateLimiter::State limiter;
   bool persist = false;
   storage::Wal::Stats wal;  // zero when !persist
@@ -166,15 +172,13 @@ class ReplayStore {
 
   RateLimiter& rate_limiter() { return limiter_; }
   ReplayStats stats() const;
-  DropCounters drops() const;
+  const DropTally& drops() const { return drops_; }
   // The next sequence number expected from actor (0 if never seen).
   uint64_t NextSeq(uint32_t actor) const;
   int num_tasks() const { return options_.num_tasks; }
 
  private:
-  enum DropKind { kWrongDims, kAbsurd, kNonFinite, kUnknownTask, kDuplicate, kWalError, kKinds };
-  void CountDropLocked(DropKind kind, uint64_t n, const std::string& what);  // requires mu_
-  void Recover();                                                            // constructor only
+  void Recover();  // constructor only
   std::string LimiterStatePath() const;
   // Throws DatasetError(path) on shape, task ids or non-finite values.
   void ValidateStatic(const Batch& data, const std::string& path) const;
@@ -197,17 +201,18 @@ class ReplayStore {
   storage::HighWaterMarks next_seq_;    // guarded by mu_: actor -> next expected seq
   std::mt19937_64 task_rng_;            // guarded by mu_
   std::unique_ptr<Selector> selector_;  // guarded by mu_
-  DropCounters drops_;                  // guarded by mu_
+  DropTally drops_{"transition",
+                   {drop::kWrongDims, drop::kAbsurdLength, drop::kNonFinite, drop::kUnknownTask,
+                    drop::kDuplicates, drop::kWalErrors},
+                   {drop::kDuplicates}};
   uint64_t inserts_ = 0, recovered_ = 0, evictions_ = 0, samples_ = 0, seq_gaps_ = 0;  // mu_
-  uint64_t bad_sample_requests_ = 0;                        // guarded by mu_
-  std::chrono::steady_clock::time_point last_log_[kKinds];  // guarded by mu_ (log rate limit)
-  uint64_t suppressed_[kKinds] = {};                        // guarded by mu_
-  std::vector<int32_t> eligible_;                           // guarded by mu_: scratch for Sample
-  std::vector<int32_t> demo_eligible_;                      // guarded by mu_: scratch for Sample
-  std::vector<int64_t> cumulative_;                         // guarded by mu_: scratch for kUniform
-  std::string record_;                 // guarded by mu_: scratch WAL record for Insert
-  std::unique_ptr<storage::Wal> wal_;  // internally synchronised; Append only under mu_ (preamble)
-  bool shut_down_ = false;             // guarded by mu_
+  uint64_t bad_sample_requests_ = 0;    // guarded by mu_
+  std::vector<int32_t> eligible_;       // guarded by mu_: scratch for Sample
+  std::vector<int32_t> demo_eligible_;  // guarded by mu_: scratch for Sample
+  std::vector<int64_t> cumulative_;     // guarded by mu_: scratch for kUniform
+  std::string record_;                  // guarded by mu_: scratch WAL record for Insert
+  std::unique_ptr<storage::Wal> wal_;   // internally synchronised; Append only under mu_ (preamble)
+  bool shut_down_ = false;              // guarded by mu_
 };
 
 }  // namespace mtq::replay

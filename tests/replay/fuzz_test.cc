@@ -84,16 +84,16 @@ TEST(FuzzTest, RandomBatchesAreAllAccountedFor) {
     next[actor] = store.NextSeq(actor);
   }
   const ReplayStats s = store.stats();
-  const DropCounters& d = s.drops;
-  EXPECT_EQ(d.absurd_length, absurd);
-  EXPECT_EQ(d.wrong_dims, wrong);
+  const std::map<std::string, uint64_t>& d = s.drops;
+  EXPECT_EQ(d.at(drop::kAbsurdLength), absurd);
+  EXPECT_EQ(d.at(drop::kWrongDims), wrong);
   EXPECT_EQ(s.inserts, accepted);
-  EXPECT_EQ(d.duplicates, duplicates);
-  EXPECT_EQ(d.non_finite + d.unknown_task, row_drops);
+  EXPECT_EQ(d.at(drop::kDuplicates), duplicates);
+  EXPECT_EQ(d.at(drop::kNonFinite) + d.at(drop::kUnknownTask), row_drops);
   EXPECT_GT(absurd, 0u);
   EXPECT_GT(wrong, 0u);
-  EXPECT_GT(d.non_finite, 0u);
-  EXPECT_GT(d.unknown_task, 0u);
+  EXPECT_GT(d.at(drop::kNonFinite), 0u);
+  EXPECT_GT(d.at(drop::kUnknownTask), 0u);
   EXPECT_GT(duplicates, 0u);
   Batch out;
   for (auto kind : {TableKind::kOnline, TableKind::kMixed}) {

@@ -129,7 +129,7 @@ TEST(ReplayStoreTest, DedupeBySequenceNumber) {
   // a gap is accepted and counted
   EXPECT_EQ(store.Insert(7, 200, MakeBatch(1, 0, 0.f)).accepted, 1);
   const auto s = store.stats();
-  EXPECT_EQ(s.drops.duplicates, 18u);
+  EXPECT_EQ(s.drops.at(drop::kDuplicates), 18u);
   EXPECT_EQ(s.seq_gaps, 200u - 115u);  // first contact (actor 8 at 100) is no gap
   EXPECT_EQ(store.NextSeq(7), 201u);
   EXPECT_EQ(store.NextSeq(99), 0u);
@@ -166,12 +166,12 @@ TEST(ReplayStoreTest, MalformedDataCountedAndDropped) {
   // dropped seqs are consumed: a resend of the batch is all duplicates
   EXPECT_EQ(store.Insert(1, 0, mixed).duplicates, 6);
 
-  const DropCounters d = store.drops();
-  EXPECT_EQ(d.wrong_dims, 3u);
-  EXPECT_EQ(d.absurd_length, 4u);
-  EXPECT_EQ(d.non_finite, 3u);
-  EXPECT_EQ(d.unknown_task, 2u);
-  EXPECT_EQ(d.duplicates, 6u);
+  const DropTally& d = store.drops();
+  EXPECT_EQ(d.Count(drop::kWrongDims), 3u);
+  EXPECT_EQ(d.Count(drop::kAbsurdLength), 4u);
+  EXPECT_EQ(d.Count(drop::kNonFinite), 3u);
+  EXPECT_EQ(d.Count(drop::kUnknownTask), 2u);
+  EXPECT_EQ(d.Count(drop::kDuplicates), 6u);
   EXPECT_EQ(d.Total(), 18u);
   EXPECT_EQ(store.stats().online_size[0], 1);
 }
@@ -374,7 +374,7 @@ TEST(ReplayStoreTest, ConcurrentInsertAndSample) {
   learner.join();
   const auto s = store.stats();
   EXPECT_EQ(s.inserts, 4000u);
-  EXPECT_EQ(s.drops.duplicates, 4000u);
+  EXPECT_EQ(s.drops.at(drop::kDuplicates), 4000u);
   EXPECT_EQ(s.online_size, (std::vector<int64_t>{500, 500, 500, 500}));
 }
 

@@ -7,10 +7,14 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
+#include "core/text_proto.h"
+#include "idl/state.pb.h"
 
 namespace mtq::actor {
 namespace {
-constexpr const char* kMagic = "mtq-actor-episodes-v2";
+constexpr const char* kHeader = "mtq actor episode counters (idl/state.proto EpisodeCounters)";
+// The first lines of the plain-text files earlier builds wrote.
+constexpr const char* kMagicV2 = "mtq-actor-episodes-v2";
 constexpr const char* kMagicV1 = "mtq-actor-episodes-v1";  // no env_steps line
 }  // namespace
 
@@ -37,32 +41,31 @@ EpisodeCounters CountersBetweenEpisodes(uint64_t env_steps, const std::vector<En
 }
 
 std::string WriteEpisodeCounters(const std::string& path, const EpisodeCounters& counters) {
-  std::ostringstream out;
-  out << kMagic << '\n' << "env_steps " << counters.env_steps << '\n';
+  state::EpisodeCounters m;
+  m.set_env_steps(counters.env_steps);
   for (const auto& c : counters.tasks) {
-    out << c.task_id << ' ' << c.episodes << ' ' << c.seed_counter << '\n';
+    auto* t = m.add_task();
+    t->set_task_id(c.task_id);
+    t->set_episodes(c.episodes);
+    t->set_seed_counter(c.seed_counter);
   }
-  return WriteFileAtomically(path, {out.str()}, Durability::kKillSafe);
+  return WriteFileAtomically(path, {TextProto(m, kHeader)}, Durability::kKillSafe);
 }
 
-EpisodeCounters ReadEpisodeCounters(const std::string& path, std::string* error) {
-  error->clear();
-  std::ifstream in(path);
-  if (!in) return {};
-  std::string line;
-  if (!std::getline(in, line) || (line != kMagic && line != kMagicV1)) {
-    *error = path + ": not an episode counter file (first line \"" + line.substr(0, 40) +
-             "\", not " + kMagic + " or " + kMagicV1 + ")";
-    return {};
-  }
+namespace {
+
+// The plain-text files of earlier builds: the magic line, "env_steps N" (v2
+// only), then one "task_id episodes seed_counter" line per task.
+EpisodeCounters ReadPlainText(std::istream& in, const std::string& magic, const std::string& path,
+                              std::string* error) {
   EpisodeCounters counters;
+  std::string line;
   int line_no = 1;
-  if (line == kMagic) {
+  if (magic == kMagicV2) {
     ++line_no;
     std::string key, rest;
     int64_t env_steps = -1;  // signed: "-1" must not wrap into a uint
     std::istringstream fields;
-    line.clear();  // a file that ends after the magic line must not quote it
     if (std::getline(in, line)) fields.str(line);
     if (!(fields >> key >> env_steps) || key != "env_steps" || env_steps < 0 || (fields >> rest)) {
       *error = path + ":2: malformed env_steps line \"" + line + "\"";
@@ -85,6 +88,32 @@ EpisodeCounters ReadEpisodeCounters(const std::string& path, std::string* error)
     c.episodes = static_cast<uint32_t>(episodes);
     c.seed_counter = static_cast<uint64_t>(seed_counter);
     counters.tasks.push_back(c);
+  }
+  return counters;
+}
+
+}  // namespace
+
+EpisodeCounters ReadEpisodeCounters(const std::string& path, std::string* error) {
+  error->clear();
+  std::ifstream in(path);
+  if (!in) return {};
+  std::string first;
+  std::getline(in, first);
+  if (first == kMagicV1 || first == kMagicV2) return ReadPlainText(in, first, path, error);
+  std::stringstream text;
+  text << first << '\n' << in.rdbuf();
+  state::EpisodeCounters m;
+  *error = ParseTextProto(text.str(), path, &m);
+  if (!error->empty()) return {};
+  EpisodeCounters counters;
+  counters.env_steps = m.env_steps();
+  for (const auto& t : m.task()) {
+    if (t.task_id() < 0) {
+      *error = path + ": task_id " + std::to_string(t.task_id()) + " is negative";
+      return {};
+    }
+    counters.tasks.push_back({t.task_id(), t.episodes(), t.seed_counter()});
   }
   return counters;
 }

@@ -46,14 +46,15 @@ EpisodeCounters CountersBetweenEpisodes(uint64_t env_steps, const std::vector<En
 // <run_dir>/actor_log/actor-<id>.episodes
 std::string EpisodeCountersPath(const std::string& run_dir, uint32_t actor_id);
 
-// Text ("mtq-actor-episodes-v2", "env_steps N", then one "task_id episodes
-// seed_counter" line per task), replaced atomically (a kill cannot tear it;
-// no fsync, it is rewritten at every episode end). The folder must exist (the
-// actor creates it once at start). Returns "" or what failed.
+// A state::EpisodeCounters in Protobuf text format (idl/state.proto),
+// replaced atomically (a kill cannot tear it; no fsync, it is rewritten at
+// every episode end). The folder must exist (the actor creates it once at
+// start). Returns "" or what failed.
 std::string WriteEpisodeCounters(const std::string& path, const EpisodeCounters& counters);
 // Empty (zero) for a missing file; for a malformed one too, with *error set
 // (a corrupt file must not stop the actor: it starts the schedule afresh).
-// A v1 file (session-6 run folders, no env_steps line) reads with env_steps 0.
+// The plain-text files of earlier builds still read ("mtq-actor-episodes-v2",
+// and v1, without env_steps, as env_steps 0).
 EpisodeCounters ReadEpisodeCounters(const std::string& path, std::string* error);
 
 }  // namespace mtq::actor

@@ -7,8 +7,9 @@
 #include <sstream>
 
 #include <google/protobuf/descriptor.h>
-#include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
+
+#include "core/text_proto.h"
 
 namespace mtq {
 namespace {
@@ -17,25 +18,6 @@ using google::protobuf::FieldDescriptor;
 using google::protobuf::Message;
 using google::protobuf::Reflection;
 using google::protobuf::TextFormat;
-
-// Collects protobuf's parse errors with their positions.
-class Collector : public google::protobuf::io::ErrorCollector {
- public:
-  explicit Collector(std::string file) : file_(std::move(file)) {}
-  void AddError(int line, google::protobuf::io::ColumnNumber column,
-                const std::string& message) override {
-    if (!first_.empty()) return;
-    std::ostringstream os;
-    os << file_ << ":" << line + 1 << ":" << column + 1 << ": " << message;
-    first_ = os.str();
-  }
-  void AddWarning(int, google::protobuf::io::ColumnNumber, const std::string&) override {}
-  const std::string& first() const { return first_; }
-
- private:
-  std::string file_;
-  std::string first_;
-};
 
 std::string IndexedName(const FieldDescriptor* f, int index) {
   return f->is_repeated() ? f->name() + "[" + std::to_string(index) + "]" : f->name();
@@ -210,12 +192,12 @@ LoadedConfig ParseRunConfig(const std::string& text, const std::string& file) {
   LoadedConfig loaded;
   loaded.file_ = file;
   TextFormat::Parser parser;
-  Collector errors(file);
+  TextParseCollector errors(file);
   TextFormat::ParseInfoTree tree;
   parser.RecordErrorsTo(&errors);
   parser.WriteLocationsTo(&tree);
   if (!parser.ParseFromString(text, &loaded.config_)) {
-    throw ConfigError(errors.first().empty() ? file + ": cannot parse" : errors.first());
+    throw ConfigError(errors.First(file + ": cannot parse"));
   }
   Walk(loaded.config_, &tree, "", loaded, &loaded.locations_, /*record_only=*/true);
   Walk(loaded.config_, nullptr, "", loaded, &loaded.locations_, /*record_only=*/false);

@@ -1,12 +1,13 @@
 # Wire types (DDS, fastddsgen) and disk formats (Protobuf, protoc), generated
 # into the build tree at build time; nothing generated is kept in git.
 
-# --- Protobuf: configs, checkpoints, datasets, network parameters ----------
+# --- Protobuf: configs, checkpoints, datasets, network parameters, state files ----------
 set(MTQ_PROTOS
   ${CMAKE_CURRENT_SOURCE_DIR}/config.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/nn.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/checkpoint.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/dataset.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/state.proto
 )
 set(MTQ_PROTO_SOURCES)
 foreach(proto ${MTQ_PROTOS})

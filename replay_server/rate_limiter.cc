@@ -2,12 +2,13 @@
 
 #include <algorithm>
 #include <fstream>
-#include <iomanip>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 
 #include "core/atomic_file.h"
+#include "core/text_proto.h"
+#include "idl/state.pb.h"
 
 namespace mtq::replay {
 
@@ -171,30 +172,68 @@ RateLimiter::State RateLimiter::ResumeFrom(State recovered,
 }
 
 namespace {
-constexpr const char* kStateMagic = "mtq-rate-limiter-v2";
+constexpr const char* kStateHeader = "mtq replay rate limiter (idl/state.proto LimiterState)";
+// The first word of the one-line plain-text files of earlier builds.
+constexpr const char* kPlainTextMagic = "mtq-rate-limiter-v2";
+
+std::optional<RateLimiter::Snapshot> Checked(const RateLimiter::Snapshot& s,
+                                             const std::string& path, std::string* error) {
+  const RateLimiter::State& c = s.state;
+  if (c.inserts < 0 || c.deletes < 0 || c.samples < 0 || c.deletes > c.inserts) {
+    *error = path + ": impossible counters (inserts " + std::to_string(c.inserts) + ", deletes " +
+             std::to_string(c.deletes) + ", samples " + std::to_string(c.samples) + ")";
+    return {};
+  }
+  return s;
+}
 }  // namespace
 
 bool WriteLimiterState(const std::string& path, const RateLimiter::Snapshot& s) {
-  std::ostringstream out;
-  out << std::setprecision(17) << kStateMagic << ' ' << s.samples_per_insert << ' ' << s.min_diff
-      << ' ' << s.max_diff << ' ' << s.state.inserts << ' ' << s.state.deletes << ' '
-      << s.state.samples << '\n';
+  state::LimiterState m;
+  m.set_samples_per_insert(s.samples_per_insert);
+  m.set_min_diff(s.min_diff);
+  m.set_max_diff(s.max_diff);
+  m.set_inserts(s.state.inserts);
+  m.set_deletes(s.state.deletes);
+  m.set_samples(s.state.samples);
   // Rewritten every second: a kill must not tear it, a power cut may lose it.
-  return WriteFileAtomically(path, {out.str()}, Durability::kKillSafe).empty();
+  return WriteFileAtomically(path, {TextProto(m, kStateHeader)}, Durability::kKillSafe).empty();
 }
 
-std::optional<RateLimiter::Snapshot> ReadLimiterState(const std::string& path) {
+std::optional<RateLimiter::Snapshot> ReadLimiterState(const std::string& path, std::string* error) {
+  std::string ignored;
+  if (error == nullptr) error = &ignored;
+  error->clear();
   std::ifstream in(path);
-  std::string magic;
+  if (!in) return {};
+  std::stringstream text;
+  text << in.rdbuf();
   RateLimiter::Snapshot s;
   RateLimiter::State& c = s.state;
-  if (!(in >> magic >> s.samples_per_insert >> s.min_diff >> s.max_diff >> c.inserts >> c.deletes >>
-        c.samples) ||
-      magic != kStateMagic) {
+  std::istringstream words(text.str());
+  std::string magic;
+  if (words >> magic && magic == kPlainTextMagic) {
+    if (!(words >> s.samples_per_insert >> s.min_diff >> s.max_diff >> c.inserts >> c.deletes >>
+          c.samples)) {
+      *error = path + ": malformed " + kPlainTextMagic + " line";
+      return {};
+    }
+    return Checked(s, path, error);
+  }
+  state::LimiterState m;
+  *error = ParseTextProto(text.str(), path, &m);
+  if (!error->empty()) return {};
+  if (m.ByteSizeLong() == 0) {  // an empty file parses, but holds no state
+    *error = path + ": holds no limiter state";
     return {};
   }
-  if (c.inserts < 0 || c.deletes < 0 || c.samples < 0 || c.deletes > c.inserts) return {};
-  return s;
+  s.samples_per_insert = m.samples_per_insert();
+  s.min_diff = m.min_diff();
+  s.max_diff = m.max_diff();
+  c.inserts = m.inserts();
+  c.deletes = m.deletes();
+  c.samples = m.samples();
+  return Checked(s, path, error);
 }
 
 }  // namespace mtq::replay

@@ -101,12 +101,15 @@ class RateLimiter {
   bool cancelled_ = false;      // guarded by mu_
 };
 
-// The counters in a small text file, so that a restarted replay server
-// resumes the ratio where it stood (replay_wal/limiter.state).
-// Write is atomic against a kill (WriteFileAtomically, no fsync) and returns false on an I/O
-// error; Read returns nullopt for a missing or malformed file.
+// The counters in a small file (a state::LimiterState in Protobuf text,
+// idl/state.proto), so that a restarted replay server resumes the ratio
+// where it stood (replay_wal/limiter.state). Write is atomic against a kill
+// (WriteFileAtomically, no fsync) and returns false on an I/O error. Read
+// returns nullopt for a missing file, and for a malformed one with *error
+// saying why; the one-line plain-text files of earlier builds still read.
 bool WriteLimiterState(const std::string& path, const RateLimiter::Snapshot& s);
-std::optional<RateLimiter::Snapshot> ReadLimiterState(const std::string& path);
+std::optional<RateLimiter::Snapshot> ReadLimiterState(const std::string& path,
+                                                      std::string* error = nullptr);
 
 }  // namespace mtq::replay
 

@@ -146,7 +146,11 @@ void ReplayStore::Recover() {
     s.deletes += static_cast<int64_t>(t.inserted()) - t.size();
   }
   RemoveAbandonedTempFiles(std::filesystem::path(LimiterStatePath()).parent_path().string());
-  const auto saved = ReadLimiterState(LimiterStatePath());
+  std::string limiter_error;
+  const auto saved = ReadLimiterState(LimiterStatePath(), &limiter_error);
+  if (!limiter_error.empty()) {
+    spdlog::warn("replay: {}; the limiter starts at the middle of its window", limiter_error);
+  }
   limiter_.Restore(limiter_.ResumeFrom(s, saved));
   if (saved && limiter_.SameWindow(*saved)) {
     spdlog::info("replay: rate limiter resumed from {} (samples {} of {} inserts then)",

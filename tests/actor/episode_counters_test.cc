@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include <gtest/gtest.h>
 
@@ -56,6 +57,27 @@ TEST_F(EpisodeCountersTest, RoundTripsInTheActorLogFolder) {
             1);
 }
 
+// The file is Protobuf text (idl/state.proto), readable as it stands.
+TEST_F(EpisodeCountersTest, IsWrittenAsProtobufText) {
+  ASSERT_EQ(WriteEpisodeCounters(path_, {206500, {{0, 412, 413}}}), "");
+  std::stringstream text;
+  text << std::ifstream(path_).rdbuf();
+  EXPECT_NE(text.str().find("env_steps: 206500"), std::string::npos) << text.str();
+  EXPECT_NE(text.str().find("task {"), std::string::npos) << text.str();
+}
+
+// Run folders of sessions 7-10 hold plain-text v2 files.
+TEST_F(EpisodeCountersTest, ReadsAPlainTextVersionTwoFile) {
+  WriteRaw("mtq-actor-episodes-v2\nenv_steps 206500\n0 412 413\n5 7 7\n");
+  std::string error;
+  const EpisodeCounters back = ReadEpisodeCounters(path_, &error);
+  EXPECT_EQ(error, "");
+  EXPECT_EQ(back.env_steps, 206500u);
+  ASSERT_EQ(back.tasks.size(), 2u);
+  EXPECT_EQ(back.tasks[1].task_id, 5);
+  EXPECT_EQ(back.tasks[1].seed_counter, 7u);
+}
+
 // Run folders of session 6 hold v1 files, without the env-step count.
 TEST_F(EpisodeCountersTest, ReadsAVersionOneFileWithZeroEnvSteps) {
   WriteRaw("mtq-actor-episodes-v1\n0 412 413\n");
@@ -79,13 +101,19 @@ TEST_F(EpisodeCountersTest, CorruptIsAFreshStartWithTheReason) {
   std::string error;
   WriteRaw("something else\n0 1 1\n");
   EXPECT_TRUE(ReadEpisodeCounters(path_, &error).tasks.empty());
-  EXPECT_NE(error.find("not an episode counter file"), std::string::npos) << error;
+  EXPECT_EQ(error.rfind(path_ + ":1:", 0), 0u) << error;
+  WriteRaw("env_steps: 5\ntask { task_id: 1 episodes: 2 }\ntask { task_id: 3 episodes: x }\n");
+  EXPECT_TRUE(ReadEpisodeCounters(path_, &error).tasks.empty());
+  EXPECT_EQ(error.rfind(path_ + ":3:", 0), 0u) << error;
+  WriteRaw("task { task_id: -2 episodes: 2 }\n");
+  EXPECT_TRUE(ReadEpisodeCounters(path_, &error).tasks.empty());
+  EXPECT_NE(error.find("task_id -2 is negative"), std::string::npos) << error;
+  WriteRaw("samples_per_insert: 4\n");  // another state file is not taken for this one
+  EXPECT_TRUE(ReadEpisodeCounters(path_, &error).tasks.empty());
+  EXPECT_NE(error.find("samples_per_insert"), std::string::npos) << error;
   WriteRaw("mtq-actor-episodes-v2");  // cut short after the magic line
   EXPECT_TRUE(ReadEpisodeCounters(path_, &error).tasks.empty());
   EXPECT_NE(error.find(path_ + ":2: malformed env_steps line \"\""), std::string::npos) << error;
-  WriteRaw("mtq-actor-episodes-v3\nenv_steps 5\n");  // a later format is named, not guessed at
-  EXPECT_TRUE(ReadEpisodeCounters(path_, &error).tasks.empty());
-  EXPECT_NE(error.find("first line \"mtq-actor-episodes-v3\""), std::string::npos) << error;
   for (const char* line : {"env_steps -1", "env_steps", "steps 5", "env_steps 5 6", ""}) {
     WriteRaw(std::string("mtq-actor-episodes-v2\n") + line + "\n3 2 2\n");
     const EpisodeCounters back = ReadEpisodeCounters(path_, &error);

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
+#include <sstream>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -383,12 +384,27 @@ TEST(RateLimiterStateTest, FileRoundTripsAndRejectsGarbage) {
   EXPECT_EQ(back->state.inserts, s.state.inserts);
   EXPECT_EQ(back->state.deletes, s.state.deletes);
   EXPECT_EQ(back->state.samples, s.state.samples);
-  for (const char* bad : {"", "mtq-rate-limiter-v1 1 2 3\n", "mtq-rate-limiter-v2 1 0 2 5 9 0\n",
-                          "mtq-rate-limiter-v2 1 0 2 5\n"}) {
+  std::stringstream text;
+  text << std::ifstream(path).rdbuf();
+  EXPECT_NE(text.str().find("inserts: 12345678901"), std::string::npos) << text.str();
+  std::string error;
+  for (const char* bad :
+       {"", "mtq-rate-limiter-v1 1 2 3\n", "mtq-rate-limiter-v2 1 0 2 5 9 0\n",
+        "mtq-rate-limiter-v2 1 0 2 5\n", "inserts: 5\ndeletes: 9\n", "inserts: x\n"}) {
     std::ofstream(path, std::ios::trunc) << bad;
-    EXPECT_FALSE(ReadLimiterState(path).has_value()) << bad;
+    EXPECT_FALSE(ReadLimiterState(path, &error).has_value()) << bad;
+    EXPECT_EQ(error.rfind(path, 0), 0u) << bad << ": " << error;  // names the file
   }
-  EXPECT_FALSE(ReadLimiterState(tmp / "missing").has_value());
+  EXPECT_FALSE(ReadLimiterState(tmp / "missing", &error).has_value());
+  EXPECT_EQ(error, "");
+  // The plain-text files of earlier builds still load.
+  std::ofstream(path, std::ios::trunc) << "mtq-rate-limiter-v2 0.3 -2.1 1.7 120 3 40\n";
+  const auto old = ReadLimiterState(path, &error);
+  ASSERT_TRUE(old.has_value()) << error;
+  EXPECT_DOUBLE_EQ(old->samples_per_insert, 0.3);
+  EXPECT_EQ(old->state.inserts, 120);
+  EXPECT_EQ(old->state.deletes, 3);
+  EXPECT_EQ(old->state.samples, 40);
 }
 
 }  // namespace

@@ -15,12 +15,13 @@
 #include <string>
 
 #include "core/batch.h"
+#include "core/batch_source.h"
 #include "core/dds.h"
 #include "core/wire_codec.h"
 
 namespace mtq::dds {
 
-class SampleClient {
+class SampleClient : public BatchSource {
  public:
   SampleClient(Participant& p, Identity who, std::string table, uint32_t batch_size, int depth,
                std::chrono::milliseconds resend_after = std::chrono::milliseconds(3000));
@@ -29,12 +30,12 @@ class SampleClient {
   // What requests made from now on ask for (batches already asked for or
   // ready keep theirs): the table, and how many rows of each batch come from
   // the demo table (clamped to the batch size).
-  void set_table(const std::string& table);
-  void set_demo_count(uint32_t n);
-  // Waits up to `timeout` for the next batch; false on timeout.
-  bool Next(Batch* out, std::chrono::milliseconds timeout);
-  uint64_t received() const;
-  uint64_t waits() const;  // Next() calls that found no batch ready
+  void set_table(const std::string& table) override;
+  void set_demo_count(uint32_t n) override;
+  bool Next(Batch* out, std::chrono::milliseconds timeout) override;
+  uint64_t received() const override;
+  uint64_t waits() const override;
+  Json DropsJson() const override { return drops_.ToJson(); }
   const DropTally& drops() const { return drops_; }
 
  private:

@@ -17,7 +17,8 @@ namespace mtq::discriminator {
 
 namespace fs = std::filesystem;
 
-DiscriminatorService::DiscriminatorService(ProcessContext& ctx)
+DiscriminatorService::DiscriminatorService(ProcessContext& ctx, std::unique_ptr<BatchSource> prior,
+                                           std::unique_ptr<BatchSource> online)
     : ctx_(ctx),
       who_{ctx.config().run_id(), "discriminator", ctx.id()},
       metrics_(ctx.run_dir(), "discriminator", ctx.id()) {
@@ -27,10 +28,18 @@ DiscriminatorService::DiscriminatorService(ProcessContext& ctx)
   writer_ = std::make_unique<dds::Writer<wire::WeightsPubSubType>>(
       *participant_, dds::kDiscriminatorTopic, "discriminator_writer");
   const uint32_t b = cfg.discriminator().batch_size();
-  prior_ = std::make_unique<dds::SampleClient>(*participant_, who_, "prior", b, 2);
-  online_ = std::make_unique<dds::SampleClient>(*participant_, who_, "online", b, 2);
-  prior_->set_num_tasks(static_cast<int>(cfg.sac().num_tasks()));
-  online_->set_num_tasks(static_cast<int>(cfg.sac().num_tasks()));
+  const auto source = [&](std::unique_ptr<BatchSource> given,
+                          const char* table) -> std::unique_ptr<BatchSource> {
+    if (given != nullptr) {
+      given->set_table(table);
+      return given;
+    }
+    auto client = std::make_unique<dds::SampleClient>(*participant_, who_, table, b, 2);
+    client->set_num_tasks(static_cast<int>(cfg.sac().num_tasks()));
+    return client;
+  };
+  prior_ = source(std::move(prior), "prior");
+  online_ = source(std::move(online), "online");
   seq_ = RestartSafeSeqBase();
   version_ = seq_;  // receivers keep the newest version across our restarts
   if (!cfg.discriminator().prior_checkpoint().empty()) {
@@ -80,8 +89,8 @@ std::string DiscriminatorService::Counters() const {
                        {"loss", last_loss_.load()},
                        {"prior_batches", prior_->received()},
                        {"online_batches", online_->received()},
-                       {"dropped_prior", prior_->drops().ToJson()},
-                       {"dropped_online", online_->drops().ToJson()},
+                       {"dropped_prior", prior_->DropsJson()},
+                       {"dropped_online", online_->DropsJson()},
                        {"online_seen", online_seen_.load()},
                        {"baseline", last_baseline_.load()},
                        {"dropped_transitions", transition_drops_.ToJson()}});
@@ -149,7 +158,7 @@ int DiscriminatorService::Run() {
                   1.0 / std::max(1e-3, static_cast<double>(dc.max_updates_per_s()))))
             : Clock::duration::zero();
   Clock::time_point next_update = Clock::now();
-  while (!StopRequested()) {
+  while (!Stopping()) {
     if (paced && Clock::now() < next_update) {
       // Short waits exactly, long ones in 50 ms steps that notice a stop.
       if (next_update - Clock::now() > std::chrono::milliseconds(50)) {

@@ -13,6 +13,7 @@
 #include <memory>
 #include <mutex>
 
+#include "core/batch_source.h"
 #include "core/dds.h"
 #include "core/metrics.h"
 #include "core/process.h"
@@ -24,9 +25,13 @@ namespace mtq::discriminator {
 
 class DiscriminatorService {
  public:
-  explicit DiscriminatorService(ProcessContext& ctx);
+  // prior, online: where its batches come from; nullptr = the replay
+  // server's prior and online tables over DDS.
+  explicit DiscriminatorService(ProcessContext& ctx, std::unique_ptr<BatchSource> prior = nullptr,
+                                std::unique_ptr<BatchSource> online = nullptr);
   ~DiscriminatorService();
-  int Run();
+  int Run();  // until a stop (SIGINT/SIGTERM or Stop())
+  void Stop() { stop_ = true; }
 
  private:
   void Publish();
@@ -34,6 +39,7 @@ class DiscriminatorService {
   // The baseline b for the next update (0 without a frozen critic).
   float Baseline();
   std::string Counters() const;
+  bool Stopping() const { return StopRequested() || stop_.load(); }
 
   ProcessContext& ctx_;
   dds::Identity who_;
@@ -41,6 +47,7 @@ class DiscriminatorService {
   std::atomic<uint64_t> updates_{0};
   std::atomic<uint64_t> version_{0};
   std::atomic<double> last_loss_{0};
+  std::atomic<bool> stop_{false};
   uint64_t seq_ = 0;
   MetricsFile metrics_;
 
@@ -63,8 +70,8 @@ class DiscriminatorService {
 
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<wire::WeightsPubSubType>> writer_;
-  std::unique_ptr<dds::SampleClient> prior_;
-  std::unique_ptr<dds::SampleClient> online_;
+  std::unique_ptr<BatchSource> prior_;
+  std::unique_ptr<BatchSource> online_;
   std::unique_ptr<dds::Reader<wire::TransitionBatchPubSubType>> transitions_;
   std::unique_ptr<dds::StatusReporter> status_;
 };

@@ -13,7 +13,7 @@ namespace mtq::learner {
 
 namespace fs = std::filesystem;
 
-LearnerService::LearnerService(ProcessContext& ctx)
+LearnerService::LearnerService(ProcessContext& ctx, std::unique_ptr<BatchSource> samples)
     : ctx_(ctx),
       who_{ctx.config().run_id(), "learner", ctx.id()},
       checkpointer_((fs::path(ctx.run_dir()) / "checkpoints").string(),
@@ -61,10 +61,16 @@ LearnerService::LearnerService(ProcessContext& ctx)
     ctx.loaded.Fail("learner.sample_table",
                     "'" + table + "' is not a table (online, mixed, uniform or prior)");
   }
-  samples_ =
-      std::make_unique<dds::SampleClient>(*participant_, who_, table, cfg.sac().batch_size(),
-                                          static_cast<int>(cfg.learner().prefetch_batches()));
-  samples_->set_num_tasks(static_cast<int>(cfg.sac().num_tasks()));
+  if (samples != nullptr) {
+    samples_ = std::move(samples);
+    samples_->set_table(table);
+  } else {
+    auto client =
+        std::make_unique<dds::SampleClient>(*participant_, who_, table, cfg.sac().batch_size(),
+                                            static_cast<int>(cfg.learner().prefetch_batches()));
+    client->set_num_tasks(static_cast<int>(cfg.sac().num_tasks()));
+    samples_ = std::move(client);
+  }
   const bool uses_demos = cfg.learner().demo_share() > 0 || cfg.learner().demo_share_final() > 0 ||
                           cfg.learner().bc_warmstart_updates() > 0;
   if (uses_demos && cfg.replay().demo_episodes_per_task() == 0) {
@@ -154,7 +160,7 @@ std::string LearnerService::Counters() const {
                        {"updates_per_s", updates_per_s_.load()},
                        {"batches_received", samples_->received()},
                        {"sample_waits", samples_->waits()},
-                       {"dropped", samples_->drops().ToJson()},
+                       {"dropped", samples_->DropsJson()},
                        {"discriminator_version", disc_version_.load()},
                        {"discriminator_waits", disc_waits_.load()},
                        {"mean_train_reward", mean_train_reward_.load()},
@@ -241,7 +247,7 @@ int LearnerService::Run() {
     spdlog::info("max_updates {} already reached at update {}", lc.max_updates(),
                  sac_->update_step());
   }
-  while (!StopRequested()) {
+  while (!Stopping()) {
     if (done) {
       SleepOrStop(100);
       continue;

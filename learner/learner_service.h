@@ -11,6 +11,7 @@
 #include <mutex>
 #include <string>
 
+#include "core/batch_source.h"
 #include "core/dds.h"
 #include "core/metrics.h"
 #include "core/process.h"
@@ -28,9 +29,13 @@ float DemoShare(const config::LearnerConfig& lc, uint64_t update_step);
 
 class LearnerService {
  public:
-  explicit LearnerService(ProcessContext& ctx);
+  // samples: where batches come from; nullptr = the replay server over DDS
+  // (a dds::SampleClient on this learner's participant).
+  explicit LearnerService(ProcessContext& ctx, std::unique_ptr<BatchSource> samples = nullptr);
   ~LearnerService();
+  // Until a stop (SIGINT/SIGTERM or Stop()); after max_updates it idles as "done".
   int Run();
+  void Stop() { stop_ = true; }
 
  private:
   // The warm start or RL, and the batch's demo rows, for the next update at `step`.
@@ -42,6 +47,7 @@ class LearnerService {
   // pending_disc_; false while none has arrived yet.
   bool RefreshDiscriminator();
   std::string Counters() const;
+  bool Stopping() const { return StopRequested() || stop_.load(); }
 
   ProcessContext& ctx_;
   dds::Identity who_;
@@ -51,6 +57,7 @@ class LearnerService {
   std::atomic<uint64_t> updates_{0};
   std::atomic<uint64_t> resumed_from_{0};
   std::atomic<double> updates_per_s_{0};
+  std::atomic<bool> stop_{false};
   uint64_t weights_seq_ = 0;
   bool phase_set_ = false, warm_start_ = false;  // the update thread's, like sac_
   uint32_t demo_rows_ = 0;
@@ -70,7 +77,7 @@ class LearnerService {
 
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<wire::WeightsPubSubType>> policy_writer_;
-  std::unique_ptr<dds::SampleClient> samples_;
+  std::unique_ptr<BatchSource> samples_;
   std::unique_ptr<dds::Reader<wire::WeightsPubSubType>> disc_reader_;
   std::unique_ptr<dds::StatusReporter> status_;
 };

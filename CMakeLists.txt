@@ -60,12 +60,13 @@ add_custom_target(check_layers ALL
 enable_testing()
 
 add_subdirectory(idl)
-# Libraries, lowest layer first: core < tasks < rl, storage. Services include
+# Libraries, lowest layer first: core < tasks < rl, storage < acting. Services include
 # libraries only, never each other (checked at every build: check_layers).
 add_subdirectory(core)
 add_subdirectory(tasks)
 add_subdirectory(rl)
 add_subdirectory(storage)
+add_subdirectory(acting)
 # Services (one process each) and operator tools.
 add_subdirectory(actor)
 add_subdirectory(learner)

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <climits>
 #include <filesystem>
 
 #include <spdlog/spdlog.h>
@@ -18,45 +17,6 @@ namespace fs = std::filesystem;
 float ExpertProbability(float p_start, uint32_t n, uint32_t episode) {
   if (n == 0 || episode >= n) return 0.f;
   return p_start * static_cast<float>(n - episode) / static_cast<float>(n);
-}
-
-bool PolicySlot::Offer(const wire::Weights& w, DropTally* drops) {
-  nn::NetParams params;
-  std::string kind;
-  if (!UnpackWeights(w, &params, &kind)) {
-    drops->Drop(kind, "policy version " + std::to_string(w.version()));
-    return false;
-  }
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    if (w.version() <= version_) {
-      drops->Drop("stale_version", std::to_string(w.version()) + " <= " + std::to_string(version_));
-      return false;
-    }
-  }
-  std::shared_ptr<rl::Policy> policy;
-  try {
-    policy = std::make_shared<rl::Policy>(rl::Policy::FromParams(params));
-  } catch (const std::exception& e) {
-    drops->Drop("bad_params", e.what());
-    return false;
-  }
-  std::lock_guard<std::mutex> lock(mu_);
-  if (w.version() <= version_) return false;
-  policy_ = std::move(policy);
-  version_ = w.version();
-  return true;
-}
-
-std::shared_ptr<rl::Policy> PolicySlot::Get(uint64_t* version) const {
-  std::lock_guard<std::mutex> lock(mu_);
-  if (version != nullptr) *version = version_;
-  return policy_;
-}
-
-uint64_t PolicySlot::version() const {
-  std::lock_guard<std::mutex> lock(mu_);
-  return version_;
 }
 
 ActorService::ActorService(ProcessContext& ctx)
@@ -75,31 +35,9 @@ ActorService::ActorService(ProcessContext& ctx)
   if (names.empty()) names = tasks::MtQwaleTasks();
   tasks::TaskOptions options = tasks::OptionsFromConfig(cfg.env());
   if (cfg.actor().single_life()) {
-    if (names.size() != 1) {
-      ctx.loaded.Fail("env.tasks", "actor.single_life needs exactly one task, got " +
-                                       std::to_string(names.size()));
-    }
-    if (cfg.single_life().methods_size() != 1) {
-      ctx.loaded.Fail(
-          "single_life.methods",
-          "actor.single_life needs exactly one method (the life's, for its result row)");
-    }
-    const int actors = RoleCount(cfg.cluster(), "actor");
-    if (actors > 1) {
-      ctx.loaded.Fail(
-          "cluster.process",
-          "actor.single_life runs one life: one actor process, not " + std::to_string(actors));
-    }
-    if (cfg.actor().expert_episodes() > 0 || cfg.actor().random_steps() > 0 ||
-        cfg.actor().max_env_steps() > 0) {
-      ctx.loaded.Fail("actor",
-                      "actor.single_life takes no expert_episodes, random_steps or "
-                      "max_env_steps (the life's limit is single_life.max_steps)");
-    }
-    options.layout = tasks::LayoutKind::kNominal;  // the novelty is always around nominal
-    if (options.novelty_radius <= 0) options.novelty_radius = 0.3f;
-    options.max_episode_steps =
-        static_cast<int>(std::min<uint64_t>(cfg.single_life().max_steps(), INT_MAX));
+    ctx.loaded.Fail("actor.single_life",
+                    "a single life's acting process is mtq-life-actor (single_life/), not "
+                    "mtq-actor");
   }
   for (const std::string& name : names) {
     if (tasks::TaskId(name) < 0 || tasks::TaskId(name) >= static_cast<int>(cfg.sac().num_tasks())) {
@@ -113,11 +51,12 @@ ActorService::ActorService(ProcessContext& ctx)
     env.task_id = env.task->id();
     envs_.push_back(std::move(env));
   }
-  if (!cfg.actor().single_life()) RestoreEpisodeCounters();
+  RestoreEpisodeCounters();
   participant_ = std::make_unique<dds::Participant>(cfg.dds());
-  transitions_ = std::make_unique<DdsBatchChannel>(std::make_unique<DdsBatchChannel::WriterType>(
-      *participant_, dds::kTransitionsTopic, "transitions_writer"));
-  PublisherOptions publishing;
+  transitions_ = std::make_unique<acting::DdsBatchChannel>(
+      std::make_unique<acting::DdsBatchChannel::WriterType>(*participant_, dds::kTransitionsTopic,
+                                                            "transitions_writer"));
+  acting::PublisherOptions publishing;
   publishing.who = who_;
   publishing.batch_size = static_cast<int>(cfg.actor().transitions_per_message());
   publishing.first_seq = RestartSafeSeqBase();
@@ -125,16 +64,10 @@ ActorService::ActorService(ProcessContext& ctx)
     publishing.log_dir =
         (fs::path(ctx.run_dir()) / "actor_log" / ("actor-" + std::to_string(ctx.id()))).string();
   }
-  publisher_ = std::make_unique<TransitionPublisher>(
+  publisher_ = std::make_unique<acting::TransitionPublisher>(
       transitions_.get(), std::move(publishing),
-      PublisherHooks{[this] { return Stopping(); }, [this] { return policy_.version(); },
-                     [this](const char* state) { status_->SetState(state); }});
-  if (cfg.actor().single_life() && RoleCount(cfg.cluster(), "discriminator") > 0) {
-    // The discriminator's copy of the life's batches.
-    life_channel_ = std::make_unique<DdsBatchChannel>(std::make_unique<DdsBatchChannel::WriterType>(
-        *participant_, dds::kLifeTransitionsTopic, "transitions_writer"));
-    publisher_->set_copy(life_channel_.get());
-  }
+      acting::PublisherHooks{[this] { return Stopping(); }, [this] { return policy_.version(); },
+                             [this](const char* state) { status_->SetState(state); }});
   metrics_writer_ = std::make_unique<dds::Writer<wire::MetricPubSubType>>(
       *participant_, dds::kMetricsTopic, "metrics_writer");
   policy_reader_ = std::make_unique<dds::Reader<wire::WeightsPubSubType>>(
@@ -175,7 +108,6 @@ std::string ActorService::Counters() const {
                        {"write_waits", publisher_->write_waits()},
                        {"batches_resent", publisher_->resent()},
                        {"log_recovered", publisher_->log_recovered()},
-                       {"life_write_failures", publisher_->copy_failures()},
                        {"policy_version", policy_.version()},
                        {"steps_per_s", steps_per_s_.load()},
                        {"envs", envs_.size()},
@@ -311,77 +243,7 @@ void ActorService::SaveEpisodeCounters(const Env* finished) {
   }
 }
 
-int ActorService::RunLife() {
-  const auto& cfg = ctx_.config();
-  const auto& sl = cfg.single_life();
-  Env& env = envs_[0];
-  const auto t0 = std::chrono::steady_clock::now();
-  status_->SetState("running");
-  publisher_->WaitForReplay();
-  // The discriminator counts the online transitions from the first one on.
-  while (life_channel_ != nullptr && life_channel_->matched() == 0 && !Stopping()) {
-    status_->SetState("waiting");
-    life_channel_->WaitForMatch(1, std::chrono::milliseconds(200));
-  }
-  // The life starts with the prior policy: never act before the learner's first.
-  while (policy_.version() == 0 && !Stopping()) {
-    status_->SetState("waiting");
-    SleepOrStop(50);
-  }
-  status_->SetState("running");
-  env.task->Reset(sl.trial_seed());
-  storage::LifeResult res =
-      storage::BeginLife(*env.task, sl.methods(0), cfg.env().mask_goal(), sl.trial_seed());
-  const uint32_t stride = std::max<uint32_t>(1, sl.trajectory_stride());
-  spdlog::info(
-      "single life: {} seed {} method {}, object at ({:.3f}, {:.3f}, {:.3f}), up to {} steps",
-      res.task, res.seed, storage::MethodName(res.method), res.object[0], res.object[1],
-      res.object[2], sl.max_steps());
-  uint64_t step = 0;
-  bool stopped = false;
-  while (step < sl.max_steps()) {
-    if (Stopping()) {
-      stopped = true;
-      break;
-    }
-    const tasks::Observation obs = env.task->observation();
-    const std::shared_ptr<rl::Policy> policy = policy_.Get(nullptr);
-    const auto act = policy->Act(obs.data(), env.task_id, /*deterministic=*/false, rng_);
-    const tasks::Action a{act[0], act[1], act[2], act[3]};
-    const tasks::StepResult r = env.task->Step(a);
-    ++step;
-    env_steps_ = step;
-    // QWALE's biased update: every k-th online transition stored as terminal.
-    const bool biased = sl.biased_update_interval() > 0 && step % sl.biased_update_interval() == 0;
-    publisher_->Add(obs.data(), a.data(), r.reward, env.task->observation().data(), biased,
-                    env.task_id);
-    if (step % stride == 0) storage::RecordTcp(*env.task, &res);
-    if (r.success) res.success = true;
-    if (r.unstable) res.unstable = true;
-    if (r.success || r.unstable || r.truncated) break;
-  }
-  if (step % stride != 0) storage::RecordTcp(*env.task, &res);
-  res.steps = step;
-  res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (stopped) {
-    spdlog::warn("single life stopped after {} steps: no result row", step);
-  } else {
-    const fs::path dir = fs::path(ctx_.run_dir()) / "results";
-    fs::create_directories(dir);
-    const std::string error =
-        storage::AppendResultLine((dir / "lives.jsonl").string(), storage::ResultJson(res));
-    if (!error.empty()) throw std::runtime_error(error);
-    spdlog::info("single life over: success {} after {} steps ({:.0f} s, policy version {})",
-                 res.success, step, res.wall_s, policy_.version());
-  }
-  publisher_->Publish();  // after the row: a stalled learner cannot hold the result back
-  status_->SetState(stopped ? "stopped" : "done");
-  publisher_->WaitAcknowledged(std::chrono::seconds(2));
-  return 0;
-}
-
 int ActorService::Run() {
-  if (ctx_.config().actor().single_life()) return RunLife();
   for (Env& env : envs_) StartEpisode(&env);
   status_->SetState("running");
   publisher_->WaitForReplay();

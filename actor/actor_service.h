@@ -13,15 +13,15 @@
 #include <string>
 #include <vector>
 
+#include "acting/policy_slot.h"
+#include "acting/transition_publisher.h"
 #include "actor/episode_counters.h"
-#include "actor/transition_publisher.h"
 #include "core/batch.h"
 #include "core/dds.h"
 #include "core/metrics.h"
 #include "core/process.h"
 #include "core/wire_codec.h"
 #include "rl/sac.h"
-#include "storage/life_result.h"
 #include "tasks/task.h"
 
 namespace mtq::actor {
@@ -30,26 +30,11 @@ namespace mtq::actor {
 // scripted action is taken with probability p_start * (n - i) / n.
 float ExpertProbability(float p_start, uint32_t n, uint32_t episode);
 
-// Holds the newest policy; readers act with whatever is current (and keep the
-// last one when the learner goes away).
-class PolicySlot {
- public:
-  // Returns false (and counts the drop) for stale or invalid weights.
-  bool Offer(const wire::Weights& w, DropTally* drops);
-  std::shared_ptr<rl::Policy> Get(uint64_t* version) const;
-  uint64_t version() const;
-
- private:
-  mutable std::mutex mu_;
-  std::shared_ptr<rl::Policy> policy_;  // guarded by mu_
-  uint64_t version_ = 0;                // guarded by mu_
-};
-
 class ActorService {
  public:
   explicit ActorService(ProcessContext& ctx);
   ~ActorService();
-  int Run();  // until stop, a stop control or actor.max_env_steps (or the life's end)
+  int Run();  // until stop, a stop control or actor.max_env_steps
 
  private:
   struct Env {
@@ -64,9 +49,6 @@ class ActorService {
     bool expert_episode = false;
     bool eval_episode = false;
   };
-  // actor.single_life: one life of envs_[0] with the policy from the learner
-  // (the prior, then online updates), written to results/lives.jsonl.
-  int RunLife();
   void StartEpisode(Env* env);
   void StepEnv(Env* env);
   void EndEpisode(Env* env, const tasks::StepResult& r);
@@ -85,8 +67,7 @@ class ActorService {
   std::vector<Env> envs_;
   std::mt19937_64 rng_;
   uint64_t metric_seq_ = 0;
-  // EpisodeCountersPath; empty in a single life, which has one episode.
-  std::string episode_counters_path_;
+  std::string episode_counters_path_;                // EpisodeCountersPath
   std::vector<EpisodeCounter> other_task_counters_;  // saved tasks this run lacks
   bool counters_warned_ = false;
 
@@ -94,15 +75,14 @@ class ActorService {
   std::atomic<uint64_t> episodes_{0};
   std::atomic<double> steps_per_s_{0};
   std::atomic<bool> stop_{false};
-  PolicySlot policy_;
+  acting::PolicySlot policy_;
   DropTally drops_{"weights/control"};
   MetricsFile metrics_;
 
   std::unique_ptr<dds::Participant> participant_;
-  // mtq/transitions, and in a single life with a discriminator the same
-  // batches on mtq/life_transitions; the publisher batches, logs and resends.
-  std::unique_ptr<DdsBatchChannel> transitions_, life_channel_;
-  std::unique_ptr<TransitionPublisher> publisher_;
+  // mtq/transitions; the publisher batches, logs and resends.
+  std::unique_ptr<acting::DdsBatchChannel> transitions_;
+  std::unique_ptr<acting::TransitionPublisher> publisher_;
   std::unique_ptr<dds::Writer<wire::MetricPubSubType>> metrics_writer_;
   std::unique_ptr<dds::Reader<wire::WeightsPubSubType>> policy_reader_;
   std::unique_ptr<dds::Reader<wire::ControlPubSubType>> control_reader_;

@@ -1,5 +1,5 @@
 # The layer rule, checked at every build (target check_layers) and by ctest:
-#   libraries  core < tasks < rl, storage  may include only lower layers;
+#   libraries  core < tasks < rl, storage < acting  may include only lower layers;
 #   services   (one process each, and tools) may include libraries only,
 #              never each other.
 # bench/ and tests/ sit on top and may include anything.
@@ -9,12 +9,13 @@ if(NOT ROOT)
   message(FATAL_ERROR "check_layers: pass -DROOT=<source tree>")
 endif()
 
-set(LIBRARIES core tasks rl storage)
+set(LIBRARIES core tasks rl storage acting)
 set(SERVICES actor replay_server learner discriminator_service single_life tools)
 set(ALLOWED_core idl)
 set(ALLOWED_tasks core idl)
 set(ALLOWED_rl core tasks idl)
 set(ALLOWED_storage core tasks idl)
+set(ALLOWED_acting core tasks rl storage idl)
 foreach(s ${SERVICES})
   set(ALLOWED_${s} ${LIBRARIES} idl)
 endforeach()

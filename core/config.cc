@@ -235,6 +235,11 @@ int RoleCount(const config::ClusterConfig& cluster, const std::string& role) {
   return n;
 }
 
+std::string RoleBinary(const config::RunConfig& cfg, const std::string& role) {
+  if (role == "actor" && cfg.actor().single_life()) return "mtq-life-actor";
+  return "mtq-" + role;
+}
+
 bool IsKnownRole(const std::string& role) {
   static const std::set<std::string> kRoles = {"actor", "replay", "learner", "discriminator",
                                                "heartbeat"};

@@ -54,6 +54,11 @@ int RoleCount(const config::ClusterConfig& cluster, const std::string& role);
 // The roles a cluster may contain.
 bool IsKnownRole(const std::string& role);
 
+// The binary that runs `role` under `cfg` ("mtq-learner", ...): a single
+// life's actor (actor.single_life) is mtq-life-actor. The launcher reads it
+// from `mtq-config cluster`.
+std::string RoleBinary(const config::RunConfig& cfg, const std::string& role);
+
 }  // namespace mtq
 
 #endif  // MTQ_CORE_CONFIG_H_

@@ -10,7 +10,8 @@
 //                  discriminator's reward (learner.qwale_reward).
 //   discriminator  MT-QWALE only: frozen prior critic for the baseline, the
 //                  life task's off-task weighting.
-//   actor          actor.single_life: the one life, then its result row.
+//   actor          mtq-life-actor (actor.single_life, life_actor.h): the one
+//                  life, then its result row.
 //
 // Actor and learner run concurrently: the actor acts with whatever policy
 // version has arrived, so a life is not reproducible step for step (that is

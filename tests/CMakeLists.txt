@@ -17,7 +17,7 @@ function(mtq_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T_TIMEOUT})
 endfunction()
 
-foreach(sub layers core tasks rl storage actor replay learner discriminator_service pipeline
+foreach(sub layers core tasks rl storage acting actor replay learner discriminator_service pipeline
             single_life resilience)
   add_subdirectory(${sub})
 endforeach()

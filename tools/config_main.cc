@@ -26,7 +26,10 @@ int main(int argc, char** argv) {
     }
     mtq::Json processes = mtq::Json::array();
     for (const auto& p : cfg.cluster().process())
-      processes.push_back({{"role", p.role()}, {"id", p.id()}, {"host", p.host()}});
+      processes.push_back({{"role", p.role()},
+                           {"id", p.id()},
+                           {"host", p.host()},
+                           {"binary", mtq::RoleBinary(cfg, p.role())}});
     std::cout << mtq::JsonText(mtq::Json{{"run_id", cfg.run_id()},
                                          {"domain_id", cfg.dds().domain_id()},
                                          {"process", processes}})

@@ -8,6 +8,8 @@ import time
 
 from .paths import ROOT, binary
 
+# The binary of each role, for process entries that do not name one
+# (`mtq-config cluster` names it: a single life's actor is mtq-life-actor).
 ROLE_BINARY = {
     "actor": "mtq-actor",
     "replay": "mtq-replay",
@@ -54,7 +56,7 @@ def alive(pid):
 
 def start_process(run_dir, proc, log_level="info"):
     role, pid_id = proc["role"], proc["id"]
-    cmd = [binary(ROLE_BINARY[role]), "--config", os.path.join(run_dir, "config.pbtxt"),
+    cmd = [binary(proc.get("binary") or ROLE_BINARY[role]), "--config", os.path.join(run_dir, "config.pbtxt"),
            "--run-dir", run_dir, "--id", str(pid_id), "--log-level", log_level]
     out = open(os.path.join(run_dir, "logs", "%s-%d.out" % (role, pid_id)), "ab")
     p = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, start_new_session=True,

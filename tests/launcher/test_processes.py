@@ -103,6 +103,18 @@ def test_start_process_runs_the_role_binary_in_its_own_session(spawn, tmp_path, 
     assert not alive(pid)
 
 
+def test_start_process_runs_the_binary_the_entry_names(spawn, tmp_path, bin_dir):
+    bin_dir("mtq-life-actor", 'echo "$0 $*"\nexec /bin/sleep 60\n')
+    run = tmp_path / "run"
+    (run / "logs").mkdir(parents=True)
+    pid = start_process(str(run), {"role": "actor", "id": 0, "binary": "mtq-life-actor"}, "warn")
+    spawn.adopt(pid)
+    log = run / "logs" / "actor-0.out"
+    assert wait_until(lambda: log.exists() and log.read_text().endswith("\n"))
+    assert log.read_text().startswith("%s/mtq-life-actor --config" % bin_dir.path)
+    stop_pids([pid], timeout=5)
+
+
 def test_a_binary_that_is_not_built_is_an_error(bin_dir):
     with pytest.raises(LaunchError) as e:
         start_process("/nonexistent", {"role": "replay", "id": 0})

@@ -110,14 +110,15 @@ TEST_F(ResilienceTest, ReplayKilledMidRunLosesAndDuplicatesNothing) {
   const auto [rc, out] = Mtq("restart replay");
   ASSERT_EQ(rc, 0) << out;
 
-  // The actor stops by itself at max_env_steps, after its last batch was written.
-  const auto m =
-      WaitForLogLine(run_dir_ + "/logs/actor-0.log",
-                     std::regex("stopping after \\d+ env steps \\((\\d+) transitions sent\\)"), 90);
-  ASSERT_FALSE(m.empty()) << ReadFile(run_dir_ + "/logs/actor-0.log")
-                          << "\nstatus: " << LiveStatus() << "\nreplay log:\n"
-                          << ReadFile(run_dir_ + "/logs/replay-0.log");
-  ASSERT_EQ(std::stoll(m[1]), kSteps);  // no eval episodes: every step is a sent transition
+  // The actor stops by itself at max_env_steps, after its last batch was
+  // written: "done" on mtq/status while it drains.
+  json = WaitFor([](const std::string& j) { return InState(j, "actor", "done"); }, 90);
+  ASSERT_TRUE(InState(json, "actor", "done"))
+      << json << "\nactor log:\n"
+      << ReadFile(run_dir_ + "/logs/actor-0.log") << "\nreplay log:\n"
+      << ReadFile(run_dir_ + "/logs/replay-0.log");
+  // No eval episodes: every step is a sent transition.
+  ASSERT_EQ(Counter(json, "actor", "transitions_sent"), kSteps) << json;
 
   json = WaitFor(
       [](const std::string& j) {
@@ -450,12 +451,12 @@ learner { publish_every_updates: 50 checkpoint_every_updates: 100 prefetch_batch
   EXPECT_EQ(Counter(json, "learner", "update_step"), kMaxUpdates) << json;
   auto [rc, out] = Mtq("restart learner");
   ASSERT_EQ(rc, 0) << out;
-  ASSERT_FALSE(WaitForLogLine(run_dir_ + "/logs/learner-0.log",
-                              std::regex("max_updates 300 already reached at update 300"), 30)
-                   .empty())
-      << ReadFile(run_dir_ + "/logs/learner-0.log");
-  json = WaitFor(done, 30);
-  EXPECT_TRUE(done(json)) << json;
+  // The new process resumed at 300 and is done at once, without an update.
+  const auto resumed_done = [&](const std::string& j) {
+    return done(j) && Counter(j, "learner", "resumed_from") == kMaxUpdates;
+  };
+  json = WaitFor(resumed_done, 30);
+  ASSERT_TRUE(resumed_done(json)) << json << "\n" << ReadFile(run_dir_ + "/logs/learner-0.log");
   EXPECT_EQ(Counter(json, "learner", "update_step"), kMaxUpdates) << json;
   std::tie(rc, out) = Mtq("down");
   ASSERT_EQ(rc, 0) << out;

@@ -6,3 +6,5 @@ target_compile_definitions(single_life_test PRIVATE MTQ_REPO_ROOT="${CMAKE_SOURC
 # through the launcher with the embedded prior.
 mtq_add_test(distributed_life_test SOURCES distributed_test.cc LIBS mtq_single_life TIMEOUT 180)
 target_compile_definitions(distributed_life_test PRIVATE MTQ_REPO_ROOT="${CMAKE_SOURCE_DIR}")
+# mtq-life-actor's config checks, in-process.
+mtq_add_test(life_actor_test SOURCES life_actor_test.cc LIBS mtq_single_life mtq_actor TIMEOUT 60)

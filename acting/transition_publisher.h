@@ -3,8 +3,8 @@
 // and draining at the end. The acting loop only Adds transitions; where the
 // batches go is a BatchChannel (mtq/transitions in a cluster, memory in a
 // test).
-#ifndef MTQ_ACTOR_TRANSITION_PUBLISHER_H_
-#define MTQ_ACTOR_TRANSITION_PUBLISHER_H_
+#ifndef MTQ_ACTING_TRANSITION_PUBLISHER_H_
+#define MTQ_ACTING_TRANSITION_PUBLISHER_H_
 
 #include <atomic>
 #include <chrono>
@@ -18,7 +18,7 @@
 #include "core/dds.h"
 #include "storage/batch_log.h"
 
-namespace mtq::actor {
+namespace mtq::acting {
 
 class BatchChannel {
  public:
@@ -140,6 +140,6 @@ class TransitionPublisher {
   std::atomic<uint64_t> copy_failures_{0};
 };
 
-}  // namespace mtq::actor
+}  // namespace mtq::acting
 
-#endif  // MTQ_ACTOR_TRANSITION_PUBLISHER_H_
+#endif  // MTQ_ACTING_TRANSITION_PUBLISHER_H_

@@ -1,4 +1,4 @@
-#include "actor/transition_publisher.h"
+#include "acting/transition_publisher.h"
 
 #include <algorithm>
 
@@ -6,7 +6,7 @@
 
 #include "core/wire_codec.h"
 
-namespace mtq::actor {
+namespace mtq::acting {
 
 bool DdsBatchChannel::WaitAcknowledged(std::chrono::milliseconds timeout) {
   const auto ms = timeout.count();
@@ -161,4 +161,4 @@ void TransitionPublisher::Drain(bool wait_all) {
   }
 }
 
-}  // namespace mtq::actor
+}  // namespace mtq::acting

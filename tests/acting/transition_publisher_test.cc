@@ -3,7 +3,7 @@
 // that (re)joins, the durable log across a restart, and a stop while no
 // replay server is there. The same publisher runs against DDS in the cluster
 // tests (tests/resilience).
-#include "actor/transition_publisher.h"
+#include "acting/transition_publisher.h"
 
 #include <unistd.h>
 
@@ -15,7 +15,7 @@
 
 #include <gtest/gtest.h>
 
-namespace mtq::actor {
+namespace mtq::acting {
 namespace {
 
 namespace fs = std::filesystem;
@@ -167,4 +167,4 @@ TEST(TransitionPublisher, LoggedBatchesOfAnEarlierRunGoOutBeforeNewOnes) {
 }
 
 }  // namespace
-}  // namespace mtq::actor
+}  // namespace mtq::acting

@@ -1,0 +1,6 @@
+# acting: what every acting loop shares, the training actor's (actor/) and a
+# single life's (single_life/): the newest policy from mtq/policy, and the
+# transition publisher (batching, durable log, resend, flow control, drain).
+add_library(mtq_acting STATIC policy_slot.cc transition_publisher.cc)
+mtq_target_defaults(mtq_acting)
+target_link_libraries(mtq_acting PUBLIC mtq_rl mtq_storage mtq_dds)

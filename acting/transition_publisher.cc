@@ -21,7 +21,10 @@ TransitionPublisher::TransitionPublisher(BatchChannel* channel, PublisherOptions
   pending_.Resize(options_.batch_size);
   next_transition_seq_ = options_.first_seq;
   batch_seq_ = next_transition_seq_;
-  if (options_.log_dir.empty()) return;
+  if (options_.log_dir.empty()) {
+    incarnation_first_seq_ = seq_end_ = next_transition_seq_;
+    return;
+  }
   log_ = std::make_unique<storage::BatchLog>(options_.log_dir, kResendBatches);
   uint64_t transitions = 0;
   for (auto& w : log_->Recover()) {
@@ -31,6 +34,7 @@ TransitionPublisher::TransitionPublisher(BatchChannel* channel, PublisherOptions
     batch_seq_ = std::max(batch_seq_, w.header().seq());
     recent_.push_back(std::move(w));
   }
+  incarnation_first_seq_ = seq_end_ = next_transition_seq_;  // above every logged batch's
   log_recovered_ = recent_.size();
   resend_recovered_ = !recent_.empty();
   if (resend_recovered_) {
@@ -61,11 +65,13 @@ void TransitionPublisher::Publish() {
   wire::TransitionBatch w;
   dds::FillHeader(options_.who, ++batch_seq_, hooks_.policy_version(), &w.header());
   BatchToWire(view, next_transition_seq_, &w);
+  w.incarnation_first_seq(incarnation_first_seq_);
   // Logged first: if the write blocks and the process dies, the next start
   // resends it. Once: a stop that cut the write short leaves it pending, and
   // the final Publish tries it again.
   if (log_ != nullptr && !pending_logged_) log_->Append(w);
   pending_logged_ = true;
+  seq_end_ = next_transition_seq_ + static_cast<uint64_t>(pending_n_);
   if (!WriteBatch(w)) return;
   // The copy never blocks the actor (its reader takes at once).
   if (copy_ != nullptr && !copy_->Write(w)) ++copy_failures_;

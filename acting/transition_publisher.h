@@ -110,6 +110,11 @@ class TransitionPublisher {
   uint64_t log_recovered() const { return log_recovered_; }
   uint64_t copy_failures() const { return copy_failures_.load(); }
   int pending() const { return pending_n_; }
+  // This incarnation's transition seqs: [incarnation_first_seq, seq_end)
+  // were numbered into batches that were logged or sent (the replay server
+  // counts its gaps against them).
+  uint64_t incarnation_first_seq() const { return incarnation_first_seq_; }
+  uint64_t seq_end() const { return seq_end_.load(); }
 
  private:
   bool Stopping() const { return hooks_.stopping(); }
@@ -127,6 +132,8 @@ class TransitionPublisher {
   int pending_n_ = 0;
   bool pending_logged_ = false;  // pending_ is in the durable log already
   uint64_t next_transition_seq_ = 0;
+  uint64_t incarnation_first_seq_ = 0;
+  std::atomic<uint64_t> seq_end_{0};
   uint64_t batch_seq_ = 0;
   std::deque<wire::TransitionBatch> recent_;
   int seen_matches_ = 0;

@@ -104,6 +104,8 @@ std::string ActorService::Counters() const {
   return JsonText(Json{{"env_steps", env_steps_.load()},
                        {"episodes", episodes_.load()},
                        {"batches_sent", publisher_->batches_sent()},
+                       {"first_seq", publisher_->incarnation_first_seq()},
+                       {"seq_end", publisher_->seq_end()},
                        {"transitions_sent", publisher_->transitions_sent()},
                        {"write_waits", publisher_->write_waits()},
                        {"batches_resent", publisher_->resent()},

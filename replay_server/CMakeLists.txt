@@ -5,6 +5,7 @@ add_library(mtq_replay STATIC
   table.cc
   rate_limiter.cc
   replay_store.cc
+  seq_ledger.cc
 )
 mtq_target_defaults(mtq_replay)
 target_link_libraries(mtq_replay PUBLIC mtq_storage mtq_core mtq_proto spdlog::spdlog Threads::Threads)

@@ -122,7 +122,10 @@ void ReplayService::InsertLoop() {
     // Counts its own drops. On a WAL error the batch is tried again until the
     // disk takes it: meanwhile later batches wait in the DDS histories and
     // flow control holds the actors, rather than the rows being lost.
-    while (store_->Insert(w.header().sender_id(), w.first_transition_seq(), b).wal_failed) {
+    while (
+        store_
+            ->Insert(w.header().sender_id(), w.first_transition_seq(), b, w.incarnation_first_seq())
+            .wal_failed) {
       ++wal_retries_;
       std::unique_lock<std::mutex> lock(mu_);
       if (cv_.wait_for(lock, std::chrono::milliseconds(500), [this] { return stopping_; }) ||
@@ -235,7 +238,8 @@ Json ReplayService::CounterValues() const {
               {"wal_retries", wal_retries_.load()},
               {"actors", s.actors},
               {"dropped", drops_.ToJson()},
-              {"store_dropped", s.drops}};
+              {"store_dropped", s.drops},
+              {"seq_accounting", store_->SeqAccounting()}};
 }
 
 void ReplayService::WriteMetrics() {

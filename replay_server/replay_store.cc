@@ -121,6 +121,14 @@ void ReplayStore::Recover() {
       }
       return std::nullopt;
     }
+    if (auto* accounts = std::get_if<storage::SeqAccounts>(&*rec)) {
+      ledger_.Restore(*accounts);  // the segment's start: all counted before it
+      return std::nullopt;
+    }
+    if (auto* start = std::get_if<storage::IncarnationStart>(&*rec)) {
+      ledger_.Start(*start);
+      return std::nullopt;
+    }
     const auto& w = std::get<storage::WalTransition>(*rec);
     auto& next = next_seq_[w.actor];
     if (w.seq < next || w.task < 0 || w.task >= options_.num_tasks) {
@@ -129,6 +137,7 @@ void ReplayStore::Recover() {
       return std::nullopt;
     }
     next = w.seq + 1;
+    ledger_.Record(w.actor, 0, w.seq, /*accepted=*/true);
     Table& table = online_[static_cast<size_t>(w.task)];
     const uint64_t ordinal = table.inserted();
     if (table.Insert(w.View())) ++evictions_;
@@ -161,15 +170,18 @@ void ReplayStore::Recover() {
         "starts at the middle of its window",
         LimiterStatePath());
   }
-  wal_->SetPreamble(
-      [this] { return storage::EncodeHighWater(next_seq_); });  // runs under mu_ (Append)
+  wal_->SetPreamble([this] {  // runs under mu_ (Append)
+    return std::vector<std::string>{storage::EncodeHighWater(next_seq_),
+                                    storage::EncodeSeqAccounts(ledger_.accounts())};
+  });
   if (recovered_ || !next_seq_.empty()) {
     spdlog::info("replay: recovered {} transitions from {} ({} actors)", recovered_,
                  options_.wal_dir, next_seq_.size());
   }
 }
 
-InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch& batch) {
+InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch& batch,
+                                 uint64_t incarnation) {
   InsertResult r;
   int64_t evicted = 0;
   {
@@ -190,6 +202,21 @@ InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch
       r.dropped = batch.size;
       return r;
     }
+    if (incarnation > first_seq) incarnation = 0;  // not a start this batch can be of
+    if (incarnation != 0 && ledger_.IsNew(actor, incarnation)) {
+      // Logged before its rows: recovery counts them in this incarnation.
+      if (wal_) {
+        try {
+          wal_->Append(storage::EncodeIncarnation({actor, incarnation}), std::nullopt);
+        } catch (const std::exception& e) {
+          drops_.Drop(drop::kWalErrors, e.what());
+          r.dropped = batch.size;
+          r.wal_failed = true;
+          return r;
+        }
+      }
+      ledger_.Start({actor, incarnation});
+    }
     const bool first_contact = next_seq_.find(actor) == next_seq_.end();
     uint64_t& next = next_seq_[actor];
     if (first_contact) next = first_seq;  // an actor's start is no gap
@@ -200,18 +227,19 @@ InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch
         ++r.duplicates;
         continue;
       }
-      if (seq > next) seq_gaps_ += seq - next;
       const TransitionView t = RowOf(batch, i);
       if (t.task < 0 || t.task >= options_.num_tasks) {
         drops_.Drop(drop::kUnknownTask, who() + ", task " + std::to_string(t.task));
         ++r.dropped;
         next = seq + 1;
+        ledger_.Record(actor, incarnation, seq, /*accepted=*/false);
         continue;
       }
       if (!Finite(t)) {
         drops_.Drop(drop::kNonFinite, who() + ", seq " + std::to_string(seq));
         ++r.dropped;
         next = seq + 1;
+        ledger_.Record(actor, incarnation, seq, /*accepted=*/false);
         continue;
       }
       Table& table = online_[static_cast<size_t>(t.task)];
@@ -230,6 +258,7 @@ InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch
         }
       }
       next = seq + 1;
+      ledger_.Record(actor, incarnation, seq, /*accepted=*/true);
       if (table.Insert(t)) ++evicted;
       ++r.accepted;
     }
@@ -502,13 +531,24 @@ ReplayStats ReplayStore::stats() const {
   s.recovered = recovered_;
   s.evictions = evictions_;
   s.samples = samples_;
-  s.seq_gaps = seq_gaps_;
+  s.seq_gaps = ledger_.totals().gaps;
   s.bad_sample_requests = bad_sample_requests_;
   s.actors = next_seq_.size();
   s.drops = drops_.Snapshot();
   s.persist = wal_ != nullptr;
   if (wal_) s.wal = wal_->stats();
   return s;
+}
+
+Json ReplayStore::SeqAccounting() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  Json j = ledger_.ToJson();
+  uint64_t held = 0;
+  for (const Table& t : online_) held += static_cast<uint64_t>(t.size());
+  // Every accepted row is held or was evicted (FIFO, or its segment deleted).
+  const uint64_t accepted = ledger_.totals().accepted;
+  j["evicted"] = accepted - std::min(accepted, held);
+  return j;
 }
 
 uint64_t ReplayStore::NextSeq(uint32_t actor) const {

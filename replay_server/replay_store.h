@@ -33,6 +33,7 @@
 #include "core/drop_tally.h"
 #include "replay_server/rate_limiter.h"
 #include "replay_server/selector.h"
+#include "replay_server/seq_ledger.h"
 #include "replay_server/table.h"
 #include "storage/dataset.h"
 #include "storage/wal.h"
@@ -90,7 +91,7 @@ struct ReplayStats {
   uint64_t evictions = 0;                 // FIFO overwrites
   uint64_t samples = 0;                   // sampled items, all kinds
   uint64_t bad_sample_requests = 0;       // n outside [1, max_sample] or task out of range
-  uint64_t seq_gaps = 0;                  // transitions an actor skipped (seq jumped ahead)
+  uint64_t seq_gaps = 0;                  // seqs of an actor incarnation never received
   uint64_t actors = 0;                    // distinct actor ids seen
   std::map<std::string, uint64_t> drops;  // by drop kind
   RateLimiter::State limiter;
@@ -128,9 +129,12 @@ class ReplayStore {
   ReplayStore(const ReplayStore&) = delete;
   ReplayStore& operator=(const ReplayStore&) = delete;
 
-  // Transitions first_seq, first_seq+1, ... of one actor. Never blocks on the
-  // rate limiter (use rate_limiter().AwaitCanInsert for backpressure).
-  InsertResult Insert(uint32_t actor, uint64_t first_seq, const Batch& batch);
+  // Transitions first_seq, first_seq+1, ... of one actor, of its
+  // incarnation that numbered from `incarnation` on (0: not known). Never
+  // blocks on the rate limiter (use rate_limiter().AwaitCanInsert for
+  // backpressure).
+  InsertResult Insert(uint32_t actor, uint64_t first_seq, const Batch& batch,
+                      uint64_t incarnation = 0);
 
   // n items into *out (resized to n). task >= 0 restricts to that task.
   // The first demo_n rows (out->demo_count) come from the demo table,
@@ -173,6 +177,9 @@ class ReplayStore {
   RateLimiter& rate_limiter() { return limiter_; }
   ReplayStats stats() const;
   const DropTally& drops() const { return drops_; }
+  // The ledger of every actor incarnation's seqs (SeqLedger::ToJson), with
+  // "evicted": accepted rows no longer held.
+  Json SeqAccounting() const;
   // The next sequence number expected from actor (0 if never seen).
   uint64_t NextSeq(uint32_t actor) const;
   int num_tasks() const { return options_.num_tasks; }
@@ -205,8 +212,9 @@ class ReplayStore {
                    {drop::kWrongDims, drop::kAbsurdLength, drop::kNonFinite, drop::kUnknownTask,
                     drop::kDuplicates, drop::kWalErrors},
                    {drop::kDuplicates}};
-  uint64_t inserts_ = 0, recovered_ = 0, evictions_ = 0, samples_ = 0, seq_gaps_ = 0;  // mu_
-  uint64_t bad_sample_requests_ = 0;    // guarded by mu_
+  uint64_t inserts_ = 0, recovered_ = 0, evictions_ = 0, samples_ = 0;  // guarded by mu_
+  SeqLedger ledger_;                                                    // guarded by mu_
+  uint64_t bad_sample_requests_ = 0;                                    // guarded by mu_
   std::vector<int32_t> eligible_;       // guarded by mu_: scratch for Sample
   std::vector<int32_t> demo_eligible_;  // guarded by mu_: scratch for Sample
   std::vector<int64_t> cumulative_;     // guarded by mu_: scratch for kUniform

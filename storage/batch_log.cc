@@ -17,6 +17,24 @@ Wal::Options LogOptions(const std::string& dir) {
   return o;
 }
 
+// The bytes TransitionBatch grew by at its end (incarnation_first_seq: up to
+// 7 bytes of alignment and 8 of value).
+constexpr size_t kFieldAddedLater = 16;
+
+// The CDR bytes of one record, with `zeros` zero bytes appended.
+bool Decode(wire::TransitionBatchPubSubType& type, std::string_view payload, size_t zeros,
+            wire::TransitionBatch* w) {
+  eprosima::fastrtps::rtps::SerializedPayload_t p(static_cast<uint32_t>(payload.size() + zeros));
+  std::memcpy(p.data, payload.data(), payload.size());
+  std::memset(p.data + payload.size(), 0, zeros);
+  p.length = static_cast<uint32_t>(payload.size() + zeros);
+  try {
+    return type.deserialize(&p, w);
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
 }  // namespace
 
 BatchLog::BatchLog(const std::string& dir, size_t keep) : wal_(LogOptions(dir)), keep_(keep) {}
@@ -27,16 +45,11 @@ std::vector<wire::TransitionBatch> BatchLog::Recover() {
   wire::TransitionBatchPubSubType type;
   wal_.Recover([&](std::string_view payload) -> std::optional<Wal::Key> {
     const Wal::Key key{0, next_ordinal_++};
-    eprosima::fastrtps::rtps::SerializedPayload_t p(static_cast<uint32_t>(payload.size()));
-    std::memcpy(p.data, payload.data(), payload.size());
-    p.length = static_cast<uint32_t>(payload.size());
     wire::TransitionBatch w;
-    bool ok = false;
-    try {
-      ok = type.deserialize(&p, &w);
-    } catch (const std::exception&) {
-      ok = false;
-    }
+    // Batches logged before TransitionBatch.incarnation_first_seq existed end
+    // where it would start: decoded with zeros after them, it reads as 0 (not
+    // known), as the field means for them.
+    const bool ok = Decode(type, payload, 0, &w) || Decode(type, payload, kFieldAddedLater, &w);
     if (!ok) {
       ++unreadable;
       return key;

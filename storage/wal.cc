@@ -169,8 +169,9 @@ void Wal::OpenSegmentLocked() {
   active_bytes_ = 8;
   SyncDir(options_.dir);  // the new name itself must survive a crash
   if (preamble_) {
-    const std::string pre = preamble_();
-    if (!pre.empty()) PutRecordLocked(pre);
+    for (const std::string& pre : preamble_()) {
+      if (!pre.empty()) PutRecordLocked(pre);
+    }
   }
 }
 

@@ -15,9 +15,10 @@
 // task's FIFO table); DeleteEvictedSegments() removes closed segments all of
 // whose keyed records are older than the live window of their task.
 //
-// Every new segment starts with the payload returned by the preamble callback
-// (the store writes its dedupe high-water marks there), so deleting older
-// segments never loses state. Thread-safe.
+// Every new segment starts with the records returned by the preamble callback
+// (the store writes its dedupe high-water marks and its per-incarnation
+// sequence accounts there), so deleting older segments never loses state.
+// Thread-safe.
 #ifndef MTQ_STORAGE_WAL_H_
 #define MTQ_STORAGE_WAL_H_
 
@@ -58,7 +59,7 @@ class Wal {
   };
   // Returns the key of a recovered record (or nullopt if it has none).
   using RecoverFn = std::function<std::optional<Key>(std::string_view payload)>;
-  using PreambleFn = std::function<std::string()>;
+  using PreambleFn = std::function<std::vector<std::string>()>;
 
   static constexpr uint32_t kMaxRecordBytes = 1u << 20;
 
@@ -73,7 +74,7 @@ class Wal {
   void Recover(const RecoverFn& fn);
 
   // Called (under the Wal's lock, from inside Append) to get the first record
-  // of each new segment. Empty string: no preamble.
+  // of each new segment, in order (empty ones skipped).
   void SetPreamble(PreambleFn fn);
 
   // Buffers one record (durable after the next flush). Throws on I/O errors.

@@ -74,6 +74,29 @@ std::string EncodeHighWater(const HighWaterMarks& marks) {
   return s;
 }
 
+std::string EncodeIncarnation(const IncarnationStart& start) {
+  std::string s;
+  Put<uint8_t>(&s, static_cast<uint8_t>(WalRecordType::kIncarnation));
+  Put(&s, start.actor);
+  Put(&s, start.first_seq);
+  return s;
+}
+
+std::string EncodeSeqAccounts(const SeqAccounts& accounts) {
+  std::string s;
+  Put<uint8_t>(&s, static_cast<uint8_t>(WalRecordType::kSeqAccounts));
+  Put(&s, static_cast<uint32_t>(accounts.size()));
+  for (const auto& [key, a] : accounts) {
+    Put(&s, key.first);
+    Put(&s, key.second);
+    Put(&s, a.next_seq);
+    Put(&s, a.accepted);
+    Put(&s, a.rejected);
+    Put(&s, a.gaps);
+  }
+  return s;
+}
+
 std::optional<WalRecord> DecodeWalRecord(std::string_view payload) {
   if (payload.empty()) return std::nullopt;
   const char* p = payload.data();
@@ -103,6 +126,30 @@ std::optional<WalRecord> DecodeWalRecord(std::string_view payload) {
       marks[actor] = Get<uint64_t>(p);
     }
     return WalRecord(marks);
+  }
+  if (type == WalRecordType::kIncarnation) {
+    if (payload.size() != 13) return std::nullopt;
+    IncarnationStart start;
+    start.actor = Get<uint32_t>(p);
+    start.first_seq = Get<uint64_t>(p);
+    return WalRecord(start);
+  }
+  if (type == WalRecordType::kSeqAccounts) {
+    constexpr size_t kEntry = 4 + 5 * 8;
+    if (payload.size() < 5) return std::nullopt;
+    const uint32_t n = Get<uint32_t>(p);
+    if (payload.size() != 5 + static_cast<size_t>(n) * kEntry) return std::nullopt;
+    SeqAccounts accounts;
+    for (uint32_t i = 0; i < n; ++i) {
+      const uint32_t actor = Get<uint32_t>(p);
+      const uint64_t first = Get<uint64_t>(p);
+      SeqAccount& a = accounts[{actor, first}];
+      a.next_seq = Get<uint64_t>(p);
+      a.accepted = Get<uint64_t>(p);
+      a.rejected = Get<uint64_t>(p);
+      a.gaps = Get<uint64_t>(p);
+    }
+    return WalRecord(accounts);
   }
   return std::nullopt;
 }

@@ -100,6 +100,9 @@ TEST(TransitionPublisher, BatchesWithContiguousSequenceNumbers) {
   EXPECT_EQ(h.publisher->batches_sent(), 3u);
   EXPECT_EQ(h.publisher->transitions_sent(), 10u);
   EXPECT_EQ(h.publisher->resent(), 0u);  // a first match resends nothing
+  for (const auto& w : h.channel.written) EXPECT_EQ(w.incarnation_first_seq(), 1000u);
+  EXPECT_EQ(h.publisher->incarnation_first_seq(), 1000u);
+  EXPECT_EQ(h.publisher->seq_end(), 1010u);
 }
 
 TEST(TransitionPublisher, FlowControlWaitsAndNeverDropsABatch) {
@@ -163,6 +166,11 @@ TEST(TransitionPublisher, LoggedBatchesOfAnEarlierRunGoOutBeforeNewOnes) {
   EXPECT_EQ(seqs[0], 1000u);
   EXPECT_EQ(seqs[1], 1004u);
   EXPECT_GE(seqs[2], 1008u);
+  // The logged batches keep their incarnation; this one starts above them.
+  EXPECT_EQ(again.channel.written[0].incarnation_first_seq(), 1000u);
+  EXPECT_EQ(again.publisher->incarnation_first_seq(), 1008u);
+  EXPECT_EQ(again.channel.written[2].incarnation_first_seq(), 1008u);
+  EXPECT_EQ(again.publisher->seq_end(), 1012u);
   fs::remove_all(dir);
 }
 

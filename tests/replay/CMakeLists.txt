@@ -7,5 +7,6 @@ mtq_add_test(replay_test
     replay_store_test.cc
     persistence_test.cc
     fuzz_test.cc
+    seq_ledger_test.cc
   LIBS mtq_replay
   TIMEOUT 60)

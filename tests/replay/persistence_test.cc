@@ -13,6 +13,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/json.h"
 #include "replay_server/replay_store.h"
 #include "tests/common/batches.h"
 
@@ -212,6 +213,51 @@ TEST(PersistenceTest, EvictedSegmentsAreDeletedAndMarksSurvive) {
   EXPECT_EQ(store.NextSeq(1), 100u);
   EXPECT_EQ(store.Insert(1, 0, MakeBatch(100, 0, 0.f)).duplicates, 100);
   EXPECT_EQ(store.NextSeq(2), 1000u);
+}
+
+// The loss count of a soak: a table small enough to evict, a kill -9 of the
+// store, a restart, a second actor incarnation. Evictions (and the WAL
+// segments deleted with them) are not losses; the ledger counts what was
+// accepted ever, and a gap only where an incarnation's seqs were never
+// received.
+TEST(PersistenceTest, TheSeqLedgerCountsEvictionsAndNoGapsAcrossAKill) {
+  TempDir tmp;
+  const std::string wal = tmp / "wal";
+  auto options = [&] { return SmallSegmentOptions(wal, 50); };
+  constexpr uint64_t kFirst = 1000, kSecond = 900000;
+  RunThenKill9([&] {
+    auto& store = *new ReplayStore(options());
+    for (uint64_t k = 0; k < 400; k += 40) {
+      store.Insert(1, kFirst + k, MakeBatch(40, 0, static_cast<float>(k)), kFirst);
+    }
+    store.Flush();
+  });
+  {
+    ReplayStore store(options());
+    const auto s = store.stats();
+    EXPECT_LT(s.recovered, 400u) << "the test needs segments deleted with their evicted rows";
+    Json j = store.SeqAccounting();
+    EXPECT_EQ(j.at("accepted"), 400) << j.dump();
+    EXPECT_EQ(j.at("gaps"), 0) << j.dump();
+    EXPECT_EQ(j.at("evicted"), 350) << j.dump();
+    EXPECT_EQ(s.online_size[0], 50);
+    // The actor restarts: a new incarnation, no gap between the two; then
+    // one batch of it is lost on the way.
+    store.Insert(1, kSecond, MakeBatch(40, 0, 0.f), kSecond);
+    store.Insert(1, kSecond + 80, MakeBatch(40, 0, 0.f), kSecond);
+    j = store.SeqAccounting();
+    EXPECT_EQ(j.at("accepted"), 480) << j.dump();
+    EXPECT_EQ(j.at("gaps"), 40) << j.dump();
+    ASSERT_EQ(j.at("incarnations").size(), 2u) << j.dump();
+    EXPECT_EQ(j.at("incarnations")[1].at("first_seq"), kSecond);
+    EXPECT_EQ(j.at("incarnations")[1].at("gaps"), 40);
+  }
+  // After a clean restart too (the preamble and the records agree).
+  ReplayStore store(options());
+  const Json j = store.SeqAccounting();
+  EXPECT_EQ(j.at("accepted"), 480) << j.dump();
+  EXPECT_EQ(j.at("gaps"), 40) << j.dump();
+  EXPECT_EQ(j.at("evicted"), 430) << j.dump();
 }
 
 // One WAL append fails and the next would succeed (a transient I/O error;

@@ -138,7 +138,7 @@ TEST(WalTest, PreambleStartsEverySegment) {
   int calls = 0;
   {
     storage::Wal wal({tmp.path(), 200, 0});
-    wal.SetPreamble([&] { return "pre" + std::to_string(calls++); });
+    wal.SetPreamble([&] { return std::vector<std::string>{"pre" + std::to_string(calls++)}; });
     for (int i = 0; i < 10; ++i) wal.Append(std::string(50, 'x'));
   }
   const auto got = RecoverAll(tmp.path());
@@ -191,6 +191,25 @@ TEST(WalRecordTest, TransitionRoundTrip) {
   out.prior_q[0] = v.prior_q;
   EXPECT_TRUE(testing::RowsEqualBitwise(b, 1, out, 0));
   EXPECT_EQ(out.prior_q[0], b.prior_q[1]);
+}
+
+TEST(WalRecordTest, IncarnationAndSeqAccountsRoundTripAndMalformed) {
+  const storage::IncarnationStart start{3, 1234567};
+  auto rec = storage::DecodeWalRecord(storage::EncodeIncarnation(start));
+  ASSERT_TRUE(rec.has_value());
+  EXPECT_EQ(std::get<storage::IncarnationStart>(*rec), start);
+  storage::SeqAccounts accounts;
+  accounts[{1, 10}] = {50, 38, 1, 1};
+  accounts[{1, 900}] = {905, 5, 0, 0};
+  accounts[{4, 77}] = {77, 0, 0, 0};
+  rec = storage::DecodeWalRecord(storage::EncodeSeqAccounts(accounts));
+  ASSERT_TRUE(rec.has_value());
+  EXPECT_EQ(std::get<storage::SeqAccounts>(*rec), accounts);
+  std::string cut = storage::EncodeSeqAccounts(accounts);
+  cut.pop_back();
+  EXPECT_FALSE(storage::DecodeWalRecord(cut).has_value());
+  cut = storage::EncodeIncarnation(start) + "x";
+  EXPECT_FALSE(storage::DecodeWalRecord(cut).has_value());
 }
 
 TEST(WalRecordTest, HighWaterRoundTripAndMalformed) {

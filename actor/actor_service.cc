@@ -278,8 +278,10 @@ int ActorService::Run() {
   if (!stopped) SaveEpisodeCounters(nullptr);
   status_->SetState(stopped ? "stopped" : "done");
   publisher_->Drain(/*wait_all=*/!stopped);
-  spdlog::info("stopping after {} env steps ({} transitions sent), {} episodes", env_steps_.load(),
-               publisher_->transitions_sent(), episodes_.load());
+  // The seqs for a loss count by coverage (bench/soak.py): this incarnation's.
+  spdlog::info("stopping after {} env steps ({} transitions sent), {} episodes, seqs [{}, {})",
+               env_steps_.load(), publisher_->transitions_sent(), episodes_.load(),
+               publisher_->incarnation_first_seq(), publisher_->seq_end());
   return 0;
 }
 

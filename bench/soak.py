@@ -1,25 +1,34 @@
 #!/usr/bin/env python3
-"""Soak benchmark (not in CI): the full pipeline under random SIGKILLs.
+"""Soak benchmark (not in CI): the full pipeline under SIGKILLs of every role.
 
-  bench/soak.py [--minutes 10] [--kill-every 30] [--config deploy/configs/soak.pbtxt] [--run-dir D]
+  bench/soak.py [--minutes 10] [--kill-every 30] [--config deploy/configs/soak.pbtxt]
+                [--run-dir D] [--seed 1]
 
-Starts the cluster with `launch/mtq up --detach`, kills a random process with
-SIGKILL every ~kill-every seconds (jittered) and restarts it with
-`launch/mtq restart ROLE:ID`, polls `launch/mtq status --json` once a second,
-and at the end stops the actors cleanly (SIGTERM), then reports:
-  - transitions lost: sent by the actors (per incarnation: the last
-    transitions_sent seen, the final one from a clean stop) vs stored unique
-    by the replay server (recovered from the WAL + inserted since its start);
-  - learner updates lost per learner kill: last update_step seen before the
-    kill minus the resumed_from of the restarted learner (goal: <= one
-    checkpoint interval);
-  - whether the learner's policy version, and each actor's, stayed monotonic.
-Writes soak.json and soak.log into the run folder.
+Starts the cluster with `launch/mtq up --detach` (replay, learner, two actors,
+discriminator; tables small enough to fill), kills one process with SIGKILL
+every ~kill-every seconds (jittered; every process in turn, in a shuffled
+order, so every role is killed) and restarts it with `launch/mtq restart
+ROLE:ID`, polls `launch/mtq status --json` once a second, and at the end stops
+the actors cleanly (SIGTERM). It reports against the goals:
+  - transitions lost, counted by sequence coverage: every actor incarnation
+    numbers its transitions from its own first_seq; the replay server's
+    seq_accounting says, per incarnation, which seqs it accepted (evicted
+    since or not), rejected, or never received (gaps). Lost = the gaps, plus
+    the seqs an incarnation logged or sent (its last seq_end seen, or the one
+    its clean stop logged) beyond the newest the server received. Evictions
+    are not losses. Goal: 0.
+  - learner updates lost per learner kill: the update step the killed learner
+    had reached by its metrics (learner-0.jsonl, a row every 100 updates)
+    minus the step the restarted one resumed from, never negative. Goal: at
+    most one checkpoint interval (learner.checkpoint_every_updates).
+  - policy versions monotonic, the learner's and each actor's.
+Prints one PASS/FAIL line and writes soak.json and soak.log into the run folder.
 """
 import argparse
 import json
 import os
 import random
+import re
 import signal
 import subprocess
 import sys
@@ -27,6 +36,7 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 MTQ = os.path.join(ROOT, "launch", "mtq")
+STOP_LINE = re.compile(r"stopping after \d+ env steps .* seqs \[(\d+), (\d+)\)")
 
 
 def mtq(*args, check=True):
@@ -45,8 +55,42 @@ def status(run_dir):
         return {}
 
 
+def config_value(config, field, default):
+    """A number from the run config's text (the launcher validated it)."""
+    with open(config) as f:
+        m = re.search(r"\b%s:\s*([0-9]+)" % field, f.read())
+    return int(m.group(1)) if m else default
+
+
+def last_metric_step(run_dir):
+    """The update_step of the learner's newest metrics row (0 without one)."""
+    path = os.path.join(run_dir, "metrics", "learner-0.jsonl")
+    step = 0
+    if os.path.exists(path):
+        with open(path) as f:
+            for line in f:
+                try:
+                    step = json.loads(line).get("update_step", step)
+                except json.JSONDecodeError:
+                    pass  # a row cut by the kill
+    return step
+
+
+def transitions_lost(incarnations, accounting):
+    """Lost seqs by coverage. incarnations: (actor, first_seq) -> seq_end the
+    actor reported; accounting: the replay server's seq_accounting."""
+    server = {(i["actor"], i["first_seq"]): i for i in accounting.get("incarnations", [])}
+    gaps = sum(i["gaps"] for i in server.values())
+    tails = 0
+    for key, seq_end in incarnations.items():
+        received_to = server[key]["next_seq"] if key in server else key[1]
+        tails += max(0, seq_end - received_to)
+    return gaps, tails
+
+
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--minutes", type=float, default=10)
     ap.add_argument("--kill-every", type=float, default=30)
     ap.add_argument("--config", default=os.path.join(ROOT, "deploy", "configs", "soak.pbtxt"))
@@ -54,9 +98,12 @@ def main():
     ap.add_argument("--seed", type=int, default=1)
     args = ap.parse_args()
     rng = random.Random(args.seed)
-    run_dir = os.path.abspath(args.run_dir or os.path.join(ROOT, "runs", "soak-" + time.strftime("%Y%m%d-%H%M%S")))
+    run_dir = os.path.abspath(args.run_dir or os.path.join(
+        ROOT, "runs", "soak-" + time.strftime("%Y%m%d-%H%M%S")))
     os.makedirs(run_dir, exist_ok=True)
     log = open(os.path.join(run_dir, "soak.log"), "a")
+    checkpoint_every = config_value(args.config, "checkpoint_every_updates", 10000)
+    capacity = config_value(args.config, "capacity_per_task", 200000)
 
     def say(msg):
         line = "[%7.1fs] %s" % (time.time() - t0, msg)
@@ -66,17 +113,18 @@ def main():
 
     t0 = time.time()
     mtq("up", args.config, "--run-dir", run_dir, "--detach")
-    say("cluster up in %s" % run_dir)
-    # Per (role, id) incarnation: last counters seen.
-    sent_done = 0            # transitions of finished actor incarnations
-    last_sent = {}           # actor id -> transitions_sent of the live incarnation
-    learner_last = {"update_step": 0, "policy_version": 0}
+    say("cluster up in %s (%s)" % (run_dir, " ".join(sys.argv)))
+    incarnations = {}        # (actor id, first_seq) -> newest seq_end seen
+    learner_last_version = 0
     actor_version = {}
     version_regressions = []
-    learner_kills = []       # [{"last_seen": n, "resumed_from": m}]
-    kills = []
-    next_kill = time.time() + args.kill_every * rng.uniform(0.5, 1.5)
+    learner_kills = []       # [{"metrics_step": n, "resumed_from": m, "lost": k}]
     pending_learner = None
+    kills = []
+    victims = []             # the current round: every process once, shuffled
+    accounting, replay = {}, {}
+    max_table = 0
+    next_kill = time.time() + args.kill_every * rng.uniform(0.5, 1.5)
     end = t0 + args.minutes * 60
     try:
         while time.time() < end:
@@ -85,31 +133,39 @@ def main():
                 c = r.get("counters") or {}
                 if not c:
                     continue
-                if role == "actor":
-                    last_sent[pid_id] = max(last_sent.get(pid_id, 0), c.get("transitions_sent", 0))
+                if role == "actor" and c.get("first_seq"):
+                    key = (pid_id, c["first_seq"])
+                    incarnations[key] = max(incarnations.get(key, 0), c.get("seq_end", 0))
                     v = c.get("policy_version", 0)
-                    if v < actor_version.get(pid_id, 0) and v > 0:
+                    if 0 < v < actor_version.get(pid_id, 0):
                         version_regressions.append(("actor:%d" % pid_id, actor_version[pid_id], v))
                     if v > 0:
                         actor_version[pid_id] = max(actor_version.get(pid_id, 0), v)
+                if role == "replay":
+                    replay = c
+                    accounting = c.get("seq_accounting") or accounting
+                    max_table = max([max_table] + (c.get("online_size_per_task") or []))
                 if role == "learner":
                     if pending_learner is not None and c.get("resumed_from", 0) > 0:
-                        pending_learner["resumed_from"] = c["resumed_from"]
-                        pending_learner["lost"] = pending_learner["last_seen"] - c["resumed_from"]
-                        say("learner resumed from %d (last seen %d): %d updates lost" % (
-                            c["resumed_from"], pending_learner["last_seen"], pending_learner["lost"]))
+                        k = pending_learner
+                        k["resumed_from"] = c["resumed_from"]
+                        k["lost"] = max(0, k["metrics_step"] - c["resumed_from"])
+                        say("learner resumed from %d (its metrics had reached %d): %d updates "
+                            "lost" % (c["resumed_from"], k["metrics_step"], k["lost"]))
                         pending_learner = None
                     if pending_learner is None:
                         v = c.get("policy_version", 0)
-                        if v < learner_last["policy_version"]:
-                            version_regressions.append(("learner", learner_last["policy_version"], v))
-                        learner_last["policy_version"] = max(learner_last["policy_version"], v)
-                        learner_last["update_step"] = max(learner_last["update_step"], c.get("update_step", 0))
+                        if v < learner_last_version:
+                            version_regressions.append(("learner", learner_last_version, v))
+                        learner_last_version = max(learner_last_version, v)
             if time.time() >= next_kill and pending_learner is None:
                 with open(os.path.join(run_dir, "cluster.json")) as f:
                     procs = json.load(f)["processes"]
-                victim = rng.choice(procs)
-                role, pid_id, pid = victim["role"], victim["id"], victim["pid"]
+                if not victims:
+                    victims = [(p["role"], p["id"]) for p in procs]
+                    rng.shuffle(victims)
+                role, pid_id = victims.pop()
+                pid = next(p["pid"] for p in procs if (p["role"], p["id"]) == (role, pid_id))
                 try:
                     os.kill(pid, signal.SIGKILL)
                 except OSError:
@@ -120,24 +176,19 @@ def main():
                         time.sleep(0.02)
                     except OSError:
                         break
-                if role == "actor":
-                    sent_done += last_sent.pop(pid_id, 0)
                 if role == "learner":
-                    pending_learner = {"last_seen": learner_last["update_step"]}
+                    pending_learner = {"metrics_step": last_metric_step(run_dir)}
                     learner_kills.append(pending_learner)
                 mtq("restart", "%s:%d" % (role, pid_id), "--run-dir", run_dir)
                 kills.append({"t": round(time.time() - t0, 1), "target": "%s:%d" % (role, pid_id)})
                 say("SIGKILL %s:%d (pid %d), restarted" % (role, pid_id, pid))
                 next_kill = time.time() + args.kill_every * rng.uniform(0.5, 1.5)
             time.sleep(1)
-        # Clean end: SIGTERM the actors (their last batch is written and acknowledged).
+        # Clean end: SIGTERM the actors; each logs its incarnation's seqs as it stops.
         with open(os.path.join(run_dir, "cluster.json")) as f:
             procs = json.load(f)["processes"]
         actors = [p for p in procs if p["role"] == "actor"]
-        snap = status(run_dir)
         for p in actors:
-            c = snap.get(("actor", p["id"]), {}).get("counters") or {}
-            last_sent[p["id"]] = max(last_sent.get(p["id"], 0), c.get("transitions_sent", 0))
             os.killpg(p["pid"], signal.SIGTERM)
         for p in actors:
             while True:
@@ -146,40 +197,62 @@ def main():
                     time.sleep(0.05)
                 except OSError:
                     break
-        # The actors log their final step count; eval episodes are off, so steps == transitions.
         for p in actors:
-            path = os.path.join(run_dir, "logs", "actor-%d.log" % p["id"])
-            with open(path) as f:
-                lines = [l for l in f if "stopping after" in l]
-            if lines:
-                last_sent[p["id"]] = max(last_sent.get(p["id"], 0), int(lines[-1].split("stopping after ")[1].split()[0]))
-        sent = sent_done + sum(last_sent.values())
-        stored = None
-        for _ in range(60):  # the replay server drains what is in flight
-            r = status(run_dir).get(("replay", 0), {}).get("counters") or {}
-            if r:
-                stored = r.get("inserts", 0) + r.get("recovered", 0)
-                if stored >= sent:
-                    break
+            with open(os.path.join(run_dir, "logs", "actor-%d.log" % p["id"])) as f:
+                stops = [m for m in map(STOP_LINE.search, f) if m]
+            if stops:
+                key = (p["id"], int(stops[-1].group(1)))
+                incarnations[key] = max(incarnations.get(key, 0), int(stops[-1].group(2)))
+        for _ in range(60):  # the replay server takes what is still in flight
+            replay = status(run_dir).get(("replay", 0), {}).get("counters") or replay
+            accounting = replay.get("seq_accounting") or accounting
+            gaps, tails = transitions_lost(incarnations, accounting)
+            if tails == 0:
+                break
             time.sleep(1)
         learner = status(run_dir).get(("learner", 0), {}).get("counters") or {}
     finally:
         mtq("down", "--run-dir", run_dir, check=False)
+    gaps, tails = transitions_lost(incarnations, accounting)
+    sent = sum(seq_end - first for (_, first), seq_end in incarnations.items())
+    killed_roles = sorted({k["target"].split(":")[0] for k in kills})
+    updates_lost_max = max([k.get("lost", 0) for k in learner_kills] or [0])
+    checks = {
+        "no transition lost": gaps + tails == 0,
+        "learner loss within one checkpoint interval (%d)" % checkpoint_every:
+            updates_lost_max <= checkpoint_every and all("lost" in k for k in learner_kills),
+        "policy versions monotonic": not version_regressions,
+        "every role killed": set(killed_roles) >= {"actor", "replay", "learner", "discriminator"},
+        "a table filled (%d)" % capacity: max_table >= capacity,
+    }
     result = {
-        "minutes": args.minutes, "kills": kills,
-        "transitions_sent": sent, "transitions_stored_unique": stored,
-        "transitions_lost": None if stored is None else sent - stored,
-        "replay_duplicates_dropped": r.get("store_dropped", {}).get("duplicates"),
+        "minutes": args.minutes, "command": " ".join(sys.argv), "kills": kills,
+        "killed_roles": killed_roles,
+        "actor_incarnations": len(incarnations),
+        "transitions_logged_or_sent": sent,
+        "transitions_lost": gaps + tails, "lost_gaps": gaps, "lost_tails": tails,
+        "seq_accounting": {k: accounting.get(k) for k in ("accepted", "rejected", "gaps",
+                                                          "evicted")},
+        "largest_table": max_table,
+        "replay_duplicates_dropped": replay.get("store_dropped", {}).get("duplicates"),
         "learner_kills": learner_kills,
-        "learner_updates_lost_max": max([k.get("lost", 0) for k in learner_kills] or [0]),
+        "learner_updates_lost_max": updates_lost_max,
         "learner_final_update_step": learner.get("update_step"),
-        "policy_version_monotonic": not version_regressions,
         "version_regressions": version_regressions,
+        "checks": checks,
+        "pass": all(checks.values()),
     }
     with open(os.path.join(run_dir, "soak.json"), "w") as f:
         json.dump(result, f, indent=1)
     say("result: " + json.dumps(result))
+    failed = [name for name, ok in checks.items() if not ok]
+    say("%s: %d of %d logged or sent transitions lost (%d gaps, %d tails), %d evicted; "
+        "learner loss max %d updates; %d kills of %s%s" % (
+            "PASS" if not failed else "FAIL", gaps + tails, sent, gaps, tails,
+            accounting.get("evicted") or 0, updates_lost_max, len(kills),
+            ",".join(killed_roles), "" if not failed else "; failed: " + "; ".join(failed)))
+    return 0 if not failed else 1
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

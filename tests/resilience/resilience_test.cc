@@ -143,6 +143,10 @@ TEST_F(ResilienceTest, ReplayKilledMidRunLosesAndDuplicatesNothing) {
   EXPECT_EQ(Counter(json, "replay", "online_size"), inserts + recovered)
       << "stored twice: " << json;
   EXPECT_EQ(SumOf(json, "replay", "dropped"), 0) << json;
+  // The ledger agrees: every seq of the actor's incarnation accepted once
+  // (the WAL's records and those resent after the kill), none never received.
+  EXPECT_EQ(Counter(json, "replay", "accepted"), kSteps) << json;
+  EXPECT_EQ(Counter(json, "replay", "gaps"), 0) << json;
   std::printf(
       "replay kill: recovered %lld from the WAL, %lld inserted after restart, %lld resent "
       "duplicates dropped\n",

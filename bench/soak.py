@@ -1,15 +1,17 @@
 #!/usr/bin/env python3
 """Soak benchmark (not in CI): the full pipeline under SIGKILLs of every role.
 
-  bench/soak.py [--minutes 10] [--kill-every 30] [--config deploy/configs/soak.pbtxt]
-                [--run-dir D] [--seed 1]
+  bench/soak.py [--minutes 10] [--kill-every 30] [--settle 30]
+                [--config deploy/configs/soak.pbtxt] [--run-dir D] [--seed 1]
 
 Starts the cluster with `launch/mtq up --detach` (replay, learner, two actors,
 discriminator; tables small enough to fill), kills one process with SIGKILL
 every ~kill-every seconds (jittered; every process in turn, in a shuffled
 order, so every role is killed) and restarts it with `launch/mtq restart
-ROLE:ID`, polls `launch/mtq status --json` once a second, and at the end stops
-the actors cleanly (SIGTERM). It reports against the goals:
+ROLE:ID`, polls `launch/mtq status --json` once a second, kills nothing in the
+last --settle seconds (a learner restarted just before the end would leave
+flow control holding the actors' last batches past their 10 s drain), and at
+the end stops the actors cleanly (SIGTERM). It reports against the goals:
   - transitions lost, counted by sequence coverage: every actor incarnation
     numbers its transitions from its own first_seq; the replay server's
     seq_accounting says, per incarnation, which seqs it accepted (evicted
@@ -93,6 +95,8 @@ def main():
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--minutes", type=float, default=10)
     ap.add_argument("--kill-every", type=float, default=30)
+    ap.add_argument("--settle", type=float, default=30,
+                    help="seconds without kills before the clean end")
     ap.add_argument("--config", default=os.path.join(ROOT, "deploy", "configs", "soak.pbtxt"))
     ap.add_argument("--run-dir")
     ap.add_argument("--seed", type=int, default=1)
@@ -158,7 +162,8 @@ def main():
                         if v < learner_last_version:
                             version_regressions.append(("learner", learner_last_version, v))
                         learner_last_version = max(learner_last_version, v)
-            if time.time() >= next_kill and pending_learner is None:
+            if (time.time() >= next_kill and pending_learner is None and
+                    time.time() < end - args.settle):
                 with open(os.path.join(run_dir, "cluster.json")) as f:
                     procs = json.load(f)["processes"]
                 if not victims:
@@ -203,7 +208,8 @@ def main():
             if stops:
                 key = (p["id"], int(stops[-1].group(1)))
                 incarnations[key] = max(incarnations.get(key, 0), int(stops[-1].group(2)))
-        for _ in range(60):  # the replay server takes what is still in flight
+        deadline = time.time() + 60  # the replay server takes what is still in flight
+        while time.time() < deadline:
             replay = status(run_dir).get(("replay", 0), {}).get("counters") or replay
             accounting = replay.get("seq_accounting") or accounting
             gaps, tails = transitions_lost(incarnations, accounting)

@@ -10,8 +10,10 @@
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
+#include <fstream>
 #include <limits>
 #include <random>
+#include <sstream>
 #include <string>
 
 #include <Eigen/Core>
@@ -19,6 +21,7 @@
 #include "bench/dds_bench.h"
 #include "core/batch.h"
 #include "core/cli.h"
+#include "core/nn/gemm.h"
 #include "core/nn/random.h"
 #include "rl/sac.h"
 
@@ -30,26 +33,30 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
 
-// Best-of GFLOP/s of C = A * B, n x n x n, float32.
-double GemmPeak(int n) {
-  Eigen::MatrixXf A = Eigen::MatrixXf::Random(n, n), B = Eigen::MatrixXf::Random(n, n), C(n, n);
-  C.noalias() = A * B;
-  double best = 0;
-  for (int rep = 0; rep < 7; ++rep) {
-    const int iters = 40;
-    const auto t0 = Clock::now();
-    for (int i = 0; i < iters; ++i) C.noalias() = A * B;
-    const double s = Seconds(t0, Clock::now());
-    best = std::max(best, 2.0 * n * n * n * iters / s / 1e9);
+// The CPU's vector extensions, as /proc/cpuinfo names them.
+std::string VectorExtensions() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("flags", 0) != 0) continue;
+    std::string out;
+    std::istringstream words(line.substr(line.find(':') + 1));
+    for (std::string w; words >> w;) {
+      if (w == "avx2" || w == "fma" || w == "avx512f" || w == "avx512bw" || w == "avx512vl" ||
+          w == "avx512_bf16" || w == "avx_vnni") {
+        out += (out.empty() ? "" : " ") + w;
+      }
+    }
+    return out;
   }
-  if (C(0, 0) == 12345.f) std::printf(" ");  // keep C alive
-  return best;
+  return "";
 }
 
 struct LearnerOptions {
   int batch = 256, hidden = 256, layers = 2, tasks = 7, threads = 1, updates = 300, warmup = 30;
   bool json = false, v1 = false;
   std::string embedding = "SINE";
+  std::string gemm = "auto";
 };
 
 int Learner(const LearnerOptions& o, const std::string& cmdline) {
@@ -57,8 +64,32 @@ int Learner(const LearnerOptions& o, const std::string& cmdline) {
             threads = o.threads, updates = o.updates, warmup = o.warmup;
   const bool json = o.json, v1 = o.v1;
   const std::string& embedding = o.embedding;
+  // The sgemm peak of every backend first, in this process, so the update's
+  // figure has its yardstick beside it.
+  std::string peaks;
+  double best_peak = 0, peak = 0;
+  for (const mtq::nn::GemmBackend b : mtq::nn::AvailableGemmBackends()) {
+    const double p = mtq::nn::SgemmPeakGflops(b, 256);
+    char item[64];
+    std::snprintf(item, sizeof item, "%s\"%s\": %.1f", peaks.empty() ? "" : ", ",
+                  mtq::nn::GemmBackendName(b), p);
+    peaks += item;
+    best_peak = std::max(best_peak, p);
+  }
+  mtq::nn::GemmBackend backend = mtq::nn::GemmBackend::kEigen;
+  std::string why = "--gemm";
+  if (o.gemm == "auto") {
+    const mtq::nn::GemmChoice c = mtq::nn::FastestGemm(hidden, batch);
+    backend = c.backend;
+    why = "auto: " + c.why;
+  } else if (!mtq::nn::ParseGemmBackend(o.gemm, &backend) || !mtq::nn::GemmAvailable(backend)) {
+    std::fprintf(stderr, "mtq-bench: gemm backend %s is not available here\n", o.gemm.c_str());
+    return 2;
+  }
+  mtq::nn::SetGemmBackend(backend);
+  peak = mtq::nn::SgemmPeakGflops(backend, 256);
   Eigen::setNbThreads(threads);  // effective only when Eigen is built with OpenMP
-  const char* blas = "eigen";
+  const char* blas = mtq::nn::GemmBackendName(backend);
 
   mtq::config::SacConfig cfg;
   cfg.set_batch_size(batch);
@@ -108,7 +139,6 @@ int Learner(const LearnerOptions& o, const std::string& cmdline) {
   const double ups = updates / secs;
   const double gflop_per_update = 2.0 * static_cast<double>(sac.MacsPerUpdate(batch)) / 1e9;
   const double gflops = gflop_per_update * ups;
-  const double peak = GemmPeak(256);
   if (json) {
     std::printf(
         "{\"bench\": \"learner\", \"algo\": \"mt-sac-%s\", \"batch\": %d, \"hidden\": %d, "
@@ -116,10 +146,13 @@ int Learner(const LearnerOptions& o, const std::string& cmdline) {
         "\"%s\", \"embedding\": \"%s\", \"updates\": %d, \"seconds\": %.3f, \"cpu_seconds\": %.3f, "
         "\"updates_per_s\": %.1f, "
         "\"gflop_per_update\": %.4f, \"gflops\": %.1f, \"gemm_peak_gflops_256\": %.1f, "
-        "\"fraction_of_peak\": %.3f, \"cmd\": \"%s\"}\n",
+        "\"fraction_of_peak\": %.3f, \"backend\": \"%s\", \"sgemm_peaks_gflops_256\": {%s}, "
+        "\"best_sgemm_peak_gflops\": %.1f, \"fraction_of_best_peak\": %.3f, "
+        "\"vector_extensions\": \"%s\", \"cmd\": \"%s\"}\n",
         v1 ? "v1" : "v2", batch, hidden, layers, tasks, threads, Eigen::nbThreads(), blas,
         embedding.c_str(), updates, secs, cpu_secs, ups, gflop_per_update, gflops, peak,
-        gflops / peak, cmdline.c_str());
+        gflops / peak, blas, peaks.c_str(), best_peak, gflops / best_peak,
+        VectorExtensions().c_str(), cmdline.c_str());
   } else {
     std::printf("command: %s\n", cmdline.c_str());
     std::printf(
@@ -130,8 +163,12 @@ int Learner(const LearnerOptions& o, const std::string& cmdline) {
     std::printf("  %.1f updates/s (%.3f ms/update, %d updates in %.3f s wall, %.3f s CPU)\n", ups,
                 1e3 / ups, updates, secs, cpu_secs);
     std::printf("  %.3f GFLOP/update -> %.1f GFLOP/s achieved\n", gflop_per_update, gflops);
-    std::printf("  Eigen GEMM peak 256x256x256: %.1f GFLOP/s (achieved = %.0f%% of it)\n", peak,
-                100.0 * gflops / peak);
+    std::printf(
+        "  %s sgemm peak 256x256x256: %.1f GFLOP/s (achieved = %.0f%% of it); best "
+        "backend's %.1f (%.0f%%); all: {%s}\n",
+        blas, peak, 100.0 * gflops / peak, best_peak, 100.0 * gflops / best_peak, peaks.c_str());
+    std::printf("  backend: %s (%s); CPU vector extensions: %s\n", blas, why.c_str(),
+                VectorExtensions().c_str());
   }
   return 0;
 }
@@ -172,6 +209,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"SINE", "ONE_HOT", "LEARNED"}))
       ->capture_default_str();
   learner->add_flag("--v1", lo.v1, "the seed's SAC v1 (a value network)");
+  learner->add_option("--gemm", lo.gemm, "products on: auto (the fastest here), or one")
+      ->check(CLI::IsMember({"auto", "eigen", "openblas", "blis"}))
+      ->capture_default_str();
   learner->add_flag("--json", lo.json, "one JSON object");
 
   mtq::bench::LatencyOptions lat;

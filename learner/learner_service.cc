@@ -7,11 +7,38 @@
 
 #include "core/config.h"
 #include "core/json.h"
+#include "core/nn/gemm.h"
 #include "core/wire_codec.h"
 
 namespace mtq::learner {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+// learner.gemm: the backend of every product of this process.
+void ChooseGemm(const ProcessContext& ctx) {
+  const auto& cfg = ctx.config();
+  const std::string& name = cfg.learner().gemm();
+  nn::GemmBackend backend = nn::GemmBackend::kEigen;
+  if (name == "auto") {
+    const nn::GemmChoice c = nn::FastestGemm(static_cast<int>(cfg.sac().hidden()),
+                                             static_cast<int>(cfg.sac().batch_size()));
+    backend = c.backend;
+    spdlog::info("gemm: {} (auto, the fastest {})", nn::GemmBackendName(backend), c.why);
+  } else if (!nn::ParseGemmBackend(name, &backend)) {
+    ctx.loaded.Fail("learner.gemm", "'" + name + "' is not auto, eigen, openblas or blis");
+  } else if (!nn::GemmAvailable(backend)) {
+    ctx.loaded.Fail("learner.gemm", name +
+                                        " is not available here (its library did not load: "
+                                        "install libopenblas0-pthread or libblis4-pthread)");
+  } else {
+    spdlog::info("gemm: {} (learner.gemm)", name);
+  }
+  nn::SetGemmBackend(backend);
+}
+
+}  // namespace
 
 LearnerService::LearnerService(ProcessContext& ctx, std::unique_ptr<BatchSource> samples)
     : ctx_(ctx),
@@ -20,6 +47,7 @@ LearnerService::LearnerService(ProcessContext& ctx, std::unique_ptr<BatchSource>
                     static_cast<int>(ctx.config().learner().keep_checkpoints())),
       metrics_(ctx.run_dir(), "learner", ctx.id()) {
   const auto& cfg = ctx.config();
+  ChooseGemm(ctx);
   // On the discriminator's rewards (scaled by single_life.reward_scale), SAC adds no scale of its
   // own.
   sac_ = std::make_unique<rl::MtSac>(
@@ -158,6 +186,7 @@ std::string LearnerService::Counters() const {
                        {"policy_version", policy_version_.load()},
                        {"resumed_from", resumed_from_.load()},
                        {"updates_per_s", updates_per_s_.load()},
+                       {"gemm", nn::GemmBackendName(nn::CurrentGemmBackend())},
                        {"batches_received", samples_->received()},
                        {"sample_waits", samples_->waits()},
                        {"dropped", samples_->DropsJson()},

@@ -1,17 +1,33 @@
 #include "core/nn/mlp.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 
+#include "core/nn/gemm.h"
 #include "core/nn/random.h"
 #include "core/nn/serialize.h"
 
 namespace mtq::nn {
+namespace {
+
+// *c (ldc rows) = op(a) op(b), on the process's GEMM backend (core/nn/gemm.h).
+template <typename A, typename B>
+void Product(const A& a, bool ta, const B& b, bool tb, float* c, Eigen::Index ldc) {
+  const auto m = ta ? a.cols() : a.rows(), k = ta ? a.rows() : a.cols();
+  const auto n = tb ? b.rows() : b.cols();
+  Gemm(ta, tb, static_cast<int>(m), static_cast<int>(n), static_cast<int>(k), a.data(),
+       static_cast<int>(std::max<Eigen::Index>(1, a.outerStride())), b.data(),
+       static_cast<int>(std::max<Eigen::Index>(1, b.outerStride())), 0.f, c,
+       static_cast<int>(std::max<Eigen::Index>(1, ldc)));
+}
+
+}  // namespace
 
 void DenseForward(const CMatMap& W, const CVecMap& b, const MatRef& x, bool relu, Mat* y) {
   y->resize(W.rows(), x.cols());
-  y->noalias() = W * x;
+  Product(W, false, x, false, y->data(), y->rows());
   if (relu) {
     y->array() = (y->colwise() + b).array().max(0.f);
   } else {
@@ -21,11 +37,11 @@ void DenseForward(const CMatMap& W, const CVecMap& b, const MatRef& x, bool relu
 
 void DenseBackward(const CMatMap& W, const MatRef& x, const MatRef& dy, MatMap* dW, VecMap* db,
                    Mat* dx) {
-  if (dW) dW->noalias() = dy * x.transpose();
+  if (dW) Product(dy, false, x, true, dW->data(), dW->rows());
   if (db) *db = dy.rowwise().sum();
   if (dx) {
     dx->resize(W.cols(), dy.cols());
-    dx->noalias() = W.transpose() * dy;
+    Product(W, true, dy, false, dx->data(), dx->rows());
   }
 }
 
@@ -110,7 +126,7 @@ const Mat& MLP::Forward() {
     const Mat& x = l == 0 ? in_ : act_[l - 1];
     Mat& y = act_[l];
     y.resize(sizes_[l + 1], x.cols());
-    y.noalias() = W(l) * x;
+    Product(W(l), false, x, false, y.data(), y.rows());
     if (l + 1 < L && layer_norm_) {
       y.colwise() += b(l);
       LayerNormRelu(l, &y, &norm_[l], &inv_std_[l]);
@@ -132,14 +148,14 @@ void MLP::Backward(const MatRef& d_out, bool weight_grads, Mat* d_in, int in_row
     const Mat& x = l == 0 ? in_ : act_[l - 1];
     if (weight_grads) {
       MatMap dw = dW(l);
-      dw.noalias() = dz_[l] * x.transpose();
+      Product(dz_[l], false, x, true, dw.data(), dw.rows());
       if (ones_.size() != B) ones_ = Vec::Ones(B);
       db(l).noalias() = dz_[l] * ones_;  // row sums as one GEMV
     }
     if (l > 0) {
       Mat& d = dz_[l - 1];
       d.resize(sizes_[l], B);
-      d.noalias() = W(l).transpose() * dz_[l];
+      Product(W(l), true, dz_[l], false, d.data(), d.rows());
       ReluBackward(act_[l - 1], &d);
       if (layer_norm_) {
         // d is the gradient at g n + beta; carry it back through the normalisation.
@@ -162,7 +178,7 @@ void MLP::Backward(const MatRef& d_out, bool weight_grads, Mat* d_in, int in_row
     } else if (d_in) {
       const int rows = in_rows < 0 ? in_dim() - in_row_begin : in_rows;
       d_in->resize(rows, B);
-      d_in->noalias() = W(0).middleCols(in_row_begin, rows).transpose() * dz_[0];
+      Product(W(0).middleCols(in_row_begin, rows), true, dz_[0], false, d_in->data(), rows);
     }
   }
 }
@@ -174,9 +190,9 @@ void MLP::Predict(const MatRef& x, Mat* out, Mat* sa, Mat* sb) const {
     Mat* y = (l + 1 == L) ? out : (l % 2 == 0 ? sa : sb);
     y->resize(sizes_[l + 1], x.cols());
     if (l == 0) {
-      y->noalias() = W(0) * x;
+      Product(W(0), false, x, false, y->data(), y->rows());
     } else {
-      y->noalias() = W(l) * *cur;
+      Product(W(l), false, *cur, false, y->data(), y->rows());
     }
     if (l + 1 < L && layer_norm_) {
       y->colwise() += b(l);

@@ -99,6 +99,9 @@ void CommonFlags::Register(FlagParser* parser) {
   parser->AddString("run-dir", &run_dir, "run folder for logs, metrics, checkpoints, datasets");
   parser->AddUint("id", &id, "process id within its role");
   parser->AddString("log-level", &log_level, "trace|debug|info|warn|error|critical|off");
+  parser->AddInt("participant-id", &participant_id,
+                 "DDS participant id on this host, 0-119 (the launcher gives every start a fresh "
+                 "one); -1: the lowest free");
 }
 
 }  // namespace mtq

@@ -73,6 +73,7 @@ struct CommonFlags {
   std::string run_dir = "runs/default";
   uint32_t id = 0;
   std::string log_level = "info";
+  int64_t participant_id = -1;  // dds.participant_id for this process (-1: the config's)
 
   void Register(FlagParser* parser);
 };

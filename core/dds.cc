@@ -135,11 +135,19 @@ Participant::Participant(const config::DdsConfig& cfg) {
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   // No status goes to the participant's listener (StatusMask::none()): it is
   // there for the discovery callbacks, which every mask gets.
-  participant_ = factory->create_participant_with_profile(
-      cfg.domain_id(), cfg.participant_profile(), &readers_, fdds::StatusMask::none());
+  fdds::DomainParticipantQos qos;
+  if (factory->get_participant_qos_from_profile(cfg.participant_profile(), qos) !=
+      ReturnCode_t::RETCODE_OK) {
+    throw DdsError("no DDS participant profile '" + cfg.participant_profile() + "' in " +
+                   ResolveRepoPath(cfg.profiles_file()));
+  }
+  qos.wire_protocol().participant_id = cfg.participant_id();
+  participant_ =
+      factory->create_participant(cfg.domain_id(), qos, &readers_, fdds::StatusMask::none());
   if (participant_ == nullptr) {
     throw DdsError("cannot create DDS participant with profile '" + cfg.participant_profile() +
-                   "' on domain " + std::to_string(cfg.domain_id()));
+                   "' on domain " + std::to_string(cfg.domain_id()) + " (participant id " +
+                   std::to_string(cfg.participant_id()) + ")");
   }
   // Writers filter for the readers that use the class only where it is registered.
   if (participant_->register_content_filter_factory(kRequesterFilterClass, &g_requester_filters) !=

@@ -44,6 +44,14 @@ int RunProcess(int argc, char** argv, const std::string& role, const std::string
     ctx.positional = parser.positional();
     if (ctx.flags.config.empty() && config_required) throw FlagError("--config is required");
     if (!ctx.flags.config.empty()) ctx.loaded = LoadRunConfig(ctx.flags.config);
+    if (ctx.flags.participant_id < -1 || ctx.flags.participant_id > 119) {
+      throw FlagError("--participant-id " + std::to_string(ctx.flags.participant_id) +
+                      " is outside -1..119");
+    }
+    if (ctx.flags.participant_id >= 0) {
+      ctx.loaded.mutable_config()->mutable_dds()->set_participant_id(
+          static_cast<int32_t>(ctx.flags.participant_id));
+    }
     std::filesystem::create_directories(ctx.flags.run_dir);
     InitLogging(role, ctx.flags.id, ctx.flags.run_dir, ctx.flags.log_level);
   } catch (const std::exception& e) {

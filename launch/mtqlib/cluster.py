@@ -12,7 +12,8 @@ import time
 
 from .errors import LaunchError
 from .paths import ROOT, binary, current_run
-from .processes import alive, cmdline, shm_clean, start_process, stop_pids
+from .processes import (alive, cmdline, next_participant_id, shm_clean, start_process,
+                        stop_pids)
 
 # Start order: servers first so clients find them.
 ROLE_ORDER = ["replay", "learner", "discriminator", "actor", "heartbeat"]
@@ -140,8 +141,9 @@ def up(args, wait=True):
     state = {"run_dir": run_dir, "config": config, "host": getattr(args, "host", None),
              "cluster_size": len(cluster["process"]), "processes": []}
     for p in procs:
-        pid = start_process(run_dir, p, args.log_level)
-        state["processes"].append(dict(p, pid=pid))
+        entry = dict(p, participant_id=next_participant_id(state))
+        entry["pid"] = start_process(run_dir, entry, args.log_level)
+        state["processes"].append(entry)
         save_state(run_dir, state)
     print("mtq: started %d processes in %s" % (len(procs), run_dir))
     # Ready = every process started here reports on mtq/status (other hosts'
@@ -259,9 +261,11 @@ def cmd_restart(args):
     stop_pids([p["pid"] for p in targets])
     # A killed process leaves its shared-memory port behind; a new process
     # that reuses it can stay deaf to the cluster. Clean the zombies (what no
-    # live process holds) first.
+    # live process holds) first, and start it on a fresh participant id (a
+    # fresh port), since the peers still map the old one.
     shm_clean()
     for p in targets:
+        p["participant_id"] = next_participant_id(state)
         p["pid"] = start_process(run_dir, p, args.log_level)
         p["stopped"] = False
         print("mtq: restarted %s:%d as pid %d" % (p["role"], p["id"], p["pid"]))

@@ -6,6 +6,7 @@ import signal
 import subprocess
 import time
 
+from .errors import LaunchError
 from .paths import ROOT, binary
 
 # The binary of each role, for process entries that do not name one
@@ -54,10 +55,35 @@ def alive(pid):
     return proc_state(pid) != "Z"
 
 
+# The DDS participant ids the launcher gives its processes, one fresh id at
+# every start: the peers of a killed participant keep its shared-memory port
+# mapped, and a successor on the same id (so the same port) would be deaf to
+# them. Tools and hand-started processes take the lowest free ids, below these.
+PARTICIPANT_IDS = range(20, 120)
+
+
+def next_participant_id(state):
+    """The next id of the launcher's rotation (kept in the state as
+    "next_participant_id"), skipping ids the state's processes hold."""
+    held = {p.get("participant_id") for p in state.get("processes", [])}
+    first = state.get("next_participant_id", PARTICIPANT_IDS.start)
+    n = len(PARTICIPANT_IDS)
+    for step in range(n):
+        pid = PARTICIPANT_IDS.start + (first - PARTICIPANT_IDS.start + step) % n
+        if pid not in held:
+            state["next_participant_id"] = PARTICIPANT_IDS.start + (
+                pid - PARTICIPANT_IDS.start + 1) % n
+            return pid
+    raise LaunchError("no free DDS participant id left for this host (%d processes)" % n)
+
+
 def start_process(run_dir, proc, log_level="info"):
     role, pid_id = proc["role"], proc["id"]
-    cmd = [binary(proc.get("binary") or ROLE_BINARY[role]), "--config", os.path.join(run_dir, "config.pbtxt"),
-           "--run-dir", run_dir, "--id", str(pid_id), "--log-level", log_level]
+    cmd = [binary(proc.get("binary") or ROLE_BINARY[role]), "--config",
+           os.path.join(run_dir, "config.pbtxt"), "--run-dir", run_dir, "--id", str(pid_id),
+           "--log-level", log_level]
+    if proc.get("participant_id") is not None:
+        cmd += ["--participant-id", str(proc["participant_id"])]
     out = open(os.path.join(run_dir, "logs", "%s-%d.out" % (role, pid_id)), "ab")
     p = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, start_new_session=True,
                          env=dict(os.environ, MTQ_ROOT=ROOT))

@@ -126,3 +126,38 @@ def test_a_role_without_a_binary_is_a_key_error(bin_dir):
     with pytest.raises(KeyError):
         start_process("/nonexistent", {"role": "pilot", "id": 0})
 
+
+
+def test_participant_ids_rotate_and_skip_the_ones_held():
+    from mtqlib.processes import PARTICIPANT_IDS, next_participant_id
+    state = {"processes": []}
+    first = [next_participant_id(state) for _ in range(3)]
+    assert first == [20, 21, 22]
+    state["processes"] = [{"participant_id": 23}, {"participant_id": 25}]
+    assert next_participant_id(state) == 24  # 23 is held
+    assert next_participant_id(state) == 26  # so is 25
+    # A restarted process never gets its own old id back, nor one of the last
+    # starts': the rotation goes on to the end of the range, then wraps.
+    state = {"processes": [{"participant_id": PARTICIPANT_IDS.start}],
+             "next_participant_id": PARTICIPANT_IDS.stop - 1}
+    assert next_participant_id(state) == PARTICIPANT_IDS.stop - 1
+    assert next_participant_id(state) == PARTICIPANT_IDS.start + 1
+
+
+def test_no_free_participant_id_is_an_error():
+    from mtqlib.processes import PARTICIPANT_IDS, next_participant_id
+    state = {"processes": [{"participant_id": i} for i in PARTICIPANT_IDS]}
+    with pytest.raises(LaunchError):
+        next_participant_id(state)
+
+
+def test_start_process_passes_the_participant_id(spawn, tmp_path, bin_dir):
+    bin_dir("mtq-replay", 'echo "$*"\nexec /bin/sleep 60\n')
+    run = tmp_path / "run"
+    (run / "logs").mkdir(parents=True)
+    pid = start_process(str(run), {"role": "replay", "id": 0, "participant_id": 42}, "warn")
+    spawn.adopt(pid)
+    log = run / "logs" / "replay-0.out"
+    assert wait_until(lambda: log.exists() and log.read_text().endswith("\n"))
+    assert log.read_text().rstrip().endswith("--participant-id 42")
+    stop_pids([pid], timeout=5)

@@ -1,12 +1,18 @@
 #include "acting/transition_publisher.h"
 
 #include <algorithm>
+#include <filesystem>
 
 #include <spdlog/spdlog.h>
 
 #include "core/wire_codec.h"
 
 namespace mtq::acting {
+
+std::string ActorLogDir(const std::string& run_dir, uint32_t actor_id) {
+  return (std::filesystem::path(run_dir) / "actor_log" / ("actor-" + std::to_string(actor_id)))
+      .string();
+}
 
 bool DdsBatchChannel::WaitAcknowledged(std::chrono::milliseconds timeout) {
   const auto ms = timeout.count();

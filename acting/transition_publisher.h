@@ -56,6 +56,9 @@ class DdsBatchChannel : public BatchChannel {
   std::unique_ptr<WriterType> writer_;
 };
 
+// <run_dir>/actor_log/actor-<id>: an actor's durable batch log.
+std::string ActorLogDir(const std::string& run_dir, uint32_t actor_id);
+
 struct PublisherOptions {
   dds::Identity who;
   int batch_size = 50;     // transitions per batch (actor.transitions_per_message)

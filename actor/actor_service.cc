@@ -53,6 +53,7 @@ ActorService::ActorService(ProcessContext& ctx)
   }
   RestoreEpisodeCounters();
   participant_ = std::make_unique<dds::Participant>(cfg.dds());
+  inputs_ = std::make_unique<acting::ActingInputs>(*participant_, who_);
   transitions_ = std::make_unique<acting::DdsBatchChannel>(
       std::make_unique<acting::DdsBatchChannel::WriterType>(*participant_, dds::kTransitionsTopic,
                                                             "transitions_writer"));
@@ -61,39 +62,15 @@ ActorService::ActorService(ProcessContext& ctx)
   publishing.batch_size = static_cast<int>(cfg.actor().transitions_per_message());
   publishing.first_seq = RestartSafeSeqBase();
   if (cfg.actor().durable_log()) {
-    publishing.log_dir =
-        (fs::path(ctx.run_dir()) / "actor_log" / ("actor-" + std::to_string(ctx.id()))).string();
+    publishing.log_dir = acting::ActorLogDir(ctx.run_dir(), ctx.id());
   }
   publisher_ = std::make_unique<acting::TransitionPublisher>(
       transitions_.get(), std::move(publishing),
-      acting::PublisherHooks{[this] { return Stopping(); }, [this] { return policy_.version(); },
+      acting::PublisherHooks{[this] { return Stopping(); },
+                             [this] { return inputs_->policy().version(); },
                              [this](const char* state) { status_->SetState(state); }});
   metrics_writer_ = std::make_unique<dds::Writer<wire::MetricPubSubType>>(
       *participant_, dds::kMetricsTopic, "metrics_writer");
-  policy_reader_ = std::make_unique<dds::Reader<wire::WeightsPubSubType>>(
-      *participant_, dds::kPolicyTopic, "policy_reader",
-      [this](wire::Weights& w, const dds::fdds::SampleInfo&) {
-        if (!OfRun(w.header(), who_.run_id, &drops_)) return;
-        if (w.kind() != "actor") {
-          drops_.Drop("wrong_kind", w.kind());
-          return;
-        }
-        const uint64_t before = policy_.version();
-        if (policy_.Offer(w, &drops_) && before == 0) {
-          spdlog::info("first policy received: version {}", w.version());
-        }
-      });
-  control_reader_ = std::make_unique<dds::Reader<wire::ControlPubSubType>>(
-      *participant_, dds::kControlTopic, "control_reader",
-      [this](wire::Control& c, const dds::fdds::SampleInfo&) {
-        if (!OfRun(c.header(), who_.run_id, &drops_)) return;
-        if (!ControlTargets(c, "actor", who_.id)) return;
-        if (c.command() == "stop") {
-          stop_ = true;
-        } else {
-          drops_.Drop("unknown_command", c.command());
-        }
-      });
   status_ =
       std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
 }
@@ -110,10 +87,10 @@ std::string ActorService::Counters() const {
                        {"write_waits", publisher_->write_waits()},
                        {"batches_resent", publisher_->resent()},
                        {"log_recovered", publisher_->log_recovered()},
-                       {"policy_version", policy_.version()},
+                       {"policy_version", inputs_->policy().version()},
                        {"steps_per_s", steps_per_s_.load()},
                        {"envs", envs_.size()},
-                       {"dropped", drops_.ToJson()}});
+                       {"dropped", inputs_->DropsJson()}});
 }
 
 void ActorService::StartEpisode(Env* env) {
@@ -135,7 +112,7 @@ void ActorService::StepEnv(Env* env) {
   const tasks::Observation obs = env->task->observation();
   tasks::Action a{};
   uint64_t version = 0;
-  std::shared_ptr<rl::Policy> policy = policy_.Get(&version);
+  std::shared_ptr<rl::Policy> policy = inputs_->policy().Get(&version);
   const bool random_phase = env_steps_.load() < ctx_.config().actor().random_steps();
   if (env->expert_episode) {
     a = env->expert->Act(obs);
@@ -178,11 +155,11 @@ void ActorService::EndEpisode(Env* env, const tasks::StepResult& r) {
                                          {"success", env->ep_success},
                                          {"first_success_step", env->ep_first_success},
                                          {"unstable", r.unstable},
-                                         {"policy_version", policy_.version()},
+                                         {"policy_version", inputs_->policy().version()},
                                          {"env_steps", env_steps_.load()}});
   metrics_.Write(json);
   wire::Metric m;
-  dds::FillHeader(who_, ++metric_seq_, policy_.version(), &m.header());
+  dds::FillHeader(who_, ++metric_seq_, inputs_->policy().version(), &m.header());
   m.name(env->eval_episode ? "eval_episode" : "episode");
   m.json(json);
   metrics_writer_->Write(m);

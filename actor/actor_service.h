@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "acting/policy_slot.h"
+#include "acting/acting_inputs.h"
 #include "acting/transition_publisher.h"
 #include "actor/episode_counters.h"
 #include "core/batch.h"
@@ -59,7 +59,7 @@ class ActorService {
   // nullptr: max_env_steps is spent, nothing is redone, every step counts.
   void SaveEpisodeCounters(const Env* finished);
   // A stop was asked: SIGINT/SIGTERM, or a stop control on mtq/control.
-  bool Stopping() const { return StopRequested() || stop_.load(); }
+  bool Stopping() const { return StopRequested() || (inputs_ && inputs_->stop_requested()); }
   std::string Counters() const;
 
   ProcessContext& ctx_;
@@ -74,18 +74,14 @@ class ActorService {
   std::atomic<uint64_t> env_steps_{0};
   std::atomic<uint64_t> episodes_{0};
   std::atomic<double> steps_per_s_{0};
-  std::atomic<bool> stop_{false};
-  acting::PolicySlot policy_;
-  DropTally drops_{"weights/control"};
   MetricsFile metrics_;
 
   std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<acting::ActingInputs> inputs_;  // the policy and stop commands
   // mtq/transitions; the publisher batches, logs and resends.
   std::unique_ptr<acting::DdsBatchChannel> transitions_;
   std::unique_ptr<acting::TransitionPublisher> publisher_;
   std::unique_ptr<dds::Writer<wire::MetricPubSubType>> metrics_writer_;
-  std::unique_ptr<dds::Reader<wire::WeightsPubSubType>> policy_reader_;
-  std::unique_ptr<dds::Reader<wire::ControlPubSubType>> control_reader_;
   std::unique_ptr<dds::StatusReporter> status_;
 };
 

@@ -93,6 +93,12 @@
         <reliability><kind>RELIABLE</kind><max_blocking_time><sec>1</sec></max_blocking_time></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
+      <!-- A batch the replay server's full reader queue rejected is sent again
+           after the next heartbeat: at Fast DDS's default 3 s period a drain
+           under backpressure crawled at ~3 batches/s; 50 ms keeps up. -->
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
+      </times>
     </data_writer>
     <data_reader profile_name="transitions_reader">
       <topic>

@@ -57,6 +57,7 @@ LifeActorService::LifeActorService(ProcessContext& ctx)
   task_ = tasks::MakeTask(name, options);
 
   participant_ = std::make_unique<dds::Participant>(cfg.dds());
+  inputs_ = std::make_unique<acting::ActingInputs>(*participant_, who_);
   using Channel = acting::DdsBatchChannel;
   transitions_ = std::make_unique<Channel>(std::make_unique<Channel::WriterType>(
       *participant_, dds::kTransitionsTopic, "transitions_writer"));
@@ -65,42 +66,18 @@ LifeActorService::LifeActorService(ProcessContext& ctx)
   publishing.batch_size = static_cast<int>(cfg.actor().transitions_per_message());
   publishing.first_seq = RestartSafeSeqBase();
   if (cfg.actor().durable_log()) {
-    publishing.log_dir =
-        (fs::path(ctx.run_dir()) / "actor_log" / ("actor-" + std::to_string(ctx.id()))).string();
+    publishing.log_dir = acting::ActorLogDir(ctx.run_dir(), ctx.id());
   }
   publisher_ = std::make_unique<acting::TransitionPublisher>(
       transitions_.get(), std::move(publishing),
-      acting::PublisherHooks{[this] { return Stopping(); }, [this] { return policy_.version(); },
+      acting::PublisherHooks{[this] { return Stopping(); },
+                             [this] { return inputs_->policy().version(); },
                              [this](const char* state) { status_->SetState(state); }});
   if (RoleCount(cfg.cluster(), "discriminator") > 0) {
     life_channel_ = std::make_unique<Channel>(std::make_unique<Channel::WriterType>(
         *participant_, dds::kLifeTransitionsTopic, "transitions_writer"));
     publisher_->set_copy(life_channel_.get());
   }
-  policy_reader_ = std::make_unique<dds::Reader<wire::WeightsPubSubType>>(
-      *participant_, dds::kPolicyTopic, "policy_reader",
-      [this](wire::Weights& w, const dds::fdds::SampleInfo&) {
-        if (!OfRun(w.header(), who_.run_id, &drops_)) return;
-        if (w.kind() != "actor") {
-          drops_.Drop("wrong_kind", w.kind());
-          return;
-        }
-        const uint64_t before = policy_.version();
-        if (policy_.Offer(w, &drops_) && before == 0) {
-          spdlog::info("first policy received: version {}", w.version());
-        }
-      });
-  control_reader_ = std::make_unique<dds::Reader<wire::ControlPubSubType>>(
-      *participant_, dds::kControlTopic, "control_reader",
-      [this](wire::Control& c, const dds::fdds::SampleInfo&) {
-        if (!OfRun(c.header(), who_.run_id, &drops_)) return;
-        if (!ControlTargets(c, "actor", who_.id)) return;
-        if (c.command() == "stop") {
-          stop_ = true;
-        } else {
-          drops_.Drop("unknown_command", c.command());
-        }
-      });
   status_ =
       std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
 }
@@ -116,8 +93,8 @@ std::string LifeActorService::Counters() const {
                        {"write_waits", publisher_->write_waits()},
                        {"batches_resent", publisher_->resent()},
                        {"life_write_failures", publisher_->copy_failures()},
-                       {"policy_version", policy_.version()},
-                       {"dropped", drops_.ToJson()}});
+                       {"policy_version", inputs_->policy().version()},
+                       {"dropped", inputs_->DropsJson()}});
 }
 
 int LifeActorService::Run() {
@@ -133,7 +110,7 @@ int LifeActorService::Run() {
     life_channel_->WaitForMatch(1, std::chrono::milliseconds(200));
   }
   // The life starts with the prior policy: never act before the learner's first.
-  while (policy_.version() == 0 && !Stopping()) {
+  while (inputs_->policy().version() == 0 && !Stopping()) {
     status_->SetState("waiting");
     SleepOrStop(50);
   }
@@ -154,7 +131,7 @@ int LifeActorService::Run() {
       break;
     }
     const tasks::Observation obs = task_->observation();
-    const std::shared_ptr<rl::Policy> policy = policy_.Get(nullptr);
+    const std::shared_ptr<rl::Policy> policy = inputs_->policy().Get(nullptr);
     const auto act = policy->Act(obs.data(), task_id, /*deterministic=*/false, rng_);
     const tasks::Action a{act[0], act[1], act[2], act[3]};
     const tasks::StepResult r = task_->Step(a);
@@ -180,7 +157,7 @@ int LifeActorService::Run() {
         storage::AppendResultLine((dir / "lives.jsonl").string(), storage::ResultJson(res));
     if (!error.empty()) throw std::runtime_error(error);
     spdlog::info("single life over: success {} after {} steps ({:.0f} s, policy version {})",
-                 res.success, step, res.wall_s, policy_.version());
+                 res.success, step, res.wall_s, inputs_->policy().version());
   }
   publisher_->Publish();  // after the row: a stalled learner cannot hold the result back
   status_->SetState(stopped ? "stopped" : "done");

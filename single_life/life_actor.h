@@ -13,7 +13,7 @@
 #include <random>
 #include <string>
 
-#include "acting/policy_slot.h"
+#include "acting/acting_inputs.h"
 #include "acting/transition_publisher.h"
 #include "core/dds.h"
 #include "core/process.h"
@@ -30,7 +30,7 @@ class LifeActorService {
   int Run();  // the life (or until a stop), then its row
 
  private:
-  bool Stopping() const { return StopRequested() || stop_.load(); }
+  bool Stopping() const { return StopRequested() || (inputs_ && inputs_->stop_requested()); }
   std::string Counters() const;
 
   ProcessContext& ctx_;
@@ -38,17 +38,13 @@ class LifeActorService {
   std::unique_ptr<tasks::Task> task_;
   std::mt19937_64 rng_;
   std::atomic<uint64_t> env_steps_{0};
-  std::atomic<bool> stop_{false};
-  acting::PolicySlot policy_;
-  DropTally drops_{"weights/control"};
 
   std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<acting::ActingInputs> inputs_;  // the policy and stop commands
   // mtq/transitions, and with a discriminator the same batches on
   // mtq/life_transitions.
   std::unique_ptr<acting::DdsBatchChannel> transitions_, life_channel_;
   std::unique_ptr<acting::TransitionPublisher> publisher_;
-  std::unique_ptr<dds::Reader<wire::WeightsPubSubType>> policy_reader_;
-  std::unique_ptr<dds::Reader<wire::ControlPubSubType>> control_reader_;
   std::unique_ptr<dds::StatusReporter> status_;
 };
 

@@ -14,6 +14,22 @@ std::string ActorLogDir(const std::string& run_dir, uint32_t actor_id) {
       .string();
 }
 
+std::unique_ptr<DdsBatchChannel> TransitionsChannel(dds::Participant& participant,
+                                                    const char* topic) {
+  return std::make_unique<DdsBatchChannel>(
+      std::make_unique<DdsBatchChannel::WriterType>(participant, topic, "transitions_writer"));
+}
+
+PublisherOptions ActorPublisherOptions(const dds::Identity& who, const config::ActorConfig& actor,
+                                       const std::string& run_dir) {
+  PublisherOptions o;
+  o.who = who;
+  o.batch_size = static_cast<int>(actor.transitions_per_message());
+  o.first_seq = RestartSafeSeqBase();
+  if (actor.durable_log()) o.log_dir = ActorLogDir(run_dir, who.id);
+  return o;
+}
+
 bool DdsBatchChannel::WaitAcknowledged(std::chrono::milliseconds timeout) {
   const auto ms = timeout.count();
   const eprosima::fastrtps::Duration_t d(static_cast<int32_t>(ms / 1000),
@@ -47,6 +63,17 @@ TransitionPublisher::TransitionPublisher(BatchChannel* channel, PublisherOptions
     spdlog::info("actor log: {} batches ({} transitions) of an earlier run to resend from {}",
                  recent_.size(), transitions, options_.log_dir);
   }
+}
+
+Json TransitionPublisher::CountersJson() const {
+  return Json{{"batches_sent", batches_sent()},
+              {"first_seq", incarnation_first_seq()},
+              {"seq_end", seq_end()},
+              {"transitions_sent", transitions_sent()},
+              {"write_waits", write_waits()},
+              {"batches_resent", resent()},
+              {"log_recovered", log_recovered()},
+              {"life_write_failures", copy_failures()}};
 }
 
 void TransitionPublisher::Add(const float* obs, const float* action, float reward,

@@ -16,6 +16,8 @@
 
 #include "core/batch.h"
 #include "core/dds.h"
+#include "core/json.h"
+#include "idl/config.pb.h"
 #include "storage/batch_log.h"
 
 namespace mtq::acting {
@@ -56,6 +58,11 @@ class DdsBatchChannel : public BatchChannel {
   std::unique_ptr<WriterType> writer_;
 };
 
+// A channel on `topic` (mtq/transitions, mtq/life_transitions) through a
+// transitions_writer of `participant`.
+std::unique_ptr<DdsBatchChannel> TransitionsChannel(dds::Participant& participant,
+                                                    const char* topic);
+
 // <run_dir>/actor_log/actor-<id>: an actor's durable batch log.
 std::string ActorLogDir(const std::string& run_dir, uint32_t actor_id);
 
@@ -65,6 +72,11 @@ struct PublisherOptions {
   std::string log_dir;     // the durable log's folder; empty: none
   uint64_t first_seq = 0;  // RestartSafeSeqBase(): above an earlier run's
 };
+
+// An actor process's options: its identity, actor.transitions_per_message, a
+// restart-safe first seq, and with actor.durable_log its log folder in run_dir.
+PublisherOptions ActorPublisherOptions(const dds::Identity& who, const config::ActorConfig& actor,
+                                       const std::string& run_dir);
 
 // What the acting side lends the publisher.
 struct PublisherHooks {
@@ -118,6 +130,8 @@ class TransitionPublisher {
   // counts its gaps against them).
   uint64_t incarnation_first_seq() const { return incarnation_first_seq_; }
   uint64_t seq_end() const { return seq_end_.load(); }
+  // The counters above for the acting process's status.
+  Json CountersJson() const;
 
  private:
   bool Stopping() const { return hooks_.stopping(); }

@@ -54,18 +54,9 @@ ActorService::ActorService(ProcessContext& ctx)
   RestoreEpisodeCounters();
   participant_ = std::make_unique<dds::Participant>(cfg.dds());
   inputs_ = std::make_unique<acting::ActingInputs>(*participant_, who_);
-  transitions_ = std::make_unique<acting::DdsBatchChannel>(
-      std::make_unique<acting::DdsBatchChannel::WriterType>(*participant_, dds::kTransitionsTopic,
-                                                            "transitions_writer"));
-  acting::PublisherOptions publishing;
-  publishing.who = who_;
-  publishing.batch_size = static_cast<int>(cfg.actor().transitions_per_message());
-  publishing.first_seq = RestartSafeSeqBase();
-  if (cfg.actor().durable_log()) {
-    publishing.log_dir = acting::ActorLogDir(ctx.run_dir(), ctx.id());
-  }
+  transitions_ = acting::TransitionsChannel(*participant_, dds::kTransitionsTopic);
   publisher_ = std::make_unique<acting::TransitionPublisher>(
-      transitions_.get(), std::move(publishing),
+      transitions_.get(), acting::ActorPublisherOptions(who_, cfg.actor(), ctx.run_dir()),
       acting::PublisherHooks{[this] { return Stopping(); },
                              [this] { return inputs_->policy().version(); },
                              [this](const char* state) { status_->SetState(state); }});
@@ -78,19 +69,14 @@ ActorService::ActorService(ProcessContext& ctx)
 ActorService::~ActorService() { status_.reset(); }
 
 std::string ActorService::Counters() const {
-  return JsonText(Json{{"env_steps", env_steps_.load()},
-                       {"episodes", episodes_.load()},
-                       {"batches_sent", publisher_->batches_sent()},
-                       {"first_seq", publisher_->incarnation_first_seq()},
-                       {"seq_end", publisher_->seq_end()},
-                       {"transitions_sent", publisher_->transitions_sent()},
-                       {"write_waits", publisher_->write_waits()},
-                       {"batches_resent", publisher_->resent()},
-                       {"log_recovered", publisher_->log_recovered()},
-                       {"policy_version", inputs_->policy().version()},
-                       {"steps_per_s", steps_per_s_.load()},
-                       {"envs", envs_.size()},
-                       {"dropped", inputs_->DropsJson()}});
+  Json j = publisher_->CountersJson();
+  j["env_steps"] = env_steps_.load();
+  j["episodes"] = episodes_.load();
+  j["policy_version"] = inputs_->policy().version();
+  j["steps_per_s"] = steps_per_s_.load();
+  j["envs"] = envs_.size();
+  j["dropped"] = inputs_->DropsJson();
+  return JsonText(j);
 }
 
 void ActorService::StartEpisode(Env* env) {

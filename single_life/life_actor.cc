@@ -58,24 +58,14 @@ LifeActorService::LifeActorService(ProcessContext& ctx)
 
   participant_ = std::make_unique<dds::Participant>(cfg.dds());
   inputs_ = std::make_unique<acting::ActingInputs>(*participant_, who_);
-  using Channel = acting::DdsBatchChannel;
-  transitions_ = std::make_unique<Channel>(std::make_unique<Channel::WriterType>(
-      *participant_, dds::kTransitionsTopic, "transitions_writer"));
-  acting::PublisherOptions publishing;
-  publishing.who = who_;
-  publishing.batch_size = static_cast<int>(cfg.actor().transitions_per_message());
-  publishing.first_seq = RestartSafeSeqBase();
-  if (cfg.actor().durable_log()) {
-    publishing.log_dir = acting::ActorLogDir(ctx.run_dir(), ctx.id());
-  }
+  transitions_ = acting::TransitionsChannel(*participant_, dds::kTransitionsTopic);
   publisher_ = std::make_unique<acting::TransitionPublisher>(
-      transitions_.get(), std::move(publishing),
+      transitions_.get(), acting::ActorPublisherOptions(who_, cfg.actor(), ctx.run_dir()),
       acting::PublisherHooks{[this] { return Stopping(); },
                              [this] { return inputs_->policy().version(); },
                              [this](const char* state) { status_->SetState(state); }});
   if (RoleCount(cfg.cluster(), "discriminator") > 0) {
-    life_channel_ = std::make_unique<Channel>(std::make_unique<Channel::WriterType>(
-        *participant_, dds::kLifeTransitionsTopic, "transitions_writer"));
+    life_channel_ = acting::TransitionsChannel(*participant_, dds::kLifeTransitionsTopic);
     publisher_->set_copy(life_channel_.get());
   }
   status_ =
@@ -85,16 +75,11 @@ LifeActorService::LifeActorService(ProcessContext& ctx)
 LifeActorService::~LifeActorService() { status_.reset(); }
 
 std::string LifeActorService::Counters() const {
-  return JsonText(Json{{"env_steps", env_steps_.load()},
-                       {"batches_sent", publisher_->batches_sent()},
-                       {"first_seq", publisher_->incarnation_first_seq()},
-                       {"seq_end", publisher_->seq_end()},
-                       {"transitions_sent", publisher_->transitions_sent()},
-                       {"write_waits", publisher_->write_waits()},
-                       {"batches_resent", publisher_->resent()},
-                       {"life_write_failures", publisher_->copy_failures()},
-                       {"policy_version", inputs_->policy().version()},
-                       {"dropped", inputs_->DropsJson()}});
+  Json j = publisher_->CountersJson();
+  j["env_steps"] = env_steps_.load();
+  j["policy_version"] = inputs_->policy().version();
+  j["dropped"] = inputs_->DropsJson();
+  return JsonText(j);
 }
 
 int LifeActorService::Run() {

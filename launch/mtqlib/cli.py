@@ -21,7 +21,7 @@ import argparse
 import os
 import sys
 
-from .cluster import cmd_down, cmd_hosts, cmd_restart, cmd_status, cmd_up
+from .cluster import cmd_down, cmd_hosts, cmd_restart, cmd_status, cmd_topic, cmd_up
 from .demo import cmd_demo
 from .errors import LaunchError
 from .lives import cmd_protocol, cmd_report, cmd_single_life
@@ -31,7 +31,7 @@ from .suite import cmd_test
 # Each returns its exit status (None: 0) or raises LaunchError.
 COMMANDS = {"single-life": cmd_single_life, "report": cmd_report, "protocol": cmd_protocol,
             "up": cmd_up, "hosts": cmd_hosts, "down": cmd_down, "status": cmd_status,
-            "restart": cmd_restart, "test": cmd_test, "demo": cmd_demo}
+            "restart": cmd_restart, "topic": cmd_topic, "test": cmd_test, "demo": cmd_demo}
 
 
 def parser():
@@ -53,6 +53,12 @@ def parser():
     p.add_argument("--run-dir")
     p.add_argument("--json", action="store_true")
     p.add_argument("--wait-ms", type=int, default=5000)
+    p = sub.add_parser("topic", help="list, echo, hz or bw of the run's DDS topics (mtq-topic)")
+    p.add_argument("verb", choices=["list", "echo", "hz", "bw"])
+    p.add_argument("topic", nargs="?", help="e.g. mtq/transitions (all verbs but list)")
+    p.add_argument("--run-dir")
+    p.add_argument("--seconds", type=int, default=0, help="stop after N s (0: until Ctrl-C)")
+    p.add_argument("--window", type=int, default=100, help="samples per hz/bw estimate")
     p = sub.add_parser("restart")
     p.add_argument("target", help="role or role:id")
     p.add_argument("--run-dir")

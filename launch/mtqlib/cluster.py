@@ -12,8 +12,8 @@ import time
 
 from .errors import LaunchError
 from .paths import ROOT, binary, current_run
-from .processes import (alive, cmdline, next_participant_id, shm_clean, start_process,
-                        stop_pids)
+from .processes import (alive, cmdline, next_participant_id, run_tool, shm_clean,
+                        start_process, stop_pids)
 
 # Start order: servers first so clients find them.
 ROLE_ORDER = ["replay", "learner", "discriminator", "actor", "heartbeat"]
@@ -245,6 +245,20 @@ def cmd_status(args):
         for r in rows:
             print("%-16s %-8d %-8s %-9s %s" % ("%s:%d" % (r["role"], r["id"]), r["pid"],
                                               r["alive"], r["state"], json.dumps(r["counters"])))
+
+
+def cmd_topic(args):
+    """mtq-topic on a run (the current one unless --run-dir): its config, its
+    domain, logs under the run's tmp/; no --config needed."""
+    run_dir = current_run(args.run_dir)
+    config = os.path.join(run_dir, "config.pbtxt")
+    if not os.path.exists(config):
+        raise LaunchError("%s has no config.pbtxt; was it started with `mtq up`?" % run_dir)
+    argv = ["--config", config, "--run-dir", os.path.join(run_dir, "tmp"), "--log-level", "warn",
+            "--seconds", str(args.seconds), "--window", str(args.window), args.verb]
+    if args.topic:
+        argv.append(args.topic)
+    return run_tool("mtq-topic", *argv).returncode
 
 
 def cmd_restart(args):

@@ -161,6 +161,23 @@ def test_restart_starts_the_role_anew(spawn, tmp_path, bin_dir, mtq):
     r = mtq("restart", "learner", "--run-dir", run)
     assert (r.returncode, r.stdout) == (1, "")
     assert r.stderr == "mtq: error: no process learner in %s\n" % run
+    # The restarted process is on a fresh DDS participant id.
+    assert new["participant_id"] not in (None, load_state(str(run))["processes"][1].get(
+        "participant_id"))
+
+
+def test_topic_runs_mtq_topic_on_the_runs_config(tmp_path, bin_dir, mtq):
+    bin_dir("mtq-topic", 'echo "$*"\n')
+    run = tmp_path / "run"
+    run.mkdir()
+    r = mtq("topic", "hz", "mtq/transitions", "--run-dir", run, "--seconds", 3)
+    assert r.returncode == 1 and "has no config.pbtxt" in r.stderr
+    (run / "config.pbtxt").write_text("run_id: \"x\"\n")
+    r = mtq("topic", "hz", "mtq/transitions", "--run-dir", run, "--seconds", 3)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout == "--config %s/config.pbtxt --run-dir %s/tmp --log-level warn --seconds 3 " \
+        "--window 100 hz mtq/transitions\n" % (run, run)
+    assert mtq("topic", "frobnicate", "--run-dir", run).returncode == 2
 
 
 def test_current_run(tmp_path, monkeypatch):

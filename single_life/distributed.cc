@@ -52,7 +52,9 @@ mtq::config::RunConfig DistributedLifeConfig(const mtq::config::RunConfig& base,
   c.mutable_env()->clear_tasks();
   c.mutable_env()->add_tasks(task);
   c.mutable_env()->set_mask_goal(mask_goal);
-  if (c.env().novelty_radius() <= 0) c.mutable_env()->set_novelty_radius(0.3f);
+  if (c.env().novelty_radius() <= 0) {
+    c.mutable_env()->set_novelty_radius(mtq::tasks::kSeedNoveltyRadius);
+  }
   // The learner starts from the prior's checkpoint: build it the way the prior was built.
   *c.mutable_sac() = prior_checkpoint != nullptr
                          ? mtq::rl::WithArchitectureOf(*prior_checkpoint, base.sac())

@@ -160,6 +160,15 @@ void MixedBuffer::Sample(int n, uint64_t* rng, mtq::Batch* out, bool online_only
   }
 }
 
+tasks::TaskOptions LifeTaskOptions(const config::RunConfig& cfg) {
+  tasks::TaskOptions options = tasks::OptionsFromConfig(cfg.env());
+  options.layout = tasks::LayoutKind::kNominal;  // the novelty is always around nominal
+  if (options.novelty_radius <= 0) options.novelty_radius = tasks::kSeedNoveltyRadius;
+  options.max_episode_steps =
+      static_cast<int>(std::min<uint64_t>(cfg.single_life().max_steps(), INT_MAX));
+  return options;
+}
+
 storage::LifeResult RunLife(const LifeOptions& o) {
   if (!o.prior) throw std::invalid_argument("RunLife: no prior");
   const auto t0 = std::chrono::steady_clock::now();
@@ -171,11 +180,8 @@ storage::LifeResult RunLife(const LifeOptions& o) {
   // The life task's share of D's prior samples and of SAC batches (< 0: uniform).
   const bool shared = sl.own_task_share() >= 0 && o.method != SL::QWALE_SINGLE_TASK;
 
-  mtq::tasks::TaskOptions topt = mtq::tasks::OptionsFromConfig(cfg.env());
-  topt.layout = mtq::tasks::LayoutKind::kNominal;  // the novelty is always around nominal
-  topt.novelty_radius = cfg.env().novelty_radius() > 0 ? cfg.env().novelty_radius() : 0.3f;
+  mtq::tasks::TaskOptions topt = LifeTaskOptions(cfg);
   topt.mask_goal = o.mask_goal;
-  topt.max_episode_steps = static_cast<int>(std::min<uint64_t>(sl.max_steps(), INT_MAX));
   auto task = mtq::tasks::MakeTask(o.task, topt);
   const int tid = task->id();
   if (tid >= static_cast<int>(cfg.sac().num_tasks()))

@@ -38,6 +38,7 @@
 #include "idl/checkpoint.pb.h"
 #include "idl/config.pb.h"
 #include "storage/life_result.h"
+#include "tasks/task.h"
 
 namespace mtq::single_life {
 
@@ -53,6 +54,11 @@ struct Prior {
 };
 // Reads <dir>/prior.mtqd and <dir>/checkpoint.bin. Throws std::runtime_error.
 Prior LoadPrior(const std::string& dir);
+
+// A life's task options, lockstep and distributed alike: cfg.env around the
+// nominal layout, objects moved within env.novelty_radius (the seed's 0.3 m
+// when unset), one episode of up to single_life.max_steps.
+tasks::TaskOptions LifeTaskOptions(const config::RunConfig& cfg);
 
 struct LifeOptions {
   mtq::config::RunConfig config;  // env, sac, discriminator, single_life

@@ -2,13 +2,13 @@
 
 #include <algorithm>
 #include <chrono>
-#include <climits>
 #include <filesystem>
 
 #include <spdlog/spdlog.h>
 
 #include "core/config.h"
 #include "core/json.h"
+#include "single_life/life.h"
 #include "storage/life_result.h"
 
 namespace mtq::single_life {
@@ -49,12 +49,7 @@ LifeActorService::LifeActorService(ProcessContext& ctx)
                                      "' is unknown or its id is not below sac.num_tasks " +
                                      std::to_string(cfg.sac().num_tasks()));
   }
-  tasks::TaskOptions options = tasks::OptionsFromConfig(cfg.env());
-  options.layout = tasks::LayoutKind::kNominal;  // the novelty is always around nominal
-  if (options.novelty_radius <= 0) options.novelty_radius = 0.3f;
-  options.max_episode_steps =
-      static_cast<int>(std::min<uint64_t>(cfg.single_life().max_steps(), INT_MAX));
-  task_ = tasks::MakeTask(name, options);
+  task_ = tasks::MakeTask(name, LifeTaskOptions(cfg));
 
   participant_ = std::make_unique<dds::Participant>(cfg.dds());
   inputs_ = std::make_unique<acting::ActingInputs>(*participant_, who_);

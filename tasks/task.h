@@ -43,6 +43,10 @@ enum class LayoutKind {
   kMetaWorld,  // a fresh draw from Meta-World v2's own ranges (TaskSpec) per seed
 };
 
+// The seed's single-life novelty: objects moved within 0.3 m of the training
+// layout (TaskOptions::novelty_radius when a config leaves it at 0).
+inline constexpr float kSeedNoveltyRadius = 0.3f;
+
 struct TaskOptions {
   LayoutKind layout = LayoutKind::kNominal;
   // kNominal only. 0 = fixed training layout; r > 0 = objects (and the goal

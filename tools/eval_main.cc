@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
           options.layout = mtq::tasks::LayoutKind::kMetaWorld;
         } else if (layout == "novelty") {
           options.layout = mtq::tasks::LayoutKind::kNominal;
-          options.novelty_radius = 0.3f;
+          options.novelty_radius = mtq::tasks::kSeedNoveltyRadius;
         } else if (!layout.empty()) {
           throw mtq::FlagError("--layout: '" + layout + "' is not training, random or novelty");
         }

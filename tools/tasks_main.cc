@@ -124,7 +124,7 @@ int RunBench(const Args& a) {
 }
 
 int Coverage(const Args& a) {
-  const float r = a.novelty > 0 ? a.novelty : 0.3f;
+  const float r = a.novelty > 0 ? a.novelty : mtq::tasks::kSeedNoveltyRadius;
   std::printf("%-22s %9s %9s %9s %11s %11s   (novelty r = %.2f m, %d layouts per task)\n", "task",
               "object", "goal", "both", "median_d_m", "p90_d_m", r, a.samples);
   for (const auto& n : Selected(a)) {

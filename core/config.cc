@@ -127,6 +127,13 @@ void CheckCluster(const LoadedConfig& loaded) {
       loaded.Fail(path + ".id", "duplicate process " + p.role() + ":" + std::to_string(p.id()));
     }
   }
+  // One file serves every process of the cluster: one id in it would be
+  // every process's, and all but the first would clash.
+  if (loaded.config().dds().has_participant_id()) {
+    loaded.Fail("dds.participant_id",
+                "is per process (--participant-id, which the launcher sets), not a run-config "
+                "field");
+  }
   const auto& wind = loaded.config().env().dynamics().wind();
   if (wind.size() != 0 && wind.size() != 3) {
     loaded.Fail("env.dynamics.wind",

@@ -43,6 +43,7 @@ mtq::config::RunConfig DistributedLifeConfig(const mtq::config::RunConfig& base,
   c.set_run_id("life-" + LifeDirName(task, method, mask_goal, seed));
   c.set_seed(base.seed() * 1000003 + seed);
   *c.mutable_dds() = base.dds();
+  c.mutable_dds()->clear_participant_id();  // each of the life's processes gets its own
   auto* cluster = c.mutable_cluster();
   for (const char* role : {"replay", "learner", "discriminator", "actor"}) {
     if (!qwale && std::string(role) == "discriminator") continue;

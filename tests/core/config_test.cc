@@ -79,6 +79,18 @@ TEST(ConfigTest, MissingFileIsAClearError) {
   EXPECT_THROW(LoadRunConfig("/nonexistent/run.pbtxt"), ConfigError);
 }
 
+// A participant id in the one file of a cluster would be every process's.
+TEST(ConfigTest, AParticipantIdIsNotARunConfigField) {
+  try {
+    ParseRunConfig("dds {\n  participant_id: 30\n}\n", "p.pbtxt");
+    FAIL() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("p.pbtxt:2:"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("dds.participant_id"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(ParseRunConfig("dds { domain_id: 3 }", "p.pbtxt"));
+}
+
 TEST(ConfigTest, WindNeedsThreeValues) {
   EXPECT_THROW(ParseRunConfig("env { dynamics { wind: 1 wind: 2 } }", "w.pbtxt"), ConfigError);
   EXPECT_NO_THROW(ParseRunConfig("env { dynamics { wind: 1 wind: 2 wind: 0 } }", "w.pbtxt"));

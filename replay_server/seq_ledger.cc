@@ -6,25 +6,25 @@ bool SeqLedger::IsNew(uint32_t actor, uint64_t first_seq) const {
   return accounts_.find({actor, first_seq}) == accounts_.end();
 }
 
+storage::SeqAccount& SeqLedger::AccountOf(uint32_t actor, uint64_t first_seq) {
+  auto [it, added] = accounts_.try_emplace({actor, first_seq});
+  if (added) it->second.next_seq = first_seq;
+  return it->second;
+}
+
 void SeqLedger::Start(const storage::IncarnationStart& start) {
-  auto [it, added] = accounts_.try_emplace({start.actor, start.first_seq});
-  if (added) it->second.next_seq = start.first_seq;
+  AccountOf(start.actor, start.first_seq);
 }
 
 void SeqLedger::Record(uint32_t actor, uint64_t first_seq, uint64_t seq, bool accepted) {
   storage::SeqAccount* a = nullptr;
   if (first_seq != 0 && first_seq <= seq) {
-    Start({actor, first_seq});
-    a = &accounts_[{actor, first_seq}];
+    a = &AccountOf(actor, first_seq);
   } else {
     // The newest incarnation of this actor that starts at or below seq.
     auto it = accounts_.upper_bound({actor, seq});
-    if (it != accounts_.begin() && std::prev(it)->first.first == actor) {
-      a = &std::prev(it)->second;
-    } else {
-      Start({actor, seq});
-      a = &accounts_[{actor, seq}];
-    }
+    a = it != accounts_.begin() && std::prev(it)->first.first == actor ? &std::prev(it)->second
+                                                                       : &AccountOf(actor, seq);
   }
   if (seq < a->next_seq) return;  // counted already
   a->gaps += seq - a->next_seq;

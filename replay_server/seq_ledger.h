@@ -40,6 +40,9 @@ class SeqLedger {
   Json ToJson() const;
 
  private:
+  // The account of (actor, first_seq), opened at first_seq when new.
+  storage::SeqAccount& AccountOf(uint32_t actor, uint64_t first_seq);
+
   storage::SeqAccounts accounts_;
 };
 

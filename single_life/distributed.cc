@@ -14,9 +14,10 @@ bool RunsDistributed(storage::Method m) {
   return m == SL::MT_QWALE || m == SL::MT_SAC_FINETUNE || m == SL::MT_QWALE_ENV_REWARD;
 }
 
-std::string LifeDirName(const std::string& task, storage::Method m, bool mask_goal, uint64_t seed) {
+std::string LifeDirName(const std::string& task, storage::Method m, bool mask_goal, uint64_t seed,
+                        const std::string& novelty) {
   return task + "_" + storage::MethodName(m) + "_" + (mask_goal ? "on" : "off") + "_" +
-         std::to_string(seed);
+         std::to_string(seed) + (novelty == tasks::kSeedNovelty ? "" : "_" + novelty);
 }
 
 mtq::config::RunConfig DistributedLifeConfig(const mtq::config::RunConfig& base,
@@ -40,7 +41,7 @@ mtq::config::RunConfig DistributedLifeConfig(const mtq::config::RunConfig& base,
   const SL& sl = base.single_life();
 
   mtq::config::RunConfig c;
-  c.set_run_id("life-" + LifeDirName(task, method, mask_goal, seed));
+  c.set_run_id("life-" + LifeDirName(task, method, mask_goal, seed, sl.novelty()));
   c.set_seed(base.seed() * 1000003 + seed);
   *c.mutable_dds() = base.dds();
   c.mutable_dds()->clear_participant_id();  // each of the life's processes gets its own

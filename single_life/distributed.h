@@ -56,7 +56,8 @@ mtq::config::RunConfig DistributedLifeConfig(
     const mtq::ckpt::Checkpoint* prior_checkpoint = nullptr);
 
 // A file-name-safe form of ResultKey: "drawer-close_mt-qwale_off_100000".
-std::string LifeDirName(const std::string& task, storage::Method m, bool mask_goal, uint64_t seed);
+std::string LifeDirName(const std::string& task, storage::Method m, bool mask_goal, uint64_t seed,
+                        const std::string& novelty);
 
 }  // namespace mtq::single_life
 

@@ -1,5 +1,7 @@
 #include "single_life/life.h"
 
+#include "tasks/novelty.h"
+
 #include <algorithm>
 #include <chrono>
 #include <climits>
@@ -162,8 +164,7 @@ void MixedBuffer::Sample(int n, uint64_t* rng, mtq::Batch* out, bool online_only
 
 tasks::TaskOptions LifeTaskOptions(const config::RunConfig& cfg) {
   tasks::TaskOptions options = tasks::OptionsFromConfig(cfg.env());
-  options.layout = tasks::LayoutKind::kNominal;  // the novelty is always around nominal
-  if (options.novelty_radius <= 0) options.novelty_radius = tasks::kSeedNoveltyRadius;
+  tasks::ApplyNovelty(cfg.single_life().novelty(), &options);
   options.max_episode_steps =
       static_cast<int>(std::min<uint64_t>(cfg.single_life().max_steps(), INT_MAX));
   return options;
@@ -189,7 +190,7 @@ storage::LifeResult RunLife(const LifeOptions& o) {
                                 ") outside the prior's num_tasks");
   task->Reset(o.seed);
 
-  storage::LifeResult res = storage::BeginLife(*task, o.method, o.mask_goal, o.seed);
+  storage::LifeResult res = storage::BeginLife(*task, o.method, o.mask_goal, o.seed, sl.novelty());
 
   const mtq::config::SacConfig sac_cfg =
       mtq::rl::WithArchitectureOf(o.prior->checkpoint, cfg.sac());

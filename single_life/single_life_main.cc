@@ -1,7 +1,8 @@
 // mtq-single-life: the single-life experiments, in-process and in lockstep.
 //   mtq-single-life --config deploy/configs/single_life.pbtxt --run-dir RUN
 //       [--masking both|on|off] [--tasks a,b] [--trials N] [--max-steps N]
-//       [--methods mt-qwale,mt-sac-finetune] [--prior-dir DIR] [--plan-distributed]
+//       [--methods mt-qwale,mt-sac-finetune] [--prior-dir DIR] [--novelty SPEC]
+//       [--plan-distributed]
 // Runs tasks x trials x methods x maskings, one life each, and appends one JSON
 // line per life to RUN/results/lives.jsonl. Resumable: lives already in the
 // file (task, method, masking, seed) are skipped.
@@ -22,6 +23,7 @@
 #include "google/protobuf/text_format.h"
 #include "single_life/distributed.h"
 #include "single_life/life.h"
+#include "tasks/novelty.h"
 #include "tasks/task.h"
 
 namespace {
@@ -40,7 +42,7 @@ std::vector<std::string> Split(const std::string& s) {
 int main(int argc, char** argv) {
   namespace fs = std::filesystem;
   namespace sl = mtq::single_life;
-  std::string masking = "both", tasks_flag, methods_flag, prior_dir_flag;
+  std::string masking = "both", tasks_flag, methods_flag, prior_dir_flag, novelty_flag;
   int64_t trials = 0, max_steps = 0;
   bool plan_distributed = false;
   return mtq::RunProcess(
@@ -50,6 +52,15 @@ int main(int argc, char** argv) {
         auto* slc = cfg.mutable_single_life();
         if (trials > 0) slc->set_trials_per_task(static_cast<uint32_t>(trials));
         if (max_steps > 0) slc->set_max_steps(static_cast<uint64_t>(max_steps));
+        if (!novelty_flag.empty()) slc->set_novelty(novelty_flag);
+        try {
+          mtq::tasks::ParseNovelty(slc->novelty());
+        } catch (const std::invalid_argument& e) {
+          throw mtq::FlagError(std::string(novelty_flag.empty() ? "single_life.novelty"
+                                                                : "--novelty") +
+                               ": " + e.what());
+        }
+        spdlog::info("novelty {}", slc->novelty());
         if (slc->lockstep_k() == 0 && !plan_distributed)
           spdlog::warn(
               "lockstep_k 0: the asynchronous mode is `launch/mtq single-life --distributed`; "
@@ -116,7 +127,7 @@ int main(int argc, char** argv) {
               for (mtq::storage::Method m : methods) {
                 ++index;
                 if (mtq::StopRequested()) return 130;
-                const std::string key = mtq::storage::ResultKey(t, m, mask, seed);
+                const std::string key = mtq::storage::ResultKey(t, m, mask, seed, slc->novelty());
                 if (done.count(key)) {
                   ++skipped;
                   continue;
@@ -130,7 +141,7 @@ int main(int argc, char** argv) {
                     continue;
                   }
                   const fs::path dir =
-                      fs::path(ctx.run_dir()) / "lives" / sl::LifeDirName(t, m, mask, seed);
+                      fs::path(ctx.run_dir()) / "lives" / sl::LifeDirName(t, m, mask, seed, slc->novelty());
                   fs::create_directories(dir);
                   const auto life = sl::DistributedLifeConfig(cfg, t, m, mask, seed, prior_dir,
                                                               &prior.checkpoint);
@@ -188,6 +199,9 @@ int main(int argc, char** argv) {
             "methods", &methods_flag,
             "comma-separated: mt-qwale,mt-sac-finetune,mt-sac-frozen,qwale-single-task,"
             "mt-qwale-env-reward");
+        flags->AddString("novelty", &novelty_flag,
+                         "what is new in the life's world: layout (default, the seed's), "
+                         "gravity-0.5, gravity-1.5, wind, friction-0.3, mass-3, or layout+NAME");
         flags->AddString("prior-dir", &prior_dir_flag,
                          "prior folder (default single_life.prior_dir)");
         flags->AddBool("plan-distributed", &plan_distributed,

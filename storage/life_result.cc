@@ -14,9 +14,11 @@
 
 namespace mtq::storage {
 
-LifeResult BeginLife(const mtq::tasks::Task& task, Method m, bool mask_goal, uint64_t seed) {
+LifeResult BeginLife(const mtq::tasks::Task& task, Method m, bool mask_goal, uint64_t seed,
+                     const std::string& novelty) {
   LifeResult r;
   r.task = task.name();
+  r.novelty = novelty;
   r.method = m;
   r.mask_goal = mask_goal;
   r.seed = seed;
@@ -67,8 +69,10 @@ bool UsesDiscriminator(Method m) {
   return m == SL::MT_QWALE || m == SL::QWALE_SINGLE_TASK || m == SL::MT_QWALE_ENV_REWARD;
 }
 
-std::string ResultKey(const std::string& task, Method m, bool mask_goal, uint64_t seed) {
-  return task + "|" + MethodName(m) + "|" + (mask_goal ? "on" : "off") + "|" + std::to_string(seed);
+std::string ResultKey(const std::string& task, Method m, bool mask_goal, uint64_t seed,
+                      const std::string& novelty) {
+  return task + "|" + MethodName(m) + "|" + (mask_goal ? "on" : "off") + "|" +
+         std::to_string(seed) + (novelty == mtq::tasks::kSeedNovelty ? "" : "|" + novelty);
 }
 
 std::string ResultKey(const std::string& line) {
@@ -84,7 +88,8 @@ std::string ResultKey(const std::string& line) {
   };
   const std::string t = text("task"), m = text("method"), k = text("masking"), s = text("seed");
   if (t.empty() || m.empty() || k.empty() || s.empty()) return "";
-  return t + "|" + m + "|" + k + "|" + s;
+  const std::string n = text("novelty");
+  return t + "|" + m + "|" + k + "|" + s + (n.empty() || n == mtq::tasks::kSeedNovelty ? "" : "|" + n);
 }
 
 std::string AppendResultLine(const std::string& path, const std::string& json) {
@@ -113,6 +118,7 @@ std::string ResultJson(const LifeResult& r) {
   for (const auto& p : r.trajectory) trajectory.push_back({mm(p[0]), mm(p[1]), mm(p[2])});
   const Json row{{"task", r.task},
                  {"task_id", mtq::tasks::TaskId(r.task)},
+                 {"novelty", r.novelty},
                  {"method", MethodName(r.method)},
                  {"masking", r.mask_goal ? "on" : "off"},
                  {"seed", r.seed},

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "idl/config.pb.h"
+#include "tasks/novelty.h"
 #include "tasks/task.h"
 
 namespace mtq::storage {
@@ -26,6 +27,7 @@ bool UsesDiscriminator(Method m);
 
 struct LifeResult {
   std::string task;
+  std::string novelty = mtq::tasks::kSeedNovelty;  // SingleLifeConfig.novelty
   Method method = mtq::config::SingleLifeConfig::MT_QWALE;
   bool mask_goal = false;
   uint64_t seed = 0;
@@ -41,8 +43,9 @@ struct LifeResult {
 };
 
 // The row's header for `task`, just Reset to `seed` (its novel layout and true
-// goal), with the trajectory's first point.
-LifeResult BeginLife(const mtq::tasks::Task& task, Method m, bool mask_goal, uint64_t seed);
+// goal) in the world of `novelty`, with the trajectory's first point.
+LifeResult BeginLife(const mtq::tasks::Task& task, Method m, bool mask_goal, uint64_t seed,
+                     const std::string& novelty);
 // Appends the tcp (end-effector) position to the trajectory.
 void RecordTcp(const mtq::tasks::Task& task, LifeResult* r);
 
@@ -54,10 +57,13 @@ std::string ResultJson(const LifeResult& r);
 // (a full disk), a newline first, so that the new row is a line of its own.
 // Returns "" or what failed.
 std::string AppendResultLine(const std::string& path, const std::string& json);
-// Key "task|method|masking|seed" of a JSON line written by ResultJson ("" if
-// the line is not one, or not whole: a resumed run redoes a cut row's life).
+// Key "task|method|masking|seed", with "|novelty" when that is not the
+// seed's layout novelty (rows without the field are the seed's), of a JSON
+// line written by ResultJson ("" if the line is not one, or not whole: a
+// resumed run redoes a cut row's life).
 std::string ResultKey(const std::string& json_line);
-std::string ResultKey(const std::string& task, Method m, bool mask_goal, uint64_t seed);
+std::string ResultKey(const std::string& task, Method m, bool mask_goal, uint64_t seed,
+                      const std::string& novelty = mtq::tasks::kSeedNovelty);
 
 }  // namespace mtq::storage
 

@@ -14,6 +14,7 @@ add_library(mtq_tasks STATIC
   push.cc
   button_press_topdown.cc
   reach.cc
+  novelty.cc
 )
 mtq_target_defaults(mtq_tasks)
 target_link_libraries(mtq_tasks PUBLIC mujoco::mujoco mtq_proto)

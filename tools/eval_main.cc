@@ -1,6 +1,7 @@
 // mtq-eval: evaluates a learned MT-SAC policy with Meta-World's protocol
 // (deterministic actions, a success at any step of a full-length episode).
-//   mtq-eval --checkpoint FILE [--layout training|random|novelty] [--episodes 50] [--json]
+//   mtq-eval --checkpoint FILE [--layout training|random|novelty] [--dynamics NAME]
+//            [--episodes 50] [--json]
 //   mtq-eval --config run.pbtxt --run-dir RUN [...]   (the newest checkpoint of the run)
 // A checkpoint carries its SAC configuration, so --checkpoint needs no config.
 // --layout: training = each task's fixed training layout; random = a new draw
@@ -16,13 +17,14 @@
 #include "core/process.h"
 #include "rl/checkpointer.h"
 #include "rl/policy_eval.h"
+#include "tasks/novelty.h"
 
 int main(int argc, char** argv) {
   int64_t episodes = 5;
   double novelty = -1;
   bool json = false;
   bool stochastic = false;
-  std::string checkpoint, layout;
+  std::string checkpoint, layout, dynamics;
   return mtq::RunProcess(
       argc, argv, "eval", "Evaluates a checkpoint (or the newest one of a run).",
       [&](mtq::ProcessContext& ctx) {
@@ -60,6 +62,13 @@ int main(int argc, char** argv) {
           options.layout = mtq::tasks::LayoutKind::kNominal;
           options.novelty_radius = static_cast<float>(novelty);
         }
+        if (!dynamics.empty()) {
+          try {
+            mtq::tasks::ApplyDynamicsPreset(dynamics, &options);
+          } catch (const std::invalid_argument& e) {
+            throw mtq::FlagError(std::string("--dynamics: ") + e.what());
+          }
+        }
         const std::string where =
             options.layout == mtq::tasks::LayoutKind::kMetaWorld
                 ? "Meta-World's random layouts"
@@ -80,6 +89,9 @@ int main(int argc, char** argv) {
         flags->AddInt("episodes", &episodes, "episodes per task");
         flags->AddString("layout", &layout, "training | random | novelty (default: the config's)");
         flags->AddDouble("novelty", &novelty, "novelty radius in m (implies the nominal layout)");
+        flags->AddString("dynamics", &dynamics,
+                         "a dynamics preset of tasks/novelty.h: gravity-0.5, gravity-1.5, wind, "
+                         "friction-0.3, mass-3");
         flags->AddBool("json", &json, "print JSON");
         flags->AddBool("stochastic", &stochastic, "sample actions instead of taking the mean");
         flags->AddString("checkpoint", &checkpoint, "a checkpoint file (default: the newest)");

@@ -89,6 +89,8 @@ def parser():
     p.add_argument("--methods", help="comma-separated: mt-qwale,mt-sac-finetune,mt-sac-frozen,"
                    "qwale-single-task,mt-qwale-env-reward")
     p.add_argument("--prior-dir")
+    p.add_argument("--novelty", help="what is new in the life's world: layout (default, the "
+                   "seed's), gravity-0.5, gravity-1.5, wind, friction-0.3, mass-3, or layout+NAME")
     p.add_argument("--distributed", action="store_true",
                    help="asynchronous: each life a DDS cluster of real processes")
     p.add_argument("--life-timeout", type=float, default=7200)

@@ -115,7 +115,8 @@ def cmd_single_life(args):
             "--masking", args.masking, "--log-level", args.log_level]
     for flag, value in (("--tasks", args.tasks), ("--trials", args.trials),
                         ("--max-steps", args.max_steps), ("--methods", args.methods),
-                        ("--prior-dir", args.prior_dir)):
+                        ("--prior-dir", args.prior_dir),
+                        ("--novelty", getattr(args, "novelty", None))):
         if value:
             argv += [flag, str(value)]
     if getattr(args, "distributed", False):

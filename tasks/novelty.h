@@ -1,0 +1,43 @@
+// The single life's novelties: what changed between the world the prior was
+// trained in and the one its single life runs in. A spec joins parts with
+// '+': "layout" (objects, and free goals, moved within kSeedNoveltyRadius of
+// the training layout: the seed's novelty) and one dynamics preset:
+//   gravity-0.5, gravity-1.5  gravity scaled (the arm is mocap-driven: it acts
+//                             on the objects)
+//   wind                      a constant 1 N horizontal force on the task object
+//   friction-0.3              every geom's friction x0.3
+//   mass-3                    the task object's mass and inertia x3
+// A spec without "layout" keeps the training layout, so that the dynamics
+// alone are new.
+#ifndef MTQ_TASKS_NOVELTY_H_
+#define MTQ_TASKS_NOVELTY_H_
+
+#include <string>
+#include <vector>
+
+#include "tasks/task.h"
+
+namespace mtq::tasks {
+
+inline constexpr char kSeedNovelty[] = "layout";
+
+struct Novelty {
+  bool moves_objects = false;
+  std::string dynamics;  // a preset name, or "" for the training dynamics
+};
+
+// The dynamics presets above, in that order.
+const std::vector<std::string>& DynamicsPresetNames();
+// Throws std::invalid_argument naming the part it does not know and the choices.
+Novelty ParseNovelty(const std::string& spec);
+// Sets the preset's dynamics on `options` (over what the config gave), or throws
+// std::invalid_argument for an unknown name.
+void ApplyDynamicsPreset(const std::string& name, TaskOptions* options);
+// The layout and dynamics of `spec` on options made from the run's EnvConfig:
+// moved within options->novelty_radius (kSeedNoveltyRadius when that is 0), or
+// the training layout.
+void ApplyNovelty(const std::string& spec, TaskOptions* options);
+
+}  // namespace mtq::tasks
+
+#endif  // MTQ_TASKS_NOVELTY_H_

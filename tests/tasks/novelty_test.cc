@@ -1,0 +1,96 @@
+// The single life's novelty specs (tasks/novelty.h): what each part sets, what
+// is refused, and that a dynamics preset changes the physics the task runs.
+#include "tasks/novelty.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "tasks/task.h"
+
+namespace mtq::tasks {
+namespace {
+
+TEST(Novelty, TheSeedsLayoutMovesObjectsWithinTheSeedRadius) {
+  TaskOptions o;
+  ApplyNovelty("layout", &o);
+  EXPECT_FLOAT_EQ(o.novelty_radius, kSeedNoveltyRadius);
+  EXPECT_FLOAT_EQ(o.gravity_scale, 1);
+  EXPECT_FLOAT_EQ(o.mass_scale, 1);
+
+  TaskOptions wider;
+  wider.novelty_radius = 0.1f;  // the config's radius wins over the seed's
+  ApplyNovelty("layout", &wider);
+  EXPECT_FLOAT_EQ(wider.novelty_radius, 0.1f);
+}
+
+TEST(Novelty, ADynamicsPresetAloneKeepsTheTrainingLayout) {
+  TaskOptions o;
+  o.novelty_radius = 0.3f;
+  o.layout = LayoutKind::kMetaWorld;
+  ApplyNovelty("mass-3", &o);
+  EXPECT_EQ(o.layout, LayoutKind::kNominal);
+  EXPECT_FLOAT_EQ(o.novelty_radius, 0);
+  EXPECT_FLOAT_EQ(o.mass_scale, 3);
+}
+
+TEST(Novelty, LayoutAndOnePresetCombine) {
+  TaskOptions o;
+  ApplyNovelty("layout+gravity-1.5", &o);
+  EXPECT_FLOAT_EQ(o.novelty_radius, kSeedNoveltyRadius);
+  EXPECT_FLOAT_EQ(o.gravity_scale, 1.5f);
+  const Novelty n = ParseNovelty("friction-0.3+layout");
+  EXPECT_TRUE(n.moves_objects);
+  EXPECT_EQ(n.dynamics, "friction-0.3");
+}
+
+TEST(Novelty, EveryPresetChangesSomething) {
+  for (const auto& name : DynamicsPresetNames()) {
+    TaskOptions o;
+    ApplyDynamicsPreset(name, &o);
+    const bool changed = o.gravity_scale != 1 || o.friction_scale != 1 || o.mass_scale != 1 ||
+                         o.wind[0] != 0 || o.wind[1] != 0 || o.wind[2] != 0;
+    EXPECT_TRUE(changed) << name;
+  }
+}
+
+TEST(Novelty, UnknownOrMalformedSpecsAreRefusedNamingThePart) {
+  for (const char* bad : {"", "gravity-2", "layout+", "+layout", "layout+layout", "wind+mass-3",
+                          "layout++wind"}) {
+    try {
+      ParseNovelty(bad);
+      ADD_FAILURE() << "accepted '" << bad << "'";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("novelty"), std::string::npos) << e.what();
+    }
+  }
+  try {
+    ParseNovelty("layout+gravity-2");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("'gravity-2'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("friction-0.3"), std::string::npos) << e.what();
+  }
+  TaskOptions o;
+  EXPECT_THROW(ApplyDynamicsPreset("layout", &o), std::invalid_argument);
+}
+
+// The window is a 1 kg slide along x: the wind preset must move it while the
+// arm holds still, and the training dynamics must not.
+TEST(Novelty, TheWindPushesTheWindowTheArmDoesNotTouch) {
+  const auto drift = [](const std::string& spec) {
+    TaskOptions o;
+    ApplyNovelty(spec, &o);
+    auto t = MakeTask("window-open", o);
+    t->Reset(3);
+    const auto start = t->info().object;
+    for (int i = 0; i < 100; ++i) t->Step(Action{0, 0, 0, -1});
+    const auto end = t->info().object;
+    return std::hypot(end[0] - start[0], end[1] - start[1]);
+  };
+  EXPECT_LT(drift("layout"), 1e-3);
+  EXPECT_GT(drift("wind"), 5e-3);
+}
+
+}  // namespace
+}  // namespace mtq::tasks

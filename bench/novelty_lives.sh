@@ -1,7 +1,7 @@
 #!/bin/bash
 # Single lives of the seven tasks under each novelty of tasks/novelty.h, one
 # run folder per novelty (resumable: a rerun skips the lives already done),
-# then one table across them (launch/report.py --novelty-table).
+# then one table and figure across them in RUNROOT/report (report.py --novelties).
 #   bench/novelty_lives.sh RUNROOT [NOVELTY ...]
 # Defaults: 10 trials, 5,000-step lives, goal visible, the three methods,
 # the shipped prior; MTQ_BIN picks the binaries (a copy, while you rebuild).
@@ -21,6 +21,6 @@ for n in "${novelties[@]}"; do
     --methods mt-qwale,mt-sac-finetune,mt-sac-frozen --novelty "$n" --no-report \
     --log-level warn
 done
-/usr/bin/python3 "$here/launch/report.py" --novelty-table "$root"/*
+/usr/bin/python3 "$here/launch/report.py" --novelties "$root/report" "$root"/*/
 echo "commit $(git -C "$here" rev-parse --short HEAD), CPU: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2), \
 $(grep -q avx512f /proc/cpuinfo && echo AVX-512 || echo AVX2 only)"

@@ -1,5 +1,7 @@
 #!/usr/bin/env python3
 """report.py RUN_DIR: figures and a summary table of a single-life run.
+report.py --novelties OUT_DIR RUN_DIR...: one table and figure across runs of
+different novelties (launch/mtq single-life --novelty; bench/novelty_lives.sh).
 
 Reads only run files: RUN_DIR/results/lives.jsonl (one line per life, written
 by mtq-single-life) and, when present, RUN_DIR/metrics/learner-*.jsonl and
@@ -12,6 +14,11 @@ actor-*.jsonl (pretraining curves). Writes RUN_DIR/report/:
   pretraining_curves.png  return and success per task against learner updates (the
                           actors' episodes; only when metrics exist)
   summary.md              success / steps per task x method x masking
+With --novelties, OUT_DIR/:
+  novelty_success.png     success rate per novelty and method
+  novelty_summary.md      per novelty: success per method, the lives the frozen prior
+                          fails and how many of them each learner wins, mean steps;
+                          then success per task
 Nothing is typed in by hand: every number comes from the files.
 """
 import glob
@@ -24,7 +31,7 @@ import sys
 # and the reading of JSON-lines files are the launcher's.
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from mtqlib import jsonl  # noqa: E402
-from mtqlib.lives import life_key  # noqa: E402
+from mtqlib.lives import SEED_NOVELTY, life_key  # noqa: E402
 
 try:
     import matplotlib
@@ -268,8 +275,9 @@ def pretraining_curves_figure(run, out, window=5):
 
 def summary(lives, run):
     tasks, methods, maskings = groups(lives)
+    novelties = ", ".join(sorted({novelty_of(r) for r in lives}))
     lines = [f"# Single-life summary: {os.path.abspath(run)}", "",
-             f"{len(lives)} lives. Success = first success before the step limit; steps over "
+             f"{len(lives)} lives, novelty {novelties}. Success = first success before the step limit; steps over "
              "successful lives (median, mean).", "",
              "| task | method | masking | lives | success | median steps | mean steps | step limit |",
              "|---|---|---|---|---|---|---|---|"]
@@ -295,7 +303,103 @@ def summary(lives, run):
     return "\n".join(lines) + "\n"
 
 
+def novelty_of(row):
+    return row.get("novelty", SEED_NOVELTY)
+
+
+def by_novelty(runs):
+    """{novelty: lives} over the runs' results (a run may hold several)."""
+    out = {}
+    for run in runs:
+        for r in load_lives(run):
+            out.setdefault(novelty_of(r), []).append(r)
+    return out
+
+
+def rescued(lives, method):
+    """(lives the frozen prior fails, how many of the same task, seed and
+    masking `method` wins)."""
+    won = {(r["task"], r["seed"], r["masking"]): r["success"]
+           for r in select(lives, method=method)}
+    failed = [r for r in select(lives, method="mt-sac-frozen") if not r["success"]]
+    return len(failed), sum(1 for r in failed if won.get((r["task"], r["seed"], r["masking"])))
+
+
+def novelty_summary(lives_by_novelty):
+    novelties = sorted(lives_by_novelty, key=lambda n: (n != SEED_NOVELTY, "+" not in n, n))
+    methods = ordered([r["method"] for ls in lives_by_novelty.values() for r in ls], METHOD_ORDER)
+    learners = [m for m in methods if m != "mt-sac-frozen"]
+    rate = lambda rows: f"{sum(r['success'] for r in rows) / len(rows):.2f}" if rows else "—"
+    mean_steps = lambda rows: (f"{statistics.mean(r['steps_to_success'] for r in rows if r['success']):.0f}"
+                               if any(r["success"] for r in rows) else "—")
+    lines = ["# Single lives by novelty", "",
+             "Success = first success before the step limit. *Frozen fails*: the lives the "
+             "frozen prior fails; *won*: how many of the same (task, seed) each learner wins. "
+             "Mean steps over successful lives.", "",
+             "| novelty | lives per method | " + " | ".join(methods) + " | frozen fails | " +
+             " | ".join(f"{m} won" for m in learners) + " | " +
+             " | ".join(f"{m} mean steps" for m in methods) + " |",
+             "|---|---|" + "---|" * (2 * len(methods) + 1 + len(learners))]
+    for n in novelties:
+        ls = lives_by_novelty[n]
+        per = {m: select(ls, method=m) for m in methods}
+        fails = rescued(ls, learners[0])[0] if learners else 0
+        won = [f"{rescued(ls, m)[1]}" for m in learners]
+        lines.append(f"| {n} | {max(len(v) for v in per.values())} | " +
+                     " | ".join(rate(per[m]) for m in methods) + f" | {fails} | " +
+                     " | ".join(won) + " | " + " | ".join(mean_steps(per[m]) for m in methods) + " |")
+    tasks = ordered([r["task"] for ls in lives_by_novelty.values() for r in ls], TASK_ORDER)
+    lines += ["", "Successes per task (" + " · ".join(methods) + ", of the lives each ran):", "",
+              "| task | " + " | ".join(novelties) + " |", "|---|" + "---|" * len(novelties)]
+    for t in tasks:
+        cells = []
+        for n in novelties:
+            rows = select(lives_by_novelty[n], task=t)
+            n_lives = max([len(select(rows, method=m)) for m in methods] + [0])
+            cells.append(" · ".join(str(sum(r["success"] for r in select(rows, method=m)))
+                                    for m in methods) + f" (of {n_lives})" if n_lives else "—")
+        lines.append(f"| {t} | " + " | ".join(cells) + " |")
+    return novelties, methods, "\n".join(lines) + "\n"
+
+
+def novelty_figure(lives_by_novelty, novelties, methods, out):
+    fig, ax = plt.subplots(figsize=(max(6, 1.3 * len(novelties)), 4))
+    width = 0.8 / max(1, len(methods))
+    for j, m in enumerate(methods):
+        xs, ys = [], []
+        for i, n in enumerate(novelties):
+            rows = select(lives_by_novelty[n], method=m)
+            if rows:
+                xs.append(i + (j - (len(methods) - 1) / 2) * width)
+                ys.append(sum(r["success"] for r in rows) / len(rows))
+        ax.bar(xs, ys, width, color=COLORS.get(m), label=m)
+    ax.set_xticks(range(len(novelties)))
+    ax.set_xticklabels(novelties, rotation=20)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("success rate (all tasks)")
+    ax.set_title("Single lives by novelty")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def novelties_main(out, runs):
+    lives = by_novelty(runs)
+    if not lives:
+        sys.exit("no lives in " + ", ".join(runs))
+    os.makedirs(out, exist_ok=True)
+    novelties, methods, text = novelty_summary(lives)
+    novelty_figure(lives, novelties, methods, os.path.join(out, "novelty_success.png"))
+    with open(os.path.join(out, "novelty_summary.md"), "w") as f:
+        f.write(text)
+    print(text)
+    print(f"report: {out}/novelty_summary.md, novelty_success.png")
+
+
 def main():
+    if len(sys.argv) >= 4 and sys.argv[1] == "--novelties":
+        return novelties_main(sys.argv[2], sys.argv[3:])
     if len(sys.argv) != 2:
         sys.exit(__doc__)
     run = sys.argv[1]

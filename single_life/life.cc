@@ -1,7 +1,5 @@
 #include "single_life/life.h"
 
-#include "tasks/novelty.h"
-
 #include <algorithm>
 #include <chrono>
 #include <climits>
@@ -17,6 +15,7 @@
 #include "rl/qwale.h"
 #include "rl/sac.h"
 #include "storage/dataset.h"
+#include "tasks/novelty.h"
 #include "tasks/task.h"
 
 namespace mtq::single_life {

@@ -96,9 +96,8 @@ int LifeActorService::Run() {
   }
   status_->SetState("running");
   task_->Reset(sl.trial_seed());
-  storage::LifeResult res =
-      storage::BeginLife(*task_, sl.methods(0), cfg.env().mask_goal(), sl.trial_seed(),
-                         sl.novelty());
+  storage::LifeResult res = storage::BeginLife(*task_, sl.methods(0), cfg.env().mask_goal(),
+                                               sl.trial_seed(), sl.novelty());
   const uint32_t stride = std::max<uint32_t>(1, sl.trajectory_stride());
   spdlog::info(
       "single life: {} seed {} method {}, object at ({:.3f}, {:.3f}, {:.3f}), up to {} steps",

@@ -56,9 +56,9 @@ int main(int argc, char** argv) {
         try {
           mtq::tasks::ParseNovelty(slc->novelty());
         } catch (const std::invalid_argument& e) {
-          throw mtq::FlagError(std::string(novelty_flag.empty() ? "single_life.novelty"
-                                                                : "--novelty") +
-                               ": " + e.what());
+          throw mtq::FlagError(
+              std::string(novelty_flag.empty() ? "single_life.novelty" : "--novelty") + ": " +
+              e.what());
         }
         spdlog::info("novelty {}", slc->novelty());
         if (slc->lockstep_k() == 0 && !plan_distributed)
@@ -140,8 +140,8 @@ int main(int argc, char** argv) {
                     ++skipped;
                     continue;
                   }
-                  const fs::path dir =
-                      fs::path(ctx.run_dir()) / "lives" / sl::LifeDirName(t, m, mask, seed, slc->novelty());
+                  const fs::path dir = fs::path(ctx.run_dir()) / "lives" /
+                                       sl::LifeDirName(t, m, mask, seed, slc->novelty());
                   fs::create_directories(dir);
                   const auto life = sl::DistributedLifeConfig(cfg, t, m, mask, seed, prior_dir,
                                                               &prior.checkpoint);

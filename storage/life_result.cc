@@ -89,7 +89,8 @@ std::string ResultKey(const std::string& line) {
   const std::string t = text("task"), m = text("method"), k = text("masking"), s = text("seed");
   if (t.empty() || m.empty() || k.empty() || s.empty()) return "";
   const std::string n = text("novelty");
-  return t + "|" + m + "|" + k + "|" + s + (n.empty() || n == mtq::tasks::kSeedNovelty ? "" : "|" + n);
+  return t + "|" + m + "|" + k + "|" + s +
+         (n.empty() || n == mtq::tasks::kSeedNovelty ? "" : "|" + n);
 }
 
 std::string AppendResultLine(const std::string& path, const std::string& json) {

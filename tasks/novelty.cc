@@ -40,8 +40,8 @@ void ApplyDynamicsPreset(const std::string& name, TaskOptions* o) {
 }
 
 Novelty ParseNovelty(const std::string& spec) {
-  if (spec.empty()) throw std::invalid_argument("empty novelty (one or more of " + Choices() +
-                                                ", joined by '+')");
+  if (spec.empty())
+    throw std::invalid_argument("empty novelty (one or more of " + Choices() + ", joined by '+')");
   Novelty n;
   std::stringstream ss(spec);
   std::string part;

@@ -17,12 +17,18 @@ from .paths import ROOT
 from .processes import alive, raise_on_sigterm, run_tool
 
 
+SEED_NOVELTY = "layout"  # tasks::kSeedNovelty: rows without a "novelty" are the seed's
+
+
 def life_key(row):
-    """The key of a single life, "task|method|masking|seed": the one that
-    mtq-single-life (storage::ResultKey) gives each life of its plan, computed
-    from a results row (a missing field counts as "")."""
-    return "|".join([row.get("task", ""), row.get("method", ""), row.get("masking", ""),
-                     str(row.get("seed", ""))])
+    """The key of a single life, "task|method|masking|seed", with "|novelty"
+    when that is not the seed's layout novelty: the one that mtq-single-life
+    (storage::ResultKey) gives each life of its plan, computed from a results
+    row (a missing field counts as "")."""
+    key = "|".join([row.get("task", ""), row.get("method", ""), row.get("masking", ""),
+                    str(row.get("seed", ""))])
+    novelty = row.get("novelty", SEED_NOVELTY)
+    return key if novelty == SEED_NOVELTY else key + "|" + novelty
 
 
 def life_row(run_dir, key):

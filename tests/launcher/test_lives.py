@@ -28,6 +28,9 @@ def test_life_key():
     assert life_key(dict(ROW, seed=0)) == "drawer-close|mt-qwale|off|0"
     assert life_key({"task": "push", "seed": 1}) == "push|||1"
     assert life_key({}) == "|||"
+    # The seed's layout novelty keeps the keys of rows written before novelties.
+    assert life_key(dict(ROW, novelty="layout")) == "drawer-close|mt-qwale|off|3"
+    assert life_key(dict(ROW, novelty="layout+mass-3")) == "drawer-close|mt-qwale|off|3|layout+mass-3"
 
 
 def test_life_row_skips_a_cut_line_and_keeps_the_last_row(tmp_path):
@@ -93,19 +96,52 @@ def test_report_keeps_one_row_per_life_key(tmp_path):
                        capture_output=True, text=True, timeout=60)
     assert p.returncode == 0, p.stderr
     summary = (tmp_path / "report" / "summary.md").read_text()
-    assert "2 lives." in summary  # seed 1 twice: its last row counts
+    assert "2 lives, novelty layout." in summary  # seed 1 twice: its last row counts
     assert "| drawer-close | mt-qwale | off | 2 | 1.00 | 120 | 120 | - |" in summary
+
+
+def test_report_across_novelties_counts_what_the_learners_win_where_frozen_fails(tmp_path):
+    py = matplotlib_python()
+    if py is None:
+        pytest.skip("no matplotlib (python3-matplotlib)")
+
+    def life(method, seed, success, novelty=None):
+        r = dict(ROW, method=method, seed=seed, success=success,
+                 steps_to_success=100 * (seed + 1) if success else None)
+        return r if novelty is None else dict(r, novelty=novelty)
+    seed_run = [life("mt-sac-frozen", 0, False), life("mt-qwale", 0, True),
+                life("mt-sac-finetune", 0, False), life("mt-sac-frozen", 1, True),
+                life("mt-qwale", 1, True), life("mt-sac-finetune", 1, True)]
+    heavy_run = [life("mt-sac-frozen", s, s == 1, "layout+mass-3") for s in range(3)] + [
+        life("mt-qwale", s, s < 2, "layout+mass-3") for s in range(3)] + [
+        life("mt-sac-finetune", s, s == 2, "layout+mass-3") for s in range(3)]
+    for name, rows in (("seed", seed_run), ("heavy", heavy_run)):
+        write_lines(str(tmp_path / name / "results" / "lives.jsonl"),
+                    [json.dumps(r) + "\n" for r in rows])
+    out = tmp_path / "report"
+    p = subprocess.run([py, os.path.join(LAUNCH, "report.py"), "--novelties", str(out),
+                        str(tmp_path / "seed"), str(tmp_path / "heavy")],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    text = (out / "novelty_summary.md").read_text()
+    # the seed's layout first; frozen fails seed 0 there, which MT-QWALE wins
+    assert "| layout | 2 | 1.00 | 0.50 | 0.50 | 1 | 1 | 0 | 150 | 200 | 200 |" in text
+    # frozen fails seeds 0 and 2; MT-QWALE wins 0, fine-tune wins 2
+    assert "| layout+mass-3 | 3 | 0.67 | 0.33 | 0.33 | 2 | 1 | 1 | 150 | 300 | 200 |" in text
+    assert "| drawer-close | 2 · 1 · 1 (of 2) | 2 · 1 · 1 (of 3) |" in text
+    assert (out / "novelty_success.png").stat().st_size > 0
 
 
 def test_single_life_passes_its_options_and_exits_with_the_tools_status(tmp_path, bin_dir, mtq):
     bin_dir("mtq-single-life", 'for a in "$@"; do echo "$a"; done > %s/argv\nexit 7\n' % tmp_path)
     run = tmp_path / "run"
     r = mtq("single-life", "c.pbtxt", "--run-dir", run, "--tasks", "push,reach", "--trials", 2,
-            "--masking", "off", "--no-report")
+            "--masking", "off", "--novelty", "layout+wind", "--no-report")
     assert (r.returncode, r.stdout, r.stderr) == (7, "", "")  # mtq-single-life said why
     assert (tmp_path / "argv").read_text().split("\n")[:-1] == [
         "--config", os.path.abspath("c.pbtxt"), "--run-dir", str(run), "--masking", "off",
-        "--log-level", "info", "--tasks", "push,reach", "--trials", "2"]
+        "--log-level", "info", "--tasks", "push,reach", "--trials", "2", "--novelty",
+        "layout+wind"]
 
 
 def test_a_failed_distributed_plan_is_the_tools_error(tmp_path, bin_dir, mtq):

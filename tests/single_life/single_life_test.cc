@@ -194,6 +194,30 @@ TEST(SingleLife, ShortLifeCompletesAndRecords) {
   EXPECT_NE(j.find("\"trajectory\":[["), std::string::npos);
 }
 
+// A dynamics novelty alone keeps the training layout (the seed's moves the
+// objects), and its name is in the row and in the key a resumed run skips by.
+TEST(SingleLife, ALifeUnderADynamicsNoveltyKeepsTheTrainingLayoutAndSaysSo) {
+  sl::LifeOptions moved = Options(SL::MT_SAC_FROZEN, 4);
+  sl::LifeOptions heavy = moved;
+  heavy.config.mutable_single_life()->set_novelty("mass-3");
+  const mtq::storage::LifeResult a = sl::RunLife(moved), b = sl::RunLife(heavy);
+  auto task = mtq::tasks::MakeTask("drawer-close");
+  const auto training = task->training_layout().object;
+  EXPECT_GT(std::hypot(a.object[0] - training[0], a.object[1] - training[1]), 1e-3);
+  EXPECT_NEAR(b.object[0], training[0], 1e-9);
+  EXPECT_NEAR(b.object[1], training[1], 1e-9);
+  EXPECT_EQ(a.novelty, "layout");
+  EXPECT_EQ(b.novelty, "mass-3");
+  const std::string j = mtq::storage::ResultJson(b);
+  EXPECT_NE(j.find("\"novelty\":\"mass-3\""), std::string::npos);
+  EXPECT_EQ(mtq::storage::ResultKey(j), "drawer-close|mt-sac-frozen|off|4|mass-3");
+  EXPECT_EQ(mtq::storage::ResultKey(mtq::storage::ResultJson(a)),
+            mtq::storage::ResultKey("drawer-close", SL::MT_SAC_FROZEN, false, 4));
+
+  heavy.config.mutable_single_life()->set_novelty("mass-4");
+  EXPECT_THROW(sl::RunLife(heavy), std::invalid_argument);
+}
+
 // A row a kill cut short is not a finished life (the resumed run redoes it,
 // where report.py skips the line), and the next row does not glue onto it.
 TEST(SingleLife, ACutRowIsNotDoneAndTheNextRowIsALineOfItsOwn) {

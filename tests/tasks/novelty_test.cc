@@ -55,8 +55,8 @@ TEST(Novelty, EveryPresetChangesSomething) {
 }
 
 TEST(Novelty, UnknownOrMalformedSpecsAreRefusedNamingThePart) {
-  for (const char* bad : {"", "gravity-2", "layout+", "+layout", "layout+layout", "wind+mass-3",
-                          "layout++wind"}) {
+  for (const char* bad :
+       {"", "gravity-2", "layout+", "+layout", "layout+layout", "wind+mass-3", "layout++wind"}) {
     try {
       ParseNovelty(bad);
       ADD_FAILURE() << "accepted '" << bad << "'";

@@ -88,7 +88,6 @@ int Learner(const LearnerOptions& o, const std::string& cmdline) {
   }
   mtq::nn::SetGemmBackend(backend);
   peak = mtq::nn::SgemmPeakGflops(backend, 256);
-  Eigen::setNbThreads(threads);  // effective only when Eigen is built with OpenMP
   const char* blas = mtq::nn::GemmBackendName(backend);
 
   mtq::config::SacConfig cfg;
@@ -99,6 +98,7 @@ int Learner(const LearnerOptions& o, const std::string& cmdline) {
   cfg.set_version(v1 ? mtq::config::SacConfig::V1 : mtq::config::SacConfig::V2);
   cfg.set_embedding(mtq::rl::ParseEmbeddingName(embedding));
   mtq::rl::MtSac sac(cfg, 0);
+  sac.set_threads(threads);
 
   // A dataset in memory, batches gathered from it by random index (as the
   // PyTorch yardstick does; no env, no replay service).
@@ -142,24 +142,21 @@ int Learner(const LearnerOptions& o, const std::string& cmdline) {
   if (json) {
     std::printf(
         "{\"bench\": \"learner\", \"algo\": \"mt-sac-%s\", \"batch\": %d, \"hidden\": %d, "
-        "\"layers\": %d, \"tasks\": %d, \"threads\": %d, \"eigen_threads\": %d, \"gemm\": "
+        "\"layers\": %d, \"tasks\": %d, \"threads\": %d, \"gemm\": "
         "\"%s\", \"embedding\": \"%s\", \"updates\": %d, \"seconds\": %.3f, \"cpu_seconds\": %.3f, "
         "\"updates_per_s\": %.1f, "
         "\"gflop_per_update\": %.4f, \"gflops\": %.1f, \"gemm_peak_gflops_256\": %.1f, "
         "\"fraction_of_peak\": %.3f, \"backend\": \"%s\", \"sgemm_peaks_gflops_256\": {%s}, "
         "\"best_sgemm_peak_gflops\": %.1f, \"fraction_of_best_peak\": %.3f, "
         "\"vector_extensions\": \"%s\", \"cmd\": \"%s\"}\n",
-        v1 ? "v1" : "v2", batch, hidden, layers, tasks, threads, Eigen::nbThreads(), blas,
-        embedding.c_str(), updates, secs, cpu_secs, ups, gflop_per_update, gflops, peak,
-        gflops / peak, blas, peaks.c_str(), best_peak, gflops / best_peak,
-        VectorExtensions().c_str(), cmdline.c_str());
+        v1 ? "v1" : "v2", batch, hidden, layers, tasks, threads, blas, embedding.c_str(), updates,
+        secs, cpu_secs, ups, gflop_per_update, gflops, peak, gflops / peak, blas, peaks.c_str(),
+        best_peak, gflops / best_peak, VectorExtensions().c_str(), cmdline.c_str());
   } else {
     std::printf("command: %s\n", cmdline.c_str());
     std::printf(
-        "MT-SAC %s: batch %d, hidden %dx%d, tasks %d, embedding %s, threads %d (Eigen %d, "
-        "products by %s)\n",
-        v1 ? "v1" : "v2", batch, hidden, layers, tasks, embedding.c_str(), threads,
-        Eigen::nbThreads(), blas);
+        "MT-SAC %s: batch %d, hidden %dx%d, tasks %d, embedding %s, threads %d, products by %s\n",
+        v1 ? "v1" : "v2", batch, hidden, layers, tasks, embedding.c_str(), threads, blas);
     std::printf("  %.1f updates/s (%.3f ms/update, %d updates in %.3f s wall, %.3f s CPU)\n", ups,
                 1e3 / ups, updates, secs, cpu_secs);
     std::printf("  %.3f GFLOP/update -> %.1f GFLOP/s achieved\n", gflop_per_update, gflops);
@@ -196,8 +193,8 @@ int main(int argc, char** argv) {
       ->check(positive)
       ->capture_default_str();
   learner->add_option("--tasks", lo.tasks, "tasks")->check(positive)->capture_default_str();
-  learner->add_option("--threads", lo.threads, "Eigen threads (with OpenMP)")
-      ->check(positive)
+  learner->add_option("--threads", lo.threads, "threads of the update (learner.threads)")
+      ->check(CLI::Range(1, 2))
       ->capture_default_str();
   learner->add_option("--updates", lo.updates, "timed updates")
       ->check(positive)

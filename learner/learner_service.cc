@@ -53,6 +53,8 @@ LearnerService::LearnerService(ProcessContext& ctx, std::unique_ptr<BatchSource>
   sac_ = std::make_unique<rl::MtSac>(
       cfg.learner().qwale_reward() ? rl::SacConfigForRelabelledRewards(cfg.sac()) : cfg.sac(),
       cfg.seed());
+  sac_->set_threads(static_cast<int>(cfg.learner().threads()));
+  if (sac_->threads() > 1) spdlog::info("update on {} threads (learner.threads)", sac_->threads());
   std::string path;
   if (auto c = checkpointer_.LoadLatest(&path)) {
     sac_->Load(*c);
@@ -187,6 +189,7 @@ std::string LearnerService::Counters() const {
                        {"resumed_from", resumed_from_.load()},
                        {"updates_per_s", updates_per_s_.load()},
                        {"gemm", nn::GemmBackendName(nn::CurrentGemmBackend())},
+                       {"threads", sac_->threads()},
                        {"batches_received", samples_->received()},
                        {"sample_waits", samples_->waits()},
                        {"dropped", samples_->DropsJson()},

@@ -129,7 +129,8 @@ MtSac::MtSac(const SacConfig& cfg, uint64_t seed)
       tau_(cfg.tau()),
       reward_scale_((v1_ && !cfg.has_reward_scale()) ? 2.f : cfg.reward_scale()),
       target_entropy_(-static_cast<float>(kActDim)),
-      rng_(seed) {
+      rng_(seed),
+      lanes_(std::make_unique<nn::TwoLanes>(1)) {
   const int H = static_cast<int>(cfg.hidden()), L = static_cast<int>(cfg.layers());
   const EmbeddingKind kind = cfg.embedding();
   actor_ = TaskNet(kind, m_, H, L, 2 * kActDim, false, cfg.actor_lr());
@@ -194,61 +195,100 @@ void MtSac::ComputeAlpha(const Batch& b) {
   }
 }
 
-float MtSac::CriticLoss(const Batch& b, bool grads) {
+void MtSac::QForward(TaskNet* q, const Batch& b, const float* action) {
+  q->SetInput(b.obs.data(), b.task.data(), action, b.size);
+  q->Forward();
+}
+
+void MtSac::PolicyForward(const Batch& b) {
+  actor_.SetInput(b.obs.data(), b.task.data(), nullptr, b.size);
+  head_.Forward(actor_.Forward(), eps_);
+}
+
+float MtSac::CriticHeadBackward(TaskNet* q, const Batch& b, float s, bool grads, Mat* dq,
+                                Mat* d_in) {
+  const auto err = q->mlp.output().row(0) - y_;
+  const float squared = err.squaredNorm();
+  if (grads) {
+    q->ZeroGrad();
+    dq->resize(1, b.size);
+    dq->row(0) = s * err;
+    const bool learned = q->emb.learned();
+    q->mlp.Backward(*dq, true, learned ? d_in : nullptr, kObsDim, m_);
+    if (learned) q->emb.Accumulate(b.task.data(), b.size, *d_in);
+  }
+  return squared;
+}
+
+float MtSac::CriticStep(const Batch& b, bool grads, bool policy_forward_too) {
   const int B = b.size;
   ComputeAlpha(b);
   y_.resize(B);
+  // Lane one: what the targets need (the next action, or v1's target value);
+  // lane two: Q1(s, a).
+  lanes_->Run(
+      [&] {
+        if (v1_) {
+          vt_.SetInput(b.next_obs.data(), b.task.data(), nullptr, B);
+          vt_.Forward();
+        } else {
+          actor_.SetInput(b.next_obs.data(), b.task.data(), nullptr, B);
+          head_next_.Forward(actor_.Forward(), eps_next_);
+        }
+      },
+      [&] { QForward(&q1_, b, b.action.data()); });
   if (v1_) {
-    vt_.SetInput(b.next_obs.data(), b.task.data(), nullptr, B);
-    const Mat& vt = vt_.Forward();
-    ValueTargets(B, b.reward.data(), b.terminal.data(), vt.data(), gamma_, reward_scale_,
-                 y_.data());
+    ValueTargets(B, b.reward.data(), b.terminal.data(), vt_.mlp.output().data(), gamma_,
+                 reward_scale_, y_.data());
   } else {
-    actor_.SetInput(b.next_obs.data(), b.task.data(), nullptr, B);
-    head_next_.Forward(actor_.Forward(), eps_next_);
-    q1t_.SetInput(b.next_obs.data(), b.task.data(), head_next_.action().data(), B);
-    q2t_.SetInput(b.next_obs.data(), b.task.data(), head_next_.action().data(), B);
-    const Mat& t1 = q1t_.Forward();
-    const Mat& t2 = q2t_.Forward();
-    SoftTargets(B, b.reward.data(), b.terminal.data(), t1.data(), t2.data(),
-                head_next_.log_prob().data(), alpha_s_.data(), gamma_, reward_scale_, y_.data());
+    lanes_->Run(
+        [&] {
+          q1t_.SetInput(b.next_obs.data(), b.task.data(), head_next_.action().data(), B);
+          q1t_.Forward();
+        },
+        [&] {
+          q2t_.SetInput(b.next_obs.data(), b.task.data(), head_next_.action().data(), B);
+          q2t_.Forward();
+        });
+    SoftTargets(B, b.reward.data(), b.terminal.data(), q1t_.mlp.output().data(),
+                q2t_.mlp.output().data(), head_next_.log_prob().data(), alpha_s_.data(), gamma_,
+                reward_scale_, y_.data());
   }
-  q1_.SetInput(b.obs.data(), b.task.data(), b.action.data(), B);
-  q2_.SetInput(b.obs.data(), b.task.data(), b.action.data(), B);
-  const Mat& qa = q1_.Forward();
-  const Mat& qb = q2_.Forward();
   const float c = v1_ ? 0.5f : 1.f;  // v1: the seed's 0.5 * MSE per head
-  q1_cache_ = qa.row(0);
-  const float loss = c * ((qa.row(0) - y_).squaredNorm() + (qb.row(0) - y_).squaredNorm()) / B;
-  if (grads) {
-    q1_.ZeroGrad();
-    q2_.ZeroGrad();
-    const float s = 2.f * c / B;
-    dq1_.resize(1, B);
-    dq2_.resize(1, B);
-    dq1_.row(0) = s * (qa.row(0) - y_);
-    dq2_.row(0) = s * (qb.row(0) - y_);
-    const bool learned = q1_.emb.learned();
-    q1_.mlp.Backward(dq1_, true, learned ? &d_in_ : nullptr, kObsDim, m_);
-    if (learned) q1_.emb.Accumulate(b.task.data(), B, d_in_);
-    q2_.mlp.Backward(dq2_, true, learned ? &d_in_ : nullptr, kObsDim, m_);
-    if (learned) q2_.emb.Accumulate(b.task.data(), B, d_in_);
-  }
-  return loss;
+  const float s = 2.f * c / B;
+  float sq1 = 0, sq2 = 0;
+  // Q1's backward (and the actor step's policy forward, which needs no critic)
+  // beside Q2's forward and backward: the two lanes' loads match.
+  lanes_->Run(
+      [&] {
+        sq1 = CriticHeadBackward(&q1_, b, s, grads, &dq1_, &d_in_);
+        if (policy_forward_too) PolicyForward(b);
+      },
+      [&] {
+        QForward(&q2_, b, b.action.data());
+        sq2 = CriticHeadBackward(&q2_, b, s, grads, &dq2_, &d_in2_);
+      });
+  q1_cache_ = q1_.mlp.output().row(0);
+  return c * (sq1 + sq2) / B;
 }
 
+float MtSac::CriticLoss(const Batch& b, bool grads) { return CriticStep(b, grads, false); }
+
 float MtSac::ActorLoss(const Batch& b, bool grads) {
-  const int B = b.size;
   ComputeAlpha(b);
-  actor_.SetInput(b.obs.data(), b.task.data(), nullptr, B);
-  head_.Forward(actor_.Forward(), eps_);
+  PolicyForward(b);
+  return ActorFromPolicy(b, grads);
+}
+
+float MtSac::ActorFromPolicy(const Batch& b, bool grads) {
+  const int B = b.size;
   const nn::RowVec& logp = head_.log_prob();
   // The warm start still evaluates Q (the v1 value target reads it) but takes no gradient from it.
   const bool q_grads = grads && objective_ == ActorObjective::kSac;
-  q1_.SetInput(b.obs.data(), b.task.data(), head_.action().data(), B);
-  q2_.SetInput(b.obs.data(), b.task.data(), head_.action().data(), B);
-  const Mat& qa = q1_.Forward();
-  const Mat& qb = q2_.Forward();
+  lanes_->Run([&] { QForward(&q1_, b, head_.action().data()); },
+              [&] { QForward(&q2_, b, head_.action().data()); });
+  const Mat& qa = q1_.mlp.output();
+  const Mat& qb = q2_.mlp.output();
   minq_new_.resize(B);
   minq_new_ = qa.row(0).cwiseMin(qb.row(0));
   if (q_grads) {
@@ -260,8 +300,8 @@ float MtSac::ActorLoss(const Batch& b, bool grads) {
       dq1_(0, i) = first ? s : 0.f;
       dq2_(0, i) = first ? 0.f : s;
     }
-    q1_.mlp.Backward(dq1_, false, &d_act_, q1_.act_row(), kActDim);
-    q2_.mlp.Backward(dq2_, false, &d_act2_, q2_.act_row(), kActDim);
+    lanes_->Run([&] { q1_.mlp.Backward(dq1_, false, &d_act_, q1_.act_row(), kActDim); },
+                [&] { q2_.mlp.Backward(dq2_, false, &d_act2_, q2_.act_row(), kActDim); });
     d_act_ += d_act2_;
   } else if (grads) {
     d_act_.setZero(kActDim, B);
@@ -278,7 +318,7 @@ float MtSac::ActorLoss(const Batch& b, bool grads) {
   if (grads) {
     actor_.ZeroGrad();
     const bool learned = actor_.emb.learned();
-    actor_.mlp.Backward(d_out_, true, learned ? &d_in_ : nullptr, kObsDim, m_);
+    actor_.mlp.Backward(d_out_, true, learned ? &d_in_ : nullptr, kObsDim, m_, lanes_.get());
     if (learned) actor_.emb.Accumulate(b.task.data(), B, d_in_);
   }
   return loss;
@@ -356,13 +396,27 @@ float MtSac::ValueLoss(const Batch& b, bool grads) {
 const UpdateStats& MtSac::UpdateInPlace(const Batch& b) {
   if (b.size <= 0) throw std::invalid_argument("MtSac::Update: empty batch");
   SampleNoise(b.size);
-  stats_.critic_loss = CriticLoss(b, true);
-  nn::ClipGradNorm({&q1_.mlp.grads(), &q2_.mlp.grads(), &q1_.emb.grads(), &q2_.emb.grads()},
-                   cfg_.grad_clip_critic());
-  q1_.AdamStep();
-  q2_.AdamStep();
+  stats_.critic_loss = CriticStep(b, true, /*policy_forward_too=*/true);
+  // One clip over both critics (their joint norm), then each critic's Adam
+  // step and its target's Polyak average on its own lane: nothing below
+  // reads the targets, and the actor step reads the critics after this.
+  const float clip = nn::ClipScale(nn::SquaredNorm({&q1_.mlp.grads(), &q1_.emb.grads()}) +
+                                       nn::SquaredNorm({&q2_.mlp.grads(), &q2_.emb.grads()}),
+                                   cfg_.grad_clip_critic());
+  const auto critic_step = [&](TaskNet* q, TaskNet* target) {
+    if (clip != 1.f) {
+      q->mlp.grads() *= clip;
+      q->emb.grads() *= clip;
+    }
+    q->AdamStep();
+    if (!v1_) {
+      nn::Polyak(q->mlp.params(), &target->mlp.params(), tau_);
+      nn::Polyak(q->emb.params(), &target->emb.params(), tau_);
+    }
+  };
+  lanes_->Run([&] { critic_step(&q1_, &q1t_); }, [&] { critic_step(&q2_, &q2t_); });
   stats_.mean_q = q1_cache_.mean();
-  stats_.actor_loss = ActorLoss(b, true);
+  stats_.actor_loss = ActorFromPolicy(b, true);  // on CriticStep's policy forward
   stats_.bc_filtered = bc_kept_;
   nn::ClipGradNorm({&actor_.mlp.grads(), &actor_.emb.grads()}, cfg_.grad_clip_actor());
   actor_.AdamStep();
@@ -376,14 +430,15 @@ const UpdateStats& MtSac::UpdateInPlace(const Batch& b) {
   } else {
     stats_.alpha_loss = AlphaLoss(b, true);
     alpha_adam_.Step(&log_alpha_, log_alpha_grad_);
-    nn::Polyak(q1_.mlp.params(), &q1t_.mlp.params(), tau_);
-    nn::Polyak(q2_.mlp.params(), &q2t_.mlp.params(), tau_);
-    nn::Polyak(q1_.emb.params(), &q1t_.emb.params(), tau_);
-    nn::Polyak(q2_.emb.params(), &q2t_.emb.params(), tau_);
     for (int k = 0; k < m_; ++k) stats_.alpha[k] = std::exp(log_alpha_(k));
   }
   ++step_;
   return stats_;
+}
+
+void MtSac::set_threads(int threads) {
+  if (threads == lanes_->lanes()) return;
+  lanes_ = std::make_unique<nn::TwoLanes>(threads);
 }
 
 nn::NetParams MtSac::ExportPolicy() const {

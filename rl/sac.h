@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <random>
 #include <vector>
 
@@ -15,6 +16,7 @@
 #include "core/nn/mlp.h"
 #include "core/nn/optim.h"
 #include "core/nn/tanh_gaussian.h"
+#include "core/nn/two_lanes.h"
 #include "idl/checkpoint.pb.h"
 #include "idl/config.pb.h"
 #include "idl/nn.pb.h"
@@ -100,6 +102,11 @@ class MtSac {
   MtSac(const mtq::config::SacConfig& cfg, uint64_t seed);
 
   void set_actor_objective(ActorObjective o) { objective_ = o; }
+  // 1 or 2 threads for the update (nn::TwoLanes): the twin critics, and the
+  // policy's forward beside a critic, on a lane each. The results are the
+  // same for either count.
+  void set_threads(int threads);
+  int threads() const { return lanes_->lanes(); }
   ActorObjective actor_objective() const { return objective_; }
 
   // One update on a batch (any size >= 1; tasks in [0, num_tasks)). After the
@@ -138,6 +145,17 @@ class MtSac {
 
  private:
   void ComputeAlpha(const mtq::Batch& b);
+  void QForward(TaskNet* q, const mtq::Batch& b, const float* action);
+  void PolicyForward(const mtq::Batch& b);  // actor_ and head_ on b.obs with eps_
+  // The squared TD error of q's output against y_; with grads, q's gradients
+  // (dq, d_in: its scratch).
+  float CriticHeadBackward(TaskNet* q, const mtq::Batch& b, float s, bool grads, nn::Mat* dq,
+                           nn::Mat* d_in);
+  // CriticLoss; policy_forward_too also runs PolicyForward (for the actor step)
+  // on the lane that would otherwise wait.
+  float CriticStep(const mtq::Batch& b, bool grads, bool policy_forward_too);
+  // ActorLoss after PolicyForward.
+  float ActorFromPolicy(const mtq::Batch& b, bool grads);
 
   mtq::config::SacConfig cfg_;
   bool v1_;
@@ -148,7 +166,7 @@ class MtSac {
   nn::Vec log_alpha_, log_alpha_grad_;
   nn::Adam alpha_adam_;
   nn::TanhGaussianHead head_{kActDim}, head_next_{kActDim};
-  nn::Mat eps_, eps_next_, d_act_, d_act2_, d_out_, d_in_, dq1_, dq2_;
+  nn::Mat eps_, eps_next_, d_act_, d_act2_, d_out_, d_in_, d_in2_, dq1_, dq2_;
   nn::RowVec y_, alpha_s_, minq_new_, dlogp_, q1_cache_;
   // Adds the BC term of the demo rows to the loss and (grads) to d_out_.
   float AddBehaviourCloning(const mtq::Batch& b, bool grads);
@@ -158,6 +176,7 @@ class MtSac {
   float bc_kept_ = 1.f;
   UpdateStats stats_;
   mutable nn::Mat cq_in_, cq_out_, cq_sa_, cq_sb_;
+  std::unique_ptr<nn::TwoLanes> lanes_;
 };
 
 }  // namespace mtq::rl

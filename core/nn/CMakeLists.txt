@@ -7,11 +7,12 @@ add_library(mtq_nn STATIC
   optim.cc
   serialize.cc
   tanh_gaussian.cc
+  two_lanes.cc
 )
 mtq_target_defaults(mtq_nn)
 # GCC 12 false positives inside Eigen's AVX-512 intrinsics.
 target_compile_options(mtq_nn PRIVATE -Wno-maybe-uninitialized)
-target_link_libraries(mtq_nn PUBLIC mtq_proto Eigen3::Eigen ${CMAKE_DL_LIBS})
+target_link_libraries(mtq_nn PUBLIC mtq_proto Eigen3::Eigen Threads::Threads ${CMAKE_DL_LIBS})
 # Eigen's GEMM takes its packing buffers from the stack below this size (and
 # from malloc above): 2 MiB keeps the 256-wide products allocation-free.
 target_compile_definitions(mtq_nn PUBLIC EIGEN_STACK_ALLOCATION_LIMIT=2097152)

@@ -139,47 +139,61 @@ const Mat& MLP::Forward() {
   return act_.back();
 }
 
-void MLP::Backward(const MatRef& d_out, bool weight_grads, Mat* d_in, int in_row_begin,
-                   int in_rows) {
+void MLP::Backward(const MatRef& d_out, bool weight_grads, Mat* d_in, int in_row_begin, int in_rows,
+                   TwoLanes* lanes) {
   const int L = num_layers();
   const Eigen::Index B = d_out.cols();
   dz_[L - 1] = d_out;
   for (int l = L - 1; l >= 0; --l) {
-    const Mat& x = l == 0 ? in_ : act_[l - 1];
-    if (weight_grads) {
+    // Layer l's weight gradients and the gradient it passes down read dz_[l]
+    // and write apart (grads_ of layer l; dz_[l - 1], the LayerNorm grads of
+    // layer l - 1, d_in): they may run on two lanes.
+    const auto weights = [&] {
+      if (!weight_grads) return;
+      const Mat& x = l == 0 ? in_ : act_[l - 1];
       MatMap dw = dW(l);
       Product(dz_[l], false, x, true, dw.data(), dw.rows());
       if (ones_.size() != B) ones_ = Vec::Ones(B);
       db(l).noalias() = dz_[l] * ones_;  // row sums as one GEMV
+    };
+    const auto down = [&] { BackwardInput(l, weight_grads, d_in, in_row_begin, in_rows); };
+    if (lanes != nullptr) {
+      lanes->Run(down, weights);
+    } else {
+      weights();
+      down();
     }
-    if (l > 0) {
-      Mat& d = dz_[l - 1];
-      d.resize(sizes_[l], B);
-      Product(W(l), true, dz_[l], false, d.data(), d.rows());
-      ReluBackward(act_[l - 1], &d);
-      if (layer_norm_) {
-        // d is the gradient at g n + beta; carry it back through the normalisation.
-        const int k = l - 1;
-        const Mat& n = norm_[k];
-        if (weight_grads) {
-          VecMap(grads_.data() + g_off_[k], sizes_[l]) = (d.array() * n.array()).rowwise().sum();
-          VecMap(grads_.data() + beta_off_[k], sizes_[l]) = d.rowwise().sum();
-        }
-        dn_ = d.array().colwise() * ln_gain(k).array();
-        const float H = static_cast<float>(sizes_[l]);
-        sum_dn_.noalias() = dn_.colwise().sum();
-        sum_dn_n_.noalias() = (dn_.array() * n.array()).matrix().colwise().sum();
-        for (Eigen::Index c = 0; c < B; ++c) {
-          d.col(c) =
-              (inv_std_[k](c) / H) *
-              (H * dn_.col(c).array() - sum_dn_(c) - n.col(c).array() * sum_dn_n_(c)).matrix();
-        }
+  }
+}
+
+void MLP::BackwardInput(int l, bool weight_grads, Mat* d_in, int in_row_begin, int in_rows) {
+  const Eigen::Index B = dz_[l].cols();
+  if (l > 0) {
+    Mat& d = dz_[l - 1];
+    d.resize(sizes_[l], B);
+    Product(W(l), true, dz_[l], false, d.data(), d.rows());
+    ReluBackward(act_[l - 1], &d);
+    if (layer_norm_) {
+      // d is the gradient at g n + beta; carry it back through the normalisation.
+      const int k = l - 1;
+      const Mat& n = norm_[k];
+      if (weight_grads) {
+        VecMap(grads_.data() + g_off_[k], sizes_[l]) = (d.array() * n.array()).rowwise().sum();
+        VecMap(grads_.data() + beta_off_[k], sizes_[l]) = d.rowwise().sum();
       }
-    } else if (d_in) {
-      const int rows = in_rows < 0 ? in_dim() - in_row_begin : in_rows;
-      d_in->resize(rows, B);
-      Product(W(0).middleCols(in_row_begin, rows), true, dz_[0], false, d_in->data(), rows);
+      dn_ = d.array().colwise() * ln_gain(k).array();
+      const float H = static_cast<float>(sizes_[l]);
+      sum_dn_.noalias() = dn_.colwise().sum();
+      sum_dn_n_.noalias() = (dn_.array() * n.array()).matrix().colwise().sum();
+      for (Eigen::Index c = 0; c < B; ++c) {
+        d.col(c) = (inv_std_[k](c) / H) *
+                   (H * dn_.col(c).array() - sum_dn_(c) - n.col(c).array() * sum_dn_n_(c)).matrix();
+      }
     }
+  } else if (d_in) {
+    const int rows = in_rows < 0 ? in_dim() - in_row_begin : in_rows;
+    d_in->resize(rows, B);
+    Product(W(0).middleCols(in_row_begin, rows), true, dz_[0], false, d_in->data(), rows);
   }
 }
 

@@ -17,6 +17,7 @@
 
 #include <Eigen/Core>
 
+#include "core/nn/two_lanes.h"
 #include "idl/nn.pb.h"
 
 namespace mtq::nn {
@@ -92,9 +93,11 @@ class MLP {
   // d_out: out_dim x B. weight_grads: SET grads() to this pass's gradient (no
   // ZeroGrad needed; one backward per loss). d_in (optional):
   // gradient w.r.t. input rows [in_row_begin, in_row_begin + in_rows) (all when
-  // in_rows < 0); not computed at all when null.
+  // in_rows < 0); not computed at all when null. lanes: each layer's weight
+  // gradients beside the gradient it passes down (the same values as without;
+  // not from inside another Run of the same lanes).
   void Backward(const MatRef& d_out, bool weight_grads, Mat* d_in = nullptr, int in_row_begin = 0,
-                int in_rows = -1);
+                int in_rows = -1, TwoLanes* lanes = nullptr);
 
   // Inference without touching the training buffers (const; the caller owns
   // the two scratch matrices, which are reused across calls).
@@ -114,6 +117,9 @@ class MLP {
   // y = relu(g (z - mean) / sqrt(var + eps) + beta) over the rows of z, per
   // column; keeps the normalised z and 1/std in *norm, *inv_std when non-null.
   void LayerNormRelu(int l, Mat* z, Mat* norm, RowVec* inv_std) const;
+  // Backward's gradient below layer l: dz_[l - 1] (with the LayerNorm gain and
+  // bias gradients of layer l - 1 when weight_grads), or d_in for l = 0.
+  void BackwardInput(int l, bool weight_grads, Mat* d_in, int in_row_begin, int in_rows);
 
   std::vector<int> sizes_;
   bool layer_norm_ = false;

@@ -66,15 +66,24 @@ void Adam::Load(const AdamState& s) {
   }
 }
 
+double SquaredNorm(std::initializer_list<const Vec*> grads) {
+  double sq = 0;
+  for (const Vec* g : grads) sq += static_cast<double>(g->squaredNorm());
+  return sq;
+}
+
+float ClipScale(double squared_norm, float max_norm) {
+  const float norm = static_cast<float>(std::sqrt(squared_norm));
+  return max_norm > 0 && norm > max_norm ? max_norm / (norm + 1e-6f) : 1.f;
+}
+
 float ClipGradNorm(std::initializer_list<Vec*> grads, float max_norm) {
   double sq = 0;
   for (const Vec* g : grads) sq += static_cast<double>(g->squaredNorm());
-  const float norm = static_cast<float>(std::sqrt(sq));
-  if (max_norm > 0 && norm > max_norm) {
-    const float c = max_norm / (norm + 1e-6f);
+  const float c = ClipScale(sq, max_norm);
+  if (c != 1.f)
     for (Vec* g : grads) *g *= c;
-  }
-  return norm;
+  return static_cast<float>(std::sqrt(sq));
 }
 
 void Polyak(const Vec& source, Vec* target, float tau) {

@@ -40,6 +40,11 @@ class Adam {
 // Scales all gradients by max_norm / (norm + 1e-6) when their joint L2 norm
 // exceeds max_norm (max_norm <= 0: off). Returns the norm before clipping.
 float ClipGradNorm(std::initializer_list<Vec*> grads, float max_norm);
+// The parts of ClipGradNorm, for gradients summed on several threads: the
+// squared L2 norm (accumulated in double), and the factor max_norm /
+// (norm + 1e-6) for a joint squared norm above max_norm^2, else 1.
+double SquaredNorm(std::initializer_list<const Vec*> grads);
+float ClipScale(double squared_norm, float max_norm);
 
 // target = (1 - tau) * target + tau * source
 void Polyak(const Vec& source, Vec* target, float tau);

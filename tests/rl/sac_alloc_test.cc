@@ -38,15 +38,19 @@ TEST(SacAlloc, NoHeapAllocationInSteadyState) {
       SacConfig cfg = test::SmallSacConfig(256, 7);
       cfg.set_embedding(kind);
       cfg.set_version(version);
-      MtSac sac(cfg, 1);
-      Batch b = test::RandomBatch(1, 256, 7);
-      sac.UpdateInPlace(b);
-      g_mallocs = 0;
-      g_counting = true;
-      for (int i = 0; i < 3; ++i) sac.UpdateInPlace(b);
-      g_counting = false;
-      EXPECT_EQ(g_mallocs.load(), 0)
-          << SacConfig::Embedding_Name(kind) << " " << SacConfig::Version_Name(version);
+      for (int threads : {1, 2}) {
+        MtSac sac(cfg, 1);
+        sac.set_threads(threads);
+        Batch b = test::RandomBatch(1, 256, 7);
+        sac.UpdateInPlace(b);
+        g_mallocs = 0;
+        g_counting = true;
+        for (int i = 0; i < 3; ++i) sac.UpdateInPlace(b);
+        g_counting = false;
+        EXPECT_EQ(g_mallocs.load(), 0)
+            << SacConfig::Embedding_Name(kind) << " " << SacConfig::Version_Name(version)
+            << " threads " << threads;
+      }
     }
   }
 }

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/nn/gemm.h"
 #include "core/nn/serialize.h"
 #include "tests/rl/grad_check.h"
 #include "tests/rl/sac_test_util.h"
@@ -327,6 +328,51 @@ TEST_P(SacCheckpoint, RoundTripIsBitwiseContinuation) {
 INSTANTIATE_TEST_SUITE_P(Kinds, SacCheckpoint,
                          ::testing::Combine(::testing::Values(SacConfig::SINE, SacConfig::LEARNED),
                                             ::testing::Values(SacConfig::V2, SacConfig::V1)));
+
+// Two threads compute what one does, bit for bit (the lockstep single life
+// replays on either): every embedding, both versions, the critics' LayerNorm,
+// the BC term, every GEMM backend here, a batch size that is not a multiple
+// of the vector width; networks large enough that the lanes overlap.
+TEST(SacUpdate, TwoThreadsUpdateExactlyAsOne) {
+  for (const nn::GemmBackend backend : nn::AvailableGemmBackends()) {
+    nn::SetGemmBackend(backend);
+    for (auto kind : {SacConfig::SINE, SacConfig::ONE_HOT, SacConfig::LEARNED}) {
+      for (auto version : {SacConfig::V2, SacConfig::V1}) {
+        for (bool layer_norm : {false, true}) {
+          SacConfig cfg = test::SmallSacConfig(192);
+          cfg.set_embedding(kind);
+          cfg.set_version(version);
+          cfg.set_critic_layer_norm(layer_norm);
+          cfg.set_bc_weight(0.5f);
+          cfg.set_grad_clip_critic(0.5f);  // the joint clip of both critics takes effect
+          MtSac one(cfg, 9), two(cfg, 9);
+          two.set_threads(2);
+          ASSERT_EQ(two.threads(), 2);
+          const std::string what =
+              std::string(nn::GemmBackendName(backend)) + " " + SacConfig::Embedding_Name(kind) +
+              " " + SacConfig::Version_Name(version) + (layer_norm ? " layer norm" : "");
+          for (int i = 0; i < 4; ++i) {
+            Batch batch = test::RandomBatch(100 + i, 197, 3);
+            batch.demo_count = 9;
+            const UpdateStats a = one.Update(batch), b = two.Update(batch);
+            ASSERT_EQ(a.critic_loss, b.critic_loss) << what << " update " << i;
+            ASSERT_EQ(a.actor_loss, b.actor_loss) << what << " update " << i;
+            ASSERT_EQ(a.bc_loss, b.bc_loss) << what << " update " << i;
+          }
+          mtq::ckpt::Checkpoint ca, cb;
+          one.Save(&ca);
+          two.Save(&cb);
+          SCOPED_TRACE(what);
+          ExpectSameModules(ca, cb);
+        }
+      }
+    }
+  }
+  nn::SetGemmBackend(nn::GemmBackend::kEigen);
+  MtSac sac(test::SmallSacConfig(), 1);
+  EXPECT_THROW(sac.set_threads(3), std::invalid_argument);
+  EXPECT_EQ(sac.threads(), 1);
+}
 
 TEST(SacUpdate, StatsAreFiniteAndAlphaMoves) {
   MtSac sac(test::SmallSacConfig(), 2);

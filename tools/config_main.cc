@@ -1,8 +1,12 @@
 // mtq-config: validates a run config and prints what the launcher needs.
 //   mtq-config --config run.pbtxt check     exit 2 with file:line:field on error
 //   mtq-config --config run.pbtxt cluster   the process list as JSON
+//   mtq-config --config run.pbtxt json      every field, defaults included, as JSON
+//                                           (proto field names), for scripts
 #include <CLI/CLI.hpp>
 #include <iostream>
+
+#include <google/protobuf/util/json_util.h>
 
 #include "core/cli.h"
 #include "core/config.h"
@@ -13,8 +17,9 @@ int main(int argc, char** argv) {
   std::string path, command = "check";
   mtq::UseLastOfRepeatedFlags(&app);
   app.add_option("--config", path, "run config, Protobuf text format (.pbtxt)")->required();
-  app.add_option("command", command, "check: validate; cluster: the process list as JSON")
-      ->check(CLI::IsMember({"check", "cluster"}))
+  app.add_option("command", command,
+                 "check: validate; cluster: the process list as JSON; json: the whole config")
+      ->check(CLI::IsMember({"check", "cluster", "json"}))
       ->capture_default_str();
   if (const auto exit_code = mtq::ParseCommandLine(&app, argc, argv)) return *exit_code;
   try {
@@ -22,6 +27,16 @@ int main(int argc, char** argv) {
     const auto& cfg = loaded.config();
     if (command == "check") {
       std::cout << path << ": ok\n";
+      return 0;
+    }
+    if (command == "json") {
+      google::protobuf::util::JsonPrintOptions options;
+      options.always_print_primitive_fields = true;
+      options.preserve_proto_field_names = true;
+      std::string text;
+      const auto status = google::protobuf::util::MessageToJsonString(cfg, &text, options);
+      if (!status.ok()) throw std::runtime_error(status.ToString());
+      std::cout << text << "\n";
       return 0;
     }
     mtq::Json processes = mtq::Json::array();

@@ -1,7 +1,10 @@
 // mtq-status: listens on mtq/status and prints every process of the run.
 //   mtq-status --config run.pbtxt [--json] [--wait-ms 1500] [--expect N]
+//   mtq-status --config run.pbtxt --follow [--interval-ms 1000]
 // With --expect N it waits (up to --wait-ms) until N processes have reported
-// and exits 1 if they did not.
+// and exits 1 if they did not. --follow prints one JSON array line of every
+// process (age_s: seconds since its last status reached us) per interval
+// until stopped: the feed of `launch/mtq monitor`.
 #include <iostream>
 #include <thread>
 
@@ -12,12 +15,26 @@ int main(int argc, char** argv) {
   bool json = false;
   int64_t wait_ms = 1500;
   int64_t expect = 0;
+  bool follow = false;
+  int64_t interval_ms = 1000;
   std::string require_state;
   return mtq::RunProcess(
       argc, argv, "status", "Prints the latest status of every process of the run.",
       [&](mtq::ProcessContext& ctx) {
         mtq::dds::Participant participant(ctx.config().dds());
         mtq::tools::StatusMonitor monitor(participant, ctx.config().run_id());
+        if (follow) {
+          if (interval_ms < 10) throw mtq::FlagError("--interval-ms: at least 10");
+          while (!mtq::StopRequested()) {
+            std::cout << mtq::tools::StatusesToJson(monitor.Snapshot()) << std::endl;
+            if (!std::cout) return 0;  // the reader went away
+            const auto until =
+                std::chrono::steady_clock::now() + std::chrono::milliseconds(interval_ms);
+            while (!mtq::StopRequested() && std::chrono::steady_clock::now() < until)
+              std::this_thread::sleep_for(std::chrono::milliseconds(20));
+          }
+          return 0;
+        }
         const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(wait_ms);
         auto enough = [&] {
           if (expect <= 0) return false;
@@ -38,6 +55,8 @@ int main(int argc, char** argv) {
         flags->AddBool("json", &json, "print JSON");
         flags->AddInt("wait-ms", &wait_ms, "how long to listen");
         flags->AddInt("expect", &expect, "wait until N processes reported; exit 1 if not");
+        flags->AddBool("follow", &follow, "print every process as one JSON line per interval");
+        flags->AddInt("interval-ms", &interval_ms, "with --follow: the interval");
         flags->AddString("state", &require_state,
                          "with --expect: count only processes in this state");
       });

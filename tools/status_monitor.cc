@@ -11,27 +11,28 @@ namespace mtq::tools {
 
 StatusMonitor::StatusMonitor(dds::Participant& p, std::string run_id)
     : run_id_(std::move(run_id)),
-      reader_(p, dds::kStatusTopic, "status_reader",
-              [this](wire::Status& s, const dds::fdds::SampleInfo&) {
-                std::lock_guard<std::mutex> lock(mu_);
-                if (s.header().run_id() != run_id_) {
-                  ++foreign_;
-                  return;
-                }
-                if (s.header().role().empty() || s.header().role().size() > 64 ||
-                    s.state().size() > 64 || s.host().size() > 256 ||
-                    s.counters_json().size() > (1u << 16) ||
-                    !(s.counters_json().empty() || IsJsonObject(s.counters_json()))) {
-                  ++malformed_;
-                  return;
-                }
-                auto key = std::make_pair(s.header().role(), s.header().sender_id());
-                ProcessStatus& ps = latest_[key];
-                if (s.header().seq() < ps.seq && s.pid() == ps.pid) return;  // stale
-                ps = {
-                    s.header().role(), s.header().sender_id(), s.state(),        s.host(), s.pid(),
-                    s.header().seq(),  s.header().stamp_ns(),  s.counters_json()};
-              }) {}
+      reader_(
+          p, dds::kStatusTopic, "status_reader",
+          [this](wire::Status& s, const dds::fdds::SampleInfo&) {
+            std::lock_guard<std::mutex> lock(mu_);
+            if (s.header().run_id() != run_id_) {
+              ++foreign_;
+              return;
+            }
+            if (s.header().role().empty() || s.header().role().size() > 64 ||
+                s.state().size() > 64 || s.host().size() > 256 ||
+                s.counters_json().size() > (1u << 16) ||
+                !(s.counters_json().empty() || IsJsonObject(s.counters_json()))) {
+              ++malformed_;
+              return;
+            }
+            auto key = std::make_pair(s.header().role(), s.header().sender_id());
+            ProcessStatus& ps = latest_[key];
+            if (s.header().seq() < ps.seq && s.pid() == ps.pid) return;  // stale
+            ps = {
+                s.header().role(), s.header().sender_id(), s.state(),         s.host(),    s.pid(),
+                s.header().seq(),  s.header().stamp_ns(),  s.counters_json(), dds::NowNs()};
+          }) {}
 
 std::vector<ProcessStatus> StatusMonitor::Snapshot() const {
   std::lock_guard<std::mutex> lock(mu_);
@@ -83,7 +84,7 @@ std::string StatusesToJson(const std::vector<ProcessStatus>& statuses) {
                         {"host", s.host},
                         {"pid", s.pid},
                         {"seq", s.seq},
-                        {"age_s", now > s.stamp_ns ? (now - s.stamp_ns) * 1e-9 : 0.0},
+                        {"age_s", now > s.received_ns ? (now - s.received_ns) * 1e-9 : 0.0},
                         {"counters", counters}});
   }
   return JsonText(rows);

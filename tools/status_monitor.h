@@ -20,6 +20,7 @@ struct ProcessStatus {
   uint64_t seq = 0;
   uint64_t stamp_ns = 0;
   std::string counters_json;
+  uint64_t received_ns = 0;  // this host's clock when it came (age: no cross-host skew)
 };
 
 class StatusMonitor {

@@ -9,6 +9,9 @@
   launch/mtq down [--run-dir DIR]         stop them cleanly (SIGTERM, then SIGKILL)
   launch/mtq status [--run-dir DIR] [--json]
   launch/mtq restart ROLE[:ID] [--run-dir DIR]
+  launch/mtq monitor [--run-dir DIR | --config C] [--once]
+                                          live dashboard: processes, topics, learner,
+                                          replay, actors, alerts (q quits)
   launch/mtq single-life CONFIG [--run-dir DIR] [--distributed]
   launch/mtq report RUN_DIR
   launch/mtq protocol --run-dir RUN      pretrain -> prior -> single lives -> report (resumable)
@@ -25,13 +28,15 @@ from .cluster import cmd_down, cmd_hosts, cmd_restart, cmd_status, cmd_topic, cm
 from .demo import cmd_demo
 from .errors import LaunchError
 from .lives import cmd_protocol, cmd_report, cmd_single_life
+from .monitor import cmd_monitor
 from .paths import ROOT
 from .suite import cmd_test
 
 # Each returns its exit status (None: 0) or raises LaunchError.
 COMMANDS = {"single-life": cmd_single_life, "report": cmd_report, "protocol": cmd_protocol,
             "up": cmd_up, "hosts": cmd_hosts, "down": cmd_down, "status": cmd_status,
-            "restart": cmd_restart, "topic": cmd_topic, "test": cmd_test, "demo": cmd_demo}
+            "restart": cmd_restart, "topic": cmd_topic, "test": cmd_test, "demo": cmd_demo,
+            "monitor": cmd_monitor}
 
 
 def parser():
@@ -59,6 +64,11 @@ def parser():
     p.add_argument("--run-dir")
     p.add_argument("--seconds", type=int, default=0, help="stop after N s (0: until Ctrl-C)")
     p.add_argument("--window", type=int, default=100, help="samples per hz/bw estimate")
+    p = sub.add_parser("monitor", help="live dashboard of the run (q quits)")
+    p.add_argument("--run-dir")
+    p.add_argument("--config", help="a run's config, where this host has no run folder of it")
+    p.add_argument("--once", action="store_true", help="print one frame after --seconds and exit")
+    p.add_argument("--seconds", type=float, default=2.5)
     p = sub.add_parser("restart")
     p.add_argument("target", help="role or role:id")
     p.add_argument("--run-dir")

@@ -10,7 +10,8 @@ actor-*.jsonl (pretraining curves). Writes RUN_DIR/report/:
   steps_to_success.png    steps to success per task and method (median, IQR, points)
   trajectories_<m>.png    end-effector paths, MT-SAC fine-tune vs MT-QWALE, top (x-y)
                           and side (x-z) view, per task, for masking m = off / on
-  learning_curves.png     pretraining curves (only when metrics exist)
+  learning_curves.png     pretraining curves (only when metrics exist; a run without
+                          lives gets these two alone: `launch/mtq report RUN --follow`)
   pretraining_curves.png  return and success per task against learner updates (the
                           actors' episodes; only when metrics exist)
   summary.md              success / steps per task x method x masking
@@ -54,7 +55,10 @@ def load_lives(run):
     """The rows of RUN/results/lives.jsonl, one per life (the last one when a
     life has several; lines cut by an interruption are skipped)."""
     lives = {}
-    for r in jsonl.rows(os.path.join(run, "results", "lives.jsonl")):
+    path = os.path.join(run, "results", "lives.jsonl")
+    if not os.path.exists(path):
+        return []
+    for r in jsonl.rows(path):
         lives[life_key(r)] = r  # last one wins
     return list(lives.values())
 
@@ -404,9 +408,16 @@ def main():
         sys.exit(__doc__)
     run = sys.argv[1]
     lives = load_lives(run)
-    if not lives:
-        sys.exit(f"no lives in {run}/results/lives.jsonl")
     out = os.path.join(run, "report")
+    if not lives:
+        # A training run (no single lives yet): its curves alone.
+        if not glob.glob(os.path.join(run, "metrics", "*.jsonl")):
+            sys.exit(f"no lives in {run}/results/lives.jsonl and no metrics in {run}/metrics")
+        os.makedirs(out, exist_ok=True)
+        learning_curves_figure(run, os.path.join(out, "learning_curves.png"))
+        pretraining_curves_figure(run, os.path.join(out, "pretraining_curves.png"))
+        print(f"report: {out} (curves only: no lives yet)")
+        return
     os.makedirs(out, exist_ok=True)
     success_rate_figure(lives, os.path.join(out, "success_rate.png"))
     steps_figure(lives, os.path.join(out, "steps_to_success.png"))

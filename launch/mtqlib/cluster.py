@@ -250,12 +250,22 @@ def cmd_status(args):
 def cmd_topic(args):
     """mtq-topic on a run (the current one unless --run-dir): its config, its
     domain, logs under the run's tmp/; no --config needed."""
-    run_dir = current_run(args.run_dir)
-    config = os.path.join(run_dir, "config.pbtxt")
-    if not os.path.exists(config):
-        raise LaunchError("%s has no config.pbtxt; was it started with `mtq up`?" % run_dir)
-    argv = ["--config", config, "--run-dir", os.path.join(run_dir, "tmp"), "--log-level", "warn",
-            "--seconds", str(args.seconds), "--window", str(args.window), args.verb]
+    if getattr(args, "config", None):
+        config = os.path.abspath(args.config)
+        log_dir = os.path.join("/tmp", "mtq-topic-%d" % os.getpid())
+    else:
+        run_dir = current_run(args.run_dir)
+        config = os.path.join(run_dir, "config.pbtxt")
+        log_dir = os.path.join(run_dir, "tmp")
+        if not os.path.exists(config):
+            raise LaunchError("%s has no config.pbtxt; was it started with `mtq up`?" % run_dir)
+    argv = ["--config", config, "--run-dir", log_dir, "--log-level", "warn",
+            "--seconds", str(args.seconds), "--window", str(args.window)]
+    if getattr(args, "json", False):
+        argv.append("--json")
+    if getattr(args, "field", None):
+        argv += ["--field", args.field]
+    argv.append(args.verb)
     if args.topic:
         argv.append(args.topic)
     return run_tool("mtq-topic", *argv).returncode

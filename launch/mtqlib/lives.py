@@ -190,4 +190,17 @@ def cmd_protocol(args):
 
 
 def cmd_report(args):
-    return run_report(args.run_dir)
+    """The report; with --follow, redrawn every N seconds from the run's files
+    as they grow (the learning curves of a run that is still training)."""
+    if getattr(args, "follow", None) is None:
+        return run_report(args.run_dir)
+    if args.follow <= 0:
+        raise LaunchError("--follow: seconds must be > 0", 2)
+    try:
+        while True:
+            rc = run_report(args.run_dir)
+            print("mtq: report: %s (rc %d); next in %g s, Ctrl-C stops" % (
+                time.strftime("%H:%M:%S"), rc, args.follow), flush=True)
+            time.sleep(args.follow)
+    except KeyboardInterrupt:
+        return 0

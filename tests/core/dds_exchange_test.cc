@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/json.h"
 #include "tests/common/subprocess.h"
 
 namespace mtq {
@@ -65,6 +66,51 @@ TEST_F(DdsExchangeTest, TopicMonitorListsAndMeasuresLiveTopics) {
   const auto [brc, bad] = RunCapture(base + "hz mtq/nope 2>&1");
   EXPECT_EQ(brc, 2) << bad;
   EXPECT_NE(bad.find("unknown topic mtq/nope"), std::string::npos) << bad;
+}
+
+// --json for scripts: hz of a writer of known rate (10 Hz), list and info with
+// types, echo as objects or one --field.
+TEST_F(DdsExchangeTest, TopicVerbsPrintJsonForScripts) {
+  Subprocess hb({BinDir() + "/mtq-heartbeat", "--config", config_, "--run-dir", dir_.string(),
+                 "--period-ms", "100"},
+                (dir_ / "hb4.out").string());
+  const std::string base = BinDir() + "/mtq-topic --config " + config_ + " --run-dir " +
+                           dir_.string() + " --log-level warn --json ";
+  const auto [hrc, hz] = RunCapture(base + "hz mtq/status --seconds 3");
+  EXPECT_EQ(hrc, 0) << hz;
+  const std::string last = hz.substr(hz.rfind('\n', hz.size() - 2) + 1);
+  const Json rate = ParseJson(last);
+  ASSERT_TRUE(rate.is_object()) << hz;
+  EXPECT_EQ(rate["topic"], "mtq/status");
+  // The heartbeat publishes its status every 100 ms.
+  EXPECT_GT(rate["rate_hz"].get<double>(), 8.0) << last;
+  EXPECT_LT(rate["rate_hz"].get<double>(), 16.0) << last;
+  EXPECT_GT(rate["bytes_per_s"].get<double>(), 0) << last;
+
+  const auto [lrc, list] = RunCapture(base + "list --seconds 2");
+  EXPECT_EQ(lrc, 0) << list;
+  const Json topics = ParseJson(list);
+  ASSERT_TRUE(topics.is_array()) << list;
+  bool status_seen = false;
+  for (const auto& t : topics)
+    status_seen |= t["topic"] == "mtq/status" && t["type"] == "mtq::wire::Status" &&
+                   t["writers"].get<int>() >= 1;
+  EXPECT_TRUE(status_seen) << list;
+  const auto [irc, info] = RunCapture(base + "info mtq/status --seconds 2");
+  EXPECT_EQ(irc, 0) << info;
+  EXPECT_EQ(ParseJson(info).size(), 1u) << info;
+  EXPECT_EQ(RunCapture(base + "info mtq/none --seconds 1 2>/dev/null").first, 1);
+
+  const auto [erc, echo] = RunCapture(base + "echo mtq/status --seconds 2");
+  const Json first = ParseJson(echo.substr(0, echo.find('\n')));
+  ASSERT_TRUE(first.is_object()) << echo;
+  EXPECT_EQ(first["header"]["from"], "heartbeat:0") << echo;
+  EXPECT_TRUE(first["counters"].is_object()) << echo;
+  const auto [frc, states] =
+      RunCapture(BinDir() + "/mtq-topic --config " + config_ + " --run-dir " + dir_.string() +
+                 " --log-level warn echo mtq/status --field state "
+                 "--seconds 2");
+  EXPECT_EQ(states.substr(0, states.find('\n')), "running") << states;
 }
 
 TEST_F(DdsExchangeTest, ForeignRunIsNotReported) {

@@ -39,7 +39,10 @@ def test_hosts_down_status_restart_report_test():
         "cmd": "status", "run_dir": "R", "json": True, "wait_ms": 3000}
     assert parse("restart", "learner:0") == {
         "cmd": "restart", "target": "learner:0", "run_dir": None, "log_level": "info"}
-    assert parse("report", "R") == {"cmd": "report", "run_dir": "R"}
+    assert parse("report", "R") == {"cmd": "report", "run_dir": "R", "follow": None}
+    assert parse("report", "R", "--follow", "30")["follow"] == 30.0
+    assert parse("monitor") == {"cmd": "monitor", "run_dir": None, "config": None,
+                                "once": False, "seconds": 2.5}
     assert parse("test") == {"cmd": "test", "jobs": 1, "filter": None}
     assert parse("test", "-j", "2", "-R", "Pipeline") == {"cmd": "test", "jobs": 2,
                                                           "filter": "Pipeline"}
@@ -62,16 +65,16 @@ def test_single_life():
     assert parse("single-life") == {
         "cmd": "single-life", "config": os.path.join(CONFIGS, "single_life.pbtxt"),
         "run_dir": None, "masking": "both", "tasks": None, "trials": None, "max_steps": None,
-        "methods": None, "prior_dir": None, "distributed": False, "life_timeout": 7200,
-        "no_report": False, "log_level": "info"}
+        "methods": None, "prior_dir": None, "novelty": None, "distributed": False,
+        "life_timeout": 7200, "no_report": False, "log_level": "info"}
     assert parse("single-life", "s.pbtxt", "--run-dir", "R", "--masking", "off", "--tasks",
                  "push", "--trials", "2", "--max-steps", "3000", "--methods", "mt-qwale",
-                 "--prior-dir", "P", "--distributed", "--life-timeout", "60", "--no-report",
-                 "--log-level", "warn") == {
+                 "--prior-dir", "P", "--novelty", "layout+wind", "--distributed",
+                 "--life-timeout", "60", "--no-report", "--log-level", "warn") == {
         "cmd": "single-life", "config": "s.pbtxt", "run_dir": "R", "masking": "off",
         "tasks": "push", "trials": 2, "max_steps": 3000, "methods": "mt-qwale",
-        "prior_dir": "P", "distributed": True, "life_timeout": 60, "no_report": True,
-        "log_level": "warn"}
+        "prior_dir": "P", "novelty": "layout+wind", "distributed": True, "life_timeout": 60,
+        "no_report": True, "log_level": "warn"}
 
 
 def test_protocol():
@@ -90,7 +93,7 @@ def test_protocol():
 def test_every_subcommand_has_a_command():
     names = set(parser()._subparsers._group_actions[0].choices)
     assert names == set(cli.COMMANDS) == {"up", "hosts", "down", "status", "restart", "topic", "demo",
-                                          "test", "single-life", "report", "protocol"}
+                                          "test", "single-life", "report", "protocol", "monitor"}
 
 
 @pytest.mark.parametrize("argv", [[], ["fly"], ["up"], ["hosts"], ["restart"], ["report"],

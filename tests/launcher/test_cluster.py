@@ -177,6 +177,14 @@ def test_topic_runs_mtq_topic_on_the_runs_config(tmp_path, bin_dir, mtq):
     assert r.returncode == 0, r.stderr
     assert r.stdout == "--config %s/config.pbtxt --run-dir %s/tmp --log-level warn --seconds 3 " \
         "--window 100 hz mtq/transitions\n" % (run, run)
+    r = mtq("topic", "echo", "mtq/status", "--run-dir", run, "--json", "--field", "state")
+    assert r.stdout == "--config %s/config.pbtxt --run-dir %s/tmp --log-level warn --seconds 0 " \
+        "--window 100 --json --field state echo mtq/status\n" % (run, run)
+    # From a host without the run folder: the config alone.
+    r = mtq("topic", "info", "mtq/policy", "--config", run / "config.pbtxt")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("--config %s/config.pbtxt --run-dir /tmp/mtq-topic-" % run)
+    assert r.stdout.endswith(" info mtq/policy\n")
     assert mtq("topic", "frobnicate", "--run-dir", run).returncode == 2
 
 

@@ -132,6 +132,27 @@ def test_report_across_novelties_counts_what_the_learners_win_where_frozen_fails
     assert (out / "novelty_success.png").stat().st_size > 0
 
 
+def test_report_of_a_run_still_training_draws_its_curves(tmp_path):
+    py = matplotlib_python()
+    if py is None:
+        pytest.skip("no matplotlib (python3-matplotlib)")
+    script = os.path.join(LAUNCH, "report.py")
+    p = subprocess.run([py, script, str(tmp_path)], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 1 and "no metrics" in p.stderr  # nothing to draw
+    write_lines(str(tmp_path / "metrics" / "learner-0.jsonl"),
+                [json.dumps({"update_step": 10 * i, "critic_loss": 1.0 / (i + 1), "mean_q": i,
+                             "alpha": [0.1]}) + "\n" for i in range(5)])
+    p = subprocess.run([py, script, str(tmp_path)], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    assert "curves only" in p.stdout
+    assert (tmp_path / "report" / "learning_curves.png").stat().st_size > 0
+
+
+def test_report_follow_refuses_a_period_of_zero(mtq, tmp_path):
+    r = mtq("report", tmp_path, "--follow", 0)
+    assert r.returncode == 2 and "--follow: seconds must be > 0" in r.stderr
+
+
 def test_single_life_passes_its_options_and_exits_with_the_tools_status(tmp_path, bin_dir, mtq):
     bin_dir("mtq-single-life", 'for a in "$@"; do echo "$a"; done > %s/argv\nexit 7\n' % tmp_path)
     run = tmp_path / "run"

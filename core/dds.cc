@@ -142,6 +142,10 @@ Participant::Participant(const config::DdsConfig& cfg) {
                    ResolveRepoPath(cfg.profiles_file()));
   }
   qos.wire_protocol().participant_id = cfg.participant_id();
+  if (cfg.statistics()) {
+    // Read at creation: the participant then creates one statistics writer per topic named.
+    qos.properties().properties().emplace_back("fastdds.statistics", kStatisticsTopics);
+  }
   participant_ =
       factory->create_participant(cfg.domain_id(), qos, &readers_, fdds::StatusMask::none());
   if (participant_ == nullptr) {

@@ -53,6 +53,12 @@ inline constexpr const char* kSampleRequestTopic = "mtq/sample_request";
 inline constexpr const char* kSampleReplyTopic = "mtq/sample_reply";
 inline constexpr const char* kMetricsTopic = "mtq/metrics";
 inline constexpr const char* kControlTopic = "mtq/control";
+// The Fast DDS statistics a participant publishes with dds.statistics (the
+// value of its "fastdds.statistics" property; topic names in
+// fastdds/statistics/topic_names.hpp).
+inline constexpr const char* kStatisticsTopics =
+    "PUBLICATION_THROUGHPUT_TOPIC;SUBSCRIPTION_THROUGHPUT_TOPIC;HISTORY_LATENCY_TOPIC;"
+    "RESENT_DATAS_TOPIC;RTPS_LOST_TOPIC;DATA_COUNT_TOPIC";
 
 class DdsError : public std::runtime_error {
  public:

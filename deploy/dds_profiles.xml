@@ -247,5 +247,25 @@
         <durability><kind>VOLATILE</kind></durability>
       </qos>
     </data_reader>
+
+    <!-- Fast DDS's own statistics writers (dds.statistics) take this profile by its name. Its
+         default history of 10 per instance is overwritten before the reader's pull
+         arrives, and the reader then gets nothing (Fast DDS docs, statistics
+         troubleshooting); 100 leaves room. Pull mode and transient local as its default. -->
+    <data_writer profile_name="GENERIC_STATISTICS_PROFILE">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>100</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <publishMode><kind>ASYNCHRONOUS</kind></publishMode>
+      </qos>
+      <propertiesPolicy>
+        <properties>
+          <property><name>fastdds.push_mode</name><value>false</value></property>
+        </properties>
+      </propertiesPolicy>
+    </data_writer>
   </profiles>
 </dds>

@@ -21,7 +21,9 @@ int main(int argc, char** argv) {
   return mtq::RunProcess(
       argc, argv, "status", "Prints the latest status of every process of the run.",
       [&](mtq::ProcessContext& ctx) {
-        mtq::dds::Participant participant(ctx.config().dds());
+        mtq::config::DdsConfig dds = ctx.config().dds();
+        dds.set_statistics(false);  // a watcher: no statistics of its own
+        mtq::dds::Participant participant(dds);
         mtq::tools::StatusMonitor monitor(participant, ctx.config().run_id());
         if (follow) {
           if (interval_ms < 10) throw mtq::FlagError("--interval-ms: at least 10");

@@ -211,7 +211,9 @@ int main(int argc, char** argv) {
         const std::string& verb = o.verb;
         if (verb == "info" && pos.size() < 2)
           throw FlagError("usage: mtq-topic --config C info TOPIC");
-        mtq::dds::Participant participant(ctx.config().dds());
+        config::DdsConfig dds = ctx.config().dds();
+        dds.set_statistics(false);  // a watcher: no statistics of its own
+        mtq::dds::Participant participant(dds);
         if (verb == "list" || verb == "info") {
           DiscoveryListener listener;
           participant.get()->set_listener(&listener);

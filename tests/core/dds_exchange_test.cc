@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <map>
 
 #include <gtest/gtest.h>
 
@@ -111,6 +112,36 @@ TEST_F(DdsExchangeTest, TopicVerbsPrintJsonForScripts) {
                  " --log-level warn echo mtq/status --field state "
                  "--seconds 2");
   EXPECT_EQ(states.substr(0, states.find('\n')), "running") << states;
+}
+
+// dds.statistics: the process publishes Fast DDS's statistics topics (and a
+// tool on the same config does not); off, nothing of them is in the domain.
+TEST_F(DdsExchangeTest, StatisticsWritersExistOnlyWhereTheConfigTurnsThemOn) {
+  const auto statistics_writers = [&](bool on) {
+    const std::string config = (dir_ / (on ? "stats_on.pbtxt" : "stats_off.pbtxt")).string();
+    testing::WriteFile(config, "run_id: \"dds-test\"\ndds { domain_id: " +
+                                   std::to_string(testing::UniqueDomain(on ? 61 : 62)) +
+                                   (on ? " statistics: true" : "") + " }\n");
+    Subprocess hb({BinDir() + "/mtq-heartbeat", "--config", config, "--run-dir", dir_.string()},
+                  (dir_ / (on ? "hb_on.out" : "hb_off.out")).string());
+    const auto [rc, list] = RunCapture(BinDir() + "/mtq-topic --config " + config + " --run-dir " +
+                                       dir_.string() + " --log-level warn --json list --seconds 2");
+    EXPECT_EQ(rc, 0) << list;
+    const Json topics = ParseJson(list);
+    std::map<std::string, int> writers;
+    for (const auto& t : topics) writers[t["topic"].get<std::string>()] = t["writers"].get<int>();
+    EXPECT_GE(writers["mtq/status"], 1) << list;
+    return writers;
+  };
+  auto on = statistics_writers(true);
+  // One heartbeat's participant: one writer of each, none from the tool.
+  for (const char* t :
+       {"_fastdds_statistics_publication_throughput", "_fastdds_statistics_history2history_latency",
+        "_fastdds_statistics_resent_datas", "_fastdds_statistics_rtps_lost"})
+    EXPECT_EQ(on[t], 1) << t;
+  auto off = statistics_writers(false);
+  for (const auto& [topic, n] : off)
+    EXPECT_EQ(topic.rfind("_fastdds_statistics", 0), std::string::npos) << topic;
 }
 
 TEST_F(DdsExchangeTest, ForeignRunIsNotReported) {

@@ -14,6 +14,11 @@
 #               (<run>/metrics/learner-0.jsonl, one per 100 updates), the first
 #               record (startup, discovery) excluded.
 # Prints one JSON line per measurement and a summary: ratio of medians and of bests.
+#
+# OBSERVERS=1 instead alternates three pipelines per round and sets the last
+# two against the first: plain; dds.statistics on (Fast DDS's statistics
+# writers in both processes); the dashboard attached (`launch/mtq monitor`
+# in a detached tmux, redrawing twice a second).
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 BUILD="${1:-build-bench}"
@@ -36,12 +41,15 @@ standalone() {
 }
 
 pipeline() {
-  local run="$WORK/run-$1"
+  local variant="${2:-plain}"
+  local run="$WORK/run-$1-$variant"
+  local stats=""
+  [ "$variant" = statistics ] && stats="statistics: true"
   rm -rf "$run"; mkdir -p "$run"
   cat > "$run/config.pbtxt" <<EOF
 run_id: "bench-pipeline"
 seed: 1
-dds { domain_id: $DOMAIN }
+dds { domain_id: $DOMAIN $stats }
 cluster {
   process { role: "replay" id: 0 }
   process { role: "learner" id: 0 }
@@ -62,6 +70,11 @@ EOF
   "$BIN/mtq-learner" --config "$run/config.pbtxt" --run-dir "$run" --id 0 > "$run/learner.log" 2>&1 &
   local lp=$!
   PIDS=("$rp" "$lp")
+  local session="mtq-bench-monitor-$$"
+  if [ "$variant" = monitor ]; then
+    tmux new-session -d -s "$session" -x 160 -y 50 \
+      "MTQ_BIN=$BIN $ROOT/launch/mtq monitor --config $run/config.pbtxt --run-dir $run"
+  fi
   local m="$run/metrics/learner-0.jsonl"
   # Done when the learner logs max_updates (it then idles until stopped).
   for _ in $(seq 1 1200); do
@@ -71,6 +84,7 @@ EOF
     fi
     sleep 0.25
   done
+  if [ "$variant" = monitor ]; then tmux kill-session -t "$session" 2>/dev/null || true; fi
   kill "$lp" "$rp"; wait "$lp" "$rp" 2>/dev/null || true
   PIDS=()
   python3 - "$m" <<'EOF'
@@ -84,6 +98,27 @@ secs = sum(100.0 / r["updates_per_s"] for r in rows)
 print("%.2f %d %d" % (n / secs, rows[-1]["sample_waits"] - rows[0]["sample_waits"], n))
 EOF
 }
+
+if [ "${OBSERVERS:-0}" = 1 ]; then
+  A=(); B=(); C=()
+  for r in $(seq 1 "$ROUNDS"); do
+    read -r a _ _ <<< "$(pipeline "$r" plain)"
+    read -r b _ _ <<< "$(pipeline "$r" statistics)"
+    read -r c _ _ <<< "$(pipeline "$r" monitor)"
+    A+=("$a"); B+=("$b"); C+=("$c")
+    echo "{\"round\": $r, \"plain\": $a, \"statistics\": $b, \"monitor\": $c}"
+  done
+  python3 - "${A[*]}" "${B[*]}" "${C[*]}" <<'EOF'
+import statistics, sys
+a, b, c = ([float(x) for x in arg.split()] for arg in sys.argv[1:4])
+for name, xs in (("statistics on", b), ("dashboard attached", c)):
+    print("%s / plain: median %.3f (%.1f / %.1f updates/s), best %.3f, per round %s" % (
+        name, statistics.median(xs) / statistics.median(a), statistics.median(xs),
+        statistics.median(a), max(xs) / max(a), ["%.3f" % (y / x) for x, y in zip(a, xs)]))
+EOF
+  rm -rf "$WORK"
+  exit 0
+fi
 
 S=(); P=()
 for r in $(seq 1 "$ROUNDS"); do

@@ -1,6 +1,8 @@
 // `launch/mtq monitor` in a real terminal (tmux) against a real cluster: it
-// shows every process and the learner's updates/s, marks a kill -9'd actor
-// silent, and `q` ends it with status 0 and the terminal restored.
+// shows every process and the learner's updates/s, holds back no one (the
+// actor pauses when the replay server stops, the monitor attached), marks a
+// kill -9'd actor silent, and `q` ends it with status 0 and the terminal
+// restored.
 #include <signal.h>
 #include <unistd.h>
 
@@ -54,7 +56,7 @@ double UpdatesPerS(const std::string& screen) {
   return std::regex_search(screen, m, re) ? std::stod(m[1]) : 0;
 }
 
-TEST_F(MonitorTest, ShowsTheClusterMarksAKilledActorSilentAndQuitsCleanly) {
+TEST_F(MonitorTest, ShowsTheClusterHoldsBackNoOneMarksAKilledActorSilentAndQuitsCleanly) {
   Up();
   const std::string json =
       WaitFor([](const std::string& j) { return Counter(j, "learner", "update_step") >= 20; }, 90);
@@ -77,6 +79,20 @@ TEST_F(MonitorTest, ShowsTheClusterMarksAKilledActorSilentAndQuitsCleanly) {
     EXPECT_NE(screen.find(p), std::string::npos) << p << " missing:\n" << screen;
   EXPECT_GT(UpdatesPerS(screen), 0) << screen;
   EXPECT_NE(screen.find("ALERTS  none"), std::string::npos) << screen;
+
+  // The monitor takes no part in flow control: with it attached and the
+  // replay server stopped, the actor still pauses.
+  const int64_t replay_pid = Counter(json, "replay", "pid");
+  ASSERT_GT(replay_pid, 1) << json;
+  ASSERT_EQ(::kill(static_cast<pid_t>(replay_pid), SIGSTOP), 0);
+  std::this_thread::sleep_for(std::chrono::seconds(3));  // what was in flight drains
+  const int64_t steps_then = Counter(LiveStatus(), "actor", "env_steps");
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  const int64_t steps_now = Counter(LiveStatus(), "actor", "env_steps");
+  ::kill(static_cast<pid_t>(replay_pid), SIGCONT);
+  EXPECT_GT(steps_then, 0);
+  EXPECT_EQ(steps_now, steps_then) << "the actor kept stepping with the replay server stopped";
+  EXPECT_NE(Screen().find("actor:0"), std::string::npos);
 
   const int64_t actor_pid = Counter(json, "actor", "pid");
   ASSERT_GT(actor_pid, 1) << json;

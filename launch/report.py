@@ -98,11 +98,16 @@ def success_rate_figure(lives, out):
                 ys.append(sum(r["success"] for r in rows) / len(rows))
         ax.bar(xs, ys, width, color=COLORS.get(m), alpha=1.0 if k == "off" else 0.5,
                hatch=None if k == "off" else "//", label=f"{m} (mask {k})")
-    ax.set_xticks(range(len(tasks)))
-    ax.set_xticklabels(tasks, rotation=20)
+    save_rate_bars(fig, ax, tasks, "success rate", "Single life under novelty: success rate", out)
+
+
+def save_rate_bars(fig, ax, labels, ylabel, title, out):
+    """A bar chart of rates in [0, 1] over labels, finished and written."""
+    ax.set_xticks(range(len(labels)))
+    ax.set_xticklabels(labels, rotation=20)
     ax.set_ylim(0, 1.05)
-    ax.set_ylabel("success rate")
-    ax.set_title("Single life under novelty: success rate")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
@@ -377,15 +382,7 @@ def novelty_figure(lives_by_novelty, novelties, methods, out):
                 xs.append(i + (j - (len(methods) - 1) / 2) * width)
                 ys.append(sum(r["success"] for r in rows) / len(rows))
         ax.bar(xs, ys, width, color=COLORS.get(m), label=m)
-    ax.set_xticks(range(len(novelties)))
-    ax.set_xticklabels(novelties, rotation=20)
-    ax.set_ylim(0, 1.05)
-    ax.set_ylabel("success rate (all tasks)")
-    ax.set_title("Single lives by novelty")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    save_rate_bars(fig, ax, novelties, "success rate (all tasks)", "Single lives by novelty", out)
 
 
 def novelties_main(out, runs):

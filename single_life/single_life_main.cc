@@ -54,7 +54,7 @@ int main(int argc, char** argv) {
         if (max_steps > 0) slc->set_max_steps(static_cast<uint64_t>(max_steps));
         if (!novelty_flag.empty()) slc->set_novelty(novelty_flag);
         try {
-          mtq::tasks::ParseNovelty(slc->novelty());
+          slc->set_novelty(mtq::tasks::CanonicalNovelty(slc->novelty()));
         } catch (const std::invalid_argument& e) {
           throw mtq::FlagError(
               std::string(novelty_flag.empty() ? "single_life.novelty" : "--novelty") + ": " +

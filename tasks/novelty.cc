@@ -67,6 +67,13 @@ Novelty ParseNovelty(const std::string& spec) {
   return n;
 }
 
+std::string CanonicalNovelty(const std::string& spec) {
+  const Novelty n = ParseNovelty(spec);
+  if (!n.moves_objects) return n.dynamics;
+  return n.dynamics.empty() ? std::string(kSeedNovelty)
+                            : std::string(kSeedNovelty) + "+" + n.dynamics;
+}
+
 void ApplyNovelty(const std::string& spec, TaskOptions* options) {
   const Novelty n = ParseNovelty(spec);
   options->layout = LayoutKind::kNominal;

@@ -30,6 +30,9 @@ struct Novelty {
 const std::vector<std::string>& DynamicsPresetNames();
 // Throws std::invalid_argument naming the part it does not know and the choices.
 Novelty ParseNovelty(const std::string& spec);
+// The one spelling of spec ("mass-3+layout" -> "layout+mass-3"), so that a
+// life's key and folder do not depend on the order written; throws as Parse.
+std::string CanonicalNovelty(const std::string& spec);
 // Sets the preset's dynamics on `options` (over what the config gave), or throws
 // std::invalid_argument for an unknown name.
 void ApplyDynamicsPreset(const std::string& name, TaskOptions* options);

@@ -88,11 +88,14 @@ class Model:
         self.episodes = collections.defaultdict(lambda: collections.deque(maxlen=200))
         self.tails = {}
         self.snapshots = 0
+        self.last_snapshot_t = None  # when the feed last spoke
+        self.feed_error = ""         # set by the feed's owner when mtq-status is gone
 
     # --- input -------------------------------------------------------------
     def add_snapshot(self, rows, t=None):
         t = self.clock() if t is None else t
         self.snapshots += 1
+        self.last_snapshot_t = t
         for r in rows:
             key = (r.get("role", "?"), int(r.get("id", 0)))
             self.statuses[key] = r
@@ -102,7 +105,8 @@ class Model:
     def add_metrics_row(self, name, row):
         if name.startswith("learner-"):
             self.learner_row = row
-        elif name.startswith("actor-") and "task" in row and "success" in row:
+        elif (name.startswith("actor-") and "task" in row and "success" in row
+              and not row.get("expert")):  # the scripted experts' episodes are not the policy's
             self.episodes[row["task"]].append(bool(row["success"]))
 
     def read_metrics(self):
@@ -139,35 +143,50 @@ class Model:
         self.cpu[pid] = (t, ticks, percent)
 
     # --- derived -----------------------------------------------------------
+    def feed_age(self):
+        """Seconds since the last snapshot (0 before the first)."""
+        return 0.0 if self.last_snapshot_t is None else max(0.0, self.clock() - self.last_snapshot_t)
+
+    def age(self, status):
+        """A process's status age now: as of its snapshot, plus the time the
+        feed has been quiet since (a dead feed must not look like a healthy cluster)."""
+        return status.get("age_s", 0) + self.feed_age()
+
     def rate(self, key, get):
-        """Per-second change of get(counters) over the last RATE_WINDOW_S."""
+        """Per-second change of get(counters) over the last RATE_WINDOW_S,
+        from after the last reset (a restarted process counts from 0 again)."""
         h = self.history.get(key)
         if not h or len(h) < 2:
             return None
-        t1, c1 = h[-1]
-        t0, c0 = h[0]
-        for t, c in h:
-            if t >= t1 - RATE_WINDOW_S:
-                t0, c0 = t, c
-                break
-        if t1 <= t0:
-            return None
         try:
-            return (get(c1) - get(c0)) / (t1 - t0)
+            values = [(t, get(c)) for t, c in h]
         except (KeyError, TypeError):
             return None
+        t1, v1 = values[-1]
+        start = len(values) - 1
+        while start > 0 and values[start - 1][1] <= values[start][1] and \
+                values[start - 1][0] >= t1 - RATE_WINDOW_S:
+            start -= 1
+        t0, v0 = values[start]
+        if t1 <= t0:
+            return None
+        return (v1 - v0) / (t1 - t0)
 
     def of_role(self, role):
         return sorted((k, s) for k, s in self.statuses.items() if k[0] == role)
 
     def alerts(self):
         out = []
+        if self.feed_error:
+            out.append(self.feed_error)
+        elif self.snapshots and self.feed_age() > SILENT_AFTER_S:
+            out.append("status feed silent for %.1f s" % self.feed_age())
         for key, s in sorted(self.statuses.items()):
             name = "%s:%d" % key
-            if s.get("age_s", 0) > SILENT_AFTER_S:
-                out.append("%s silent for %.1f s" % (name, s["age_s"]))
+            if self.age(s) > SILENT_AFTER_S:
+                out.append("%s silent for %.1f s" % (name, self.age(s)))
             drops = self.rate(key, drop_total)
-            if drops:
+            if drops and drops > 0:
                 out.append("%s dropping: +%.1f/s (now %d)" % (
                     name, drops, drop_total(s.get("counters", {}))))
         for key, s in self.of_role("learner"):
@@ -175,7 +194,7 @@ class Model:
                 continue
             ups = self.rate(key, lambda c: c["update_step"])
             waits = self.rate(key, lambda c: c["sample_waits"])
-            if ups is not None and ups < 1 and waits:
+            if ups is not None and ups < 1 and waits and waits > 0:
                 out.append("learner:%d starving: %.1f updates/s, waiting for samples" % (
                     key[1], ups))
         return out
@@ -199,7 +218,7 @@ def render(m, width=120):
     line("  %-16s %-14s %-8s %-9s %8s %6s" % ("ROLE:ID", "HOST", "PID", "STATE", "HEARTBEAT", "CPU%"))
     for key, s in sorted(m.statuses.items()):
         cpu = m.cpu.get(s.get("pid", 0))
-        age = s.get("age_s", 0)
+        age = m.age(s)
         flag = "  SILENT" if age > SILENT_AFTER_S else ""
         line("  %-16s %-14s %-8s %-9s %7.1fs %6s%s" % (
             "%s:%d" % key, (s.get("host") or "")[:14], s.get("pid", ""), s.get("state", "?"),
@@ -335,6 +354,9 @@ def load_config_json(config):
 def pump(model, feed):
     for rows in feed.drain():
         model.add_snapshot(rows)
+    rc = feed.proc.poll()
+    if rc is not None and not model.feed_error:
+        model.feed_error = "status feed (mtq-status) exited with %d; ages grow from its last line" % rc
     model.read_metrics()
 
 
@@ -401,5 +423,5 @@ def cmd_monitor(args):
         if not os.path.exists(config):
             raise LaunchError("%s has no config.pbtxt; was it started with `mtq up`?" % run_dir)
     if args.once:
-        return run_once(config, log_dir if run_dir else log_dir, args.seconds)
+        return run_once(config, log_dir, args.seconds)
     return run_dashboard(config, log_dir)

@@ -23,7 +23,7 @@ def actor(i, steps, sent, age=0.1, dropped=None):
 
 
 def test_rates_are_per_second_over_the_history():
-    m = Model()
+    m = Model(clock=lambda: 12.0)
     m.add_snapshot([learner(100), actor(0, 1000, 900)], t=10.0)
     m.add_snapshot([learner(300), actor(0, 1500, 1300)], t=12.0)
     assert m.rate(("learner", 0), lambda c: c["update_step"]) == 100.0
@@ -35,7 +35,7 @@ def test_rates_are_per_second_over_the_history():
 
 
 def test_a_silent_process_a_rising_drop_count_and_a_starving_learner_alert():
-    m = Model()
+    m = Model(clock=lambda: 1.0)
     m.add_snapshot([learner(100, waits=5), actor(0, 10, 10), actor(1, 10, 10)], t=0.0)
     m.add_snapshot([learner(100, waits=40), actor(0, 20, 20, dropped={"malformed": 3}),
                     actor(1, 10, 10, age=2.5)], t=1.0)
@@ -49,11 +49,41 @@ def test_a_silent_process_a_rising_drop_count_and_a_starving_learner_alert():
 
 
 def test_nothing_to_alert_on_a_healthy_cluster():
-    m = Model()
+    m = Model(clock=lambda: 1.0)
     m.add_snapshot([learner(100), actor(0, 10, 10)], t=0.0)
     m.add_snapshot([learner(200), actor(0, 20, 20)], t=1.0)
     assert m.alerts() == []
     assert "ALERTS  none" in render(m)
+
+
+def test_a_restarted_process_counts_from_its_reset_not_backwards():
+    m = Model(clock=lambda: 3.0)
+    m.add_snapshot([learner(500, waits=50)], t=0.0)
+    m.add_snapshot([learner(600, waits=60)], t=1.0)
+    m.add_snapshot([learner(10, waits=0)], t=2.0)   # restarted: counters from 0
+    m.add_snapshot([learner(110, waits=0)], t=3.0)
+    assert m.rate(("learner", 0), lambda c: c["update_step"]) == 100.0
+    assert m.alerts() == []
+
+
+def test_a_silent_feed_ages_every_process_and_says_so():
+    now = [10.0]
+    m = Model(clock=lambda: now[0])
+    m.add_snapshot([learner(1), actor(0, 1, 1)], t=10.0)
+    assert m.alerts() == []
+    now[0] = 13.0  # mtq-status stalled: its last line says all is well
+    alerts = m.alerts()
+    assert "status feed silent for 3.0 s" in alerts
+    assert "actor:0 silent for 3.1 s" in alerts
+    m.feed_error = "status feed (mtq-status) exited with 1; ages grow from its last line"
+    assert m.alerts()[0].startswith("status feed (mtq-status) exited with 1")
+
+
+def test_expert_episodes_do_not_count_as_the_policys_success():
+    m = Model(clock=lambda: 0.0)
+    m.add_metrics_row("actor-0.jsonl", {"task": "push", "success": True, "expert": True})
+    m.add_metrics_row("actor-0.jsonl", {"task": "push", "success": False, "expert": False})
+    assert list(m.episodes["push"]) == [False]
 
 
 def test_drop_total_counts_every_drop_and_rejection():
@@ -63,7 +93,7 @@ def test_drop_total_counts_every_drop_and_rejection():
 
 
 def test_success_per_task_and_learner_metrics_from_the_metrics_rows():
-    m = Model()
+    m = Model(clock=lambda: 0.0)
     for ok in [False] * 10 + [True] * 10:
         m.add_metrics_row("actor-0.jsonl", {"task": "push", "success": ok})
     m.add_metrics_row("learner-0.jsonl", {"critic_loss": 1.5, "alpha": [0.1, 0.2]})
@@ -75,7 +105,7 @@ def test_success_per_task_and_learner_metrics_from_the_metrics_rows():
 
 
 def test_render_fits_the_width():
-    m = Model()
+    m = Model(clock=lambda: 0.0)
     m.add_snapshot([learner(5), actor(0, 1, 1)], t=0.0)
     assert all(len(line) <= 40 for line in render(m, 40))
 

@@ -44,6 +44,14 @@ TEST(Novelty, LayoutAndOnePresetCombine) {
   EXPECT_EQ(n.dynamics, "friction-0.3");
 }
 
+TEST(Novelty, OneSpellingWhateverTheOrder) {
+  EXPECT_EQ(CanonicalNovelty("mass-3+layout"), "layout+mass-3");
+  EXPECT_EQ(CanonicalNovelty("layout+mass-3"), "layout+mass-3");
+  EXPECT_EQ(CanonicalNovelty("layout"), "layout");
+  EXPECT_EQ(CanonicalNovelty("wind"), "wind");
+  EXPECT_THROW(CanonicalNovelty("wind+wind"), std::invalid_argument);
+}
+
 TEST(Novelty, EveryPresetChangesSomething) {
   for (const auto& name : DynamicsPresetNames()) {
     TaskOptions o;

@@ -72,7 +72,8 @@ TEST_F(MonitorTest, ShowsTheClusterHoldsBackNoOneMarksAKilledActorSilentAndQuits
 
   std::string screen = ScreenUntil(
       [](const std::string& s) {
-        return s.find("discriminator:0") != std::string::npos && UpdatesPerS(s) > 0;
+        return s.find("discriminator:0") != std::string::npos && UpdatesPerS(s) > 0 &&
+               s.find("ALERTS  none") != std::string::npos;
       },
       30);
   for (const char* p : {"replay:0", "learner:0", "actor:0", "discriminator:0"})
@@ -85,10 +86,14 @@ TEST_F(MonitorTest, ShowsTheClusterHoldsBackNoOneMarksAKilledActorSilentAndQuits
   const int64_t replay_pid = Counter(json, "replay", "pid");
   ASSERT_GT(replay_pid, 1) << json;
   ASSERT_EQ(::kill(static_cast<pid_t>(replay_pid), SIGSTOP), 0);
-  std::this_thread::sleep_for(std::chrono::seconds(3));  // what was in flight drains
-  const int64_t steps_then = Counter(LiveStatus(), "actor", "env_steps");
-  std::this_thread::sleep_for(std::chrono::seconds(2));
-  const int64_t steps_now = Counter(LiveStatus(), "actor", "env_steps");
+  // What was in flight drains, then the actor stands still (two reads 1.5 s apart agree).
+  int64_t steps_then = -1, steps_now = Counter(LiveStatus(), "actor", "env_steps");
+  const auto stand_still_by = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (steps_now != steps_then && std::chrono::steady_clock::now() < stand_still_by) {
+    steps_then = steps_now;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    steps_now = Counter(LiveStatus(), "actor", "env_steps");
+  }
   ::kill(static_cast<pid_t>(replay_pid), SIGCONT);
   EXPECT_GT(steps_then, 0);
   EXPECT_EQ(steps_now, steps_then) << "the actor kept stepping with the replay server stopped";

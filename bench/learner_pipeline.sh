@@ -14,6 +14,7 @@
 #               (<run>/metrics/learner-0.jsonl, one per 100 updates), the first
 #               record (startup, discovery) excluded.
 # Prints one JSON line per measurement and a summary: ratio of medians and of bests.
+# LEARNER_THREADS=2 runs both at learner.threads 2 (mtq-bench --threads 2).
 #
 # OBSERVERS=1 instead alternates three pipelines per round and sets the last
 # two against the first: plain; dds.statistics on (Fast DDS's statistics
@@ -36,7 +37,7 @@ cleanup() {
 trap cleanup EXIT
 
 standalone() {
-  "$BIN/mtq-bench" learner --batch 256 --hidden 256 --layers 2 --tasks 7 --threads 1 --updates 1000 --json |
+  "$BIN/mtq-bench" learner --batch 256 --hidden 256 --layers 2 --tasks 7 --threads "${LEARNER_THREADS:-1}" --updates 1000 --json |
     python3 -c 'import json,sys; d=json.loads(sys.stdin.read()); print("%.2f" % d["updates_per_s"])'
 }
 
@@ -58,6 +59,7 @@ sac { batch_size: 256 hidden: 256 layers: 2 num_tasks: 7 }
 replay { prior_dataset: "deploy/prior/prior.mtqd" persist: false samples_per_insert: 0 }
 learner {
   sample_table: "prior"
+  threads: ${LEARNER_THREADS:-1}
   max_updates: $UPDATES
   checkpoint_every_updates: 1000000
   checkpoint_every_seconds: 3600

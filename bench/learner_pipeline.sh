@@ -14,7 +14,8 @@
 #               (<run>/metrics/learner-0.jsonl, one per 100 updates), the first
 #               record (startup, discovery) excluded.
 # Prints one JSON line per measurement and a summary: ratio of medians and of bests.
-# LEARNER_THREADS=2 runs both at learner.threads 2 (mtq-bench --threads 2).
+# LEARNER_THREADS=2 runs both at learner.threads 2 (mtq-bench --threads 2);
+# PUBLISH_EVERY=N sets the pipeline learner's publish_every_updates (50).
 #
 # OBSERVERS=1 instead alternates three pipelines per round and sets the last
 # two against the first: plain; dds.statistics on (Fast DDS's statistics
@@ -64,7 +65,7 @@ learner {
   checkpoint_every_updates: 1000000
   checkpoint_every_seconds: 3600
   prefetch_batches: 4
-  publish_every_updates: 50
+  publish_every_updates: ${PUBLISH_EVERY:-50}
 }
 EOF
   "$BIN/mtq-replay" --config "$run/config.pbtxt" --run-dir "$run" --id 0 > "$run/replay.log" 2>&1 &

@@ -110,6 +110,13 @@ class ReaderRegistry : public fdds::DomainParticipantListener {
   std::map<eprosima::fastrtps::rtps::GUID_t, bool> reliable_;  // guarded by mu_
 };
 
+// A tool's DDS settings: it only watches, so it publishes no statistics of
+// its own (dds.statistics is for the run's processes).
+inline config::DdsConfig WatcherDds(config::DdsConfig dds) {
+  dds.set_statistics(false);
+  return dds;
+}
+
 // One DomainParticipant per process, from the profiles file and the domain id
 // of the config. Owns the publisher, subscriber and topics.
 class Participant {

@@ -21,20 +21,14 @@ int main(int argc, char** argv) {
   return mtq::RunProcess(
       argc, argv, "status", "Prints the latest status of every process of the run.",
       [&](mtq::ProcessContext& ctx) {
-        mtq::config::DdsConfig dds = ctx.config().dds();
-        dds.set_statistics(false);  // a watcher: no statistics of its own
-        mtq::dds::Participant participant(dds);
+        mtq::dds::Participant participant(mtq::dds::WatcherDds(ctx.config().dds()));
         mtq::tools::StatusMonitor monitor(participant, ctx.config().run_id());
         if (follow) {
           if (interval_ms < 10) throw mtq::FlagError("--interval-ms: at least 10");
-          while (!mtq::StopRequested()) {
+          do {
             std::cout << mtq::tools::StatusesToJson(monitor.Snapshot()) << std::endl;
             if (!std::cout) return 0;  // the reader went away
-            const auto until =
-                std::chrono::steady_clock::now() + std::chrono::milliseconds(interval_ms);
-            while (!mtq::StopRequested() && std::chrono::steady_clock::now() < until)
-              std::this_thread::sleep_for(std::chrono::milliseconds(20));
-          }
+          } while (!mtq::SleepOrStop(static_cast<int>(interval_ms)));
           return 0;
         }
         const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(wait_ms);

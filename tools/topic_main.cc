@@ -143,29 +143,31 @@ int Watch(mtq::dds::Participant& p, const std::string& topic, const std::string&
           hi = std::max(hi, d);
           bytes += w.samples[i].second;
         }
+        const double rate = span > 0 ? (n - 1) / span : 0.0;
+        const double bytes_per_s = span > 0 ? bytes / span : 0.0;
+        const double std_dev = std::sqrt(var / (n - 1)), mean_bytes = bytes / (n - 1);
         char line[256];
         if (o.json) {
           std::cout << JsonText(Json{{"topic", topic},
-                                     {"rate_hz", span > 0 ? (n - 1) / span : 0.0},
+                                     {"rate_hz", rate},
                                      {"min_period_s", lo},
                                      {"max_period_s", hi},
-                                     {"std_dev_period_s", std::sqrt(var / (n - 1))},
-                                     {"bytes_per_s", span > 0 ? bytes / span : 0.0},
-                                     {"mean_bytes", bytes / (n - 1)},
+                                     {"std_dev_period_s", std_dev},
+                                     {"bytes_per_s", bytes_per_s},
+                                     {"mean_bytes", mean_bytes},
                                      {"window", n},
                                      {"writers_matched", reader.matched()}})
                     << std::endl;
         } else if (verb == "hz") {
           std::snprintf(line, sizeof(line),
                         "%s: rate %.2f Hz  min %.4f s  max %.4f s  std dev %.5f s  window %zu",
-                        topic.c_str(), span > 0 ? (n - 1) / span : 0.0, lo, hi,
-                        std::sqrt(var / (n - 1)), n);
+                        topic.c_str(), rate, lo, hi, std_dev, n);
+          std::cout << line << std::endl;
         } else {
           std::snprintf(line, sizeof(line), "%s: %.1f KB/s  mean %.1f KB/sample  window %zu",
-                        topic.c_str(), span > 0 ? bytes / span / 1024 : 0.0, bytes / (n - 1) / 1024,
-                        n);
+                        topic.c_str(), bytes_per_s / 1024, mean_bytes / 1024, n);
+          std::cout << line << std::endl;
         }
-        if (!o.json) std::cout << line << std::endl;
       }
     }
     if (seconds > 0 && Now() - t0 >= seconds) break;
@@ -211,9 +213,7 @@ int main(int argc, char** argv) {
         const std::string& verb = o.verb;
         if (verb == "info" && pos.size() < 2)
           throw FlagError("usage: mtq-topic --config C info TOPIC");
-        config::DdsConfig dds = ctx.config().dds();
-        dds.set_statistics(false);  // a watcher: no statistics of its own
-        mtq::dds::Participant participant(dds);
+        mtq::dds::Participant participant(mtq::dds::WatcherDds(ctx.config().dds()));
         if (verb == "list" || verb == "info") {
           DiscoveryListener listener;
           participant.get()->set_listener(&listener);

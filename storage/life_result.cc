@@ -69,10 +69,20 @@ bool UsesDiscriminator(Method m) {
   return m == SL::MT_QWALE || m == SL::QWALE_SINGLE_TASK || m == SL::MT_QWALE_ENV_REWARD;
 }
 
+namespace {
+
+// The key's last part: none for the seed's novelty (and rows written before
+// novelties, which have none), so that their keys stay as they were.
+std::string NoveltyKeySuffix(const std::string& novelty) {
+  return novelty.empty() || novelty == mtq::tasks::kSeedNovelty ? "" : "|" + novelty;
+}
+
+}  // namespace
+
 std::string ResultKey(const std::string& task, Method m, bool mask_goal, uint64_t seed,
                       const std::string& novelty) {
   return task + "|" + MethodName(m) + "|" + (mask_goal ? "on" : "off") + "|" +
-         std::to_string(seed) + (novelty == mtq::tasks::kSeedNovelty ? "" : "|" + novelty);
+         std::to_string(seed) + NoveltyKeySuffix(novelty);
 }
 
 std::string ResultKey(const std::string& line) {
@@ -88,9 +98,7 @@ std::string ResultKey(const std::string& line) {
   };
   const std::string t = text("task"), m = text("method"), k = text("masking"), s = text("seed");
   if (t.empty() || m.empty() || k.empty() || s.empty()) return "";
-  const std::string n = text("novelty");
-  return t + "|" + m + "|" + k + "|" + s +
-         (n.empty() || n == mtq::tasks::kSeedNovelty ? "" : "|" + n);
+  return t + "|" + m + "|" + k + "|" + s + NoveltyKeySuffix(text("novelty"));
 }
 
 std::string AppendResultLine(const std::string& path, const std::string& json) {

@@ -1,5 +1,6 @@
 #include "tasks/novelty.h"
 
+#include <algorithm>
 #include <sstream>
 #include <stdexcept>
 
@@ -51,10 +52,8 @@ Novelty ParseNovelty(const std::string& spec) {
       n.moves_objects = true;
       continue;
     }
-    TaskOptions probe;
-    try {
-      ApplyDynamicsPreset(part, &probe);
-    } catch (const std::invalid_argument&) {
+    const auto& presets = DynamicsPresetNames();
+    if (std::find(presets.begin(), presets.end(), part) == presets.end()) {
       throw std::invalid_argument("novelty '" + spec + "': unknown part '" + part + "' (one of " +
                                   Choices() + ", joined by '+')");
     }
@@ -62,8 +61,7 @@ Novelty ParseNovelty(const std::string& spec) {
       throw std::invalid_argument("novelty '" + spec + "': one dynamics preset at most");
     n.dynamics = part;
   }
-  if (!spec.empty() && spec.back() == '+')
-    throw std::invalid_argument("novelty '" + spec + "': ends in '+'");
+  if (spec.back() == '+') throw std::invalid_argument("novelty '" + spec + "': ends in '+'");
   return n;
 }
 

@@ -17,6 +17,7 @@ import time
 
 from .errors import LaunchError
 from .paths import binary, current_run
+from .processes import run_tool
 
 SILENT_AFTER_S = 2.0    # a process whose status is older than this (4 periods) is silent
 RATE_WINDOW_S = 5.0     # rates are over the last few seconds of history
@@ -172,6 +173,11 @@ class Model:
             return None
         return (v1 - v0) / (t1 - t0)
 
+    def rate_sum(self, role, get):
+        """The rates of every process of a role, summed (None before any is known)."""
+        rates = [r for r in (self.rate(k, get) for k, _ in self.of_role(role)) if r is not None]
+        return sum(rates) if rates else None
+
     def of_role(self, role):
         return sorted((k, s) for k, s in self.statuses.items() if k[0] == role)
 
@@ -230,18 +236,16 @@ def render(m, width=120):
     learners, discs = m.of_role("learner"), m.of_role("discriminator")
     line()
     line("TOPICS (from the processes' counters)")
-    tps = [m.rate(k, lambda c: c["transitions_sent"]) for k, _ in actors]
-    tps_sum = sum(x for x in tps if x is not None) if any(x is not None for x in tps) else None
-    accepted = [m.rate(k, lambda c: c["seq_accounting"]["accepted"]) for k, _ in replays]
+    sent = m.rate_sum("actor", lambda c: c["transitions_sent"])
+    stored = m.rate_sum("replay", lambda c: c["seq_accounting"]["accepted"])
     rejected = sum(s.get("counters", {}).get("seq_accounting", {}).get("rejected", 0)
                    for _, s in replays)
     line("  %-16s writers %d  readers %d  transitions/s sent %s, stored %s  ~MB/s %s  rejected %d" % (
-        "mtq/transitions", len(actors), len(replays), fmt(tps_sum),
-        fmt(accepted[0] if accepted else None),
-        fmt(None if tps_sum is None else tps_sum * TRANSITION_BYTES / 1e6, "%.2f"), rejected))
-    vps = [m.rate(k, lambda c: c["policy_version"]) for k, _ in learners]
+        "mtq/transitions", len(actors), len(replays), fmt(sent), fmt(stored),
+        fmt(None if sent is None else sent * TRANSITION_BYTES / 1e6, "%.2f"), rejected))
     line("  %-16s writers %d  readers %d  versions/s %s" % (
-        "mtq/policy", len(learners), len(actors), fmt(vps[0] if vps else None, "%.2f")))
+        "mtq/policy", len(learners), len(actors),
+        fmt(m.rate_sum("learner", lambda c: c["policy_version"]), "%.2f")))
     line("  %-16s writers %d" % ("mtq/status", len(m.statuses)))
 
     for key, s in learners:
@@ -343,8 +347,8 @@ class StatusFeed:
 
 
 def load_config_json(config):
-    p = subprocess.run([binary("mtq-config"), "--config", config, "json"],
-                       capture_output=True, text=True)
+    """The run config as JSON ({} when mtq-config refuses it: the feed then says why)."""
+    p = run_tool("mtq-config", "--config", config, "json", capture=True)
     try:
         return json.loads(p.stdout) if p.returncode == 0 else {}
     except json.JSONDecodeError:

@@ -40,6 +40,7 @@ find_package(Protobuf REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(GTest REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(OpenSSL REQUIRED)  # DDS Security: the files checked before Fast DDS loads them
 
 # Where binaries find the repository's assets (MJCF scenes, DDS profiles)
 # when MTQ_ROOT is not set in the environment.

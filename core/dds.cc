@@ -11,6 +11,7 @@
 #include <spdlog/spdlog.h>
 
 #include "core/config.h"
+#include "core/dds_security.h"
 
 namespace mtq::dds {
 namespace {
@@ -142,6 +143,11 @@ Participant::Participant(const config::DdsConfig& cfg) {
                    ResolveRepoPath(cfg.profiles_file()));
   }
   qos.wire_protocol().participant_id = cfg.participant_id();
+  if (cfg.security().enabled()) {
+    const SecurityFiles files = SecurityFilesOf(cfg.security());
+    CheckSecurityFiles(files);
+    AddSecurityProperties(files, &qos);
+  }
   if (cfg.statistics()) {
     // Read at creation: the participant then creates one statistics writer per topic named.
     qos.properties().properties().emplace_back("fastdds.statistics", kStatisticsTopics);
@@ -151,7 +157,12 @@ Participant::Participant(const config::DdsConfig& cfg) {
   if (participant_ == nullptr) {
     throw DdsError("cannot create DDS participant with profile '" + cfg.participant_profile() +
                    "' on domain " + std::to_string(cfg.domain_id()) + " (participant id " +
-                   std::to_string(cfg.participant_id()) + ")");
+                   std::to_string(cfg.participant_id()) + ")" +
+                   (cfg.security().enabled()
+                        ? "; DDS security identity '" + cfg.security().identity() + "' in " +
+                              ResolveRepoPath(cfg.security().dir()) +
+                              ": Fast DDS's reason is in the lines above"
+                        : std::string()));
   }
   // Writers filter for the readers that use the class only where it is registered.
   if (participant_->register_content_filter_factory(kRequesterFilterClass, &g_requester_filters) !=

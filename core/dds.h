@@ -110,10 +110,18 @@ class ReaderRegistry : public fdds::DomainParticipantListener {
   std::map<eprosima::fastrtps::rtps::GUID_t, bool> reliable_;  // guarded by mu_
 };
 
+// The security identity of the tools that only watch: may read every topic
+// and publish none (launch/mtqlib/security.py).
+inline constexpr const char* kMonitorIdentity = "monitor";
+// The identity of the operator's commands (mtq-control): publishes mtq/control.
+inline constexpr const char* kOperatorIdentity = "operator";
+
 // A tool's DDS settings: it only watches, so it publishes no statistics of
-// its own (dds.statistics is for the run's processes).
+// its own (dds.statistics is for the run's processes), and it uses the
+// monitor's identity when security is on.
 inline config::DdsConfig WatcherDds(config::DdsConfig dds) {
   dds.set_statistics(false);
+  dds.mutable_security()->set_identity(kMonitorIdentity);
   return dds;
 }
 

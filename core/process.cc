@@ -52,6 +52,12 @@ int RunProcess(int argc, char** argv, const std::string& role, const std::string
       ctx.loaded.mutable_config()->mutable_dds()->set_participant_id(
           static_cast<int32_t>(ctx.flags.participant_id));
     }
+    // A process of the cluster authenticates as itself (tools that only watch
+    // override it with dds::WatcherDds).
+    auto* security = ctx.loaded.mutable_config()->mutable_dds()->mutable_security();
+    if (security->identity().empty()) {
+      security->set_identity(role + "-" + std::to_string(ctx.flags.id));
+    }
     std::filesystem::create_directories(ctx.flags.run_dir);
     InitLogging(role, ctx.flags.id, ctx.flags.run_dir, ctx.flags.log_level);
   } catch (const std::exception& e) {

@@ -20,6 +20,8 @@ PACKAGES=(
   python3 python3-matplotlib python3-pytest     # launcher, report, launcher unit tests
   tmux                                          # the dashboard's test drives it in a terminal
   nlohmann-json3-dev libcli11-dev               # JSON reading and writing; command lines
+  openssl libssl-dev                            # DDS Security: `mtq security` makes the CAs and
+                                                # certificates; processes check them (core/dds_security.h)
   libopenblas0-pthread libblis4-pthread         # sgemm backends beside Eigen's (dlopen'ed at run
                                                 # time: learner.gemm, core/nn/gemm.h)
 )

@@ -15,7 +15,9 @@ int main(int argc, char** argv) {
       argc, argv, "control", "Sends a command to the processes of a run.",
       [&](mtq::ProcessContext& ctx) {
         if (command.empty()) throw mtq::FlagError("--command is required");
-        mtq::dds::Participant participant(ctx.config().dds());
+        mtq::config::DdsConfig dds = ctx.config().dds();
+        dds.mutable_security()->set_identity(mtq::dds::kOperatorIdentity);
+        mtq::dds::Participant participant(dds);
         mtq::dds::Writer<mtq::wire::ControlPubSubType> writer(participant, mtq::dds::kControlTopic,
                                                               "control_writer");
         // VOLATILE: a reader that is not matched yet would miss the command,

@@ -15,6 +15,8 @@
   launch/mtq single-life CONFIG [--run-dir DIR] [--distributed]
   launch/mtq report RUN_DIR
   launch/mtq protocol --run-dir RUN      pretrain -> prior -> single lives -> report (resumable)
+  launch/mtq security init|issue|list DIR DDS Security: CAs, governance, one identity per
+                                          process (dds.security; docs/security.md)
 
 The run folder holds config.pbtxt (the copy every process reads), cluster.json
 (pids), logs/, metrics/, checkpoints/, data/. `runs/current` points at the
@@ -30,13 +32,14 @@ from .errors import LaunchError
 from .lives import cmd_protocol, cmd_report, cmd_single_life
 from .monitor import cmd_monitor
 from .paths import ROOT
+from .security import cmd_security
 from .suite import cmd_test
 
 # Each returns its exit status (None: 0) or raises LaunchError.
 COMMANDS = {"single-life": cmd_single_life, "report": cmd_report, "protocol": cmd_protocol,
             "up": cmd_up, "hosts": cmd_hosts, "down": cmd_down, "status": cmd_status,
             "restart": cmd_restart, "topic": cmd_topic, "test": cmd_test, "demo": cmd_demo,
-            "monitor": cmd_monitor}
+            "monitor": cmd_monitor, "security": cmd_security}
 
 
 def parser():
@@ -129,6 +132,15 @@ def parser():
     p.add_argument("--distributed", action="store_true", help="lives as DDS clusters (asynchronous)")
     p.add_argument("--life-timeout", type=float, default=7200)
     p.add_argument("--log-level", default="info")
+    p = sub.add_parser("security", help="DDS Security files: init DIR, issue DIR ROLE:ID, list DIR")
+    p.add_argument("action", choices=["init", "issue", "list"])
+    p.add_argument("dir")
+    p.add_argument("identity", nargs="*", metavar="ROLE:ID",
+                   help="identities to issue (init: besides the config's, monitor and operator)")
+    p.add_argument("--config", help="init: an identity for every process of its cluster layout")
+    p.add_argument("--days", type=int, default=365, help="how long the certificates hold")
+    p.add_argument("--not-before", help="issue: start of validity (UTC, YYYY-MM-DD[THH:MM:SS])")
+    p.add_argument("--not-after", help="issue: end of validity (UTC)")
     return ap
 
 

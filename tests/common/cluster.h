@@ -102,8 +102,9 @@ discriminator { batch_size: 32 min_online: 32 hidden: 16 max_updates_per_s: )" +
 
 class ClusterTest : public ::testing::Test {
  protected:
-  // `body` is the config after run_id and dds.
-  void WriteConfig(const std::string& run_id, int salt, const std::string& body) {
+  // `body` is the config after run_id and dds; `dds_fields` go into dds { }.
+  void WriteConfig(const std::string& run_id, int salt, const std::string& body,
+                   const std::string& dds_fields = "") {
     dir_ = fs::temp_directory_path() /
            ("mtq_res_" + std::to_string(::getpid()) + "_" +
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
@@ -113,7 +114,7 @@ class ClusterTest : public ::testing::Test {
     domain_ = UniqueDomain(salt);
     run_id_ = run_id;
     WriteFile(config_, "run_id: \"" + run_id + "\"\ndds { domain_id: " + std::to_string(domain_) +
-                           " }\n" + body);
+                           " " + dds_fields + " }\n" + body);
     run_dir_ = (dir_ / "run").string();
     processes_.clear();
     const std::regex process_re("process \\{ role: \"(\\w+)\"(?: id: (\\d+))?");
@@ -161,6 +162,11 @@ class ClusterTest : public ::testing::Test {
       // process's port in use past `fastdds shm clean`, so the restarted
       // process stayed deaf (the replay-kill test stalled in 4 runs of 6).
       dds_config.set_participant_profile("mtq_participant_udp");
+      if (!security_dir_.empty()) {  // as `mtq status` would: the monitor's identity
+        dds_config.mutable_security()->set_enabled(true);
+        dds_config.mutable_security()->set_dir(security_dir_);
+        dds_config.mutable_security()->set_identity(dds::kMonitorIdentity);
+      }
       participant_ = std::make_unique<dds::Participant>(dds_config);
       monitor_ = std::make_unique<tools::StatusMonitor>(*participant_, run_id_);
     }
@@ -201,6 +207,7 @@ class ClusterTest : public ::testing::Test {
   }
   fs::path dir_;
   std::string config_, run_dir_, run_id_;
+  std::string security_dir_;  // LiveStatus joins with its monitor identity when set
   int domain_ = 0;
   std::vector<std::pair<std::string, int>> processes_;  // (role, id) of the config's layout
   std::unique_ptr<dds::Participant> participant_;

@@ -1,0 +1,293 @@
+"""DDS Security files for a cluster (docs/security.md), made with Debian's openssl:
+
+  DIR/identity_ca.{pem,key}     signs every process's certificate
+  DIR/permissions_ca.{pem,key}  signs the governance and every permissions document
+  DIR/governance.{xml,p7s}      what the domain protects
+  DIR/identities/NAME/          one per process (role-id), plus monitor and operator:
+      cert.pem key.pem permissions.xml permissions.p7s
+  DIR/ca/                       openssl's CA database (serials, issued certificates)
+
+The .key files of the CAs stay on the machine that issues; a host gets the two
+CA certificates, the governance and its own identities' folders.
+
+  launch/mtq security init DIR [ROLE:ID ...] [--config C] [--days N]
+  launch/mtq security issue DIR ROLE:ID [--days N | --not-before T --not-after T]
+  launch/mtq security list DIR
+"""
+import datetime
+import os
+import re
+import shutil
+import subprocess
+
+from .errors import LaunchError
+
+# What each role publishes and reads: the grants of its permissions document.
+# The tools that only watch are "monitor"; mtq-control is "operator". Fast DDS's
+# statistics writers (dds.statistics) are the processes' own, readable by monitors.
+STATISTICS = "_fastdds_statistics_*"
+ROLE_TOPICS = {
+    "actor": (["mtq/status", "mtq/transitions", "mtq/life_transitions", "mtq/metrics", STATISTICS],
+              ["mtq/policy", "mtq/control"]),
+    "replay": (["mtq/status", "mtq/sample_reply", STATISTICS],
+               ["mtq/transitions", "mtq/sample_request", "mtq/control"]),
+    "learner": (["mtq/status", "mtq/policy", "mtq/sample_request", STATISTICS],
+                ["mtq/sample_reply", "mtq/discriminator"]),
+    "discriminator": (["mtq/status", "mtq/discriminator", "mtq/sample_request", STATISTICS],
+                      ["mtq/life_transitions", "mtq/sample_reply"]),
+    "heartbeat": (["mtq/status", STATISTICS], []),
+    "monitor": ([], ["mtq/*", STATISTICS]),
+    "operator": (["mtq/control"], ["mtq/status"]),
+    # mtq-bench's transport benchmarks only (its own mtq/bench/ topics beside
+    # the real ones): never issue it to a process of a cluster.
+    "bench": (["mtq/*"], ["mtq/*"]),
+}
+ORGANIZATION = "mtqwale"
+DOMAINS = (0, 232)  # every domain id a run config may name (dds.domain_id)
+
+
+def role_of(name):
+    """The role of an identity name: "actor-3" -> "actor", "monitor" -> "monitor"."""
+    role = name.rsplit("-", 1)[0] if re.fullmatch(r"[a-z_]+-\d+", name) else name
+    if role not in ROLE_TOPICS:
+        raise LaunchError("no role '%s' (identity %s); roles: %s"
+                          % (role, name, ", ".join(sorted(ROLE_TOPICS))), 2)
+    return role
+
+
+def identity_name(spec):
+    """ROLE:ID (or ROLE for monitor and operator) -> the identity's folder name."""
+    role, _, ident = spec.partition(":")
+    if role in ("monitor", "operator") and not ident:
+        return role
+    if not ident.isdigit():
+        raise LaunchError("identity '%s' is not ROLE:ID (actor:3) or monitor or operator" % spec, 2)
+    name = "%s-%d" % (role, int(ident))
+    role_of(name)
+    return name
+
+
+def openssl(*argv, cwd=None):
+    p = subprocess.run(["openssl"] + list(argv), capture_output=True, text=True, cwd=cwd)
+    if p.returncode != 0:
+        raise LaunchError("openssl %s failed: %s" % (argv[0], p.stderr.strip()))
+    return p.stdout
+
+
+def write(path, text, mode=0o644):
+    with open(path, "w") as f:
+        f.write(text)
+    os.chmod(path, mode)
+
+
+def new_key(path):
+    openssl("genpkey", "-algorithm", "EC", "-pkeyopt", "ec_paramgen_curve:P-256", "-out", path)
+    os.chmod(path, 0o600)
+
+
+def make_ca(d, name, cn, days):
+    key, cert = os.path.join(d, name + ".key"), os.path.join(d, name + ".pem")
+    new_key(key)
+    openssl("req", "-x509", "-new", "-key", key, "-sha256", "-days", str(days),
+            "-subj", "/O=%s/CN=%s" % (ORGANIZATION, cn),
+            "-addext", "basicConstraints=critical,CA:TRUE",
+            "-addext", "keyUsage=critical,digitalSignature,keyCertSign,cRLSign", "-out", cert)
+
+
+def ca_config(d):
+    """openssl ca's config for the identity CA (written on first use)."""
+    ca = os.path.join(d, "ca")
+    path = os.path.join(ca, "identity_ca.cnf")
+    if not os.path.exists(path):
+        os.makedirs(os.path.join(ca, "issued"), exist_ok=True)
+        write(os.path.join(ca, "index.txt"), "")
+        write(os.path.join(ca, "serial"), "1000\n")
+        write(path, """[ ca ]
+default_ca = identity_ca
+[ identity_ca ]
+database = {ca}/index.txt
+new_certs_dir = {ca}/issued
+serial = {ca}/serial
+certificate = {d}/identity_ca.pem
+private_key = {d}/identity_ca.key
+default_md = sha256
+policy = subject
+unique_subject = no
+email_in_dn = no
+x509_extensions = participant
+[ subject ]
+organizationName = supplied
+commonName = supplied
+[ participant ]
+basicConstraints = critical,CA:FALSE
+keyUsage = critical,digitalSignature,keyAgreement
+""".format(ca=ca, d=os.path.abspath(d)))
+    return path
+
+
+def sign(d, xml, p7s):
+    openssl("smime", "-sign", "-text", "-in", xml, "-out", p7s,
+            "-signer", os.path.join(d, "permissions_ca.pem"),
+            "-inkey", os.path.join(d, "permissions_ca.key"))
+
+
+def governance_xml():
+    # Discovery and liveliness encrypted, every RTPS message signed (GMAC);
+    # on mtq/ topics the data is encrypted and its submessages signed, and
+    # only granted participants may read or write. Other topics (Fast DDS's
+    # statistics) are access-controlled, not protected.
+    rule = """        <topic_rule>
+          <topic_expression>{expr}</topic_expression>
+          <enable_discovery_protection>{prot}</enable_discovery_protection>
+          <enable_liveliness_protection>{prot}</enable_liveliness_protection>
+          <enable_read_access_control>true</enable_read_access_control>
+          <enable_write_access_control>true</enable_write_access_control>
+          <metadata_protection_kind>{meta}</metadata_protection_kind>
+          <data_protection_kind>{data}</data_protection_kind>
+        </topic_rule>
+"""
+    return """<?xml version="1.0" encoding="UTF-8"?>
+<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+     xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_governance.xsd">
+  <domain_access_rules>
+    <domain_rule>
+      <domains><id_range><min>{lo}</min><max>{hi}</max></id_range></domains>
+      <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
+      <enable_join_access_control>true</enable_join_access_control>
+      <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
+      <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
+      <rtps_protection_kind>SIGN</rtps_protection_kind>
+      <topic_access_rules>
+{mtq}{other}      </topic_access_rules>
+    </domain_rule>
+  </domain_access_rules>
+</dds>
+""".format(lo=DOMAINS[0], hi=DOMAINS[1],
+           mtq=rule.format(expr="mtq/*", prot="true", meta="SIGN", data="ENCRYPT"),
+           other=rule.format(expr="*", prot="false", meta="NONE", data="NONE"))
+
+
+def permissions_xml(name, subject, not_before, not_after):
+    publish, subscribe = ROLE_TOPICS[role_of(name)]
+
+    def topics(tag, names):
+        if not names:
+            return ""
+        inner = "".join("            <topic>%s</topic>\n" % t for t in names)
+        return "        <%s><topics>\n%s          </topics></%s>\n" % (tag, inner, tag)
+
+    return """<?xml version="1.0" encoding="UTF-8"?>
+<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+     xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">
+  <permissions>
+    <grant name="{name}">
+      <subject_name>{subject}</subject_name>
+      <validity><not_before>{nb}</not_before><not_after>{na}</not_after></validity>
+      <allow_rule>
+        <domains><id_range><min>{lo}</min><max>{hi}</max></id_range></domains>
+{pub}{sub}      </allow_rule>
+      <default>DENY</default>
+    </grant>
+  </permissions>
+</dds>
+""".format(name=name, subject=subject, nb=not_before, na=not_after, lo=DOMAINS[0],
+           hi=DOMAINS[1], pub=topics("publish", publish), sub=topics("subscribe", subscribe))
+
+
+def asn1_time(t):
+    return t.strftime("%Y%m%d%H%M%SZ")
+
+
+def xml_time(t):
+    return t.strftime("%Y-%m-%dT%H:%M:%S")
+
+
+def parse_time(text):
+    try:
+        t = datetime.datetime.fromisoformat(text)
+    except ValueError:
+        raise LaunchError("'%s' is not a time (YYYY-MM-DD or YYYY-MM-DDTHH:MM:SS, UTC)" % text, 2)
+    return t.replace(tzinfo=None)
+
+
+def issue(d, name, days=365, not_before=None, not_after=None):
+    """A fresh key, certificate and permissions document for identity `name`
+    (replacing any it had: that is how a certificate is rotated)."""
+    for f in ("identity_ca.key", "permissions_ca.key"):
+        if not os.path.exists(os.path.join(d, f)):
+            raise LaunchError("%s has no %s: issue where the CAs were made (security init)"
+                              % (d, f), 2)
+    now = datetime.datetime.utcnow().replace(microsecond=0)
+    start = not_before or now - datetime.timedelta(minutes=5)  # clocks of other hosts
+    end = not_after or now + datetime.timedelta(days=days)
+    if end <= start:
+        raise LaunchError("the certificate would end (%s) before it starts (%s)" % (end, start), 2)
+    out = os.path.join(d, "identities", name)
+    tmp = out + ".new"
+    shutil.rmtree(tmp, ignore_errors=True)
+    os.makedirs(tmp)
+    key, csr, cert = (os.path.join(tmp, f) for f in ("key.pem", "req.csr", "cert.pem"))
+    new_key(key)
+    openssl("req", "-new", "-key", key, "-subj", "/O=%s/CN=%s" % (ORGANIZATION, name), "-out", csr)
+    openssl("ca", "-batch", "-notext", "-config", ca_config(d), "-in", csr, "-out", cert,
+            "-startdate", asn1_time(start), "-enddate", asn1_time(end))
+    os.remove(csr)
+    subject = openssl("x509", "-in", cert, "-noout", "-subject", "-nameopt", "RFC2253")
+    subject = subject.strip().partition("=")[2].strip()
+    xml = os.path.join(tmp, "permissions.xml")
+    write(xml, permissions_xml(name, subject, xml_time(start), xml_time(end)))
+    sign(d, xml, os.path.join(tmp, "permissions.p7s"))
+    shutil.rmtree(out, ignore_errors=True)
+    os.rename(tmp, out)
+    return out
+
+
+def init(d, names, days):
+    if os.path.exists(os.path.join(d, "identity_ca.pem")):
+        raise LaunchError("%s already holds a security folder (identity_ca.pem); add identities "
+                          "with `security issue`" % d, 2)
+    os.makedirs(os.path.join(d, "identities"), exist_ok=True)
+    make_ca(d, "identity_ca", "mtqwale identity CA", days + 1)
+    make_ca(d, "permissions_ca", "mtqwale permissions CA", days + 1)
+    write(os.path.join(d, "governance.xml"), governance_xml())
+    sign(d, os.path.join(d, "governance.xml"), os.path.join(d, "governance.p7s"))
+    for name in names:
+        issue(d, name, days)
+
+
+def listing(d):
+    """(name, role, not_after) of every identity of the folder."""
+    root = os.path.join(d, "identities")
+    if not os.path.isdir(root):
+        raise LaunchError("%s is not a security folder (no identities/)" % d, 2)
+    rows = []
+    for name in sorted(os.listdir(root)):
+        cert = os.path.join(root, name, "cert.pem")
+        end = openssl("x509", "-in", cert, "-noout", "-enddate").strip().partition("=")[2]
+        rows.append((name, role_of(name), end))
+    return rows
+
+
+def cmd_security(args):
+    from .cluster import read_cluster
+    d = args.dir
+    if args.action == "init":
+        names = ["monitor", "operator"]
+        if args.config:
+            names += ["%s-%d" % (p["role"], p["id"]) for p in read_cluster(args.config)["process"]]
+        names += [identity_name(s) for s in args.identity or []]
+        names = list(dict.fromkeys(names))
+        init(d, names, args.days)
+        print("security: %s: CAs, governance and %d identities (%s)"
+              % (d, len(names), ", ".join(names)))
+    elif args.action == "issue":
+        if not args.identity:
+            raise LaunchError("security issue needs ROLE:ID", 2)
+        nb = parse_time(args.not_before) if args.not_before else None
+        na = parse_time(args.not_after) if args.not_after else None
+        for spec in args.identity:
+            print("security: issued %s" % issue(d, identity_name(spec), args.days, nb, na))
+    else:
+        for name, role, end in listing(d):
+            print("%-20s %-14s valid until %s" % (name, role, end))
+    return 0

@@ -1,0 +1,363 @@
+// DDS Security against real processes (issue 22): the security folder made by
+// `launch/mtq security init`, a cluster that trains with it on, participants
+// without certificates, from another CA or with the monitor's permissions,
+// an authenticated actor sending malformed samples, and the files a process
+// refuses to start with (naming the file).
+#include <unistd.h>
+
+#include <chrono>
+#include <limits>
+#include <random>
+#include <thread>
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <gtest/gtest.h>
+
+#include "core/batch.h"
+#include "core/dds.h"
+#include "core/dds_security.h"
+#include "core/wire_codec.h"
+#include "tests/common/cluster.h"
+
+namespace mtq::testing {
+namespace {
+
+using namespace std::chrono_literals;
+
+// What the replay server counted and dropped (its reader's and its store's).
+int64_t ReplayDrops(const std::string& json) {
+  return SumOf(json, "replay", "dropped") + SumOf(json, "replay", "store_dropped");
+}
+
+// n plausible transitions of task 0 from `first_seq` on.
+wire::TransitionBatch Batch(uint32_t n, uint64_t first_seq) {
+  wire::TransitionBatch w;
+  w.first_transition_seq(first_seq);
+  w.count(n);
+  w.obs_dim(kObsDim);
+  w.act_dim(kActDim);
+  for (uint32_t i = 0; i < n; ++i) {
+    w.task().push_back(0);
+    w.reward().push_back(0.5f);
+    w.terminal().push_back(0);
+    for (int k = 0; k < kObsDim; ++k) w.obs().push_back(0.1f), w.next_obs().push_back(0.2f);
+    for (int k = 0; k < kActDim; ++k) w.action().push_back(0.3f);
+  }
+  return w;
+}
+
+class SecurityTest : public ClusterTest {
+ protected:
+  void TearDown() override {
+    ClusterTest::TearDown();
+    for (const auto& d : made_) {
+      if (!HasFailure()) fs::remove_all(d);
+    }
+  }
+  // A fresh folder for `launch/mtq security init` (outside the cluster's dir_,
+  // which WriteConfig clears).
+  std::string SecurityDir(const std::string& name) {
+    const fs::path d = fs::temp_directory_path() /
+                       ("mtq_sec_" + std::to_string(::getpid()) + "_" + name + "_" +
+                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(d);
+    made_.push_back(d);
+    return d.string();
+  }
+  // `launch/mtq security ARGS`: (rc, stdout + stderr).
+  std::pair<int, std::string> Security(const std::string& args) {
+    return RunCapture("MTQ_BIN=" + BinDir() + " " + kRoot + "/launch/mtq security " + args +
+                      " 2>&1");
+  }
+  std::string SecuredDds(const std::string& dir) {
+    return "security { enabled: true dir: \"" + dir + "\" }";
+  }
+  // The DDS settings of an in-test participant on the cluster's domain (UDP,
+  // as LiveStatus), with `identity` of `dir` or without security when dir is "".
+  config::DdsConfig TestDds(const std::string& dir, const std::string& identity) {
+    config::DdsConfig c;
+    c.set_domain_id(static_cast<uint32_t>(domain_));
+    c.set_profiles_file(kRoot + "/deploy/dds_profiles.xml");
+    c.set_participant_profile("mtq_participant_udp");
+    if (!dir.empty()) {
+      c.mutable_security()->set_enabled(true);
+      c.mutable_security()->set_dir(dir);
+      c.mutable_security()->set_identity(identity);
+    }
+    return c;
+  }
+  // Runs `bin` with the config (and --id) for at most a few seconds: (rc, output).
+  std::pair<int, std::string> Start(const std::string& bin, const std::string& config, int id) {
+    return RunCapture("timeout 20 " + BinDir() + "/" + bin + " --config " + config + " --id " +
+                      std::to_string(id) + " --run-dir " + (dir_ / "refused").string() + " 2>&1");
+  }
+  std::vector<fs::path> made_;
+};
+
+// A three-role cluster: replay (no prior), learner, one reach actor.
+std::string ThreeRoles() {
+  return R"(cluster {
+  process { role: "replay" }
+  process { role: "learner" }
+  process { role: "actor" id: 0 }
+}
+env { tasks: "reach" }
+sac { num_tasks: 8 batch_size: 32 hidden: 32 }
+replay { min_size_to_sample: 200 samples_per_insert: 1 error_buffer: 2000 flush_interval_ms: 50 }
+learner { publish_every_updates: 10 checkpoint_every_updates: 100000 prefetch_batches: 2 }
+actor { transitions_per_message: 20 eval_every_episodes: 0 }
+)";
+}
+
+TEST_F(SecurityTest, InitMakesOneIdentityPerProcessWithItsRolesGrants) {
+  const std::string sec = SecurityDir("init");
+  WriteConfig("sec-init", 50, TinyFourRoleCluster("", 1000));
+  const auto [rc, out] = Security("init " + sec + " actor:7 --config " + config_);
+  ASSERT_EQ(rc, 0) << out;
+  for (const char* name :
+       {"replay-0", "learner-0", "actor-0", "discriminator-0", "actor-7", "monitor", "operator"}) {
+    const fs::path d = fs::path(sec) / "identities" / name;
+    for (const char* f : {"cert.pem", "key.pem", "permissions.p7s"}) {
+      EXPECT_TRUE(fs::exists(d / f)) << d / f;
+    }
+    EXPECT_EQ(fs::status(d / "key.pem").permissions() & fs::perms::others_read, fs::perms::none);
+  }
+  const std::string actor = ReadFile(sec + "/identities/actor-0/permissions.xml");
+  EXPECT_NE(actor.find("<subject_name>CN=actor-0,O=mtqwale</subject_name>"), std::string::npos);
+  const std::string publish = actor.substr(0, actor.find("<subscribe>"));
+  EXPECT_NE(publish.find("<topic>mtq/transitions</topic>"), std::string::npos) << actor;
+  EXPECT_EQ(publish.find("<topic>mtq/policy</topic>"), std::string::npos) << actor;
+  const std::string monitor = ReadFile(sec + "/identities/monitor/permissions.xml");
+  EXPECT_EQ(monitor.find("<publish>"), std::string::npos) << monitor;
+  // Every file the processes load passes the check Fast DDS would make.
+  for (const char* who : {"replay-0", "actor-7", "monitor"}) {
+    config::DdsSecurity s;
+    s.set_dir(sec);
+    s.set_identity(who);
+    EXPECT_NO_THROW(dds::CheckSecurityFiles(dds::SecurityFilesOf(s))) << who;
+  }
+  // A second init would replace the CAs under every issued identity: refused.
+  EXPECT_EQ(Security("init " + sec).first, 2);
+}
+
+TEST_F(SecurityTest, ASecuredClusterTrainsAndTheToolsSeeIt) {
+  const std::string sec = SecurityDir("cluster");
+  WriteConfig("sec-train", 51,
+              TinyFourRoleCluster("samples_per_insert: 1 error_buffer: 2000", 1000),
+              SecuredDds(sec));
+  ASSERT_EQ(Security("init " + sec + " --config " + config_).first, 0);
+  security_dir_ = sec;
+  Up();
+  std::string json = WaitFor(
+      [](const std::string& j) {
+        return Counter(j, "actor", "policy_version") >= 3 && Counter(j, "replay", "inserts") > 0 &&
+               Counter(j, "discriminator", "updates") > 0;
+      },
+      90);
+  EXPECT_GE(Counter(json, "actor", "policy_version"), 3) << json;
+  EXPECT_GT(Counter(json, "replay", "inserts"), 0) << json;
+  EXPECT_GT(Counter(json, "discriminator", "updates"), 0) << json;
+  const int64_t version = Counter(json, "actor", "policy_version");
+  json = WaitFor(
+      [&](const std::string& j) { return Counter(j, "actor", "policy_version") > version; }, 30);
+  EXPECT_GT(Counter(json, "actor", "policy_version"), version) << "policy versions stopped rising";
+
+  // The launcher's tools join with the monitor identity.
+  const std::string status = Status();
+  for (const char* role : {"replay", "learner", "actor", "discriminator"}) {
+    EXPECT_FALSE(Row(status, role).empty()) << role << " missing from `mtq status`: " << status;
+  }
+  const auto [hz_rc, hz] = Mtq("topic hz mtq/status --seconds 3 --json");
+  EXPECT_EQ(hz_rc, 0) << hz;
+  EXPECT_NE(hz.find("\"rate_hz\""), std::string::npos) << hz;
+
+  // The monitor's permissions: read, never publish (Fast DDS refuses the writer).
+  dds::Participant monitor(TestDds(sec, dds::kMonitorIdentity));
+  EXPECT_THROW(dds::Writer<wire::TransitionBatchPubSubType>(monitor, dds::kTransitionsTopic,
+                                                            "transitions_writer"),
+               dds::DdsError);
+  EXPECT_THROW(dds::Writer<wire::WeightsPubSubType>(monitor, dds::kPolicyTopic, "policy_writer"),
+               dds::DdsError);
+  std::atomic<int> policies{0};
+  dds::Reader<wire::WeightsPubSubType> policy(
+      monitor, dds::kPolicyTopic, "policy_reader",
+      [&](wire::Weights&, const dds::fdds::SampleInfo&) { ++policies; });
+  const auto until = std::chrono::steady_clock::now() + 20s;
+  while (policies.load() == 0 && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(50ms);
+  }
+  EXPECT_GT(policies.load(), 0) << "the monitor identity could not read mtq/policy; matched "
+                                << policy.matched() << " " << LiveStatus();
+}
+
+TEST_F(SecurityTest, StrangersSeeNothingAndStoreNothingAnAuthenticatedActorIsStillFiltered) {
+  const std::string sec = SecurityDir("main");
+  const std::string other = SecurityDir("other");
+  WriteConfig("sec-strangers", 52, ThreeRoles(), SecuredDds(sec));
+  ASSERT_EQ(Security("init " + sec + " actor:900 --config " + config_).first, 0);
+  ASSERT_EQ(Security("init " + other + " actor:901").first, 0);  // another CA
+  security_dir_ = sec;
+  Up();
+  std::string json = WaitFor(
+      [](const std::string& j) {
+        return Counter(j, "actor", "policy_version") >= 2 && Counter(j, "replay", "inserts") > 0;
+      },
+      90);
+  ASSERT_GE(Counter(json, "actor", "policy_version"), 2) << json;
+  ASSERT_EQ(Counter(json, "replay", "actors"), 1) << json;
+
+  // Participants that must not get in: none, then another CA's certificates.
+  struct Intruder {
+    const char* what;
+    config::DdsConfig dds;
+  };
+  const Intruder intruders[] = {{"no certificates", TestDds("", "")},
+                                {"another CA", TestDds(other, "actor-901")}};
+  for (const Intruder& in : intruders) {
+    SCOPED_TRACE(in.what);
+    dds::Participant p(in.dds);
+    dds::Writer<wire::TransitionBatchPubSubType> transitions(p, dds::kTransitionsTopic,
+                                                             "transitions_writer");
+    std::atomic<int> policies{0};
+    dds::Reader<wire::WeightsPubSubType> policy(
+        p, dds::kPolicyTopic, "policy_reader",
+        [&](wire::Weights&, const dds::fdds::SampleInfo&) { ++policies; });
+    const int64_t version = Counter(LiveStatus(), "actor", "policy_version");
+    const dds::Identity me{run_id_, "actor", 901};
+    uint64_t seq = 0;
+    const auto until = std::chrono::steady_clock::now() + 5s;
+    while (std::chrono::steady_clock::now() < until) {
+      wire::TransitionBatch w = Batch(20, 1000 + 20 * seq);
+      dds::FillHeader(me, ++seq, 0, &w.header());
+      transitions.Write(w);
+      std::this_thread::sleep_for(20ms);
+    }
+    json = WaitFor(
+        [&](const std::string& j) { return Counter(j, "actor", "policy_version") > version; }, 20);
+    EXPECT_GT(Counter(json, "actor", "policy_version"), version) << "the cluster stalled";
+    EXPECT_EQ(transitions.matched(), 0) << "a replay server matched the intruder's writer";
+    EXPECT_EQ(policy.matched(), 0);
+    EXPECT_EQ(policies.load(), 0) << "the intruder read policy weights";
+    EXPECT_EQ(Counter(json, "replay", "actors"), 1)
+        << "the intruder's batches were stored: " << json;
+    EXPECT_EQ(ReplayDrops(json), 0) << json;
+  }
+
+  // An authenticated actor identity sending malformed batches: they reach the
+  // replay server, which counts and drops them as it would without security,
+  // and its good batches are stored.
+  dds::Participant p(TestDds(sec, "actor-900"));
+  dds::Writer<wire::TransitionBatchPubSubType> transitions(p, dds::kTransitionsTopic,
+                                                           "transitions_writer");
+  ASSERT_TRUE(transitions.WaitForMatch(1, 20s));
+  const dds::Identity me{run_id_, "actor", 900};
+  uint64_t seq = 0;
+  constexpr int kBad = 30;
+  for (int i = 0; i < kBad; ++i) {
+    wire::TransitionBatch w = Batch(2, 5000 + 10 * i);
+    dds::FillHeader(me, ++seq, 0, &w.header());
+    if (i % 3 == 0) w.obs_dim(kObsDim + 1);                                   // wrong dims
+    if (i % 3 == 1) w.reward()[0] = std::numeric_limits<float>::quiet_NaN();  // non-finite
+    if (i % 3 == 2) w.task()[1] = 99;                                         // unknown task
+    transitions.Write(w);
+  }
+  wire::TransitionBatch good = Batch(20, 100000);
+  dds::FillHeader(me, ++seq, 0, &good.header());
+  transitions.Write(good);
+  json = WaitFor(
+      [](const std::string& j) {
+        return ReplayDrops(j) >= kBad && Counter(j, "replay", "actors") == 2;
+      },
+      30);
+  EXPECT_EQ(ReplayDrops(json), kBad) << json;
+  EXPECT_EQ(Counter(json, "replay", "actors"), 2) << json;
+  EXPECT_FALSE(Row(json, "replay").empty()) << "the replay server is gone: " << json;
+}
+
+TEST_F(SecurityTest, AProcessRefusesFilesThatDoNotVerifyAndNamesTheFile) {
+  const std::string sec = SecurityDir("refuse");
+  const std::string other = SecurityDir("foreign");
+  WriteConfig("sec-refuse", 53, "cluster { process { role: \"heartbeat\" } }\n", SecuredDds(sec));
+  ASSERT_EQ(Security("init " + sec +
+                     " heartbeat:0 heartbeat:1 heartbeat:2 heartbeat:3 "
+                     "heartbeat:4 heartbeat:5")
+                .first,
+            0);
+  ASSERT_EQ(Security("init " + other + " heartbeat:0").first, 0);
+  const std::string ids = sec + "/identities/";
+  // The good identity starts (and stops after a few beats).
+  {
+    const auto [rc, out] =
+        RunCapture("timeout 20 " + BinDir() + "/mtq-heartbeat --config " + config_ +
+                   " --beats 3 --run-dir " + (dir_ / "ok").string() + " 2>&1");
+    EXPECT_EQ(rc, 0) << out;
+  }
+  // Expired.
+  ASSERT_EQ(Security("issue " + sec + " heartbeat:1 --not-before 2020-01-01 --not-after 2020-01-02")
+                .first,
+            0);
+  {
+    const auto [rc, out] = Start("mtq-heartbeat", config_, 1);
+    EXPECT_EQ(rc, 1) << out;
+    EXPECT_NE(out.find(ids + "heartbeat-1/cert.pem: certificate has expired"), std::string::npos)
+        << out;
+  }
+  // A permissions document edited after signing: heartbeat-2 grants itself mtq/policy.
+  {
+    const std::string p7s = ids + "heartbeat-2/permissions.p7s";
+    std::string text = ReadFile(p7s);
+    const std::string grant = "<topic>mtq/status</topic>";
+    ASSERT_NE(text.find(grant), std::string::npos);
+    text.replace(text.find(grant), grant.size(), "<topic>mtq/policy</topic>");
+    WriteFile(p7s, text);
+    const auto [rc, out] = Start("mtq-heartbeat", config_, 2);
+    EXPECT_EQ(rc, 1) << out;
+    EXPECT_NE(out.find(p7s + ": its signature does not verify"), std::string::npos) << out;
+    // Fast DDS refuses it too, without our check in front.
+    config::DdsSecurity s;
+    s.set_dir(sec);
+    s.set_identity("heartbeat-2");
+    auto* factory = dds::fdds::DomainParticipantFactory::get_instance();
+    dds::fdds::DomainParticipantQos qos = factory->get_default_participant_qos();
+    dds::AddSecurityProperties(dds::SecurityFilesOf(s), &qos);
+    auto* raw = factory->create_participant(static_cast<uint32_t>(domain_), qos);
+    EXPECT_EQ(raw, nullptr) << "Fast DDS accepted an edited permissions document";
+    if (raw != nullptr) factory->delete_participant(raw);
+  }
+  // Another identity's key.
+  fs::copy_file(ids + "heartbeat-4/key.pem", ids + "heartbeat-3/key.pem",
+                fs::copy_options::overwrite_existing);
+  {
+    const auto [rc, out] = Start("mtq-heartbeat", config_, 3);
+    EXPECT_EQ(rc, 1) << out;
+    EXPECT_NE(out.find(ids + "heartbeat-3/key.pem: is not the key of"), std::string::npos) << out;
+  }
+  // A certificate (and its key) from another CA.
+  for (const char* f : {"cert.pem", "key.pem"}) {
+    fs::copy_file(other + "/identities/heartbeat-0/" + f, ids + "heartbeat-4/" + f,
+                  fs::copy_options::overwrite_existing);
+  }
+  {
+    const auto [rc, out] = Start("mtq-heartbeat", config_, 4);
+    EXPECT_EQ(rc, 1) << out;
+    EXPECT_NE(out.find(ids + "heartbeat-4/cert.pem: unable to get local issuer certificate"),
+              std::string::npos)
+        << out;
+  }
+  // A missing certificate; and a service refuses before it touches its run folder.
+  fs::remove(ids + "heartbeat-5/cert.pem");
+  {
+    const auto [rc, out] = Start("mtq-heartbeat", config_, 5);
+    EXPECT_EQ(rc, 1) << out;
+    EXPECT_NE(out.find(ids + "heartbeat-5/cert.pem: missing"), std::string::npos) << out;
+  }
+  {
+    const auto [rc, out] = Start("mtq-replay", config_, 0);  // no replay-0 identity was issued
+    EXPECT_EQ(rc, 1) << out;
+    EXPECT_NE(out.find(ids + "replay-0/cert.pem: missing"), std::string::npos) << out;
+    EXPECT_FALSE(fs::exists(dir_ / "refused" / "replay_wal")) << "the replay server opened its WAL";
+  }
+}
+
+}  // namespace
+}  // namespace mtq::testing

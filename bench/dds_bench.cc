@@ -106,9 +106,16 @@ double Pct(std::vector<double> v, double p) {
   return v[lo] + (v[hi] - v[lo]) * (idx - static_cast<double>(lo));
 }
 
-config::DdsConfig DdsOn(uint32_t domain) {
+// `security`: a folder of `launch/mtq security init` whose "bench-0" identity
+// every bench participant uses ("" = no DDS Security).
+config::DdsConfig DdsOn(uint32_t domain, const std::string& security) {
   config::DdsConfig c;
   c.set_domain_id(domain);
+  if (!security.empty()) {
+    c.mutable_security()->set_enabled(true);
+    c.mutable_security()->set_dir(security);
+    c.mutable_security()->set_identity("bench-0");
+  }
   return c;
 }
 
@@ -148,11 +155,11 @@ struct LatencyResult {
 };
 
 LatencyResult LatencyRun(int actors, int samples, int warmup, int period_ms, uint32_t domain,
-                         const mtq::nn::NetParams& params, std::vector<double>* pack_ms,
-                         std::vector<double>* write_ms) {
+                         const std::string& security, const mtq::nn::NetParams& params,
+                         std::vector<double>* pack_ms, std::vector<double>* write_ms) {
   LatencyResult res;
   res.actors = actors;
-  dds::Participant p(DdsOn(domain));
+  dds::Participant p(DdsOn(domain, security));
   dds::Identity who{kRunId, "learner", 0};
   std::mutex mu;
   std::condition_variable cv;
@@ -177,8 +184,8 @@ LatencyResult LatencyRun(int actors, int samples, int warmup, int period_ms, uin
   std::vector<pid_t> sinks;
   const std::string self = SelfExe();
   for (int i = 0; i < actors; ++i) {
-    sinks.push_back(
-        Spawn({self, "dds-sink", "--domain", std::to_string(domain), "--id", std::to_string(i)}));
+    sinks.push_back(Spawn({self, "dds-sink", "--domain", std::to_string(domain), "--id",
+                           std::to_string(i), "--security", security}));
   }
   const bool matched = writer.WaitForMatch(actors, 60s) && ack_reader.WaitForMatch(actors, 60s);
   if (!matched) {
@@ -236,7 +243,7 @@ int DdsSink(const SinkOptions& o) {
   const uint32_t domain = o.domain, id = o.id;
   ::signal(SIGTERM, OnSignal);
   ::signal(SIGINT, OnSignal);
-  dds::Participant p(DdsOn(domain));
+  dds::Participant p(DdsOn(domain, o.security));
   dds::Identity who{kRunId, "actor", id};
   dds::Writer<wire::MetricPubSubType> ack(p, kAckTopic, "metrics_writer");
   if (!ack.WaitForMatch(1, 60s)) return 3;
@@ -282,8 +289,9 @@ int DdsLatency(const LatencyOptions& o, const std::string& cmdline) {
     std::printf("command: %s\n", cmdline.c_str());
     std::printf(
         "policy: MT-SAC actor hidden 256x2, 7 tasks, NetParams %zu bytes; one version "
-        "every %d ms, next only after all acks; %d warm-up versions not counted\n",
-        bytes, period_ms, warmup);
+        "every %d ms, next only after all acks; %d warm-up versions not counted; DDS Security "
+        "%s\n",
+        bytes, period_ms, warmup, o.security.empty() ? "off" : o.security.c_str());
     std::printf(
         "| actors | versions | acks | transport p50 ms | p99 ms | max ms | "
         "+unpack p50 ms | p99 ms | pack p50 ms | write() p50 ms |\n");
@@ -291,17 +299,19 @@ int DdsLatency(const LatencyOptions& o, const std::string& cmdline) {
   }
   for (int n : actor_counts) {
     std::vector<double> pack_ms, write_ms;
-    const LatencyResult r =
-        LatencyRun(n, samples, warmup, period_ms, domain++, params, &pack_ms, &write_ms);
+    const LatencyResult r = LatencyRun(n, samples, warmup, period_ms, domain++, o.security, params,
+                                       &pack_ms, &write_ms);
     if (json) {
       std::printf(
-          "{\"bench\": \"dds-latency\", \"actors\": %d, \"bytes\": %zu, \"versions\": %d, "
+          "{\"bench\": \"dds-latency\", \"security\": %s, \"actors\": %d, \"bytes\": %zu, "
+          "\"versions\": %d, "
           "\"acks\": %zu, \"expected\": %zu, \"transport_ms\": {\"p50\": %.3f, \"p99\": %.3f, "
           "\"max\": %.3f}, \"with_unpack_ms\": {\"p50\": %.3f, \"p99\": %.3f, \"max\": %.3f}, "
           "\"pack_ms_p50\": %.3f, \"write_ms_p50\": %.3f, \"cmd\": \"%s\"}\n",
-          n, bytes, r.versions, r.acks, r.expected, Pct(r.transport_ms, 50),
-          Pct(r.transport_ms, 99), Pct(r.transport_ms, 100), Pct(r.e2e_ms, 50), Pct(r.e2e_ms, 99),
-          Pct(r.e2e_ms, 100), Pct(pack_ms, 50), Pct(write_ms, 50), cmdline.c_str());
+          o.security.empty() ? "false" : "true", n, bytes, r.versions, r.acks, r.expected,
+          Pct(r.transport_ms, 50), Pct(r.transport_ms, 99), Pct(r.transport_ms, 100),
+          Pct(r.e2e_ms, 50), Pct(r.e2e_ms, 99), Pct(r.e2e_ms, 100), Pct(pack_ms, 50),
+          Pct(write_ms, 50), cmdline.c_str());
     } else {
       std::printf("| %d | %d | %zu/%zu | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n", n,
                   r.versions, r.acks, r.expected, Pct(r.transport_ms, 50), Pct(r.transport_ms, 99),
@@ -353,7 +363,8 @@ struct ThroughputResult {
 };
 
 ThroughputResult ThroughputRun(bool persist, double seconds, int batch_n, uint32_t domain,
-                               const std::string& replay_bin, const std::string& run_root) {
+                               const std::string& security, const std::string& replay_bin,
+                               const std::string& run_root) {
   ThroughputResult res;
   res.persist = persist;
   const std::string run_dir = run_root + "/dds-throughput-" + (persist ? "persist" : "nopersist") +
@@ -364,13 +375,16 @@ ThroughputResult ThroughputRun(bool persist, double seconds, int batch_n, uint32
   {
     std::ofstream f(cfg_path);
     f << "run_id: \"" << kRunId << "\"\nseed: 1\n"
-      << "dds { domain_id: " << domain << " }\n"
+      << "dds { domain_id: " << domain
+      << (security.empty() ? std::string()
+                           : " security { enabled: true dir: \"" + security + "\" }")
+      << " }\n"
       << "cluster { process { role: \"replay\" id: 0 } }\n"
       << "sac { num_tasks: 7 }\n"
       << "replay {\n  capacity_per_task: 100000\n  min_size_to_sample: 1\n"
       << "  samples_per_insert: 0\n  persist: " << (persist ? "true" : "false") << "\n}\n";
   }
-  dds::Participant p(DdsOn(domain));
+  dds::Participant p(DdsOn(domain, security));
   tools::StatusMonitor mon(p, kRunId);
   const pid_t replay = Spawn({replay_bin, "--config", cfg_path, "--run-dir", run_dir, "--id", "0"},
                              run_dir + "/replay.log");
@@ -473,22 +487,23 @@ int DdsThroughput(const ThroughputOptions& o, const std::string& cmdline) {
     std::printf("command: %s\n", cmdline.c_str());
     std::printf(
         "one transitions_writer, %d-transition batches, to %s (samples_per_insert 0), "
-        "%.0f s per mode, counted by the replay's `inserts` status\n",
-        batch_n, replay_bin.c_str(), seconds);
+        "%.0f s per mode, counted by the replay's `inserts` status; DDS Security %s\n",
+        batch_n, replay_bin.c_str(), seconds, o.security.empty() ? "off" : o.security.c_str());
     std::printf(
         "| persist | transitions/s inserted | transitions/s written | batches/s | "
         "written | inserted (end) | blocked writes |\n|---|---|---|---|---|---|---|\n");
   }
   for (bool persist : modes) {
     const ThroughputResult r =
-        ThroughputRun(persist, seconds, batch_n, domain++, replay_bin, run_root);
+        ThroughputRun(persist, seconds, batch_n, domain++, o.security, replay_bin, run_root);
     if (json) {
       std::printf(
-          "{\"bench\": \"dds-throughput\", \"persist\": %s, \"batch\": %d, \"seconds\": "
+          "{\"bench\": \"dds-throughput\", \"security\": %s, \"persist\": %s, \"batch\": %d, "
+          "\"seconds\": "
           "%.3f, \"transitions_per_s\": %.0f, \"written_per_s\": %.0f, \"written\": %llu, "
           "\"inserted\": %llu, \"blocked_writes\": %llu, \"cmd\": \"%s\"}\n",
-          persist ? "true" : "false", batch_n, r.seconds, r.inserts_per_s, r.written_per_s,
-          static_cast<unsigned long long>(r.written),
+          o.security.empty() ? "false" : "true", persist ? "true" : "false", batch_n, r.seconds,
+          r.inserts_per_s, r.written_per_s, static_cast<unsigned long long>(r.written),
           static_cast<unsigned long long>(r.inserted_total),
           static_cast<unsigned long long>(r.write_failures), cmdline.c_str());
     } else {

@@ -18,6 +18,7 @@ struct LatencyOptions {
   int warmup = 10;
   int period_ms = 50;
   uint32_t domain = DefaultDomain();
+  std::string security;  // a `launch/mtq security init` folder with a bench-0 identity; "" = off
   bool json = false;
 };
 int DdsLatency(const LatencyOptions& o, const std::string& cmdline);
@@ -25,6 +26,7 @@ int DdsLatency(const LatencyOptions& o, const std::string& cmdline);
 struct SinkOptions {
   uint32_t domain = 0;
   uint32_t id = 0;
+  std::string security;
 };
 int DdsSink(const SinkOptions& o);  // spawned by DdsLatency
 
@@ -35,6 +37,7 @@ struct ThroughputOptions {
   uint32_t domain = DefaultDomain();
   std::string replay_bin;  // empty: mtq-replay beside this binary
   std::string run_root;    // empty: <repo>/runs
+  std::string security;    // as LatencyOptions (the replay uses replay-0)
   bool json = false;
 };
 int DdsThroughput(const ThroughputOptions& o, const std::string& cmdline);

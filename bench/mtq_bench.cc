@@ -227,12 +227,15 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   latency->add_option("--domain", lat.domain, "DDS domain id")->capture_default_str();
+  latency->add_option("--security", lat.security,
+                      "DDS Security folder (launch/mtq security init DIR bench:0)");
   latency->add_flag("--json", lat.json, "one JSON object per run");
 
   mtq::bench::SinkOptions sink;
   CLI::App* sink_cmd = app.add_subcommand("dds-sink", "");  // spawned by dds-latency; hidden
   sink_cmd->add_option("--domain", sink.domain, "DDS domain id");
   sink_cmd->add_option("--id", sink.id, "sink id");
+  sink_cmd->add_option("--security", sink.security, "DDS Security folder");
 
   mtq::bench::ThroughputOptions tp;
   CLI::App* throughput =
@@ -250,6 +253,8 @@ int main(int argc, char** argv) {
   throughput->add_option("--domain", tp.domain, "first DDS domain id")->capture_default_str();
   throughput->add_option("--replay-bin", tp.replay_bin, "mtq-replay (default: beside mtq-bench)");
   throughput->add_option("--run-root", tp.run_root, "where run folders go (default: runs/)");
+  throughput->add_option("--security", tp.security,
+                         "DDS Security folder (launch/mtq security init DIR bench:0 replay:0)");
   throughput->add_flag("--json", tp.json, "one JSON object per mode");
 
   if (const auto exit_code = mtq::ParseCommandLine(&app, argc, argv)) return *exit_code;

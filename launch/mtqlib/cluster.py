@@ -14,6 +14,7 @@ from .errors import LaunchError
 from .paths import ROOT, binary, current_run
 from .processes import (alive, cmdline, next_participant_id, run_tool, shm_clean,
                         start_process, stop_pids)
+from .security import check_identities
 
 # Start order: servers first so clients find them.
 ROLE_ORDER = ["replay", "learner", "discriminator", "actor", "heartbeat"]
@@ -123,6 +124,7 @@ def up(args, wait=True):
     # On several machines each launcher starts its host's share; DDS
     # discovery joins them into one cluster on dds.domain_id.
     local = processes_of_host(cluster, getattr(args, "host", None), config)
+    check_identities(config, local)
     run_dir = os.path.abspath(args.run_dir or os.path.join(
         ROOT, "runs", time.strftime("%Y%m%d-%H%M%S")))
     refuse_if_running(run_dir)

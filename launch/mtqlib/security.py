@@ -15,12 +15,14 @@ CA certificates, the governance and its own identities' folders.
   launch/mtq security list DIR
 """
 import datetime
+import json
 import os
 import re
 import shutil
 import subprocess
 
 from .errors import LaunchError
+from .paths import ROOT
 
 # What each role publishes and reads: the grants of its permissions document.
 # The tools that only watch are "monitor"; mtq-control is "operator". Fast DDS's
@@ -37,7 +39,7 @@ ROLE_TOPICS = {
                       ["mtq/life_transitions", "mtq/sample_reply"]),
     "heartbeat": (["mtq/status", STATISTICS], []),
     "monitor": ([], ["mtq/*", STATISTICS]),
-    "operator": (["mtq/control"], ["mtq/status"]),
+    "operator": (["mtq/control"], []),
     # mtq-bench's transport benchmarks only (its own mtq/bench/ topics beside
     # the real ones): never issue it to a process of a cluster.
     "bench": (["mtq/*"], ["mtq/*"]),
@@ -266,6 +268,28 @@ def listing(d):
         end = openssl("x509", "-in", cert, "-noout", "-enddate").strip().partition("=")[2]
         rows.append((name, role_of(name), end))
     return rows
+
+
+def check_identities(config, procs):
+    """Before `up` starts anything: with dds.security on, every process of
+    `procs` has its identity in the folder (else LaunchError naming them and
+    the command that issues them)."""
+    from .processes import run_tool
+    p = run_tool("mtq-config", "--config", config, "json", capture=True)
+    if p.returncode != 0:
+        return  # read_cluster has reported the config's errors
+    sec = json.loads(p.stdout).get("dds", {}).get("security", {})
+    if not sec.get("enabled"):
+        return
+    d = sec.get("dir", "security")
+    d = d if os.path.isabs(d) else os.path.join(ROOT, d)
+    names = ["%s-%d" % (q["role"], q["id"]) for q in procs]
+    missing = [n for n in names if not os.path.exists(os.path.join(d, "identities", n, "cert.pem"))]
+    if missing:
+        raise LaunchError("dds.security is on, and %s has no identity for %s; issue them with "
+                          "`launch/mtq security issue %s %s`; nothing was started"
+                          % (d, ", ".join(missing), d,
+                             " ".join(n.replace("-", ":") for n in missing)), 2)
 
 
 def cmd_security(args):

@@ -93,7 +93,8 @@ def test_protocol():
 def test_every_subcommand_has_a_command():
     names = set(parser()._subparsers._group_actions[0].choices)
     assert names == set(cli.COMMANDS) == {"up", "hosts", "down", "status", "restart", "topic", "demo",
-                                          "test", "single-life", "report", "protocol", "monitor"}
+                                          "test", "single-life", "report", "protocol", "monitor",
+                                          "security"}
 
 
 @pytest.mark.parametrize("argv", [[], ["fly"], ["up"], ["hosts"], ["restart"], ["report"],

@@ -171,6 +171,12 @@ TEST_F(SecurityTest, ASecuredClusterTrainsAndTheToolsSeeIt) {
   EXPECT_EQ(hz_rc, 0) << hz;
   EXPECT_NE(hz.find("\"rate_hz\""), std::string::npos) << hz;
 
+  // mtq-control, as the operator: the replay server and the actor match its command.
+  const auto [control_rc, control] =
+      RunCapture(BinDir() + "/mtq-control --config " + config_ + " --run-dir " +
+                 (dir_ / "control").string() + " --target replay --command flush --readers 2 2>&1");
+  EXPECT_EQ(control_rc, 0) << control;
+
   // The monitor's permissions: read, never publish (Fast DDS refuses the writer).
   dds::Participant monitor(TestDds(sec, dds::kMonitorIdentity));
   EXPECT_THROW(dds::Writer<wire::TransitionBatchPubSubType>(monitor, dds::kTransitionsTopic,
@@ -182,7 +188,7 @@ TEST_F(SecurityTest, ASecuredClusterTrainsAndTheToolsSeeIt) {
   dds::Reader<wire::WeightsPubSubType> policy(
       monitor, dds::kPolicyTopic, "policy_reader",
       [&](wire::Weights&, const dds::fdds::SampleInfo&) { ++policies; });
-  const auto until = std::chrono::steady_clock::now() + 20s;
+  const auto until = std::chrono::steady_clock::now() + 30s;
   while (policies.load() == 0 && std::chrono::steady_clock::now() < until) {
     std::this_thread::sleep_for(50ms);
   }

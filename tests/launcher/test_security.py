@@ -1,0 +1,98 @@
+"""mtqlib.security: identity names, the grants of every role, and a real
+security folder made with openssl (verified with openssl itself)."""
+import os
+import re
+import subprocess
+
+import pytest
+
+from mtqlib import security
+from mtqlib.errors import LaunchError
+
+
+def openssl(*argv):
+    return subprocess.run(["openssl"] + list(argv), capture_output=True, text=True)
+
+
+def test_identity_names_and_roles():
+    assert security.identity_name("actor:3") == "actor-3"
+    assert security.identity_name("monitor") == "monitor"
+    assert security.identity_name("operator") == "operator"
+    assert security.role_of("discriminator-0") == "discriminator"
+    for bad in ("actor", "actor:x", "wizard:1", "actor:-1"):
+        with pytest.raises(LaunchError):
+            security.identity_name(bad)
+
+
+def grants(xml, tag):
+    m = re.search(r"<%s><topics>(.*?)</topics></%s>" % (tag, tag), xml, re.S)
+    return set(re.findall(r"<topic>([^<]+)</topic>", m.group(1))) if m else set()
+
+
+@pytest.mark.parametrize("name", ["actor-0", "replay-0", "learner-0", "discriminator-0",
+                                  "heartbeat-2", "monitor", "operator"])
+def test_every_role_gets_exactly_its_grants(name):
+    xml = security.permissions_xml(name, "CN=%s,O=mtqwale" % name, "2026-01-01T00:00:00",
+                                   "2027-01-01T00:00:00")
+    publish, subscribe = security.ROLE_TOPICS[security.role_of(name)]
+    assert grants(xml, "publish") == set(publish)
+    assert grants(xml, "subscribe") == set(subscribe)
+    assert "<default>DENY</default>" in xml
+    assert "<subject_name>CN=%s,O=mtqwale</subject_name>" % name in xml
+
+
+def test_only_the_learner_publishes_policy_and_only_actors_transitions():
+    publishers = lambda topic: {r for r, (pub, _) in security.ROLE_TOPICS.items()
+                                if topic in pub}
+    assert publishers("mtq/policy") == {"learner"}
+    assert publishers("mtq/transitions") == {"actor"}
+    assert publishers("mtq/control") == {"operator"}
+    assert security.ROLE_TOPICS["monitor"][0] == []
+
+
+def test_init_and_issue_make_files_openssl_verifies(tmp_path):
+    d = str(tmp_path / "sec")
+    security.init(d, ["actor-0", "monitor"], days=30)
+    ca = os.path.join(d, "identity_ca.pem")
+    pca = os.path.join(d, "permissions_ca.pem")
+    actor = os.path.join(d, "identities", "actor-0")
+    assert openssl("verify", "-CAfile", ca, os.path.join(actor, "cert.pem")).returncode == 0
+    for doc in (os.path.join(d, "governance.p7s"), os.path.join(actor, "permissions.p7s")):
+        p = openssl("smime", "-verify", "-in", doc, "-CAfile", pca)
+        assert p.returncode == 0, p.stderr
+    assert oct(os.stat(os.path.join(actor, "key.pem")).st_mode & 0o777) == "0o600"
+    assert oct(os.stat(os.path.join(d, "identity_ca.key")).st_mode & 0o777) == "0o600"
+    subject = openssl("x509", "-in", os.path.join(actor, "cert.pem"), "-noout", "-subject",
+                      "-nameopt", "RFC2253").stdout
+    assert subject.strip() == "subject=CN=actor-0,O=mtqwale"
+    # Rotation: a new key and certificate under the same name.
+    old_key = open(os.path.join(actor, "key.pem")).read()
+    old_serial = openssl("x509", "-in", os.path.join(actor, "cert.pem"), "-noout",
+                         "-serial").stdout
+    security.issue(d, "actor-0", days=30)
+    assert open(os.path.join(actor, "key.pem")).read() != old_key
+    assert openssl("x509", "-in", os.path.join(actor, "cert.pem"), "-noout",
+                   "-serial").stdout != old_serial
+    assert not os.path.exists(actor + ".new")
+    # A window in the past: issued, and openssl calls it expired.
+    security.issue(d, "actor-1", not_before=security.parse_time("2020-01-01"),
+                   not_after=security.parse_time("2020-01-02"))
+    p = openssl("verify", "-CAfile", ca, os.path.join(d, "identities", "actor-1", "cert.pem"))
+    assert p.returncode != 0 and "expired" in p.stdout + p.stderr
+    names = [row[0] for row in security.listing(d)]
+    assert names == ["actor-0", "actor-1", "monitor"]
+
+
+def test_refusals(tmp_path):
+    d = str(tmp_path / "sec")
+    security.init(d, [], days=5)
+    with pytest.raises(LaunchError, match="already holds"):
+        security.init(d, [], days=5)
+    with pytest.raises(LaunchError, match="before it starts"):
+        security.issue(d, "actor-0", not_before=security.parse_time("2026-02-01"),
+                       not_after=security.parse_time("2026-01-01"))
+    with pytest.raises(LaunchError, match="not a time"):
+        security.parse_time("tomorrow")
+    os.remove(os.path.join(d, "identity_ca.key"))
+    with pytest.raises(LaunchError, match="identity_ca.key"):
+        security.issue(d, "actor-0")

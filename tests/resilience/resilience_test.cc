@@ -55,23 +55,6 @@ double LogTime(const std::string& line_start) {
 
 class ResilienceTest : public ClusterTest {};
 
-// replay + learner + one reach actor, tiny networks; `replay` and `actor` are
-// the bodies of those sections.
-std::string ReplayLearnerActor(const std::string& replay, const std::string& actor) {
-  return R"(cluster {
-  process { role: "replay" }
-  process { role: "learner" }
-  process { role: "actor" id: 0 }
-}
-env { tasks: "reach" }
-sac { num_tasks: 8 batch_size: 32 hidden: 32 }
-replay { min_size_to_sample: 200 )" +
-         replay + R"( flush_interval_ms: 50 }
-learner { publish_every_updates: 50 checkpoint_every_updates: 100000 prefetch_batches: 2 }
-actor { eval_every_episodes: 0 )" +
-         actor + " }\n";
-}
-
 // The sections after the layout of the churn and two-host tests: a reach
 // actor paced by a light limiter, a learner publishing often.
 constexpr char kReachTraining[] = R"(

@@ -17,6 +17,7 @@
 #include "core/dds.h"
 #include "core/dds_security.h"
 #include "core/wire_codec.h"
+#include "tests/common/batches.h"
 #include "tests/common/cluster.h"
 
 namespace mtq::testing {
@@ -30,19 +31,9 @@ int64_t ReplayDrops(const std::string& json) {
 }
 
 // n plausible transitions of task 0 from `first_seq` on.
-wire::TransitionBatch Batch(uint32_t n, uint64_t first_seq) {
+wire::TransitionBatch Batch(int n, uint64_t first_seq) {
   wire::TransitionBatch w;
-  w.first_transition_seq(first_seq);
-  w.count(n);
-  w.obs_dim(kObsDim);
-  w.act_dim(kActDim);
-  for (uint32_t i = 0; i < n; ++i) {
-    w.task().push_back(0);
-    w.reward().push_back(0.5f);
-    w.terminal().push_back(0);
-    for (int k = 0; k < kObsDim; ++k) w.obs().push_back(0.1f), w.next_obs().push_back(0.2f);
-    for (int k = 0; k < kActDim; ++k) w.action().push_back(0.3f);
-  }
+  BatchToWire(MakeBatch(n, 0, 1.f), first_seq, &w);
   return w;
 }
 
@@ -93,21 +84,6 @@ class SecurityTest : public ClusterTest {
   }
   std::vector<fs::path> made_;
 };
-
-// A three-role cluster: replay (no prior), learner, one reach actor.
-std::string ThreeRoles() {
-  return R"(cluster {
-  process { role: "replay" }
-  process { role: "learner" }
-  process { role: "actor" id: 0 }
-}
-env { tasks: "reach" }
-sac { num_tasks: 8 batch_size: 32 hidden: 32 }
-replay { min_size_to_sample: 200 samples_per_insert: 1 error_buffer: 2000 flush_interval_ms: 50 }
-learner { publish_every_updates: 10 checkpoint_every_updates: 100000 prefetch_batches: 2 }
-actor { transitions_per_message: 20 eval_every_episodes: 0 }
-)";
-}
 
 TEST_F(SecurityTest, InitMakesOneIdentityPerProcessWithItsRolesGrants) {
   const std::string sec = SecurityDir("init");
@@ -199,7 +175,10 @@ TEST_F(SecurityTest, ASecuredClusterTrainsAndTheToolsSeeIt) {
 TEST_F(SecurityTest, StrangersSeeNothingAndStoreNothingAnAuthenticatedActorIsStillFiltered) {
   const std::string sec = SecurityDir("main");
   const std::string other = SecurityDir("other");
-  WriteConfig("sec-strangers", 52, ThreeRoles(), SecuredDds(sec));
+  WriteConfig(
+      "sec-strangers", 52,
+      ReplayLearnerActor("samples_per_insert: 1 error_buffer: 2000", "transitions_per_message: 20"),
+      SecuredDds(sec));
   ASSERT_EQ(Security("init " + sec + " actor:900 --config " + config_).first, 0);
   ASSERT_EQ(Security("init " + other + " actor:901").first, 0);  // another CA
   security_dir_ = sec;

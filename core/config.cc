@@ -1,5 +1,7 @@
 #include "core/config.h"
 
+#include <arpa/inet.h>
+
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -112,6 +114,49 @@ void Walk(const Message& m, const TextFormat::ParseInfoTree* tree, const std::st
   }
 }
 
+// dds.discovery against the layout's discovery processes (the servers).
+void CheckDiscovery(const LoadedConfig& loaded) {
+  const auto& d = loaded.config().dds().discovery();
+  if (d.has_watcher()) {
+    loaded.Fail("dds.discovery.watcher", "is set by the watching tools, not a run-config field");
+  }
+  for (int i = 0; i < d.servers_size(); ++i) {
+    HostPort at;
+    if (!ParseHostPort(d.servers(i), &at)) {
+      loaded.Fail("dds.discovery.servers[" + std::to_string(i) + "]",
+                  "'" + d.servers(i) + "' is not IPv4:port (10.0.0.1:11811)");
+    }
+  }
+  for (int i = 0; i < d.interfaces_size(); ++i) {
+    in_addr addr;
+    if (inet_pton(AF_INET, d.interfaces(i).c_str(), &addr) != 1) {
+      loaded.Fail("dds.discovery.interfaces[" + std::to_string(i) + "]",
+                  "'" + d.interfaces(i) + "' is not an IPv4 address");
+    }
+  }
+  const bool server = d.mode() == config::DdsDiscovery::SERVER;
+  if (server && d.servers_size() == 0) {
+    loaded.Fail("dds.discovery.servers", "mode SERVER needs at least one server address");
+  }
+  if (server && loaded.config().dds().security().enabled()) {
+    loaded.Fail("dds.discovery.mode",
+                "SERVER with dds.security is not supported: `fastdds discovery` takes no "
+                "security files, so secured clients cannot authenticate it");
+  }
+  const auto& cluster = loaded.config().cluster();
+  for (int i = 0; i < cluster.process_size(); ++i) {
+    const auto& p = cluster.process(i);
+    if (p.role() != "discovery") continue;
+    const std::string path = "cluster.process[" + std::to_string(i) + "]";
+    if (!server) loaded.Fail(path + ".role", "a discovery server needs dds.discovery.mode SERVER");
+    if (static_cast<int>(p.id()) >= d.servers_size()) {
+      loaded.Fail(path + ".id", "discovery server " + std::to_string(p.id()) +
+                                    " has no address in dds.discovery.servers (" +
+                                    std::to_string(d.servers_size()) + " given)");
+    }
+  }
+}
+
 void CheckCluster(const LoadedConfig& loaded) {
   const auto& cluster = loaded.config().cluster();
   std::set<std::pair<std::string, uint32_t>> seen;
@@ -121,7 +166,7 @@ void CheckCluster(const LoadedConfig& loaded) {
     if (!IsKnownRole(p.role())) {
       loaded.Fail(path + ".role",
                   "unknown role '" + p.role() +
-                      "' (known: actor, replay, learner, discriminator, heartbeat)");
+                      "' (known: actor, replay, learner, discriminator, heartbeat, discovery)");
     }
     if (!seen.insert({p.role(), p.id()}).second) {
       loaded.Fail(path + ".id", "duplicate process " + p.role() + ":" + std::to_string(p.id()));
@@ -134,6 +179,7 @@ void CheckCluster(const LoadedConfig& loaded) {
                 "is per process (--participant-id, which the launcher sets), not a run-config "
                 "field");
   }
+  CheckDiscovery(loaded);
   const auto& wind = loaded.config().env().dynamics().wind();
   if (wind.size() != 0 && wind.size() != 3) {
     loaded.Fail("env.dynamics.wind",
@@ -242,14 +288,30 @@ int RoleCount(const config::ClusterConfig& cluster, const std::string& role) {
   return n;
 }
 
+bool ParseHostPort(const std::string& text, HostPort* out) {
+  const size_t colon = text.rfind(':');
+  if (colon == std::string::npos) return false;
+  const std::string ip = text.substr(0, colon), port = text.substr(colon + 1);
+  in_addr addr;
+  if (inet_pton(AF_INET, ip.c_str(), &addr) != 1) return false;
+  if (port.empty() || port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos)
+    return false;
+  const int n = std::stoi(port);
+  if (n < 1 || n > 65535) return false;
+  out->ip = ip;
+  out->port = static_cast<uint16_t>(n);
+  return true;
+}
+
 std::string RoleBinary(const config::RunConfig& cfg, const std::string& role) {
   if (role == "actor" && cfg.actor().single_life()) return "mtq-life-actor";
+  if (role == "discovery") return "fastdds";  // `fastdds discovery` of fastdds-tools
   return "mtq-" + role;
 }
 
 bool IsKnownRole(const std::string& role) {
-  static const std::set<std::string> kRoles = {"actor", "replay", "learner", "discriminator",
-                                               "heartbeat"};
+  static const std::set<std::string> kRoles = {"actor",         "replay",    "learner",
+                                               "discriminator", "heartbeat", "discovery"};
   return kRoles.count(role) > 0;
 }
 

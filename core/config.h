@@ -48,6 +48,13 @@ std::string RepoRoot();
 // Relative paths are taken relative to the repository root.
 std::string ResolveRepoPath(const std::string& path);
 
+// "10.0.0.1:11811": an IPv4 address and a port (1-65535).
+struct HostPort {
+  std::string ip;
+  uint16_t port = 0;
+};
+bool ParseHostPort(const std::string& text, HostPort* out);
+
 // Processes of `role` in the cluster layout.
 int RoleCount(const config::ClusterConfig& cluster, const std::string& role);
 

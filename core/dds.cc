@@ -11,6 +11,7 @@
 #include <spdlog/spdlog.h>
 
 #include "core/config.h"
+#include "core/dds_discovery.h"
 #include "core/dds_security.h"
 
 namespace mtq::dds {
@@ -143,6 +144,7 @@ Participant::Participant(const config::DdsConfig& cfg) {
                    ResolveRepoPath(cfg.profiles_file()));
   }
   qos.wire_protocol().participant_id = cfg.participant_id();
+  ApplyDiscovery(cfg.discovery(), &qos);
   if (cfg.security().enabled()) {
     const SecurityFiles files = SecurityFilesOf(cfg.security());
     CheckSecurityFiles(files);

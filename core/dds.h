@@ -118,10 +118,12 @@ inline constexpr const char* kOperatorIdentity = "operator";
 
 // A tool's DDS settings: it only watches, so it publishes no statistics of
 // its own (dds.statistics is for the run's processes), and it uses the
-// monitor's identity when security is on.
+// monitor's identity when security is on, and with a discovery server it
+// is a super client (it learns every endpoint, not only those it matches).
 inline config::DdsConfig WatcherDds(config::DdsConfig dds) {
   dds.set_statistics(false);
   dds.mutable_security()->set_identity(kMonitorIdentity);
+  dds.mutable_discovery()->set_watcher(true);
   return dds;
 }
 

@@ -18,6 +18,6 @@ function(mtq_add_test name)
 endfunction()
 
 foreach(sub layers core tasks rl storage acting actor replay learner discriminator_service pipeline
-            single_life resilience security)
+            single_life resilience security network)
   add_subdirectory(${sub})
 endforeach()

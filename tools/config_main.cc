@@ -40,11 +40,15 @@ int main(int argc, char** argv) {
       return 0;
     }
     mtq::Json processes = mtq::Json::array();
-    for (const auto& p : cfg.cluster().process())
-      processes.push_back({{"role", p.role()},
-                           {"id", p.id()},
-                           {"host", p.host()},
-                           {"binary", mtq::RoleBinary(cfg, p.role())}});
+    for (const auto& p : cfg.cluster().process()) {
+      mtq::Json entry = {{"role", p.role()},
+                         {"id", p.id()},
+                         {"host", p.host()},
+                         {"binary", mtq::RoleBinary(cfg, p.role())}};
+      // A discovery server listens where dds.discovery.servers[id] says (checked).
+      if (p.role() == "discovery") entry["listen"] = cfg.dds().discovery().servers(p.id());
+      processes.push_back(entry);
+    }
     std::cout << mtq::JsonText(mtq::Json{{"run_id", cfg.run_id()},
                                          {"domain_id", cfg.dds().domain_id()},
                                          {"process", processes}})

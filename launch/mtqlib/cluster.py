@@ -17,7 +17,10 @@ from .processes import (alive, cmdline, next_participant_id, run_tool, shm_clean
 from .security import check_identities
 
 # Start order: servers first so clients find them.
-ROLE_ORDER = ["replay", "learner", "discriminator", "actor", "heartbeat"]
+ROLE_ORDER = ["discovery", "replay", "learner", "discriminator", "actor", "heartbeat"]
+# Roles that publish no mtq/status (Fast DDS's discovery server): ready and
+# listed when their process is alive.
+SILENT_ROLES = {"discovery"}
 
 
 def read_cluster(config):
@@ -141,7 +144,8 @@ def up(args, wait=True):
         os.symlink(run_dir, link)
     procs = sorted(local, key=lambda p: (ROLE_ORDER.index(p["role"]), p["id"]))
     state = {"run_dir": run_dir, "config": config, "host": getattr(args, "host", None),
-             "cluster_size": len(cluster["process"]), "processes": []}
+             "cluster_size": sum(p["role"] not in SILENT_ROLES for p in cluster["process"]),
+             "processes": []}
     for p in procs:
         entry = dict(p, participant_id=next_participant_id(state))
         entry["pid"] = start_process(run_dir, entry, args.log_level)
@@ -150,7 +154,7 @@ def up(args, wait=True):
     print("mtq: started %d processes in %s" % (len(procs), run_dir))
     # Ready = every process started here reports on mtq/status (other hosts'
     # processes report on the same topic and are not counted).
-    mine = {(p["role"], p["id"]) for p in procs}
+    mine = {(p["role"], p["id"]) for p in procs if p["role"] not in SILENT_ROLES}
     deadline = time.time() + args.ready_timeout
     ready = []
     while time.time() < deadline:
@@ -159,15 +163,16 @@ def up(args, wait=True):
             stop_pids([p["pid"] for p in state["processes"]])
             raise LaunchError("%s:%d died during start-up; see %s/logs/%s-%d.out" % (
                 dead[0]["role"], dead[0]["id"], run_dir, dead[0]["role"], dead[0]["id"]))
-        snap = status_snapshot(run_dir, wait_ms=1000, expect=len(cluster["process"]))
+        expect = sum(p["role"] not in SILENT_ROLES for p in cluster["process"])
+        snap = status_snapshot(run_dir, wait_ms=1000, expect=expect)
         ready = [s for s in snap if (s["role"], s["id"]) in mine
                  and s["state"] in ("ready", "running", "waiting", "done")]
-        if len(ready) >= len(procs):
+        if len(ready) >= len(mine):
             break
-    if len(ready) < len(procs):
+    if len(ready) < len(mine):
         stop_pids([p["pid"] for p in state["processes"]])
         seen = {(s["role"], s["id"]) for s in ready}
-        missing = ["%s:%d" % (p["role"], p["id"]) for p in procs if (p["role"], p["id"]) not in seen]
+        missing = ["%s:%d" % key for key in sorted(mine - seen)]
         raise LaunchError("not ready after %.0f s: %s" % (args.ready_timeout, ", ".join(missing)))
     print("mtq: all %d processes ready" % len(procs))
     if getattr(args, "detach", False) or not wait:
@@ -231,22 +236,35 @@ def cmd_status(args):
     state = load_state(run_dir)
     # Wait for the whole cluster's reports: with --host, other hosts' processes
     # report too, and counting them would end the wait before ours are in.
-    expect = max(len(state["processes"]), state.get("cluster_size", 0))
+    expect = max(sum(p["role"] not in SILENT_ROLES for p in state["processes"]),
+                 state.get("cluster_size", 0))
     snap = {(s["role"], s["id"]): s for s in status_snapshot(run_dir, wait_ms=args.wait_ms,
                                                               expect=expect)}
     rows = []
     for p in state["processes"]:
         s = snap.get((p["role"], p["id"]), {})
-        rows.append({"role": p["role"], "id": p["id"], "pid": p["pid"],
-                     "alive": alive(p["pid"]), "state": s.get("state", "unknown"),
+        live = alive(p["pid"])
+        silent = p["role"] in SILENT_ROLES and live
+        rows.append({"role": p["role"], "id": p["id"], "host": s.get("host", p.get("host")),
+                     "pid": p["pid"], "alive": live,
+                     "state": "running" if silent else s.get("state", "unknown"),
+                     "counters": s.get("counters", {})})
+    # Other hosts' processes, as they report on mtq/status (alive: they do).
+    local = {(p["role"], p["id"]) for p in state["processes"]}
+    for key in sorted(set(snap) - local):
+        s = snap[key]
+        rows.append({"role": s["role"], "id": s["id"], "host": s.get("host"), "pid": s.get("pid"),
+                     "alive": True, "state": s.get("state", "unknown"),
                      "counters": s.get("counters", {})})
     if args.json:
         print(json.dumps(rows))
     else:
-        print("%-16s %-8s %-8s %-9s %s" % ("ROLE:ID", "PID", "ALIVE", "STATE", "COUNTERS"))
+        print("%-16s %-12s %-8s %-8s %-9s %s" % ("ROLE:ID", "HOST", "PID", "ALIVE", "STATE",
+                                                  "COUNTERS"))
         for r in rows:
-            print("%-16s %-8d %-8s %-9s %s" % ("%s:%d" % (r["role"], r["id"]), r["pid"],
-                                              r["alive"], r["state"], json.dumps(r["counters"])))
+            print("%-16s %-12s %-8s %-8s %-9s %s" % (
+                "%s:%d" % (r["role"], r["id"]), r["host"] or "-", r["pid"], r["alive"],
+                r["state"], json.dumps(r["counters"])))
 
 
 def cmd_topic(args):

@@ -77,12 +77,25 @@ def next_participant_id(state):
     raise LaunchError("no free DDS participant id left for this host (%d processes)" % n)
 
 
+def discovery_command(proc):
+    """A discovery server of the layout: Fast DDS's own (fastdds-tools), on the
+    address dds.discovery.servers[id] gives it (`listen`, from mtq-config)."""
+    fastdds = shutil.which("fastdds")
+    if fastdds is None:
+        raise LaunchError("discovery:%d needs `fastdds` (Debian's fastdds-tools)" % proc["id"])
+    ip, _, port = proc["listen"].rpartition(":")
+    return [fastdds, "discovery", "-i", str(proc["id"]), "-l", ip, "-p", port]
+
+
 def start_process(run_dir, proc, log_level="info"):
     role, pid_id = proc["role"], proc["id"]
-    cmd = [binary(proc.get("binary") or ROLE_BINARY[role]), "--config",
-           os.path.join(run_dir, "config.pbtxt"), "--run-dir", run_dir, "--id", str(pid_id),
-           "--log-level", log_level]
-    if proc.get("participant_id") is not None:
+    if role == "discovery":
+        cmd = discovery_command(proc)
+    else:
+        cmd = [binary(proc.get("binary") or ROLE_BINARY[role]), "--config",
+               os.path.join(run_dir, "config.pbtxt"), "--run-dir", run_dir, "--id", str(pid_id),
+               "--log-level", log_level]
+    if proc.get("participant_id") is not None and role != "discovery":
         cmd += ["--participant-id", str(proc["participant_id"])]
     out = open(os.path.join(run_dir, "logs", "%s-%d.out" % (role, pid_id)), "ab")
     p = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, start_new_session=True,

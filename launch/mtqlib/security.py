@@ -283,7 +283,7 @@ def check_identities(config, procs):
         return
     d = sec.get("dir", "security")
     d = d if os.path.isabs(d) else os.path.join(ROOT, d)
-    names = ["%s-%d" % (q["role"], q["id"]) for q in procs]
+    names = ["%s-%d" % (q["role"], q["id"]) for q in procs if q["role"] != "discovery"]
     missing = [n for n in names if not os.path.exists(os.path.join(d, "identities", n, "cert.pem"))]
     if missing:
         raise LaunchError("dds.security is on, and %s has no identity for %s; issue them with "
@@ -298,7 +298,8 @@ def cmd_security(args):
     if args.action == "init":
         names = ["monitor", "operator"]
         if args.config:
-            names += ["%s-%d" % (p["role"], p["id"]) for p in read_cluster(args.config)["process"]]
+            names += ["%s-%d" % (p["role"], p["id"]) for p in read_cluster(args.config)["process"]
+                      if p["role"] != "discovery"]
         names += [identity_name(s) for s in args.identity or []]
         names = list(dict.fromkeys(names))
         init(d, names, args.days)

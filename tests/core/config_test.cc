@@ -91,6 +91,45 @@ TEST(ConfigTest, AParticipantIdIsNotARunConfigField) {
   EXPECT_NO_THROW(ParseRunConfig("dds { domain_id: 3 }", "p.pbtxt"));
 }
 
+// The error of `text` (a ConfigError's message), "" if it loads.
+std::string ErrorOf(const std::string& text) {
+  try {
+    ParseRunConfig(text, "d.pbtxt");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ConfigTest, DiscoveryServersAndTheirProcessesAreChecked) {
+  const std::string server =
+      "dds {\n  discovery {\n    mode: SERVER\n    servers: \"10.0.0.1:11811\"\n  }\n}\n";
+  EXPECT_EQ(ErrorOf(server + "cluster { process { role: \"discovery\" } }"), "");
+  EXPECT_NE(ErrorOf("dds { discovery { mode: SERVER } }").find("dds.discovery.servers"),
+            std::string::npos);
+  const std::string bad = ErrorOf("dds {\n  discovery {\n    servers: \"10.0.0.1\"\n  }\n}\n");
+  EXPECT_NE(bad.find("d.pbtxt:3:"), std::string::npos) << bad;
+  EXPECT_NE(bad.find("dds.discovery.servers[0]: '10.0.0.1' is not IPv4:port"), std::string::npos)
+      << bad;
+  EXPECT_NE(ErrorOf("dds { discovery { servers: \"10.0.0.1:70000\" } }").find("servers[0]"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("dds { discovery { interfaces: \"eth0\" } }").find("interfaces[0]"),
+            std::string::npos);
+  // A server without an address, or without SERVER mode.
+  EXPECT_NE(ErrorOf(server + "cluster { process { role: \"discovery\" id: 1 } }")
+                .find("cluster.process[0].id: discovery server 1 has no address"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("cluster { process { role: \"discovery\" } }")
+                .find("needs dds.discovery.mode SERVER"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("dds { discovery { watcher: true } }").find("dds.discovery.watcher"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("dds { security { enabled: true } discovery { mode: SERVER servers: "
+                    "\"10.0.0.1:11811\" } }")
+                .find("not supported"),
+            std::string::npos);
+}
+
 TEST(ConfigTest, WindNeedsThreeValues) {
   EXPECT_THROW(ParseRunConfig("env { dynamics { wind: 1 wind: 2 } }", "w.pbtxt"), ConfigError);
   EXPECT_NO_THROW(ParseRunConfig("env { dynamics { wind: 1 wind: 2 wind: 0 } }", "w.pbtxt"));

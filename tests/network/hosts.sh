@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# Test hosts on this machine: each a network namespace joined to one bridge
+# by a veth pair, with its own mount namespace (its own /dev/shm, so nothing
+# crosses hosts through shared memory) and its own host name. A host is held
+# by a sleeping process whose namespaces `exec` enters (nsenter). Needs root.
+#
+#   hosts.sh up NAME N          hosts NAME-a, NAME-b, ... at 10.231.S.1, .2, ...
+#                               (S from NAME's hash), a bridge NAME-br
+#   hosts.sh exec NAME H CMD... CMD on host H (a, b, ...), in its namespaces
+#   hosts.sh ip NAME H          the host's address
+#   hosts.sh link NAME H up|down    its link to the bridge
+#   hosts.sh multicast NAME off|on  multicast between the hosts
+#   hosts.sh down NAME          stop every process of the hosts, remove them
+set -euo pipefail
+cmd="$1"; name="$2"
+state="/run/mtq-test-hosts/$name"
+subnet() { echo $(( $(printf '%s' "$name" | cksum | cut -d' ' -f1) % 200 + 20 )); }
+holder() { cat "$state/$1.pid"; }
+ns() { echo "${name}-$1"; }
+
+case "$cmd" in
+  up)
+    n="$3"; s=$(subnet); mkdir -p "$state"
+    ip link add "${name}-br" type bridge
+    ip link set "${name}-br" up
+    i=0
+    for h in $(echo a b c d e f | cut -d' ' -f1-"$n"); do
+      i=$((i + 1))
+      ip netns add "$(ns "$h")"
+      ip link add "${name}-$h" type veth peer name eth0 netns "$(ns "$h")"
+      ip link set "${name}-$h" master "${name}-br" up
+      ip -n "$(ns "$h")" link set lo up
+      ip -n "$(ns "$h")" addr add "10.231.$s.$i/24" dev eth0
+      ip -n "$(ns "$h")" link set eth0 up
+      ip -n "$(ns "$h")" route add 224.0.0.0/4 dev eth0
+      echo "10.231.$s.$i" > "$state/$h.ip"
+      # The holder: a private mount namespace with an empty /dev/shm and
+      # the host's name, alive until `down`.
+      ip netns exec "$(ns "$h")" unshare --mount --uts --propagation private \
+        sh -c "mount -t tmpfs -o mode=1777 tmpfs /dev/shm && hostname ${name}-$h && exec sleep infinity" \
+        </dev/null >/dev/null 2>&1 &
+      echo $! > "$state/$h.pid"
+    done
+    for h in $(echo a b c d e f | cut -d' ' -f1-"$n"); do  # until each holder has its /dev/shm
+      for _ in $(seq 100); do
+        [ "$(nsenter -t "$(holder "$h")" -u hostname 2>/dev/null)" = "${name}-$h" ] && break
+        sleep 0.05
+      done
+    done
+    ;;
+  exec)
+    h="$3"; shift 3
+    exec nsenter -t "$(holder "$h")" -n -m -u -- "$@"
+    ;;
+  ip) cat "$state/$3.ip" ;;
+  link) ip link set "${name}-$3" "$4" ;;
+  multicast)
+    # Off: the bridge floods no multicast to its ports, and no host has a
+    # route for it (a send to 239.255.0.1 fails). The interface's MULTICAST
+    # flag alone stops neither.
+    flood=$([ "$3" = off ] && echo off || echo on)
+    for f in "$state"/*.pid; do
+      h=$(basename "$f" .pid)
+      bridge link set dev "${name}-$h" mcast_flood "$flood"
+      if [ "$3" = off ]; then
+        ip -n "$(ns "$h")" route del 224.0.0.0/4 dev eth0 2>/dev/null || true
+      else
+        ip -n "$(ns "$h")" route replace 224.0.0.0/4 dev eth0
+      fi
+    done
+    ;;
+  down)
+    for f in "$state"/*.pid; do
+      [ -e "$f" ] || continue
+      h=$(basename "$f" .pid)
+      # Every process in the host's network namespace, then the holder.
+      for p in $(ip netns pids "$(ns "$h")" 2>/dev/null); do kill -9 "$p" 2>/dev/null || true; done
+      ip netns del "$(ns "$h")" 2>/dev/null || true
+    done
+    ip link del "${name}-br" 2>/dev/null || true
+    rm -rf "$state"
+    ;;
+  *) echo "hosts.sh: unknown command $cmd" >&2; exit 2 ;;
+esac

@@ -1,0 +1,151 @@
+// A cluster across real network stacks (issue 19): three test hosts made by
+// tests/network/hosts.sh (network namespaces on one bridge, each with its own
+// /dev/shm and host name), one launcher per host (`launch/mtq up --host H`),
+// discovery by multicast or through a Fast DDS discovery server with
+// multicast switched off on the links. Needs root (skipped otherwise).
+#include <unistd.h>
+
+#include <chrono>
+#include <string>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "tests/common/cluster.h"
+
+namespace mtq::testing {
+namespace {
+
+const std::string kHosts = kRoot + "/tests/network/hosts.sh";
+
+class HostsTest : public ClusterTest {
+ protected:
+  void SetUp() override {
+    if (::geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
+    if (RunCapture("command -v ip nsenter unshare >/dev/null").first != 0) {
+      GTEST_SKIP() << "needs iproute2 and util-linux";
+    }
+    name_ = "mtq" + std::to_string(::getpid() % 100000);
+    const auto [rc, out] = RunCapture(kHosts + " up " + name_ + " 3 2>&1");
+    ASSERT_EQ(rc, 0) << out;
+    up_ = true;
+  }
+  void TearDown() override {
+    if (!up_) return;
+    for (const char* h : {"a", "b", "c"}) OnHost(h, "down");
+    RunCapture(kHosts + " down " + name_);
+    run_dir_.clear();  // the hosts' launchers were taken down above
+    ClusterTest::TearDown();
+  }
+  std::string Ip(const std::string& host) {
+    std::string ip = RunCapture(kHosts + " ip " + name_ + " " + host).second;
+    return ip.substr(0, ip.find('\n'));
+  }
+  std::string RunDir(const std::string& host) { return (dir_ / ("run-" + host)).string(); }
+  // `launch/mtq ARGS --run-dir <host's>` on the host.
+  std::pair<int, std::string> OnHost(const std::string& host, const std::string& args) {
+    return RunCapture(kHosts + " exec " + name_ + " " + host +
+                      " env MTQ_NO_CURRENT_LINK=1 MTQ_BIN=" + BinDir() + " " + kRoot +
+                      "/launch/mtq " + args + " --run-dir " + RunDir(host) + " 2>&1");
+  }
+  void UpOn(const std::string& host) {
+    const auto [rc, out] = OnHost(host, "up " + config_ + " --host " + host + " --detach");
+    ASSERT_EQ(rc, 0) << "up on " << host << ": " << out;
+  }
+  // `launch/mtq status --json` on host `from`: every process of every host.
+  std::string StatusOn(const std::string& from) {
+    return OnHost(from, "status --json --wait-ms 3000").second;
+  }
+  // The layout: replay and learner on a, actor 0 on b, actor 1 on c.
+  std::string Layout(const std::string& extra_process) {
+    return "cluster {\n" + extra_process +
+           R"(  process { role: "replay" host: "a" }
+  process { role: "learner" host: "a" }
+  process { role: "actor" id: 0 host: "b" }
+  process { role: "actor" id: 1 host: "c" }
+}
+env { tasks: "reach" }
+sac { num_tasks: 8 batch_size: 32 hidden: 32 }
+replay { min_size_to_sample: 200 samples_per_insert: 1 error_buffer: 2000 flush_interval_ms: 50 }
+learner { publish_every_updates: 10 checkpoint_every_updates: 100000 prefetch_batches: 2 }
+actor { transitions_per_message: 20 eval_every_episodes: 0 }
+)";
+  }
+  // Both actors' transitions stored, the policy at both, seen from host c.
+  void ExpectTraining(const std::string& why) {
+    SCOPED_TRACE(why);
+    const std::string json = WaitFor(
+        [](const std::string& j) {
+          return Counter(j, "replay", "actors") >= 2 &&
+                 Counter(j, "actor", "policy_version", 0) >= 2 &&
+                 Counter(j, "actor", "policy_version", 1) >= 2;
+        },
+        90, [this] { return StatusOn("c"); });
+    EXPECT_EQ(Counter(json, "replay", "actors"), 2) << json;
+    EXPECT_GE(Counter(json, "actor", "policy_version", 0), 2) << json;
+    EXPECT_GE(Counter(json, "actor", "policy_version", 1), 2) << json;
+    for (const auto& [role, id] : processes_) {
+      if (role == "discovery") continue;
+      EXPECT_FALSE(Row(json, role, id).empty())
+          << role << ":" << id << " not listed on c: " << json;
+    }
+  }
+  std::string name_;
+  bool up_ = false;
+};
+
+TEST_F(HostsTest, MulticastDiscoveryJoinsThreeHosts) {
+  WriteConfig("hosts-mc", 60, Layout(""));
+  for (const char* h : {"a", "b", "c"}) UpOn(h);
+  ExpectTraining("multicast");
+  // Each host's processes keep their shared-memory ports in the host's own
+  // /dev/shm, which no other host sees.
+  const std::string shm_a = RunCapture(kHosts + " exec " + name_ + " a ls /dev/shm").second;
+  EXPECT_NE(shm_a.find("fastrtps_port"), std::string::npos) << shm_a;
+  const std::string shm_root = RunCapture("ls /dev/shm").second;
+  const std::string first = shm_a.substr(0, shm_a.find('\n'));
+  EXPECT_EQ(shm_root.find(first), std::string::npos) << first << " is in this machine's /dev/shm";
+}
+
+// The control of the test below: without multicast on the links, simple
+// discovery finds no one across hosts.
+TEST_F(HostsTest, WithoutMulticastSimpleDiscoveryFindsNoOne) {
+  WriteConfig("hosts-nomc", 62, Layout(""));
+  ASSERT_EQ(RunCapture(kHosts + " multicast " + name_ + " off").first, 0);
+  UpOn("a");
+  UpOn("b");
+  std::this_thread::sleep_for(std::chrono::seconds(8));
+  const std::string on_a = StatusOn("a");
+  EXPECT_FALSE(Row(on_a, "replay").empty()) << on_a;
+  EXPECT_TRUE(Row(on_a, "actor", 0).empty()) << "host b's actor was discovered: " << on_a;
+  EXPECT_EQ(Counter(on_a, "replay", "actors"), 0) << on_a;
+}
+
+TEST_F(HostsTest, ADiscoveryServerJoinsThemWithoutMulticastAndSurvivesARestart) {
+  const std::string server = Ip("a") + ":11811";
+  WriteConfig("hosts-ds", 61, Layout("  process { role: \"discovery\" host: \"a\" }\n"),
+              "discovery { mode: SERVER servers: \"" + server + "\" }");
+  ASSERT_EQ(RunCapture(kHosts + " multicast " + name_ + " off").first, 0);
+  UpOn("a");
+  UpOn("b");
+  // Host c's actor joins later, after the server was killed and restarted.
+  {
+    const std::string json =
+        WaitFor([](const std::string& j) { return Counter(j, "actor", "policy_version", 0) >= 2; },
+                90, [this] { return StatusOn("a"); });
+    ASSERT_GE(Counter(json, "actor", "policy_version", 0), 2) << json;
+  }
+  const auto [rc, out] = OnHost("a", "restart discovery:0");
+  ASSERT_EQ(rc, 0) << out;
+  // The matched processes keep exchanging data.
+  const int64_t version = Counter(StatusOn("a"), "actor", "policy_version", 0);
+  const std::string json = WaitFor(
+      [&](const std::string& j) { return Counter(j, "actor", "policy_version", 0) > version + 2; },
+      30, [this] { return StatusOn("a"); });
+  EXPECT_GT(Counter(json, "actor", "policy_version", 0), version + 2) << json;
+  UpOn("c");
+  ExpectTraining("discovery server, multicast off, restarted before c joined");
+}
+
+}  // namespace
+}  // namespace mtq::testing

@@ -2,9 +2,10 @@
 
   launch/mtq test                         build and run the test suite (ctest)
   launch/mtq demo [--run-dir DIR]         short MT-SAC pretraining on 7 tasks + prior export
-  launch/mtq up CONFIG [--run-dir DIR] [--detach] [--host NAME]
+  launch/mtq up CONFIG [--run-dir DIR] [--detach] [--host NAME] [--ssh]
                                           start the cluster's processes (--host: only those
-                                          whose `host` is NAME; run it on each machine)
+                                          whose `host` is NAME; run it on each machine;
+                                          --ssh: this machine starts the others over ssh)
   launch/mtq hosts CONFIG                 the cluster's hosts, their processes and commands
   launch/mtq down [--run-dir DIR]         stop them cleanly (SIGTERM, then SIGKILL)
   launch/mtq status [--run-dir DIR] [--json]
@@ -52,7 +53,11 @@ def parser():
     p.add_argument("--detach", action="store_true", help="return once all processes are ready")
     p.add_argument("--ready-timeout", type=float, default=60)
     p.add_argument("--log-level", default="info")
-    p.add_argument("--host", help="start only the processes whose host is NAME")
+    p.add_argument("--host", help="start only the processes whose host is NAME (with --ssh: "
+                                  "this machine's name in the layout, default localhost)")
+    p.add_argument("--ssh", action="store_true",
+                   help="also start every other host's processes, over ssh ($MTQ_SSH), with "
+                        "that host's launcher; down and restart on this host then reach them")
     p = sub.add_parser("hosts")
     p.add_argument("config")
     p = sub.add_parser("down")

@@ -14,6 +14,7 @@ from .errors import LaunchError
 from .paths import ROOT, binary, current_run
 from .processes import (alive, cmdline, next_participant_id, run_tool, shm_clean,
                         start_process, stop_pids)
+from . import remote
 from .security import check_identities
 
 # Start order: servers first so clients find them.
@@ -126,7 +127,14 @@ def up(args, wait=True):
         raise LaunchError("%s: cluster has no process entries" % config, 2)
     # On several machines each launcher starts its host's share; DDS
     # discovery joins them into one cluster on dds.domain_id.
-    local = processes_of_host(cluster, getattr(args, "host", None), config)
+    host = getattr(args, "host", None)
+    ssh = getattr(args, "ssh", False)
+    if ssh:  # this machine's share here, every other host's through its own launcher
+        here = host or "localhost"
+        local = [p for p in cluster["process"] if p.get("host", "localhost") == here]
+        others = sorted({p.get("host", "localhost") for p in cluster["process"]} - {here})
+    else:
+        local, others = processes_of_host(cluster, host, config), []
     check_identities(config, local)
     run_dir = os.path.abspath(args.run_dir or os.path.join(
         ROOT, "runs", time.strftime("%Y%m%d-%H%M%S")))
@@ -145,7 +153,7 @@ def up(args, wait=True):
     procs = sorted(local, key=lambda p: (ROLE_ORDER.index(p["role"]), p["id"]))
     state = {"run_dir": run_dir, "config": config, "host": getattr(args, "host", None),
              "cluster_size": sum(p["role"] not in SILENT_ROLES for p in cluster["process"]),
-             "processes": []}
+             "processes": [], "remote": []}
     for p in procs:
         entry = dict(p, participant_id=next_participant_id(state))
         entry["pid"] = start_process(run_dir, entry, args.log_level)
@@ -175,10 +183,39 @@ def up(args, wait=True):
         missing = ["%s:%d" % key for key in sorted(mine - seen)]
         raise LaunchError("not ready after %.0f s: %s" % (args.ready_timeout, ", ".join(missing)))
     print("mtq: all %d processes ready" % len(procs))
+    for other in others:
+        state["remote"].append({"host": other, "run_dir": run_dir})
+        save_state(run_dir, state)  # before the start: `down` reaches a half-started host
+        try:
+            remote.start_host(other, config, run_dir, args.log_level)
+        except LaunchError:
+            down_everywhere(run_dir, state)
+            raise
+        print("mtq: %s: its processes are ready (over ssh)" % other)
     if getattr(args, "detach", False) or not wait:
         return run_dir, state
-    supervise(run_dir, state)
+    try:
+        supervise(run_dir, state)
+    finally:
+        down_remote(state)
     return run_dir, state
+
+
+def down_remote(state):
+    """`mtq down` on every host the head started over ssh; the failures, as text."""
+    failed = []
+    for r in state.get("remote", []):
+        try:
+            remote.on_host(r["host"], r["run_dir"], ["down"])
+        except LaunchError as e:
+            failed.append(e.msg)
+    return failed
+
+
+def down_everywhere(run_dir, state):
+    stop_pids([p["pid"] for p in state["processes"]])
+    shm_clean()
+    return down_remote(state)
 
 
 def cmd_up(args):
@@ -218,12 +255,13 @@ def cmd_down(args):
     for p in state["processes"]:
         p["stopped"] = True
     save_state(run_dir, state)
-    stop_pids(pids)
-    shm_clean()
+    failed = down_everywhere(run_dir, state)
     left = [p for p in pids if alive(p)]
-    if left:
-        raise LaunchError("still running: %s" % left)
-    print("mtq: stopped %d processes of %s" % (len(pids), run_dir))
+    if left or failed:
+        raise LaunchError("; ".join((["still running: %s" % left] if left else []) + failed))
+    hosts = len(state.get("remote", []))
+    print("mtq: stopped %d processes of %s%s" % (
+        len(pids), run_dir, " and those of %d other hosts" % hosts if hosts else ""))
 
 
 def down(run_dir):
@@ -297,6 +335,15 @@ def cmd_restart(args):
     role, _, pid_id = args.target.partition(":")
     targets = [p for p in state["processes"]
                if p["role"] == role and (pid_id == "" or p["id"] == int(pid_id))]
+    if not targets and state.get("remote"):
+        # Another host's process: its own launcher restarts it.
+        cluster = read_cluster(state["config"])
+        hosts = {p.get("host") for p in cluster["process"]
+                 if p["role"] == role and (pid_id == "" or p["id"] == int(pid_id))}
+        for r in state["remote"]:
+            if r["host"] in hosts:
+                print(remote.on_host(r["host"], r["run_dir"], ["restart", args.target]))
+                return
     if not targets:
         raise LaunchError("no process %s in %s" % (args.target, run_dir))
     for p in targets:

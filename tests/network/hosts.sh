@@ -10,7 +10,12 @@
 #   hosts.sh ip NAME H          the host's address
 #   hosts.sh link NAME H up|down    its link to the bridge
 #   hosts.sh multicast NAME off|on  multicast between the hosts
+#   hosts.sh sshd NAME KEYS     an sshd on every host (root, key KEYS/id only)
 #   hosts.sh down NAME          stop every process of the hosts, remove them
+#
+# PRIVATE=DIR hosts.sh up ...: each host gets its own empty DIR (a tmpfs),
+# as machines have their own disks (the run folder of `up --ssh` has the same
+# path everywhere).
 set -euo pipefail
 cmd="$1"; name="$2"
 state="/run/mtq-test-hosts/$name"
@@ -37,7 +42,9 @@ case "$cmd" in
       # The holder: a private mount namespace with an empty /dev/shm and
       # the host's name, alive until `down`.
       ip netns exec "$(ns "$h")" unshare --mount --uts --propagation private \
-        sh -c "mount -t tmpfs -o mode=1777 tmpfs /dev/shm && hostname ${name}-$h && exec sleep infinity" \
+        sh -c "mount -t tmpfs -o mode=1777 tmpfs /dev/shm && hostname ${name}-$h &&
+               { [ -z '${PRIVATE:-}' ] || { mkdir -p '${PRIVATE:-}' && mount -t tmpfs tmpfs '${PRIVATE:-}'; }; } &&
+               exec sleep infinity" \
         </dev/null >/dev/null 2>&1 &
       echo $! > "$state/$h.pid"
     done
@@ -53,6 +60,19 @@ case "$cmd" in
     exec nsenter -t "$(holder "$h")" -n -m -u -- "$@"
     ;;
   ip) cat "$state/$3.ip" ;;
+  sshd)
+    keys="$3"; mkdir -p "$keys" /run/sshd
+    [ -e "$keys/host_key" ] || ssh-keygen -q -t ed25519 -N '' -f "$keys/host_key"
+    [ -e "$keys/id" ] || ssh-keygen -q -t ed25519 -N '' -f "$keys/id"
+    cp "$keys/id.pub" "$keys/authorized_keys"
+    for f in "$state"/*.pid; do
+      h=$(basename "$f" .pid)
+      nsenter -t "$(holder "$h")" -n -m -u -- /usr/sbin/sshd -f /dev/null -h "$keys/host_key" \
+        -o ListenAddress="$(cat "$state/$h.ip")" -o AuthorizedKeysFile="$keys/authorized_keys" \
+        -o StrictModes=no -o PermitRootLogin=prohibit-password -o PasswordAuthentication=no \
+        -o KbdInteractiveAuthentication=no -o UsePAM=no -o PidFile="$state/$h.sshd"
+    done
+    ;;
   link) ip link set "${name}-$3" "$4" ;;
   multicast)
     # Off: the bridge floods no multicast to its ports, and no host has a

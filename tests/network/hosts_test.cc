@@ -26,7 +26,9 @@ class HostsTest : public ClusterTest {
       GTEST_SKIP() << "needs iproute2 and util-linux";
     }
     name_ = "mtq" + std::to_string(::getpid() % 100000);
-    const auto [rc, out] = RunCapture(kHosts + " up " + name_ + " 3 2>&1");
+    private_ = "/tmp/mtq-host-disk-" + name_;
+    const auto [rc, out] =
+        RunCapture("PRIVATE=" + private_ + " " + kHosts + " up " + name_ + " 3 2>&1");
     ASSERT_EQ(rc, 0) << out;
     up_ = true;
   }
@@ -34,6 +36,7 @@ class HostsTest : public ClusterTest {
     if (!up_) return;
     for (const char* h : {"a", "b", "c"}) OnHost(h, "down");
     RunCapture(kHosts + " down " + name_);
+    fs::remove_all(private_ + "-keys");
     run_dir_.clear();  // the hosts' launchers were taken down above
     ClusterTest::TearDown();
   }
@@ -90,7 +93,25 @@ actor { transitions_per_message: 20 eval_every_episodes: 0 }
           << role << ":" << id << " not listed on c: " << json;
     }
   }
-  std::string name_;
+  // `launch/mtq ARGS` on the head (host a) with the ssh of the test's keys.
+  std::pair<int, std::string> OnHead(const std::string& args) {
+    return RunCapture(kHosts + " exec " + name_ +
+                      " a env MTQ_NO_CURRENT_LINK=1 MTQ_BIN=" + BinDir() + " MTQ_SSH='" + Ssh() +
+                      "' " + kRoot + "/launch/mtq " + args + " 2>&1");
+  }
+  std::string Ssh() {
+    return "ssh -i " + private_ + "-keys/id -o StrictHostKeyChecking=no -o " +
+           "UserKnownHostsFile=/dev/null -o BatchMode=yes -o LogLevel=ERROR -o ConnectTimeout=5";
+  }
+  // The command lines of the mtq processes on `host` (those in its network
+  // namespace: the hosts share one process table).
+  std::string ProcessesOn(const std::string& host) {
+    return RunCapture("for p in $(ip netns pids " + name_ + "-" + host +
+                      "); do tr '\\0' ' ' < /proc/$p/cmdline 2>/dev/null; echo; done | "
+                      "grep 'bin/mtq-' || true")
+        .second;
+  }
+  std::string name_, private_;
   bool up_ = false;
 };
 
@@ -145,6 +166,72 @@ TEST_F(HostsTest, ADiscoveryServerJoinsThemWithoutMulticastAndSurvivesARestart) 
   EXPECT_GT(Counter(json, "actor", "policy_version", 0), version + 2) << json;
   UpOn("c");
   ExpectTraining("discovery server, multicast off, restarted before c joined");
+}
+
+// One command on the head node starts every host over ssh; status from any
+// host lists every process; restart reaches a remote process; down on the
+// head leaves no process on any host. Each host has its own disk for the run
+// folder (hosts.sh PRIVATE), whose path is the same everywhere.
+TEST_F(HostsTest, OneCommandOnTheHeadStartsEveryHostOverSshAndDownStopsThemAll) {
+  if (RunCapture("command -v sshd ssh ssh-keygen >/dev/null || test -x /usr/sbin/sshd").first != 0)
+    GTEST_SKIP() << "needs openssh-server and openssh-client";
+  const auto [sshd_rc, sshd] =
+      RunCapture(kHosts + " sshd " + name_ + " " + private_ + "-keys 2>&1");
+  ASSERT_EQ(sshd_rc, 0) << sshd;
+  const std::string a = Ip("a"), b = "root@" + Ip("b"), c = "root@" + Ip("c");
+  std::string layout = Layout("");
+  for (const auto& [from, to] :
+       {std::pair<std::string, std::string>{"host: \"a\"", "host: \"" + a + "\""},
+        {"host: \"b\"", "host: \"" + b + "\""},
+        {"host: \"c\"", "host: \"" + c + "\""}}) {
+    for (size_t at; (at = layout.find(from)) != std::string::npos;)
+      layout.replace(at, from.size(), to);
+  }
+  WriteConfig("hosts-ssh", 63, layout);
+  const std::string run = private_ + "/run";
+  {
+    const auto [rc, out] =
+        OnHead("up " + config_ + " --ssh --host " + a + " --detach --run-dir " + run);
+    ASSERT_EQ(rc, 0) << out;
+  }
+  for (const char* h : {"b", "c"}) {
+    EXPECT_NE(ProcessesOn(h).find("mtq-actor"), std::string::npos) << "no actor on " << h;
+  }
+  const auto status_on_c = [&] {
+    return RunCapture(kHosts + " exec " + name_ + " c env MTQ_BIN=" + BinDir() + " " + kRoot +
+                      "/launch/mtq status --json --wait-ms 3000 --run-dir " + run)
+        .second;
+  };
+  std::string json = WaitFor(
+      [](const std::string& j) {
+        return Counter(j, "replay", "actors") >= 2 &&
+               Counter(j, "actor", "policy_version", 0) >= 2 &&
+               Counter(j, "actor", "policy_version", 1) >= 2;
+      },
+      90, status_on_c);
+  EXPECT_EQ(Counter(json, "replay", "actors"), 2) << json;
+  for (const auto& [role, id] : processes_) {
+    EXPECT_FALSE(Row(json, role, id).empty()) << role << ":" << id << " not listed on c: " << json;
+  }
+  // restart on the head reaches actor 0 on b.
+  const int64_t old_pid = Counter(json, "actor", "pid", 0);
+  {
+    const auto [rc, out] = OnHead("restart actor:0 --run-dir " + run);
+    EXPECT_EQ(rc, 0) << out;
+  }
+  json = WaitFor(
+      [&](const std::string& j) {
+        return Counter(j, "actor", "pid", 0) > 0 && Counter(j, "actor", "pid", 0) != old_pid;
+      },
+      30, status_on_c);
+  EXPECT_NE(Counter(json, "actor", "pid", 0), old_pid) << json;
+  {
+    const auto [rc, out] = OnHead("down --run-dir " + run);
+    EXPECT_EQ(rc, 0) << out;
+  }
+  for (const char* h : {"a", "b", "c"}) {
+    EXPECT_EQ(ProcessesOn(h), "") << "left running on " << h;
+  }
 }
 
 }  // namespace

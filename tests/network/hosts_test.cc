@@ -234,5 +234,42 @@ TEST_F(HostsTest, OneCommandOnTheHeadStartsEveryHostOverSshAndDownStopsThemAll) 
   }
 }
 
+// Host b's link down for 10 s, then up: the replay server keeps training on
+// c's data; b's actor waits, then resends; every transition of both actors is
+// stored exactly once (the replay's sequence ledger).
+TEST_F(HostsTest, AHostThatDropsOutAndComesBackLosesAndDuplicatesNothing) {
+  constexpr int kSteps = 200000;  // enough for c to go on acting through b's outage
+  std::string layout = Layout("");
+  layout.replace(layout.find("actor { "), 8,
+                 "actor { max_env_steps: " + std::to_string(kSteps) + " ");
+  WriteConfig("hosts-link", 64, layout);
+  for (const char* h : {"a", "b", "c"}) UpOn(h);
+  std::string json =
+      WaitFor([](const std::string& j) { return Counter(j, "replay", "actors") >= 2; }, 90,
+              [this] { return StatusOn("a"); });
+  ASSERT_EQ(Counter(json, "replay", "actors"), 2) << json;
+  ASSERT_EQ(RunCapture(kHosts + " link " + name_ + " b down").first, 0);
+  std::this_thread::sleep_for(std::chrono::seconds(4));  // b's lease runs out (3 s)
+  const std::string before = StatusOn("a");
+  std::this_thread::sleep_for(std::chrono::seconds(6));
+  const std::string during = StatusOn("a");
+  EXPECT_TRUE(Row(during, "actor", 0).empty()) << "b is still seen: " << during;
+  EXPECT_GT(Counter(during, "replay", "inserts"), Counter(before, "replay", "inserts"))
+      << "c's data stopped arriving: " << during;
+  EXPECT_GT(Counter(during, "learner", "update_step"), Counter(before, "learner", "update_step"))
+      << "the learner stopped while b was away: " << during;
+  ASSERT_EQ(RunCapture(kHosts + " link " + name_ + " b up").first, 0);
+  // The actors stop at max_env_steps and exit once drained; the replay's
+  // ledger holds what they sent.
+  json =
+      WaitFor([](const std::string& j) { return Counter(j, "replay", "accepted") >= 2 * kSteps; },
+              180, [this] { return StatusOn("a"); });
+  EXPECT_EQ(Counter(json, "replay", "accepted"), 2 * kSteps) << json;
+  EXPECT_EQ(Counter(json, "replay", "gaps"), 0) << json;
+  EXPECT_EQ(Counter(json, "replay", "inserts"), 2 * kSteps) << "stored twice: " << json;
+  std::printf("link down 10 s: %lld resent transitions dropped as duplicates\n",
+              static_cast<long long>(Counter(json, "replay", "duplicates")));
+}
+
 }  // namespace
 }  // namespace mtq::testing

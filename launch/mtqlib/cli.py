@@ -10,6 +10,8 @@
   launch/mtq down [--run-dir DIR]         stop them cleanly (SIGTERM, then SIGKILL)
   launch/mtq status [--run-dir DIR] [--json]
   launch/mtq restart ROLE[:ID] [--run-dir DIR]
+  launch/mtq add actor [--host H] [--tasks T,..]  another actor in the running cluster
+  launch/mtq remove actor:ID              stop one actor cleanly
   launch/mtq monitor [--run-dir DIR | --config C] [--once]
                                           live dashboard: processes, topics, learner,
                                           replay, actors, alerts (q quits)
@@ -33,6 +35,7 @@ from .errors import LaunchError
 from .lives import cmd_protocol, cmd_report, cmd_single_life
 from .monitor import cmd_monitor
 from .paths import ROOT
+from .scaling import cmd_add, cmd_remove
 from .security import cmd_security
 from .suite import cmd_test
 
@@ -40,7 +43,8 @@ from .suite import cmd_test
 COMMANDS = {"single-life": cmd_single_life, "report": cmd_report, "protocol": cmd_protocol,
             "up": cmd_up, "hosts": cmd_hosts, "down": cmd_down, "status": cmd_status,
             "restart": cmd_restart, "topic": cmd_topic, "test": cmd_test, "demo": cmd_demo,
-            "monitor": cmd_monitor, "security": cmd_security}
+            "monitor": cmd_monitor, "security": cmd_security, "add": cmd_add,
+            "remove": cmd_remove}
 
 
 def parser():
@@ -84,6 +88,17 @@ def parser():
     p.add_argument("target", help="role or role:id")
     p.add_argument("--run-dir")
     p.add_argument("--log-level", default="info")
+    p = sub.add_parser("add", help="another actor in the running cluster (cluster-unique id)")
+    p.add_argument("role", choices=["actor"])
+    p.add_argument("--host", help="where (default: this host; another: over ssh)")
+    p.add_argument("--tasks", help="comma-separated task subset (default: env.tasks)")
+    p.add_argument("--id", type=int, help="the id (default: one above every actor id known)")
+    p.add_argument("--config", help="a new host's share: the run config")
+    p.add_argument("--run-dir")
+    p.add_argument("--log-level", default="info")
+    p = sub.add_parser("remove", help="stop one actor cleanly (its logged batches acknowledged)")
+    p.add_argument("target", help="actor:ID")
+    p.add_argument("--run-dir")
     p = sub.add_parser("demo")
     p.add_argument("--config", default=os.path.join(ROOT, "deploy", "configs", "demo.pbtxt"))
     p.add_argument("--run-dir")

@@ -92,8 +92,10 @@ def start_process(run_dir, proc, log_level="info"):
     if role == "discovery":
         cmd = discovery_command(proc)
     else:
-        cmd = [binary(proc.get("binary") or ROLE_BINARY[role]), "--config",
-               os.path.join(run_dir, "config.pbtxt"), "--run-dir", run_dir, "--id", str(pid_id),
+        # An actor added with its own tasks reads its own copy of the config.
+        config = proc.get("config") or os.path.join(run_dir, "config.pbtxt")
+        cmd = [binary(proc.get("binary") or ROLE_BINARY[role]), "--config", config,
+               "--run-dir", run_dir, "--id", str(pid_id),
                "--log-level", log_level]
     if proc.get("participant_id") is not None and role != "discovery":
         cmd += ["--participant-id", str(proc["participant_id"])]

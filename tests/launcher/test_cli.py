@@ -23,11 +23,20 @@ def parse(*argv):
 def test_up():
     assert parse("up", "c.pbtxt") == {
         "cmd": "up", "config": "c.pbtxt", "run_dir": None, "detach": False,
-        "ready_timeout": 60, "log_level": "info", "host": None}
+        "ready_timeout": 60, "log_level": "info", "host": None, "ssh": False}
     assert parse("up", "c.pbtxt", "--run-dir", "R", "--detach", "--ready-timeout", "2.5",
-                 "--log-level", "warn", "--host", "box2") == {
+                 "--log-level", "warn", "--host", "box2", "--ssh") == {
         "cmd": "up", "config": "c.pbtxt", "run_dir": "R", "detach": True,
-        "ready_timeout": 2.5, "log_level": "warn", "host": "box2"}
+        "ready_timeout": 2.5, "log_level": "warn", "host": "box2", "ssh": True}
+
+
+def test_add_and_remove():
+    assert parse("add", "actor") == {"cmd": "add", "role": "actor", "host": None, "tasks": None,
+                                     "id": None, "config": None, "run_dir": None,
+                                     "log_level": "info"}
+    assert parse("add", "actor", "--host", "box3", "--tasks", "reach,push")["tasks"] == \
+        "reach,push"
+    assert parse("remove", "actor:4") == {"cmd": "remove", "target": "actor:4", "run_dir": None}
 
 
 def test_hosts_down_status_restart_report_test():
@@ -94,7 +103,7 @@ def test_every_subcommand_has_a_command():
     names = set(parser()._subparsers._group_actions[0].choices)
     assert names == set(cli.COMMANDS) == {"up", "hosts", "down", "status", "restart", "topic", "demo",
                                           "test", "single-life", "report", "protocol", "monitor",
-                                          "security"}
+                                          "security", "add", "remove"}
 
 
 @pytest.mark.parametrize("argv", [[], ["fly"], ["up"], ["hosts"], ["restart"], ["report"],

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <regex>
 #include <string>
 #include <thread>
 
@@ -28,13 +29,13 @@ class HostsTest : public ClusterTest {
     name_ = "mtq" + std::to_string(::getpid() % 100000);
     private_ = "/tmp/mtq-host-disk-" + name_;
     const auto [rc, out] =
-        RunCapture("PRIVATE=" + private_ + " " + kHosts + " up " + name_ + " 3 2>&1");
+        RunCapture("PRIVATE=" + private_ + " " + kHosts + " up " + name_ + " 4 2>&1");
     ASSERT_EQ(rc, 0) << out;
     up_ = true;
   }
   void TearDown() override {
     if (!up_) return;
-    for (const char* h : {"a", "b", "c"}) OnHost(h, "down");
+    for (const char* h : {"a", "b", "c", "d"}) OnHost(h, "down");
     RunCapture(kHosts + " down " + name_);
     fs::remove_all(private_ + "-keys");
     run_dir_.clear();  // the hosts' launchers were taken down above
@@ -172,7 +173,7 @@ TEST_F(HostsTest, ADiscoveryServerJoinsThemWithoutMulticastAndSurvivesARestart) 
 // host lists every process; restart reaches a remote process; down on the
 // head leaves no process on any host. Each host has its own disk for the run
 // folder (hosts.sh PRIVATE), whose path is the same everywhere.
-TEST_F(HostsTest, OneCommandOnTheHeadStartsEveryHostOverSshAndDownStopsThemAll) {
+TEST_F(HostsTest, OneCommandOnTheHeadStartsEveryHostOverSshAddsRemovesAndStopsThem) {
   if (RunCapture("command -v sshd ssh ssh-keygen >/dev/null || test -x /usr/sbin/sshd").first != 0)
     GTEST_SKIP() << "needs openssh-server and openssh-client";
   const auto [sshd_rc, sshd] =
@@ -225,11 +226,44 @@ TEST_F(HostsTest, OneCommandOnTheHeadStartsEveryHostOverSshAndDownStopsThemAll) 
       },
       30, status_on_c);
   EXPECT_NE(Counter(json, "actor", "pid", 0), old_pid) << json;
+  // An actor added on host d (no share yet): its transitions are stored;
+  // removed, it stops after its logged batches were acknowledged.
+  {
+    const auto [rc, out] = OnHead("add actor --host root@" + Ip("d") + " --run-dir " + run);
+    ASSERT_EQ(rc, 0) << out;
+    EXPECT_NE(out.find("added actor:2"), std::string::npos) << out;
+  }
+  json = WaitFor([](const std::string& j) { return Counter(j, "replay", "actors") >= 3; }, 60,
+                 status_on_c);
+  EXPECT_EQ(Counter(json, "replay", "actors"), 3) << json;
+  {
+    const auto [rc, out] = OnHead("remove actor:2 --run-dir " + run);
+    EXPECT_EQ(rc, 0) << out;
+  }
+  EXPECT_EQ(ProcessesOn("d"), "") << "actor 2 still runs on d";
+  const std::string log =
+      RunCapture(kHosts + " exec " + name_ + " d cat " + run + "/logs/actor-2.log").second;
+  std::smatch sent;
+  ASSERT_TRUE(std::regex_search(log, sent, std::regex("\\((\\d+) transitions sent\\)"))) << log;
+  const std::regex ledger(
+      "\"actor\": 2, \"first_seq\": \\d+, \"next_seq\": \\d+, \"accepted\": (\\d+)");
+  json = WaitFor(
+      [&](const std::string& j) {
+        std::smatch m;
+        return std::regex_search(j, m, ledger) && m[1] == sent[1].str();
+      },
+      20, status_on_c);
+  std::smatch stored;
+  ASSERT_TRUE(std::regex_search(json, stored, ledger)) << json;
+  EXPECT_EQ(stored[1].str(), sent[1].str())
+      << "the removed actor's transitions were not all stored";
+  EXPECT_EQ(Counter(json, "replay", "gaps"), 0) << json;
+
   {
     const auto [rc, out] = OnHead("down --run-dir " + run);
     EXPECT_EQ(rc, 0) << out;
   }
-  for (const char* h : {"a", "b", "c"}) {
+  for (const char* h : {"a", "b", "c", "d"}) {
     EXPECT_EQ(ProcessesOn(h), "") << "left running on " << h;
   }
 }

@@ -60,8 +60,19 @@ void OnSignal(int) { g_stop = true; }
 
 std::string SelfExe() { return fs::read_symlink("/proc/self/exe").string(); }
 
+// Prepended to every child's command line (--spawn-prefix): another host's
+// namespaces, e.g. "tests/network/hosts.sh exec NAME b", which execs in place.
+std::vector<std::string> g_spawn_prefix;
+
+void SetSpawnPrefix(const std::string& prefix) {
+  std::istringstream words(prefix);
+  g_spawn_prefix.clear();
+  for (std::string w; words >> w;) g_spawn_prefix.push_back(w);
+}
+
 // Starts argv[0] with argv; the child gets SIGTERM when the bench dies.
-pid_t Spawn(const std::vector<std::string>& args, const std::string& log_path = "") {
+pid_t Spawn(std::vector<std::string> args, const std::string& log_path = "") {
+  args.insert(args.begin(), g_spawn_prefix.begin(), g_spawn_prefix.end());
   const pid_t parent = ::getpid();
   std::fflush(nullptr);  // or the child's freopen writes our buffered output again
   const pid_t pid = ::fork();
@@ -79,8 +90,8 @@ pid_t Spawn(const std::vector<std::string>& args, const std::string& log_path = 
     std::vector<char*> argv;
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
-    ::execv(argv[0], argv.data());
-    std::perror("execv");
+    ::execvp(argv[0], argv.data());
+    std::perror("execvp");
     ::_exit(127);
   }
   return pid;
@@ -278,6 +289,7 @@ int DdsSink(const SinkOptions& o) {
 }
 
 int DdsLatency(const LatencyOptions& o, const std::string& cmdline) {
+  SetSpawnPrefix(o.spawn_prefix);
   const std::vector<int>& actor_counts = o.actors;
   const int samples = o.samples, warmup = o.warmup, period_ms = o.period_ms;
   uint32_t domain = o.domain;
@@ -473,6 +485,7 @@ ThroughputResult ThroughputRun(bool persist, double seconds, int batch_n, uint32
 }  // namespace
 
 int DdsThroughput(const ThroughputOptions& o, const std::string& cmdline) {
+  SetSpawnPrefix(o.spawn_prefix);
   const double seconds = o.seconds;
   const int batch_n = o.batch;
   uint32_t domain = o.domain;

@@ -19,6 +19,7 @@ struct LatencyOptions {
   int period_ms = 50;
   uint32_t domain = DefaultDomain();
   std::string security;  // a `launch/mtq security init` folder with a bench-0 identity; "" = off
+  std::string spawn_prefix;  // before each sink's command line (another host: hosts.sh exec)
   bool json = false;
 };
 int DdsLatency(const LatencyOptions& o, const std::string& cmdline);
@@ -35,9 +36,10 @@ struct ThroughputOptions {
   int batch = 50;
   std::vector<std::string> persist = {"on", "off"};
   uint32_t domain = DefaultDomain();
-  std::string replay_bin;  // empty: mtq-replay beside this binary
-  std::string run_root;    // empty: <repo>/runs
-  std::string security;    // as LatencyOptions (the replay uses replay-0)
+  std::string replay_bin;    // empty: mtq-replay beside this binary
+  std::string run_root;      // empty: <repo>/runs
+  std::string security;      // as LatencyOptions (the replay uses replay-0)
+  std::string spawn_prefix;  // before the replay's command line
   bool json = false;
 };
 int DdsThroughput(const ThroughputOptions& o, const std::string& cmdline);

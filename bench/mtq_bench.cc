@@ -229,6 +229,8 @@ int main(int argc, char** argv) {
   latency->add_option("--domain", lat.domain, "DDS domain id")->capture_default_str();
   latency->add_option("--security", lat.security,
                       "DDS Security folder (launch/mtq security init DIR bench:0)");
+  latency->add_option("--spawn-prefix", lat.spawn_prefix,
+                      "before each sink's command line (another host's namespaces)");
   latency->add_flag("--json", lat.json, "one JSON object per run");
 
   mtq::bench::SinkOptions sink;
@@ -255,6 +257,8 @@ int main(int argc, char** argv) {
   throughput->add_option("--run-root", tp.run_root, "where run folders go (default: runs/)");
   throughput->add_option("--security", tp.security,
                          "DDS Security folder (launch/mtq security init DIR bench:0 replay:0)");
+  throughput->add_option("--spawn-prefix", tp.spawn_prefix,
+                         "before the replay's command line (another host's namespaces)");
   throughput->add_flag("--json", tp.json, "one JSON object per mode");
 
   if (const auto exit_code = mtq::ParseCommandLine(&app, argc, argv)) return *exit_code;

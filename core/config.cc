@@ -127,6 +127,16 @@ void CheckDiscovery(const LoadedConfig& loaded) {
                   "'" + d.servers(i) + "' is not IPv4:port (10.0.0.1:11811)");
     }
   }
+  for (int i = 0; i < d.peers_size(); ++i) {
+    in_addr addr;
+    if (inet_pton(AF_INET, d.peers(i).c_str(), &addr) != 1) {
+      loaded.Fail("dds.discovery.peers[" + std::to_string(i) + "]",
+                  "'" + d.peers(i) + "' is not an IPv4 address");
+    }
+  }
+  if (d.mode() == config::DdsDiscovery::PEERS && d.peers_size() == 0) {
+    loaded.Fail("dds.discovery.peers", "mode PEERS needs the hosts' addresses");
+  }
   for (int i = 0; i < d.interfaces_size(); ++i) {
     in_addr addr;
     if (inet_pton(AF_INET, d.interfaces(i).c_str(), &addr) != 1) {

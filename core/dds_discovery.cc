@@ -11,6 +11,13 @@
 #include "core/dds.h"
 
 namespace mtq::dds {
+namespace {
+
+// Participant ids 0-119: the launcher's 20-119 and the tools' lowest free
+// (config.proto DdsConfig.participant_id).
+constexpr uint32_t kParticipantIds = 120;
+
+}  // namespace
 
 void ApplyDiscovery(const config::DdsDiscovery& discovery,
                     eprosima::fastdds::dds::DomainParticipantQos* qos) {
@@ -36,14 +43,31 @@ void ApplyDiscovery(const config::DdsDiscovery& discovery,
       d.m_DiscoveryServers.push_back(server);
     }
   }
-  if (discovery.interfaces_size() > 0) {
+  const bool peers = discovery.mode() == config::DdsDiscovery::PEERS;
+  if (peers) {
+    // Port 0: Fast DDS tries the peer's discovery port of every participant
+    // id below the UDP transport's maxInitialPeersRange.
+    auto& list = qos->wire_protocol().builtin.initialPeersList;
+    list.clear();
+    for (const std::string& ip : discovery.peers()) {
+      rtps::Locator_t locator;
+      rtps::IPLocator::setIPv4(locator, ip);
+      locator.port = 0;
+      list.push_back(locator);
+    }
+  }
+  if (discovery.interfaces_size() > 0 || peers) {
     for (auto& transport : qos->transport().user_transports) {
       const auto udp =
           std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(transport);
       if (!udp) continue;
       // A copy: the profile's descriptor is shared by every participant made from it.
       auto mine = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(*udp);
-      mine->interfaceWhiteList.assign(discovery.interfaces().begin(), discovery.interfaces().end());
+      if (discovery.interfaces_size() > 0) {
+        mine->interfaceWhiteList.assign(discovery.interfaces().begin(),
+                                        discovery.interfaces().end());
+      }
+      if (peers) mine->maxInitialPeersRange = kParticipantIds;
       transport = mine;
     }
   }

@@ -1,6 +1,7 @@
 // How a participant finds the others (dds.discovery): Fast DDS's multicast
 // simple discovery, or a client of the run's discovery servers (the
-// launcher's `discovery` processes, `fastdds discovery`), and which network
+// launcher's `discovery` processes, `fastdds discovery`), or unicast to a
+// fixed list of peers, and which network
 // interfaces its UDP transport may use. docs/hosts.md.
 #ifndef MTQ_CORE_DDS_DISCOVERY_H_
 #define MTQ_CORE_DDS_DISCOVERY_H_
@@ -13,7 +14,8 @@ namespace mtq::dds {
 
 // SERVER mode: the participant becomes a client of every server (a super
 // client when `discovery.watcher`, so that it learns every endpoint, not
-// only those it matches). `interfaces`: the UDPv4 transports of the profile
+// only those it matches). PEERS: the peers become the initial peers, tried on
+// every participant id's port. `interfaces`: the UDPv4 transports of the profile
 // get that whitelist. Throws DdsError for an address that does not parse
 // (the config check reports it first, with the field).
 void ApplyDiscovery(const config::DdsDiscovery& discovery,

@@ -122,6 +122,11 @@ TEST(ConfigTest, DiscoveryServersAndTheirProcessesAreChecked) {
   EXPECT_NE(ErrorOf("cluster { process { role: \"discovery\" } }")
                 .find("needs dds.discovery.mode SERVER"),
             std::string::npos);
+  EXPECT_NE(ErrorOf("dds { discovery { mode: PEERS } }").find("dds.discovery.peers"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("dds { discovery { mode: PEERS peers: \"box2\" } }").find("peers[0]"),
+            std::string::npos);
+  EXPECT_EQ(ErrorOf("dds { discovery { mode: PEERS peers: \"10.0.0.2\" } }"), "");
   EXPECT_NE(ErrorOf("dds { discovery { watcher: true } }").find("dds.discovery.watcher"),
             std::string::npos);
   EXPECT_NE(ErrorOf("dds { security { enabled: true } discovery { mode: SERVER servers: "

@@ -143,6 +143,15 @@ TEST_F(HostsTest, WithoutMulticastSimpleDiscoveryFindsNoOne) {
   EXPECT_EQ(Counter(on_a, "replay", "actors"), 0) << on_a;
 }
 
+TEST_F(HostsTest, StaticPeersJoinThemWithoutMulticast) {
+  WriteConfig("hosts-peers", 65, Layout(""),
+              "discovery { mode: PEERS peers: \"" + Ip("a") + "\" peers: \"" + Ip("b") +
+                  "\" peers: \"" + Ip("c") + "\" }");
+  ASSERT_EQ(RunCapture(kHosts + " multicast " + name_ + " off").first, 0);
+  for (const char* h : {"a", "b", "c"}) UpOn(h);
+  ExpectTraining("static peers, multicast off");
+}
+
 TEST_F(HostsTest, ADiscoveryServerJoinsThemWithoutMulticastAndSurvivesARestart) {
   const std::string server = Ip("a") + ":11811";
   WriteConfig("hosts-ds", 61, Layout("  process { role: \"discovery\" host: \"a\" }\n"),

@@ -36,6 +36,21 @@
       </rtps>
     </participant>
 
+    <!-- The launcher's discovery servers (`fastdds discovery -x mtq_discovery_server@this file`):
+         a 3 s lease like every process's, so that after a server restart its clients drop the
+         old one within 3 s and register again with everything they publish and read. -->
+    <participant profile_name="mtq_discovery_server">
+      <rtps>
+        <builtin>
+          <discovery_config>
+            <discoveryProtocol>SERVER</discoveryProtocol>
+            <leaseDuration><sec>3</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
     <!-- UDP only: for hosts that do not share /dev/shm (containers). -->
     <participant profile_name="mtq_participant_udp">
       <rtps>

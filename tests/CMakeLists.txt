@@ -2,9 +2,9 @@
 # of that module, each registered through mtq_add_test.
 include(GoogleTest)
 
-# mtq_add_test(<name> SOURCES a.cc b.cc LIBS lib1 lib2 [TIMEOUT s])
+# mtq_add_test(<name> SOURCES a.cc b.cc LIBS lib1 lib2 [TIMEOUT s] [PROPERTIES k v ...])
 function(mtq_add_test name)
-  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;PROPERTIES" ${ARGN})
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 120)
   endif()
@@ -14,10 +14,10 @@ function(mtq_add_test name)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   # Tests find the binaries under test through MTQ_BIN_DIR (or $MTQ_BIN).
   target_compile_definitions(${name} PRIVATE MTQ_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T_TIMEOUT})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T_TIMEOUT} ${T_PROPERTIES})
 endfunction()
 
 foreach(sub layers core tasks rl storage acting actor replay learner discriminator_service pipeline
-            single_life resilience security network)
+            single_life resilience security network deploy)
   add_subdirectory(${sub})
 endforeach()

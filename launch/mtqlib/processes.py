@@ -84,7 +84,8 @@ def discovery_command(proc):
     if fastdds is None:
         raise LaunchError("discovery:%d needs `fastdds` (Debian's fastdds-tools)" % proc["id"])
     ip, _, port = proc["listen"].rpartition(":")
-    return [fastdds, "discovery", "-i", str(proc["id"]), "-l", ip, "-p", port]
+    profile = "mtq_discovery_server@" + os.path.join(ROOT, "deploy", "dds_profiles.xml")
+    return [fastdds, "discovery", "-i", str(proc["id"]), "-l", ip, "-p", port, "-x", profile]
 
 
 def start_process(run_dir, proc, log_level="info"):

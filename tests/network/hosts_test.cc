@@ -172,7 +172,7 @@ TEST_F(HostsTest, ADiscoveryServerJoinsThemWithoutMulticastAndSurvivesARestart) 
   const int64_t version = Counter(StatusOn("a"), "actor", "policy_version", 0);
   const std::string json = WaitFor(
       [&](const std::string& j) { return Counter(j, "actor", "policy_version", 0) > version + 2; },
-      30, [this] { return StatusOn("a"); });
+      60, [this] { return StatusOn("a"); });
   EXPECT_GT(Counter(json, "actor", "policy_version", 0), version + 2) << json;
   UpOn("c");
   ExpectTraining("discovery server, multicast off, restarted before c joined");

@@ -497,14 +497,15 @@ TEST_F(ResilienceTest, LaunchersOnTwoHostsFormOneCluster) {
       60, [this] { return Status(); });
   EXPECT_GE(Counter(json, "replay", "actors"), 2) << json;
   EXPECT_GE(Counter(json, "learner", "update_step"), 50) << json;
-  EXPECT_EQ(Row(json, "actor", 0), "") << "the hub launcher lists only its own processes: " << json;
+  // Every host's processes, read over DDS: the edge's actors too, alive.
+  EXPECT_NE(Row(json, "actor", 0), "") << "the hub launcher misses the edge's actors: " << json;
   // The edge's status lists its actors, which act on the hub learner's policy.
   const std::string edge_json = on_edge("status --json --wait-ms 3000").second;
   for (int id : {0, 1}) {
     EXPECT_GT(Counter(edge_json, "actor", "transitions_sent", id), 0) << edge_json;
     EXPECT_GE(Counter(edge_json, "actor", "policy_version", id), 2) << edge_json;
   }
-  EXPECT_EQ(Row(edge_json, "replay"), "") << edge_json;
+  EXPECT_NE(Row(edge_json, "replay"), "") << "the edge misses the hub's replay: " << edge_json;
   std::tie(rc, out) = on_edge("down");
   EXPECT_EQ(rc, 0) << out;
   EXPECT_NE(out.find("stopped 2 processes"), std::string::npos) << out;

@@ -1,0 +1,113 @@
+// The image (deploy/container) as a cluster of containers on one podman
+// bridge network (issue 20): each container one host of the layout
+// (entry point `host NAME`: the launcher runs that host's processes), the
+// learner alone in one with its run folder on a named volume. Needs podman and
+// the image `mtqwale:latest` (the container_image test builds it); skipped
+// without podman.
+#include <unistd.h>
+
+#include <chrono>
+#include <string>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "tests/common/cluster.h"
+
+namespace mtq::testing {
+namespace {
+
+const std::string kImage = "mtqwale:latest";
+
+class ContainersTest : public ClusterTest {
+ protected:
+  void SetUp() override {
+    if (RunCapture("command -v podman >/dev/null").first != 0) GTEST_SKIP() << "needs podman";
+    if (Podman("image exists " + kImage).first != 0) {
+      GTEST_SKIP() << kImage << " not built (deploy/container/build.sh)";
+    }
+    name_ = "mtq" + std::to_string(::getpid());
+    const auto [rc, out] = Podman("network create " + name_);
+    ASSERT_EQ(rc, 0) << out;
+    made_ = true;
+  }
+  void TearDown() override {
+    if (made_) {
+      for (const char* h : {"a", "l", "b", "c"}) Podman("rm -f -t 5 " + name_ + "-" + h);
+      Podman("volume rm -f " + name_ + "-learner");
+      Podman("network rm -f " + name_);
+    }
+    run_dir_.clear();  // nothing of the launcher on this machine
+    ClusterTest::TearDown();
+  }
+  std::pair<int, std::string> Podman(const std::string& args) {
+    return RunCapture("CONTAINERS_CONF=" + kRoot + "/deploy/container/containers.conf podman " +
+                      args + " 2>&1");
+  }
+  // Host `h` of the layout as a container on the test's network.
+  void Run(const std::string& h, const std::string& volume = "") {
+    const auto [rc, out] =
+        Podman("run -d --name " + name_ + "-" + h + " --network " + name_ + " -v " + config_ +
+               ":/etc/mtqwale/run.pbtxt:ro" + volume + " " + kImage + " host " + h);
+    ASSERT_EQ(rc, 0) << out;
+  }
+  // Every process's status, read inside container a.
+  std::string Status() {
+    return Podman("exec " + name_ +
+                  "-a /opt/mtqwale/deploy/container/entrypoint.sh status "
+                  "--wait-ms 3000")
+        .second;
+  }
+  std::string name_;
+  bool made_ = false;
+};
+
+TEST_F(ContainersTest, ContainersOnOneBridgeTrainAndTheLearnerResumesFromItsVolume) {
+  WriteConfig("containers", 70, R"(cluster {
+  process { role: "replay" host: "a" }
+  process { role: "learner" host: "l" }
+  process { role: "actor" id: 0 host: "b" }
+  process { role: "actor" id: 1 host: "c" }
+}
+env { tasks: "reach" }
+sac { num_tasks: 8 batch_size: 32 hidden: 32 }
+replay { min_size_to_sample: 200 samples_per_insert: 1 error_buffer: 2000 flush_interval_ms: 50 }
+learner { publish_every_updates: 10 checkpoint_every_updates: 200 prefetch_batches: 2 }
+actor { transitions_per_message: 20 eval_every_episodes: 0 }
+)");
+  ::chmod(config_.c_str(), 0644);
+  ::chmod(dir_.c_str(), 0755);  // the containers' user reads the config
+  Run("a");
+  Run("l", " -v " + name_ + "-learner:/var/lib/mtqwale/run");
+  Run("b");
+  Run("c");
+  std::string json = WaitFor(
+      [](const std::string& j) {
+        return Counter(j, "replay", "actors") >= 2 &&
+               Counter(j, "actor", "policy_version", 0) >= 3 &&
+               Counter(j, "actor", "policy_version", 1) >= 3 &&
+               Counter(j, "learner", "update_step") >= 450;
+      },
+      120, [this] { return Status(); });
+  ASSERT_EQ(Counter(json, "replay", "actors"), 2) << json << Podman("logs " + name_ + "-a").second;
+  ASSERT_GE(Counter(json, "learner", "update_step"), 450) << json;
+  EXPECT_GE(Counter(json, "actor", "policy_version", 1), 3) << json;
+
+  // The learner's container killed and started again: it resumes from the
+  // checkpoint on its volume.
+  ASSERT_EQ(Podman("kill " + name_ + "-l").first, 0);
+  Podman("wait " + name_ + "-l");
+  ASSERT_EQ(Podman("start " + name_ + "-l").first, 0);
+  json = WaitFor([](const std::string& j) { return Counter(j, "learner", "resumed_from") > 0; }, 90,
+                 [this] { return Status(); });
+  EXPECT_GE(Counter(json, "learner", "resumed_from"), 400)
+      << json << Podman("logs " + name_ + "-l").second;
+  const int64_t version = Counter(json, "actor", "policy_version", 0);
+  json = WaitFor(
+      [&](const std::string& j) { return Counter(j, "actor", "policy_version", 0) > version; }, 60,
+      [this] { return Status(); });
+  EXPECT_GT(Counter(json, "actor", "policy_version", 0), version) << json;
+}
+
+}  // namespace
+}  // namespace mtq::testing

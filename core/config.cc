@@ -124,7 +124,7 @@ void CheckDiscovery(const LoadedConfig& loaded) {
     HostPort at;
     if (!ParseHostPort(d.servers(i), &at)) {
       loaded.Fail("dds.discovery.servers[" + std::to_string(i) + "]",
-                  "'" + d.servers(i) + "' is not IPv4:port (10.0.0.1:11811)");
+                  "'" + d.servers(i) + "' is not HOST:PORT (10.0.0.1:11811, or a name)");
     }
   }
   for (int i = 0; i < d.peers_size(); ++i) {
@@ -303,7 +303,12 @@ bool ParseHostPort(const std::string& text, HostPort* out) {
   if (colon == std::string::npos) return false;
   const std::string ip = text.substr(0, colon), port = text.substr(colon + 1);
   in_addr addr;
-  if (inet_pton(AF_INET, ip.c_str(), &addr) != 1) return false;
+  const bool name = !ip.empty() && ip.size() <= 253 &&
+                    ip.find_first_not_of(
+                        "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                        "0123456789.-") == std::string::npos &&
+                    ip.find_first_not_of("0123456789.") != std::string::npos;
+  if (!name && inet_pton(AF_INET, ip.c_str(), &addr) != 1) return false;
   if (port.empty() || port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos)
     return false;
   const int n = std::stoi(port);

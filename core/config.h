@@ -48,7 +48,8 @@ std::string RepoRoot();
 // Relative paths are taken relative to the repository root.
 std::string ResolveRepoPath(const std::string& path);
 
-// "10.0.0.1:11811": an IPv4 address and a port (1-65535).
+// "10.0.0.1:11811" or "mtq-discovery.default.svc:11811": an IPv4 address or
+// a host name (resolved where it is used), and a port (1-65535).
 struct HostPort {
   std::string ip;
   uint16_t port = 0;

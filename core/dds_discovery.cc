@@ -1,5 +1,8 @@
 #include "core/dds_discovery.h"
 
+#include <arpa/inet.h>
+#include <netdb.h>
+
 #include <memory>
 #include <string>
 
@@ -17,6 +20,23 @@ namespace {
 // (config.proto DdsConfig.participant_id).
 constexpr uint32_t kParticipantIds = 120;
 
+// An IPv4 address as is; a host name (a Kubernetes Service's) resolved.
+std::string ResolveIPv4(const std::string& host) {
+  in_addr addr;
+  if (inet_pton(AF_INET, host.c_str(), &addr) == 1) return host;
+  addrinfo hints{};
+  hints.ai_family = AF_INET;
+  addrinfo* found = nullptr;
+  const int rc = getaddrinfo(host.c_str(), nullptr, &hints, &found);
+  if (rc != 0 || found == nullptr) {
+    throw DdsError("discovery server '" + host + "' does not resolve: " + gai_strerror(rc));
+  }
+  char text[INET_ADDRSTRLEN];
+  inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(found->ai_addr)->sin_addr, text, sizeof(text));
+  freeaddrinfo(found);
+  return text;
+}
+
 }  // namespace
 
 void ApplyDiscovery(const config::DdsDiscovery& discovery,
@@ -31,8 +51,9 @@ void ApplyDiscovery(const config::DdsDiscovery& discovery,
       HostPort at;
       if (!ParseHostPort(discovery.servers(i), &at)) {
         throw DdsError("dds.discovery.servers[" + std::to_string(i) + "]: '" +
-                       discovery.servers(i) + "' is not IPv4:port");
+                       discovery.servers(i) + "' is not HOST:PORT");
       }
+      at.ip = ResolveIPv4(at.ip);
       rtps::RemoteServerAttributes server;
       // `fastdds discovery -i N` takes the default prefix of id N.
       rtps::get_server_client_default_guidPrefix(i, server.guidPrefix);

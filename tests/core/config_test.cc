@@ -109,8 +109,11 @@ TEST(ConfigTest, DiscoveryServersAndTheirProcessesAreChecked) {
             std::string::npos);
   const std::string bad = ErrorOf("dds {\n  discovery {\n    servers: \"10.0.0.1\"\n  }\n}\n");
   EXPECT_NE(bad.find("d.pbtxt:3:"), std::string::npos) << bad;
-  EXPECT_NE(bad.find("dds.discovery.servers[0]: '10.0.0.1' is not IPv4:port"), std::string::npos)
+  EXPECT_NE(bad.find("dds.discovery.servers[0]: '10.0.0.1' is not HOST:PORT"), std::string::npos)
       << bad;
+  EXPECT_EQ(ErrorOf("dds { discovery { servers: \"mtq-discovery.mtq.svc:11811\" } }"), "");
+  EXPECT_NE(ErrorOf("dds { discovery { servers: \"bad_name:11811\" } }").find("servers[0]"),
+            std::string::npos);
   EXPECT_NE(ErrorOf("dds { discovery { servers: \"10.0.0.1:70000\" } }").find("servers[0]"),
             std::string::npos);
   EXPECT_NE(ErrorOf("dds { discovery { interfaces: \"eth0\" } }").find("interfaces[0]"),

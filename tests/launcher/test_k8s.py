@@ -1,0 +1,80 @@
+"""deploy/k8s/mtqwale.yaml: every role is there with the image's entry point
+for it, the actors scale by replicas with ids from their ordinals, the
+stateful roles keep their run folders on volumes, the probes ask mtq/status,
+and the ConfigMap's run config passes mtq-config's check."""
+import os
+import subprocess
+
+import pytest
+import yaml
+
+from conftest import REPO
+
+MANIFEST = os.path.join(REPO, "deploy", "k8s", "mtqwale.yaml")
+ENTRY = "/opt/mtqwale/deploy/container/entrypoint.sh"
+
+
+def docs():
+    with open(MANIFEST) as f:
+        return {(d["kind"], d["metadata"]["name"]): d for d in yaml.safe_load_all(f)}
+
+
+def container(d):
+    spec = d["spec"]["template"]["spec"] if "template" in d["spec"] else d["spec"]
+    (c,) = spec["containers"]
+    return c, spec
+
+
+def test_every_role_has_its_workload():
+    kinds = docs()
+    want = {("Deployment", "mtq-discovery"), ("Service", "mtq-discovery"),
+            ("StatefulSet", "mtq-replay"), ("StatefulSet", "mtq-learner"),
+            ("Deployment", "mtq-discriminator"), ("StatefulSet", "mtq-actor"),
+            ("Job", "mtq-export-prior"), ("ConfigMap", "mtq-config")}
+    assert set(kinds) == want
+    for (kind, name), d in kinds.items():
+        if kind in ("Deployment", "StatefulSet"):
+            c, _ = container(d)
+            assert c["args"][0] == name[len("mtq-"):]  # the entry point of its role
+
+
+def test_actors_scale_by_replicas_with_ids_from_ordinals_and_keep_their_logs():
+    actor = docs()[("StatefulSet", "mtq-actor")]
+    c, spec = container(actor)
+    assert {"name": "MTQ_ID_FROM_HOSTNAME", "value": "1"} in c["env"]
+    assert actor["spec"]["replicas"] >= 1
+    assert [t["metadata"]["name"] for t in actor["spec"]["volumeClaimTemplates"]] == ["run"]
+    assert {"name": "run", "mountPath": "/var/lib/mtqwale/run"} in c["volumeMounts"]
+    assert spec["terminationGracePeriodSeconds"] >= 15  # the drain after SIGTERM
+
+
+@pytest.mark.parametrize("role", ["replay", "learner"])
+def test_stateful_roles_keep_their_run_folder_on_a_volume(role):
+    d = docs()[("StatefulSet", "mtq-" + role)]
+    c, _ = container(d)
+    assert {"name": "run", "mountPath": "/var/lib/mtqwale/run"} in c["volumeMounts"]
+    assert d["spec"]["replicas"] == 1
+
+
+@pytest.mark.parametrize("role", ["replay", "learner", "actor", "discriminator"])
+def test_probes_ask_mtq_status_for_the_role(role):
+    kinds = docs()
+    d = kinds.get(("StatefulSet", "mtq-" + role)) or kinds[("Deployment", "mtq-" + role)]
+    c, _ = container(d)
+    assert c["readinessProbe"]["exec"]["command"] == [ENTRY, "probe", role]
+    if "livenessProbe" in c:
+        assert c["livenessProbe"]["exec"]["command"] == [ENTRY, "probe", role]
+    assert "requests" in c["resources"]
+
+
+def test_the_config_map_holds_a_valid_run_config_with_a_discovery_server(tmp_path):
+    cfg = docs()[("ConfigMap", "mtq-config")]["data"]["run.pbtxt"]
+    assert 'mode: SERVER servers: "mtq-discovery:11811"' in cfg
+    binary = os.path.join(REPO, "build", "bin", "mtq-config")
+    if not os.path.exists(binary):
+        pytest.skip("needs the build")
+    path = tmp_path / "run.pbtxt"
+    path.write_text(cfg)
+    p = subprocess.run([binary, "--config", str(path), "check"], capture_output=True, text=True,
+                       env=dict(os.environ, MTQ_ROOT=REPO))
+    assert p.returncode == 0, p.stderr

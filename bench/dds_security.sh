@@ -25,26 +25,10 @@ for r in $(seq "$ROUNDS"); do
   for mode in off on; do
     flags=()
     [ "$mode" = on ] && flags=(--security "$SEC")
-    "$BENCH" dds-throughput --persist off --seconds "$SECS" --json "${flags[@]}" | tee -a "$OUT"
-    "$BENCH" dds-latency --actors 1,2 --samples 100 --json "${flags[@]}" | tee -a "$OUT"
+    for b in "dds-throughput --persist off --seconds $SECS" "dds-latency --actors 1,2 --samples 100"; do
+      # shellcheck disable=SC2086
+      "$BENCH" $b --json "${flags[@]}" | sed "s/^{/{\"mode\": \"$mode\", /" | tee -a "$OUT"
+    done
   done
 done
-python3 - "$OUT" <<'PYEOF'
-import json, statistics, sys
-rows = [json.loads(l) for l in open(sys.argv[1]) if l.startswith("{")]
-def med(pred, key):
-    v = [key(r) for r in rows if pred(r)]
-    return statistics.median(v) if v else float("nan")
-print("| measure | security off (median) | on (median) | on / off |")
-print("|---|---|---|---|")
-def line(name, pred, key):
-    off = med(lambda r: pred(r) and not r["security"], key)
-    on = med(lambda r: pred(r) and r["security"], key)
-    print("| %s | %.2f | %.2f | %.3f |" % (name, off, on, on / off))
-line("transitions/s into mtq-replay", lambda r: r["bench"] == "dds-throughput",
-     lambda r: r["transitions_per_s"])
-for n in (1, 2):
-    lat = lambda r, n=n: r["bench"] == "dds-latency" and r["actors"] == n
-    line("policy p50 ms, %d actor(s)" % n, lat, lambda r: r["transport_ms"]["p50"])
-    line("policy p99 ms, %d actor(s)" % n, lat, lambda r: r["transport_ms"]["p99"])
-PYEOF
+python3 "$ROOT/bench/transport_ratios.py" "$OUT" off on "security off" "on"

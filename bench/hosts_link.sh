@@ -36,26 +36,8 @@ for r in $(seq "$ROUNDS"); do
     [ "$where" = across ] && prefix=(--spawn-prefix "$HOSTS exec $NAME b")
     for b in "dds-throughput --persist off --seconds $SECS" "dds-latency --actors 1,2 --samples 100"; do
       # shellcheck disable=SC2086
-      "$HOSTS" exec "$NAME" a "$BENCH" $b --json "${prefix[@]}" | sed "s/^{/{\"where\": \"$where\", /" | tee -a "$OUT"
+      "$HOSTS" exec "$NAME" a "$BENCH" $b --json "${prefix[@]}" | sed "s/^{/{\"mode\": \"$where\", /" | tee -a "$OUT"
     done
   done
 done
-python3 - "$OUT" <<'PYEOF'
-import json, statistics, sys
-rows = [json.loads(l) for l in open(sys.argv[1]) if l.startswith("{")]
-def med(pred, key):
-    v = [key(r) for r in rows if pred(r)]
-    return statistics.median(v) if v else float("nan")
-print("| measure | within host a (median) | a -> b across the link (median) | across / within |")
-print("|---|---|---|---|")
-def line(name, pred, key):
-    w = med(lambda r: pred(r) and r["where"] == "within", key)
-    a = med(lambda r: pred(r) and r["where"] == "across", key)
-    print("| %s | %.2f | %.2f | %.3f |" % (name, w, a, a / w))
-line("transitions/s into mtq-replay", lambda r: r["bench"] == "dds-throughput",
-     lambda r: r["transitions_per_s"])
-for n in (1, 2):
-    lat = lambda r, n=n: r["bench"] == "dds-latency" and r["actors"] == n
-    line("policy p50 ms, %d actor(s)" % n, lat, lambda r: r["transport_ms"]["p50"])
-    line("policy p99 ms, %d actor(s)" % n, lat, lambda r: r["transport_ms"]["p99"])
-PYEOF
+python3 "$ROOT/bench/transport_ratios.py" "$OUT" within across "within host a" "a -> b across the link"

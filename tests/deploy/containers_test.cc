@@ -32,6 +32,10 @@ class ContainersTest : public ClusterTest {
     made_ = true;
   }
   void TearDown() override {
+    if (!played_.empty()) {
+      Podman("kube down " + played_);
+      RemovePlayVolumes();
+    }
     if (made_) {
       for (const char* h : {"a", "l", "b", "c"}) Podman("rm -f -t 5 " + name_ + "-" + h);
       Podman("volume rm -f " + name_ + "-learner");
@@ -39,6 +43,13 @@ class ContainersTest : public ClusterTest {
     }
     run_dir_.clear();  // nothing of the launcher on this machine
     ClusterTest::TearDown();
+  }
+  // The volumes `podman kube play` made: the claims and the ConfigMap's.
+  void RemovePlayVolumes() {
+    Podman("volume rm -f mtq-config");
+    for (const char* v : {"replay", "learner", "actor"}) {
+      for (const char* n : {"0", "1"}) Podman(std::string("volume rm -f run-mtq-") + v + "-" + n);
+    }
   }
   std::pair<int, std::string> Podman(const std::string& args) {
     return RunCapture("CONTAINERS_CONF=" + kRoot + "/deploy/container/containers.conf podman " +
@@ -59,6 +70,7 @@ class ContainersTest : public ClusterTest {
         .second;
   }
   std::string name_;
+  std::string played_;  // the pods of `podman kube play`, taken down after
   bool made_ = false;
 };
 
@@ -107,6 +119,63 @@ actor { transitions_per_message: 20 eval_every_episodes: 0 }
       [&](const std::string& j) { return Counter(j, "actor", "policy_version", 0) > version; }, 60,
       [this] { return Status(); });
   EXPECT_GT(Counter(json, "actor", "policy_version", 0), version) << json;
+}
+
+// deploy/k8s/mtqwale.yaml through `podman kube play` (deploy/k8s/podman_play.py
+// turns each StatefulSet replica into a Deployment of one with its own volume
+// claim, which podman 4.3 can play), with a small run config in the
+// ConfigMap: the pods find each other through the discovery server pod and
+// train; the learner's pod killed and started again resumes from the
+// checkpoint on its volume.
+TEST_F(ContainersTest, KubePlayRunsTheManifestsThroughTheDiscoveryServer) {
+  Podman("network rm -f " + name_);
+  const int net = 20 + ::getpid() % 200;
+  const std::string subnet = "10.89." + std::to_string(net) + ".0/24";
+  const std::string server = "10.89." + std::to_string(net) + ".10";
+  ASSERT_EQ(Podman("network create --subnet " + subnet + " " + name_).first, 0);
+  WriteConfig("kube", 71, TinyFourRoleCluster("samples_per_insert: 1 error_buffer: 2000", 200),
+              "participant_profile: \"mtq_participant_udp\" discovery { mode: SERVER servers: \"" +
+                  server + ":11811\" }");
+  const std::string out = (dir_ / "play").string();
+  {
+    const auto [rc, text] =
+        RunCapture("python3 " + kRoot + "/deploy/k8s/podman_play.py " + kRoot +
+                   "/deploy/k8s/mtqwale.yaml " + server + " " + out + " " + config_ + " 2>&1");
+    ASSERT_EQ(rc, 0) << text;
+  }
+  RemovePlayVolumes();  // a failed run's, which the pods would take up
+  played_ = out + "/pods.yaml";
+  {
+    const auto [rc, text] = Podman("kube play --network " + name_ + " --ip " + server +
+                                   " --configmap " + out + "/configmap.yaml " + played_);
+    ASSERT_EQ(rc, 0) << text;
+  }
+  const auto status = [this] {
+    return Podman(
+               "exec mtq-replay-0-pod-0-replay "
+               "/opt/mtqwale/deploy/container/entrypoint.sh status --wait-ms 3000")
+        .second;
+  };
+  std::string json = WaitFor(
+      [](const std::string& j) {
+        return Counter(j, "replay", "actors") >= 2 && Counter(j, "learner", "update_step") >= 450 &&
+               Counter(j, "discriminator", "updates") > 0;
+      },
+      150, status);
+  ASSERT_EQ(Counter(json, "replay", "actors"), 2)
+      << json << Podman("logs mtq-replay-0-pod-0-replay").second;
+  ASSERT_GE(Counter(json, "learner", "update_step"), 450) << json;
+  EXPECT_GT(Counter(json, "discriminator", "updates"), 0) << json;
+
+  // The learner pod killed, then started again (podman 4.3 does not apply the
+  // pod's restart policy to a killed container, as a kubelet would).
+  ASSERT_EQ(Podman("pod kill mtq-learner-0-pod-0").first, 0);
+  Podman("wait mtq-learner-0-pod-0-learner");
+  ASSERT_EQ(Podman("pod start mtq-learner-0-pod-0").first, 0);
+  json = WaitFor([](const std::string& j) { return Counter(j, "learner", "resumed_from") > 0; },
+                 120, status);
+  EXPECT_GE(Counter(json, "learner", "resumed_from"), 200)
+      << json << Podman("ps -a --format '{{.Names}} {{.Status}}'").second;
 }
 
 }  // namespace

@@ -78,3 +78,28 @@ def test_the_config_map_holds_a_valid_run_config_with_a_discovery_server(tmp_pat
     p = subprocess.run([binary, "--config", str(path), "check"], capture_output=True, text=True,
                        env=dict(os.environ, MTQ_ROOT=REPO))
     assert p.returncode == 0, p.stderr
+
+
+def test_podman_play_turns_each_statefulset_replica_into_a_deployment(tmp_path):
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(
+        "podman_play", os.path.join(REPO, "deploy", "k8s", "podman_play.py"))
+    play = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(play)
+    configmap, pods = play.convert(MANIFEST, "10.89.5.10")
+    assert '"10.89.5.10:11811"' in configmap["data"]["run.pbtxt"]
+    assert pods[0]["metadata"]["name"] == "mtq-discovery"  # first: it takes --ip
+    kinds = [(d["kind"], d["metadata"]["name"]) for d in pods]
+    assert ("Deployment", "mtq-actor-1") in kinds and ("Deployment", "mtq-actor-2") not in kinds
+    assert ("PersistentVolumeClaim", "run-mtq-learner-0") in kinds
+    assert not [k for k in kinds if k[0] in ("StatefulSet", "Service", "Job")]
+    actor1 = next(d for d in pods if d["metadata"]["name"] == "mtq-actor-1")
+    c, spec_ = container(actor1)
+    assert {"name": "MTQ_ID", "value": "1"} in c["env"]
+    assert not [e for e in c["env"] if e["name"] == "MTQ_ID_FROM_HOSTNAME"]
+    assert {"name": "run", "persistentVolumeClaim": {"claimName": "run-mtq-actor-1"}} in \
+        spec_["volumes"]
+    own = tmp_path / "run.pbtxt"
+    own.write_text('run_id: "x"\n')
+    configmap, _ = play.convert(MANIFEST, "10.89.5.10", str(own))
+    assert configmap["data"]["run.pbtxt"] == 'run_id: "x"\n'

@@ -259,6 +259,27 @@ TEST_F(SecurityTest, StrangersSeeNothingAndStoreNothingAnAuthenticatedActorIsSti
   EXPECT_FALSE(Row(json, "replay").empty()) << "the replay server is gone: " << json;
 }
 
+// Without multicast, a secured cluster discovers by unicast to its peers (a
+// discovery server does not combine with security, docs/hosts.md).
+TEST_F(SecurityTest, PeersDiscoveryWorksWithSecurity) {
+  const std::string sec = SecurityDir("peers");
+  WriteConfig("sec-peers", 54,
+              "cluster { process { role: \"heartbeat\" id: 0 } process { role: \"heartbeat\" "
+              "id: 1 } }\n",
+              SecuredDds(sec) +
+                  " participant_profile: \"mtq_participant_udp\" discovery { mode: PEERS peers: "
+                  "\"127.0.0.1\" }");
+  ASSERT_EQ(Security("init " + sec + " --config " + config_).first, 0);
+  Up();
+  const std::string json = WaitFor(
+      [](const std::string& j) {
+        return Counter(j, "heartbeat", "beats", 0) > 0 && Counter(j, "heartbeat", "beats", 1) > 0;
+      },
+      30, [this] { return Status(); });
+  EXPECT_GT(Counter(json, "heartbeat", "beats", 0), 0) << json;
+  EXPECT_GT(Counter(json, "heartbeat", "beats", 1), 0) << json;
+}
+
 TEST_F(SecurityTest, AProcessRefusesFilesThatDoNotVerifyAndNamesTheFile) {
   const std::string sec = SecurityDir("refuse");
   const std::string other = SecurityDir("foreign");

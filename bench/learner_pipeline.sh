@@ -16,6 +16,9 @@
 # Prints one JSON line per measurement and a summary: ratio of medians and of bests.
 # LEARNER_THREADS=2 runs both at learner.threads 2 (mtq-bench --threads 2);
 # PUBLISH_EVERY=N sets the pipeline learner's publish_every_updates (50).
+# REPLAY_PREFIX / LEARNER_PREFIX go before the two processes' command lines:
+# test hosts' namespaces ("tests/network/hosts.sh exec NAME b", which execs in
+# place), for the learner across a host link (docs/performance.md).
 #
 # OBSERVERS=1 instead alternates three pipelines per round and sets the last
 # two against the first: plain; dds.statistics on (Fast DDS's statistics
@@ -68,9 +71,11 @@ learner {
   publish_every_updates: ${PUBLISH_EVERY:-50}
 }
 EOF
-  "$BIN/mtq-replay" --config "$run/config.pbtxt" --run-dir "$run" --id 0 > "$run/replay.log" 2>&1 &
+  # shellcheck disable=SC2086
+  ${REPLAY_PREFIX:-} "$BIN/mtq-replay" --config "$run/config.pbtxt" --run-dir "$run" --id 0 > "$run/replay.log" 2>&1 &
   local rp=$!
-  "$BIN/mtq-learner" --config "$run/config.pbtxt" --run-dir "$run" --id 0 > "$run/learner.log" 2>&1 &
+  # shellcheck disable=SC2086
+  ${LEARNER_PREFIX:-} "$BIN/mtq-learner" --config "$run/config.pbtxt" --run-dir "$run" --id 0 > "$run/learner.log" 2>&1 &
   local lp=$!
   PIDS=("$rp" "$lp")
   local session="mtq-bench-monitor-$$"

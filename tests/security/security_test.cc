@@ -147,10 +147,12 @@ TEST_F(SecurityTest, ASecuredClusterTrainsAndTheToolsSeeIt) {
   EXPECT_EQ(hz_rc, 0) << hz;
   EXPECT_NE(hz.find("\"rate_hz\""), std::string::npos) << hz;
 
-  // mtq-control, as the operator: the replay server and the actor match its command.
-  const auto [control_rc, control] =
-      RunCapture(BinDir() + "/mtq-control --config " + config_ + " --run-dir " +
-                 (dir_ / "control").string() + " --target replay --command flush --readers 2 2>&1");
+  // mtq-control, as the operator: the replay server and the actor match its command
+  // (a new participant's secured handshakes with four processes took over 5 s
+  // on a loaded machine).
+  const auto [control_rc, control] = RunCapture(
+      BinDir() + "/mtq-control --config " + config_ + " --run-dir " + (dir_ / "control").string() +
+      " --target replay --command flush --readers 2 --wait-ms 30000 2>&1");
   EXPECT_EQ(control_rc, 0) << control;
 
   // The monitor's permissions: read, never publish (Fast DDS refuses the writer).

@@ -11,6 +11,7 @@ it exits.
 """
 import os
 import re
+import shutil
 
 from . import remote
 from .cluster import load_state, read_cluster, save_state, status_snapshot
@@ -62,8 +63,7 @@ def add_here(run_dir, state, actor_id, tasks, log_level):
 def new_share(run_dir, config, host):
     """A host of no share yet (`add --host NEW`): its own state, the config copied."""
     os.makedirs(os.path.join(run_dir, "logs"), exist_ok=True)
-    with open(config) as src, open(os.path.join(run_dir, "config.pbtxt"), "w") as dst:
-        dst.write(src.read())
+    shutil.copyfile(config, os.path.join(run_dir, "config.pbtxt"))  # as `up` does
     state = {"run_dir": run_dir, "config": config, "host": host, "cluster_size": 0,
              "processes": [], "remote": []}
     save_state(run_dir, state)

@@ -46,7 +46,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 METHOD_ORDER = ["mt-qwale", "mt-qwale-env-reward", "qwale-single-task", "mt-sac-finetune",
                 "mt-sac-frozen"]
 TASK_ORDER = ["pick-place", "window-open", "window-close", "drawer-open", "drawer-close",
-              "push", "button-press-topdown", "reach"]
+              "push", "button-press-topdown", "reach", "door-open", "peg-insert-side"]
 COLORS = {"mt-qwale": "tab:blue", "mt-qwale-env-reward": "tab:cyan", "qwale-single-task": "tab:purple",
           "mt-sac-finetune": "tab:orange", "mt-sac-frozen": "tab:gray"}
 

@@ -14,6 +14,8 @@ add_library(mtq_tasks STATIC
   push.cc
   button_press_topdown.cc
   reach.cc
+  door_open.cc
+  peg_insert_side.cc
   novelty.cc
 )
 mtq_target_defaults(mtq_tasks)

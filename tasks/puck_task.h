@@ -57,13 +57,9 @@ class PuckTask : public Task {
   // xz_thresh 0.005, high density), given the task's own y caging: the TCP
   // over the puck in x-z, gripping once caged, averaged with the caging.
   double CagedGrasp(double y_caging, float grip_action) const {
-    const double xz_margin =
-        std::hypot(obj_init_[0] - tcp_init_[0], obj_init_[2] - tcp_init_[2]) - 0.005;
-    const double xz_caging =
-        reward::Tolerance(std::hypot(tcp_[0] - obj_[0], tcp_[2] - obj_[2]), 0, 0.005, xz_margin);
-    const double caging = reward::Hamacher(y_caging, xz_caging);
-    const double gripping = caging > 0.97 ? reward::Clip(grip_action, 0, 1) : 0.0;
-    return (reward::Hamacher(caging, gripping) + caging) / 2;
+    return reward::CagedGrasp(y_caging, std::hypot(tcp_[0] - obj_[0], tcp_[2] - obj_[2]),
+                              std::hypot(obj_init_[0] - tcp_init_[0], obj_init_[2] - tcp_init_[2]),
+                              0.005, grip_action);
   }
 
  private:

@@ -13,7 +13,9 @@
   X("drawer-close", DrawerClose)                \
   X("push", Push)                               \
   X("button-press-topdown", ButtonPressTopdown) \
-  X("reach", Reach)
+  X("reach", Reach)                             \
+  X("door-open", DoorOpen)                      \
+  X("peg-insert-side", PegInsertSide)
 
 namespace mtq::tasks {
 namespace internal {

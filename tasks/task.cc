@@ -165,7 +165,7 @@ void Task::Initialize() {
 }
 
 bool Task::Feasible(const Layout& l) const {
-  if (!spec_.object_region.Contains(l.object)) return false;
+  if (!spec_.object_region.Contains(l.object) || !LayoutFits(l)) return false;
   if (!spec_.free_goal) return true;
   return spec_.goal_region.Contains(l.goal) && DistXY(l.object, l.goal) >= spec_.min_goal_dist_xy;
 }

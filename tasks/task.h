@@ -157,6 +157,9 @@ class Task {
   // Goal of a layout whose object has been placed: fixtures derive it from
   // the base, free goals return l.goal (push replaces z).
   virtual Vec3 GoalFor(const Layout& l) const { return l.goal; }
+  // What a moved layout must also satisfy beyond the spec's boxes (the door's
+  // handle clear of the hand's start, the peg beside its box).
+  virtual bool LayoutFits(const Layout&) const { return true; }
   // Writes the layout into the model/state (body_pos, qpos), after mj_resetData.
   virtual void Place(const Layout& l) = 0;
   // Called at the end of Reset, after the initial quantities are recorded.
@@ -233,7 +236,7 @@ class RandomPolicy : public ScriptedPolicy {
 
 // Registry. Task ids are the registry order:
 // 0 pick-place, 1 window-open, 2 window-close, 3 drawer-open, 4 drawer-close,
-// 5 push, 6 button-press-topdown, 7 reach.
+// 5 push, 6 button-press-topdown, 7 reach, 8 door-open, 9 peg-insert-side.
 // Unknown name: std::invalid_argument listing the valid names.
 std::unique_ptr<Task> MakeTask(std::string_view name, const TaskOptions& options = {});
 const std::vector<std::string>& TaskNames();

@@ -33,7 +33,8 @@ bool SameBits(const Observation& a, const Observation& b) {
 TEST(Registry, IdsAndNames) {
   const std::vector<std::string> expected = {"pick-place",           "window-open",  "window-close",
                                              "drawer-open",          "drawer-close", "push",
-                                             "button-press-topdown", "reach"};
+                                             "button-press-topdown", "reach",        "door-open",
+                                             "peg-insert-side"};
   ASSERT_EQ(TaskNames(), expected);
   for (int i = 0; i < static_cast<int>(expected.size()); ++i) {
     EXPECT_EQ(TaskId(expected[i]), i);
@@ -41,7 +42,7 @@ TEST(Registry, IdsAndNames) {
     EXPECT_EQ(t->id(), i);
     EXPECT_EQ(t->name(), expected[i]);
   }
-  EXPECT_EQ(TaskId("door-open"), -1);
+  EXPECT_EQ(TaskId("door-close"), -1);
   ASSERT_EQ(MtQwaleTasks().size(), 7u);
   for (int i = 0; i < 7; ++i) EXPECT_EQ(TaskId(MtQwaleTasks()[i]), i);
 }

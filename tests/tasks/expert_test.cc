@@ -1,5 +1,5 @@
-// Scripted experts solve every task at the training layout and under
-// novelty; a random policy does not (except on reach).
+// Scripted experts solve every task at the training layout, under novelty
+// and over Meta-World's random layouts; a random policy does not (except on reach).
 #include <gtest/gtest.h>
 
 #include "tasks/runner.h"
@@ -34,6 +34,14 @@ TEST_P(Expert, SolvesUnderNovelty) {
   o.novelty_radius = 0.3f;
   const EvalResult r = Evaluate(GetParam(), PolicyKind::kScripted, kEpisodes, 1000, o, true);
   EXPECT_GE(r.success_rate, 0.90) << r.successes << "/" << r.episodes;
+  EXPECT_EQ(r.unstable, 0);
+}
+
+TEST_P(Expert, SolvesMetaWorldsRandomLayouts) {
+  TaskOptions o;
+  o.layout = LayoutKind::kMetaWorld;
+  const EvalResult r = Evaluate(GetParam(), PolicyKind::kScripted, kEpisodes, 2000, o, true);
+  EXPECT_GE(r.success_rate, 0.95) << r.successes << "/" << r.episodes;
   EXPECT_EQ(r.unstable, 0);
 }
 

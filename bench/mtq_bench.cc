@@ -76,20 +76,6 @@ int Learner(const LearnerOptions& o, const std::string& cmdline) {
     peaks += item;
     best_peak = std::max(best_peak, p);
   }
-  mtq::nn::GemmBackend backend = mtq::nn::GemmBackend::kEigen;
-  std::string why = "--gemm";
-  if (o.gemm == "auto") {
-    const mtq::nn::GemmChoice c = mtq::nn::FastestGemm(hidden, batch);
-    backend = c.backend;
-    why = "auto: " + c.why;
-  } else if (!mtq::nn::ParseGemmBackend(o.gemm, &backend) || !mtq::nn::GemmAvailable(backend)) {
-    std::fprintf(stderr, "mtq-bench: gemm backend %s is not available here\n", o.gemm.c_str());
-    return 2;
-  }
-  mtq::nn::SetGemmBackend(backend);
-  peak = mtq::nn::SgemmPeakGflops(backend, 256);
-  const char* blas = mtq::nn::GemmBackendName(backend);
-
   mtq::config::SacConfig cfg;
   cfg.set_batch_size(batch);
   cfg.set_hidden(hidden);
@@ -99,6 +85,19 @@ int Learner(const LearnerOptions& o, const std::string& cmdline) {
   cfg.set_embedding(mtq::rl::ParseEmbeddingName(embedding));
   mtq::rl::MtSac sac(cfg, 0);
   sac.set_threads(threads);
+  mtq::nn::GemmBackend backend = mtq::nn::GemmBackend::kEigen;
+  std::string why = "--gemm";
+  if (o.gemm == "auto") {
+    const mtq::nn::GemmChoice c = mtq::nn::FastestGemm(sac.LayerSizes(), batch);
+    backend = c.backend;
+    why = "auto: " + c.why;
+  } else if (!mtq::nn::ParseGemmBackend(o.gemm, &backend) || !mtq::nn::GemmAvailable(backend)) {
+    std::fprintf(stderr, "mtq-bench: gemm backend %s is not available here\n", o.gemm.c_str());
+    return 2;
+  }
+  mtq::nn::SetGemmBackend(backend);
+  peak = mtq::nn::SgemmPeakGflops(backend, 256);
+  const char* blas = mtq::nn::GemmBackendName(backend);
 
   // A dataset in memory, batches gathered from it by random index (as the
   // PyTorch yardstick does; no env, no replay service).

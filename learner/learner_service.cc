@@ -16,14 +16,15 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// learner.gemm: the backend of every product of this process.
-void ChooseGemm(const ProcessContext& ctx) {
+// learner.gemm: the backend of every product of this process; auto times
+// them on the update's own layers.
+void ChooseGemm(const ProcessContext& ctx, const rl::MtSac& sac) {
   const auto& cfg = ctx.config();
   const std::string& name = cfg.learner().gemm();
   nn::GemmBackend backend = nn::GemmBackend::kEigen;
   if (name == "auto") {
-    const nn::GemmChoice c = nn::FastestGemm(static_cast<int>(cfg.sac().hidden()),
-                                             static_cast<int>(cfg.sac().batch_size()));
+    const nn::GemmChoice c =
+        nn::FastestGemm(sac.LayerSizes(), static_cast<int>(cfg.sac().batch_size()));
     backend = c.backend;
     spdlog::info("gemm: {} (auto, the fastest {})", nn::GemmBackendName(backend), c.why);
   } else if (!nn::ParseGemmBackend(name, &backend)) {
@@ -47,12 +48,12 @@ LearnerService::LearnerService(ProcessContext& ctx, std::unique_ptr<BatchSource>
                     static_cast<int>(ctx.config().learner().keep_checkpoints())),
       metrics_(ctx.run_dir(), "learner", ctx.id()) {
   const auto& cfg = ctx.config();
-  ChooseGemm(ctx);
   // On the discriminator's rewards (scaled by single_life.reward_scale), SAC adds no scale of its
   // own.
   sac_ = std::make_unique<rl::MtSac>(
       cfg.learner().qwale_reward() ? rl::SacConfigForRelabelledRewards(cfg.sac()) : cfg.sac(),
       cfg.seed());
+  ChooseGemm(ctx, *sac_);
   sac_->set_threads(static_cast<int>(cfg.learner().threads()));
   if (sac_->threads() > 1) spdlog::info("update on {} threads (learner.threads)", sac_->threads());
   std::string path;

@@ -533,6 +533,12 @@ void MtSac::CriticQ1(const Batch& b, std::vector<float>* q) const {
   q->assign(cq_out_.data(), cq_out_.data() + B);
 }
 
+std::vector<std::vector<int>> MtSac::LayerSizes() const {
+  std::vector<std::vector<int>> sizes = {actor_.mlp.sizes(), q1_.mlp.sizes(), q2_.mlp.sizes()};
+  if (v1_) sizes.push_back(v_.mlp.sizes());
+  return sizes;
+}
+
 int64_t MtSac::MacsPerUpdate(int B) const {
   auto first = [](const nn::MLP& m) { return static_cast<int64_t>(m.sizes()[0]) * m.sizes()[1]; };
   const int64_t a = actor_.mlp.MacsPerSample(), q = q1_.mlp.MacsPerSample();

@@ -127,6 +127,9 @@ class MtSac {
   float reward_scale() const { return reward_scale_; }
   // Multiply-adds of one update at batch B (for GFLOP/s = 2 * MACs / s).
   int64_t MacsPerUpdate(int batch) const;
+  // The layer sizes of the networks an update trains (actor, critics; v1's
+  // value net), input first: the shapes nn::FastestGemm times.
+  std::vector<std::vector<int>> LayerSizes() const;
 
   // --- The phases of UpdateInPlace, public for the gradient tests. -----------
   // Each *Loss zeroes and (when grads) fills the gradients of the networks its

@@ -1,6 +1,7 @@
 #include "core/nn/gemm.h"
 
 #include <dlfcn.h>
+#include <time.h>
 
 #include <algorithm>
 #include <atomic>
@@ -155,38 +156,86 @@ void Gemm(bool trans_a, bool trans_b, int m, int n, int k, const float* a, int l
   GemmOn(CurrentGemmBackend(), trans_a, trans_b, m, n, k, a, lda, b, ldb, beta, c, ldc);
 }
 
-GemmChoice FastestGemm(int hidden, int batch, double seconds_each) {
-  const int h = std::max(1, hidden), n = std::max(1, batch);
-  const Eigen::MatrixXf W = Eigen::MatrixXf::Random(h, h), x = Eigen::MatrixXf::Random(h, n);
-  Eigen::MatrixXf y(h, n), dW(h, h), dx(h, n);
-  GemmChoice best;
-  double best_s = 0;
-  for (GemmBackend b : AvailableGemmBackends()) {
-    const auto update = [&] {
-      GemmOn(b, false, false, h, n, h, W.data(), h, x.data(), h, 0.f, y.data(), h);
-      GemmOn(b, false, true, h, h, n, y.data(), h, x.data(), h, 0.f, dW.data(), h);
-      GemmOn(b, true, false, h, n, h, W.data(), h, y.data(), h, 0.f, dx.data(), h);
-    };
-    update();  // warm (packing buffers, first-call setup)
-    int reps = 0;
-    const auto t0 = std::chrono::steady_clock::now();
-    do {
-      update();
-      ++reps;
-    } while (Seconds(t0) < seconds_each);
-    const double s = Seconds(t0) / reps;
-    char line[96];
-    std::snprintf(line, sizeof line, "%s%s %.1f us", best.why.empty() ? "" : ", ",
-                  GemmBackendName(b), s * 1e6);
-    best.why += line;
-    if (best_s == 0 || s < best_s) {
-      best_s = s;
-      best.backend = b;
+namespace {
+
+double ThreadCpuSeconds() {
+  timespec t{};
+  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+}  // namespace
+
+GemmChoice FastestGemm(const std::vector<std::vector<int>>& mlps, int batch, int rounds,
+                       double seconds_per_round) {
+  const int n = std::max(1, batch);
+  // Every layer (in -> out) of every network: forward W x, weight gradient
+  // dz x^T, input gradient W^T dz, on buffers as large as the largest layer.
+  struct Layer {
+    int in, out;
+  };
+  std::vector<Layer> layers;
+  size_t w_max = 1, x_max = 1;
+  for (const auto& sizes : mlps) {
+    for (size_t i = 0; i + 1 < sizes.size(); ++i) {
+      const int in = std::max(1, sizes[i]), out = std::max(1, sizes[i + 1]);
+      layers.push_back({in, out});
+      w_max = std::max(w_max, static_cast<size_t>(in) * out);
+      x_max = std::max(x_max, static_cast<size_t>(std::max(in, out)) * n);
     }
   }
-  best.why = "per update's three " + std::to_string(h) + "x" + std::to_string(h) + "x" +
-             std::to_string(n) + " products: " + best.why;
-  return best;
+  const Eigen::VectorXf w = Eigen::VectorXf::Random(static_cast<Eigen::Index>(w_max));
+  const Eigen::VectorXf x = Eigen::VectorXf::Random(static_cast<Eigen::Index>(x_max));
+  Eigen::VectorXf y(static_cast<Eigen::Index>(x_max)), dw(static_cast<Eigen::Index>(w_max));
+  const auto products = [&](GemmBackend b) {
+    for (const Layer& l : layers) {
+      GemmOn(b, false, false, l.out, n, l.in, w.data(), l.out, x.data(), l.in, 0.f, y.data(),
+             l.out);
+      GemmOn(b, false, true, l.out, l.in, n, x.data(), l.out, x.data(), l.in, 0.f, dw.data(),
+             l.out);
+      GemmOn(b, true, false, l.in, n, l.out, w.data(), l.out, x.data(), l.out, 0.f, y.data(), l.in);
+    }
+  };
+  // Rounds alternate the backends and each keeps its best round, on this
+  // thread's CPU time: another process's burst on the machine (a replay
+  // server recording demonstrations) then favours none of them.
+  const std::vector<GemmBackend> backends = AvailableGemmBackends();
+  std::vector<double> best(backends.size(), 0);
+  for (const GemmBackend b : backends) products(b);  // warm: packing buffers, first-call setup
+  for (int r = 0; r < std::max(1, rounds); ++r) {
+    for (size_t i = 0; i < backends.size(); ++i) {
+      int reps = 0;
+      const double t0 = ThreadCpuSeconds();
+      do {
+        products(backends[i]);
+        ++reps;
+      } while (ThreadCpuSeconds() - t0 < seconds_per_round);
+      const double per = (ThreadCpuSeconds() - t0) / reps;
+      if (best[i] == 0 || per < best[i]) best[i] = per;
+    }
+  }
+  GemmChoice choice;
+  std::string times;
+  for (size_t i = 0; i < backends.size(); ++i) {
+    char item[64];
+    std::snprintf(item, sizeof item, "%s%s %.1f us", times.empty() ? "" : ", ",
+                  GemmBackendName(backends[i]), best[i] * 1e6);
+    times += item;
+  }
+  size_t fastest = 0;
+  for (size_t i = 1; i < backends.size(); ++i) {
+    if (best[i] < best[fastest]) fastest = i;
+  }
+  choice.backend = backends[fastest];
+  std::string shapes;
+  for (const auto& sizes : mlps) {
+    shapes += shapes.empty() ? "" : ", ";
+    for (size_t i = 0; i < sizes.size(); ++i) shapes += (i ? "-" : "") + std::to_string(sizes[i]);
+  }
+  choice.why = "on the update's products (layers " + shapes + ", batch " + std::to_string(n) +
+               "; thread CPU time, best of " + std::to_string(std::max(1, rounds)) +
+               " alternating rounds): " + times;
+  return choice;
 }
 
 double SgemmPeakGflops(GemmBackend backend, int n) {

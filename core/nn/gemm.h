@@ -39,10 +39,13 @@ struct GemmChoice {
   GemmBackend backend = GemmBackend::kEigen;
   std::string why;  // the time of each backend, for the log
 };
-// Times every available backend on an MLP update's three products (forward
-// W x, weight gradient dz x^T, input gradient W^T dz) at hidden x hidden and
-// `batch` columns, about `seconds_each` each, and returns the fastest.
-GemmChoice FastestGemm(int hidden, int batch, double seconds_each = 0.1);
+// Times every available backend on the three products of every layer of
+// `mlps` (each a list of layer sizes, input first: forward W x, weight
+// gradient dz x^T, input gradient W^T dz) at `batch` columns, in `rounds`
+// rounds that alternate the backends, on the calling thread's CPU time, and
+// returns the one with the best round.
+GemmChoice FastestGemm(const std::vector<std::vector<int>>& mlps, int batch, int rounds = 5,
+                       double seconds_per_round = 0.02);
 
 // Best-of GFLOP/s of an n x n x n product on `backend` (one thread).
 double SgemmPeakGflops(GemmBackend backend, int n);

@@ -98,11 +98,12 @@ TEST(GemmTest, AnMlpAgreesAcrossBackendsAndEachIsRepeatable) {
 }
 
 TEST(GemmTest, TheFastestIsAnAvailableBackendAndSaysWhy) {
-  const GemmChoice c = FastestGemm(64, 32, 0.01);
+  const GemmChoice c = FastestGemm({{46, 64, 64, 8}, {50, 64, 64, 1}}, 32, 2, 0.005);
   EXPECT_TRUE(GemmAvailable(c.backend));
   for (const GemmBackend b : AvailableGemmBackends()) {
     EXPECT_NE(c.why.find(GemmBackendName(b)), std::string::npos) << c.why;
   }
+  EXPECT_NE(c.why.find("46-64-64-8, 50-64-64-1"), std::string::npos) << c.why;
   GemmBackend parsed;
   EXPECT_TRUE(ParseGemmBackend("openblas", &parsed));
   EXPECT_EQ(parsed, GemmBackend::kOpenBlas);

@@ -201,7 +201,8 @@ int main(int argc, char** argv) {
             "mt-qwale-env-reward");
         flags->AddString("novelty", &novelty_flag,
                          "what is new in the life's world: layout (default, the seed's), "
-                         "gravity-0.5, gravity-1.5, wind, friction-0.3, mass-3, or layout+NAME");
+                         "gravity-0.5, gravity-1.5, wind, friction-0.3, mass-3 (any strength: "
+                         "gravity-X, wind-X, friction-X, mass-X), or layout+NAME");
         flags->AddString("prior-dir", &prior_dir_flag,
                          "prior folder (default single_life.prior_dir)");
         flags->AddBool("plan-distributed", &plan_distributed,

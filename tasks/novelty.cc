@@ -1,6 +1,7 @@
 #include "tasks/novelty.h"
 
 #include <algorithm>
+#include <cstdlib>
 #include <sstream>
 #include <stdexcept>
 
@@ -23,20 +24,33 @@ const std::vector<std::string>& DynamicsPresetNames() {
 }
 
 void ApplyDynamicsPreset(const std::string& name, TaskOptions* o) {
-  if (name == "gravity-0.5") {
-    o->gravity_scale = 0.5f;
-  } else if (name == "gravity-1.5") {
-    o->gravity_scale = 1.5f;
-  } else if (name == "wind") {
-    // 1 N at 45 degrees in the table plane: every task's slide axis (x for the
-    // windows, y for the drawers, both for the puck) feels a share of it.
-    o->wind = {0.7071f, -0.7071f, 0.f};
-  } else if (name == "friction-0.3") {
-    o->friction_scale = 0.3f;
-  } else if (name == "mass-3") {
-    o->mass_scale = 3.f;
+  const std::string spec = name == "wind" ? "wind-1" : name;
+  const size_t dash = spec.rfind('-');
+  const std::string kind = dash == std::string::npos ? spec : spec.substr(0, dash);
+  const std::string value = dash == std::string::npos ? "" : spec.substr(dash + 1);
+  const double max = kind == "mass" || kind == "wind" ? 100 : 10;
+  if (kind != "gravity" && kind != "wind" && kind != "friction" && kind != "mass") {
+    throw std::invalid_argument("unknown dynamics '" + name + "' (one of " + Choices() +
+                                ", or gravity-X, wind-X, friction-X, mass-X)");
+  }
+  char* rest = nullptr;
+  const double x = value.empty() ? 0 : std::strtod(value.c_str(), &rest);
+  if (value.empty() || rest == nullptr || *rest != '\0' || !(x > 0) || x > max) {
+    throw std::invalid_argument("dynamics '" + name + "': the strength after '" + kind +
+                                "-' must be a number in (0, " +
+                                std::to_string(static_cast<int>(max)) + "]");
+  }
+  const auto f = static_cast<float>(x);
+  if (kind == "gravity") {
+    o->gravity_scale = f;
+  } else if (kind == "wind") {
+    // at 45 degrees in the table plane: every task's slide axis (x for the
+    // windows, y for the drawers, both for the puck) feels a share of it
+    o->wind = {0.70710678f * f, -0.70710678f * f, 0.f};
+  } else if (kind == "friction") {
+    o->friction_scale = f;
   } else {
-    throw std::invalid_argument("unknown dynamics '" + name + "' (one of " + Choices() + ")");
+    o->mass_scale = f;
   }
 }
 
@@ -52,10 +66,11 @@ Novelty ParseNovelty(const std::string& spec) {
       n.moves_objects = true;
       continue;
     }
-    const auto& presets = DynamicsPresetNames();
-    if (std::find(presets.begin(), presets.end(), part) == presets.end()) {
-      throw std::invalid_argument("novelty '" + spec + "': unknown part '" + part + "' (one of " +
-                                  Choices() + ", joined by '+')");
+    try {
+      TaskOptions probe;
+      ApplyDynamicsPreset(part, &probe);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument("novelty '" + spec + "': " + e.what());
     }
     if (!n.dynamics.empty())
       throw std::invalid_argument("novelty '" + spec + "': one dynamics preset at most");

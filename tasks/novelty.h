@@ -1,12 +1,15 @@
 // The single life's novelties: what changed between the world the prior was
 // trained in and the one its single life runs in. A spec joins parts with
 // '+': "layout" (objects, and free goals, moved within kSeedNoveltyRadius of
-// the training layout: the seed's novelty) and one dynamics preset:
-//   gravity-0.5, gravity-1.5  gravity scaled (the arm is mocap-driven: it acts
-//                             on the objects)
-//   wind                      a constant 1 N horizontal force on the task object
-//   friction-0.3              every geom's friction x0.3
-//   mass-3                    the task object's mass and inertia x3
+// the training layout: the seed's novelty) and one dynamics preset, KIND-X
+// for any strength X:
+//   gravity-X   gravity scaled by X, 0 < X <= 10 (the arm is mocap-driven: it
+//               acts on the objects); gravity-0.5 and gravity-1.5 named
+//   wind-X      a constant X newtons (0 < X <= 100) in the table plane at 45
+//               degrees on the task object; "wind" = wind-1
+//   friction-X  every geom's friction scaled by X, 0 < X <= 10; friction-0.3
+//   mass-X      the task object's mass and inertia scaled by X, 0 < X <= 100;
+//               mass-3
 // A spec without "layout" keeps the training layout, so that the dynamics
 // alone are new.
 #ifndef MTQ_TASKS_NOVELTY_H_
@@ -26,7 +29,7 @@ struct Novelty {
   std::string dynamics;  // a preset name, or "" for the training dynamics
 };
 
-// The dynamics presets above, in that order.
+// The named dynamics presets above (the five), in that order.
 const std::vector<std::string>& DynamicsPresetNames();
 // Throws std::invalid_argument naming the part it does not know and the choices.
 Novelty ParseNovelty(const std::string& spec);
@@ -34,7 +37,7 @@ Novelty ParseNovelty(const std::string& spec);
 // life's key and folder do not depend on the order written; throws as Parse.
 std::string CanonicalNovelty(const std::string& spec);
 // Sets the preset's dynamics on `options` (over what the config gave), or throws
-// std::invalid_argument for an unknown name.
+// std::invalid_argument for an unknown kind or a strength out of its range.
 void ApplyDynamicsPreset(const std::string& name, TaskOptions* options);
 // The layout and dynamics of `spec` on options made from the run's EnvConfig:
 // moved within options->novelty_radius (kSeedNoveltyRadius when that is 0), or

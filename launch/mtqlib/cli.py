@@ -126,7 +126,8 @@ def parser():
                    "qwale-single-task,mt-qwale-env-reward")
     p.add_argument("--prior-dir")
     p.add_argument("--novelty", help="what is new in the life's world: layout (default, the "
-                   "seed's), gravity-0.5, gravity-1.5, wind, friction-0.3, mass-3, or layout+NAME")
+                   "seed's), gravity-0.5, gravity-1.5, wind, friction-0.3, mass-3 (any strength: "
+                   "gravity-X, wind-X newtons, friction-X, mass-X), or layout+NAME")
     p.add_argument("--distributed", action="store_true",
                    help="asynchronous: each life a DDS cluster of real processes")
     p.add_argument("--life-timeout", type=float, default=7200)

@@ -62,9 +62,26 @@ TEST(Novelty, EveryPresetChangesSomething) {
   }
 }
 
+TEST(Novelty, AnyStrengthOfAKind) {
+  TaskOptions o;
+  ApplyDynamicsPreset("wind-3", &o);
+  EXPECT_NEAR(std::hypot(o.wind[0], o.wind[1]), 3, 1e-5);
+  EXPECT_FLOAT_EQ(o.wind[2], 0);
+  TaskOptions w;
+  ApplyDynamicsPreset("wind", &w);
+  EXPECT_NEAR(std::hypot(w.wind[0], w.wind[1]), 1, 1e-5);
+  ApplyDynamicsPreset("mass-10", &o);
+  ApplyDynamicsPreset("friction-0.1", &o);
+  ApplyDynamicsPreset("gravity-2", &o);
+  EXPECT_FLOAT_EQ(o.mass_scale, 10);
+  EXPECT_FLOAT_EQ(o.friction_scale, 0.1f);
+  EXPECT_FLOAT_EQ(o.gravity_scale, 2);
+  EXPECT_EQ(CanonicalNovelty("wind-3+layout"), "layout+wind-3");
+}
+
 TEST(Novelty, UnknownOrMalformedSpecsAreRefusedNamingThePart) {
-  for (const char* bad :
-       {"", "gravity-2", "layout+", "+layout", "layout+layout", "wind+mass-3", "layout++wind"}) {
+  for (const char* bad : {"", "gravity-20", "gravity-x", "mass-0", "wind-", "gust-2", "layout+",
+                          "+layout", "layout+layout", "wind+mass-3", "layout++wind"}) {
     try {
       ParseNovelty(bad);
       ADD_FAILURE() << "accepted '" << bad << "'";
@@ -73,10 +90,16 @@ TEST(Novelty, UnknownOrMalformedSpecsAreRefusedNamingThePart) {
     }
   }
   try {
-    ParseNovelty("layout+gravity-2");
+    ParseNovelty("layout+gravity-20");
     FAIL();
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("'gravity-2'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("'gravity-20'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("(0, 10]"), std::string::npos) << e.what();
+  }
+  try {
+    ParseNovelty("layout+gust-2");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("friction-0.3"), std::string::npos) << e.what();
   }
   TaskOptions o;

@@ -43,9 +43,9 @@ cluster() {  # round, profiles index
   [ -f "$DEMOS" ] && cp "$DEMOS" "$run/demos.mtqd"
   MTQ_BIN="$BIN" "$ROOT/launch/mtq" up "$WORK/demo-$2.pbtxt" --run-dir "$run" --detach --log-level warn >/dev/null
   [ -f "$DEMOS" ] || cp "$run/demos.mtqd" "$DEMOS"
-  local log="$run/logs/learner-0.log"
-  for _ in $(seq 1 2400); do
-    grep -q "reached max_updates" "$log" 2>/dev/null && break
+  local m="$run/metrics/learner-0.jsonl"
+  for _ in $(seq 1 2400); do  # done at the metrics record of the last update
+    [ -f "$m" ] && [ "$(tail -n 1 "$m" | python3 -c 'import json,sys; print(json.loads(sys.stdin.read() or "{}").get("update_step", 0))' 2>/dev/null || echo 0)" -ge "$UPDATES" ] && break
     sleep 0.25
   done
   python3 - "$run" <<'PY'

@@ -91,17 +91,22 @@
 
     <!-- transitions: actor -> replay batches. RELIABLE + KEEP_ALL: when the replay server's rate
          limiter holds inserts back it stops taking, the reader's 8-sample history and the writer's
-         64-sample history fill and the actor's write blocks (flow control, so the update-to-data ratio
-         holds). VOLATILE: after a replay restart the actor itself resends its last 256 batches, in
-         order, and the server keeps only what its WAL lacks, by (actor id, sequence number). -->
+         8-sample history fill and the actor's write blocks (flow control, so the update-to-data ratio
+         holds). The writer's history is no deeper than the reader's: with 64 the held-back actors
+         kept the replay server and themselves busy (7.5 against 4.3 CPU-s of the replay server in a
+         3,000-update demo cluster) and the learner beside them made 0.77-0.87 of its standalone
+         updates/s against 0.97 with 8 (bench/demo_tax.sh, docs/performance.md); one writer's
+         throughput into the replay server fell 11 %, to 70,000 transitions/s. VOLATILE: after a
+         replay restart the actor itself resends its last 256 batches, in order, and the server
+         keeps only what its WAL lacks, by (actor id, sequence number). -->
     <data_writer profile_name="transitions_writer">
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>64</max_samples>
+          <max_samples>8</max_samples>
           <max_instances>1</max_instances>
-          <max_samples_per_instance>64</max_samples_per_instance>
-          <allocated_samples>16</allocated_samples>
+          <max_samples_per_instance>8</max_samples_per_instance>
+          <allocated_samples>8</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>

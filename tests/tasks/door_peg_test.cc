@@ -21,18 +21,28 @@ Vec3 Site(Task& t, const char* name) {
   return {p[0], p[1], p[2]};
 }
 
-TEST(DoorOpen, TheExpertSwingsTheDoorOpenOnItsHinge) {
+// A random layout of `task`, its expert run to the first success; false if
+// the episode ended without one.
+bool ExpertSucceeds(Task& t, ScriptedPolicy& expert, uint64_t seed) {
+  t.Reset(seed);
+  expert.Reset();
+  for (int i = 0; i < 500; ++i) {
+    if (t.Step(expert.Act(t.observation())).success) return true;
+  }
+  return false;
+}
+
+std::unique_ptr<Task> RandomLayouts(const char* name) {
   TaskOptions o;
   o.layout = LayoutKind::kMetaWorld;
-  auto t = MakeTask("door-open", o);
+  return MakeTask(name, o);
+}
+
+TEST(DoorOpen, TheExpertSwingsTheDoorOpenOnItsHinge) {
+  auto t = RandomLayouts("door-open");
   auto expert = MakeScriptedPolicy("door-open");
   for (uint64_t seed = 0; seed < 5; ++seed) {
-    t->Reset(seed);
-    expert->Reset();
-    bool success = false;
-    for (int i = 0; i < 500 && !success; ++i)
-      success = t->Step(expert->Act(t->observation())).success;
-    ASSERT_TRUE(success) << "seed " << seed;
+    ASSERT_TRUE(ExpertSucceeds(*t, *expert, seed)) << "seed " << seed;
     // opened by 76-102 degrees, towards the robot
     EXPECT_LT(DoorAngle(*t), -1.3) << "seed " << seed;
     EXPECT_GT(DoorAngle(*t), -1.8) << "seed " << seed;
@@ -64,17 +74,10 @@ TEST(DoorOpen, PushingTheClosedDoorKeepsItShut) {
 }
 
 TEST(PegInsertSide, SuccessPutsTheHeadInsideTheHole) {
-  TaskOptions o;
-  o.layout = LayoutKind::kMetaWorld;
-  auto t = MakeTask("peg-insert-side", o);
+  auto t = RandomLayouts("peg-insert-side");
   auto expert = MakeScriptedPolicy("peg-insert-side");
   for (uint64_t seed = 0; seed < 5; ++seed) {
-    t->Reset(seed);
-    expert->Reset();
-    bool success = false;
-    for (int i = 0; i < 500 && !success; ++i)
-      success = t->Step(expert->Act(t->observation())).success;
-    ASSERT_TRUE(success) << "seed " << seed;
+    ASSERT_TRUE(ExpertSucceeds(*t, *expert, seed)) << "seed " << seed;
     const Vec3 head = Site(*t, "pegHead"), hole = Site(*t, "hole");  // hole: the mouth's centre
     EXPECT_LT(head[0] - 0.02, hole[0]) << "seed " << seed;           // the peg's tip past the mouth
     EXPECT_LT(std::abs(head[1] - hole[1]), 0.03 - 0.015) << "seed " << seed;

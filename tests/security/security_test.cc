@@ -26,6 +26,14 @@ namespace {
 using namespace std::chrono_literals;
 
 // What the replay server counted and dropped (its reader's and its store's).
+// As an actor does: a write that timed out on its full history (KEEP_ALL,
+// 8 samples, 1 s) is tried again rather than dropped.
+template <class Writer, class Sample>
+void WriteUntilTaken(Writer& writer, Sample& sample) {
+  for (int tries = 0; tries < 30 && !writer.Write(sample); ++tries) {
+  }
+}
+
 int64_t ReplayDrops(const std::string& json) {
   return SumOf(json, "replay", "dropped") + SumOf(json, "replay", "store_dropped");
 }
@@ -246,11 +254,11 @@ TEST_F(SecurityTest, StrangersSeeNothingAndStoreNothingAnAuthenticatedActorIsSti
     if (i % 3 == 0) w.obs_dim(kObsDim + 1);                                   // wrong dims
     if (i % 3 == 1) w.reward()[0] = std::numeric_limits<float>::quiet_NaN();  // non-finite
     if (i % 3 == 2) w.task()[1] = 99;                                         // unknown task
-    transitions.Write(w);
+    WriteUntilTaken(transitions, w);
   }
   wire::TransitionBatch good = Batch(20, 100000);
   dds::FillHeader(me, ++seq, 0, &good.header());
-  transitions.Write(good);
+  WriteUntilTaken(transitions, good);
   json = WaitFor(
       [](const std::string& j) {
         return ReplayDrops(j) >= kBad && Counter(j, "replay", "actors") == 2;

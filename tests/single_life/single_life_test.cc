@@ -214,7 +214,7 @@ TEST(SingleLife, ALifeUnderADynamicsNoveltyKeepsTheTrainingLayoutAndSaysSo) {
   EXPECT_EQ(mtq::storage::ResultKey(mtq::storage::ResultJson(a)),
             mtq::storage::ResultKey("drawer-close", SL::MT_SAC_FROZEN, false, 4));
 
-  heavy.config.mutable_single_life()->set_novelty("mass-4");
+  heavy.config.mutable_single_life()->set_novelty("mass-400");  // out of its range
   EXPECT_THROW(sl::RunLife(heavy), std::invalid_argument);
 }
 

@@ -1,6 +1,5 @@
 #include "tasks/novelty.h"
 
-#include <algorithm>
 #include <cstdlib>
 #include <sstream>
 #include <stdexcept>

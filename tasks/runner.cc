@@ -2,19 +2,11 @@
 
 #include <algorithm>
 #include <climits>
-#include <ctime>
 #include <vector>
 
+#include "core/cpu_time.h"
+
 namespace mtq::tasks {
-namespace {
-
-double ThreadSeconds() {
-  timespec t;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
-}
-
-}  // namespace
 
 EvalResult Evaluate(std::string_view name, PolicyKind kind, int episodes, uint64_t seed,
                     const TaskOptions& options, bool stop_on_success) {
@@ -98,10 +90,10 @@ BenchResult Bench(std::string_view name, int steps, int repeats) {
       mj_copyData(raw, m, task->data());
       const bool env_first = ((c0 / kChunk) + rep) % 2 == 0;
       for (int pass = 0; pass < 2; ++pass) {
-        const double t0 = ThreadSeconds();
+        const double t0 = ThreadCpuSeconds();
         if ((pass == 0) == env_first) {
           for (int i = c0; i < c1; ++i) task->Step(actions[i]);
-          env_min[c0 / kChunk] = std::min(env_min[c0 / kChunk], ThreadSeconds() - t0);
+          env_min[c0 / kChunk] = std::min(env_min[c0 / kChunk], ThreadCpuSeconds() - t0);
         } else {
           for (int i = c0; i < c1; ++i) {
             const mjtNum* c = &controls[5 * i];
@@ -112,7 +104,7 @@ BenchResult Bench(std::string_view name, int steps, int repeats) {
             raw->ctrl[1] = c[4];
             for (int k = 0; k < kFrameSkip; ++k) mj_step(m, raw);
           }
-          raw_min[c0 / kChunk] = std::min(raw_min[c0 / kChunk], ThreadSeconds() - t0);
+          raw_min[c0 / kChunk] = std::min(raw_min[c0 / kChunk], ThreadCpuSeconds() - t0);
           contacts += raw->ncon;
         }
       }

@@ -1,7 +1,6 @@
 #include "core/nn/gemm.h"
 
 #include <dlfcn.h>
-#include <time.h>
 
 #include <algorithm>
 #include <atomic>
@@ -12,6 +11,8 @@
 #include <stdexcept>
 
 #include <Eigen/Core>
+
+#include "core/cpu_time.h"
 
 namespace mtq::nn {
 namespace {
@@ -155,16 +156,6 @@ void Gemm(bool trans_a, bool trans_b, int m, int n, int k, const float* a, int l
           int ldb, float beta, float* c, int ldc) {
   GemmOn(CurrentGemmBackend(), trans_a, trans_b, m, n, k, a, lda, b, ldb, beta, c, ldc);
 }
-
-namespace {
-
-double ThreadCpuSeconds() {
-  timespec t{};
-  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
-
-}  // namespace
 
 GemmChoice FastestGemm(const std::vector<std::vector<int>>& mlps, int batch, int rounds,
                        double seconds_per_round) {

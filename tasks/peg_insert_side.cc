@@ -86,15 +86,13 @@ class PegInsertSide : public Task {
                                    {b[0] + 0.17, b[1] - 0.1, b[2] + 0.19});
     in_place = Hamacher(in_place, Hamacher(above, below));
 
-    // _gripper_caging_reward(obj_radius 0.0075, pad threshold 0.03, xz 0.005, high density)
+    // _gripper_caging_reward(obj_radius 0.0075, pad threshold 0.03, high density)
     auto pad_caging = [&](const Vec3& pad) {
       const double margin = std::abs(std::abs(pad[1] - obj_init_[1]) - 0.03);
       return Tolerance(std::abs(pad[1] - obj_[1]), 0.0075, 0.03, margin);
     };
     const double y_caging = Hamacher(pad_caging(LeftPad()), pad_caging(RightPad()));
-    double grasped = CagedGrasp(
-        y_caging, std::hypot(tcp_[0] - obj_[0], tcp_[2] - obj_[2]),
-        std::hypot(obj_init_[0] - tcp_init_[0], obj_init_[2] - tcp_init_[2]), 0.005, a[3]);
+    double grasped = CagedGrasp(y_caging, a[3]);
     const bool lifted =
         Dist(obj_, tcp_) < 0.08 && GripperOpening() > 0 && obj_[2] - 0.01 > obj_init_[2];
     if (lifted) grasped = 1;

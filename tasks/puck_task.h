@@ -53,15 +53,6 @@ class PuckTask : public Task {
     q[3] = 1, q[4] = q[5] = q[6] = 0;
   }
 
-  // The second half of Meta-World's _gripper_caging_reward (obj_radius 0.015,
-  // xz_thresh 0.005, high density), given the task's own y caging: the TCP
-  // over the puck in x-z, gripping once caged, averaged with the caging.
-  double CagedGrasp(double y_caging, float grip_action) const {
-    return reward::CagedGrasp(y_caging, std::hypot(tcp_[0] - obj_[0], tcp_[2] - obj_[2]),
-                              std::hypot(obj_init_[0] - tcp_init_[0], obj_init_[2] - tcp_init_[2]),
-                              0.005, grip_action);
-  }
-
  private:
   int obj_qpos_;
 };

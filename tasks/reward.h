@@ -33,18 +33,6 @@ inline double Hamacher(double a, double b) {
 
 inline double Clip(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
 
-// The second half of Meta-World's _gripper_caging_reward (high density),
-// given the task's own y caging: the TCP over the object in x-z (within
-// xz_thresh; margin the episode start's x-z distance less the threshold),
-// gripping once caged, averaged with the caging.
-inline double CagedGrasp(double y_caging, double xz_dist, double xz_start_dist, double xz_thresh,
-                         double grip_action) {
-  const double xz_caging = Tolerance(xz_dist, 0, xz_thresh, xz_start_dist - xz_thresh);
-  const double caging = Hamacher(y_caging, xz_caging);
-  const double gripping = caging > 0.97 ? Clip(grip_action, 0, 1) : 0.0;
-  return (Hamacher(caging, gripping) + caging) / 2;
-}
-
 }  // namespace mtq::tasks::reward
 
 #endif  // MTQ_TASKS_REWARD_H_

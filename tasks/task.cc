@@ -7,6 +7,8 @@
 #include <cstdlib>
 #include <stdexcept>
 
+#include "tasks/reward.h"
+
 namespace mtq::tasks {
 namespace {
 
@@ -126,6 +128,16 @@ int Task::JointQposAdr(const char* name) const {
 Vec3 Task::SitePos(int site) const {
   const mjtNum* p = data_->site_xpos + 3 * site;
   return {p[0], p[1], p[2]};
+}
+
+double Task::CagedGrasp(double y_caging, float grip_action) const {
+  constexpr double kXzThresh = 0.005;
+  const double xz_start = std::hypot(obj_init_[0] - tcp_init_[0], obj_init_[2] - tcp_init_[2]);
+  const double xz_caging = reward::Tolerance(std::hypot(tcp_[0] - obj_[0], tcp_[2] - obj_[2]), 0,
+                                             kXzThresh, xz_start - kXzThresh);
+  const double caging = reward::Hamacher(y_caging, xz_caging);
+  const double gripping = caging > 0.97 ? reward::Clip(grip_action, 0, 1) : 0.0;
+  return (reward::Hamacher(caging, gripping) + caging) / 2;
 }
 
 void Task::SetGoalMarker(const Vec3& goal) {

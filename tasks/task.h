@@ -175,6 +175,11 @@ class Task {
   Vec3 LeftPad() const { return SitePos(left_pad_); }
   Vec3 RightPad() const { return SitePos(right_pad_); }
   double GripperOpening() const { return obs_[3]; }
+  // The second half of Meta-World's _gripper_caging_reward (xz_thresh 0.005,
+  // high density), given the task's own y caging: the TCP over the object in
+  // x-z (margin: the episode start's x-z distance less the threshold),
+  // gripping once caged, averaged with the caging.
+  double CagedGrasp(double y_caging, float grip_action) const;
   void SetGoalMarker(const Vec3& goal);
 
   // State the rewards read; tcp_ and obj_ are refreshed every step.

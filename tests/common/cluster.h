@@ -100,6 +100,21 @@ discriminator { batch_size: 32 min_online: 32 hidden: 16 max_updates_per_s: )" +
 )";
 }
 
+// What follows a hand-written cluster { } of reach actors: tiny networks,
+// the replay's `limiter` (samples_per_insert, error_buffer) and the learner's
+// checkpoint interval.
+inline std::string TinyReachTraining(const std::string& limiter, int checkpoint_every_updates) {
+  return R"(
+env { tasks: "reach" }
+sac { num_tasks: 8 batch_size: 32 hidden: 32 }
+replay { min_size_to_sample: 200 )" +
+         limiter + R"( flush_interval_ms: 50 }
+learner { publish_every_updates: 10 checkpoint_every_updates: )" +
+         std::to_string(checkpoint_every_updates) + R"( prefetch_batches: 2 }
+actor { transitions_per_message: 20 eval_every_episodes: 0 }
+)";
+}
+
 // replay + learner + one reach actor, tiny networks; `replay` and `actor` are
 // the bodies of those sections.
 inline std::string ReplayLearnerActor(const std::string& replay, const std::string& actor) {

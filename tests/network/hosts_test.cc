@@ -67,13 +67,7 @@ class HostsTest : public ClusterTest {
   process { role: "learner" host: "a" }
   process { role: "actor" id: 0 host: "b" }
   process { role: "actor" id: 1 host: "c" }
-}
-env { tasks: "reach" }
-sac { num_tasks: 8 batch_size: 32 hidden: 32 }
-replay { min_size_to_sample: 200 samples_per_insert: 1 error_buffer: 2000 flush_interval_ms: 50 }
-learner { publish_every_updates: 10 checkpoint_every_updates: 100000 prefetch_batches: 2 }
-actor { transitions_per_message: 20 eval_every_episodes: 0 }
-)";
+})" + TinyReachTraining("samples_per_insert: 1 error_buffer: 2000", 100000);
   }
   // Both actors' transitions stored, the policy at both, seen from host c.
   void ExpectTraining(const std::string& why) {

@@ -57,13 +57,9 @@ class ResilienceTest : public ClusterTest {};
 
 // The sections after the layout of the churn and two-host tests: a reach
 // actor paced by a light limiter, a learner publishing often.
-constexpr char kReachTraining[] = R"(
-env { tasks: "reach" }
-sac { num_tasks: 8 batch_size: 32 hidden: 32 }
-replay { min_size_to_sample: 200 samples_per_insert: 16 error_buffer: 4000 flush_interval_ms: 50 }
-actor { transitions_per_message: 20 eval_every_episodes: 0 }
-learner { publish_every_updates: 10 checkpoint_every_updates: 1000 prefetch_batches: 2 }
-)";
+std::string ReachTraining() {
+  return TinyReachTraining("samples_per_insert: 16 error_buffer: 4000", 1000);
+}
 
 // SIGKILL and wait until the process is gone.
 void KillNow(int64_t pid) {
@@ -358,7 +354,7 @@ actor { transitions_per_message: 20 eval_every_episodes: 0 }
 }
 
 TEST_F(ResilienceTest, SecondActorGetsTheCurrentPolicyAtOnce) {
-  std::string training = kReachTraining;
+  std::string training = ReachTraining();
   const std::string every = "publish_every_updates: 10 ";
   training.replace(training.find(every), every.size(), "publish_every_updates: 1000000 ");
   WriteConfig("res-churn", 12, R"(cluster {
@@ -462,7 +458,7 @@ TEST_F(ResilienceTest, LaunchersOnTwoHostsFormOneCluster) {
   process { role: "learner" host: "hub" }
   process { role: "actor" id: 0 host: "edge" }
   process { role: "actor" id: 1 host: "edge" }
-})" + std::string(kReachTraining));
+})" + ReachTraining());
   auto [rc, out] = Mtq("up " + config_ + " --detach --host nowhere");
   EXPECT_EQ(rc, 2) << out;
   EXPECT_NE(out.find("no process has host \"nowhere\" (hosts: edge, hub)"), std::string::npos)

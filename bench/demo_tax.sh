@@ -8,8 +8,7 @@
 #   bench/demo_tax.sh [BUILD_DIR=build] [ROUNDS=3] [UPDATES=3000] [PROFILES ...]
 #
 # PROFILES default to deploy/dds_profiles.xml. Per cluster it prints the
-# learner's rate (updates / the summed time of its 100-update metrics windows,
-# the first excluded) and each process's CPU seconds over the run (utime +
+# learner's rate (bench/learner_rate.py) and each process's CPU seconds over the run (utime +
 # stime from /proc, user and kernel apart), then ratios of medians and bests.
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
@@ -48,17 +47,17 @@ cluster() {  # round, profiles index
     [ -f "$m" ] && [ "$(tail -n 1 "$m" | python3 -c 'import json,sys; print(json.loads(sys.stdin.read() or "{}").get("update_step", 0))' 2>/dev/null || echo 0)" -ge "$UPDATES" ] && break
     sleep 0.25
   done
-  python3 - "$run" <<'PY'
+  local rate
+  read -r rate _ _ <<< "$(python3 "$ROOT/bench/learner_rate.py" "$m")"
+  python3 - "$run" "$rate" <<'PY'
 import json, os, sys
-run = sys.argv[1]
+run, rate = sys.argv[1], float(sys.argv[2])
 state = json.load(open(os.path.join(run, "cluster.json")))
 tick = os.sysconf("SC_CLK_TCK")
 cpu = {}
 for p in state["processes"]:
     f = open("/proc/%d/stat" % p["pid"]).read().rsplit(")", 1)[1].split()
     cpu["%s:%d" % (p["role"], p["id"])] = (int(f[11]) / tick, int(f[12]) / tick)
-rows = [json.loads(l) for l in open(os.path.join(run, "metrics", "learner-0.jsonl")) if l.strip()][1:]
-rate = 100 * len(rows) / sum(100.0 / r["updates_per_s"] for r in rows)
 print(json.dumps({"rate": round(rate, 2), "cpu_user_kernel_s": cpu}))
 PY
   MTQ_BIN="$BIN" "$ROOT/launch/mtq" down --run-dir "$run" >/dev/null

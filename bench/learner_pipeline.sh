@@ -95,16 +95,7 @@ EOF
   if [ "$variant" = monitor ]; then tmux kill-session -t "$session" 2>/dev/null || true; fi
   kill "$lp" "$rp"; wait "$lp" "$rp" 2>/dev/null || true
   PIDS=()
-  python3 - "$m" <<'EOF'
-import json, sys
-rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
-rows = rows[1:]  # first window: startup and discovery
-# Each record's updates_per_s covers the 100 updates since the previous one
-# (the "t" field is too coarse to time with): total time = sum of 100 / rate.
-n = 100 * len(rows)
-secs = sum(100.0 / r["updates_per_s"] for r in rows)
-print("%.2f %d %d" % (n / secs, rows[-1]["sample_waits"] - rows[0]["sample_waits"], n))
-EOF
+  python3 "$ROOT/bench/learner_rate.py" "$m"
 }
 
 if [ "${OBSERVERS:-0}" = 1 ]; then

@@ -19,7 +19,7 @@ constexpr double kPi = 3.14159265358979323846;
 // expert's hook point (between the bar and the door, beside the stem) in the
 // door's frame (x along the closed door, y out of the safe).
 constexpr double kHingeX = -0.185, kHingeY = -0.1;
-constexpr double kHandleX = 0.38, kHandleY = -0.12;
+constexpr double kHandleX = 0.38, kHandleY = -0.12, kHandleHalfLength = 0.065;
 constexpr double kHookX = 0.355, kHookY = -0.075;
 // Meta-World: target = obj_init_pos + (-0.3, -0.45, 0).
 constexpr double kTargetX = -0.3, kTargetY = -0.45;
@@ -56,7 +56,8 @@ class DoorOpen : public Task {
   // The closed door's handle bar at least 8 cm from where the TCP starts.
   bool LayoutFits(const Layout& l) const override {
     const double y = l.object[1] + kHingeY + kHandleY;
-    const double x0 = l.object[0] + kHingeX + 0.315, x1 = l.object[0] + kHingeX + 0.445;
+    const double x0 = l.object[0] + kHingeX + kHandleX - kHandleHalfLength;
+    const double x1 = l.object[0] + kHingeX + kHandleX + kHandleHalfLength;
     const double hx = spec().hand_init[0], hy = spec().hand_init[1];
     const double dx = hx < x0 ? x0 - hx : (hx > x1 ? hx - x1 : 0);
     return std::hypot(dx, hy - y) >= 0.08;

@@ -27,20 +27,13 @@
       <site name="pegGrasp" pos="0.03 0 0.01"/>
     </body>
     <body name="box" pos="-0.33 0.6 0">
-      <geom class="block" type="box" pos="0 0 0.195" size="0.1 0.09 0.005"
-            rgba="0.6 0.45 0.3 1"/>
-      <geom class="block" type="box" pos="0 0 0.05" size="0.096 0.09 0.05"
-            rgba="0.6 0.45 0.3 1"/>
-      <geom class="block" type="box" pos="0 -0.06 0.13" size="0.096 0.03 0.03"
-            rgba="0.6 0.45 0.3 1"/>
-      <geom class="block" type="box" pos="0 0.06 0.13" size="0.096 0.03 0.03"
-            rgba="0.6 0.45 0.3 1"/>
-      <geom class="block" type="box" pos="0 0 0.175" size="0.096 0.09 0.015"
-            rgba="0.6 0.45 0.3 1"/>
-      <geom class="block" type="box" pos="0 0.095 0.1" size="0.1 0.005 0.1"
-            rgba="0.6 0.45 0.3 1"/>
-      <geom class="block" type="box" pos="0 -0.095 0.1" size="0.1 0.005 0.1"
-            rgba="0.6 0.45 0.3 1"/>
+      <geom class="block" type="box" pos="0 0 0.195" size="0.1 0.09 0.005"/>
+      <geom class="block" type="box" pos="0 0 0.05" size="0.096 0.09 0.05"/>
+      <geom class="block" type="box" pos="0 -0.06 0.13" size="0.096 0.03 0.03"/>
+      <geom class="block" type="box" pos="0 0.06 0.13" size="0.096 0.03 0.03"/>
+      <geom class="block" type="box" pos="0 0 0.175" size="0.096 0.09 0.015"/>
+      <geom class="block" type="box" pos="0 0.095 0.1" size="0.1 0.005 0.1"/>
+      <geom class="block" type="box" pos="0 -0.095 0.1" size="0.1 0.005 0.1"/>
       <site name="hole" pos="0.096 0 0.13"/>
     </body>
     <site name="goal" pos="-0.3 0.6 0.13" size="0.01" group="2" rgba="0 0.8 0 0.4"/>

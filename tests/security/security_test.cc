@@ -25,7 +25,6 @@ namespace {
 
 using namespace std::chrono_literals;
 
-// What the replay server counted and dropped (its reader's and its store's).
 // As an actor does: a write that timed out on its full history (KEEP_ALL,
 // 8 samples, 1 s) is tried again rather than dropped.
 template <class Writer, class Sample>
@@ -34,6 +33,7 @@ void WriteUntilTaken(Writer& writer, Sample& sample) {
   }
 }
 
+// What the replay server counted and dropped (its reader's and its store's).
 int64_t ReplayDrops(const std::string& json) {
   return SumOf(json, "replay", "dropped") + SumOf(json, "replay", "store_dropped");
 }

@@ -3,18 +3,22 @@
 report.py --novelties OUT_DIR RUN_DIR...: one table and figure across runs of
 different novelties (launch/mtq single-life --novelty; bench/novelty_lives.sh).
 
-Reads only run files: RUN_DIR/results/lives.jsonl (one line per life, written
+Reads only run files: RUN_DIR/results/lives*.jsonl (one line per life, written
 by mtq-single-life) and, when present, RUN_DIR/metrics/learner-*.jsonl and
 actor-*.jsonl (pretraining curves). Writes RUN_DIR/report/:
   success_rate.png        success rate per task x method x masking
   steps_to_success.png    steps to success per task and method (median, IQR, points)
+  survival.png            fraction of lives succeeded against steps, per method
+                          and masking, with each method's success and its interval
   trajectories_<m>.png    end-effector paths, MT-SAC fine-tune vs MT-QWALE, top (x-y)
                           and side (x-z) view, per task, for masking m = off / on
   learning_curves.png     pretraining curves (only when metrics exist; a run without
                           lives gets these two alone: `launch/mtq report RUN --follow`)
   pretraining_curves.png  return and success per task against learner updates (the
                           actors' episodes; only when metrics exist)
-  summary.md              success / steps per task x method x masking
+  summary.md              success / steps per task x method x masking; statistics:
+                          Wilson intervals, MT-QWALE against fine-tune paired
+                          (McNemar, step ratios, Wilcoxon), bootstrap intervals
 With --novelties, OUT_DIR/:
   novelty_success.png     success rate per novelty and method
   novelty_summary.md      per novelty: success per method, the lives the frozen prior
@@ -31,7 +35,7 @@ import sys
 # The launcher's package (launch/mtqlib, beside this script): the key of a life
 # and the reading of JSON-lines files are the launcher's.
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from mtqlib import jsonl  # noqa: E402
+from mtqlib import jsonl, lifestats  # noqa: E402
 from mtqlib.lives import SEED_NOVELTY, life_key  # noqa: E402
 
 try:
@@ -52,15 +56,44 @@ COLORS = {"mt-qwale": "tab:blue", "mt-qwale-env-reward": "tab:cyan", "qwale-sing
 
 
 def load_lives(run):
-    """The rows of RUN/results/lives.jsonl, one per life (the last one when a
-    life has several; lines cut by an interruption are skipped)."""
+    """The rows of RUN/results/lives*.jsonl (lives.jsonl and the shards'
+    lives-I-of-N.jsonl), one per life: files in name order, the first row of a
+    life wins, as mtq-single-life's resume and `mtq merge-lives` keep it; lines
+    cut by an interruption are skipped. Sorted by life, so no order of the
+    rows can change a table."""
     lives = {}
-    path = os.path.join(run, "results", "lives.jsonl")
+    for path in sorted(glob.glob(os.path.join(run, "results", "lives*.jsonl"))):
+        for r in jsonl.rows(path):
+            lives.setdefault(life_key(r), r)
+    return [lives[k] for k in sorted(lives)]
+
+
+def hard_set(run):
+    """(header, {(task, seed, masking)}) of RUN/hard_lives.jsonl (the copy
+    `launch/mtq hard-lives` leaves), or None when the run has none."""
+    path = os.path.join(run, "hard_lives.jsonl")
     if not os.path.exists(path):
-        return []
-    for r in jsonl.rows(path):
-        lives[life_key(r)] = r  # last one wins
-    return list(lives.values())
+        return None
+    rows = list(jsonl.rows(path))
+    if not rows or rows[0].get("hard_lives") != 1:
+        sys.exit(f"{path}: no hard-life header")
+    return rows[0], {(r["task"], r["seed"], r["masking"]) for r in rows[1:]}
+
+
+def screen_section(header, lives_all):
+    """The screen: per task, the candidates the frozen prior ran and failed."""
+    lines = ["## The screen", "",
+             f"The frozen prior (`mt-sac-frozen`, prior {header['prior']}) over candidate "
+             f"layouts, {header['max_steps']} steps each, novelty {header['novelty']}: the "
+             "lives it fails are the hard set every method runs.", "",
+             "| task | candidates | frozen fails | share (95 % interval) |", "|---|---|---|---|"]
+    for t in ordered(header["screened"], TASK_ORDER):
+        n, k = header["screened"][t], header["failed"].get(t, 0)
+        lo, hi = lifestats.wilson(k, n)
+        lines.append(f"| {t} | {n} | {k} | {k / n:.2f} [{lo:.2f}, {hi:.2f}] |")
+    n, k = sum(header["screened"].values()), sum(header["failed"].values())
+    lines.append(f"| **all** | {n} | {k} | {k / n:.2f} |")
+    return "\n".join(lines) + "\n\n"
 
 
 def ordered(values, order):
@@ -312,6 +345,102 @@ def summary(lives, run):
     return "\n".join(lines) + "\n"
 
 
+def interval(lo, hi, fmt="{:.2f}"):
+    return "[" + fmt.format(lo) + ", " + fmt.format(hi) + "]"
+
+
+def statistics_section(lives):
+    """Success with Wilson 95 % intervals per task and overall; MT-QWALE (and
+    each other learner) against fine-tune, paired on the same lives: wins,
+    exact McNemar p, the step ratio on lives both solve (median, bootstrap
+    interval, Wilcoxon signed-rank p); steps to success with bootstrap
+    intervals of the median."""
+    tasks, methods, maskings = groups(lives)
+    setups = sorted({(r.get("max_steps"), r.get("reward_scale"), r.get("prior")) for r in lives},
+                    key=str)
+    lines = ["## Statistics", "",
+             "Rows made at (step budget, reward scale of every learner, prior): " +
+             "; ".join(f"{a}, {b}, {c}" for a, b, c in setups) + ".", "",
+             "Success with its Wilson 95 % interval; steps to success over the lives that "
+             "succeeded, median with a bootstrap 95 % interval.", "",
+             "| masking | task | method | lives | success | 95 % interval | median steps | "
+             "its 95 % interval |", "|---|---|---|---|---|---|---|---|"]
+    for k in maskings:
+        for t in tasks + ["all"]:
+            for m in methods:
+                rows = select(lives, method=m, masking=k) if t == "all" else \
+                    select(lives, task=t, method=m, masking=k)
+                if not rows:
+                    continue
+                ok = [r["steps"] for r in rows if r["success"]]
+                lo, hi = lifestats.wilson(len(ok), len(rows))
+                med = f"{statistics.median(ok):.0f}" if ok else "—"
+                ci = interval(*lifestats.bootstrap_median(ok), fmt="{:.0f}") if ok else "—"
+                name = "**all**" if t == "all" else t
+                lines.append(f"| {k} | {name} | {m} | {len(rows)} | {len(ok) / len(rows):.2f} | "
+                             f"{interval(lo, hi)} | {med} | {ci} |")
+    base = "mt-sac-finetune"
+    others = [m for m in methods if m not in (base, "mt-sac-frozen")]
+    if base in methods and others:
+        lines += ["", f"Paired against {base}, on the lives both ran: *wins* are lives only "
+                  "one of the two solved (exact McNemar p on them); the step ratio "
+                  f"(method / {base}) is over the lives both solved (median, bootstrap 95 % "
+                  "interval, Wilcoxon signed-rank p on the log ratios).", "",
+                  "| masking | task | method | paired lives | success (method · fine-tune) | "
+                  "wins · losses | McNemar p | both solved | median step ratio | its 95 % "
+                  "interval | Wilcoxon p |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+        for k in maskings:
+            for t in tasks + ["all"]:
+                rows = select(lives, masking=k) if t == "all" else select(lives, task=t, masking=k)
+                for m in others:
+                    c = lifestats.comparison(rows, m, base)
+                    if not c["lives"]:
+                        continue
+                    n = c["lives"]
+                    ratio = f"{c['median_ratio']:.2f}" if "median_ratio" in c else "—"
+                    ci = interval(*c["ratio_ci"]) if "ratio_ci" in c else "—"
+                    pw = f"{c['p_wilcoxon']:.3g}" if "p_wilcoxon" in c else "—"
+                    name = "**all**" if t == "all" else t
+                    lines.append(f"| {k} | {name} | {m} | {n} | {c['success_a'] / n:.2f} · "
+                                 f"{c['success_b'] / n:.2f} | {c['wins_a']} · {c['wins_b']} | "
+                                 f"{c['p_mcnemar']:.3g} | {c['both_solved']} | {ratio} | {ci} | "
+                                 f"{pw} |")
+    return "\n".join(lines) + "\n"
+
+
+def survival_figure(lives, out):
+    """Fraction of lives succeeded against steps, per method (one panel per
+    masking): the figure single-life work shows; a life that never succeeds
+    keeps its curve below 1 at every step."""
+    _, methods, maskings = groups(lives)
+    fig, axes = plt.subplots(1, len(maskings), figsize=(6.5 * len(maskings), 4.2), squeeze=False)
+    budget = max(r.get("max_steps") or r["steps"] for r in lives)
+    grid = sorted({int(round(10 ** (i / 50))) for i in range(0, 50 * 6 + 1)
+                   if 10 ** (i / 50) <= budget} | {budget})
+    for ax, k in zip(axes[0], maskings):
+        for m in methods:
+            rows = select(lives, method=m, masking=k)
+            if not rows:
+                continue
+            ys = lifestats.survival(rows, grid)
+            lo, hi = lifestats.wilson(sum(r["success"] for r in rows), len(rows))
+            ax.step(grid, ys, where="post", color=COLORS.get(m), lw=1.6,
+                    label=f"{m}: {ys[-1]:.2f} [{lo:.2f}, {hi:.2f}] of {len(rows)}")
+        ax.set_xscale("log")
+        ax.set_xlim(1, budget)
+        ax.set_ylim(0, 1.02)
+        ax.set_xlabel("env steps into the life")
+        ax.set_ylabel("fraction of lives succeeded")
+        ax.set_title(f"Lives succeeded by step (goal {'hidden' if k == 'on' else 'visible'})",
+                     fontsize=10)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper left", title="method: success [95 % interval] of lives",
+                  title_fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
 def novelty_of(row):
     return row.get("novelty", SEED_NOVELTY)
 
@@ -405,6 +534,12 @@ def main():
         sys.exit(__doc__)
     run = sys.argv[1]
     lives = load_lives(run)
+    hard = hard_set(run)
+    screened = ""
+    if hard is not None:
+        # The tables are of the hard lives alone; the screen's other rows are its own table.
+        screened = screen_section(hard[0], lives)
+        lives = [r for r in lives if lifestats.life_of(r) in hard[1]]
     out = os.path.join(run, "report")
     if not lives:
         # A training run (no single lives yet): its curves alone.
@@ -418,12 +553,13 @@ def main():
     os.makedirs(out, exist_ok=True)
     success_rate_figure(lives, os.path.join(out, "success_rate.png"))
     steps_figure(lives, os.path.join(out, "steps_to_success.png"))
+    survival_figure(lives, os.path.join(out, "survival.png"))
     for k in groups(lives)[2]:
         trajectory_figure(lives, k, os.path.join(out, f"trajectories_{k}.png"))
     learning_curves_figure(run, os.path.join(out, "learning_curves.png"))
     pretraining_curves_figure(run, os.path.join(out, "pretraining_curves.png"))
     with open(os.path.join(out, "summary.md"), "w") as f:
-        f.write(summary(lives, run))
+        f.write(summary(lives, run) + "\n" + screened + statistics_section(lives))
     print(f"report: {out}")
     for name in sorted(os.listdir(out)):
         print("  " + name)

@@ -13,8 +13,11 @@ std::vector<TaskEval> EvaluatePolicy(rl::Policy& policy, const std::vector<std::
                                      bool deterministic) {
   std::vector<TaskEval> rows;
   std::mt19937_64 rng(seed);
+  // Evaluations never see a life's layout (tasks::LayoutStream).
+  tasks::TaskOptions eval_options = options;
+  eval_options.stream = tasks::LayoutStream::kEvaluation;
   for (const std::string& name : names) {
-    auto task = tasks::MakeTask(name, options);
+    auto task = tasks::MakeTask(name, eval_options);
     TaskEval row;
     row.task = name;
     double steps_sum = 0;

@@ -120,6 +120,16 @@ SacConfig WithArchitectureOf(const mtq::ckpt::Checkpoint& c, SacConfig base) {
   return base;
 }
 
+float TrainedRewardScale(const mtq::ckpt::Checkpoint& c) {
+  auto it = c.meta().find("sac.config");
+  if (it == c.meta().end()) return SacConfig().reward_scale();
+  SacConfig written;
+  if (!google::protobuf::TextFormat::ParseFromString(it->second, &written))
+    throw std::runtime_error("checkpoint: unreadable sac.config");
+  if (written.version() == SacConfig::V1 && !written.has_reward_scale()) return 2.f;
+  return written.reward_scale();
+}
+
 // --- MtSac --------------------------------------------------------------------
 MtSac::MtSac(const SacConfig& cfg, uint64_t seed)
     : cfg_(cfg),

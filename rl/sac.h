@@ -90,6 +90,9 @@ struct UpdateStats {
 // have to repeat how the prior was built.
 mtq::config::SacConfig WithArchitectureOf(const mtq::ckpt::Checkpoint& c,
                                           mtq::config::SacConfig base);
+// The reward scale the checkpoint's critic was trained at (its sac.config:
+// reward_scale, SAC v1's default of 2 when unset; 1 with no sac.config).
+float TrainedRewardScale(const mtq::ckpt::Checkpoint& c);
 
 // What the actor step optimises.
 enum class ActorObjective {

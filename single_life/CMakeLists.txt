@@ -3,7 +3,7 @@
 # so the same seed gives the same life), the per-life cluster configs of the
 # distributed mode, and that mode's acting process (mtq-life-actor). The
 # result row is storage/life_result.h.
-add_library(mtq_single_life STATIC life.cc distributed.cc life_actor.cc)
+add_library(mtq_single_life STATIC life.cc distributed.cc life_actor.cc protocol.cc)
 mtq_target_defaults(mtq_single_life)
 target_link_libraries(mtq_single_life PUBLIC mtq_tasks mtq_rl mtq_storage mtq_acting mtq_core)
 

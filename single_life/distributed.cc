@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "rl/sac.h"
+#include "single_life/life.h"
 #include "tasks/task.h"
 
 namespace mtq::single_life {
@@ -69,7 +70,13 @@ mtq::config::RunConfig DistributedLifeConfig(const mtq::config::RunConfig& base,
   c.mutable_single_life()->add_methods(method);
   c.mutable_single_life()->set_trial_seed(seed);
   c.mutable_single_life()->set_prior_dir(prior_dir);
-  // The learner relabels as the method and single_life.add_env_reward say (rl::EnvRewardOf).
+  // The learner relabels as the method and single_life.add_env_reward say (rl::EnvRewardOf),
+  // at the prior's reward scale, as fine-tune's SAC scales r_env.
+  if (prior_checkpoint != nullptr) {
+    const float scale = LifeRewardScale(sl, *prior_checkpoint);
+    c.mutable_single_life()->set_reward_scale(scale);
+    c.mutable_sac()->set_reward_scale(scale);
+  }
 
   auto* r = c.mutable_replay();
   r->set_prior_dataset(dataset);

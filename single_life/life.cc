@@ -5,11 +5,13 @@
 #include <climits>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <random>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 
+#include "core/crc32.h"
 #include "core/json.h"
 #include "rl/checkpointer.h"
 #include "rl/qwale.h"
@@ -100,7 +102,30 @@ Prior LoadPrior(const std::string& dir) {
   const bool has_range = storage::PriorQRange(d.meta, &p.q_min, &p.q_max);  // else [0, 1]
   p.has_q = has_column && has_range;
   p.checkpoint = mtq::rl::Checkpointer::Read(ckpt);
+  uint32_t crc = 0;
+  for (const std::string& path : {ckpt, data}) {
+    std::ifstream in(path, std::ios::binary);
+    std::vector<char> chunk(1 << 20);
+    while (in.read(chunk.data(), static_cast<std::streamsize>(chunk.size())) || in.gcount() > 0)
+      crc = Crc32(chunk.data(), static_cast<size_t>(in.gcount()), crc);
+    if (in.bad()) throw std::runtime_error("cannot read " + path);
+  }
+  char hex[9];
+  std::snprintf(hex, sizeof hex, "%08x", crc);
+  p.checksum = hex;
   return p;
+}
+
+float LifeRewardScale(const mtq::config::SingleLifeConfig& sl, const mtq::ckpt::Checkpoint& prior) {
+  const float trained = mtq::rl::TrainedRewardScale(prior);
+  if (sl.has_reward_scale() && sl.reward_scale() != trained)
+    throw std::invalid_argument(
+        "single_life.reward_scale " + std::to_string(sl.reward_scale()) +
+        " is not the prior's (its critic was trained at sac.reward_scale " +
+        std::to_string(trained) +
+        "): every learner of a life trains at its prior's scale; leave it unset, or "
+        "pretrain at this scale");
+  return trained;
 }
 
 MixedBuffer::MixedBuffer(const mtq::Batch& prior, int64_t prior_keep, int only_task,
@@ -190,10 +215,18 @@ storage::LifeResult RunLife(const LifeOptions& o) {
   task->Reset(o.seed);
 
   storage::LifeResult res = storage::BeginLife(*task, o.method, o.mask_goal, o.seed, sl.novelty());
+  const float reward_scale = LifeRewardScale(sl, o.prior->checkpoint);
+  res.reward_scale = reward_scale;
+  res.reward = storage::RewardName(o.method, sl.add_env_reward());
+  res.max_steps = sl.max_steps();
+  res.prior = o.prior->checksum;
 
   const mtq::config::SacConfig sac_cfg =
       mtq::rl::WithArchitectureOf(o.prior->checkpoint, cfg.sac());
-  mtq::rl::MtSac sac(qwale ? mtq::rl::SacConfigForRelabelledRewards(sac_cfg) : sac_cfg,
+  // QWALE's rewards come scaled from RelabelRewards; fine-tune's SAC scales r_env itself.
+  mtq::config::SacConfig learner_cfg = sac_cfg;
+  learner_cfg.set_reward_scale(reward_scale);
+  mtq::rl::MtSac sac(qwale ? mtq::rl::SacConfigForRelabelledRewards(sac_cfg) : learner_cfg,
                      o.seed * 2 + 1);
   sac.Load(o.prior->checkpoint);
   mtq::rl::Policy policy = mtq::rl::Policy::FromParams(sac.ExportPolicy());
@@ -292,7 +325,7 @@ storage::LifeResult RunLife(const LifeOptions& o) {
           buffer.SampleOwnShare(batch, own_share, &sample_rng, &sac_batch);
         else
           buffer.Sample(batch, &sample_rng, &sac_batch);
-        if (qwale) disc->RelabelRewards(&sac_batch, sl.reward_scale(), env_reward);
+        if (qwale) disc->RelabelRewards(&sac_batch, reward_scale, env_reward);
         float sum = 0;
         for (float x : sac_batch.reward) sum += x;
         res.mean_train_reward = sum / std::max(1, sac_batch.size);

@@ -51,9 +51,18 @@ struct Prior {
   // The file had prior_q and its range (an mtq-prior export). Without them
   // the weights exp(q - b) are meaningless: the QWALE methods refuse it.
   bool has_q = false;
+  // CRC-32 of checkpoint.bin then prior.mtqd, 8 hex digits: which prior a
+  // result row or a hard-life file belongs to.
+  std::string checksum;
 };
 // Reads <dir>/prior.mtqd and <dir>/checkpoint.bin. Throws std::runtime_error.
 Prior LoadPrior(const std::string& dir);
+
+// The reward scale of every learner of a life: the one the prior's critic
+// was trained at (rl::TrainedRewardScale), so that MT-QWALE and fine-tune
+// start from critics at the scale of their targets. single_life.reward_scale,
+// when set, must equal it (std::invalid_argument naming both otherwise).
+float LifeRewardScale(const mtq::config::SingleLifeConfig& sl, const mtq::ckpt::Checkpoint& prior);
 
 // A life's task options, lockstep and distributed alike: cfg.env around the
 // nominal layout, objects moved within env.novelty_radius (the seed's 0.3 m

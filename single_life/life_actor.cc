@@ -98,6 +98,10 @@ int LifeActorService::Run() {
   task_->Reset(sl.trial_seed());
   storage::LifeResult res = storage::BeginLife(*task_, sl.methods(0), cfg.env().mask_goal(),
                                                sl.trial_seed(), sl.novelty());
+  // DistributedLifeConfig set the prior's scale; the learner trains at it.
+  res.reward_scale = sl.reward_scale();
+  res.reward = storage::RewardName(sl.methods(0), sl.add_env_reward());
+  res.max_steps = sl.max_steps();
   const uint32_t stride = std::max<uint32_t>(1, sl.trajectory_stride());
   spdlog::info(
       "single life: {} seed {} method {}, object at ({:.3f}, {:.3f}, {:.3f}), up to {} steps",

@@ -2,17 +2,24 @@
 //   mtq-single-life --config deploy/configs/single_life.pbtxt --run-dir RUN
 //       [--masking both|on|off] [--tasks a,b] [--trials N] [--max-steps N]
 //       [--methods mt-qwale,mt-sac-finetune] [--prior-dir DIR] [--novelty SPEC]
-//       [--plan-distributed]
-// Runs tasks x trials x methods x maskings, one life each, and appends one JSON
-// line per life to RUN/results/lives.jsonl. Resumable: lives already in the
-// file (task, method, masking, seed) are skipped.
+//       [--plan-distributed] [--shard I/N] [--screen [--hard-lives FILE]]
+//       [--lives FILE [--per-task K]]
+// Runs the protocol's lives (single_life/protocol.h: tasks x trials x
+// maskings, or the hard lives of a screen) x methods, one life each, and
+// appends one JSON line per life to RUN/results/lives.jsonl (a shard's to
+// lives-I-of-N.jsonl). Resumable: lives already in any of the run's rows
+// files are skipped. --screen runs the frozen prior alone and, once every
+// candidate has its row, writes the lives it failed to a hard-life file.
 // --plan-distributed runs nothing: for each pending life it writes the cluster
 // config of the distributed mode to RUN/lives/<life>/life.pbtxt and prints one
 // JSON line {key, config, run_dir}; `launch/mtq single-life --distributed`
 // starts those clusters one after another.
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -23,6 +30,7 @@
 #include "google/protobuf/text_format.h"
 #include "single_life/distributed.h"
 #include "single_life/life.h"
+#include "single_life/protocol.h"
 #include "tasks/novelty.h"
 #include "tasks/task.h"
 
@@ -43,8 +51,9 @@ int main(int argc, char** argv) {
   namespace fs = std::filesystem;
   namespace sl = mtq::single_life;
   std::string masking = "both", tasks_flag, methods_flag, prior_dir_flag, novelty_flag;
-  int64_t trials = 0, max_steps = 0;
-  bool plan_distributed = false;
+  std::string shard_flag, lives_flag, hard_lives_flag;
+  int64_t trials = 0, max_steps = 0, per_task = 0, progress_every = 10000;
+  bool plan_distributed = false, screen = false;
   return mtq::RunProcess(
       argc, argv, "single-life", "Single-life experiments (in-process, lockstep).",
       [&](mtq::ProcessContext& ctx) {
@@ -93,7 +102,15 @@ int main(int argc, char** argv) {
         else if (masking == "on")
           maskings = {true};
         else
-          throw std::invalid_argument("--masking must be both, on or off");
+          throw mtq::FlagError("--masking must be both, on or off");
+
+        int shard = 0, shards = 1;
+        if (!shard_flag.empty() && !sl::ParseShard(shard_flag, &shard, &shards))
+          throw mtq::FlagError("--shard: '" + shard_flag + "' is not I/N with 0 <= I < N");
+        if (screen && (plan_distributed || !lives_flag.empty()))
+          throw mtq::FlagError(
+              "--screen runs the frozen prior over a grid: not with "
+              "--plan-distributed or --lives");
 
         std::string prior_dir = !prior_dir_flag.empty()    ? prior_dir_flag
                                 : slc->prior_dir().empty() ? "deploy/prior"
@@ -101,91 +118,150 @@ int main(int argc, char** argv) {
         prior_dir = mtq::ResolveRepoPath(prior_dir);
         spdlog::info("prior {}", prior_dir);
         const sl::Prior prior = sl::LoadPrior(prior_dir);
-        spdlog::info("prior: {} transitions, Q range [{}, {}], update {}", prior.data.size,
-                     prior.q_min, prior.q_max, prior.checkpoint.update_step());
+        spdlog::info("prior {}: {} transitions, Q range [{}, {}], update {}", prior.checksum,
+                     prior.data.size, prior.q_min, prior.q_max, prior.checkpoint.update_step());
 
+        std::vector<sl::LifeSpec> lives;
+        if (!lives_flag.empty()) {
+          // The hard lives of a screen: at its budget and novelty, of its prior.
+          const sl::HardLives hard = sl::ReadHardLives(lives_flag);
+          if (hard.prior != prior.checksum)
+            throw std::runtime_error(lives_flag + ": screened with prior " + hard.prior +
+                                     ", this prior (" + prior_dir + ") is " + prior.checksum);
+          if (max_steps > 0 && static_cast<uint64_t>(max_steps) != hard.max_steps)
+            throw mtq::FlagError("--max-steps " + std::to_string(max_steps) + ": " + lives_flag +
+                                 " was screened at " + std::to_string(hard.max_steps));
+          if (!novelty_flag.empty() && slc->novelty() != hard.novelty)
+            throw mtq::FlagError("--novelty " + slc->novelty() + ": " + lives_flag +
+                                 " was screened under " + hard.novelty);
+          slc->set_max_steps(hard.max_steps);
+          slc->set_novelty(hard.novelty);
+          const std::set<std::string> wanted(tasks.begin(), tasks.end());
+          for (const auto& l : sl::FirstPerTask(hard.lives, static_cast<int>(per_task)))
+            if ((tasks_flag.empty() || wanted.count(l.task)) &&
+                std::count(maskings.begin(), maskings.end(), l.mask_goal) > 0)
+              lives.push_back(l);
+          spdlog::info("{} hard lives of {} ({} steps, novelty {})", lives.size(), lives_flag,
+                       hard.max_steps, hard.novelty);
+        } else {
+          lives = sl::GridLives(tasks, slc->trials_per_task(), cfg.seed(), maskings);
+        }
+        if (screen) {
+          methods = {mtq::config::SingleLifeConfig::MT_SAC_FROZEN};
+          // A screen keeps the layout and the end of each life, not its path.
+          slc->set_trajectory_stride(static_cast<uint32_t>(
+              std::min<uint64_t>(slc->max_steps(), std::numeric_limits<uint32_t>::max())));
+        }
+
+        const sl::RowSetup setup{prior.checksum, slc->max_steps(),
+                                 sl::LifeRewardScale(*slc, prior.checkpoint)};
+        spdlog::info("every learner trains at reward scale {} (the prior's)", setup.reward_scale);
         const fs::path results = fs::path(ctx.run_dir()) / "results";
         fs::create_directories(results);
-        const fs::path file = results / "lives.jsonl";
-        std::set<std::string> done;
-        {
-          std::ifstream in(file);
-          std::string line;
-          while (std::getline(in, line)) {
-            const std::string key = mtq::storage::ResultKey(line);
-            if (!key.empty()) done.insert(key);
+        const fs::path file = results / sl::ResultFileName(shard, shards);
+        const std::map<std::string, std::string> done = sl::ReadResultRows(results);
+        sl::CheckRowsMatch(done, setup, results);
+
+        const std::vector<sl::LifeSpec> mine = sl::ShardOf(lives, shard, shards);
+        const size_t total = mine.size() * methods.size();
+        size_t index = 0, ran = 0, skipped = 0;
+        for (const sl::LifeSpec& life : mine) {
+          const std::string& t = life.task;
+          const uint64_t seed = life.seed;
+          const bool mask = life.mask_goal;
+          for (mtq::storage::Method m : methods) {
+            ++index;
+            if (mtq::StopRequested()) return 130;
+            const std::string key =
+                mtq::storage::ResultKey(t, m, mask, seed, slc->novelty(),
+                                        mtq::storage::RewardName(m, slc->add_env_reward()));
+            if (done.count(key)) {
+              ++skipped;
+              continue;
+            }
+            if (plan_distributed) {
+              if (!sl::RunsDistributed(m)) {  // the launcher runs it lockstep
+                std::cout << mtq::JsonText(
+                                 mtq::Json{{"lockstep_method", mtq::storage::MethodName(m)}})
+                          << std::endl;
+                ++skipped;
+                continue;
+              }
+              const fs::path dir = fs::path(ctx.run_dir()) / "lives" /
+                                   sl::LifeDirName(t, m, mask, seed, slc->novelty());
+              fs::create_directories(dir);
+              const auto life_cfg =
+                  sl::DistributedLifeConfig(cfg, t, m, mask, seed, prior_dir, &prior.checkpoint);
+              std::string text;
+              google::protobuf::TextFormat::PrintToString(life_cfg, &text);
+              std::ofstream life_file((dir / "life.pbtxt").string());
+              life_file << "# One distributed single life, written by mtq-single-life "
+                           "--plan-distributed.\n"
+                        << text;
+              life_file.close();
+              if (!life_file)
+                throw std::runtime_error("cannot write " + (dir / "life.pbtxt").string());
+              std::cout << mtq::JsonText(mtq::Json{{"key", key},
+                                                   {"config", (dir / "life.pbtxt").string()},
+                                                   {"run_dir", (dir / "run").string()}})
+                        << std::endl;
+              ++ran;
+              continue;
+            }
+            sl::LifeOptions o;
+            o.config = cfg;
+            o.task = t;
+            o.method = m;
+            o.mask_goal = mask;
+            o.seed = seed;
+            o.prior = &prior;
+            o.progress_every = progress_every > 0 ? static_cast<int>(progress_every) : 0;
+            o.progress = [&](uint64_t steps, uint64_t updates) {
+              spdlog::info("{}: {} steps, {} SAC updates", key, steps, updates);
+            };
+            const mtq::storage::LifeResult r = sl::RunLife(o);
+            const std::string error =
+                mtq::storage::AppendResultLine(file.string(), mtq::storage::ResultJson(r));
+            if (!error.empty()) throw std::runtime_error(error);
+            ++ran;
+            std::cout << "[" << index << "/" << total << "] " << t << " "
+                      << mtq::storage::MethodName(m) << " masking " << (mask ? "on" : "off")
+                      << " seed " << seed << ": "
+                      << (r.success ? "success after " + std::to_string(r.steps) + " steps"
+                                    : "no success in " + std::to_string(r.steps) + " steps")
+                      << " (" << r.wall_s << " s)" << std::endl;
           }
         }
-        const size_t total =
-            tasks.size() * slc->trials_per_task() * methods.size() * maskings.size();
-        size_t index = 0, ran = 0, skipped = 0;
-        for (const auto& t : tasks) {
-          for (uint32_t trial = 0; trial < slc->trials_per_task(); ++trial) {
-            // One seed per task x trial: every method and masking lives in the same layout.
-            const uint64_t seed = cfg.seed() * 100000 + trial;
-            for (bool mask : maskings) {
-              for (mtq::storage::Method m : methods) {
-                ++index;
-                if (mtq::StopRequested()) return 130;
-                const std::string key = mtq::storage::ResultKey(t, m, mask, seed, slc->novelty());
-                if (done.count(key)) {
-                  ++skipped;
-                  continue;
-                }
-                if (plan_distributed) {
-                  if (!sl::RunsDistributed(m)) {  // the launcher runs it lockstep
-                    std::cout << mtq::JsonText(
-                                     mtq::Json{{"lockstep_method", mtq::storage::MethodName(m)}})
-                              << std::endl;
-                    ++skipped;
-                    continue;
-                  }
-                  const fs::path dir = fs::path(ctx.run_dir()) / "lives" /
-                                       sl::LifeDirName(t, m, mask, seed, slc->novelty());
-                  fs::create_directories(dir);
-                  const auto life = sl::DistributedLifeConfig(cfg, t, m, mask, seed, prior_dir,
-                                                              &prior.checkpoint);
-                  std::string text;
-                  google::protobuf::TextFormat::PrintToString(life, &text);
-                  std::ofstream life_file((dir / "life.pbtxt").string());
-                  life_file << "# One distributed single life, written by mtq-single-life "
-                               "--plan-distributed.\n"
-                            << text;
-                  life_file.close();
-                  if (!life_file)
-                    throw std::runtime_error("cannot write " + (dir / "life.pbtxt").string());
-                  std::cout << mtq::JsonText(mtq::Json{{"key", key},
-                                                       {"config", (dir / "life.pbtxt").string()},
-                                                       {"run_dir", (dir / "run").string()}})
-                            << std::endl;
-                  ++ran;
-                  continue;
-                }
-                sl::LifeOptions o;
-                o.config = cfg;
-                o.task = t;
-                o.method = m;
-                o.mask_goal = mask;
-                o.seed = seed;
-                o.prior = &prior;
-                const mtq::storage::LifeResult r = sl::RunLife(o);
-                const std::string error =
-                    mtq::storage::AppendResultLine(file.string(), mtq::storage::ResultJson(r));
-                if (!error.empty()) throw std::runtime_error(error);
-                ++ran;
-                std::cout << "[" << index << "/" << total << "] " << t << " "
-                          << mtq::storage::MethodName(m) << " masking " << (mask ? "on" : "off")
-                          << " seed " << seed << ": "
-                          << (r.success ? "success after " + std::to_string(r.steps) + " steps"
-                                        : "no success in " + std::to_string(r.steps) + " steps")
-                          << " (" << r.wall_s << " s)" << std::endl;
-              }
-            }
+        if (screen) {
+          // Every shard's rows: the hard-life file needs all candidates.
+          const auto rows = sl::ReadResultRows(results);
+          size_t have = 0;
+          for (const auto& l : lives)
+            have += rows.count(mtq::storage::ResultKey(l.task,
+                                                       mtq::config::SingleLifeConfig::MT_SAC_FROZEN,
+                                                       l.mask_goal, l.seed, slc->novelty()));
+          // One writer: the unsharded pass that follows the shards (launch/mtq --jobs).
+          if (have < lives.size() || shards > 1) {
+            std::cout << "screen: " << have << " of " << lives.size()
+                      << " candidates screened; an unsharded run writes the hard-life file "
+                         "once every shard is done"
+                      << std::endl;
+            return 0;
           }
+          const sl::HardLives hard = sl::HardLivesFromRows(lives, rows, slc->novelty(), setup);
+          const std::string out = hard_lives_flag.empty()
+                                      ? (fs::path(prior_dir) / "hard_lives.jsonl").string()
+                                      : hard_lives_flag;
+          sl::WriteHardLives(out, hard);
+          for (const auto& [task, n] : hard.screened)
+            std::cout << "screen: " << task << ": the frozen prior fails " << hard.failed.at(task)
+                      << " of " << n << " lives in " << slc->max_steps() << " steps" << std::endl;
+          std::cout << "screen: " << hard.lives.size() << " hard lives -> " << out << std::endl;
+          return 0;
         }
         if (plan_distributed) return 0;
-        std::cout << "done: " << ran << " lives run, " << skipped << " already in " << file.string()
-                  << std::endl;
+        std::cout << "done: " << ran << " lives run, " << skipped << " already in "
+                  << results.string() << std::endl;
         return 0;
       },
       [&](mtq::FlagParser* flags) {
@@ -207,5 +283,18 @@ int main(int argc, char** argv) {
                          "prior folder (default single_life.prior_dir)");
         flags->AddBool("plan-distributed", &plan_distributed,
                        "write the distributed mode's per-life configs and print them; run nothing");
+        flags->AddBool("screen", &screen,
+                       "run the frozen prior over the grid's lives and write the ones it fails "
+                       "(--hard-lives)");
+        flags->AddString("hard-lives", &hard_lives_flag,
+                         "--screen's output (default PRIOR_DIR/hard_lives.jsonl)");
+        flags->AddString("lives", &lives_flag,
+                         "run the lives of this hard-life file (a screen's) instead of the grid");
+        flags->AddInt("per-task", &per_task, "with --lives: the first N lives of each task");
+        flags->AddString("shard", &shard_flag,
+                         "I/N: run every N-th life from the I-th, rows to "
+                         "results/lives-I-of-N.jsonl");
+        flags->AddInt("progress-every", &progress_every,
+                      "log a life's progress every N steps (0 = never; default 10000)");
       });
 }

@@ -69,7 +69,25 @@ bool UsesDiscriminator(Method m) {
   return m == SL::MT_QWALE || m == SL::QWALE_SINGLE_TASK || m == SL::MT_QWALE_ENV_REWARD;
 }
 
+std::string RewardName(Method m, bool add_env_reward) {
+  switch (m) {
+    case SL::MT_SAC_FROZEN:
+      return "none";
+    case SL::MT_SAC_FINETUNE:
+      return "env";
+    case SL::MT_QWALE_ENV_REWARD:
+      return "disc+unscaled-env";
+    case SL::MT_QWALE:
+    case SL::QWALE_SINGLE_TASK:
+      return add_env_reward ? "disc+env" : "disc";
+  }
+  return "unknown";
+}
+
 namespace {
+
+// A discriminator-only life is another experiment than its method's default.
+std::string RewardKeySuffix(const std::string& reward) { return reward == "disc" ? "|disc" : ""; }
 
 // The key's last part: none for the seed's novelty (and rows written before
 // novelties, which have none), so that their keys stay as they were.
@@ -80,9 +98,9 @@ std::string NoveltyKeySuffix(const std::string& novelty) {
 }  // namespace
 
 std::string ResultKey(const std::string& task, Method m, bool mask_goal, uint64_t seed,
-                      const std::string& novelty) {
+                      const std::string& novelty, const std::string& reward) {
   return task + "|" + MethodName(m) + "|" + (mask_goal ? "on" : "off") + "|" +
-         std::to_string(seed) + NoveltyKeySuffix(novelty);
+         std::to_string(seed) + NoveltyKeySuffix(novelty) + RewardKeySuffix(reward);
 }
 
 std::string ResultKey(const std::string& line) {
@@ -98,7 +116,8 @@ std::string ResultKey(const std::string& line) {
   };
   const std::string t = text("task"), m = text("method"), k = text("masking"), s = text("seed");
   if (t.empty() || m.empty() || k.empty() || s.empty()) return "";
-  return t + "|" + m + "|" + k + "|" + s + NoveltyKeySuffix(text("novelty"));
+  return t + "|" + m + "|" + k + "|" + s + NoveltyKeySuffix(text("novelty")) +
+         RewardKeySuffix(text("reward"));
 }
 
 std::string AppendResultLine(const std::string& path, const std::string& json) {
@@ -140,6 +159,10 @@ std::string ResultJson(const LifeResult& r) {
                  {"disc_updates", r.disc_updates},
                  {"mean_train_reward", r.mean_train_reward},
                  {"last_disc_loss", r.last_disc_loss},
+                 {"reward_scale", r.reward_scale},
+                 {"reward", r.reward},
+                 {"max_steps", r.max_steps},
+                 {"prior", r.prior},
                  {"object", r.object},
                  {"goal", r.goal},
                  {"trajectory", trajectory}};

@@ -38,6 +38,14 @@ struct LifeResult {
   uint64_t sac_updates = 0, disc_updates = 0;
   float mean_train_reward = 0;  // mean reward of the last SAC batch (after relabelling)
   float last_disc_loss = 0;
+  // What the comparison was made at, so that rows of different setups never
+  // pass for one another: the reward scale every learner of the life trains
+  // at (its prior's), what the SAC's reward is made of (RewardName), the
+  // life's step budget and the prior's checksum (Prior::checksum).
+  float reward_scale = 1;
+  std::string reward = "env";
+  uint64_t max_steps = 0;
+  std::string prior;
   std::array<double, 3> object{}, goal{};        // the novel layout
   std::vector<std::array<float, 3>> trajectory;  // tcp every trajectory_stride steps + last
 };
@@ -57,13 +65,21 @@ std::string ResultJson(const LifeResult& r);
 // (a full disk), a newline first, so that the new row is a line of its own.
 // Returns "" or what failed.
 std::string AppendResultLine(const std::string& path, const std::string& json);
+// What a method's SAC trains on (the row's "reward"): "none" (frozen: no
+// learning), "env" (fine-tune: scale * r_env), "disc+env" (scale * (r_D +
+// r_env)), "disc" (scale * r_D: the env reward, and the goal it encodes, left
+// out), "disc+unscaled-env" (scale * r_D + r_env, the seed's variant).
+std::string RewardName(Method m, bool add_env_reward);
+
 // Key "task|method|masking|seed", with "|novelty" when that is not the
-// seed's layout novelty (rows without the field are the seed's), of a JSON
+// seed's layout novelty (rows without the field are the seed's) and
+// "|disc" for a discriminator-only reward (RewardName "disc"), of a JSON
 // line written by ResultJson ("" if the line is not one, or not whole: a
 // resumed run redoes a cut row's life).
 std::string ResultKey(const std::string& json_line);
 std::string ResultKey(const std::string& task, Method m, bool mask_goal, uint64_t seed,
-                      const std::string& novelty = mtq::tasks::kSeedNovelty);
+                      const std::string& novelty = mtq::tasks::kSeedNovelty,
+                      const std::string& reward = "");
 
 }  // namespace mtq::storage
 

@@ -47,8 +47,17 @@ enum class LayoutKind {
 // layout (TaskOptions::novelty_radius when a config leaves it at 0).
 inline constexpr float kSeedNoveltyRadius = 0.3f;
 
+// Which stream of novelty layouts a seed draws from. Lives and the layouts
+// used to evaluate or select a prior come from different salts, so no
+// evaluation can have seen a life's layout, whatever the seeds.
+enum class LayoutStream {
+  kLife,        // the single lives (and their screening)
+  kEvaluation,  // mtq-eval --layout novelty, ablations: never a life's layout
+};
+
 struct TaskOptions {
   LayoutKind layout = LayoutKind::kNominal;
+  LayoutStream stream = LayoutStream::kLife;  // novelty layouts only
   // kNominal only. 0 = fixed training layout; r > 0 = objects (and the goal
   // where it is free) moved uniformly within r of the training position, on
   // the table and reachable.

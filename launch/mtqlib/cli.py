@@ -15,7 +15,11 @@
   launch/mtq monitor [--run-dir DIR | --config C] [--once]
                                           live dashboard: processes, topics, learner,
                                           replay, actors, alerts (q quits)
-  launch/mtq single-life CONFIG [--run-dir DIR] [--distributed]
+  launch/mtq single-life CONFIG [--run-dir DIR] [--distributed] [--jobs N] [--lives FILE]
+  launch/mtq hard-lives [CONFIG] --run-dir RUN [--prior-dir P] [--jobs N]
+                                          screen a prior for the lives it fails, run every
+                                          method on them, report (resumable, sharded)
+  launch/mtq merge-lives DEST RUN...      rows of other runs into DEST, each life once
   launch/mtq report RUN_DIR
   launch/mtq protocol --run-dir RUN      pretrain -> prior -> single lives -> report (resumable)
   launch/mtq security init|issue|list DIR DDS Security: CAs, governance, one identity per
@@ -32,7 +36,7 @@ import sys
 from .cluster import cmd_down, cmd_hosts, cmd_restart, cmd_status, cmd_topic, cmd_up
 from .demo import cmd_demo
 from .errors import LaunchError
-from .lives import cmd_protocol, cmd_report, cmd_single_life
+from .lives import cmd_hard_lives, cmd_merge_lives, cmd_protocol, cmd_report, cmd_single_life
 from .monitor import cmd_monitor
 from .paths import ROOT
 from .scaling import cmd_add, cmd_remove
@@ -40,7 +44,8 @@ from .security import cmd_security
 from .suite import cmd_test
 
 # Each returns its exit status (None: 0) or raises LaunchError.
-COMMANDS = {"single-life": cmd_single_life, "report": cmd_report, "protocol": cmd_protocol,
+COMMANDS = {"single-life": cmd_single_life, "hard-lives": cmd_hard_lives,
+            "merge-lives": cmd_merge_lives, "report": cmd_report, "protocol": cmd_protocol,
             "up": cmd_up, "hosts": cmd_hosts, "down": cmd_down, "status": cmd_status,
             "restart": cmd_restart, "topic": cmd_topic, "test": cmd_test, "demo": cmd_demo,
             "monitor": cmd_monitor, "security": cmd_security, "add": cmd_add,
@@ -131,8 +136,34 @@ def parser():
     p.add_argument("--distributed", action="store_true",
                    help="asynchronous: each life a DDS cluster of real processes")
     p.add_argument("--life-timeout", type=float, default=7200)
+    p.add_argument("--lives", help="the lives of this hard-life file instead of the grid")
+    p.add_argument("--per-task", type=int, help="with --lives: the first N lives of each task")
+    p.add_argument("--shard", help="I/N: only every N-th life from the I-th")
+    p.add_argument("-j", "--jobs", type=int, default=0,
+                   help="lockstep lives in parallel, one process per core (default: every core)")
     p.add_argument("--no-report", action="store_true")
     p.add_argument("--log-level", default="info")
+    p = sub.add_parser("hard-lives", help="screen a prior for the lives it fails, then run "
+                       "every method on them (resumable)")
+    p.add_argument("config", nargs="?",
+                   default=os.path.join(ROOT, "deploy", "configs", "hard_lives.pbtxt"))
+    p.add_argument("--run-dir", required=True)
+    p.add_argument("--prior-dir", default=os.path.join(ROOT, "deploy", "prior"))
+    p.add_argument("--hard-lives", help="the hard-life file (default PRIOR_DIR/hard_lives.jsonl)")
+    p.add_argument("--trials", type=int, help="candidates per task (default: the config's)")
+    p.add_argument("--max-steps", type=int, help="the life's budget (default: the config's)")
+    p.add_argument("--masking", default="off", choices=["both", "on", "off"])
+    p.add_argument("--tasks")
+    p.add_argument("--methods")
+    p.add_argument("--per-task", type=int, help="the first N hard lives of each task")
+    p.add_argument("--rescreen", action="store_true", help="screen even if the file exists")
+    p.add_argument("--screen-only", action="store_true")
+    p.add_argument("-j", "--jobs", type=int, default=0, help="processes (default: every core)")
+    p.add_argument("--no-report", action="store_true")
+    p.add_argument("--log-level", default="info")
+    p = sub.add_parser("merge-lives", help="rows of other runs into DEST, each life once")
+    p.add_argument("dest")
+    p.add_argument("sources", nargs="+")
     p = sub.add_parser("report")
     p.add_argument("run_dir")
     p.add_argument("--follow", type=float, metavar="SECONDS",

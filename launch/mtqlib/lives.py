@@ -2,6 +2,7 @@
 DDS clusters (distributed) or in mtq-single-life (lockstep), the protocol and
 the report."""
 import argparse
+import glob
 import json
 import os
 import shutil
@@ -13,7 +14,7 @@ from . import jsonl
 from .cluster import down, live_processes, up
 from .demo import cmd_demo
 from .errors import LaunchError
-from .paths import ROOT
+from .paths import ROOT, binary
 from .processes import alive, raise_on_sigterm, run_tool
 
 
@@ -94,9 +95,44 @@ def run_distributed_life(life, results, log_level, timeout):
     return row
 
 
-def run_lockstep_lives(argv):
+def default_jobs():
+    """The cores this process may run on."""
+    return len(os.sched_getaffinity(0))
+
+
+def run_lockstep_lives(argv, jobs=1):
     """mtq-single-life in the foreground; interrupted, it is stopped with us
-    (its unfinished life is redone on the rerun: a lockstep life repeats)."""
+    (its unfinished life is redone on the rerun: a lockstep life repeats).
+
+    jobs > 1: as many processes, shard i of jobs each (`--shard i/jobs`, rows
+    to results/lives-i-of-jobs.jsonl), each pinned to a core of its own and
+    single-threaded, then one unsharded pass, which finds every life done
+    (a screen writes its hard-life file there)."""
+    if jobs > 1:
+        cpus = sorted(os.sched_getaffinity(0))
+        env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1",
+                   BLIS_NUM_THREADS="1")
+        procs = []
+        try:
+            for i in range(jobs):
+                core = cpus[i % len(cpus)]
+                procs.append(subprocess.Popen(
+                    [binary("mtq-single-life")] + list(argv) + ["--shard", "%d/%d" % (i, jobs),
+                                                                "--id", str(i)],
+                    env=env, preexec_fn=lambda c=core: os.sched_setaffinity(0, {c})))
+            rcs = [p.wait() for p in procs]
+        except KeyboardInterrupt:
+            for p in procs:
+                if p.poll() is None:
+                    p.terminate()
+            for p in procs:
+                p.wait()
+            raise LaunchError("interrupted")
+        failed = [(i, rc) for i, rc in enumerate(rcs) if rc != 0]
+        if failed:
+            i, rc = failed[0]
+            raise LaunchError("shard %d/%d of mtq-single-life exited %d (its log: "
+                              "RUN/logs/single-life-%d.log)" % (i, jobs, rc, i), rc)
     try:
         rc = run_tool("mtq-single-life", *argv).returncode
     except KeyboardInterrupt:
@@ -122,9 +158,17 @@ def cmd_single_life(args):
     for flag, value in (("--tasks", args.tasks), ("--trials", args.trials),
                         ("--max-steps", args.max_steps), ("--methods", args.methods),
                         ("--prior-dir", args.prior_dir),
-                        ("--novelty", getattr(args, "novelty", None))):
+                        ("--novelty", getattr(args, "novelty", None)),
+                        ("--lives", getattr(args, "lives", None)),
+                        ("--per-task", getattr(args, "per_task", None)),
+                        ("--shard", getattr(args, "shard", None))):
         if value:
             argv += [flag, str(value)]
+    jobs = getattr(args, "jobs", None) or default_jobs()
+    if getattr(args, "shard", None):
+        if getattr(args, "jobs", None) not in (None, 0, 1):
+            raise LaunchError("--shard runs one shard: not with --jobs", 2)
+        jobs = 1
     if getattr(args, "distributed", False):
         p = run_tool("mtq-single-life", *(argv + ["--plan-distributed"]), capture=True)
         if p.returncode != 0:
@@ -155,9 +199,87 @@ def cmd_single_life(args):
         if lockstep:
             run_lockstep_lives(argv_l + ["--methods", ",".join(lockstep)])
     else:
-        run_lockstep_lives(argv)
+        run_lockstep_lives(argv, jobs)
     if not args.no_report:
         return run_report(run_dir)
+
+
+def cmd_hard_lives(args):
+    """The hard-life benchmark of a prior: the screen (the frozen prior over
+    --trials candidate layouts per task; the ones it fails within the life's
+    budget go to the hard-life file), then every method on exactly those
+    lives, then the report. Both parts resume; --jobs runs them on every core."""
+    run_dir = os.path.abspath(args.run_dir)
+    os.makedirs(run_dir, exist_ok=True)
+    raise_on_sigterm()
+    prior_dir = os.path.abspath(args.prior_dir)
+    hard = os.path.abspath(args.hard_lives or os.path.join(prior_dir, "hard_lives.jsonl"))
+    base = ["--config", os.path.abspath(args.config), "--run-dir", run_dir,
+            "--prior-dir", prior_dir, "--masking", args.masking, "--log-level", args.log_level]
+    if args.tasks:
+        base += ["--tasks", args.tasks]
+    jobs = args.jobs or default_jobs()
+    if os.path.exists(hard) and not args.rescreen:
+        print("mtq: hard lives: %s exists; not screening again (--rescreen does)" % hard,
+              flush=True)
+    else:
+        print("mtq: hard lives: screening %s candidates per task on %d cores" % (
+            args.trials or "the config's", jobs), flush=True)
+        screen = base + ["--screen", "--hard-lives", hard]
+        if args.trials:
+            screen += ["--trials", str(args.trials)]
+        if args.max_steps:
+            screen += ["--max-steps", str(args.max_steps)]
+        run_lockstep_lives(screen, jobs)
+    # The run's copy: the report restricts its tables to these lives.
+    shutil.copyfile(hard, os.path.join(run_dir, "hard_lives.jsonl"))
+    if args.screen_only:
+        return 0
+    print("mtq: hard lives: the lives of %s" % hard, flush=True)
+    lives = base + ["--lives", hard]
+    if args.per_task:
+        lives += ["--per-task", str(args.per_task)]
+    if args.methods:
+        lives += ["--methods", args.methods]
+    run_lockstep_lives(lives, jobs)
+    if not args.no_report:
+        return run_report(run_dir)
+
+
+def cmd_merge_lives(args):
+    """Rows of several runs (other machines, other shards) into one run's
+    results/lives.jsonl, each life once: a row whose key the destination has
+    is skipped; one whose outcome differs from the kept row is counted as a
+    conflict (a lockstep life is deterministic on one kind of CPU)."""
+    dest = os.path.join(os.path.abspath(args.dest), "results")
+    os.makedirs(dest, exist_ok=True)
+    have = {}
+    for path in sorted(glob.glob(os.path.join(dest, "lives*.jsonl"))):
+        for r in jsonl.rows(path):
+            have.setdefault(life_key(r), r)
+    added = dup = conflicts = 0
+    with open(os.path.join(dest, "lives.jsonl"), "a") as out:
+        for src in args.sources:
+            for path in sorted(glob.glob(os.path.join(os.path.abspath(src), "results",
+                                                      "lives*.jsonl"))):
+                for r in jsonl.rows(path):
+                    key = life_key(r)
+                    if key in have:
+                        dup += 1
+                        kept = have[key]
+                        if (kept.get("success"), kept.get("steps")) != (r.get("success"),
+                                                                        r.get("steps")):
+                            conflicts += 1
+                            print("mtq: merge: %s: kept %s after %s steps, %s has %s after %s" % (
+                                key, kept.get("success"), kept.get("steps"), path,
+                                r.get("success"), r.get("steps")))
+                        continue
+                    have[key] = r
+                    out.write(json.dumps(r, separators=(",", ":")) + "\n")
+                    added += 1
+    print("mtq: merge: %d rows added, %d already there (%d with another outcome)" % (
+        added, dup, conflicts))
+    return 0
 
 
 def cmd_protocol(args):

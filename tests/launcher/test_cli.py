@@ -75,15 +75,29 @@ def test_single_life():
         "cmd": "single-life", "config": os.path.join(CONFIGS, "single_life.pbtxt"),
         "run_dir": None, "masking": "both", "tasks": None, "trials": None, "max_steps": None,
         "methods": None, "prior_dir": None, "novelty": None, "distributed": False,
-        "life_timeout": 7200, "no_report": False, "log_level": "info"}
+        "life_timeout": 7200, "lives": None, "per_task": None, "shard": None, "jobs": 0,
+        "no_report": False, "log_level": "info"}
     assert parse("single-life", "s.pbtxt", "--run-dir", "R", "--masking", "off", "--tasks",
                  "push", "--trials", "2", "--max-steps", "3000", "--methods", "mt-qwale",
                  "--prior-dir", "P", "--novelty", "layout+wind", "--distributed",
-                 "--life-timeout", "60", "--no-report", "--log-level", "warn") == {
+                 "--life-timeout", "60", "--lives", "H", "--per-task", "3", "--shard", "1/4",
+                 "--jobs", "1", "--no-report", "--log-level", "warn") == {
         "cmd": "single-life", "config": "s.pbtxt", "run_dir": "R", "masking": "off",
         "tasks": "push", "trials": 2, "max_steps": 3000, "methods": "mt-qwale",
         "prior_dir": "P", "novelty": "layout+wind", "distributed": True, "life_timeout": 60,
-        "no_report": True, "log_level": "warn"}
+        "lives": "H", "per_task": 3, "shard": "1/4", "jobs": 1, "no_report": True,
+        "log_level": "warn"}
+
+
+def test_hard_lives_and_merge_lives():
+    assert parse("hard-lives", "--run-dir", "R") == {
+        "cmd": "hard-lives", "config": os.path.join(CONFIGS, "hard_lives.pbtxt"),
+        "run_dir": "R", "prior_dir": os.path.join(ROOT, "deploy", "prior"), "hard_lives": None,
+        "trials": None, "max_steps": None, "masking": "off", "tasks": None, "methods": None,
+        "per_task": None, "rescreen": False, "screen_only": False, "jobs": 0,
+        "no_report": False, "log_level": "info"}
+    assert parse("merge-lives", "D", "A", "B") == {"cmd": "merge-lives", "dest": "D",
+                                                   "sources": ["A", "B"]}
 
 
 def test_protocol():
@@ -103,7 +117,8 @@ def test_every_subcommand_has_a_command():
     names = set(parser()._subparsers._group_actions[0].choices)
     assert names == set(cli.COMMANDS) == {"up", "hosts", "down", "status", "restart", "topic", "demo",
                                           "test", "single-life", "report", "protocol", "monitor",
-                                          "security", "add", "remove"}
+                                          "security", "add", "remove", "hard-lives",
+                                          "merge-lives"}
 
 
 @pytest.mark.parametrize("argv", [[], ["fly"], ["up"], ["hosts"], ["restart"], ["report"],

@@ -96,8 +96,10 @@ def test_report_keeps_one_row_per_life_key(tmp_path):
                        capture_output=True, text=True, timeout=60)
     assert p.returncode == 0, p.stderr
     summary = (tmp_path / "report" / "summary.md").read_text()
-    assert "2 lives, novelty layout." in summary  # seed 1 twice: its last row counts
-    assert "| drawer-close | mt-qwale | off | 2 | 1.00 | 120 | 120 | - |" in summary
+    # Seed 1 twice: its first row counts, as mtq-single-life's resume and
+    # merge-lives keep it (a failure here), and seed 2's success.
+    assert "2 lives, novelty layout." in summary
+    assert "| drawer-close | mt-qwale | off | 2 | 0.50 | 120 | 120 | 120 |" in summary
 
 
 def test_report_across_novelties_counts_what_the_learners_win_where_frozen_fails(tmp_path):
@@ -157,12 +159,27 @@ def test_single_life_passes_its_options_and_exits_with_the_tools_status(tmp_path
     bin_dir("mtq-single-life", 'for a in "$@"; do echo "$a"; done > %s/argv\nexit 7\n' % tmp_path)
     run = tmp_path / "run"
     r = mtq("single-life", "c.pbtxt", "--run-dir", run, "--tasks", "push,reach", "--trials", 2,
-            "--masking", "off", "--novelty", "layout+wind", "--no-report")
+            "--masking", "off", "--novelty", "layout+wind", "--jobs", "1", "--no-report")
     assert (r.returncode, r.stdout, r.stderr) == (7, "", "")  # mtq-single-life said why
     assert (tmp_path / "argv").read_text().split("\n")[:-1] == [
         "--config", os.path.abspath("c.pbtxt"), "--run-dir", str(run), "--masking", "off",
         "--log-level", "info", "--tasks", "push,reach", "--trials", "2", "--novelty",
         "layout+wind"]
+
+
+def test_jobs_run_one_shard_per_process_then_one_unsharded_pass(tmp_path, bin_dir, mtq):
+    bin_dir("mtq-single-life", 'echo "$*" >> %s/calls\nexit 0\n' % tmp_path)
+    r = mtq("single-life", "c.pbtxt", "--run-dir", tmp_path / "run", "--jobs", "3",
+            "--no-report")
+    assert r.returncode == 0, r.stderr
+    calls = (tmp_path / "calls").read_text().splitlines()
+    assert len(calls) == 4
+    shards = sorted(c.split("--shard ")[1] for c in calls[:3])
+    assert shards == ["0/3 --id 0", "1/3 --id 1", "2/3 --id 2"]
+    assert "--shard" not in calls[3]  # the pass that finds every life done
+    r = mtq("single-life", "c.pbtxt", "--run-dir", tmp_path / "run", "--jobs", "3",
+            "--shard", "0/2")
+    assert r.returncode == 2 and "--shard runs one shard" in r.stderr
 
 
 def test_a_failed_distributed_plan_is_the_tools_error(tmp_path, bin_dir, mtq):

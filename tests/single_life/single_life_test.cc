@@ -34,6 +34,9 @@ mtq::config::RunConfig TinyConfig() {
   s->set_layers(1);
   s->set_batch_size(32);
   s->set_num_tasks(7);
+  // The tiny prior's critic "was trained" at 10 (its sac.config says so), so
+  // its lives run at 10: scale * (r_D + r_env) and scale * r_D + r_env differ.
+  s->set_reward_scale(10);
   auto* d = c.mutable_discriminator();
   d->set_hidden(16);
   d->set_batch_size(32);

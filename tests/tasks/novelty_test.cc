@@ -3,6 +3,8 @@
 #include "tasks/novelty.h"
 
 #include <cmath>
+#include <set>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -22,6 +24,34 @@ TEST(Novelty, TheSeedsLayoutMovesObjectsWithinTheSeedRadius) {
   wider.novelty_radius = 0.1f;  // the config's radius wins over the seed's
   ApplyNovelty("layout", &wider);
   EXPECT_FLOAT_EQ(wider.novelty_radius, 0.1f);
+}
+
+// Layouts that evaluate or select a prior never are a life's layout: the two
+// streams share no layout over 10,000 seeds per task, while each stream gives
+// the same layout for the same seed (the control: equality is detectable).
+TEST(Novelty, EvaluationLayoutsAreNeverLifeLayouts) {
+  TaskOptions life;
+  ApplyNovelty("layout", &life);
+  TaskOptions eval = life;
+  eval.stream = LayoutStream::kEvaluation;
+  const auto key = [](const Layout& l) {
+    return std::to_string(l.object[0]) + "," + std::to_string(l.object[1]) + "," +
+           std::to_string(l.object[2]) + "," + std::to_string(l.goal[0]) + "," +
+           std::to_string(l.goal[1]) + "," + std::to_string(l.goal[2]);
+  };
+  for (const std::string& name : MtQwaleTasks()) {
+    const auto a = MakeTask(name, life), b = MakeTask(name, eval), a2 = MakeTask(name, life);
+    std::set<std::string> lives;
+    for (uint64_t seed = 0; seed < 10000; ++seed) {
+      lives.insert(key(a->SampleLayout(100000 + seed)));
+      ASSERT_EQ(key(a->SampleLayout(100000 + seed)), key(a2->SampleLayout(100000 + seed)));
+    }
+    EXPECT_GT(lives.size(), 9990u) << name;  // distinct seeds, distinct layouts
+    int shared = 0;
+    for (uint64_t seed = 0; seed < 10000; ++seed)
+      shared += lives.count(key(b->SampleLayout(100000 + seed)));
+    EXPECT_EQ(shared, 0) << name;
+  }
 }
 
 TEST(Novelty, ADynamicsPresetAloneKeepsTheTrainingLayout) {

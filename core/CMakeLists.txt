@@ -9,6 +9,7 @@ add_library(mtq_core STATIC
   atomic_file.cc
   drop_tally.cc
   text_proto.cc
+  run_path.cc
 )
 mtq_target_defaults(mtq_core)
 target_link_libraries(mtq_core PUBLIC mtq_proto spdlog::spdlog ZLIB::ZLIB Threads::Threads)

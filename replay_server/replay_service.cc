@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include "core/json.h"
+#include "core/run_path.h"
 #include "storage/demo_file.h"
 
 namespace mtq::replay {
@@ -165,9 +166,21 @@ void ReplayService::OnControl(wire::Control& c) {
   if (!ControlTargets(c, "replay", who_.id)) return;
   if (c.command() == "stop") {
     RequestStop();
-  } else if (c.command() == "export_prior" || c.command() == "flush") {
+  } else if (c.command() == "flush") {
     std::lock_guard<std::mutex> lock(mu_);
-    exports_.push_back(c.command() == "flush" ? "" : c.args());
+    exports_.push_back("");
+  } else if (c.command() == "export_prior") {
+    // From the network: it may name a file inside the run folder only.
+    std::string why;
+    const std::string path = PathInsideRunDir(ctx_.run_dir(), c.args(), &why);
+    if (path.empty()) {
+      spdlog::warn("export_prior to '{}' from {}:{} refused: {}", c.args(), c.header().role(),
+                   c.header().sender_id(), why);
+      drops_.Drop("path_outside_run", c.args());
+      return;
+    }
+    std::lock_guard<std::mutex> lock(mu_);
+    exports_.push_back(path);
   } else {
     drops_.Drop("unknown_command", c.command());
   }
@@ -260,8 +273,7 @@ int ReplayService::Run() {
         store_->Flush();
         continue;
       }
-      const std::string path =
-          target[0] == '/' ? target : (fs::path(ctx_.run_dir()) / target).string();
+      const std::string& path = target;  // inside the run folder (OnControl)
       try {
         store_->Flush();
         store_->ExportOnline(path, {{"run_id", who_.run_id}});

@@ -1,4 +1,5 @@
-mtq_add_test(core_test SOURCES config_test.cc cli_test.cc logging_test.cc atomic_file_test.cc crc32_test.cc LIBS mtq_core)
+mtq_add_test(core_test SOURCES config_test.cc cli_test.cc logging_test.cc atomic_file_test.cc crc32_test.cc
+                        run_path_test.cc LIBS mtq_core)
 target_compile_definitions(core_test PRIVATE MTQ_TESTDATA="${CMAKE_CURRENT_SOURCE_DIR}/testdata")
 
 mtq_add_test(dds_exchange_test SOURCES dds_exchange_test.cc LIBS mtq_tools TIMEOUT 60)

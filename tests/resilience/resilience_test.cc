@@ -608,5 +608,45 @@ TEST_F(ConfigErrorTest, LauncherStartsNothingOnABadConfigOrAnUnknownRole) {
   EXPECT_FALSE(fs::exists(fs::path(run) / "cluster.json"));
 }
 
+// export_prior arrives from the network: it may name a file inside the run
+// folder only. Sent on the wire by the real mtq-control: an absolute path
+// beside the run folder, a '..' path and a path through a symbolic link in
+// the run folder that points outside are refused and counted; the same
+// command for a path inside (the control) writes its file there.
+TEST_F(ResilienceTest, ExportPriorFromTheWireWritesOnlyInsideTheRunFolder) {
+  WriteConfig("mtq-export", 31,
+              "cluster {\n  process { role: \"replay\" }\n}\n" +
+                  TinyReachTraining("samples_per_insert: 0", 100000));
+  Up();
+  std::string json =
+      WaitFor([](const std::string& j) { return InState(j, "replay", "ready"); }, 30);
+  ASSERT_TRUE(InState(json, "replay", "ready")) << json;
+  const fs::path outside = dir_ / "outside";
+  fs::create_directories(outside);
+  fs::create_directory_symlink(outside, fs::path(run_dir_) / "link");
+  const auto send = [&](const std::string& path) {
+    const auto [rc, out] = RunCapture(BinDir() + "/mtq-control --config " + config_ +
+                                      " --run-dir " + (dir_ / "ctl").string() +
+                                      " --log-level warn --target replay --command export_prior"
+                                      " --args '" +
+                                      path + "' --readers 1 --wait-ms 20000 2>&1");
+    EXPECT_EQ(rc, 0) << path << ": " << out;
+  };
+  send((outside / "absolute.mtqd").string());
+  send("../outside/up.mtqd");
+  send("link/through-link.mtqd");
+  const fs::path inside = fs::path(run_dir_) / "data" / "inside.mtqd";
+  send("data/inside.mtqd");
+  for (int i = 0; i < 400 && !fs::exists(inside); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_TRUE(fs::exists(inside)) << "the control: an export inside the run folder";
+  EXPECT_TRUE(fs::is_empty(outside)) << "a file was written outside the run folder";
+  json = WaitFor([](const std::string& j) { return Counter(j, "replay", "path_outside_run") >= 3; },
+                 10);
+  EXPECT_EQ(Counter(json, "replay", "path_outside_run"), 3) << json;
+  EXPECT_NE(ReadFile(run_dir_ + "/logs/replay-0.log").find("refused: '..' in the path"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace mtq::testing

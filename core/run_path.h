@@ -1,0 +1,19 @@
+// Paths that come from the network (a control command's argument) resolved
+// inside the run folder, never outside it: a stranger's `export_prior` must
+// not choose where a process writes.
+#ifndef MTQ_CORE_RUN_PATH_H_
+#define MTQ_CORE_RUN_PATH_H_
+
+#include <string>
+
+namespace mtq {
+
+// `path` (relative to run_dir, or absolute) as an absolute path inside
+// run_dir, or "" with *why set: empty, a ".." component, or a path that leaves
+// the folder, also through a symbolic link in it (the existing part of the
+// path is resolved). run_dir itself is no file to write.
+std::string PathInsideRunDir(const std::string& run_dir, const std::string& path, std::string* why);
+
+}  // namespace mtq
+
+#endif  // MTQ_CORE_RUN_PATH_H_

@@ -19,6 +19,8 @@
   launch/mtq hard-lives [CONFIG] --run-dir RUN [--prior-dir P] [--jobs N]
                                           screen a prior for the lives it fails, run every
                                           method on them, report (resumable, sharded)
+  launch/mtq single-life ... --slurm N    the lives as a Slurm job array of N shards
+  launch/mtq lives-status RUN             rows per shard; the Slurm array's tasks
   launch/mtq merge-lives DEST RUN...      rows of other runs into DEST, each life once
   launch/mtq report RUN_DIR
   launch/mtq protocol --run-dir RUN      pretrain -> prior -> single lives -> report (resumable)
@@ -41,11 +43,12 @@ from .monitor import cmd_monitor
 from .paths import ROOT
 from .scaling import cmd_add, cmd_remove
 from .security import cmd_security
+from .slurm import cmd_lives_status
 from .suite import cmd_test
 
 # Each returns its exit status (None: 0) or raises LaunchError.
 COMMANDS = {"single-life": cmd_single_life, "hard-lives": cmd_hard_lives,
-            "merge-lives": cmd_merge_lives, "report": cmd_report, "protocol": cmd_protocol,
+            "merge-lives": cmd_merge_lives, "lives-status": cmd_lives_status, "report": cmd_report, "protocol": cmd_protocol,
             "up": cmd_up, "hosts": cmd_hosts, "down": cmd_down, "status": cmd_status,
             "restart": cmd_restart, "topic": cmd_topic, "test": cmd_test, "demo": cmd_demo,
             "monitor": cmd_monitor, "security": cmd_security, "add": cmd_add,
@@ -141,6 +144,10 @@ def parser():
     p.add_argument("--shard", help="I/N: only every N-th life from the I-th")
     p.add_argument("-j", "--jobs", type=int, default=0,
                    help="lockstep lives in parallel, one process per core (default: every core)")
+    p.add_argument("--slurm", type=int, metavar="N",
+                   help="submit the lives as a Slurm job array of N shards and return")
+    p.add_argument("--slurm-parallel", type=int, default=0, metavar="K",
+                   help="with --slurm: at most K array tasks at once")
     p.add_argument("--no-report", action="store_true")
     p.add_argument("--log-level", default="info")
     p = sub.add_parser("hard-lives", help="screen a prior for the lives it fails, then run "
@@ -161,6 +168,8 @@ def parser():
     p.add_argument("-j", "--jobs", type=int, default=0, help="processes (default: every core)")
     p.add_argument("--no-report", action="store_true")
     p.add_argument("--log-level", default="info")
+    p = sub.add_parser("lives-status", help="rows per shard; a Slurm array's tasks")
+    p.add_argument("run_dir")
     p = sub.add_parser("merge-lives", help="rows of other runs into DEST, each life once")
     p.add_argument("dest")
     p.add_argument("sources", nargs="+")

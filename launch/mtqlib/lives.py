@@ -10,7 +10,7 @@ import subprocess
 import sys
 import time
 
-from . import jsonl
+from . import jsonl, slurm
 from .cluster import down, live_processes, up
 from .demo import cmd_demo
 from .errors import LaunchError
@@ -198,6 +198,12 @@ def cmd_single_life(args):
             del argv_l[k:k + 2]
         if lockstep:
             run_lockstep_lives(argv_l + ["--methods", ",".join(lockstep)])
+    elif getattr(args, "slurm", None):
+        job = slurm.submit_lives(argv, run_dir, args.slurm, args.slurm_parallel)
+        print("mtq: submitted %d shards as Slurm job %s; `launch/mtq lives-status %s` shows "
+              "them, `launch/mtq report %s` reads their rows" % (args.slurm, job, run_dir,
+                                                                 run_dir))
+        return 0
     else:
         run_lockstep_lives(argv, jobs)
     if not args.no_report:

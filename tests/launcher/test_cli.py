@@ -76,7 +76,7 @@ def test_single_life():
         "run_dir": None, "masking": "both", "tasks": None, "trials": None, "max_steps": None,
         "methods": None, "prior_dir": None, "novelty": None, "distributed": False,
         "life_timeout": 7200, "lives": None, "per_task": None, "shard": None, "jobs": 0,
-        "no_report": False, "log_level": "info"}
+        "slurm": None, "slurm_parallel": 0, "no_report": False, "log_level": "info"}
     assert parse("single-life", "s.pbtxt", "--run-dir", "R", "--masking", "off", "--tasks",
                  "push", "--trials", "2", "--max-steps", "3000", "--methods", "mt-qwale",
                  "--prior-dir", "P", "--novelty", "layout+wind", "--distributed",
@@ -85,8 +85,8 @@ def test_single_life():
         "cmd": "single-life", "config": "s.pbtxt", "run_dir": "R", "masking": "off",
         "tasks": "push", "trials": 2, "max_steps": 3000, "methods": "mt-qwale",
         "prior_dir": "P", "novelty": "layout+wind", "distributed": True, "life_timeout": 60,
-        "lives": "H", "per_task": 3, "shard": "1/4", "jobs": 1, "no_report": True,
-        "log_level": "warn"}
+        "lives": "H", "per_task": 3, "shard": "1/4", "jobs": 1, "slurm": None,
+        "slurm_parallel": 0, "no_report": True, "log_level": "warn"}
 
 
 def test_hard_lives_and_merge_lives():
@@ -118,7 +118,7 @@ def test_every_subcommand_has_a_command():
     assert names == set(cli.COMMANDS) == {"up", "hosts", "down", "status", "restart", "topic", "demo",
                                           "test", "single-life", "report", "protocol", "monitor",
                                           "security", "add", "remove", "hard-lives",
-                                          "merge-lives"}
+                                          "merge-lives", "lives-status"}
 
 
 @pytest.mark.parametrize("argv", [[], ["fly"], ["up"], ["hosts"], ["restart"], ["report"],

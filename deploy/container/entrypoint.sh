@@ -10,6 +10,9 @@
 #   probe ROLE    exit 0 if this pod's ROLE:$MTQ_ID reports a healthy state on mtq/status
 #                 (ready, running, waiting, done): readiness and liveness probes
 #   prior-export  asks the replay server to export the prior (mtq-control export_prior)
+#   lives [flags] one shard of a single-life protocol (mtq-single-life --shard I/N): a
+#                 Kubernetes Indexed Job's pod, I = $JOB_COMPLETION_INDEX, N = $MTQ_SHARDS, rows
+#                 to the run folder on a shared volume; a retried pod resumes its shard
 set -eu
 role="${1:-status}"
 [ $# -gt 0 ] && shift
@@ -35,5 +38,11 @@ case "$role" in
   prior-export)
     exec mtq-control --config "$config" --run-dir /tmp/mtq-control --target replay \
       --command export_prior --args "${1:-data/prior.mtqd}" ;;
+  lives)
+    index="${JOB_COMPLETION_INDEX:?lives: JOB_COMPLETION_INDEX (an Indexed Job sets it)}"
+    shards="${MTQ_SHARDS:?lives: MTQ_SHARDS (the Job completions)}"
+    mkdir -p "$run_dir"
+    exec mtq-single-life --config "$config" --run-dir "$run_dir" \
+      --shard "$index/$shards" --id "$index" "$@" ;;
   *) echo "entrypoint: unknown role '$role'" >&2; exit 2 ;;
 esac

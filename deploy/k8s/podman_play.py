@@ -12,6 +12,12 @@ StatefulSet replica as a Deployment of one whose MTQ_ID is the ordinal and
 whose volume claim is a PersistentVolumeClaim of its own (a podman volume),
 the discovery server's Deployment first (give it DISCOVERY_IP with
 `podman kube play --ip`). Services and Jobs are left out.
+
+  deploy/k8s/podman_play.py --job deploy/k8s/lives-job.yaml OUT_DIR [I,J,...]
+
+writes OUT_DIR/job.yaml: an Indexed Job as one Pod per completion index
+(all, or the listed ones) with JOB_COMPLETION_INDEX set, its ConfigMap and
+claim beside them.
 """
 import copy
 import os
@@ -70,6 +76,39 @@ def convert(manifest, discovery_ip, run_config=None):
     return configmap, first + rest
 
 
+def indexed_job(manifest, indices=None):
+    """An Indexed Job's manifest as podman plays it: its ConfigMaps and
+    claims, and one Pod per completion index (all, or `indices`) with
+    JOB_COMPLETION_INDEX set as the Job controller would, the Job's
+    restartPolicy kept (podman restarts a failed pod, as the Job's retries
+    would, with the same index)."""
+    with open(manifest) as f:
+        docs = list(yaml.safe_load_all(f))
+    out, jobs = [], []
+    for d in docs:
+        if d["kind"] == "Job":
+            jobs.append(d)
+        elif d["kind"] in ("ConfigMap", "PersistentVolumeClaim"):
+            out.append(copy.deepcopy(d))
+    for job in jobs:
+        spec = job["spec"]
+        if spec.get("completionMode") != "Indexed":
+            continue
+        for i in (range(spec["completions"]) if indices is None else indices):
+            template = copy.deepcopy(spec["template"])
+            (container,) = template["spec"]["containers"]
+            container["env"] = [e for e in container.get("env", [])
+                                if e["name"] != "JOB_COMPLETION_INDEX"] + \
+                [{"name": "JOB_COMPLETION_INDEX", "value": str(i)}]
+            labels = dict(template.get("metadata", {}).get("labels", {}),
+                          **{"batch.kubernetes.io/job-completion-index": str(i)})
+            out.append({"apiVersion": "v1", "kind": "Pod",
+                        "metadata": {"name": "%s-%d" % (job["metadata"]["name"], i),
+                                     "labels": labels},
+                        "spec": template["spec"]})
+    return out
+
+
 def main(manifest, discovery_ip, out_dir, run_config=None):
     configmap, pods = convert(manifest, discovery_ip, run_config)
     os.makedirs(out_dir, exist_ok=True)
@@ -80,4 +119,11 @@ def main(manifest, discovery_ip, out_dir, run_config=None):
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:])
+    if len(sys.argv) >= 3 and sys.argv[1] == "--job":
+        # podman_play.py --job MANIFEST OUT_DIR [I,J,...]: OUT_DIR/job.yaml
+        os.makedirs(sys.argv[3], exist_ok=True)
+        chosen = [int(x) for x in sys.argv[4].split(",")] if len(sys.argv) > 4 else None
+        with open(os.path.join(sys.argv[3], "job.yaml"), "w") as f:
+            yaml.safe_dump_all(indexed_job(sys.argv[2], chosen), f, sort_keys=False)
+    else:
+        main(*sys.argv[1:])

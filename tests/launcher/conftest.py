@@ -20,12 +20,12 @@ from mtqlib import paths  # noqa: E402
 from mtqlib.processes import cmdline  # noqa: E402
 
 
-def wait_until(cond, timeout=5.0):
+def wait_until(cond, timeout=5.0, interval=0.01):
     deadline = time.time() + timeout
     while time.time() < deadline:
         if cond():
             return True
-        time.sleep(0.01)
+        time.sleep(interval)
     return cond()
 
 

@@ -15,11 +15,10 @@ import shutil
 import socket
 import subprocess
 import tempfile
-import time
 
 import pytest
 
-from conftest import MTQ, REPO
+from conftest import MTQ, REPO, wait_until
 
 NEEDED = ["munged", "slurmctld", "slurmd", "sbatch", "squeue", "scancel", "scontrol"]
 
@@ -40,15 +39,6 @@ def free_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
-
-
-def wait_until(cond, timeout):
-    deadline = time.time() + timeout
-    while time.time() < deadline:
-        if cond():
-            return True
-        time.sleep(0.2)
-    return cond()
 
 
 @pytest.fixture
@@ -95,7 +85,7 @@ def slurm(tmp_path):
         subprocess.run(["slurmd"], check=True, env=env)
         started.append(d / "slurmd.pid")
         ok = wait_until(lambda: "idle" in subprocess.run(
-            ["sinfo", "-h", "-o", "%T"], capture_output=True, text=True, env=env).stdout, 30)
+            ["sinfo", "-h", "-o", "%T"], capture_output=True, text=True, env=env).stdout, 30, 0.2)
         assert ok, (d / "log" / "slurmctld.log").read_text()[-2000:]
         yield env
     finally:
@@ -103,7 +93,7 @@ def slurm(tmp_path):
             try:
                 pid = int(pid_file.read_text().split()[0])
                 os.kill(pid, 15)
-                wait_until(lambda: not os.path.exists("/proc/%d" % pid), 10)
+                wait_until(lambda: not os.path.exists("/proc/%d" % pid), 10, 0.1)
             except (OSError, ValueError):
                 pass
         shutil.rmtree(d, ignore_errors=True)
@@ -136,12 +126,12 @@ def test_a_job_array_of_shards_cancelled_and_requeued_has_every_row_once(slurm, 
 
     shard1 = os.path.join(run, "results", "lives-1-of-3.jsonl")
     assert wait_until(lambda: os.path.exists(shard1) and open(shard1).read().count("\n") >= 1,
-                      120), subprocess.run(["squeue", "-r"], capture_output=True, text=True,
+                      120, 0.2), subprocess.run(["squeue", "-r"], capture_output=True, text=True,
                                            env=slurm).stdout
     subprocess.run(["scancel", "%s_1" % job], check=True, env=slurm)
     assert wait_until(lambda: "%s_1 " % job not in subprocess.run(
         ["squeue", "-h", "-r", "-o", "%i "], capture_output=True, text=True,
-        env=slurm).stdout, 30)
+        env=slurm).stdout, 30, 0.2)
     cut = open(shard1).read().count("\n")
     assert cut < 3, "shard 1 finished before it was cancelled: no test of the requeue"
     status = subprocess.run([MTQ, "lives-status", run], capture_output=True, text=True,
@@ -153,7 +143,7 @@ def test_a_job_array_of_shards_cancelled_and_requeued_has_every_row_once(slurm, 
         return len(rows_by_key(run)) >= 9 and not subprocess.run(
             ["squeue", "-h", "-r", "-j", job], capture_output=True, text=True,
             env=slurm).stdout.strip()
-    assert wait_until(done, 240), subprocess.run([MTQ, "lives-status", run],
+    assert wait_until(done, 240, 0.5), subprocess.run([MTQ, "lives-status", run],
                                                  capture_output=True, text=True,
                                                  env=slurm).stdout
     keys = rows_by_key(run)

@@ -166,6 +166,10 @@ def parser():
     p.add_argument("--rescreen", action="store_true", help="screen even if the file exists")
     p.add_argument("--screen-only", action="store_true")
     p.add_argument("-j", "--jobs", type=int, default=0, help="processes (default: every core)")
+    p.add_argument("--slurm", type=int, metavar="N",
+                   help="submit the screen and the lives as Slurm job arrays of N shards")
+    p.add_argument("--slurm-parallel", type=int, default=0, metavar="K",
+                   help="with --slurm: at most K array tasks at once")
     p.add_argument("--no-report", action="store_true")
     p.add_argument("--log-level", default="info")
     p = sub.add_parser("lives-status", help="rows per shard; a Slurm array's tasks")

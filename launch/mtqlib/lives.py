@@ -5,6 +5,7 @@ import argparse
 import glob
 import json
 import os
+import shlex
 import shutil
 import subprocess
 import sys
@@ -225,31 +226,66 @@ def cmd_hard_lives(args):
     if args.tasks:
         base += ["--tasks", args.tasks]
     jobs = args.jobs or default_jobs()
+    if getattr(args, "slurm", None):
+        return submit_hard_lives(args, base, hard, run_dir)
     if os.path.exists(hard) and not args.rescreen:
         print("mtq: hard lives: %s exists; not screening again (--rescreen does)" % hard,
               flush=True)
     else:
         print("mtq: hard lives: screening %s candidates per task on %d cores" % (
             args.trials or "the config's", jobs), flush=True)
-        screen = base + ["--screen", "--hard-lives", hard]
-        if args.trials:
-            screen += ["--trials", str(args.trials)]
-        if args.max_steps:
-            screen += ["--max-steps", str(args.max_steps)]
-        run_lockstep_lives(screen, jobs)
+        run_lockstep_lives(screen_argv(args, base, hard), jobs)
     # The run's copy: the report restricts its tables to these lives.
     shutil.copyfile(hard, os.path.join(run_dir, "hard_lives.jsonl"))
     if args.screen_only:
         return 0
     print("mtq: hard lives: the lives of %s" % hard, flush=True)
-    lives = base + ["--lives", hard]
-    if args.per_task:
-        lives += ["--per-task", str(args.per_task)]
-    if args.methods:
-        lives += ["--methods", args.methods]
-    run_lockstep_lives(lives, jobs)
+    run_lockstep_lives(lives_argv(args, base, hard), jobs)
     if not args.no_report:
         return run_report(run_dir)
+
+
+def screen_argv(args, base, hard):
+    argv = base + ["--screen", "--hard-lives", hard]
+    if args.trials:
+        argv += ["--trials", str(args.trials)]
+    if args.max_steps:
+        argv += ["--max-steps", str(args.max_steps)]
+    return argv
+
+
+def lives_argv(args, base, hard):
+    argv = base + ["--lives", hard]
+    if args.per_task:
+        argv += ["--per-task", str(args.per_task)]
+    if args.methods:
+        argv += ["--methods", args.methods]
+    return argv
+
+
+def submit_hard_lives(args, base, hard, run_dir):
+    """The hard-life benchmark on Slurm: the screen as an array of shards, one
+    task that writes the hard-life file once they all ended well, then the
+    lives as an array after it (sbatch --dependency=afterok); with the file
+    already there, the lives alone."""
+    after = None
+    if not os.path.exists(hard) or args.rescreen:
+        screen = screen_argv(args, base, hard)
+        after = slurm.submit_lives(screen, run_dir, args.slurm, args.slurm_parallel)
+        write = " ".join(shlex.quote(a) for a in [binary("mtq-single-life")] + screen)
+        after = slurm.submit_after(write + " && cp %s %s" % (
+            shlex.quote(hard), shlex.quote(os.path.join(run_dir, "hard_lives.jsonl"))),
+            run_dir, after, "mtq-hard-lives")
+        slurm.record(run_dir, {"screen_job": slurm.load(run_dir)["job"],
+                               "hard_lives_job": after})
+    else:
+        shutil.copyfile(hard, os.path.join(run_dir, "hard_lives.jsonl"))
+    job = slurm.submit_lives(lives_argv(args, base, hard), run_dir, args.slurm,
+                             args.slurm_parallel, after=after)
+    print("mtq: hard lives: Slurm job %s runs the lives in %d shards%s; `launch/mtq "
+          "lives-status %s` shows them" % (job, args.slurm, " after the screen" if after else "",
+                                           run_dir))
+    return 0
 
 
 def cmd_merge_lives(args):

@@ -155,3 +155,42 @@ def test_a_job_array_of_shards_cancelled_and_requeued_has_every_row_once(slurm, 
     status = subprocess.run([MTQ, "lives-status", run], capture_output=True, text=True,
                             env=slurm).stdout
     assert "shard 1/3: ended      3 rows" in status, status
+
+
+def test_the_hard_life_benchmark_as_dependent_arrays(slurm, tmp_path):
+    """hard-lives --slurm: the screen's array, the task that writes the
+    hard-life file after it, the lives' array after that; the lives run are
+    exactly the screen's failures."""
+    run = str(tmp_path / "run")
+    hard = str(tmp_path / "hard.jsonl")
+    argv = [MTQ, "hard-lives", "--run-dir", run, "--hard-lives", hard, "--tasks", "push",
+            "--trials", "6", "--max-steps", "400", "--methods", "mt-sac-finetune",
+            "--slurm", "2", "--log-level", "warn"]
+    p = subprocess.run(argv, capture_output=True, text=True, env=slurm, timeout=60)
+    assert p.returncode == 0, p.stdout + p.stderr
+    with open(os.path.join(run, "slurm.json")) as f:
+        meta = json.load(f)
+    assert meta["screen_job"] != meta["hard_lives_job"] != meta["job"]
+    assert "after the screen" in p.stdout
+
+    def ended():
+        return not subprocess.run(["squeue", "-h", "-r"], capture_output=True, text=True,
+                                  env=slurm).stdout.strip()
+    assert wait_until(ended, 240, 0.5)
+    status = subprocess.run([MTQ, "lives-status", run], capture_output=True, text=True,
+                            env=slurm).stdout
+    with open(hard) as f:
+        lines = [json.loads(l) for l in f]
+    assert lines[0]["screened"] == {"push": 6}, status
+    failed = {l["seed"] for l in lines[1:]}
+    assert len(failed) == lines[0]["failed"]["push"]
+    assert 0 < len(failed) < 6  # both outcomes: the lives are the failures, not all or none
+    assert os.path.exists(os.path.join(run, "hard_lives.jsonl"))
+    rows = []
+    for name in os.listdir(os.path.join(run, "results")):
+        with open(os.path.join(run, "results", name)) as f:
+            rows += [json.loads(l) for l in f]
+    assert sorted(r["seed"] for r in rows if r["method"] == "mt-sac-frozen") == \
+        [100000 + i for i in range(6)]
+    assert sorted(r["seed"] for r in rows if r["method"] == "mt-sac-finetune") == sorted(failed)
+    assert "slurm screen %s: ended" % meta["screen_job"] in status

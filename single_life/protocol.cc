@@ -6,8 +6,13 @@
 #include <set>
 #include <stdexcept>
 
+#include <spdlog/spdlog.h>
+
 #include "core/atomic_file.h"
 #include "core/json.h"
+#include "core/process.h"
+#include "google/protobuf/text_format.h"
+#include "single_life/distributed.h"
 #include "storage/life_result.h"
 
 namespace mtq::single_life {
@@ -208,6 +213,109 @@ std::vector<LifeSpec> RoundRobin(const std::vector<LifeSpec>& lives) {
     for (const auto& t : order)
       if (rank < by_task[t].size()) out.push_back(by_task[t][rank]);
   return out;
+}
+
+int RunProtocol(const ProtocolRun& o, std::ostream& out) {
+  const config::SingleLifeConfig& sl = o.config.single_life();
+  const RowSetup setup{o.prior->checksum, sl.max_steps(), LifeRewardScale(sl, o.prior->checkpoint)};
+  spdlog::info("every learner trains at reward scale {} (the prior's)", setup.reward_scale);
+  const fs::path results = fs::path(o.run_dir) / "results";
+  fs::create_directories(results);
+  const fs::path file = results / ResultFileName(o.shard, o.shards);
+  const std::map<std::string, std::string> done = ReadResultRows(results);
+  CheckRowsMatch(done, setup, results);
+
+  const std::vector<LifeSpec> mine = ShardOf(o.lives, o.shard, o.shards);
+  const size_t total = mine.size() * o.methods.size();
+  size_t index = 0, ran = 0, skipped = 0;
+  for (const LifeSpec& life : mine) {
+    const std::string& t = life.task;
+    const uint64_t seed = life.seed;
+    const bool mask = life.mask_goal;
+    for (storage::Method m : o.methods) {
+      ++index;
+      if (mtq::StopRequested()) return 130;
+      const std::string key = storage::ResultKey(t, m, mask, seed, sl.novelty(),
+                                                 storage::RewardName(m, sl.add_env_reward()));
+      if (done.count(key)) {
+        ++skipped;
+        continue;
+      }
+      if (o.plan_distributed) {
+        if (!RunsDistributed(m)) {  // the launcher runs it lockstep
+          out << mtq::JsonText(mtq::Json{{"lockstep_method", storage::MethodName(m)}}) << std::endl;
+          ++skipped;
+          continue;
+        }
+        const fs::path dir =
+            fs::path(o.run_dir) / "lives" / LifeDirName(t, m, mask, seed, sl.novelty());
+        fs::create_directories(dir);
+        const auto life_cfg =
+            DistributedLifeConfig(o.config, t, m, mask, seed, o.prior_dir, &o.prior->checkpoint);
+        std::string text;
+        google::protobuf::TextFormat::PrintToString(life_cfg, &text);
+        std::ofstream life_file((dir / "life.pbtxt").string());
+        life_file << "# One distributed single life, written by mtq-single-life "
+                     "--plan-distributed.\n"
+                  << text;
+        life_file.close();
+        if (!life_file) throw std::runtime_error("cannot write " + (dir / "life.pbtxt").string());
+        out << mtq::JsonText(mtq::Json{{"key", key},
+                                       {"config", (dir / "life.pbtxt").string()},
+                                       {"run_dir", (dir / "run").string()}})
+            << std::endl;
+        ++ran;
+        continue;
+      }
+      LifeOptions life_options;
+      life_options.config = o.config;
+      life_options.task = t;
+      life_options.method = m;
+      life_options.mask_goal = mask;
+      life_options.seed = seed;
+      life_options.prior = o.prior;
+      life_options.progress_every = o.progress_every;
+      life_options.progress = [&](uint64_t steps, uint64_t updates) {
+        spdlog::info("{}: {} steps, {} SAC updates", key, steps, updates);
+      };
+      const storage::LifeResult r = RunLife(life_options);
+      const std::string error = storage::AppendResultLine(file.string(), storage::ResultJson(r));
+      if (!error.empty()) throw std::runtime_error(error);
+      ++ran;
+      out << "[" << index << "/" << total << "] " << t << " " << storage::MethodName(m)
+          << " masking " << (mask ? "on" : "off") << " seed " << seed << ": "
+          << (r.success ? "success after " + std::to_string(r.steps) + " steps"
+                        : "no success in " + std::to_string(r.steps) + " steps")
+          << " (" << r.wall_s << " s)" << std::endl;
+    }
+  }
+  if (o.screen) {
+    // Every shard's rows: the hard-life file needs all candidates.
+    const auto rows = ReadResultRows(results);
+    size_t have = 0;
+    for (const auto& l : o.lives)
+      have += rows.count(storage::ResultKey(l.task, config::SingleLifeConfig::MT_SAC_FROZEN,
+                                            l.mask_goal, l.seed, sl.novelty()));
+    // One writer: the unsharded pass that follows the shards (launch/mtq --jobs).
+    if (have < o.lives.size() || o.shards > 1) {
+      out << "screen: " << have << " of " << o.lives.size()
+          << " candidates screened; an unsharded run writes the hard-life file "
+             "once every shard is done"
+          << std::endl;
+      return 0;
+    }
+    const HardLives hard = HardLivesFromRows(o.lives, rows, sl.novelty(), setup);
+    WriteHardLives(o.hard_lives, hard);
+    for (const auto& [task, n] : hard.screened)
+      out << "screen: " << task << ": the frozen prior fails " << hard.failed.at(task) << " of "
+          << n << " lives in " << sl.max_steps() << " steps" << std::endl;
+    out << "screen: " << hard.lives.size() << " hard lives -> " << o.hard_lives << std::endl;
+    return 0;
+  }
+  if (o.plan_distributed) return 0;
+  out << "done: " << ran << " lives run, " << skipped << " already in " << results.string()
+      << std::endl;
+  return 0;
 }
 
 }  // namespace mtq::single_life

@@ -16,8 +16,13 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <ostream>
 #include <string>
 #include <vector>
+
+#include "idl/config.pb.h"
+#include "single_life/life.h"
+#include "storage/life_result.h"
 
 namespace mtq::single_life {
 
@@ -85,6 +90,28 @@ std::vector<LifeSpec> FirstPerTask(const std::vector<LifeSpec>& lives, int per_t
 // `lives` ordered round-robin over their tasks (in order of first
 // appearance), each task's own order kept.
 std::vector<LifeSpec> RoundRobin(const std::vector<LifeSpec>& lives);
+
+// One run of a protocol's lives on one shard (mtq-single-life's work).
+struct ProtocolRun {
+  config::RunConfig config;  // single_life with every override applied
+  std::vector<LifeSpec> lives;
+  std::vector<storage::Method> methods;
+  const Prior* prior = nullptr;
+  std::string prior_dir, run_dir;
+  int shard = 0, shards = 1;
+  // The frozen prior over `lives`; the unsharded run that finds every
+  // candidate's row writes the hard-life file `hard_lives`.
+  bool screen = false;
+  std::string hard_lives;
+  // Write each pending life's distributed cluster config and print one JSON
+  // line per life, run nothing (launch/mtq single-life --distributed).
+  bool plan_distributed = false;
+  int progress_every = 0;  // log a life's progress every N steps (0 = never)
+};
+// Runs (or plans) every pending life of the shard, each method in turn,
+// appending its row; prints one line per life and a summary to `out`.
+// Returns the exit code (130 when a stop was requested).
+int RunProtocol(const ProtocolRun& run, std::ostream& out);
 
 }  // namespace mtq::single_life
 

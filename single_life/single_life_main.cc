@@ -16,19 +16,14 @@
 // starts those clusters one after another.
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <limits>
-#include <map>
 #include <set>
 #include <sstream>
 
 #include <spdlog/spdlog.h>
 
-#include "core/json.h"
 #include "core/process.h"
-#include "google/protobuf/text_format.h"
-#include "single_life/distributed.h"
 #include "single_life/life.h"
 #include "single_life/protocol.h"
 #include "tasks/novelty.h"
@@ -153,116 +148,22 @@ int main(int argc, char** argv) {
               std::min<uint64_t>(slc->max_steps(), std::numeric_limits<uint32_t>::max())));
         }
 
-        const sl::RowSetup setup{prior.checksum, slc->max_steps(),
-                                 sl::LifeRewardScale(*slc, prior.checkpoint)};
-        spdlog::info("every learner trains at reward scale {} (the prior's)", setup.reward_scale);
-        const fs::path results = fs::path(ctx.run_dir()) / "results";
-        fs::create_directories(results);
-        const fs::path file = results / sl::ResultFileName(shard, shards);
-        const std::map<std::string, std::string> done = sl::ReadResultRows(results);
-        sl::CheckRowsMatch(done, setup, results);
-
-        const std::vector<sl::LifeSpec> mine = sl::ShardOf(lives, shard, shards);
-        const size_t total = mine.size() * methods.size();
-        size_t index = 0, ran = 0, skipped = 0;
-        for (const sl::LifeSpec& life : mine) {
-          const std::string& t = life.task;
-          const uint64_t seed = life.seed;
-          const bool mask = life.mask_goal;
-          for (mtq::storage::Method m : methods) {
-            ++index;
-            if (mtq::StopRequested()) return 130;
-            const std::string key =
-                mtq::storage::ResultKey(t, m, mask, seed, slc->novelty(),
-                                        mtq::storage::RewardName(m, slc->add_env_reward()));
-            if (done.count(key)) {
-              ++skipped;
-              continue;
-            }
-            if (plan_distributed) {
-              if (!sl::RunsDistributed(m)) {  // the launcher runs it lockstep
-                std::cout << mtq::JsonText(
-                                 mtq::Json{{"lockstep_method", mtq::storage::MethodName(m)}})
-                          << std::endl;
-                ++skipped;
-                continue;
-              }
-              const fs::path dir = fs::path(ctx.run_dir()) / "lives" /
-                                   sl::LifeDirName(t, m, mask, seed, slc->novelty());
-              fs::create_directories(dir);
-              const auto life_cfg =
-                  sl::DistributedLifeConfig(cfg, t, m, mask, seed, prior_dir, &prior.checkpoint);
-              std::string text;
-              google::protobuf::TextFormat::PrintToString(life_cfg, &text);
-              std::ofstream life_file((dir / "life.pbtxt").string());
-              life_file << "# One distributed single life, written by mtq-single-life "
-                           "--plan-distributed.\n"
-                        << text;
-              life_file.close();
-              if (!life_file)
-                throw std::runtime_error("cannot write " + (dir / "life.pbtxt").string());
-              std::cout << mtq::JsonText(mtq::Json{{"key", key},
-                                                   {"config", (dir / "life.pbtxt").string()},
-                                                   {"run_dir", (dir / "run").string()}})
-                        << std::endl;
-              ++ran;
-              continue;
-            }
-            sl::LifeOptions o;
-            o.config = cfg;
-            o.task = t;
-            o.method = m;
-            o.mask_goal = mask;
-            o.seed = seed;
-            o.prior = &prior;
-            o.progress_every = progress_every > 0 ? static_cast<int>(progress_every) : 0;
-            o.progress = [&](uint64_t steps, uint64_t updates) {
-              spdlog::info("{}: {} steps, {} SAC updates", key, steps, updates);
-            };
-            const mtq::storage::LifeResult r = sl::RunLife(o);
-            const std::string error =
-                mtq::storage::AppendResultLine(file.string(), mtq::storage::ResultJson(r));
-            if (!error.empty()) throw std::runtime_error(error);
-            ++ran;
-            std::cout << "[" << index << "/" << total << "] " << t << " "
-                      << mtq::storage::MethodName(m) << " masking " << (mask ? "on" : "off")
-                      << " seed " << seed << ": "
-                      << (r.success ? "success after " + std::to_string(r.steps) + " steps"
-                                    : "no success in " + std::to_string(r.steps) + " steps")
-                      << " (" << r.wall_s << " s)" << std::endl;
-          }
-        }
-        if (screen) {
-          // Every shard's rows: the hard-life file needs all candidates.
-          const auto rows = sl::ReadResultRows(results);
-          size_t have = 0;
-          for (const auto& l : lives)
-            have += rows.count(mtq::storage::ResultKey(l.task,
-                                                       mtq::config::SingleLifeConfig::MT_SAC_FROZEN,
-                                                       l.mask_goal, l.seed, slc->novelty()));
-          // One writer: the unsharded pass that follows the shards (launch/mtq --jobs).
-          if (have < lives.size() || shards > 1) {
-            std::cout << "screen: " << have << " of " << lives.size()
-                      << " candidates screened; an unsharded run writes the hard-life file "
-                         "once every shard is done"
-                      << std::endl;
-            return 0;
-          }
-          const sl::HardLives hard = sl::HardLivesFromRows(lives, rows, slc->novelty(), setup);
-          const std::string out = hard_lives_flag.empty()
-                                      ? (fs::path(prior_dir) / "hard_lives.jsonl").string()
-                                      : hard_lives_flag;
-          sl::WriteHardLives(out, hard);
-          for (const auto& [task, n] : hard.screened)
-            std::cout << "screen: " << task << ": the frozen prior fails " << hard.failed.at(task)
-                      << " of " << n << " lives in " << slc->max_steps() << " steps" << std::endl;
-          std::cout << "screen: " << hard.lives.size() << " hard lives -> " << out << std::endl;
-          return 0;
-        }
-        if (plan_distributed) return 0;
-        std::cout << "done: " << ran << " lives run, " << skipped << " already in "
-                  << results.string() << std::endl;
-        return 0;
+        sl::ProtocolRun run;
+        run.config = cfg;
+        run.lives = lives;
+        run.methods = methods;
+        run.prior = &prior;
+        run.prior_dir = prior_dir;
+        run.run_dir = ctx.run_dir();
+        run.shard = shard;
+        run.shards = shards;
+        run.screen = screen;
+        run.hard_lives = hard_lives_flag.empty()
+                             ? (fs::path(prior_dir) / "hard_lives.jsonl").string()
+                             : hard_lives_flag;
+        run.plan_distributed = plan_distributed;
+        run.progress_every = progress_every > 0 ? static_cast<int>(progress_every) : 0;
+        return sl::RunProtocol(run, std::cout);
       },
       [&](mtq::FlagParser* flags) {
         flags->AddString("masking", &masking, "goal masking: both|on|off (default both)");

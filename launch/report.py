@@ -318,7 +318,11 @@ def pretraining_curves_figure(run, out, window=5):
 def summary(lives, run):
     tasks, methods, maskings = groups(lives)
     novelties = ", ".join(sorted({novelty_of(r) for r in lives}))
-    lines = [f"# Single-life summary: {os.path.abspath(run)}", "",
+    where = os.path.abspath(run)
+    repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    if where.startswith(repo + os.sep):
+        where = os.path.relpath(where, repo)  # a folder of the repository: no machine's path
+    lines = [f"# Single-life summary: {where}", "",
              f"{len(lives)} lives, novelty {novelties}. Success = first success before the step limit; steps over "
              "successful lives (median, mean).", "",
              "| task | method | masking | lives | success | median steps | mean steps | step limit |",

@@ -38,9 +38,10 @@ import sys
 from .cluster import cmd_down, cmd_hosts, cmd_restart, cmd_status, cmd_topic, cmd_up
 from .demo import cmd_demo
 from .errors import LaunchError
-from .lives import cmd_hard_lives, cmd_merge_lives, cmd_protocol, cmd_report, cmd_single_life
+from .lives import cmd_hard_lives, cmd_merge_lives, cmd_report, cmd_single_life
 from .monitor import cmd_monitor
 from .paths import ROOT
+from .protocol import cmd_protocol
 from .scaling import cmd_add, cmd_remove
 from .security import cmd_security
 from .slurm import cmd_lives_status

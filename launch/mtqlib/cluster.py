@@ -7,7 +7,6 @@ import os
 import shutil
 import signal
 import subprocess
-import sys
 import time
 
 from .errors import LaunchError
@@ -15,6 +14,7 @@ from .paths import ROOT, binary, current_run
 from .processes import (alive, cmdline, next_participant_id, run_tool, shm_clean,
                         start_process, stop_pids)
 from . import remote
+from .layout import read_cluster
 from .security import check_identities
 
 # Start order: servers first so clients find them.
@@ -22,16 +22,6 @@ ROLE_ORDER = ["discovery", "replay", "learner", "discriminator", "actor", "heart
 # Roles that publish no mtq/status (Fast DDS's discovery server): ready and
 # listed when their process is alive.
 SILENT_ROLES = {"discovery"}
-
-
-def read_cluster(config):
-    """Validates the config with mtq-config (file:line:field on error) and returns the cluster."""
-    p = subprocess.run([binary("mtq-config"), "--config", config, "cluster"],
-                       capture_output=True, text=True)
-    if p.returncode != 0:
-        sys.stderr.write(p.stderr)
-        raise LaunchError("invalid config; nothing was started", 2)
-    return json.loads(p.stdout)
 
 
 def load_state(run_dir):

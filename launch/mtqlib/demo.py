@@ -11,6 +11,7 @@ import time
 from . import jsonl
 from .cluster import down, load_state, status_snapshot, up
 from .errors import LaunchError
+from .lives import cmd_single_life
 from .paths import ROOT
 from .processes import alive, raise_on_sigterm, run_tool
 
@@ -143,7 +144,6 @@ def single_life_from_prior(args, run_dir):
     """One life of args.life_task in a moved layout from RUN/prior, MT-QWALE and
     MT-SAC fine-tune, lockstep, into RUN/results; then the report of RUN
     (pretraining curves from RUN/metrics, the lives' figures) in RUN/report."""
-    from .lives import cmd_single_life  # here: lives imports this module at its top
     print("\nSingle life: %s with its objects moved (within 0.3 m), MT-QWALE against MT-SAC "
           "fine-tune, up to %d steps each, from the prior just made" % (args.life_task,
                                                                         args.life_steps))
@@ -151,6 +151,6 @@ def single_life_from_prior(args, run_dir):
         config=os.path.join(ROOT, "deploy", "configs", "single_life.pbtxt"), run_dir=run_dir,
         masking="off", tasks=args.life_task, trials=1, max_steps=args.life_steps,
         methods="mt-qwale,mt-sac-finetune", prior_dir=os.path.join(run_dir, "prior"),
-        no_report=False, log_level="warn", distributed=False, life_timeout=3600))
+        no_report=False, log_level="warn", distributed=False, life_timeout=3600, jobs=1))
     if rc:
         raise LaunchError("the single life's report failed (exit code %d)" % rc)

@@ -13,7 +13,6 @@ import time
 
 from . import jsonl, slurm
 from .cluster import down, live_processes, up
-from .demo import cmd_demo
 from .errors import LaunchError
 from .paths import ROOT, binary
 from .processes import alive, raise_on_sigterm, run_tool
@@ -322,35 +321,6 @@ def cmd_merge_lives(args):
     print("mtq: merge: %d rows added, %d already there (%d with another outcome)" % (
         added, dup, conflicts))
     return 0
-
-
-def cmd_protocol(args):
-    """The whole protocol, resumable: pretrain -> prior -> single lives -> report.
-
-    RUN/pretrain is an ordinary demo run (a restart resumes the learner from its
-    checkpoint and the replay server from its WAL); RUN/lives skips the lives
-    already in results/lives.jsonl.
-    """
-    run_dir = os.path.abspath(args.run_dir)
-    pre = os.path.join(run_dir, "pretrain")
-    prior = os.path.join(pre, "prior")
-    if os.path.exists(os.path.join(prior, "checkpoint.bin")):
-        print("mtq: protocol: prior exists in %s; skipping pretraining" % prior)
-    else:
-        print("mtq: protocol: pretraining (%s)" % args.pretrain_config)
-        # Trimmed as the shipped prior is: lockstep keeps an even share of
-        # single_life.prior_transitions (the newest of each task, so a large
-        # prior loses its older good states) and the distributed mode all of it.
-        cmd_demo(argparse.Namespace(config=args.pretrain_config, run_dir=pre, episodes=5,
-                                    timeout=args.timeout, log_level=args.log_level,
-                                    keep_per_task=args.prior_keep_per_task,
-                                    life_task=None, life_steps=0))
-    print("mtq: protocol: single lives")
-    return cmd_single_life(argparse.Namespace(
-        config=args.config, run_dir=os.path.join(run_dir, "lives"), masking=args.masking,
-        tasks=args.tasks, trials=args.trials, max_steps=args.max_steps, methods=args.methods,
-        prior_dir=prior, no_report=False, log_level=args.log_level,
-        distributed=args.distributed, life_timeout=args.life_timeout))
 
 
 def cmd_report(args):

@@ -14,8 +14,9 @@ import re
 import shutil
 
 from . import remote
-from .cluster import load_state, read_cluster, save_state, status_snapshot
+from .cluster import load_state, save_state, status_snapshot
 from .errors import LaunchError
+from .layout import read_cluster
 from .paths import current_run
 from .processes import alive, next_participant_id, start_process, stop_pids
 

@@ -22,7 +22,9 @@ import shutil
 import subprocess
 
 from .errors import LaunchError
+from .layout import read_cluster
 from .paths import ROOT
+from .processes import run_tool
 
 # What each role publishes and reads: the grants of its permissions document.
 # The tools that only watch are "monitor"; mtq-control is "operator". Fast DDS's
@@ -274,7 +276,6 @@ def check_identities(config, procs):
     """Before `up` starts anything: with dds.security on, every process of
     `procs` has its identity in the folder (else LaunchError naming them and
     the command that issues them)."""
-    from .processes import run_tool
     p = run_tool("mtq-config", "--config", config, "json", capture=True)
     if p.returncode != 0:
         return  # read_cluster has reported the config's errors
@@ -293,7 +294,6 @@ def check_identities(config, procs):
 
 
 def cmd_security(args):
-    from .cluster import read_cluster
     d = args.dir
     if args.action == "init":
         names = ["monitor", "operator"]

@@ -1,6 +1,7 @@
 // mtq-eval: evaluates a learned MT-SAC policy with Meta-World's protocol
 // (deterministic actions, a success at any step of a full-length episode).
 //   mtq-eval --checkpoint FILE [--layout training|random|novelty] [--dynamics NAME]
+// (tasks: the config's env.tasks, else every task of the checkpoint's num_tasks)
 //            [--episodes 50] [--json]
 //   mtq-eval --config run.pbtxt --run-dir RUN [...]   (the newest checkpoint of the run)
 // A checkpoint carries its SAC configuration, so --checkpoint needs no config.
@@ -8,6 +9,7 @@
 // from Meta-World v2's ranges per episode; novelty = the single life's layouts
 // (within --novelty, default 0.3 m, of the nominal one). Default: the config's env.
 // Prints a per-task success table and writes <run-dir>/eval.json.
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -45,7 +47,13 @@ int main(int argc, char** argv) {
         sac.Load(c);
         mtq::rl::Policy policy = mtq::rl::Policy::FromParams(sac.ExportPolicy());
         std::vector<std::string> tasks(cfg.env().tasks().begin(), cfg.env().tasks().end());
-        if (tasks.empty()) tasks = mtq::tasks::MtQwaleTasks();
+        if (tasks.empty()) {
+          // Every task the checkpoint's networks were built for (an MT10
+          // prior's ten), in registry order: ids 0 .. num_tasks - 1.
+          const auto& all = mtq::tasks::TaskNames();
+          const size_t n = std::min<size_t>(sac.config().num_tasks(), all.size());
+          tasks.assign(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(n));
+        }
         mtq::tasks::TaskOptions options = mtq::tasks::OptionsFromConfig(cfg.env());
         if (layout == "training") {
           options.layout = mtq::tasks::LayoutKind::kNominal;

@@ -224,6 +224,9 @@ def error_lines(e):
 
 def main(argv=None):
     """Runs the command of argv (sys.argv[1:] when None) and exits with its status."""
+    # Line by line even into a pipe (tee, nohup, CI): the children write at
+    # once, and the launcher's own lines must not come after theirs.
+    sys.stdout.reconfigure(line_buffering=True)
     args = parser().parse_args(argv)
     try:
         rc = COMMANDS[args.cmd](args)

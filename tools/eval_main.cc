@@ -1,13 +1,13 @@
 // mtq-eval: evaluates a learned MT-SAC policy with Meta-World's protocol
 // (deterministic actions, a success at any step of a full-length episode).
 //   mtq-eval --checkpoint FILE [--layout training|random|novelty] [--dynamics NAME]
-// (tasks: the config's env.tasks, else every task of the checkpoint's num_tasks)
 //            [--episodes 50] [--json]
 //   mtq-eval --config run.pbtxt --run-dir RUN [...]   (the newest checkpoint of the run)
 // A checkpoint carries its SAC configuration, so --checkpoint needs no config.
 // --layout: training = each task's fixed training layout; random = a new draw
 // from Meta-World v2's ranges per episode; novelty = the single life's layouts
 // (within --novelty, default 0.3 m, of the nominal one). Default: the config's env.
+// Tasks: the config's env.tasks, else every task of the checkpoint's num_tasks.
 // Prints a per-task success table and writes <run-dir>/eval.json.
 #include <algorithm>
 #include <filesystem>

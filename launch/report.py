@@ -177,37 +177,50 @@ def steps_figure(lives, out):
 
 
 def trajectory_figure(lives, masking, out):
-    tasks, _, _ = groups(lives)
-    methods = ["mt-sac-finetune", "mt-qwale"]
-    fig, axes = plt.subplots(2, len(tasks), figsize=(3.2 * len(tasks), 6.4), squeeze=False)
+    """End-effector paths of the lives, one row per task, one pair of panels
+    (top view x-y, side view x-z) per method, so the methods never hide each
+    other; each life's start (o), end (square), the object (x) and the goal
+    (*) marked."""
+    tasks, methods_all, _ = groups(lives)
+    methods = [m for m in ("mt-qwale", "mt-sac-finetune") if m in methods_all]
+    if not methods:
+        return
+    fig, axes = plt.subplots(len(tasks), 2 * len(methods),
+                             figsize=(3.3 * 2 * len(methods), 3.0 * len(tasks) + 0.6),
+                             squeeze=False, constrained_layout=True)
     for i, t in enumerate(tasks):
-        top, side = axes[0][i], axes[1][i]
-        for m in methods:
+        for j, m in enumerate(methods):
+            top, side = axes[i][2 * j], axes[i][2 * j + 1]
             rows = sorted(select(lives, task=t, method=m, masking=masking), key=lambda r: r["seed"])
-            for n, r in enumerate(rows):
+            for r in rows:
                 p = r.get("trajectory") or []
                 if not p:
                     continue
                 xs, ys, zs = [a[0] for a in p], [a[1] for a in p], [a[2] for a in p]
-                lab = m if n == 0 else None
-                top.plot(xs, ys, color=COLORS[m], lw=0.7, alpha=0.7, label=lab)
-                side.plot(xs, zs, color=COLORS[m], lw=0.7, alpha=0.7, label=lab)
+                ls = "-" if r["success"] else ":"
+                for ax, vs in ((top, ys), (side, zs)):
+                    ax.plot(xs, vs, ls, color=COLORS[m], lw=0.8, alpha=0.8)
+                    ax.plot(xs[0], vs[0], "o", color=COLORS[m], ms=4)
+                    ax.plot(xs[-1], vs[-1], "s", color=COLORS[m], ms=4)
                 if r.get("goal"):
-                    top.plot(r["goal"][0], r["goal"][1], "*", color="tab:green", ms=8)
-                    side.plot(r["goal"][0], r["goal"][2], "*", color="tab:green", ms=8)
+                    top.plot(r["goal"][0], r["goal"][1], "*", color="tab:green", ms=9)
+                    side.plot(r["goal"][0], r["goal"][2], "*", color="tab:green", ms=9)
                 if r.get("object"):
-                    top.plot(r["object"][0], r["object"][1], "x", color="k", ms=5)
-        top.set_title(f"{t}: top view (x-y)", fontsize=8)
-        side.set_title(f"{t}: side view (x-z)", fontsize=8)
-        top.set_xlabel("x")
-        top.set_ylabel("y")
-        side.set_xlabel("x")
-        side.set_ylabel("z")
-        if top.get_legend_handles_labels()[0]:
-            top.legend(fontsize=6)
-    fig.suptitle(f"End-effector trajectories, goal masking {masking} (* goal, x object)")
-    fig.tight_layout()
-    fig.savefig(out, dpi=100)
+                    top.plot(r["object"][0], r["object"][1], "x", color="k", ms=6)
+                    side.plot(r["object"][0], r["object"][2], "x", color="k", ms=6)
+            won = sum(r["success"] for r in rows)
+            top.set_title(f"{t}, {m}: top (x-y), {won}/{len(rows)} solved", fontsize=8)
+            side.set_title(f"{t}, {m}: side (x-z)", fontsize=8)
+            top.set_xlabel("x (m)", fontsize=7)
+            top.set_ylabel("y (m)", fontsize=7)
+            side.set_xlabel("x (m)", fontsize=7)
+            side.set_ylabel("z (m)", fontsize=7)
+            for ax in (top, side):
+                ax.tick_params(labelsize=6)
+    fig.suptitle(f"End-effector paths, goal {'hidden' if masking == 'on' else 'visible'}: "
+                 "o start, square end, x object, * goal; solid = solved, dotted = not",
+                 fontsize=10)
+    fig.savefig(out, dpi=90)
     plt.close(fig)
 
 

@@ -274,7 +274,9 @@ TEST(SingleLife, DiscriminatorRewardsReachTheLearner) {
   q.config.mutable_single_life()->set_max_steps(150);
   f.config.mutable_single_life()->set_max_steps(150);
   const auto rq = sl::RunLife(q), rf = sl::RunLife(f);
-  if (rq.success || rf.success) GTEST_SKIP() << "life ended before learning";
+  // Lockstep lives are deterministic: these end at the step limit, after
+  // learning; a change that made them succeed first must fail here, not skip.
+  ASSERT_FALSE(rq.success || rf.success) << "a life ended before learning: pick another seed";
   EXPECT_GT(rq.disc_updates, 0u);
   EXPECT_GT(rq.sac_updates, 0u);
   EXPECT_NE(rq.mean_train_reward, rf.mean_train_reward);
@@ -342,7 +344,7 @@ TEST(SingleLife, EnvRewardVariantAddsTheEnvRewardToDs) {
   q.config.mutable_single_life()->set_max_steps(150);
   e.config.mutable_single_life()->set_max_steps(150);
   const auto rq = sl::RunLife(q), re = sl::RunLife(e);
-  if (rq.success || re.success) GTEST_SKIP() << "life ended before learning";
+  ASSERT_FALSE(rq.success || re.success) << "a life ended before learning: pick another seed";
   EXPECT_EQ(re.disc_updates, rq.disc_updates);
   EXPECT_EQ(re.sac_updates, rq.sac_updates);
   EXPECT_NE(re.mean_train_reward, rq.mean_train_reward);

@@ -555,8 +555,15 @@ def main():
     screened = ""
     if hard is not None:
         # The tables are of the hard lives alone; the screen's other rows are its own table.
-        screened = screen_section(hard[0], lives)
         lives = [r for r in lives if lifestats.life_of(r) in hard[1]]
+        # The lives run so far: those a learner has a row of (the frozen prior
+        # has every hard life's from the screen, and fails each by construction).
+        ran = {lifestats.life_of(r) for r in lives if r["method"] != "mt-sac-frozen"}
+        screened = screen_section(hard[0], lives) + (
+            f"Lives of the hard set run so far: {len(ran)} of {len(hard[1])}; every other "
+            "table of this page is of those.\n\n")
+        if ran:
+            lives = [r for r in lives if lifestats.life_of(r) in ran]
     out = os.path.join(run, "report")
     if not lives:
         # A training run (no single lives yet): its curves alone.

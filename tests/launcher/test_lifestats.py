@@ -64,7 +64,7 @@ def test_bootstrap_median_brackets_the_median():
 
 def row(method, seed, success, steps, task="push"):
     return {"task": task, "method": method, "masking": "off", "seed": seed,
-            "success": success, "steps": steps}
+            "success": success, "steps": steps, "steps_to_success": steps if success else None}
 
 
 def test_survival_counts_failures_as_never_succeeded():
@@ -139,3 +139,31 @@ def test_lives_on_every_core_run_each_life_once(tmp_path):
     p = subprocess.run(argv, capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stdout + p.stderr
     assert p.stdout.count("done: 0 lives run") == 3, p.stdout
+
+
+def test_the_report_of_a_hard_set_is_of_the_lives_run_with_the_screen_beside(tmp_path):
+    """RUN/hard_lives.jsonl: the screen's table from its header; the tables of
+    the lives a learner ran, not of every frozen screen row; the paired test."""
+    run = str(tmp_path)
+    header = {"hard_lives": 1, "prior": "00c0ffee", "novelty": "layout", "max_steps": 1000,
+              "screened": {"push": 4}, "failed": {"push": 3}, "lives": 3}
+    with open(os.path.join(run, "hard_lives.jsonl"), "w") as f:
+        f.write(json.dumps(header) + "\n")
+        for seed in (1, 2, 3):
+            f.write(json.dumps({"task": "push", "seed": seed, "masking": "off"}) + "\n")
+    rows = [row("mt-sac-frozen", s, s == 4, 1000 if s != 4 else 30) for s in (1, 2, 3, 4)]
+    rows += [row("mt-qwale", 1, True, 200), row("mt-sac-finetune", 1, False, 1000),
+             row("mt-qwale", 2, True, 300), row("mt-sac-finetune", 2, True, 900)]
+    write_rows(run, "lives-0-of-2.jsonl", rows[:5])
+    write_rows(run, "lives-1-of-2.jsonl", rows[5:])
+    p = subprocess.run(["/usr/bin/python3", os.path.join(REPO, "launch", "report.py"), run],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    text = open(os.path.join(run, "report", "summary.md")).read()
+    assert "| push | 4 | 3 | 0.75 [0.30, 0.95] |" in text  # the screen
+    assert "run so far: 2 of 3" in text
+    assert "| off | push | mt-sac-frozen | 2 | 0.00 |" in text  # not 4 (the screen's rows)
+    assert "| off | push | mt-qwale | 2 | 1.00 |" in text
+    # paired: one win, both solve the other with ratio 300/900
+    assert "| off | push | mt-qwale | 2 | 1.00 · 0.50 | 1 · 0 | 1 | 1 | 0.33 |" in text
+    assert os.path.exists(os.path.join(run, "report", "survival.png"))

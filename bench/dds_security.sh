@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# DDS Security on / off, side by side in one run (issue 22):
+# DDS Security on / off, side by side in one run:
 #
 #   bench/dds_security.sh [BUILD_DIR=build] [ROUNDS=3] [SECONDS=8]
 #

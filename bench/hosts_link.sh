@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Across a host link / within one host, side by side in one run (issue 19).
+# Across a host link / within one host, side by side in one run.
 # Needs root (network namespaces, tests/network/hosts.sh).
 #
 #   bench/hosts_link.sh [BUILD_DIR=build] [ROUNDS=2] [SECONDS=8]

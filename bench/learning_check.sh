@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 5's learning check: MT-SAC through the DDS pipeline on reach and
+# The learning check: MT-SAC through the DDS pipeline on reach and
 # drawer-close (deploy/configs/learning_check.pbtxt, or CONFIG's env.tasks),
 # then every kept checkpoint (the last five, 10,000 updates apart) evaluated
 # for 10 episodes per task with deterministic and with sampled actions.

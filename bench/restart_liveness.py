@@ -7,9 +7,8 @@ Starts deploy/configs/soak.pbtxt with `launch/mtq up --detach`, then RESTARTS
 times: SIGKILL the ROLE:0 process, `launch/mtq restart ROLE:0`, wait 3 s, and
 check over the next 6 s that the replay server takes batches (batches_in
 rises) and the learner updates (update_step rises). Prints one line per
-restart and the count that stalled. Session 11 measured 7 of 8 replay
-restarts stalled before the launcher gave each start a fresh DDS participant
-id, 0 of 6 after (docs/performance.md).
+restart and the count that stalled: 7 of 8 replay restarts stalled before
+the launcher gave each start a fresh DDS participant id, 0 of 6 after (docs/performance.md).
 """
 import json
 import os

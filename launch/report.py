@@ -229,8 +229,8 @@ def read_jsonl(path):
 
 
 def continued(xs):
-    """Actors of run folders before session 7 counted their env steps from 0
-    again after a restart: continue such a leg from where the previous one
+    """Actors of older run folders counted their env steps from 0 again
+    after a restart: continue such a leg from where the previous one
     ended. A resumed count (now the rule) may dip by the steps of the
     episodes a restart redoes; that is no new leg."""
     out, offset, prev = [], 0, None

@@ -55,7 +55,7 @@ std::vector<int64_t> OfOtherTasks(const mtq::Batch& src, int task) {
 // after another, so its tail is the last tasks' alone. The newest of each
 // task are the final policy's: for a prior larger than `keep`, trim it first
 // with mtq-prior's uniform sample (the shipped prior is 7,500 a task), or the
-// buffer loses the older good states (docs/results.md, session 4). A share a
+// buffer loses the older good states (docs/results.md). A share a
 // task cannot fill is not handed to the others.
 mtq::Batch BufferPrior(const mtq::Batch& prior, int64_t keep, int only_task) {
   mtq::Batch mine = Subset(prior, OfTask(prior, only_task));

@@ -7,8 +7,8 @@
 // Writes OUT/prior.mtqd and OUT/checkpoint.bin. --keep-per-task keeps N
 // transitions of each task (e.g. to ship a prior under ~20 MB): a seeded
 // uniform sample of the buffer (default), or its newest N. The newest are the
-// final policy's alone, so a task it fails keeps no successes (the session-3
-// prior kept 0 of push's 23,247 goal-reaching transitions that way). The Q
+// final policy's alone, so a task it fails keeps no successes (an earlier
+// shipped prior kept 0 of push's 23,247 goal-reaching transitions that way). The Q
 // range is that of the kept data, which is the prior the lives see.
 #include <filesystem>
 

@@ -78,7 +78,7 @@ TEST_F(EpisodeCountersTest, ReadsAPlainTextVersionTwoFile) {
   EXPECT_EQ(back.tasks[1].seed_counter, 7u);
 }
 
-// Run folders of session 6 hold v1 files, without the env-step count.
+// Older run folders hold v1 files, without the env-step count.
 TEST_F(EpisodeCountersTest, ReadsAVersionOneFileWithZeroEnvSteps) {
   WriteRaw("mtq-actor-episodes-v1\n0 412 413\n");
   std::string error;

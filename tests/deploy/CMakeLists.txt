@@ -1,4 +1,4 @@
-# The container image and a cluster of containers (issue 20). The image is
+# The container image and a cluster of containers. The image is
 # built once by the container_image test (deploy/container/build.sh, skipped
 # with code 77 where there is no podman), which the containers test needs.
 add_test(NAME container_image COMMAND ${CMAKE_SOURCE_DIR}/deploy/container/build.sh --if-engine)

@@ -1,5 +1,5 @@
 // The image (deploy/container) as a cluster of containers on one podman
-// bridge network (issue 20): each container one host of the layout
+// bridge network: each container one host of the layout
 // (entry point `host NAME`: the launcher runs that host's processes), the
 // learner alone in one with its run folder on a named volume. Needs podman and
 // the image `mtqwale:latest` (the container_image test builds it); skipped

@@ -1,4 +1,4 @@
-# Hosts on real network stacks (issue 19): network namespaces made by
+# Hosts on real network stacks: network namespaces made by
 # hosts.sh, one launcher per host. Needs root; skipped otherwise.
 # RUN_SERIAL: six hosts' clusters beside the other cluster tests overloaded two cores.
 mtq_add_test(hosts_test SOURCES hosts_test.cc LIBS mtq_tools TIMEOUT 300 PROPERTIES RUN_SERIAL TRUE)

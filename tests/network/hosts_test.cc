@@ -1,4 +1,4 @@
-// A cluster across real network stacks (issue 19): three test hosts made by
+// A cluster across real network stacks: three test hosts made by
 // tests/network/hosts.sh (network namespaces on one bridge, each with its own
 // /dev/shm and host name), one launcher per host (`launch/mtq up --host H`),
 // discovery by multicast or through a Fast DDS discovery server with

@@ -1,4 +1,4 @@
-# Kill and resume anything (issue 6): checkpoints, replay kill -9, actor churn,
+# Kill and resume anything: checkpoints, replay kill -9, actor churn,
 # hostile samples on every topic, config errors. The cluster tests use the
 # launcher and the real binaries on loopback, each on its own DDS domain.
 mtq_add_test(resilience_test SOURCES resilience_test.cc LIBS mtq_core mtq_tools mtq_actor TIMEOUT 240)

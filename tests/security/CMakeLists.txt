@@ -1,4 +1,4 @@
-# DDS Security (issue 22): the launcher's security folder and real processes
+# DDS Security: the launcher's security folder and real processes
 # that authenticate, are refused, or refuse to start.
 mtq_add_test(security_test SOURCES security_test.cc LIBS mtq_tools TIMEOUT 240)
 target_compile_definitions(security_test PRIVATE MTQ_REPO_ROOT="${CMAKE_SOURCE_DIR}")

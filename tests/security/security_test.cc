@@ -1,4 +1,4 @@
-// DDS Security against real processes (issue 22): the security folder made by
+// DDS Security against real processes: the security folder made by
 // `launch/mtq security init`, a cluster that trains with it on, participants
 // without certificates, from another CA or with the monitor's permissions,
 // an authenticated actor sending malformed samples, and the files a process

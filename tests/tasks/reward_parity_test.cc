@@ -5,8 +5,8 @@
 //
 // The reference rewards were measured in Meta-World v2.0.0's own scenes
 // (sawyer_push_v2, sawyer_pick_place_v2) simulated in MuJoCo 2.2.2, with the
-// object at its training position and the hand put in each state (issue 27's
-// audit). They follow from Meta-World's formulas: e.g. open and 3 cm above the
+// object at its training position and the hand put in each state (the
+// pads' audit). They follow from Meta-World's formulas: e.g. open and 3 cm above the
 // puck, caging_y = 1 (both pads 0.047 m from the puck, inside (0.015, 0.05)),
 // caging_xz = long_tail(0.025 / 0.13) = 0.75, grasped = caging / 2 (not
 // gripping), reward = 2 * grasped ~ 0.75-0.82. Our scene differs in finger

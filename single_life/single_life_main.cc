@@ -48,7 +48,7 @@ int main(int argc, char** argv) {
   std::string masking = "both", tasks_flag, methods_flag, prior_dir_flag, novelty_flag;
   std::string shard_flag, lives_flag, hard_lives_flag;
   int64_t trials = 0, max_steps = 0, per_task = 0, progress_every = 10000;
-  bool plan_distributed = false, screen = false;
+  bool plan_distributed = false, screen = false, disc_only = false;
   return mtq::RunProcess(
       argc, argv, "single-life", "Single-life experiments (in-process, lockstep).",
       [&](mtq::ProcessContext& ctx) {
@@ -57,6 +57,7 @@ int main(int argc, char** argv) {
         if (trials > 0) slc->set_trials_per_task(static_cast<uint32_t>(trials));
         if (max_steps > 0) slc->set_max_steps(static_cast<uint64_t>(max_steps));
         if (!novelty_flag.empty()) slc->set_novelty(novelty_flag);
+        if (disc_only) slc->set_add_env_reward(false);
         try {
           slc->set_novelty(mtq::tasks::CanonicalNovelty(slc->novelty()));
         } catch (const std::invalid_argument& e) {
@@ -184,6 +185,10 @@ int main(int argc, char** argv) {
                          "prior folder (default single_life.prior_dir)");
         flags->AddBool("plan-distributed", &plan_distributed,
                        "write the distributed mode's per-life configs and print them; run nothing");
+        flags->AddBool("disc-only", &disc_only,
+                       "MT-QWALE on the discriminator's reward alone (single_life.add_env_reward "
+                       "off: the env reward, and the goal it encodes, left out; rows say "
+                       "reward \"disc\")");
         flags->AddBool("screen", &screen,
                        "run the frozen prior over the grid's lives and write the ones it fails "
                        "(--hard-lives)");

@@ -165,6 +165,9 @@ def parser():
     p.add_argument("--methods")
     p.add_argument("--per-task", type=int, help="the first N hard lives of each task")
     p.add_argument("--rescreen", action="store_true", help="screen even if the file exists")
+    p.add_argument("--disc-only", action="store_true",
+                   help="MT-QWALE on the discriminator's reward alone (the goal-hidden variant "
+                   "that leaves out the env reward, and the goal it encodes)")
     p.add_argument("--screen-only", action="store_true")
     p.add_argument("-j", "--jobs", type=int, default=0, help="processes (default: every core)")
     p.add_argument("--slurm", type=int, metavar="N",

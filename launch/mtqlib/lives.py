@@ -224,6 +224,8 @@ def cmd_hard_lives(args):
             "--prior-dir", prior_dir, "--masking", args.masking, "--log-level", args.log_level]
     if args.tasks:
         base += ["--tasks", args.tasks]
+    if args.disc_only:
+        base += ["--disc-only"]
     jobs = args.jobs or default_jobs()
     if getattr(args, "slurm", None):
         return submit_hard_lives(args, base, hard, run_dir)

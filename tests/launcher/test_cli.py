@@ -94,7 +94,8 @@ def test_hard_lives_and_merge_lives():
         "cmd": "hard-lives", "config": os.path.join(CONFIGS, "hard_lives.pbtxt"),
         "run_dir": "R", "prior_dir": os.path.join(ROOT, "deploy", "prior"), "hard_lives": None,
         "trials": None, "max_steps": None, "masking": "off", "tasks": None, "methods": None,
-        "per_task": None, "rescreen": False, "screen_only": False, "jobs": 0, "slurm": None,
+        "per_task": None, "rescreen": False, "disc_only": False, "screen_only": False,
+        "jobs": 0, "slurm": None,
         "slurm_parallel": 0, "no_report": False, "log_level": "info"}
     assert parse("merge-lives", "D", "A", "B") == {"cmd": "merge-lives", "dest": "D",
                                                    "sources": ["A", "B"]}

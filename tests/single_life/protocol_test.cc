@@ -272,3 +272,26 @@ TEST(Protocol, AScreenFindsTheFrozenFailuresAndTheLivesRunExactlyThoseOnce) {
   EXPECT_NE(rc, 0);
   EXPECT_NE(out.find("screened with prior 0badc0de"), std::string::npos) << out;
 }
+
+// --disc-only: MT-QWALE on the discriminator's reward alone is another
+// experiment than MT-QWALE with the env reward: its rows say so and have keys
+// of their own, so both live in one run folder and neither passes for the other.
+TEST(Protocol, TheDiscriminatorOnlyRewardIsItsOwnExperiment) {
+  const fs::path run = FreshDir("mtq_disc_only");
+  const std::string root = MTQ_REPO_ROOT;
+  const std::string cmd = mtq::testing::BinDir() + "/mtq-single-life --config " + root +
+                          "/deploy/configs/hard_lives.pbtxt --run-dir " + run.string() +
+                          " --prior-dir " + root +
+                          "/deploy/prior --tasks push --trials 1 --max-steps 300 --masking on"
+                          " --methods mt-qwale 2>&1";
+  for (const std::string extra : {"", " --disc-only", " --disc-only"}) {
+    const auto [rc, out] = mtq::testing::RunCapture(cmd + extra);
+    ASSERT_EQ(rc, 0) << out;
+  }
+  const auto rows = sl::ReadResultRows(run / "results");
+  ASSERT_EQ(rows.size(), 2u);  // the second --disc-only run found its life done
+  const std::string with_env = rows.at("push|mt-qwale|on|100000");
+  const std::string disc = rows.at("push|mt-qwale|on|100000|disc");
+  EXPECT_EQ(mtq::ParseJson(with_env)["reward"], "disc+env");
+  EXPECT_EQ(mtq::ParseJson(disc)["reward"], "disc");
+}

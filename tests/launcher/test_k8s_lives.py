@@ -5,11 +5,13 @@ podman plays it (one pod per index)."""
 import importlib.util
 import json
 import os
+import shutil
 import subprocess
 
+import pytest
 import yaml
 
-from conftest import REPO
+from conftest import REPO, wait_until
 
 MANIFEST = os.path.join(REPO, "deploy", "k8s", "lives-job.yaml")
 ENTRY = os.path.join(REPO, "deploy", "container", "entrypoint.sh")
@@ -97,3 +99,84 @@ def test_podman_play_makes_one_pod_per_index():
     assert kinds == ["ConfigMap", "PersistentVolumeClaim"]
     two = [d for d in play.indexed_job(MANIFEST, [0, 5]) if d["kind"] == "Pod"]
     assert [p["metadata"]["name"] for p in two] == ["mtq-lives-0", "mtq-lives-5"]
+
+
+def podman(*args, check=False):
+    env = dict(os.environ, CONTAINERS_CONF=os.path.join(REPO, "deploy", "container",
+                                                        "containers.conf"))
+    return subprocess.run(["podman"] + list(args), capture_output=True, text=True, env=env,
+                          check=check)
+
+
+def test_two_shards_of_the_indexed_job_through_podman_kube_play(tmp_path):
+    """The Job as podman plays it (one pod per index, the shared claim a
+    volume): two shards of six goal-hidden frozen lives; shard 1's container
+    killed mid-shard and its pod started again (podman 4.3 does not restart a
+    killed container as a kubelet would) resumes it; every life's row once."""
+    if shutil.which("podman") is None:
+        pytest.skip("needs podman (.ci/run installs it)")
+    if podman("image", "exists", "mtqwale:latest").returncode != 0:
+        pytest.fail("mtqwale:latest is not built (deploy/container/build.sh; ctest's "
+                    "container_image test builds it before pytest runs)")
+    spec = importlib.util.spec_from_file_location(
+        "podman_play", os.path.join(REPO, "deploy", "k8s", "podman_play.py"))
+    play = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(play)
+    docs_ = play.indexed_job(MANIFEST, [0, 1])
+    tag = "mtq%d" % os.getpid()  # names of this run's own
+    pods, configmap = [], None
+    for d in docs_:
+        if d["kind"] == "ConfigMap":
+            configmap = d
+            continue
+        if d["kind"] == "PersistentVolumeClaim":
+            d["metadata"]["name"] = tag + "-run"
+        if d["kind"] == "Pod":
+            d["metadata"]["name"] = d["metadata"]["name"].replace("mtq-lives", tag)
+            (c,) = d["spec"]["containers"]
+            c["env"] = [e for e in c["env"] if e["name"] != "MTQ_SHARDS"] + [
+                {"name": "MTQ_SHARDS", "value": "2"}]
+            c["args"] = ["lives", "--tasks", "push,drawer-open,window-close", "--trials", "2",
+                         "--max-steps", "30000", "--methods", "mt-sac-frozen", "--masking", "on"]
+            for v in d["spec"]["volumes"]:
+                if "persistentVolumeClaim" in v:
+                    v["persistentVolumeClaim"]["claimName"] = tag + "-run"
+        pods.append(d)
+    (tmp_path / "cm.yaml").write_text(yaml.safe_dump(configmap))
+    played = tmp_path / "job.yaml"
+    played.write_text(yaml.safe_dump_all(pods))
+    try:
+        p = podman("kube", "play", "--configmap", str(tmp_path / "cm.yaml"), str(played))
+        assert p.returncode == 0, p.stdout + p.stderr
+        mount = podman("volume", "inspect", tag + "-run", "--format", "{{.Mountpoint}}",
+                       check=True).stdout.strip()
+        results = os.path.join(mount, "results")
+
+        def rows():
+            out = []
+            for name in ("lives-0-of-2.jsonl", "lives-1-of-2.jsonl"):
+                path = os.path.join(results, name)
+                if os.path.exists(path):
+                    with open(path) as f:
+                        out += [json.loads(l) for l in f if l.endswith("\n")]
+            return out
+
+        def shard1():
+            return [r for r in rows() if (r["task"], r["seed"]) in
+                    {("drawer-open", 100000), ("push", 100001), ("window-close", 100001)}]
+        assert wait_until(lambda: len(shard1()) >= 1, 180, 0.5), podman("logs", tag + "-1-lives").stdout
+        podman("kill", tag + "-1-lives")
+        podman("wait", tag + "-1-lives")
+        assert len(shard1()) < 3, "shard 1 ended before it was killed: no resume to test"
+        assert podman("pod", "start", tag + "-1").returncode == 0
+        assert wait_until(lambda: len(rows()) >= 6, 240, 0.5), podman("logs", tag + "-1-lives").stdout
+        for c in (tag + "-0-lives", tag + "-1-lives"):
+            podman("wait", c)
+        keys = sorted((r["task"], r["seed"]) for r in rows())
+        assert keys == sorted((t, 100000 + i) for t in ("push", "drawer-open", "window-close")
+                              for i in range(2))
+        assert "already in" in podman("logs", tag + "-1-lives").stdout
+    finally:
+        podman("kube", "down", str(played))
+        podman("volume", "rm", "-f", tag + "-run")
+        podman("volume", "rm", "-f", "mtq-lives-config")

@@ -23,13 +23,17 @@ SEED_NOVELTY = "layout"  # tasks::kSeedNovelty: rows without a "novelty" are the
 
 def life_key(row):
     """The key of a single life, "task|method|masking|seed", with "|novelty"
-    when that is not the seed's layout novelty: the one that mtq-single-life
+    when that is not the seed's layout novelty and "|disc" for a
+    discriminator-only reward: the one that mtq-single-life
     (storage::ResultKey) gives each life of its plan, computed from a results
     row (a missing field counts as "")."""
     key = "|".join([row.get("task", ""), row.get("method", ""), row.get("masking", ""),
                     str(row.get("seed", ""))])
     novelty = row.get("novelty", SEED_NOVELTY)
-    return key if novelty == SEED_NOVELTY else key + "|" + novelty
+    if novelty != SEED_NOVELTY:
+        key += "|" + novelty
+    # A discriminator-only life is another experiment (storage::RewardKeySuffix).
+    return key + "|disc" if row.get("reward") == "disc" else key
 
 
 def life_row(run_dir, key):

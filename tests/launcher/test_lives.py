@@ -31,6 +31,10 @@ def test_life_key():
     # The seed's layout novelty keeps the keys of rows written before novelties.
     assert life_key(dict(ROW, novelty="layout")) == "drawer-close|mt-qwale|off|3"
     assert life_key(dict(ROW, novelty="layout+mass-3")) == "drawer-close|mt-qwale|off|3|layout+mass-3"
+    # A discriminator-only reward is its own experiment; the others keep their keys.
+    assert life_key(dict(ROW, reward="disc")) == "drawer-close|mt-qwale|off|3|disc"
+    assert life_key(dict(ROW, reward="disc", novelty="wind")) == "drawer-close|mt-qwale|off|3|wind|disc"
+    assert life_key(dict(ROW, reward="disc+env")) == "drawer-close|mt-qwale|off|3"
 
 
 def test_life_row_skips_a_cut_line_and_keeps_the_last_row(tmp_path):

@@ -47,11 +47,12 @@ except ImportError:  # pyenv's python3 may lack Debian's python3-matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-METHOD_ORDER = ["mt-qwale", "mt-qwale-env-reward", "qwale-single-task", "mt-sac-finetune",
-                "mt-sac-frozen"]
+DISC_ONLY = "-disc-only"  # a method on the discriminator's reward alone (`--disc-only`)
+METHOD_ORDER = ["mt-qwale", "mt-qwale-disc-only", "mt-qwale-env-reward", "qwale-single-task",
+                "mt-sac-finetune", "mt-sac-frozen"]
 TASK_ORDER = ["pick-place", "window-open", "window-close", "drawer-open", "drawer-close",
               "push", "button-press-topdown", "reach", "door-open", "peg-insert-side"]
-COLORS = {"mt-qwale": "tab:blue", "mt-qwale-env-reward": "tab:cyan", "qwale-single-task": "tab:purple",
+COLORS = {"mt-qwale": "tab:blue", "mt-qwale-disc-only": "tab:green", "mt-qwale-env-reward": "tab:cyan", "qwale-single-task": "tab:purple",
           "mt-sac-finetune": "tab:orange", "mt-sac-frozen": "tab:gray"}
 
 
@@ -64,6 +65,8 @@ def load_lives(run):
     lives = {}
     for path in sorted(glob.glob(os.path.join(run, "results", "lives*.jsonl"))):
         for r in jsonl.rows(path):
+            if r.get("reward") == "disc":  # its own experiment: its own name in every table
+                r = dict(r, method=r.get("method", "") + DISC_ONLY)
             lives.setdefault(life_key(r), r)
     return [lives[k] for k in sorted(lives)]
 

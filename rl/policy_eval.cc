@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 
 #include "core/json.h"
 
@@ -13,11 +14,10 @@ std::vector<TaskEval> EvaluatePolicy(rl::Policy& policy, const std::vector<std::
                                      bool deterministic) {
   std::vector<TaskEval> rows;
   std::mt19937_64 rng(seed);
-  // Evaluations never see a life's layout (tasks::LayoutStream).
-  tasks::TaskOptions eval_options = options;
-  eval_options.stream = tasks::LayoutStream::kEvaluation;
+  if (options.stream == tasks::LayoutStream::kLife)
+    throw std::invalid_argument("EvaluatePolicy: an evaluation on the lives' layouts");
   for (const std::string& name : names) {
-    auto task = tasks::MakeTask(name, eval_options);
+    auto task = tasks::MakeTask(name, options);
     TaskEval row;
     row.task = name;
     double steps_sum = 0;

@@ -188,6 +188,7 @@ void MixedBuffer::Sample(int n, uint64_t* rng, mtq::Batch* out, bool online_only
 
 tasks::TaskOptions LifeTaskOptions(const config::RunConfig& cfg) {
   tasks::TaskOptions options = tasks::OptionsFromConfig(cfg.env());
+  options.stream = tasks::LayoutStream::kLife;  // layouts no training or evaluation draws
   tasks::ApplyNovelty(cfg.single_life().novelty(), &options);
   options.max_episode_steps =
       static_cast<int>(std::min<uint64_t>(cfg.single_life().max_steps(), INT_MAX));

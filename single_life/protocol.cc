@@ -153,21 +153,14 @@ void WriteHardLives(const std::string& path, const HardLives& h) {
   if (!error.empty()) throw std::runtime_error(error);
 }
 
-HardLives ReadHardLives(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot read the hard-life file");
-  HardLives h;
-  std::string line;
-  int n = 0;
-  const auto bad = [&](const std::string& what) {
-    throw std::runtime_error(path + ":" + std::to_string(n) + ": " + what);
-  };
-  while (std::getline(in, line)) {
-    ++n;
-    if (line.empty()) continue;
-    const Json j = ParseJson(line);
-    if (!j.is_object()) bad("not a JSON object");
-    if (n == 1) {
+namespace {
+
+// One line of a hard-life file into *out; std::runtime_error says what is wrong.
+void ParseHardLifeLine(const Json& j, bool is_header, HardLives* out) {
+  HardLives& h = *out;
+  const auto bad = [](const std::string& what) { throw std::runtime_error(what); };
+  {  // a header, else a life
+    if (is_header) {
       if (j.value("hard_lives", 0) != 1) bad("no hard-life header ({\"hard_lives\": 1, ...})");
       if (!j.contains("prior") || !j["prior"].is_string()) bad("header: no prior checksum");
       if (!j.contains("max_steps") || !j["max_steps"].is_number_unsigned())
@@ -177,18 +170,47 @@ HardLives ReadHardLives(const std::string& path) {
       h.max_steps = j["max_steps"].get<uint64_t>();
       for (const char* field : {"screened", "failed"}) {
         if (!j.contains(field) || !j[field].is_object()) bad(std::string("header: no ") + field);
-        for (const auto& [task, count] : j[field].items())
+        for (const auto& [task, count] : j[field].items()) {
+          if (!count.is_number_unsigned()) bad(std::string("header: ") + field + "." + task);
           (field[0] == 's' ? h.screened : h.failed)[task] = count.get<int>();
+        }
       }
-      continue;
+      return;
     }
     if (!j.contains("task") || !j["task"].is_string()) bad("no task");
     if (!j.contains("seed") || !j["seed"].is_number_unsigned()) bad("no seed");
-    const std::string masking = j.value("masking", std::string());
+    const std::string masking =
+        j.contains("masking") && j["masking"].is_string() ? j["masking"].get<std::string>() : "";
     if (masking != "on" && masking != "off") bad("masking must be \"on\" or \"off\"");
     h.lives.push_back({j["task"].get<std::string>(), j["seed"].get<uint64_t>(), masking == "on"});
   }
-  if (n == 0) bad("empty");
+}
+
+}  // namespace
+
+HardLives ReadHardLives(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot read the hard-life file");
+  HardLives h;
+  std::string line;
+  int n = 0;
+  bool header = false;
+  const auto bad = [&](const std::string& what) {
+    throw std::runtime_error(path + ":" + std::to_string(n) + ": " + what);
+  };
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.empty()) continue;
+    const Json j = ParseJson(line);
+    if (!j.is_object()) bad("not a JSON object");
+    try {
+      ParseHardLifeLine(j, !header, &h);
+    } catch (const std::exception& e) {
+      bad(e.what());
+    }
+    header = true;
+  }
+  if (!header) bad("empty");
   return h;
 }
 

@@ -133,10 +133,16 @@ int main(int argc, char** argv) {
           slc->set_max_steps(hard.max_steps);
           slc->set_novelty(hard.novelty);
           const std::set<std::string> wanted(tasks.begin(), tasks.end());
-          for (const auto& l : sl::FirstPerTask(hard.lives, static_cast<int>(per_task)))
+          for (const auto& l : hard.lives)
             if ((tasks_flag.empty() || wanted.count(l.task)) &&
                 std::count(maskings.begin(), maskings.end(), l.mask_goal) > 0)
               lives.push_back(l);
+          lives = sl::FirstPerTask(lives, static_cast<int>(per_task));
+          if (lives.empty())
+            throw std::runtime_error(lives_flag + ": none of its " +
+                                     std::to_string(hard.lives.size()) +
+                                     " hard lives is of these tasks and masking (--tasks, "
+                                     "--masking): screen for them first");
           spdlog::info("{} hard lives of {} ({} steps, novelty {})", lives.size(), lives_flag,
                        hard.max_steps, hard.novelty);
         } else {

@@ -189,6 +189,7 @@ Layout Task::SampleLayout(uint64_t seed) const {
   }
   const double r = options_.novelty_radius;
   if (r <= 0) return training_;
+  // The life stream keeps the salt every life row was drawn with.
   const uint64_t salt = options_.stream == LayoutStream::kLife ? 0x6d7471 : 0x6d7465766c;
   std::mt19937_64 rng(Mix(seed ^ Mix(static_cast<uint64_t>(id_) + salt)));
   for (int tries = 0; tries < 100000; ++tries) {

@@ -47,17 +47,19 @@ enum class LayoutKind {
 // layout (TaskOptions::novelty_radius when a config leaves it at 0).
 inline constexpr float kSeedNoveltyRadius = 0.3f;
 
-// Which stream of novelty layouts a seed draws from. Lives and the layouts
-// used to evaluate or select a prior come from different salts, so no
-// evaluation can have seen a life's layout, whatever the seeds.
+// Which stream of novelty layouts a seed draws from. The single lives (and
+// their screen) draw from a salt of their own; everything else (training
+// actors, mtq-eval --layout novelty, ablations, mtq-tasks) from another, so
+// no layout used to train, evaluate or select a prior is a life's, whatever
+// the seeds.
 enum class LayoutStream {
-  kLife,        // the single lives (and their screening)
-  kEvaluation,  // mtq-eval --layout novelty, ablations: never a life's layout
+  kOther,  // the default: never a life's layout
+  kLife,   // single_life::LifeTaskOptions alone
 };
 
 struct TaskOptions {
   LayoutKind layout = LayoutKind::kNominal;
-  LayoutStream stream = LayoutStream::kLife;  // novelty layouts only
+  LayoutStream stream = LayoutStream::kOther;  // novelty layouts only
   // kNominal only. 0 = fixed training layout; r > 0 = objects (and the goal
   // where it is free) moved uniformly within r of the training position, on
   // the table and reachable.

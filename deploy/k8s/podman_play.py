@@ -93,7 +93,8 @@ def indexed_job(manifest, indices=None):
     for job in jobs:
         spec = job["spec"]
         if spec.get("completionMode") != "Indexed":
-            continue
+            raise ValueError("%s: job %s is not an Indexed Job (completionMode: Indexed)" % (
+                manifest, job["metadata"]["name"]))
         for i in (range(spec["completions"]) if indices is None else indices):
             template = copy.deepcopy(spec["template"])
             (container,) = template["spec"]["containers"]
@@ -119,7 +120,9 @@ def main(manifest, discovery_ip, out_dir, run_config=None):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) >= 3 and sys.argv[1] == "--job":
+    if len(sys.argv) >= 2 and sys.argv[1] == "--job":
+        if len(sys.argv) < 4:
+            sys.exit("usage: podman_play.py --job MANIFEST OUT_DIR [I,J,...]")
         # podman_play.py --job MANIFEST OUT_DIR [I,J,...]: OUT_DIR/job.yaml
         os.makedirs(sys.argv[3], exist_ok=True)
         chosen = [int(x) for x in sys.argv[4].split(",")] if len(sys.argv) > 4 else None

@@ -150,5 +150,6 @@ def comparison(rows, a, b):
         ratios = [sa / sb for sa, sb in both]
         out["median_ratio"] = statistics.median(ratios)
         out["ratio_ci"] = bootstrap_median(ratios)
-        out["p_wilcoxon"] = wilcoxon([math.log(sa) - math.log(sb) for sa, sb in both])[1]
+        # log of the ratio: equal ratios give equal values, so ties rank as ties
+        out["p_wilcoxon"] = wilcoxon([math.log(sa / sb) for sa, sb in both])[1]
     return out

@@ -29,7 +29,7 @@ def life_key(row):
     row (a missing field counts as "")."""
     key = "|".join([row.get("task", ""), row.get("method", ""), row.get("masking", ""),
                     str(row.get("seed", ""))])
-    novelty = row.get("novelty", SEED_NOVELTY)
+    novelty = row.get("novelty") or SEED_NOVELTY  # "" is the seed's too, as in storage::ResultKey
     if novelty != SEED_NOVELTY:
         key += "|" + novelty
     # A discriminator-only life is another experiment (storage::RewardKeySuffix).
@@ -163,11 +163,16 @@ def cmd_single_life(args):
                         ("--max-steps", args.max_steps), ("--methods", args.methods),
                         ("--prior-dir", args.prior_dir),
                         ("--novelty", getattr(args, "novelty", None)),
-                        ("--lives", getattr(args, "lives", None)),
+                        ("--lives", getattr(args, "lives", None) and
+                         os.path.abspath(args.lives)),
                         ("--per-task", getattr(args, "per_task", None)),
                         ("--shard", getattr(args, "shard", None))):
         if value:
             argv += [flag, str(value)]
+    if getattr(args, "slurm", None) and (getattr(args, "distributed", False) or
+                                         getattr(args, "shard", None)):
+        raise LaunchError("--slurm submits shards of lockstep lives: not with --distributed "
+                          "or --shard", 2)
     jobs = getattr(args, "jobs", None) or default_jobs()
     if getattr(args, "shard", None):
         if getattr(args, "jobs", None) not in (None, 0, 1):
@@ -214,6 +219,12 @@ def cmd_single_life(args):
         return run_report(run_dir)
 
 
+def hard_lives_name(masking):
+    """The hard-life file of a screen beside its prior: one per masking, since
+    the frozen prior fails other lives with the goal hidden."""
+    return "hard_lives.jsonl" if masking == "off" else "hard_lives-masking-%s.jsonl" % masking
+
+
 def cmd_hard_lives(args):
     """The hard-life benchmark of a prior: the screen (the frozen prior over
     --trials candidate layouts per task; the ones it fails within the life's
@@ -223,7 +234,7 @@ def cmd_hard_lives(args):
     os.makedirs(run_dir, exist_ok=True)
     raise_on_sigterm()
     prior_dir = os.path.abspath(args.prior_dir)
-    hard = os.path.abspath(args.hard_lives or os.path.join(prior_dir, "hard_lives.jsonl"))
+    hard = os.path.abspath(args.hard_lives or os.path.join(prior_dir, hard_lives_name(args.masking)))
     base = ["--config", os.path.abspath(args.config), "--run-dir", run_dir,
             "--prior-dir", prior_dir, "--masking", args.masking, "--log-level", args.log_level]
     if args.tasks:
@@ -285,8 +296,9 @@ def submit_hard_lives(args, base, hard, run_dir):
                                "hard_lives_job": after})
     else:
         shutil.copyfile(hard, os.path.join(run_dir, "hard_lives.jsonl"))
-    job = slurm.submit_lives(lives_argv(args, base, hard), run_dir, args.slurm,
-                             args.slurm_parallel, after=after)
+    # The run's own copy: another run's screen may rewrite the one beside the prior.
+    job = slurm.submit_lives(lives_argv(args, base, os.path.join(run_dir, "hard_lives.jsonl")),
+                             run_dir, args.slurm, args.slurm_parallel, after=after)
     print("mtq: hard lives: Slurm job %s runs the lives in %d shards%s; `launch/mtq "
           "lives-status %s` shows them" % (job, args.slurm, " after the screen" if after else "",
                                            run_dir))
@@ -296,16 +308,28 @@ def submit_hard_lives(args, base, hard, run_dir):
 def cmd_merge_lives(args):
     """Rows of several runs (other machines, other shards) into one run's
     results/lives.jsonl, each life once: a row whose key the destination has
-    is skipped; one whose outcome differs from the kept row is counted as a
-    conflict (a lockstep life is deterministic on one kind of CPU)."""
+    is skipped, and counted as a conflict when its outcome differs (a
+    lockstep life is deterministic on one kind of CPU); a row of another
+    setup (prior, max_steps, reward_scale) than the destination's is refused.
+    Exit code 1 when anything was refused or in conflict, after merging the
+    rest."""
     dest = os.path.join(os.path.abspath(args.dest), "results")
     os.makedirs(dest, exist_ok=True)
     have = {}
     for path in sorted(glob.glob(os.path.join(dest, "lives*.jsonl"))):
         for r in jsonl.rows(path):
             have.setdefault(life_key(r), r)
-    added = dup = conflicts = 0
-    with open(os.path.join(dest, "lives.jsonl"), "a") as out:
+    setup = lambda r: (r.get("prior") or None, r.get("max_steps"), r.get("reward_scale"))
+    setups = {setup(r) for r in have.values()}
+    added = dup = conflicts = foreign = 0
+    out_path = os.path.join(dest, "lives.jsonl")
+    with open(out_path, "a+") as out:
+        # A row cut by a kill stays a line of its own (as AppendResultLine does).
+        out.seek(0, os.SEEK_END)
+        if out.tell() > 0:
+            out.seek(out.tell() - 1)
+            if out.read(1) != "\n":
+                out.write("\n")
         for src in args.sources:
             for path in sorted(glob.glob(os.path.join(os.path.abspath(src), "results",
                                                       "lives*.jsonl"))):
@@ -321,12 +345,19 @@ def cmd_merge_lives(args):
                                 key, kept.get("success"), kept.get("steps"), path,
                                 r.get("success"), r.get("steps")))
                         continue
+                    if setups and setup(r) not in setups:
+                        foreign += 1
+                        print("mtq: merge: %s: %s is of prior %s, %s steps, scale %s; the "
+                              "destination's are %s" % (key, path, *setup(r), sorted(
+                                  setups, key=str)))
+                        continue
                     have[key] = r
+                    setups.add(setup(r))
                     out.write(json.dumps(r, separators=(",", ":")) + "\n")
                     added += 1
-    print("mtq: merge: %d rows added, %d already there (%d with another outcome)" % (
-        added, dup, conflicts))
-    return 0
+    print("mtq: merge: %d rows added, %d already there (%d with another outcome), %d of "
+          "another setup refused" % (added, dup, conflicts, foreign))
+    return 1 if conflicts or foreign else 0
 
 
 def cmd_report(args):

@@ -95,22 +95,34 @@ def write_rows(run, name, rows):
 
 
 def test_merge_lives_keeps_each_life_once_and_reports_conflicts(tmp_path):
-    dest, a, b = (str(tmp_path / n) for n in "dab")
+    dest, a, b, c = (str(tmp_path / n) for n in "dabc")
     write_rows(dest, "lives.jsonl", [row("q", 1, True, 100)])
+    with open(os.path.join(dest, "results", "lives.jsonl"), "a") as f:
+        f.write('{"task": "push", "meth')  # a row a kill cut: the next one on a line of its own
     write_rows(a, "lives-0-of-2.jsonl", [row("q", 1, True, 100), row("q", 2, False, 900)])
     write_rows(a, "lives-1-of-2.jsonl", [row("f", 1, True, 300)])
     write_rows(b, "lives.jsonl", [row("q", 2, True, 50), row("f", 3, False, 900)])
     p = subprocess.run([MTQ, "merge-lives", dest, a, b], capture_output=True, text=True,
                        timeout=60)
-    assert p.returncode == 0, p.stderr
-    assert "3 rows added, 2 already there (1 with another outcome)" in p.stdout
+    assert p.returncode == 1, p.stderr  # a conflict: said, and the exit code says so
+    assert "3 rows added, 2 already there (1 with another outcome), 0 of another setup" in p.stdout
     assert "push|q|off|2: kept False after 900 steps" in p.stdout
     with open(os.path.join(dest, "results", "lives.jsonl")) as f:
-        keys = [(r["method"], r["seed"]) for r in map(json.loads, f)]
+        lines = f.read().splitlines()
+    assert lines[1] == '{"task": "push", "meth'  # the cut row alone on its line
+    keys = [(r["method"], r["seed"]) for r in map(json.loads, lines[:1] + lines[2:])]
     assert sorted(keys) == [("f", 1), ("f", 3), ("q", 1), ("q", 2)]
-    p = subprocess.run([MTQ, "merge-lives", dest, a, b], capture_output=True, text=True,
+    p = subprocess.run([MTQ, "merge-lives", dest, a], capture_output=True, text=True,
                        timeout=60)
-    assert "0 rows added, 5 already there" in p.stdout
+    assert p.returncode == 0 and "0 rows added, 3 already there (0 with" in p.stdout
+    # Rows of another prior are refused, the others merged.
+    write_rows(c, "lives.jsonl", [dict(row("q", 7, True, 10), prior="0badc0de"),
+                                  row("q", 8, True, 10)])
+    p = subprocess.run([MTQ, "merge-lives", dest, c], capture_output=True, text=True,
+                       timeout=60)
+    assert p.returncode == 1
+    assert "1 rows added, 0 already there (0 with another outcome), 1 of another setup" in \
+        p.stdout
 
 
 def test_lives_on_every_core_run_each_life_once(tmp_path):
@@ -167,3 +179,18 @@ def test_the_report_of_a_hard_set_is_of_the_lives_run_with_the_screen_beside(tmp
     # paired: one win, both solve the other with ratio 300/900
     assert "| off | push | mt-qwale | 2 | 1.00 · 0.50 | 1 · 0 | 1 | 1 | 0.33 |" in text
     assert os.path.exists(os.path.join(run, "report", "survival.png"))
+
+
+def test_discriminator_only_lives_are_their_own_method_in_the_report(tmp_path):
+    run = str(tmp_path)
+    write_rows(run, "lives.jsonl", [dict(row("mt-qwale", 1, True, 100), reward="disc+env"),
+                                    dict(row("mt-qwale", 1, False, 900), reward="disc"),
+                                    dict(row("mt-sac-finetune", 1, True, 300), reward="env")])
+    p = subprocess.run(["/usr/bin/python3", os.path.join(REPO, "launch", "report.py"), run],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    text = open(os.path.join(run, "report", "summary.md")).read()
+    assert "| push | mt-qwale | off | 1 | 1.00 |" in text
+    assert "| push | mt-qwale-disc-only | off | 1 | 0.00 |" in text
+    # each paired with fine-tune on its own
+    assert "| off | push | mt-qwale-disc-only | 1 | 0.00 · 1.00 | 0 · 1 |" in text

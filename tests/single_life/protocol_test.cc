@@ -176,6 +176,26 @@ TEST(Protocol, TheHardLivesAreTheFrozenFailuresAndTheirFileRoundTrips) {
   }
   mtq::testing::WriteFile((d / "nohead.jsonl").string(), "{\"task\":\"push\",\"seed\":9}\n");
   EXPECT_THROW(sl::ReadHardLives((d / "nohead.jsonl").string()), std::runtime_error);
+  // A blank line before the header is no header; a count of the wrong type is named.
+  mtq::testing::WriteFile((d / "blank.jsonl").string(), "\n" + text);
+  EXPECT_EQ(sl::ReadHardLives((d / "blank.jsonl").string()).lives, h.lives);
+  std::string typed = text;
+  typed.replace(typed.find("\"push\":3"), 8, "\"push\":\"3\"");
+  mtq::testing::WriteFile((d / "typed.jsonl").string(), typed);
+  try {
+    sl::ReadHardLives((d / "typed.jsonl").string());
+    ADD_FAILURE() << "a count of \"3\" was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("typed.jsonl:1: header: screened.push"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(Protocol, OnlyLivesDrawFromTheLifeStream) {
+  mtq::config::RunConfig cfg;
+  EXPECT_EQ(sl::LifeTaskOptions(cfg).stream, mtq::tasks::LayoutStream::kLife);
+  EXPECT_EQ(mtq::tasks::TaskOptions().stream, mtq::tasks::LayoutStream::kOther);
+  EXPECT_EQ(mtq::tasks::OptionsFromConfig(cfg.env()).stream, mtq::tasks::LayoutStream::kOther);
 }
 
 TEST(Protocol, EveryLearnerTrainsAtThePriorsRewardScale) {

@@ -26,14 +26,14 @@ TEST(Novelty, TheSeedsLayoutMovesObjectsWithinTheSeedRadius) {
   EXPECT_FLOAT_EQ(wider.novelty_radius, 0.1f);
 }
 
-// Layouts that evaluate or select a prior never are a life's layout: the two
+// Layouts that train, evaluate or select a prior never are a life's: the two
 // streams share no layout over 10,000 seeds per task, while each stream gives
 // the same layout for the same seed (the control: equality is detectable).
 TEST(Novelty, EvaluationLayoutsAreNeverLifeLayouts) {
-  TaskOptions life;
-  ApplyNovelty("layout", &life);
-  TaskOptions eval = life;
-  eval.stream = LayoutStream::kEvaluation;
+  TaskOptions eval;  // the default stream: training, evaluation, tools
+  ApplyNovelty("layout", &eval);
+  TaskOptions life = eval;
+  life.stream = LayoutStream::kLife;
   const auto key = [](const Layout& l) {
     return std::to_string(l.object[0]) + "," + std::to_string(l.object[1]) + "," +
            std::to_string(l.object[2]) + "," + std::to_string(l.goal[0]) + "," +

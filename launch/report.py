@@ -561,10 +561,17 @@ def main():
         lives = [r for r in lives if lifestats.life_of(r) in hard[1]]
         # The lives run so far: those a learner has a row of (the frozen prior
         # has every hard life's from the screen, and fails each by construction).
-        ran = {lifestats.life_of(r) for r in lives if r["method"] != "mt-sac-frozen"}
+        # Lives every learner of the run has finished: a pair half run is left out,
+        # so that every method's figures are over the same lives.
+        learners = {r["method"] for r in lives if r["method"] != "mt-sac-frozen"}
+        by_life = {}
+        for r in lives:
+            by_life.setdefault(lifestats.life_of(r), set()).add(r["method"])
+        ran = {k for k, ms in by_life.items() if learners and learners <= ms}
         screened = screen_section(hard[0], lives) + (
-            f"Lives of the hard set run so far: {len(ran)} of {len(hard[1])}; every other "
-            "table of this page is of those.\n\n")
+            f"Lives of the hard set that every learner ({', '.join(sorted(learners)) or 'none'}) "
+            f"has run so far: {len(ran)} of {len(hard[1])}; every other table of this page is "
+            "of those.\n\n")
         if ran:
             lives = [r for r in lives if lifestats.life_of(r) in ran]
     out = os.path.join(run, "report")

@@ -56,6 +56,18 @@ COMMANDS = {"single-life": cmd_single_life, "hard-lives": cmd_hard_lives,
             "remove": cmd_remove}
 
 
+def lives_at_scale(p, slurm_help):
+    """The options of the commands that run many lockstep lives: every core,
+    a Slurm job array, the report after."""
+    p.add_argument("-j", "--jobs", type=int, default=0,
+                   help="lockstep lives in parallel, one process per core (default: every core)")
+    p.add_argument("--slurm", type=int, metavar="N", help=slurm_help)
+    p.add_argument("--slurm-parallel", type=int, default=0, metavar="K",
+                   help="with --slurm: at most K array tasks at once")
+    p.add_argument("--no-report", action="store_true")
+    p.add_argument("--log-level", default="info")
+
+
 def parser():
     ap = argparse.ArgumentParser(prog="mtq", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -143,14 +155,7 @@ def parser():
     p.add_argument("--lives", help="the lives of this hard-life file instead of the grid")
     p.add_argument("--per-task", type=int, help="with --lives: the first N lives of each task")
     p.add_argument("--shard", help="I/N: only every N-th life from the I-th")
-    p.add_argument("-j", "--jobs", type=int, default=0,
-                   help="lockstep lives in parallel, one process per core (default: every core)")
-    p.add_argument("--slurm", type=int, metavar="N",
-                   help="submit the lives as a Slurm job array of N shards and return")
-    p.add_argument("--slurm-parallel", type=int, default=0, metavar="K",
-                   help="with --slurm: at most K array tasks at once")
-    p.add_argument("--no-report", action="store_true")
-    p.add_argument("--log-level", default="info")
+    lives_at_scale(p, "submit the lives as a Slurm job array of N shards and return")
     p = sub.add_parser("hard-lives", help="screen a prior for the lives it fails, then run "
                        "every method on them (resumable)")
     p.add_argument("config", nargs="?",
@@ -169,13 +174,7 @@ def parser():
                    help="MT-QWALE on the discriminator's reward alone (the goal-hidden variant "
                    "that leaves out the env reward, and the goal it encodes)")
     p.add_argument("--screen-only", action="store_true")
-    p.add_argument("-j", "--jobs", type=int, default=0, help="processes (default: every core)")
-    p.add_argument("--slurm", type=int, metavar="N",
-                   help="submit the screen and the lives as Slurm job arrays of N shards")
-    p.add_argument("--slurm-parallel", type=int, default=0, metavar="K",
-                   help="with --slurm: at most K array tasks at once")
-    p.add_argument("--no-report", action="store_true")
-    p.add_argument("--log-level", default="info")
+    lives_at_scale(p, "submit the screen and the lives as Slurm job arrays of N shards")
     p = sub.add_parser("lives-status", help="rows per shard; a Slurm array's tasks")
     p.add_argument("run_dir")
     p = sub.add_parser("merge-lives", help="rows of other runs into DEST, each life once")

@@ -230,6 +230,7 @@ storage::LifeResult RunLife(const LifeOptions& o) {
   mtq::rl::MtSac sac(qwale ? mtq::rl::SacConfigForRelabelledRewards(sac_cfg) : learner_cfg,
                      o.seed * 2 + 1);
   sac.Load(o.prior->checkpoint);
+  sac.set_threads(static_cast<int>(sl.threads()));
   mtq::rl::Policy policy = mtq::rl::Policy::FromParams(sac.ExportPolicy());
 
   // The buffer and, for QWALE, the frozen critic, the discriminator and its prior.

@@ -268,6 +268,20 @@ TEST(SingleLife, LockstepIsDeterministic) {
   }
 }
 
+// single_life.threads 2 (the two-lane update) lives the same life, bit for
+// bit, as one thread: only faster where a second core is free.
+TEST(SingleLife, TwoThreadsLiveTheSameLife) {
+  auto one = Options(SL::MT_QWALE, 5), two = Options(SL::MT_QWALE, 5);
+  two.config.mutable_single_life()->set_threads(2);
+  const auto a = sl::RunLife(one), b = sl::RunLife(two);
+  ASSERT_GT(a.sac_updates, 0u);
+  EXPECT_EQ(a.steps, b.steps);
+  EXPECT_EQ(a.sac_updates, b.sac_updates);
+  EXPECT_EQ(a.mean_train_reward, b.mean_train_reward);
+  EXPECT_EQ(a.last_disc_loss, b.last_disc_loss);
+  EXPECT_EQ(a.trajectory, b.trajectory);
+}
+
 TEST(SingleLife, DiscriminatorRewardsReachTheLearner) {
   // Same seed, same layout: the QWALE life trains on D's rewards, fine-tune on env rewards.
   auto q = Options(SL::MT_QWALE, 5), f = Options(SL::MT_SAC_FINETUNE, 5);

@@ -80,7 +80,7 @@ def hard_set(run):
     rows = list(jsonl.rows(path))
     if not rows or rows[0].get("hard_lives") != 1:
         sys.exit(f"{path}: no hard-life header")
-    return rows[0], {(r["task"], r["seed"], r["masking"]) for r in rows[1:]}
+    return rows[0], {lifestats.life_of(r) for r in rows[1:]}
 
 
 def screen_section(header, lives_all):
@@ -477,10 +477,9 @@ def by_novelty(runs):
 def rescued(lives, method):
     """(lives the frozen prior fails, how many of the same task, seed and
     masking `method` wins)."""
-    won = {(r["task"], r["seed"], r["masking"]): r["success"]
-           for r in select(lives, method=method)}
+    won = {lifestats.life_of(r): r["success"] for r in select(lives, method=method)}
     failed = [r for r in select(lives, method="mt-sac-frozen") if not r["success"]]
-    return len(failed), sum(1 for r in failed if won.get((r["task"], r["seed"], r["masking"])))
+    return len(failed), sum(1 for r in failed if won.get(lifestats.life_of(r)))
 
 
 def novelty_summary(lives_by_novelty):

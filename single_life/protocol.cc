@@ -116,6 +116,16 @@ void CheckRowsMatch(const std::map<std::string, std::string>& rows, const RowSet
   }
 }
 
+namespace {
+
+// The key of a screened candidate's row: the frozen prior's life.
+std::string FrozenKey(const LifeSpec& l, const std::string& novelty) {
+  return storage::ResultKey(l.task, config::SingleLifeConfig::MT_SAC_FROZEN, l.mask_goal, l.seed,
+                            novelty);
+}
+
+}  // namespace
+
 HardLives HardLivesFromRows(const std::vector<LifeSpec>& candidates,
                             const std::map<std::string, std::string>& rows,
                             const std::string& novelty, const RowSetup& setup) {
@@ -124,8 +134,7 @@ HardLives HardLivesFromRows(const std::vector<LifeSpec>& candidates,
   h.novelty = novelty;
   h.max_steps = setup.max_steps;
   for (const LifeSpec& c : candidates) {
-    const std::string key = storage::ResultKey(c.task, mtq::config::SingleLifeConfig::MT_SAC_FROZEN,
-                                               c.mask_goal, c.seed, novelty);
+    const std::string key = FrozenKey(c, novelty);
     const auto it = rows.find(key);
     if (it == rows.end()) throw std::runtime_error("no frozen row for " + key);
     const Json row = ParseJson(it->second);
@@ -315,9 +324,7 @@ int RunProtocol(const ProtocolRun& o, std::ostream& out) {
     // Every shard's rows: the hard-life file needs all candidates.
     const auto rows = ReadResultRows(results);
     size_t have = 0;
-    for (const auto& l : o.lives)
-      have += rows.count(storage::ResultKey(l.task, config::SingleLifeConfig::MT_SAC_FROZEN,
-                                            l.mask_goal, l.seed, sl.novelty()));
+    for (const auto& l : o.lives) have += rows.count(FrozenKey(l, sl.novelty()));
     // One writer: the unsharded pass that follows the shards (launch/mtq --jobs).
     if (have < o.lives.size() || o.shards > 1) {
       out << "screen: " << have << " of " << o.lives.size()

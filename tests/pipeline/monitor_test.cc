@@ -70,10 +70,13 @@ TEST_F(MonitorTest, ShowsTheClusterHoldsBackNoOneMarksAKilledActorSilentAndQuits
       std::system(("tmux new-session -d -s " + session_ + " -x 180 -y 60 '" + cmd + "'").c_str()),
       0);
 
+  // Every process listed: a frame drawn between two of a process's status
+  // samples can miss its row (seen once in CI: replay:0 absent for a frame).
   std::string screen = ScreenUntil(
       [](const std::string& s) {
-        return s.find("discriminator:0") != std::string::npos && UpdatesPerS(s) > 0 &&
-               s.find("ALERTS  none") != std::string::npos;
+        for (const char* p : {"replay:0", "learner:0", "actor:0", "discriminator:0"})
+          if (s.find(p) == std::string::npos) return false;
+        return UpdatesPerS(s) > 0 && s.find("ALERTS  none") != std::string::npos;
       },
       30);
   for (const char* p : {"replay:0", "learner:0", "actor:0", "discriminator:0"})

@@ -1,13 +1,17 @@
-"""`mtq test`: the C++ suite (ctest) and the launcher's own unit tests (pytest)."""
+"""`mtq test`: the C++ suite (ctest) and the launcher's own unit tests (pytest),
+then the skip check: every skipped test must be in tests/allowed_skips.txt
+with its reason (mtqlib/skips.py), so a skip is a failure CI sees."""
 import importlib.util
 import os
 import subprocess
 import sys
 
+from . import skips
 from .errors import LaunchError
 from .paths import ROOT
 
 LAUNCHER_TESTS = os.path.join("tests", "launcher")
+ALLOWED_SKIPS = os.path.join("tests", "allowed_skips.txt")
 DEBIAN_PYTHON = "/usr/bin/python3"
 
 
@@ -30,16 +34,31 @@ def cmd_test(args):
         raise LaunchError("no build/; run launch/setup.sh first")
     # Before ctest: a missing pytest should not be found out an hour later.
     python = pytest_python()
-    cmd = ["ctest", "--test-dir", build, "--output-on-failure", "-j", str(args.jobs)]
+    ctest_junit = os.path.join(build, "ctest-junit.xml")
+    pytest_junit = os.path.join(build, "pytest-junit.xml")
+    for stale in (ctest_junit, pytest_junit):  # a file of an earlier run must not pass for this one
+        if os.path.exists(stale):
+            os.remove(stale)
+    cmd = ["ctest", "--test-dir", build, "--output-on-failure", "-j", str(args.jobs),
+           "--output-junit", ctest_junit]
     if args.filter:
         cmd += ["-R", args.filter]
     ctest_rc = subprocess.call(cmd)
-    pytest_cmd = [python, "-m", "pytest", "-q", LAUNCHER_TESTS]
+    pytest_cmd = [python, "-m", "pytest", "-q", "-rs", "--junitxml=" + pytest_junit,
+                  LAUNCHER_TESTS]
     print("mtq: launcher unit tests: %s" % " ".join(pytest_cmd), flush=True)
     pytest_rc = subprocess.call(pytest_cmd, cwd=ROOT)
+    # Skips: after both ran, over what ran (with --filter, ctest's filtered tests).
+    skip_msg = skips.report(*skips.check(ctest_junit, pytest_junit,
+                                         os.path.join(ROOT, ALLOWED_SKIPS)), ALLOWED_SKIPS)
+    if skip_msg:
+        print("mtq: skip check: " + skip_msg, file=sys.stderr, flush=True)
+    else:
+        print("mtq: skip check: no skipped test outside " + ALLOWED_SKIPS, flush=True)
     failed = [what for what, rc in (("ctest (exit %d)" % ctest_rc, ctest_rc),
                                     ("the launcher unit tests (pytest, exit %d)" % pytest_rc,
-                                     pytest_rc)) if rc != 0]
+                                     pytest_rc),
+                                    ("the skip check (above)", 1 if skip_msg else 0)) if rc != 0]
     if failed:
-        # ctest's status first: it was the one `mtq test` exited with.
-        raise LaunchError("%s failed" % " and ".join(failed), ctest_rc or pytest_rc)
+        # ctest's status first: it was the one `mtq test` exited with; then pytest's.
+        raise LaunchError("%s failed" % " and ".join(failed), ctest_rc or pytest_rc or 1)

@@ -207,7 +207,8 @@ def test_the_entry_point_runs_from_anywhere(tmp_path):
 
 def fake_root(tmp_path, monkeypatch, test_body):
     """A repository for `mtq test`: a build/ with a CMakeCache.txt, a ctest on
-    PATH that exits with $CTEST_RC, one launcher test with `test_body`."""
+    PATH that writes $CTEST_JUNIT (no tests) to its --output-junit file, unless
+    $CTEST_NO_JUNIT, and exits with $CTEST_RC, one launcher test with `test_body`."""
     root = tmp_path / "root"
     (root / "build").mkdir(parents=True)
     (root / "build" / "CMakeCache.txt").write_text("")
@@ -217,7 +218,12 @@ def fake_root(tmp_path, monkeypatch, test_body):
     (tests / "pytest.ini").write_text("[pytest]\naddopts = -p no:cacheprovider\n")
     bin_ = tmp_path / "ctest-bin"
     bin_.mkdir()
-    (bin_ / "ctest").write_text('#!/bin/sh\necho "ctest $*"\nexit ${CTEST_RC:-0}\n')
+    (bin_ / "ctest").write_text(
+        '#!/bin/sh\necho "ctest $*"\n'
+        'while [ $# -gt 0 ]; do\n'
+        '  if [ "$1" = --output-junit ] && [ -z "$CTEST_NO_JUNIT" ]; then\n'
+        '    printf "%s" "${CTEST_JUNIT:-<testsuite tests=\\"0\\"/>}" > "$2"; fi\n'
+        '  shift\ndone\nexit ${CTEST_RC:-0}\n')
     (bin_ / "ctest").chmod(0o755)
     monkeypatch.setattr(suite, "ROOT", str(root))
     monkeypatch.setenv("PATH", "%s:%s" % (bin_, os.environ["PATH"]))
@@ -228,9 +234,13 @@ def test_mtq_test_runs_ctest_and_the_launcher_tests(tmp_path, monkeypatch, capfd
     fake_root(tmp_path, monkeypatch, "assert True")
     assert suite.cmd_test(parser().parse_args(["test", "-j", "2", "-R", "Pipe"])) is None
     out = capfd.readouterr().out
-    assert "ctest --test-dir %s/root/build --output-on-failure -j 2 -R Pipe\n" % tmp_path in out
-    assert "mtq: launcher unit tests: %s -m pytest -q tests/launcher\n" % sys.executable in out
+    build = "%s/root/build" % tmp_path
+    assert ("ctest --test-dir %s --output-on-failure -j 2 --output-junit %s/ctest-junit.xml "
+            "-R Pipe\n" % (build, build)) in out
+    assert ("mtq: launcher unit tests: %s -m pytest -q -rs --junitxml=%s/pytest-junit.xml "
+            "tests/launcher\n" % (sys.executable, build)) in out
     assert "1 passed" in out
+    assert "mtq: skip check: no skipped test outside tests/allowed_skips.txt\n" in out
 
 
 @pytest.mark.parametrize("ctest_rc,body,msg,code", [
@@ -242,6 +252,42 @@ def test_mtq_test_fails_when_either_fails(tmp_path, monkeypatch, capfd, ctest_rc
     with pytest.raises(LaunchError) as e:
         suite.cmd_test(parser().parse_args(["test"]))
     assert (e.value.msg, e.value.code) == (msg, code)
+
+
+CTEST_SKIP = ('<testsuite tests="1"><testcase name="A.B" status="notrun">'
+              '<skipped message="SKIP_REGULAR_EXPRESSION_MATCHED"/><system-out>'
+              'a.cc:3: Skipped\nneeds podman\n[  SKIPPED ] A.B (0 ms)\n</system-out>'
+              '</testcase></testsuite>')
+
+
+@pytest.mark.parametrize("ctest_rc,body,msg,code", [
+    ("0", "assert True", "the skip check (above) failed", 1),
+    ("8", "assert True", "ctest (exit 8) and the skip check (above) failed", 8),
+    ("0", "assert False",
+     "the launcher unit tests (pytest, exit 1) and the skip check (above) failed", 1)])
+def test_mtq_test_fails_on_a_skip_the_allow_list_lacks(tmp_path, monkeypatch, capfd, ctest_rc,
+                                                       body, msg, code):
+    root = fake_root(tmp_path, monkeypatch, body)
+    monkeypatch.setenv("CTEST_RC", ctest_rc)
+    monkeypatch.setenv("CTEST_JUNIT", CTEST_SKIP)
+    with pytest.raises(LaunchError) as e:
+        suite.cmd_test(parser().parse_args(["test"]))
+    assert (e.value.msg, e.value.code) == (msg, code)
+    assert "  ctest A.B: needs podman" in capfd.readouterr().err
+    (root / "tests" / "allowed_skips.txt").write_text("ctest A.B needs podman\n")
+    if ctest_rc == "0" and body == "assert True":
+        assert suite.cmd_test(parser().parse_args(["test"])) is None
+
+
+def test_mtq_test_fails_without_ctests_junit_file(tmp_path, monkeypatch, capfd):
+    root = fake_root(tmp_path, monkeypatch, "assert True")
+    (root / "build" / "ctest-junit.xml").write_text("<testsuite/>")  # an earlier run's: removed
+    monkeypatch.setenv("CTEST_NO_JUNIT", "1")
+    with pytest.raises(LaunchError) as e:
+        suite.cmd_test(parser().parse_args(["test"]))
+    assert (e.value.msg, e.value.code) == ("the skip check (above) failed", 1)
+    assert "ctest JUnit file %s/ctest-junit.xml is missing" % (root / "build") in (
+        capfd.readouterr().err)
 
 
 PYTEST_PYTHON = """

@@ -52,7 +52,9 @@ function(mtq_target_defaults target)
   target_include_directories(${target} PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 endfunction()
 
-# The layer rule, at every build: a sideways or upward include fails it.
+# The layer rule, at every build: a sideways or upward include fails it; and at
+# the end of this file, the targets' link dependencies (mtq_check_layer_links).
+include(cmake/check_layers.cmake)
 add_custom_target(check_layers ALL
   COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_SOURCE_DIR} -P ${CMAKE_SOURCE_DIR}/cmake/check_layers.cmake
   COMMENT "check_layers: services include libraries only"
@@ -77,3 +79,6 @@ add_subdirectory(single_life)
 add_subdirectory(tools)
 add_subdirectory(bench)
 add_subdirectory(tests)
+# Every target exists now: their links against the layer rule (a library or
+# service linking a service, or a lower library an upper one, fails the configure).
+mtq_check_layer_links()

@@ -1,0 +1,2 @@
+// Included as "detail/helper.h" from actor/allowed.cc: actor/'s own.
+#include "../../core/config.h"

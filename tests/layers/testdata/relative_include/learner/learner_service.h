@@ -1,0 +1,1 @@
+// The service header the actor must not include.

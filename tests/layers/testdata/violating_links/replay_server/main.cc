@@ -1,0 +1,2 @@
+// (a source for the target; never built)
+int main() { return 0; }

@@ -1,0 +1,1 @@
+// (a source for the target; never built)

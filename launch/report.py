@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""report.py RUN_DIR: figures and a summary table of a single-life run.
+"""report.py RUN_DIR [--follow SECONDS]: figures and a summary table of a single-life run.
 report.py --novelties OUT_DIR RUN_DIR...: one table and figure across runs of
 different novelties (launch/mtq single-life --novelty; bench/novelty_lives.sh).
 
@@ -19,6 +19,10 @@ actor-*.jsonl (pretraining curves). Writes RUN_DIR/report/:
   summary.md              success / steps per task x method x masking; statistics:
                           Wilson intervals, MT-QWALE against fine-tune paired
                           (McNemar, step ratios, Wilcoxon), bootstrap intervals
+  index.html              the tables and every figure above on one page (a file: no
+                          server, no external resources, images by relative path)
+--follow SECONDS remakes all of it every SECONDS until SIGINT or SIGTERM (exit 0);
+the page then reloads itself every SECONDS.
 With --novelties, OUT_DIR/:
   novelty_success.png     success rate per novelty and method
   novelty_summary.md      per novelty: success per method, the lives the frozen prior
@@ -27,10 +31,15 @@ With --novelties, OUT_DIR/:
 Nothing is typed in by hand: every number comes from the files.
 """
 import glob
+import html
 import os
 import re
+import signal
 import statistics
+import subprocess
 import sys
+import time
+import traceback
 
 # The launcher's package (launch/mtqlib, beside this script): the key of a life
 # and the reading of JSON-lines files are the launcher's.
@@ -132,8 +141,10 @@ def success_rate_figure(lives, out):
             if rows:
                 xs.append(i + (j - (len(combos) - 1) / 2) * width)
                 ys.append(sum(r["success"] for r in rows) / len(rows))
-        ax.bar(xs, ys, width, color=COLORS.get(m), alpha=1.0 if k == "off" else 0.5,
-               hatch=None if k == "off" else "//", label=f"{m} (mask {k})")
+        bars = ax.bar(xs, ys, width, color=COLORS.get(m), alpha=1.0 if k == "off" else 0.5,
+                      hatch=None if k == "off" else "//", label=f"{m} (mask {k})")
+        if len(combos) * len(tasks) <= 48:  # a rate of 0 shows as 0.00, not as no bar
+            ax.bar_label(bars, fmt="%.2f", fontsize=6, padding=1)
     save_rate_bars(fig, ax, tasks, "success rate", "Single life under novelty: success rate", out)
 
 
@@ -146,8 +157,20 @@ def save_rate_bars(fig, ax, labels, ylabel, title, out):
     ax.set_title(title)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    save_figure(fig, out, dpi=110)
+
+
+def save_figure(fig, out, **kw):
+    """fig into out, whole or not at all: a page that reloads while the report
+    is remade (--follow) shows the previous figure, never half of one."""
+    tmp = out + ".tmp"
+    try:
+        fig.savefig(tmp, format="png", **kw)
+        os.replace(tmp, out)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.remove(tmp)
 
 
 def steps_figure(lives, out):
@@ -175,8 +198,7 @@ def steps_figure(lives, out):
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    save_figure(fig, out, dpi=110)
 
 
 def trajectory_figure(lives, masking, out):
@@ -187,7 +209,7 @@ def trajectory_figure(lives, masking, out):
     tasks, methods_all, _ = groups(lives)
     methods = [m for m in ("mt-qwale", "mt-sac-finetune") if m in methods_all]
     if not methods:
-        return
+        return False
     fig, axes = plt.subplots(len(tasks), 2 * len(methods),
                              figsize=(3.3 * 2 * len(methods), 3.0 * len(tasks) + 0.6),
                              squeeze=False, constrained_layout=True)
@@ -212,19 +234,19 @@ def trajectory_figure(lives, masking, out):
                     top.plot(r["object"][0], r["object"][1], "x", color="k", ms=6)
                     side.plot(r["object"][0], r["object"][2], "x", color="k", ms=6)
             won = sum(r["success"] for r in rows)
-            top.set_title(f"{t}, {m}: top (x-y), {won}/{len(rows)} solved", fontsize=8)
-            side.set_title(f"{t}, {m}: side (x-z)", fontsize=8)
-            top.set_xlabel("x (m)", fontsize=7)
-            top.set_ylabel("y (m)", fontsize=7)
-            side.set_xlabel("x (m)", fontsize=7)
-            side.set_ylabel("z (m)", fontsize=7)
+            top.set_title(f"{t}, {m}\ntop (x-y), {won}/{len(rows)} solved", fontsize=8)
+            side.set_title(f"{t}, {m}\nside (x-z)", fontsize=8)
+            top.set_xlabel("x (m)", fontsize=8)
+            top.set_ylabel("y (m)", fontsize=8)
+            side.set_xlabel("x (m)", fontsize=8)
+            side.set_ylabel("z (m)", fontsize=8)
             for ax in (top, side):
-                ax.tick_params(labelsize=6)
+                ax.tick_params(labelsize=7)
     fig.suptitle(f"End-effector paths, goal {'hidden' if masking == 'on' else 'visible'}: "
                  "o start, square end, x object, * goal; solid = solved, dotted = not",
                  fontsize=10)
-    fig.savefig(out, dpi=90)
-    plt.close(fig)
+    save_figure(fig, out, dpi=90)
+    return True
 
 
 def read_jsonl(path):
@@ -282,8 +304,7 @@ def learning_curves_figure(run, out):
     if not drawn:
         axes[0].text(0.5, 0.5, "no numeric series in metrics", ha="center")
     fig.tight_layout()
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
+    save_figure(fig, out, dpi=100)
     return True
 
 
@@ -326,8 +347,7 @@ def pretraining_curves_figure(run, out, window=5):
         ax.set_xlabel("learner update of the acting policy (policy version x publish interval)")
         ax.legend(fontsize=6)
     fig.tight_layout()
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
+    save_figure(fig, out, dpi=100)
     return True
 
 
@@ -457,8 +477,7 @@ def survival_figure(lives, out):
         ax.legend(fontsize=7, loc="upper left", title="method: success [95 % interval] of lives",
                   title_fontsize=7)
     fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    save_figure(fig, out, dpi=110)
 
 
 def novelty_of(row):
@@ -546,12 +565,204 @@ def novelties_main(out, runs):
     print(f"report: {out}/novelty_summary.md, novelty_success.png")
 
 
-def main():
-    if len(sys.argv) >= 4 and sys.argv[1] == "--novelties":
-        return novelties_main(sys.argv[2], sys.argv[3:])
-    if len(sys.argv) != 2:
-        sys.exit(__doc__)
-    run = sys.argv[1]
+# The page (index.html): the tables of summary.md and every figure made, each
+# with a line on what to read from it.
+
+CAPTIONS = {
+    "success_rate.png": "Share of lives solved per task, one bar per method (hatched: goal "
+                        "hidden); read MT-QWALE's bar against fine-tune's on each task.",
+    "steps_to_success.png": "Steps to the first success, over the lives solved (log scale): "
+                            "marker = median, bar = interquartile range, faint dots = single "
+                            "lives; lower is faster.",
+    "survival.png": "Fraction of lives solved by each step into the life, per method: a curve "
+                    "higher and further left solves more lives sooner; the legend gives the "
+                    "final success with its 95 % interval.",
+    "learning_curves.png": "Pretraining: the learner's critic loss and mean Q against updates "
+                           "(left), each actor's success over its last 20 episodes against "
+                           "its env steps (right).",
+    "pretraining_curves.png": "Pretraining per task: return (left) and evaluation success "
+                              "(right) against the learner update of the acting policy; "
+                              "success should climb towards 1.",
+}
+
+
+def trajectory_caption(masking):
+    return (f"End-effector paths per task, goal {'hidden' if masking == 'on' else 'visible'}, "
+            "MT-QWALE beside fine-tune, top (x-y) and side (x-z) view: solid = solved, dotted "
+            "= not; o start, square end, x object, * goal.")
+
+
+def inline_html(text):
+    """One line of the summary's markdown as HTML: escaped, then its `code`,
+    **bold** and *emphasis*."""
+    t = html.escape(text)
+    t = re.sub(r"`([^`]+)`", r"<code>\1</code>", t)
+    t = re.sub(r"\*\*(.+?)\*\*", r"<strong>\1</strong>", t)
+    return re.sub(r"(?<![*\w])\*([^*\s][^*]*?)\*(?![*\w])", r"<em>\1</em>", t)
+
+
+NUMERIC = re.compile(r"[-—\d.,\[\] ·%]+")
+
+
+def table_html(lines):
+    rows = [[c.strip() for c in ln.strip().strip("|").split("|")] for ln in lines]
+    head = None
+    if len(rows) > 1 and all(re.fullmatch(r":?-+:?", c) for c in rows[1]):
+        head, rows = rows[0], rows[2:]
+    out = ['<div class="wide"><table>']
+    if head:
+        out.append("<thead><tr>" + "".join(f"<th>{inline_html(c)}</th>" for c in head) +
+                   "</tr></thead>")
+    out.append("<tbody>")
+    for r in rows:
+        out.append("<tr>" + "".join(
+            f'<td class="n">{inline_html(c)}</td>' if NUMERIC.fullmatch(c) else
+            f"<td>{inline_html(c)}</td>" for c in r) + "</tr>")
+    out.append("</tbody></table></div>")
+    return "\n".join(out)
+
+
+def markdown_html(text):
+    """The markdown report.py writes (headings, paragraphs, pipe tables) as
+    HTML; (heading, body) with the first heading apart, None when it has none."""
+    title, out, para, table = None, [], [], []
+
+    def flush():
+        if para:
+            out.append("<p>" + inline_html(" ".join(para)) + "</p>")
+            para.clear()
+        if table:
+            out.append(table_html(table))
+            table.clear()
+    for line in text.splitlines():
+        s = line.strip()
+        if s.startswith("|"):
+            if para:
+                flush()
+            table.append(s)
+            continue
+        if table or not s:
+            flush()
+        if not s:
+            continue
+        if s.startswith("#"):
+            flush()
+            words = s.lstrip("#").strip()
+            if title is None and not out:
+                title = words
+            else:
+                out.append(f"<h3>{inline_html(words)}</h3>")
+        else:
+            para.append(s)
+    flush()
+    return title, "\n".join(out)
+
+
+PAGE_CSS = """
+body { font: 15px/1.45 system-ui, -apple-system, "Segoe UI", Helvetica, Arial, sans-serif;
+       color: #222; background: #fff; max-width: 1200px; margin: 0 auto; padding: 12px 24px 48px; }
+h1 { font-size: 1.6em; margin: 0.3em 0 0.1em; overflow-wrap: anywhere; }
+h2 { font-size: 1.25em; margin: 1.8em 0 0.5em; padding-bottom: 0.2em; border-bottom: 1px solid #ccc;
+     overflow-wrap: anywhere; }
+h3 { font-size: 1.05em; margin: 1.2em 0 0.4em; }
+.meta { color: #555; font-size: 0.9em; margin: 0.2em 0; }
+nav { font-size: 0.9em; margin: 0.8em 0; }
+nav a { margin-right: 1.2em; }
+a { color: #1a5fb4; }
+code { font-family: ui-monospace, Menlo, Consolas, monospace; font-size: 0.92em;
+       background: #f2f2f2; padding: 0 3px; border-radius: 3px; }
+.wide { overflow-x: auto; margin: 0.6em 0 1em; }
+table { border-collapse: collapse; font-size: 13px; }
+th, td { border: 1px solid #ddd; padding: 2px 7px; text-align: left; }
+td { white-space: nowrap; }
+th { background: #f0f0f0; vertical-align: bottom; min-width: 3em; }
+tbody tr:nth-child(even) td { background: #fafafa; }
+td.n { text-align: right; font-variant-numeric: tabular-nums; }
+figure { margin: 1.2em 0 1.6em; }
+figure img { display: block; max-width: 100%; height: auto; border: 1px solid #e4e4e4; }
+figcaption { font-size: 0.9em; color: #444; margin-top: 0.35em; }
+.note { background: #fff8e0; border: 1px solid #e8d9a0; padding: 6px 10px; }
+"""
+
+
+def code_commit():
+    """(commit, whether the report's code differs from it) of the repository
+    report.py is in; None where git or the repository is missing."""
+    repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    try:
+        head = subprocess.run(["git", "-C", repo, "rev-parse", "--short=12", "HEAD"],
+                              capture_output=True, text=True, timeout=10)
+        if head.returncode != 0 or not head.stdout.strip():
+            return None
+        dirty = subprocess.run(["git", "-C", repo, "status", "--porcelain", "--",
+                                "launch/report.py", "launch/mtqlib"],
+                               capture_output=True, text=True, timeout=10)
+        return head.stdout.strip(), bool(dirty.stdout.strip())
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def figure_html(out, name, caption, refresh):
+    src = html.escape(name, quote=True)
+    if refresh:  # a page that reloads fetches the figures anew, not from a cache
+        try:
+            src += "?v=%d" % os.stat(os.path.join(out, name)).st_mtime_ns
+        except OSError:
+            pass
+    return (f'<figure id="fig-{html.escape(name[:-4], quote=True)}"><a href="{src}">'
+            f'<img src="{src}" alt="{html.escape(name, quote=True)}"></a>'
+            f"<figcaption><strong>{html.escape(name)}</strong>: {html.escape(caption)}"
+            "</figcaption></figure>")
+
+
+def write_page(run, out, sections, refresh=None, facts=()):
+    """out/index.html: a title with the run folder's name, when it was made and
+    the commit of the code that made it, then each section (key, title,
+    markdown or None, [(figure, caption)]) in order. With refresh (seconds),
+    the page reloads itself. Written whole or not at all."""
+    name = os.path.basename(os.path.normpath(os.path.abspath(run)))
+    commit = code_commit()
+    made = time.strftime("%Y-%m-%d %H:%M:%S %Z")
+    meta = [f"Made {made} by <code>launch/report.py</code>" + (
+        f" at commit <code>{html.escape(commit[0])}</code>" +
+        (" (its report code changed since)" if commit[1] else "") if commit else "") +
+        ", from the run's files only."]
+    meta += [html.escape(f) for f in facts]
+    if refresh:
+        meta.append(f"Remade every {refresh:g} s (<code>--follow</code>); this page reloads "
+                    "itself.")
+    body, nav = [], []
+    for key, title, md, figures in sections:
+        heading, text = markdown_html(md) if md else (None, "")
+        if not text and not figures:
+            continue
+        title = heading or title
+        nav.append(f'<a href="#{key}">{html.escape(title.split(":")[0])}</a>')
+        body.append(f'<section id="{key}"><h2>{inline_html(title)}</h2>\n{text}')
+        body += [figure_html(out, f, c, refresh) for f, c in figures]
+        body.append("</section>")
+    if os.path.exists(os.path.join(out, "summary.md")) and any(s[2] for s in sections):
+        nav.append('<a href="summary.md">summary.md (the tables as text)</a>')
+    page = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+            '<meta name="viewport" content="width=device-width, initial-scale=1">']
+    if refresh:
+        page.append(f'<meta http-equiv="refresh" content="{max(1, round(refresh))}">')
+    page += [f"<title>Report: {html.escape(name)}</title>", f"<style>{PAGE_CSS}</style>",
+             "</head><body>", f"<h1>Report: {html.escape(name)}</h1>"]
+    page += [f'<p class="meta">{m}</p>' for m in meta]
+    if nav:
+        page.append("<nav>" + " ".join(nav) + "</nav>")
+    page += body + ["</body></html>", ""]
+    path = os.path.join(out, "index.html")
+    with open(path + ".tmp", "w", encoding="utf-8") as f:
+        f.write("\n".join(page))
+    os.replace(path + ".tmp", path)
+    return path
+
+
+def make_report(run, refresh=None):
+    """The report of RUN into RUN/report/ (figures, summary.md, index.html);
+    sys.exit with a message when there is nothing to draw."""
     lives = load_lives(run)
     hard = hard_set(run)
     screened = ""
@@ -574,28 +785,116 @@ def main():
         if ran:
             lives = [r for r in lives if lifestats.life_of(r) in ran]
     out = os.path.join(run, "report")
+
+    def curves():
+        made = []
+        if learning_curves_figure(run, os.path.join(out, "learning_curves.png")):
+            made.append(("learning_curves.png", CAPTIONS["learning_curves.png"]))
+        if pretraining_curves_figure(run, os.path.join(out, "pretraining_curves.png")):
+            made.append(("pretraining_curves.png", CAPTIONS["pretraining_curves.png"]))
+        return made
+
     if not lives:
         # A training run (no single lives yet): its curves alone.
         if not glob.glob(os.path.join(run, "metrics", "*.jsonl")):
             sys.exit(f"no lives in {run}/results/lives.jsonl and no metrics in {run}/metrics")
         os.makedirs(out, exist_ok=True)
-        learning_curves_figure(run, os.path.join(out, "learning_curves.png"))
-        pretraining_curves_figure(run, os.path.join(out, "pretraining_curves.png"))
+        write_page(run, out, [("pretraining", "Pretraining", None, curves())], refresh,
+                   ["No single lives yet: the pretraining curves alone."])
         print(f"report: {out} (curves only: no lives yet)")
-        return
+        return out
     os.makedirs(out, exist_ok=True)
     success_rate_figure(lives, os.path.join(out, "success_rate.png"))
     steps_figure(lives, os.path.join(out, "steps_to_success.png"))
     survival_figure(lives, os.path.join(out, "survival.png"))
-    for k in groups(lives)[2]:
-        trajectory_figure(lives, k, os.path.join(out, f"trajectories_{k}.png"))
-    learning_curves_figure(run, os.path.join(out, "learning_curves.png"))
-    pretraining_curves_figure(run, os.path.join(out, "pretraining_curves.png"))
+    paths = [(f"trajectories_{k}.png", trajectory_caption(k)) for k in groups(lives)[2]
+             if trajectory_figure(lives, k, os.path.join(out, f"trajectories_{k}.png"))]
+    pretraining = curves()
+    summary_md, statistics_md = summary(lives, run), statistics_section(lives)
     with open(os.path.join(out, "summary.md"), "w") as f:
-        f.write(summary(lives, run) + "\n" + screened + statistics_section(lives))
+        f.write(summary_md + "\n" + screened + statistics_md)
+    write_page(run, out, [
+        ("summary", "Single-life summary", summary_md,
+         [(f, CAPTIONS[f]) for f in ("success_rate.png", "steps_to_success.png")]),
+        ("screen", "The screen", screened, []),
+        ("statistics", "Statistics", statistics_md, [("survival.png", CAPTIONS["survival.png"])]),
+        ("paths", "End-effector paths", None, paths),
+        ("pretraining", "Pretraining", None, pretraining)], refresh)
     print(f"report: {out}")
     for name in sorted(os.listdir(out)):
         print("  " + name)
+    return out
+
+
+class Stop(BaseException):
+    """A second SIGINT or SIGTERM while a report is being made: stop at once."""
+
+
+def follow(run, period):
+    """make_report every `period` seconds until SIGINT or SIGTERM; 0 then. A
+    report that fails (nothing to draw yet, a file being written) is said and
+    tried again at the next period; the page says so meanwhile."""
+    signals = []
+
+    def on_signal(signum, frame):
+        signals.append(signum)
+        if len(signals) > 1:
+            raise Stop()
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, on_signal)
+    try:
+        while not signals:
+            try:
+                make_report(run, refresh=period)
+                status = "made"
+            except SystemExit as e:  # sys.exit(message): nothing to draw yet
+                status = f"not made: {e.code}"
+                print(f"report: {e.code}", file=sys.stderr, flush=True)
+                nothing_yet(run, period, str(e.code))
+            except Exception as e:  # noqa: BLE001 - a run folder mid-write; try again
+                traceback.print_exc()
+                status = f"not made: {type(e).__name__}: {e}"
+                nothing_yet(run, period, status)
+            print(f"report: {time.strftime('%H:%M:%S')} {status}; next in {period:g} s "
+                  "(Ctrl-C or SIGTERM stops)", flush=True)
+            deadline = time.monotonic() + period
+            while not signals and time.monotonic() < deadline:
+                time.sleep(min(0.1, max(0.0, deadline - time.monotonic())))
+    except Stop:
+        pass
+    print(f"report: stopped ({signal.Signals(signals[0]).name})", flush=True)
+    return 0
+
+
+def nothing_yet(run, period, why):
+    """A page that says why there is no report yet and reloads (a run just started)."""
+    if not os.path.isdir(run):
+        return
+    out = os.path.join(run, "report")
+    os.makedirs(out, exist_ok=True)
+    write_page(run, out, [], period, [f"No report yet: {why}"])
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if len(argv) >= 3 and argv[0] == "--novelties":
+        return novelties_main(argv[1], argv[2:])
+    period = None
+    if "--follow" in argv:
+        i = argv.index("--follow")
+        try:
+            period = float(argv[i + 1])
+        except (IndexError, ValueError):
+            sys.exit("report.py: --follow SECONDS: a number of seconds")
+        if not period > 0:
+            print("report.py: --follow: seconds must be > 0", file=sys.stderr)
+            sys.exit(2)
+        del argv[i:i + 2]
+    if len(argv) != 1 or argv[0].startswith("-"):
+        sys.exit(__doc__)
+    if period is not None:
+        sys.exit(follow(argv[0], period))
+    make_report(argv[0])
 
 
 if __name__ == "__main__":

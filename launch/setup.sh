@@ -3,7 +3,13 @@
 # present) and builds the project into build/. Idempotent: the second run
 # installs nothing and only rebuilds what changed.
 #   launch/setup.sh            install + build
+#   launch/setup.sh --tests    install + what only some tests need + build
 #   launch/setup.sh --no-build install only
+# `launch/mtq test` fails on a skip tests/allowed_skips.txt does not list, so
+# the test command is `setup.sh --tests`: an sshd on each test host
+# (tests/network), podman with a base made by debootstrap (tests/deploy), a
+# one-host Slurm (tests/launcher/test_slurm.py), systemd-analyze
+# (test_systemd.py) and headless Chromium (test_report_page.py).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -27,6 +33,19 @@ PACKAGES=(
   libopenblas0-pthread libblis4-pthread         # sgemm backends beside Eigen's (dlopen'ed at run
                                                 # time: learner.gemm, core/nn/gemm.h)
 )
+TEST_PACKAGES=(
+  openssh-server openssh-client
+  podman runc uidmap containernetworking-plugins catatonit debootstrap
+  slurm-wlm munge systemd chromium
+)
+build=1
+for arg in "$@"; do
+  case "$arg" in
+    --tests) PACKAGES+=("${TEST_PACKAGES[@]}") ;;
+    --no-build) build=0 ;;
+    *) echo "setup: error: unknown argument '$arg' (--tests, --no-build)" >&2; exit 2 ;;
+  esac
+done
 
 missing=()
 for p in "${PACKAGES[@]}"; do
@@ -52,7 +71,7 @@ else
   echo "setup: all ${#PACKAGES[@]} packages present"
 fi
 
-[ "${1:-}" = "--no-build" ] && exit 0
+[ "$build" -eq 1 ] || exit 0
 
 JOBS=$(nproc 2>/dev/null || echo 2)
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DMTQ_WERROR="${MTQ_WERROR:-OFF}" >/dev/null

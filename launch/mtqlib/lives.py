@@ -367,11 +367,7 @@ def cmd_report(args):
         return run_report(args.run_dir)
     if args.follow <= 0:
         raise LaunchError("--follow: seconds must be > 0", 2)
-    try:
-        while True:
-            rc = run_report(args.run_dir)
-            print("mtq: report: %s (rc %d); next in %g s, Ctrl-C stops" % (
-                time.strftime("%H:%M:%S"), rc, args.follow), flush=True)
-            time.sleep(args.follow)
-    except KeyboardInterrupt:
-        return 0
+    # report.py follows itself: the signals reach it, and it exits 0 on them.
+    sys.stdout.flush()
+    os.execv(sys.executable, [sys.executable, os.path.join(ROOT, "launch", "report.py"),
+                              args.run_dir, "--follow", "%g" % args.follow])

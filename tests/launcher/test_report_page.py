@@ -219,9 +219,6 @@ def test_follow_remakes_the_page_with_a_reload_until_a_signal_then_exits_0(spawn
     assert "http-equiv" not in text and 'src="success_rate.png"' in text
 
 
-@pytest.mark.xfail(strict=True, reason="launch/mtqlib/lives.py cmd_report loops itself (no "
-                   "reload on the page, SIGTERM kills it): it should hand --follow to "
-                   "report.py (os.execv)")
 def test_mtq_report_follow_is_report_py_following(spawn, tmp_path):
     matplotlib_python()
     run = tmp_path / "run"

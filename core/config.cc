@@ -153,7 +153,35 @@ void CheckDiscovery(const LoadedConfig& loaded) {
                 "SERVER with dds.security is not supported: `fastdds discovery` takes no "
                 "security files, so secured clients cannot authenticate it");
   }
+  const auto& dds = loaded.config().dds();
   const auto& cluster = loaded.config().cluster();
+  if (d.mode() == config::DdsDiscovery::HOST) {
+    if (d.interfaces_size() > 0) {
+      loaded.Fail("dds.discovery.interfaces",
+                  "mode HOST uses the loopback interface only; name interfaces with MULTICAST, "
+                  "PEERS or SERVER");
+    }
+    if (d.peers_size() > 0) {
+      loaded.Fail("dds.discovery.peers", "mode HOST has no peers; peers need mode PEERS");
+    }
+    for (int i = 0; i < cluster.process_size(); ++i) {
+      const std::string& host = cluster.process(i).host();
+      if (host == "localhost" || host == "127.0.0.1") continue;
+      loaded.Fail(
+          "cluster.process[" + std::to_string(i) + "].host",
+          "'" + host +
+              "' is another host, and dds.discovery.mode HOST (the default) "
+              "reaches this host only: set mode MULTICAST, PEERS or SERVER, with dds.security "
+              "(docs/security.md) or dds.insecure_network: true");
+    }
+  } else if (!dds.security().enabled() && !dds.insecure_network()) {
+    loaded.Fail("dds.discovery.mode",
+                std::string(config::DdsDiscovery::Mode_Name(d.mode())) +
+                    " reaches other hosts, and without dds.security anyone on their networks "
+                    "can read the run's topics and write samples and commands to it: turn on "
+                    "dds.security (docs/security.md), or set dds.insecure_network: true to run "
+                    "open on a network you trust");
+  }
   for (int i = 0; i < cluster.process_size(); ++i) {
     const auto& p = cluster.process(i);
     if (p.role() != "discovery") continue;

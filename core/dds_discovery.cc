@@ -64,12 +64,21 @@ void ApplyDiscovery(const config::DdsDiscovery& discovery,
       d.m_DiscoveryServers.push_back(server);
     }
   }
+  const bool host = discovery.mode() == config::DdsDiscovery::HOST;
   const bool peers = discovery.mode() == config::DdsDiscovery::PEERS;
-  if (peers) {
-    // Port 0: Fast DDS tries the peer's discovery port of every participant
-    // id below the UDP transport's maxInitialPeersRange.
+  // Port 0: Fast DDS fills in this participant's discovery port, and for an
+  // initial peer tries the discovery port of every participant id below the
+  // UDP transport's maxInitialPeersRange.
+  const auto loopback = [] {
+    rtps::Locator_t locator;
+    rtps::IPLocator::setIPv4(locator, "127.0.0.1");
+    locator.port = 0;
+    return locator;
+  };
+  if (peers || host) {
     auto& list = qos->wire_protocol().builtin.initialPeersList;
     list.clear();
+    if (host) list.push_back(loopback());
     for (const std::string& ip : discovery.peers()) {
       rtps::Locator_t locator;
       rtps::IPLocator::setIPv4(locator, ip);
@@ -77,18 +86,29 @@ void ApplyDiscovery(const config::DdsDiscovery& discovery,
       list.push_back(locator);
     }
   }
-  if (discovery.interfaces_size() > 0 || peers) {
+  if (host) {
+    // A unicast discovery locator and no multicast one: Fast DDS then opens
+    // no multicast socket (RTPSParticipantImpl fills the defaults only when
+    // both lists are empty), so nothing listens on 0.0.0.0.
+    auto& builtin = qos->wire_protocol().builtin;
+    builtin.metatrafficMulticastLocatorList.clear();
+    builtin.metatrafficUnicastLocatorList.clear();
+    builtin.metatrafficUnicastLocatorList.push_back(loopback());
+  }
+  if (discovery.interfaces_size() > 0 || peers || host) {
     for (auto& transport : qos->transport().user_transports) {
       const auto udp =
           std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(transport);
       if (!udp) continue;
       // A copy: the profile's descriptor is shared by every participant made from it.
       auto mine = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(*udp);
-      if (discovery.interfaces_size() > 0) {
+      if (host) {
+        mine->interfaceWhiteList.assign(1, "127.0.0.1");
+      } else if (discovery.interfaces_size() > 0) {
         mine->interfaceWhiteList.assign(discovery.interfaces().begin(),
                                         discovery.interfaces().end());
       }
-      if (peers) mine->maxInitialPeersRange = kParticipantIds;
+      if (peers || host) mine->maxInitialPeersRange = kParticipantIds;
       transport = mine;
     }
   }

@@ -1,5 +1,6 @@
-// How a participant finds the others (dds.discovery): Fast DDS's multicast
-// simple discovery, or a client of the run's discovery servers (the
+// How a participant finds the others (dds.discovery): on this host only
+// (loopback and shared memory, the default), Fast DDS's multicast simple
+// discovery, or a client of the run's discovery servers (the
 // launcher's `discovery` processes, `fastdds discovery`), or unicast to a
 // fixed list of peers, and which network
 // interfaces its UDP transport may use. docs/hosts.md.
@@ -12,7 +13,9 @@
 
 namespace mtq::dds {
 
-// SERVER mode: the participant becomes a client of every server (a super
+// HOST mode: the UDPv4 transports get the loopback whitelist, discovery goes
+// unicast to 127.0.0.1 on every participant id's port, and no multicast
+// locator is opened. SERVER mode: the participant becomes a client of every server (a super
 // client when `discovery.watcher`, so that it learns every endpoint, not
 // only those it matches). PEERS: the peers become the initial peers, tried on
 // every participant id's port. `interfaces`: the UDPv4 transports of the profile

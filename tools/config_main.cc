@@ -51,6 +51,10 @@ int main(int argc, char** argv) {
     }
     std::cout << mtq::JsonText(mtq::Json{{"run_id", cfg.run_id()},
                                          {"domain_id", cfg.dds().domain_id()},
+                                         {"discovery", mtq::config::DdsDiscovery::Mode_Name(
+                                                           cfg.dds().discovery().mode())},
+                                         {"secured", cfg.dds().security().enabled()},
+                                         {"insecure_network", cfg.dds().insecure_network()},
                                          {"process", processes}})
               << "\n";
     return 0;

@@ -19,6 +19,9 @@ data:
     dds {
       domain_id: 42
       participant_profile: "mtq_participant_udp"  # pods share no /dev/shm
+      # Open to every pod of the cluster network: SERVER discovery does not
+      # combine with dds.security in Fast DDS 2.9 (docs/security.md).
+      insecure_network: true
       discovery { mode: SERVER servers: "mtq-discovery:11811" }
     }
     cluster {

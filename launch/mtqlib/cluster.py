@@ -7,6 +7,7 @@ import os
 import shutil
 import signal
 import subprocess
+import sys
 import time
 
 from .errors import LaunchError
@@ -107,6 +108,18 @@ def cmd_hosts(args):
         print("%-20s   launch/mtq up %s --host %s --run-dir RUN" % ("", args.config, host))
 
 
+def warn_if_open(cluster):
+    """The named opt-out from a cluster no other host can reach says so at every start."""
+    if cluster.get("insecure_network") and not cluster.get("secured"):
+        sys.stderr.write(
+            "mtq: WARNING: dds.insecure_network: true: discovery %s without dds.security. "
+            "Anyone who can reach these hosts' networks can read every mtq/ topic (the policy's "
+            "weights too) and write transitions and control commands (stop, export_prior) to the "
+            "run. Turn on dds.security (docs/security.md) for networks you do not trust.\n"
+            % cluster.get("discovery", "?"))
+        sys.stderr.flush()
+
+
 def up(args, wait=True):
     """Starts the cluster of args.config in args.run_dir (a new runs/DATE
     without), waits until it is ready and, unless detached or not `wait`,
@@ -126,6 +139,7 @@ def up(args, wait=True):
     else:
         local, others = processes_of_host(cluster, host, config), []
     check_identities(config, local)
+    warn_if_open(cluster)
     run_dir = os.path.abspath(args.run_dir or os.path.join(
         ROOT, "runs", time.strftime("%Y%m%d-%H%M%S")))
     refuse_if_running(run_dir)

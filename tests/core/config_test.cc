@@ -103,7 +103,8 @@ std::string ErrorOf(const std::string& text) {
 
 TEST(ConfigTest, DiscoveryServersAndTheirProcessesAreChecked) {
   const std::string server =
-      "dds {\n  discovery {\n    mode: SERVER\n    servers: \"10.0.0.1:11811\"\n  }\n}\n";
+      "dds {\n  insecure_network: true\n  discovery {\n    mode: SERVER\n    servers: "
+      "\"10.0.0.1:11811\"\n  }\n}\n";
   EXPECT_EQ(ErrorOf(server + "cluster { process { role: \"discovery\" } }"), "");
   EXPECT_NE(ErrorOf("dds { discovery { mode: SERVER } }").find("dds.discovery.servers"),
             std::string::npos);
@@ -129,13 +130,40 @@ TEST(ConfigTest, DiscoveryServersAndTheirProcessesAreChecked) {
             std::string::npos);
   EXPECT_NE(ErrorOf("dds { discovery { mode: PEERS peers: \"box2\" } }").find("peers[0]"),
             std::string::npos);
-  EXPECT_EQ(ErrorOf("dds { discovery { mode: PEERS peers: \"10.0.0.2\" } }"), "");
+  EXPECT_EQ(ErrorOf("dds { insecure_network: true discovery { mode: PEERS peers: \"10.0.0.2\" } }"),
+            "");
   EXPECT_NE(ErrorOf("dds { discovery { watcher: true } }").find("dds.discovery.watcher"),
             std::string::npos);
   EXPECT_NE(ErrorOf("dds { security { enabled: true } discovery { mode: SERVER servers: "
                     "\"10.0.0.1:11811\" } }")
                 .find("not supported"),
             std::string::npos);
+}
+
+// One host by default; a mode that reaches other hosts only secured or with
+// the named opt-out, each refusal beside the config that passes.
+TEST(ConfigTest, OnlyThisHostUnlessSecuredOrOptedOut) {
+  const std::string elsewhere = "cluster { process { role: \"actor\" host: \"box2\" } }";
+  EXPECT_EQ(ErrorOf("cluster { process { role: \"actor\" } }"), "");
+  EXPECT_EQ(ErrorOf("cluster { process { role: \"actor\" host: \"127.0.0.1\" } }"), "");
+  EXPECT_NE(ErrorOf(elsewhere).find("cluster.process[0].host: 'box2' is another host"),
+            std::string::npos)
+      << ErrorOf(elsewhere);
+  for (const std::string mode : {"MULTICAST", "PEERS peers: \"10.0.0.2\""}) {
+    const std::string open = "discovery { mode: " + mode + " } ";
+    const std::string refused = ErrorOf("dds { " + open + "} " + elsewhere);
+    EXPECT_NE(refused.find("dds.discovery.mode"), std::string::npos) << refused;
+    EXPECT_NE(refused.find("dds.insecure_network: true"), std::string::npos) << refused;
+    EXPECT_EQ(ErrorOf("dds { insecure_network: true " + open + "} " + elsewhere), "") << mode;
+    EXPECT_EQ(ErrorOf("dds { security { enabled: true } " + open + "} " + elsewhere), "") << mode;
+  }
+  EXPECT_NE(ErrorOf("dds { discovery { interfaces: \"10.0.0.5\" } }").find("mode HOST"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("dds { discovery { peers: \"10.0.0.5\" } }").find("mode HOST"),
+            std::string::npos);
+  EXPECT_EQ(ErrorOf("dds { insecure_network: true discovery { mode: MULTICAST interfaces: "
+                    "\"10.0.0.5\" } }"),
+            "");
 }
 
 TEST(ConfigTest, WindNeedsThreeValues) {

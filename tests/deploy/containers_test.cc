@@ -127,9 +127,11 @@ TEST_F(ContainersTest, KubePlayRunsTheManifestsThroughTheDiscoveryServer) {
   const std::string subnet = "10.89." + std::to_string(net) + ".0/24";
   const std::string server = "10.89." + std::to_string(net) + ".10";
   ASSERT_EQ(Podman("network create --subnet " + subnet + " " + name_).first, 0);
-  WriteConfig("kube", 71, TinyFourRoleCluster("samples_per_insert: 1 error_buffer: 2000", 200),
-              "participant_profile: \"mtq_participant_udp\" discovery { mode: SERVER servers: \"" +
-                  server + ":11811\" }");
+  WriteConfig(
+      "kube", 71, TinyFourRoleCluster("samples_per_insert: 1 error_buffer: 2000", 200),
+      "participant_profile: \"mtq_participant_udp\" insecure_network: true discovery { mode: "
+      "SERVER servers: \"" +
+          server + ":11811\" }");
   const std::string out = (dir_ / "play").string();
   {
     const auto [rc, text] =

@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <regex>
+#include <sstream>
 #include <string>
 #include <thread>
 
@@ -18,6 +19,8 @@ namespace mtq::testing {
 namespace {
 
 const std::string kHosts = kRoot + "/tests/network/hosts.sh";
+// The test hosts' links are the test's own: the cluster runs open on them.
+const std::string kOpenMulticast = "insecure_network: true discovery { mode: MULTICAST }";
 
 class HostsTest : public ClusterTest {
  protected:
@@ -111,7 +114,7 @@ class HostsTest : public ClusterTest {
 };
 
 TEST_F(HostsTest, MulticastDiscoveryJoinsThreeHosts) {
-  WriteConfig("hosts-mc", 60, Layout(""));
+  WriteConfig("hosts-mc", 60, Layout(""), kOpenMulticast);
   for (const char* h : {"a", "b", "c"}) UpOn(h);
   ExpectTraining("multicast");
   // Each host's processes keep their shared-memory ports in the host's own
@@ -126,7 +129,7 @@ TEST_F(HostsTest, MulticastDiscoveryJoinsThreeHosts) {
 // The control of the test below: without multicast on the links, simple
 // discovery finds no one across hosts.
 TEST_F(HostsTest, WithoutMulticastSimpleDiscoveryFindsNoOne) {
-  WriteConfig("hosts-nomc", 62, Layout(""));
+  WriteConfig("hosts-nomc", 62, Layout(""), kOpenMulticast);
   ASSERT_EQ(RunCapture(kHosts + " multicast " + name_ + " off").first, 0);
   UpOn("a");
   UpOn("b");
@@ -139,8 +142,8 @@ TEST_F(HostsTest, WithoutMulticastSimpleDiscoveryFindsNoOne) {
 
 TEST_F(HostsTest, StaticPeersJoinThemWithoutMulticast) {
   WriteConfig("hosts-peers", 65, Layout(""),
-              "discovery { mode: PEERS peers: \"" + Ip("a") + "\" peers: \"" + Ip("b") +
-                  "\" peers: \"" + Ip("c") + "\" }");
+              "insecure_network: true discovery { mode: PEERS peers: \"" + Ip("a") +
+                  "\" peers: \"" + Ip("b") + "\" peers: \"" + Ip("c") + "\" }");
   ASSERT_EQ(RunCapture(kHosts + " multicast " + name_ + " off").first, 0);
   for (const char* h : {"a", "b", "c"}) UpOn(h);
   ExpectTraining("static peers, multicast off");
@@ -149,7 +152,7 @@ TEST_F(HostsTest, StaticPeersJoinThemWithoutMulticast) {
 TEST_F(HostsTest, ADiscoveryServerJoinsThemWithoutMulticastAndSurvivesARestart) {
   const std::string server = Ip("a") + ":11811";
   WriteConfig("hosts-ds", 61, Layout("  process { role: \"discovery\" host: \"a\" }\n"),
-              "discovery { mode: SERVER servers: \"" + server + "\" }");
+              "insecure_network: true discovery { mode: SERVER servers: \"" + server + "\" }");
   ASSERT_EQ(RunCapture(kHosts + " multicast " + name_ + " off").first, 0);
   UpOn("a");
   UpOn("b");
@@ -191,7 +194,7 @@ TEST_F(HostsTest, OneCommandOnTheHeadStartsEveryHostOverSshAddsRemovesAndStopsTh
     for (size_t at; (at = layout.find(from)) != std::string::npos;)
       layout.replace(at, from.size(), to);
   }
-  WriteConfig("hosts-ssh", 63, layout);
+  WriteConfig("hosts-ssh", 63, layout, kOpenMulticast);
   const std::string run = private_ + "/run";
   {
     const auto [rc, out] =
@@ -279,7 +282,7 @@ TEST_F(HostsTest, AHostThatDropsOutAndComesBackLosesAndDuplicatesNothing) {
   std::string layout = Layout("");
   layout.replace(layout.find("actor { "), 8,
                  "actor { max_env_steps: " + std::to_string(kSteps) + " ");
-  WriteConfig("hosts-link", 64, layout);
+  WriteConfig("hosts-link", 64, layout, kOpenMulticast);
   for (const char* h : {"a", "b", "c"}) UpOn(h);
   std::string json =
       WaitFor([](const std::string& j) { return Counter(j, "replay", "actors") >= 2; }, 90,
@@ -306,6 +309,93 @@ TEST_F(HostsTest, AHostThatDropsOutAndComesBackLosesAndDuplicatesNothing) {
   EXPECT_EQ(Counter(json, "replay", "inserts"), 2 * kSteps) << "stored twice: " << json;
   std::printf("link down 10 s: %lld resent transitions dropped as duplicates\n",
               static_cast<long long>(Counter(json, "replay", "duplicates")));
+}
+
+// As shipped (dds.discovery.mode HOST, the default) a cluster is reachable
+// from no other host. Host a runs two clusters at once: one as shipped and,
+// as the positive control in the same window, one opened with
+// dds.insecure_network. An outsider on host b with the run id finds the open
+// one by multicast and finds nothing of the shipped one, by multicast or by
+// unicast to a's address; on a, the shipped cluster's sockets are all on the
+// loopback address.
+TEST_F(HostsTest, AsShippedAClusterIsReachableFromNoOtherHost) {
+  const std::string beats = "cluster { process { role: \"heartbeat\" id: 0 } }\n";
+  WriteConfig("outsider", 66, beats, kOpenMulticast);
+  const std::string open_config = config_;
+  const int open_domain = domain_;
+  const int shipped_domain = UniqueDomain(67);
+  const std::string shipped_config = (dir_ / "shipped.pbtxt").string();
+  WriteFile(shipped_config, "run_id: \"outsider\"\ndds { domain_id: " +
+                                std::to_string(shipped_domain) + " }\n" + beats);
+  const auto up = [&](const std::string& config, const std::string& run) {
+    const auto [rc, out] = RunCapture(kHosts + " exec " + name_ + " a env MTQ_NO_CURRENT_LINK=1 " +
+                                      "MTQ_BIN=" + BinDir() + " " + kRoot + "/launch/mtq up " +
+                                      config + " --detach --run-dir " + run + " 2>&1");
+    EXPECT_EQ(rc, 0) << out;
+    return out;
+  };
+  const std::string open_run = (dir_ / "run-a-open").string();
+  const std::string shipped_run = (dir_ / "run-a").string();
+  EXPECT_NE(up(open_config, open_run).find("WARNING: dds.insecure_network: true"),
+            std::string::npos);
+  EXPECT_EQ(up(shipped_config, shipped_run).find("WARNING"), std::string::npos);
+  // Host a's own view: both clusters beat.
+  const auto status_on_a = [&](const std::string& run) {
+    return RunCapture(kHosts + " exec " + name_ + " a env MTQ_BIN=" + BinDir() + " " + kRoot +
+                      "/launch/mtq status --json --wait-ms 2000 --run-dir " + run + " 2>&1")
+        .second;
+  };
+  const std::string shipped_a =
+      WaitFor([](const std::string& j) { return Counter(j, "heartbeat", "beats") > 0; }, 30,
+              [&] { return status_on_a(shipped_run); });
+  ASSERT_GT(Counter(shipped_a, "heartbeat", "beats"), 0) << shipped_a;
+  const std::string open_a = status_on_a(open_run);
+  ASSERT_GT(Counter(open_a, "heartbeat", "beats"), 0) << open_a;
+
+  // The outsider: mtq-status on b, the run id known, its own discovery.
+  const auto outsider = [&](int domain, const std::string& discovery) {
+    const std::string cfg = (dir_ / ("outsider-" + std::to_string(domain) + ".pbtxt")).string();
+    WriteFile(cfg, "run_id: \"outsider\"\ndds { domain_id: " + std::to_string(domain) +
+                       " insecure_network: true discovery { " + discovery + " } }\n");
+    return RunCapture(kHosts + " exec " + name_ + " b " + BinDir() + "/mtq-status --config " + cfg +
+                      " --run-dir " + (dir_ / "tmp-b").string() +
+                      " --json --wait-ms 6000 --log-level error 2>&1")
+        .second;
+  };
+  fs::create_directories(dir_ / "tmp-b");
+  const auto start = std::chrono::steady_clock::now();
+  const std::string sees_open = outsider(open_domain, "mode: MULTICAST");
+  const double window =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_FALSE(Row(sees_open, "heartbeat", 0).empty())
+      << "control: the outsider found no open cluster on a: " << sees_open;
+  const std::string by_multicast = outsider(shipped_domain, "mode: MULTICAST");
+  EXPECT_TRUE(Row(by_multicast, "heartbeat", 0).empty()) << by_multicast;
+  const std::string by_unicast = outsider(shipped_domain, "mode: PEERS peers: \"" + Ip("a") + "\"");
+  EXPECT_TRUE(Row(by_unicast, "heartbeat", 0).empty()) << by_unicast;
+  std::printf("the outsider found the open cluster in a %.1f s window, the shipped one never\n",
+              window);
+
+  // The sockets: every UDP socket of the shipped heartbeat on 127.0.0.1,
+  // the open one's not only there.
+  const auto sockets_of = [&](int64_t pid) {
+    return RunCapture(kHosts + " exec " + name_ +
+                      " a ss -Hulnp | grep 'pid=" + std::to_string(pid) + ",' | awk '{print $4}'")
+        .second;
+  };
+  const std::string shipped_sockets = sockets_of(Counter(shipped_a, "heartbeat", "pid"));
+  ASSERT_FALSE(shipped_sockets.empty());
+  std::istringstream lines(shipped_sockets);
+  for (std::string line; std::getline(lines, line);) {
+    EXPECT_EQ(line.rfind("127.0.0.1:", 0), 0u) << "bound beyond the loopback: " << line;
+  }
+  const std::string open_sockets = sockets_of(Counter(open_a, "heartbeat", "pid"));
+  EXPECT_NE(open_sockets.find("0.0.0.0:"), std::string::npos)
+      << "control: the open cluster listens on every interface: " << open_sockets;
+  for (const std::string& run : {open_run, shipped_run}) {
+    RunCapture(kHosts + " exec " + name_ + " a env MTQ_BIN=" + BinDir() + " " + kRoot +
+               "/launch/mtq down --run-dir " + run + " 2>&1");
+  }
 }
 
 }  // namespace

@@ -458,7 +458,9 @@ TEST_F(ResilienceTest, LaunchersOnTwoHostsFormOneCluster) {
   process { role: "learner" host: "hub" }
   process { role: "actor" id: 0 host: "edge" }
   process { role: "actor" id: 1 host: "edge" }
-})" + ReachTraining());
+})" + ReachTraining(),
+              // Hosts other than localhost: a mode that reaches them, opted into.
+              "insecure_network: true discovery { mode: MULTICAST }");
   auto [rc, out] = Mtq("up " + config_ + " --detach --host nowhere");
   EXPECT_EQ(rc, 2) << out;
   EXPECT_NE(out.find("no process has host \"nowhere\" (hosts: edge, hub)"), std::string::npos)

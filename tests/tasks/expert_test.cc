@@ -1,5 +1,8 @@
 // Scripted experts solve every task at the training layout, under novelty
 // and over Meta-World's random layouts; a random policy does not (except on reach).
+#include <string>
+#include <vector>
+
 #include <gtest/gtest.h>
 
 #include "tasks/runner.h"
@@ -21,6 +24,19 @@ std::string ParamName(const ::testing::TestParamInfo<std::string>& info) {
 }
 
 INSTANTIATE_TEST_SUITE_P(All, Expert, ::testing::ValuesIn(TaskNames()), ParamName);
+
+// Random actions: every task but reach, which a random policy solves by design.
+class RandomActions : public ::testing::TestWithParam<std::string> {};
+
+std::vector<std::string> TasksButReach() {
+  std::vector<std::string> names;
+  for (const std::string& name : TaskNames()) {
+    if (name != "reach") names.push_back(name);
+  }
+  return names;
+}
+
+INSTANTIATE_TEST_SUITE_P(All, RandomActions, ::testing::ValuesIn(TasksButReach()), ParamName);
 
 TEST_P(Expert, SolvesTrainingLayout) {
   // the layout is fixed, so all episodes share it (seeds change nothing else)
@@ -45,8 +61,7 @@ TEST_P(Expert, SolvesMetaWorldsRandomLayouts) {
   EXPECT_EQ(r.unstable, 0);
 }
 
-TEST_P(Expert, SuccessIsNotTrivialForRandomActions) {
-  if (GetParam() == "reach") GTEST_SKIP() << "reach is easy by design";
+TEST_P(RandomActions, RarelySucceed) {
   const EvalResult r = Evaluate(GetParam(), PolicyKind::kRandom, kEpisodes, 7, {}, true);
   EXPECT_LT(r.success_rate, 0.20) << r.successes << "/" << r.episodes;
   EXPECT_EQ(r.unstable, 0);

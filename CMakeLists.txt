@@ -82,3 +82,29 @@ add_subdirectory(tests)
 # Every target exists now: their links against the layer rule (a library or
 # service linking a service, or a lower library an upper one, fails the configure).
 mtq_check_layer_links()
+
+# `programs`: every mtq-* executable the launcher runs, without the tests and
+# benchmarks: what `launch/setup.sh` builds for the demo (`--tests`: all).
+function(mtq_collect_programs dir out)
+  get_property(targets DIRECTORY ${dir} PROPERTY BUILDSYSTEM_TARGETS)
+  foreach(t IN LISTS targets)
+    get_target_property(type ${t} TYPE)
+    if(type STREQUAL "EXECUTABLE" AND t MATCHES "^mtq-")
+      list(APPEND found ${t})
+    endif()
+  endforeach()
+  get_property(subdirs DIRECTORY ${dir} PROPERTY SUBDIRECTORIES)
+  foreach(sub IN LISTS subdirs)
+    mtq_collect_programs(${sub} sub_found)
+    list(APPEND found ${sub_found})
+  endforeach()
+  set(${out} ${found} PARENT_SCOPE)
+endfunction()
+set(mtq_programs "")
+foreach(dir core tasks rl storage acting actor learner replay_server discriminator_service
+        single_life tools)
+  mtq_collect_programs(${CMAKE_SOURCE_DIR}/${dir} found)
+  list(APPEND mtq_programs ${found})
+endforeach()
+add_custom_target(programs)
+add_dependencies(programs check_layers ${mtq_programs})

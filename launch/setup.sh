@@ -2,8 +2,8 @@
 # Installs exactly the Debian 12 packages mtqwale needs (skipping what is
 # present) and builds the project into build/. Idempotent: the second run
 # installs nothing and only rebuilds what changed.
-#   launch/setup.sh            install + build
-#   launch/setup.sh --tests    install + what only some tests need + build
+#   launch/setup.sh            install + build the programs
+#   launch/setup.sh --tests    install + what only some tests need + build all
 #   launch/setup.sh --no-build install only
 # `launch/mtq test` fails on a skip tests/allowed_skips.txt does not list, so
 # the test command is `setup.sh --tests`: an sshd on each test host
@@ -38,10 +38,10 @@ TEST_PACKAGES=(
   podman runc uidmap containernetworking-plugins catatonit debootstrap
   slurm-wlm munge systemd chromium
 )
-build=1
+build=1 target=programs
 for arg in "$@"; do
   case "$arg" in
-    --tests) PACKAGES+=("${TEST_PACKAGES[@]}") ;;
+    --tests) PACKAGES+=("${TEST_PACKAGES[@]}"); target=all ;;
     --no-build) build=0 ;;
     *) echo "setup: error: unknown argument '$arg' (--tests, --no-build)" >&2; exit 2 ;;
   esac
@@ -75,5 +75,7 @@ fi
 
 JOBS=$(nproc 2>/dev/null || echo 2)
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DMTQ_WERROR="${MTQ_WERROR:-OFF}" >/dev/null
-cmake --build build -j"$JOBS"
-echo "setup: built into build/bin"
+# Without --tests only the programs (CMakeLists.txt `programs`): the demo
+# needs no test binary, and `launch/mtq test` builds what is missing.
+cmake --build build -j"$JOBS" --target "$target"
+echo "setup: built into build/bin ($target)"

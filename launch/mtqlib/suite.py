@@ -34,6 +34,12 @@ def cmd_test(args):
         raise LaunchError("no build/; run launch/setup.sh first")
     # Before ctest: a missing pytest should not be found out an hour later.
     python = pytest_python()
+    tests_dir = os.path.join(build, "tests")
+    if not os.path.isdir(tests_dir) or not os.listdir(tests_dir):
+        # setup.sh without --tests builds the programs only.
+        print("mtq: the test binaries are not built; cmake --build %s" % build, flush=True)
+        if subprocess.call(["cmake", "--build", build, "-j", str(os.cpu_count() or 2)]) != 0:
+            raise LaunchError("the build failed; nothing was tested")
     ctest_junit = os.path.join(build, "ctest-junit.xml")
     pytest_junit = os.path.join(build, "pytest-junit.xml")
     for stale in (ctest_junit, pytest_junit):  # a file of an earlier run must not pass for this one

@@ -212,6 +212,8 @@ def fake_root(tmp_path, monkeypatch, test_body):
     root = tmp_path / "root"
     (root / "build").mkdir(parents=True)
     (root / "build" / "CMakeCache.txt").write_text("")
+    (root / "build" / "tests").mkdir()
+    (root / "build" / "tests" / "some_test").write_text("")  # the test binaries are built
     tests = root / "tests" / "launcher"
     tests.mkdir(parents=True)
     (tests / "test_one.py").write_text("def test_one():\n    " + test_body + "\n")
@@ -228,6 +230,28 @@ def fake_root(tmp_path, monkeypatch, test_body):
     monkeypatch.setattr(suite, "ROOT", str(root))
     monkeypatch.setenv("PATH", "%s:%s" % (bin_, os.environ["PATH"]))
     return root
+
+
+def test_mtq_test_builds_the_tests_when_only_the_programs_are_built(tmp_path, monkeypatch,
+                                                                     capfd):
+    root = fake_root(tmp_path, monkeypatch, "assert True")
+    (root / "build" / "tests" / "some_test").unlink()
+    cmake = tmp_path / "ctest-bin" / "cmake"
+    for rc, ok in ((0, True), (2, False)):
+        cmake.write_text('#!/bin/sh\necho "cmake $*"\nexit %d\n' % rc)
+        cmake.chmod(0o755)
+        if ok:
+            assert suite.cmd_test(parser().parse_args(["test"])) is None
+        else:
+            with pytest.raises(LaunchError, match="the build failed; nothing was tested"):
+                suite.cmd_test(parser().parse_args(["test"]))
+        out = capfd.readouterr().out
+        assert "cmake --build %s" % (root / "build") in out
+        assert ("ctest --test-dir" in out) == ok
+    # Built (the positive control above): no build step.
+    (root / "build" / "tests" / "some_test").write_text("")
+    assert suite.cmd_test(parser().parse_args(["test"])) is None
+    assert "cmake --build" not in capfd.readouterr().out
 
 
 def test_mtq_test_runs_ctest_and_the_launcher_tests(tmp_path, monkeypatch, capfd):

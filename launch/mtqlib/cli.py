@@ -131,6 +131,8 @@ def parser():
                    help="the task of the single life after the pretraining")
     p.add_argument("--life-steps", type=int, default=3000,
                    help="the single life's step limit per method (0 = no single life)")
+    p.add_argument("--life-candidates", type=int, default=8,
+                   help="moved layouts the frozen prior is tried on for a life it fails")
     p.add_argument("--log-level", default="info")
     p = sub.add_parser("test")
     p.add_argument("-j", "--jobs", type=int, default=1)

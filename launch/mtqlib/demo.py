@@ -1,8 +1,10 @@
 """`mtq demo`: a short MT-SAC pretraining on the seven tasks, the prior export,
-an evaluation of the final policy, a short single life from the prior just
-made (MT-QWALE against fine-tune, one task with moved objects) and the report
-(learning curves, the life's end-effector paths) in the run folder."""
+an evaluation of the final policy, a single life the prior just made fails
+frozen (screened from a few moved layouts of one task; MT-QWALE against
+fine-tune on it) and the report (learning curves, the life's end-effector
+paths) in the run folder."""
 import argparse
+import glob
 import os
 import re
 import sys
@@ -11,7 +13,7 @@ import time
 from . import jsonl
 from .cluster import down, load_state, status_snapshot, up
 from .errors import LaunchError
-from .lives import cmd_single_life
+from .lives import cmd_hard_lives, hard_lives_name
 from .paths import ROOT
 from .processes import alive, raise_on_sigterm, run_tool
 
@@ -141,16 +143,58 @@ def cmd_demo(args):
 
 
 def single_life_from_prior(args, run_dir):
-    """One life of args.life_task in a moved layout from RUN/prior, MT-QWALE and
-    MT-SAC fine-tune, lockstep, into RUN/results; then the report of RUN
-    (pretraining curves from RUN/metrics, the lives' figures) in RUN/report."""
-    print("\nSingle life: %s with its objects moved (within 0.3 m), MT-QWALE against MT-SAC "
-          "fine-tune, up to %d steps each, from the prior just made" % (args.life_task,
-                                                                        args.life_steps))
-    rc = cmd_single_life(argparse.Namespace(
-        config=os.path.join(ROOT, "deploy", "configs", "single_life.pbtxt"), run_dir=run_dir,
-        masking="off", tasks=args.life_task, trials=1, max_steps=args.life_steps,
-        methods="mt-qwale,mt-sac-finetune", prior_dir=os.path.join(run_dir, "prior"),
-        no_report=False, log_level="warn", distributed=False, life_timeout=3600, jobs=1))
+    """A life of args.life_task that the prior just made fails frozen: the
+    frozen prior screened over args.life_candidates moved layouts (within
+    0.3 m), then MT-SAC fine-tune and MT-QWALE on the first it failed,
+    lockstep, into RUN/results; a line each on what happened, and the report
+    of RUN (pretraining curves, the life's figures) in RUN/report."""
+    prior = os.path.join(run_dir, "prior")
+    hard = os.path.join(prior, hard_lives_name("off"))
+    print("\nSingle life: %s with its objects moved (within 0.3 m), from the prior just made. "
+          "First the frozen prior on %d candidate layouts, up to %d steps each, for one it "
+          "fails:" % (args.life_task, args.life_candidates, args.life_steps), flush=True)
+    common = dict(config=os.path.join(ROOT, "deploy", "configs", "single_life.pbtxt"),
+                  run_dir=run_dir, prior_dir=prior, hard_lives=hard, masking="off",
+                  tasks=args.life_task, trials=args.life_candidates, max_steps=args.life_steps,
+                  disc_only=False, rescreen=True, log_level="warn", jobs=1, slurm=None)
+    if cmd_hard_lives(argparse.Namespace(screen_only=True, per_task=1, methods=None,
+                                         no_report=True, **common)):
+        raise LaunchError("the screen of the single life's candidates failed")
+    lives = list(jsonl.rows(hard))[1:]
+    if not lives:
+        print("  the frozen prior solved all %d candidates; no life here can show learning "
+              "(more: --life-candidates)" % args.life_candidates)
+        return
+    life = lives[0]
+    print("  it fails %d of %d; the life: %s seed %d. Now MT-SAC fine-tune and MT-QWALE on it, "
+          "each learning as it acts:" % (len(lives), args.life_candidates, life["task"],
+                                         life["seed"]), flush=True)
+    rc = cmd_hard_lives(argparse.Namespace(
+        screen_only=False, per_task=1, methods="mt-sac-finetune,mt-qwale", no_report=False,
+        **dict(common, rescreen=False)))
+    for line in life_outcomes(run_dir, life, args.life_steps):
+        print("  " + line)
     if rc:
         raise LaunchError("the single life's report failed (exit code %d)" % rc)
+
+
+def life_outcomes(run_dir, life, max_steps):
+    """One line per method on `life` from RUN/results (the frozen prior's row is the screen's)."""
+    rows = {}
+    for path in sorted(glob.glob(os.path.join(run_dir, "results", "lives*.jsonl"))):
+        for r in jsonl.rows(path):
+            if (r.get("task"), r.get("seed"), r.get("masking")) == (
+                    life["task"], life["seed"], life["masking"]):
+                rows.setdefault(r["method"], r)
+    lines = []
+    for method, name in (("mt-sac-frozen", "frozen"), ("mt-sac-finetune", "fine-tune"),
+                         ("mt-qwale", "MT-QWALE")):
+        r = rows.get(method)
+        if r is None:
+            lines.append("%-10s no row (see %s/results)" % (name + ":", run_dir))
+        elif r.get("success"):
+            lines.append("%-10s success after %s steps" % (name + ":", "{:,}".format(r["steps"])))
+        else:
+            lines.append("%-10s no success in %s steps" % (name + ":",
+                                                           "{:,}".format(r.get("steps", max_steps))))
+    return lines

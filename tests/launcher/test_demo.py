@@ -32,3 +32,25 @@ def test_success_so_far():
     assert success_so_far({}) == "success so far: (no evaluation episode yet)"
     assert success_so_far({"push": [True, False], "reach": [True]}) == (
         "success so far: push 1/2  reach 1/1")
+
+
+def test_life_outcomes_say_what_each_method_did_on_the_life(tmp_path):
+    import json
+    from mtqlib.demo import life_outcomes
+    life = {"task": "drawer-open", "seed": 100004, "masking": "off"}
+    results = tmp_path / "results"
+    results.mkdir()
+    rows = [dict(life, method="mt-sac-frozen", success=False, steps=3000),
+            dict(life, method="mt-sac-finetune", success=True, steps=1069),
+            dict(life, seed=100005, method="mt-qwale", success=True, steps=7),  # another life
+            dict(life, method="mt-qwale", success=True, steps=1220)]
+    (results / "lives.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    assert life_outcomes(str(tmp_path), life, 3000) == [
+        "frozen:    no success in 3,000 steps",
+        "fine-tune: success after 1,069 steps",
+        "MT-QWALE:  success after 1,220 steps"]
+    # A method without a row says so, not "no success".
+    (results / "lives.jsonl").write_text(json.dumps(rows[0]) + "\n")
+    lines = life_outcomes(str(tmp_path), life, 3000)
+    assert lines[0] == "frozen:    no success in 3,000 steps"
+    assert lines[1].startswith("fine-tune: no row") and lines[2].startswith("MT-QWALE:  no row")

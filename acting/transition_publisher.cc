@@ -127,6 +127,7 @@ bool TransitionPublisher::WriteBatch(wire::TransitionBatch& w) {
   while (!channel_->Write(w)) {
     ++write_waits_;
     if (Stopping()) return false;
+    if (hooks_.while_held && channel_->replay_servers() > 0) hooks_.while_held();
     WaitForReplay();
     if (channel_->total_matches() > seen_matches_ && !ResendRecent()) return false;
   }

@@ -83,6 +83,10 @@ struct PublisherHooks {
   std::function<bool()> stopping;              // a stop was asked
   std::function<uint64_t()> policy_version;    // for the batch headers
   std::function<void(const char*)> set_state;  // "waiting" while no replay server
+  // Called after each write the replay server held back (flow control), with
+  // the batch still pending: time the caller may use for work that makes no
+  // transition (the actor's evaluation episodes). Optional.
+  std::function<void()> while_held;
 };
 
 class TransitionPublisher {

@@ -50,6 +50,10 @@ ActorService::ActorService(ProcessContext& ctx)
     env.expert = tasks::MakeScriptedPolicy(name);
     env.task_id = env.task->id();
     envs_.push_back(std::move(env));
+    Env held;
+    held.task = tasks::MakeTask(name, options);
+    held.task_id = held.task->id();
+    held_envs_.push_back(std::move(held));
   }
   RestoreEpisodeCounters();
   participant_ = std::make_unique<dds::Participant>(cfg.dds());
@@ -59,7 +63,8 @@ ActorService::ActorService(ProcessContext& ctx)
       transitions_.get(), acting::ActorPublisherOptions(who_, cfg.actor(), ctx.run_dir()),
       acting::PublisherHooks{[this] { return Stopping(); },
                              [this] { return inputs_->policy().version(); },
-                             [this](const char* state) { status_->SetState(state); }});
+                             [this](const char* state) { status_->SetState(state); },
+                             [this] { EvaluateWhileHeld(); }});
   metrics_writer_ = std::make_unique<dds::Writer<wire::MetricPubSubType>>(
       *participant_, dds::kMetricsTopic, "metrics_writer");
   status_ =
@@ -74,6 +79,7 @@ std::string ActorService::Counters() const {
   j["episodes"] = episodes_.load();
   j["policy_version"] = inputs_->policy().version();
   j["steps_per_s"] = steps_per_s_.load();
+  j["held_eval_episodes"] = held_episodes_.load();
   j["envs"] = envs_.size();
   j["dropped"] = inputs_->DropsJson();
   return JsonText(j);
@@ -129,27 +135,62 @@ void ActorService::EndEpisode(Env* env, const tasks::StepResult& r) {
   // Before the metrics row: a kill between the two leaves a gap in the
   // episode indices, never the same index twice.
   SaveEpisodeCounters(env);
+  WriteEpisodeRow(*env, r, /*held=*/false);
+  StartEpisode(env);
+}
+
+void ActorService::WriteEpisodeRow(const Env& env, const tasks::StepResult& r, bool held) {
+  const bool eval = held || env.eval_episode;
   const std::string json = JsonText(Json{{"t", dds::NowNs() * 1e-9},
                                          {"actor", who_.id},
-                                         {"task", env->task->name()},
-                                         {"task_id", env->task_id},
-                                         {"episode", env->episodes},
-                                         {"eval", env->eval_episode},
-                                         {"expert", env->expert_episode},
-                                         {"return", env->ep_return},
-                                         {"length", env->task->steps()},
-                                         {"success", env->ep_success},
-                                         {"first_success_step", env->ep_first_success},
+                                         {"task", env.task->name()},
+                                         {"task_id", env.task_id},
+                                         {"episode", env.episodes},
+                                         {"eval", eval},
+                                         {"held", held},
+                                         {"expert", env.expert_episode},
+                                         {"return", env.ep_return},
+                                         {"length", env.task->steps()},
+                                         {"success", env.ep_success},
+                                         {"first_success_step", env.ep_first_success},
                                          {"unstable", r.unstable},
                                          {"policy_version", inputs_->policy().version()},
                                          {"env_steps", env_steps_.load()}});
   metrics_.Write(json);
   wire::Metric m;
   dds::FillHeader(who_, ++metric_seq_, inputs_->policy().version(), &m.header());
-  m.name(env->eval_episode ? "eval_episode" : "episode");
+  m.name(eval ? "eval_episode" : "episode");
   m.json(json);
   metrics_writer_->Write(m);
-  StartEpisode(env);
+}
+
+void ActorService::EvaluateWhileHeld() {
+  if (ctx_.config().actor().eval_every_episodes() == 0 || held_envs_.empty()) return;
+  uint64_t version = 0;
+  const std::shared_ptr<rl::Policy> policy = inputs_->policy().Get(&version);
+  if (policy == nullptr) return;
+  Env& env = held_envs_[next_held_++ % held_envs_.size()];
+  ++env.episodes;
+  // Seeds of their own: not the training episodes' layouts again.
+  env.task->Reset(ctx_.config().seed() * 7919 + ctx_.id() * 104729 + env.task_id * 15485863ull +
+                  (1ull << 40) + env.seed_counter++);
+  env.ep_return = 0;
+  env.ep_success = false;
+  env.ep_first_success = -1;
+  tasks::StepResult r{};
+  do {
+    const tasks::Observation obs = env.task->observation();
+    const auto a = policy->Act(obs.data(), env.task_id, /*deterministic=*/true, rng_);
+    r = env.task->Step({a[0], a[1], a[2], a[3]});
+    env.ep_return += r.reward;
+    if (r.success && !env.ep_success) {
+      env.ep_success = true;
+      env.ep_first_success = env.task->steps();
+    }
+  } while (!r.truncated && !Stopping());
+  if (!r.truncated) return;  // stopped mid-episode: no row
+  ++held_episodes_;
+  WriteEpisodeRow(env, r, /*held=*/true);
 }
 
 void ActorService::RestoreEpisodeCounters() {

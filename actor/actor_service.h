@@ -50,6 +50,14 @@ class ActorService {
     bool eval_episode = false;
   };
   void StartEpisode(Env* env);
+  // While the replay server holds this actor's inserts back (the learner's
+  // warm start, a full samples-per-insert window): one evaluation episode of
+  // the current policy on the next task, in an env of its own (the training
+  // envs stay mid-episode). It makes no transition; its metrics row says
+  // "held", so the progress and the curves show learning then too.
+  void EvaluateWhileHeld();
+  // The episode's metrics row (and its mtq/metrics sample).
+  void WriteEpisodeRow(const Env& env, const tasks::StepResult& r, bool held);
   void StepEnv(Env* env);
   void EndEpisode(Env* env, const tasks::StepResult& r);
   // Reads the counters an earlier run left in actor_log/ (none: all at 0).
@@ -58,6 +66,9 @@ class ActorService {
   // has just ended one; the others are mid-episode and will redo theirs).
   // nullptr: max_env_steps is spent, nothing is redone, every step counts.
   void SaveEpisodeCounters(const Env* finished);
+  std::vector<Env> held_envs_;  // one per task, for EvaluateWhileHeld
+  size_t next_held_ = 0;
+  std::atomic<uint64_t> held_episodes_{0};
   // A stop was asked: SIGINT/SIGTERM, or a stop control on mtq/control.
   bool Stopping() const { return StopRequested() || (inputs_ && inputs_->stop_requested()); }
   std::string Counters() const;

@@ -110,10 +110,12 @@ def cmd_demo(args):
             time.sleep(0.2)
         if not os.path.exists(online):
             raise RuntimeError("replay server did not export %s" % online)
-    except (KeyboardInterrupt, RuntimeError) as e:
+    except BaseException as e:  # anything, a tool that would not start too: no cluster left behind
         if os.path.exists(os.path.join(run_dir, "cluster.json")):
             down(run_dir)
-        raise LaunchError(str(e) if isinstance(e, RuntimeError) else "interrupted")
+        if isinstance(e, (KeyboardInterrupt, RuntimeError)):
+            raise LaunchError(str(e) if isinstance(e, RuntimeError) else "interrupted")
+        raise
     down(run_dir)
     p = run_tool("mtq-prior", "--config", cfg, "--run-dir", run_dir, "--log-level", "warn",
                  "--dataset", online, "--out", os.path.join(run_dir, "prior"),

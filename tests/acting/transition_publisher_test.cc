@@ -68,7 +68,7 @@ struct Harness {
     publisher = std::make_unique<TransitionPublisher>(
         &channel, o,
         PublisherHooks{[this] { return stop.load(); }, [] { return uint64_t{7}; },
-                       [this](const char* s) { states.push_back(s); }});
+                       [this](const char* s) { states.push_back(s); }, [this] { ++held; }});
   }
   void AddN(int n, int task = 0) {
     std::vector<float> obs(kObsDim, 0.5f), act(kActDim, 0.25f);
@@ -78,6 +78,7 @@ struct Harness {
   MemoryChannel channel;
   std::atomic<bool> stop{false};
   std::vector<std::string> states;
+  int held = 0;  // while_held calls
   std::unique_ptr<TransitionPublisher> publisher;
 };
 
@@ -108,10 +109,13 @@ TEST(TransitionPublisher, BatchesWithContiguousSequenceNumbers) {
 TEST(TransitionPublisher, FlowControlWaitsAndNeverDropsABatch) {
   Harness h;
   h.channel.Join();
+  h.AddN(4);
+  EXPECT_EQ(h.held, 0) << "control: an accepted write lends no time";
   h.channel.refuse_next = 5;  // the server holds inserts back five times
   h.AddN(4);
   EXPECT_EQ(h.publisher->write_waits(), 5u);
-  EXPECT_EQ(h.channel.FirstSeqs(), (std::vector<uint64_t>{1000}));
+  EXPECT_EQ(h.channel.FirstSeqs(), (std::vector<uint64_t>{1000, 1004}));
+  EXPECT_EQ(h.held, 5) << "the caller was not given the held writes' time";
 }
 
 TEST(TransitionPublisher, AServerThatRejoinsGetsTheRecentBatchesFirst) {

@@ -12,10 +12,12 @@ actor-*.jsonl (pretraining curves). Writes RUN_DIR/report/:
                           and masking, with each method's success and its interval
   trajectories_<m>.png    end-effector paths, MT-SAC fine-tune vs MT-QWALE, top (x-y)
                           and side (x-z) view, per task, for masking m = off / on
-  learning_curves.png     pretraining curves (only when metrics exist; a run without
+  learning_curves.png     the learner's critic loss and mean Q, the actors' success
+                          (only when metrics exist; a run without
                           lives gets these two alone: `launch/mtq report RUN --follow`)
   pretraining_curves.png  return and success per task against learner updates (the
-                          actors' episodes; only when metrics exist)
+                          actors' evaluation episodes, held ones too; only when metrics
+                          exist)
   summary.md              success / steps per task x method x masking; statistics:
                           Wilson intervals, MT-QWALE against fine-tune paired
                           (McNemar, step ratios, Wilcoxon), bootstrap intervals
@@ -268,41 +270,47 @@ def continued(xs):
 
 
 def learning_curves_figure(run, out):
-    files = sorted(glob.glob(os.path.join(run, "metrics", "learner-*.jsonl")) +
-                   glob.glob(os.path.join(run, "metrics", "actor-*.jsonl")))
-    if not files:
+    """The learner's critic loss and mean Q, each on its own axes, against its
+    updates, and the actors' success over their last 20 episodes (training and
+    evaluation) against seconds since the run's first row."""
+    learners = sorted(glob.glob(os.path.join(run, "metrics", "learner-*.jsonl")))
+    actors = sorted(glob.glob(os.path.join(run, "metrics", "actor-*.jsonl")))
+    if not learners and not actors:
         return False
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-    drawn = False
-    for path in files:
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4))
+    panels = ((axes[0], "critic_loss", "critic loss (squared TD error)"),
+              (axes[1], "mean_q", "mean Q of the sampled batch"))
+    for path in learners:
         rows = read_jsonl(path)
         name = os.path.basename(path)[:-len(".jsonl")]
-        if name.startswith("learner"):
-            xs = [r.get("update_step", r.get("step", i)) for i, r in enumerate(rows)]
-            for key in ("critic_loss", "mean_q"):
-                ys = [r.get(key) for r in rows]
-                pts = [(x, y) for x, y in zip(xs, ys) if isinstance(y, (int, float))]
-                if pts:
-                    axes[0].plot(*zip(*pts), lw=0.8, label=f"{name} {key}")
-                    drawn = True
-        else:
-            eps = [r for r in rows if isinstance(r.get("success"), bool)]
-            if eps:
-                w = 20
-                xs = continued([r.get("env_steps", i) for i, r in enumerate(eps)])
-                ys = [sum(e["success"] for e in eps[max(0, i - w + 1):i + 1]) / (i + 1 - max(0, i - w + 1))
-                      for i in range(len(eps))]
-                axes[1].plot(xs, ys, lw=0.8, label=f"{name} success (last {w} episodes)")
-                drawn = True
-    axes[0].set_title("pretraining: learner")
-    axes[0].set_xlabel("update")
-    axes[1].set_title("pretraining: actors")
-    axes[1].set_xlabel("actor env steps")
+        xs = [r.get("update_step", r.get("step", i)) for i, r in enumerate(rows)]
+        for ax, key, _ in panels:
+            pts = [(x, r.get(key)) for x, r in zip(xs, rows) if isinstance(r.get(key), (int, float))]
+            if pts:
+                ax.plot(*zip(*pts), lw=0.8, label=name)
+    t0 = None
+    for path in actors:
+        eps = [r for r in read_jsonl(path) if isinstance(r.get("success"), bool)]
+        if not eps:
+            continue
+        t0 = min([r.get("t", 0) for r in eps] + ([t0] if t0 is not None else []))
+        w = 20
+        xs = [r.get("t", 0) - t0 for r in eps]
+        ys = [sum(e["success"] for e in eps[max(0, i - w + 1):i + 1]) / (i + 1 - max(0, i - w + 1))
+              for i in range(len(eps))]
+        axes[2].plot(xs, ys, lw=0.8, label=os.path.basename(path)[:-len(".jsonl")])
+    for ax, _, title in panels:
+        ax.set_title("learner: " + title, fontsize=10)
+        ax.set_xlabel("update")
+    axes[2].set_title("actors: success over the last 20 episodes", fontsize=10)
+    axes[2].set_xlabel("seconds since the first episode")
+    axes[2].set_ylim(-0.05, 1.05)
     for ax in axes:
+        ax.grid(alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=6)
-    if not drawn:
-        axes[0].text(0.5, 0.5, "no numeric series in metrics", ha="center")
+            ax.legend(fontsize=7)
+        else:
+            ax.text(0.5, 0.5, "no rows", ha="center", transform=ax.transAxes)
     fig.tight_layout()
     save_figure(fig, out, dpi=100)
     return True
@@ -318,34 +326,48 @@ def publish_every_updates(run):
         return 50
 
 
-def pretraining_curves_figure(run, out, window=5):
-    """Return (training episodes) and success (evaluation episodes, else all) per
-    task, each a mean over the task's last `window` episodes, against the learner
-    update that made the acting policy (its version x publish_every_updates)."""
+def pretraining_series(run, window=5):
+    """Per task, the return and the success of the acting policy against the
+    learner update that made it (its version x publish_every_updates), each a
+    mean over the task's last `window` episodes: of the evaluation episodes
+    (the actors run them also while the warm start holds their inserts back),
+    else of the training episodes. {task: {"return": (xs, ys), "success": (xs, ys)}}."""
     per_task = {}
     for path in sorted(glob.glob(os.path.join(run, "metrics", "actor-*.jsonl"))):
         for r in read_jsonl(path):
             if isinstance(r.get("success"), bool) and "task" in r and not r.get("expert"):
                 per_task.setdefault(r["task"], []).append(r)
-    if not per_task:
-        return False
     k = publish_every_updates(run)
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    series = {}
     for task in ordered(per_task, TASK_ORDER):
         eps = sorted(per_task[task], key=lambda r: r.get("t", 0))
-        evals = [r for r in eps if r.get("eval")] or eps
-        for ax, rows, key in ((axes[0], [r for r in eps if not r.get("eval")] or eps, "return"),
-                              (axes[1], evals, "success")):
-            xs = [r.get("policy_version", 0) * k for r in rows]
+        rows = [r for r in eps if r.get("eval")] or eps
+        xs = [r.get("policy_version", 0) * k for r in rows]
+        series[task] = {}
+        for key in ("return", "success"):
             vals = [float(r.get(key, 0)) for r in rows]
-            ys = [statistics.mean(vals[max(0, i - window + 1):i + 1]) for i in range(len(vals))]
-            ax.plot(xs, ys, lw=1, label=task)
-    axes[0].set_title("return per episode (mean of the last %d)" % window)
-    axes[1].set_title("success (evaluation episodes, mean of the last %d)" % window)
+            series[task][key] = (xs, [statistics.mean(vals[max(0, i - window + 1):i + 1])
+                                      for i in range(len(vals))])
+    return series
+
+
+def pretraining_curves_figure(run, out, window=5):
+    """The pretraining_series of the run as two panels; False without episodes."""
+    series = pretraining_series(run, window)
+    if not series:
+        return False
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for task, s in series.items():
+        for ax, key in ((axes[0], "return"), (axes[1], "success")):
+            xs, ys = s[key]
+            ax.plot(xs, ys, lw=1.2, marker="." if len(xs) < 30 else None, label=task)
+    axes[0].set_title("return per evaluation episode (mean of the last %d)" % window)
+    axes[1].set_title("success per evaluation episode (mean of the last %d)" % window)
     axes[1].set_ylim(-0.05, 1.05)
     for ax in axes:
-        ax.set_xlabel("learner update of the acting policy (policy version x publish interval)")
-        ax.legend(fontsize=6)
+        ax.set_xlabel("learner updates (of the policy that acted)")
+        ax.legend(fontsize=7, loc="best")
+        ax.grid(alpha=0.3)
     fig.tight_layout()
     save_figure(fig, out, dpi=100)
     return True
@@ -577,12 +599,12 @@ CAPTIONS = {
     "survival.png": "Fraction of lives solved by each step into the life, per method: a curve "
                     "higher and further left solves more lives sooner; the legend gives the "
                     "final success with its 95 % interval.",
-    "learning_curves.png": "Pretraining: the learner's critic loss and mean Q against updates "
-                           "(left), each actor's success over its last 20 episodes against "
-                           "its env steps (right).",
-    "pretraining_curves.png": "Pretraining per task: return (left) and evaluation success "
-                              "(right) against the learner update of the acting policy; "
-                              "success should climb towards 1.",
+    "learning_curves.png": "Pretraining: the learner's critic loss and mean Q against its "
+                           "updates, each on its own axes, and each actor's success over its "
+                           "last 20 episodes against seconds since the first.",
+    "pretraining_curves.png": "Pretraining per task: return (left) and success (right) of the "
+                              "evaluation episodes against the learner updates of the policy "
+                              "that acted; success should climb towards 1.",
 }
 
 

@@ -7,10 +7,12 @@
 namespace mtq::acting {
 
 ActingInputs::ActingInputs(dds::Participant& participant, const dds::Identity& who) : who_(who) {
+  const dds::WriterIdentity* identities = &participant.identities();
   policy_reader_ = std::make_unique<dds::Reader<wire::WeightsPubSubType>>(
       participant, dds::kPolicyTopic, "policy_reader",
-      [this](wire::Weights& w, const dds::fdds::SampleInfo&) {
+      [this, identities](wire::Weights& w, const dds::fdds::SampleInfo& info) {
         if (!OfRun(w.header(), who_.run_id, &drops_)) return;
+        if (!dds::FromItsIdentity(*identities, w.header(), info, &drops_)) return;
         if (w.kind() != "actor") {
           drops_.Drop("wrong_kind", w.kind());
           return;
@@ -22,8 +24,9 @@ ActingInputs::ActingInputs(dds::Participant& participant, const dds::Identity& w
       });
   control_reader_ = std::make_unique<dds::Reader<wire::ControlPubSubType>>(
       participant, dds::kControlTopic, "control_reader",
-      [this](wire::Control& c, const dds::fdds::SampleInfo&) {
+      [this, identities](wire::Control& c, const dds::fdds::SampleInfo& info) {
         if (!OfRun(c.header(), who_.run_id, &drops_)) return;
+        if (!dds::FromItsIdentity(*identities, c.header(), info, &drops_)) return;
         if (!ControlTargets(c, who_.role, who_.id)) return;
         if (c.command() == "stop") {
           stop_ = true;

@@ -217,6 +217,12 @@ void CheckCluster(const LoadedConfig& loaded) {
                 "is per process (--participant-id, which the launcher sets), not a run-config "
                 "field");
   }
+  // The same for the certificate: a name here would be every process's.
+  if (loaded.config().dds().security().has_identity()) {
+    loaded.Fail("dds.security.identity",
+                "is per process (role-id of its layout entry; monitor or operator for the tools), "
+                "not a run-config field");
+  }
   CheckDiscovery(loaded);
   const auto& wind = loaded.config().env().dynamics().wind();
   if (wind.size() != 0 && wind.size() != 3) {

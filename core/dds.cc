@@ -132,7 +132,7 @@ bool ReaderRegistry::Reliable(const eprosima::fastrtps::rtps::GUID_t& reader) co
   return it == reliable_.end() || it->second;
 }
 
-Participant::Participant(const config::DdsConfig& cfg) {
+Participant::Participant(const config::DdsConfig& cfg) : identities_(cfg) {
   LoadProfilesOnce(ResolveRepoPath(cfg.profiles_file()));
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   // No status goes to the participant's listener (StatusMask::none()): it is

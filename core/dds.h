@@ -32,6 +32,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include "core/dds_identity.h"
 #include "idl/config.pb.h"
 #include "idl/mtq_wire.h"
 #include "idl/mtq_wirePubSubTypes.h"
@@ -138,6 +139,8 @@ class Participant {
 
   fdds::DomainParticipant* get() const { return participant_; }
   const ReaderRegistry& readers() const { return readers_; }
+  // Which certificate wrote a sample (dds_identity.h); passes all without security.
+  const WriterIdentity& identities() const { return identities_; }
   fdds::Publisher* publisher() const { return publisher_; }
   fdds::Subscriber* subscriber() const { return subscriber_; }
   // Registers the type on first use and returns the one Topic of that name.
@@ -150,6 +153,7 @@ class Participant {
 
  private:
   ReaderRegistry readers_;  // the participant's listener: outlives it
+  WriterIdentity identities_;
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
@@ -260,13 +264,16 @@ class Reader : public fdds::DataReaderListener {
                                const fdds::SubscriptionMatchedStatus& info) override {
     matched_.Set(info.current_count);
   }
-  // Polling mode: the next valid sample, if any.
-  bool Take(T* out) {
-    fdds::SampleInfo info;
-    while (reader_->take_next_sample(out, &info) == ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data) return true;
+  // Polling mode: the next valid sample, if any (and its info: who wrote it).
+  bool Take(T* out, fdds::SampleInfo* info) {
+    while (reader_->take_next_sample(out, info) == ReturnCode_t::RETCODE_OK) {
+      if (info->valid_data) return true;
     }
     return false;
+  }
+  bool Take(T* out) {
+    fdds::SampleInfo info;
+    return Take(out, &info);
   }
   // Polling mode: waits up to `timeout` for data to arrive.
   bool WaitForData(std::chrono::milliseconds timeout) {

@@ -28,10 +28,14 @@ SampleClient::SampleClient(Participant& p, Identity who, std::string table, uint
   const RequesterAddress me{who_.role, who_.id};
   replies_ = std::make_unique<Reader<wire::SampleReplyPubSubType>>(
       p, kSampleReplyTopic, "sample_reply_reader",
-      [this](wire::SampleReply& r, const fdds::SampleInfo&) { OnReply(r); }, &me);
+      [this, identities = &p.identities()](wire::SampleReply& r, const fdds::SampleInfo& info) {
+        // OnReply's own checks first: a sibling's reply is not this client's to count.
+        OnReply(r, [&] { return FromItsIdentity(*identities, r.header(), info, &drops_); });
+      },
+      &me);
 }
 
-void SampleClient::OnReply(wire::SampleReply& r) {
+void SampleClient::OnReply(wire::SampleReply& r, const std::function<bool()>& from_its_identity) {
   // Someone else's: the filter lets one through only when it could not decode it.
   if (r.requester_role() != who_.role || r.requester_id() != who_.id) return;
   const uint64_t owner = r.request_id() >> 56;
@@ -44,6 +48,7 @@ void SampleClient::OnReply(wire::SampleReply& r) {
     return;
   }
   if (!OfRun(r.header(), who_.run_id, &drops_)) return;
+  if (!from_its_identity()) return;
   Batch b;
   std::string kind, detail;
   if (!BatchFromWire(r.batch(), &b, &kind, &detail)) {

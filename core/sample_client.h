@@ -9,6 +9,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -39,7 +40,9 @@ class SampleClient : public BatchSource {
   const DropTally& drops() const { return drops_; }
 
  private:
-  void OnReply(wire::SampleReply& r);
+  // from_its_identity: whether the reply came from the certificate its header
+  // names (asked only of replies addressed to this client).
+  void OnReply(wire::SampleReply& r, const std::function<bool()>& from_its_identity);
   void TopUpLocked();  // requires mu_
 
   Identity who_;

@@ -75,7 +75,11 @@ DiscriminatorService::DiscriminatorService(ProcessContext& ctx, std::unique_ptr<
     spdlog::info("frozen prior critic from {}; Q range [{}, {}]", ckpt, norm_.lo, norm_.hi);
     transitions_ = std::make_unique<dds::Reader<wire::TransitionBatchPubSubType>>(
         *participant_, dds::kLifeTransitionsTopic, "transitions_reader",
-        [this](wire::TransitionBatch& w, const dds::fdds::SampleInfo&) { OnTransitions(w); });
+        [this](wire::TransitionBatch& w, const dds::fdds::SampleInfo& info) {
+          if (dds::FromItsIdentity(participant_->identities(), w.header(), info,
+                                   &transition_drops_))
+            OnTransitions(w);
+        });
   }
   status_ =
       std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });

@@ -124,8 +124,10 @@ LearnerService::LearnerService(ProcessContext& ctx, std::unique_ptr<BatchSource>
         sl.methods_size() > 0 ? sl.methods(0) : config::SingleLifeConfig::MT_QWALE, sl);
     disc_reader_ = std::make_unique<dds::Reader<wire::WeightsPubSubType>>(
         *participant_, dds::kDiscriminatorTopic, "discriminator_reader",
-        [this](wire::Weights& w, const dds::fdds::SampleInfo&) {
+        [this](wire::Weights& w, const dds::fdds::SampleInfo& info) {
           if (!OfRun(w.header(), who_.run_id, &disc_drops_)) return;
+          if (!dds::FromItsIdentity(participant_->identities(), w.header(), info, &disc_drops_))
+            return;
           if (w.kind() != "discriminator") {
             disc_drops_.Drop("wrong_kind", w.kind());
             return;

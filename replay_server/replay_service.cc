@@ -57,10 +57,16 @@ ReplayService::ReplayService(ProcessContext& ctx)
       *participant_, dds::kTransitionsTopic, "transitions_reader", nullptr);  // polled: InsertLoop
   request_reader_ = std::make_unique<dds::Reader<wire::SampleRequestPubSubType>>(
       *participant_, dds::kSampleRequestTopic, "sample_request_reader",
-      [this](wire::SampleRequest& r, const dds::fdds::SampleInfo&) { OnRequest(r); });
+      [this](wire::SampleRequest& r, const dds::fdds::SampleInfo& info) {
+        if (dds::FromItsIdentity(participant_->identities(), r.header(), info, &drops_))
+          OnRequest(r);
+      });
   control_reader_ = std::make_unique<dds::Reader<wire::ControlPubSubType>>(
       *participant_, dds::kControlTopic, "control_reader",
-      [this](wire::Control& c, const dds::fdds::SampleInfo&) { OnControl(c); });
+      [this](wire::Control& c, const dds::fdds::SampleInfo& info) {
+        if (dds::FromItsIdentity(participant_->identities(), c.header(), info, &drops_))
+          OnControl(c);
+      });
   status_ =
       std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
   workers_.emplace_back([this] { InsertLoop(); });
@@ -82,8 +88,10 @@ ReplayService::~ReplayService() {
   store_->Shutdown();
 }
 
-bool ReplayService::ValidateTransitions(const wire::TransitionBatch& w, Batch* b) {
+bool ReplayService::ValidateTransitions(const wire::TransitionBatch& w,
+                                        const dds::fdds::SampleInfo& info, Batch* b) {
   if (!OfRun(w.header(), who_.run_id, &drops_)) return false;
+  if (!dds::FromItsIdentity(participant_->identities(), w.header(), info, &drops_)) return false;
   if (w.header().role() != "actor") {
     drops_.Drop("wrong_role", w.header().role());
     return false;
@@ -98,18 +106,19 @@ bool ReplayService::ValidateTransitions(const wire::TransitionBatch& w, Batch* b
 
 void ReplayService::InsertLoop() {
   wire::TransitionBatch w;
+  dds::fdds::SampleInfo info;
   Batch b;
   while (true) {
     {
       std::lock_guard<std::mutex> lock(mu_);
       if (stopping_) return;
     }
-    if (!transitions_reader_->Take(&w)) {
+    if (!transitions_reader_->Take(&w, &info)) {
       transitions_reader_->WaitForData(std::chrono::milliseconds(100));
       continue;
     }
     // Malformed batches are dropped at once: they never wait on the limiter.
-    if (!ValidateTransitions(w, &b)) continue;
+    if (!ValidateTransitions(w, info, &b)) continue;
     // Backpressure: hold this batch (and so every later one, which waits in
     // the DDS histories and finally blocks the actors) until the limiter
     // lets it in.

@@ -30,7 +30,8 @@ class ReplayService {
  private:
   void InsertLoop();  // takes transitions as the rate limiter allows
   // Header and size checks; counts and returns false for a malformed batch.
-  bool ValidateTransitions(const wire::TransitionBatch& w, Batch* b);
+  bool ValidateTransitions(const wire::TransitionBatch& w, const dds::fdds::SampleInfo& info,
+                           Batch* b);
   void OnRequest(wire::SampleRequest& r);
   void OnControl(wire::Control& c);
   // Serves requests in order; `limited` = the learner's rate-limited queue.

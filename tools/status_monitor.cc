@@ -13,10 +13,16 @@ StatusMonitor::StatusMonitor(dds::Participant& p, std::string run_id)
     : run_id_(std::move(run_id)),
       reader_(
           p, dds::kStatusTopic, "status_reader",
-          [this](wire::Status& s, const dds::fdds::SampleInfo&) {
+          [this, identities = &p.identities()](wire::Status& s, const dds::fdds::SampleInfo& info) {
             std::lock_guard<std::mutex> lock(mu_);
             if (s.header().run_id() != run_id_) {
               ++foreign_;
+              return;
+            }
+            // A status row only under its writer's own name (with security).
+            if (!identities->WroteAs(
+                    info, dds::IdentityOfSender(s.header().role(), s.header().sender_id()))) {
+              ++impersonated_;
               return;
             }
             if (s.header().role().empty() || s.header().role().size() > 64 ||
@@ -65,6 +71,11 @@ bool IsJsonObject(const std::string& s) {
       },
       /*allow_exceptions=*/false);
   return !too_deep && j.is_object();
+}
+
+uint64_t StatusMonitor::impersonated_dropped() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return impersonated_;
 }
 
 uint64_t StatusMonitor::foreign_dropped() const {

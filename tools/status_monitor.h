@@ -32,6 +32,9 @@ class StatusMonitor {
   // Statuses dropped because counters_json is not a JSON object, or the role
   // or sizes are absurd (they would break `mtq status --json` for everyone).
   uint64_t malformed_dropped() const;
+  // Statuses whose role and id are not those of the certificate that wrote
+  // them (dds.security on; dds_identity.h): a forged row of another process.
+  uint64_t impersonated_dropped() const;
 
  private:
   std::string run_id_;
@@ -39,6 +42,7 @@ class StatusMonitor {
   std::map<std::pair<std::string, uint32_t>, ProcessStatus> latest_;  // guarded by mu_
   uint64_t foreign_ = 0;                                              // guarded by mu_
   uint64_t malformed_ = 0;                                            // guarded by mu_
+  uint64_t impersonated_ = 0;                                         // guarded by mu_
   dds::Reader<wire::StatusPubSubType> reader_;
 };
 

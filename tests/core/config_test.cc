@@ -166,6 +166,13 @@ TEST(ConfigTest, OnlyThisHostUnlessSecuredOrOptedOut) {
             "");
 }
 
+TEST(ConfigTest, ARunConfigNamesNoIdentity) {
+  EXPECT_EQ(ErrorOf("dds { security { enabled: true dir: \"sec\" } }"), "");
+  EXPECT_NE(ErrorOf("dds { security { enabled: true identity: \"actor-1\" } }")
+                .find("dds.security.identity: is per process"),
+            std::string::npos);
+}
+
 TEST(ConfigTest, WindNeedsThreeValues) {
   EXPECT_THROW(ParseRunConfig("env { dynamics { wind: 1 wind: 2 } }", "w.pbtxt"), ConfigError);
   EXPECT_NO_THROW(ParseRunConfig("env { dynamics { wind: 1 wind: 2 wind: 0 } }", "w.pbtxt"));

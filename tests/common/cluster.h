@@ -10,6 +10,7 @@
 #include <chrono>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <regex>
 #include <string>
 #include <thread>
@@ -49,22 +50,38 @@ inline bool InState(const std::string& json, const std::string& role, const std:
   return std::regex_search(Row(json, role, id), std::regex("\"state\":\\s*\"" + state + "\""));
 }
 
-// The integer value of `key` (first match, so nested "dropped": {...} keys too) or -1.
-inline int64_t Counter(const std::string& json, const std::string& role, const std::string& key,
-                       int id = 0) {
+// Status counters come in two forms.
+//  - Counter and SumOf, the lenient form, for WaitFor predicates, where a
+//    missing row (the process not up yet, or restarting) or key means "not
+//    yet": -1.
+//  - CounterOf and TotalOf, the failing form, for everything a test asserts
+//    on or keeps to compare with later: a missing row or key is a test
+//    failure naming role:id, the key and the JSON (at the caller's line), so
+//    that EXPECT_NE(pid, old_pid) cannot pass because the process never came
+//    back, nor EXPECT_LE(env_steps, ...) because the actor is gone.
+// FindCounter and FindSum say which it was (nullopt when missing), for a
+// test that allows absence and says so (value_or).
+
+// The integer value of `key` in the row of `role`:`id` (first match, so
+// nested "dropped": {...} keys too), or nullopt when the row or the key is
+// missing.
+inline std::optional<int64_t> FindCounter(const std::string& json, const std::string& role,
+                                          const std::string& key, int id = 0) {
   const std::string row = Row(json, role, id);
   std::smatch m;
   if (std::regex_search(row, m, std::regex("\"" + key + "\":\\s*(-?[0-9]+)")))
     return std::stoll(m[1]);
-  return -1;
+  return std::nullopt;
 }
 
-// The sum of the integer values inside the object `"key": {...}` of a row.
-inline int64_t SumOf(const std::string& json, const std::string& role, const std::string& key,
-                     int id = 0) {
+// The sum of the integer values inside the object `"key": {...}` of the row
+// of `role`:`id`, or nullopt when the row or the object is missing.
+inline std::optional<int64_t> FindSum(const std::string& json, const std::string& role,
+                                      const std::string& key, int id = 0) {
   const std::string row = Row(json, role, id);
   std::smatch m;
-  if (!std::regex_search(row, m, std::regex("\"" + key + "\":\\s*\\{([^}]*)\\}"))) return -1;
+  if (!std::regex_search(row, m, std::regex("\"" + key + "\":\\s*\\{([^}]*)\\}")))
+    return std::nullopt;
   const std::string inner = m[1];
   int64_t sum = 0;
   const std::regex num(":\\s*([0-9]+)");
@@ -73,6 +90,56 @@ inline int64_t SumOf(const std::string& json, const std::string& role, const std
     sum += std::stoll((*it)[1]);
   }
   return sum;
+}
+
+// Lenient: FindCounter, or -1 when missing. For WaitFor predicates only.
+inline int64_t Counter(const std::string& json, const std::string& role, const std::string& key,
+                       int id = 0) {
+  return FindCounter(json, role, key, id).value_or(-1);
+}
+
+// Lenient: FindSum, or -1 when missing. For WaitFor predicates only.
+inline int64_t SumOf(const std::string& json, const std::string& role, const std::string& key,
+                     int id = 0) {
+  return FindSum(json, role, key, id).value_or(-1);
+}
+
+// What the failing form returns after recording its failure: far below any
+// counter, so that a >=, > or == against a real value fails too; a few sums
+// and differences of it stay in range; and its low 32 bits are INT32_MIN, so
+// that a cast to pid_t is no pid kill() acts on (not 0, the process group,
+// nor -1, every process of the user).
+inline constexpr int64_t kMissingCounter = -(int64_t{1} << 61) - (int64_t{1} << 31);
+
+// Why `key` of `role`:`id` is missing from `json`, for the failure message.
+inline std::string MissingCounterMessage(const std::string& json, const std::string& role,
+                                         const std::string& key, int id, const char* what) {
+  const std::string who = role + ":" + std::to_string(id);
+  const std::string why = Row(json, role, id).empty()
+                              ? "no status row for " + who
+                              : "the status row of " + who + " has no " + what + " \"" + key + "\"";
+  return why + " (reading " + what + " \"" + key + "\" of " + who +
+         "); status JSON: " + (json.empty() ? std::string("(empty)") : json);
+}
+
+// Failing: the counter, or a test failure at the caller's line naming
+// role:id, key and the JSON, and kMissingCounter.
+inline int64_t CounterOf(const std::string& json, const std::string& role, const std::string& key,
+                         int id = 0, const char* file = __builtin_FILE(),
+                         int line = __builtin_LINE()) {
+  if (const auto v = FindCounter(json, role, key, id)) return *v;
+  ADD_FAILURE_AT(file, line) << MissingCounterMessage(json, role, key, id, "counter");
+  return kMissingCounter;
+}
+
+// Failing: the sum of the object `key`, or a test failure at the caller's
+// line naming role:id, key and the JSON, and kMissingCounter.
+inline int64_t TotalOf(const std::string& json, const std::string& role, const std::string& key,
+                       int id = 0, const char* file = __builtin_FILE(),
+                       int line = __builtin_LINE()) {
+  if (const auto v = FindSum(json, role, key, id)) return *v;
+  ADD_FAILURE_AT(file, line) << MissingCounterMessage(json, role, key, id, "counter object");
+  return kMissingCounter;
 }
 
 // The test cluster's discriminator pace (discriminator.max_updates_per_s).
@@ -138,7 +205,7 @@ class ClusterTest : public ::testing::Test {
   void WriteConfig(const std::string& run_id, int salt, const std::string& body,
                    const std::string& dds_fields = "") {
     dir_ = fs::temp_directory_path() /
-           ("mtq_res_" + std::to_string(::getpid()) + "_" +
+           ("mtq_res_" + RunTag() + "_" +
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);

@@ -15,12 +15,16 @@
 #include "core/batch_source.h"
 #include "core/config.h"
 #include "core/process.h"
+#include "tests/common/subprocess.h"
 
 namespace mtq::testing {
 
-// A DDS domain of this test process's own (the cluster tests use others).
+// A DDS domain of this test process's own, one per offset: UniqueDomain's,
+// held by its lock, so that no other test process (of this run or another
+// run at once, the cluster tests included) is on it. A pid-derived one met
+// the cluster tests' domains and, one time in 40, another in-process test's.
 inline uint32_t InProcessDomain(uint32_t offset = 0) {
-  return 120 + static_cast<uint32_t>(::getpid() % 40) * 2 + offset;
+  return static_cast<uint32_t>(UniqueDomain(1000 + static_cast<int>(offset)));
 }
 
 inline ProcessContext ContextFromText(const std::string& role, const std::string& config_text,

@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -20,6 +21,7 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <random>
 #include <string>
 #include <thread>
 #include <vector>
@@ -108,6 +110,53 @@ inline std::string ReadFile(const std::string& path) {
 
 inline void WriteFile(const std::string& path, const std::string& text) {
   std::ofstream(path) << text;
+}
+
+// `v` in base 36 (0-9, a-z): short names for pids.
+inline std::string Base36(uint64_t v) {
+  const char* digits = "0123456789abcdefghijklmnopqrstuvwxyz";
+  std::string s;
+  do {
+    s.insert(s.begin(), digits[v % 36]);
+    v /= 36;
+  } while (v != 0);
+  return s;
+}
+
+// `n` random base-36 characters (std::random_device).
+inline std::string RandomBase36(size_t n) {
+  static std::mutex mu;
+  static std::random_device device;
+  std::lock_guard<std::mutex> lock(mu);
+  std::string s;
+  while (s.size() < n) s += Base36(device() % 36);
+  return s;
+}
+
+// This test run's tag, the same for the whole process: its pid and 6 random
+// characters, so that two runs at once never name a resource of the machine
+// (a temp folder, a network, a session) alike, in two pid namespaces either,
+// where the pids repeat.
+inline const std::string& RunTag() {
+  static const std::string tag = Base36(static_cast<uint64_t>(::getpid())) + "-" + RandomBase36(6);
+  return tag;
+}
+
+// A fresh name per call: `prefix`, the run's tag and a count of this process.
+inline std::string UniqueName(const std::string& prefix) {
+  static std::atomic<int> count{0};
+  return prefix + RunTag() + "-" + std::to_string(count++);
+}
+
+// A fresh name of `max_len` characters (interface names have at most 15):
+// `prefix`, the pid in base 36, and random characters up to max_len (4 at
+// least, past max_len where prefix and pid leave less room). What it names
+// must still be made exclusively (mkdir, ip link add), so that the rare
+// collision fails instead of sharing.
+inline std::string ShortUniqueName(const std::string& prefix, size_t max_len) {
+  const std::string pid = Base36(static_cast<uint64_t>(::getpid()));
+  const size_t used = prefix.size() + pid.size();
+  return prefix + pid + RandomBase36(used + 4 <= max_len ? max_len - used : 4);
 }
 
 // A domain id per test process so that concurrent tests never see each other.

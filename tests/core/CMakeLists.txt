@@ -9,3 +9,7 @@ target_compile_definitions(dds_exchange_test PRIVATE MTQ_TESTDATA="${CMAKE_CURRE
 mtq_add_test(reply_filter_test SOURCES reply_filter_test.cc LIBS mtq_dds TIMEOUT 60)
 target_compile_definitions(reply_filter_test PRIVATE MTQ_REPO_ROOT="${CMAKE_SOURCE_DIR}")
 mtq_add_test(status_json_test SOURCES status_json_test.cc LIBS mtq_tools TIMEOUT 30)
+# The cluster tests' helpers (tests/common): counters that fail on a missing
+# status row or key, unique names; no cluster.
+mtq_add_test(cluster_helpers_test SOURCES cluster_helpers_test.cc LIBS mtq_tools TIMEOUT 30)
+target_compile_definitions(cluster_helpers_test PRIVATE MTQ_REPO_ROOT="${CMAKE_SOURCE_DIR}")

@@ -5,7 +5,10 @@
 # by a sleeping process whose namespaces `exec` enters (nsenter). Needs root.
 #
 #   hosts.sh up NAME N          hosts NAME-a, NAME-b, ... at 10.231.S.1, .2, ...
-#                               (S from NAME's hash), a bridge NAME-br
+#                               (S a /24 no other set of hosts or interface of
+#                               this machine has, probed from NAME's hash on,
+#                               or from SUBNET_FROM), a bridge NAME-br; exit 3,
+#                               nothing made, when NAME's hosts exist already
 #   hosts.sh exec NAME H CMD... CMD on host H (a, b, ...), in its namespaces
 #   hosts.sh ip NAME H          the host's address
 #   hosts.sh link NAME H up|down    its link to the bridge
@@ -18,14 +21,49 @@
 # path everywhere).
 set -euo pipefail
 cmd="$1"; name="$2"
-state="/run/mtq-test-hosts/$name"
-subnet() { echo $(( $(printf '%s' "$name" | cksum | cut -d' ' -f1) % 200 + 20 )); }
+root=/run/mtq-test-hosts
+state="$root/$name"
+subnet() { cat "$state/subnet"; }
+# The third byte of a 10.231.S.0/24 that no other set of hosts holds (its
+# state names it) and no interface or route of any network namespace of this
+# machine uses, from NAME's hash (or SUBNET_FROM) on; chosen and recorded
+# under a lock, so two sets made at once never share one. Freed by `down`.
+pick_subnet() {
+  exec 9>"$root/.subnets.lock"
+  flock 9
+  local used start s k
+  used=$( { cat "$root"/*/subnet 2>/dev/null || true
+            { ip -4 -o addr show; ip -4 route show
+              ip -all netns exec sh -c 'ip -4 -o addr show; ip -4 route show'; } 2>/dev/null |
+              grep -o '10\.231\.[0-9]*\.' | cut -d. -f3 || true; } | sort -un)
+  start=${SUBNET_FROM:-$(( $(printf '%s' "$name" | cksum | cut -d' ' -f1) % 200 + 20 ))}
+  for k in $(seq 0 199); do
+    s=$(( (start - 20 + k) % 200 + 20 ))
+    if ! printf '%s\n' $used | grep -qx "$s"; then
+      echo "$s" > "$state/subnet"
+      exec 9>&-
+      return 0
+    fi
+  done
+  exec 9>&-
+  echo "hosts.sh: no free subnet in 10.231.20-219.0/24" >&2
+  return 1
+}
 holder() { cat "$state/$1.pid"; }
 ns() { echo "${name}-$1"; }
 
 case "$cmd" in
   up)
-    n="$3"; s=$(subnet); mkdir -p "$state"
+    n="$3"; mkdir -p "$root"
+    # The name is this set's alone: another set of that name (a second run
+    # that drew it too) is left as it is.
+    if ! mkdir "$state" 2>/dev/null; then
+      echo "hosts.sh: hosts $name exist already ($state)" >&2
+      exit 3
+    fi
+    # A failure below takes down what was made so far (the name is ours).
+    trap '"$0" down "$name" >/dev/null 2>&1 || true' EXIT
+    pick_subnet; s=$(subnet)
     ip link add "${name}-br" type bridge
     ip link set "${name}-br" up
     i=0
@@ -54,6 +92,7 @@ case "$cmd" in
         sleep 0.05
       done
     done
+    trap - EXIT
     ;;
   exec)
     h="$3"; shift 3

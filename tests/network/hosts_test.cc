@@ -10,6 +10,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -29,10 +30,17 @@ class HostsTest : public ClusterTest {
     if (RunCapture("command -v ip nsenter unshare >/dev/null").first != 0) {
       GTEST_SKIP() << "needs iproute2 and util-linux";
     }
-    name_ = "mtq" + std::to_string(::getpid() % 100000);
-    private_ = "/tmp/mtq-host-disk-" + name_;
-    const auto [rc, out] =
-        RunCapture("PRIVATE=" + private_ + " " + kHosts + " up " + name_ + " 4 2>&1");
+    // A name of this run's own (12 characters: the bridge NAME-br is an
+    // interface name, at most 15): hosts.sh refuses one that is taken
+    // (exit 3, nothing made), and picks a subnet no other set holds.
+    int rc = 3;
+    std::string out;
+    for (int attempt = 0; attempt < 5 && rc == 3; ++attempt) {
+      name_ = ShortUniqueName("mtq", 12);
+      private_ = "/tmp/mtq-host-disk-" + name_;
+      std::tie(rc, out) =
+          RunCapture("PRIVATE=" + private_ + " " + kHosts + " up " + name_ + " 4 2>&1");
+    }
     ASSERT_EQ(rc, 0) << out;
     up_ = true;
   }
@@ -41,7 +49,9 @@ class HostsTest : public ClusterTest {
     for (const char* h : {"a", "b", "c", "d"}) OnHost(h, "down");
     RunCapture(kHosts + " down " + name_);
     fs::remove_all(private_ + "-keys");
-    run_dir_.clear();  // the hosts' launchers were taken down above
+    std::error_code ec;
+    fs::remove(private_, ec);  // the hosts' disks' mount point, empty once they are down
+    run_dir_.clear();          // the hosts' launchers were taken down above
     ClusterTest::TearDown();
   }
   std::string Ip(const std::string& host) {
@@ -82,9 +92,9 @@ class HostsTest : public ClusterTest {
                  Counter(j, "actor", "policy_version", 1) >= 2;
         },
         90, [this] { return StatusOn("c"); });
-    EXPECT_EQ(Counter(json, "replay", "actors"), 2) << json;
-    EXPECT_GE(Counter(json, "actor", "policy_version", 0), 2) << json;
-    EXPECT_GE(Counter(json, "actor", "policy_version", 1), 2) << json;
+    EXPECT_EQ(CounterOf(json, "replay", "actors"), 2) << json;
+    EXPECT_GE(CounterOf(json, "actor", "policy_version", 0), 2) << json;
+    EXPECT_GE(CounterOf(json, "actor", "policy_version", 1), 2) << json;
     for (const auto& [role, id] : processes_) {
       if (role == "discovery") continue;
       EXPECT_FALSE(Row(json, role, id).empty())
@@ -113,6 +123,46 @@ class HostsTest : public ClusterTest {
   bool up_ = false;
 };
 
+// Two sets of hosts at once, as two runs of these tests make: a name that
+// is taken is refused (exit 3) with the set that has it left as it was, and
+// a second set whose probe starts at the first's subnet gets another one.
+TEST_F(HostsTest, TwoSetsOfHostsAtOnceShareNoNameAndNoSubnet) {
+  const auto third_byte = [](const std::string& ip) {
+    return ip.rfind("10.231.", 0) == 0 ? ip.substr(7, ip.find('.', 7) - 7) : std::string();
+  };
+  const std::string first = Ip("a");
+  const std::string subnet = third_byte(first);
+  ASSERT_FALSE(subnet.empty()) << first;
+  const auto addr_on_a = [&](const std::string& name) {
+    return RunCapture(kHosts + " exec " + name + " a ip -4 -o addr show dev eth0").second;
+  };
+  {
+    const auto [rc, out] = RunCapture(kHosts + " up " + name_ + " 2 2>&1");
+    EXPECT_EQ(rc, 3) << out;
+    EXPECT_NE(out.find("exist already"), std::string::npos) << out;
+  }
+  EXPECT_EQ(Ip("a"), first);
+  EXPECT_NE(addr_on_a(name_).find(first + "/24"), std::string::npos) << addr_on_a(name_);
+
+  struct Down {
+    std::string name;
+    ~Down() {
+      if (!name.empty()) RunCapture(kHosts + " down " + name);
+    }
+  } down;
+  const std::string other = ShortUniqueName("mtq", 12);
+  const auto [rc, out] =
+      RunCapture("SUBNET_FROM=" + subnet + " " + kHosts + " up " + other + " 2 2>&1");
+  ASSERT_EQ(rc, 0) << out;
+  down.name = other;
+  std::string second = RunCapture(kHosts + " ip " + other + " a").second;
+  second = second.substr(0, second.find('\n'));
+  EXPECT_FALSE(third_byte(second).empty()) << second;
+  EXPECT_NE(third_byte(second), subnet) << "two sets of hosts on 10.231." << subnet << ".0/24";
+  EXPECT_NE(addr_on_a(other).find(second + "/24"), std::string::npos) << addr_on_a(other);
+  EXPECT_NE(addr_on_a(name_).find(first + "/24"), std::string::npos) << addr_on_a(name_);
+}
+
 TEST_F(HostsTest, MulticastDiscoveryJoinsThreeHosts) {
   WriteConfig("hosts-mc", 60, Layout(""), kOpenMulticast);
   for (const char* h : {"a", "b", "c"}) UpOn(h);
@@ -137,7 +187,7 @@ TEST_F(HostsTest, WithoutMulticastSimpleDiscoveryFindsNoOne) {
   const std::string on_a = StatusOn("a");
   EXPECT_FALSE(Row(on_a, "replay").empty()) << on_a;
   EXPECT_TRUE(Row(on_a, "actor", 0).empty()) << "host b's actor was discovered: " << on_a;
-  EXPECT_EQ(Counter(on_a, "replay", "actors"), 0) << on_a;
+  EXPECT_EQ(CounterOf(on_a, "replay", "actors"), 0) << on_a;
 }
 
 TEST_F(HostsTest, StaticPeersJoinThemWithoutMulticast) {
@@ -161,16 +211,21 @@ TEST_F(HostsTest, ADiscoveryServerJoinsThemWithoutMulticastAndSurvivesARestart) 
     const std::string json =
         WaitFor([](const std::string& j) { return Counter(j, "actor", "policy_version", 0) >= 2; },
                 90, [this] { return StatusOn("a"); });
-    ASSERT_GE(Counter(json, "actor", "policy_version", 0), 2) << json;
+    ASSERT_GE(CounterOf(json, "actor", "policy_version", 0), 2) << json;
   }
   const auto [rc, out] = OnHost("a", "restart discovery:0");
   ASSERT_EQ(rc, 0) << out;
-  // The matched processes keep exchanging data.
-  const int64_t version = Counter(StatusOn("a"), "actor", "policy_version", 0);
+  // The matched processes keep exchanging data. The baseline is read once
+  // actor 0 is listed again (a status right after the restart may find
+  // it not yet, through the new server): an absent row is no baseline.
+  const std::string after_restart =
+      WaitFor([](const std::string& j) { return Counter(j, "actor", "policy_version", 0) >= 0; },
+              30, [this] { return StatusOn("a"); });
+  const int64_t version = CounterOf(after_restart, "actor", "policy_version", 0);
   const std::string json = WaitFor(
       [&](const std::string& j) { return Counter(j, "actor", "policy_version", 0) > version + 2; },
       60, [this] { return StatusOn("a"); });
-  EXPECT_GT(Counter(json, "actor", "policy_version", 0), version + 2) << json;
+  EXPECT_GT(CounterOf(json, "actor", "policy_version", 0), version + 2) << json;
   UpOn("c");
   ExpectTraining("discovery server, multicast off, restarted before c joined");
 }
@@ -216,12 +271,12 @@ TEST_F(HostsTest, OneCommandOnTheHeadStartsEveryHostOverSshAddsRemovesAndStopsTh
                Counter(j, "actor", "policy_version", 1) >= 2;
       },
       90, status_on_c);
-  EXPECT_EQ(Counter(json, "replay", "actors"), 2) << json;
+  EXPECT_EQ(CounterOf(json, "replay", "actors"), 2) << json;
   for (const auto& [role, id] : processes_) {
     EXPECT_FALSE(Row(json, role, id).empty()) << role << ":" << id << " not listed on c: " << json;
   }
   // restart on the head reaches actor 0 on b.
-  const int64_t old_pid = Counter(json, "actor", "pid", 0);
+  const int64_t old_pid = CounterOf(json, "actor", "pid", 0);
   {
     const auto [rc, out] = OnHead("restart actor:0 --run-dir " + run);
     EXPECT_EQ(rc, 0) << out;
@@ -231,7 +286,7 @@ TEST_F(HostsTest, OneCommandOnTheHeadStartsEveryHostOverSshAddsRemovesAndStopsTh
         return Counter(j, "actor", "pid", 0) > 0 && Counter(j, "actor", "pid", 0) != old_pid;
       },
       30, status_on_c);
-  EXPECT_NE(Counter(json, "actor", "pid", 0), old_pid) << json;
+  EXPECT_NE(CounterOf(json, "actor", "pid", 0), old_pid) << json;
   // An actor added on host d (no share yet): its transitions are stored;
   // removed, it stops after its logged batches were acknowledged.
   {
@@ -241,7 +296,7 @@ TEST_F(HostsTest, OneCommandOnTheHeadStartsEveryHostOverSshAddsRemovesAndStopsTh
   }
   json = WaitFor([](const std::string& j) { return Counter(j, "replay", "actors") >= 3; }, 60,
                  status_on_c);
-  EXPECT_EQ(Counter(json, "replay", "actors"), 3) << json;
+  EXPECT_EQ(CounterOf(json, "replay", "actors"), 3) << json;
   {
     const auto [rc, out] = OnHead("remove actor:2 --run-dir " + run);
     EXPECT_EQ(rc, 0) << out;
@@ -263,7 +318,7 @@ TEST_F(HostsTest, OneCommandOnTheHeadStartsEveryHostOverSshAddsRemovesAndStopsTh
   ASSERT_TRUE(std::regex_search(json, stored, ledger)) << json;
   EXPECT_EQ(stored[1].str(), sent[1].str())
       << "the removed actor's transitions were not all stored";
-  EXPECT_EQ(Counter(json, "replay", "gaps"), 0) << json;
+  EXPECT_EQ(CounterOf(json, "replay", "gaps"), 0) << json;
 
   {
     const auto [rc, out] = OnHead("down --run-dir " + run);
@@ -287,16 +342,17 @@ TEST_F(HostsTest, AHostThatDropsOutAndComesBackLosesAndDuplicatesNothing) {
   std::string json =
       WaitFor([](const std::string& j) { return Counter(j, "replay", "actors") >= 2; }, 90,
               [this] { return StatusOn("a"); });
-  ASSERT_EQ(Counter(json, "replay", "actors"), 2) << json;
+  ASSERT_EQ(CounterOf(json, "replay", "actors"), 2) << json;
   ASSERT_EQ(RunCapture(kHosts + " link " + name_ + " b down").first, 0);
   std::this_thread::sleep_for(std::chrono::seconds(4));  // b's lease runs out (3 s)
   const std::string before = StatusOn("a");
   std::this_thread::sleep_for(std::chrono::seconds(6));
   const std::string during = StatusOn("a");
   EXPECT_TRUE(Row(during, "actor", 0).empty()) << "b is still seen: " << during;
-  EXPECT_GT(Counter(during, "replay", "inserts"), Counter(before, "replay", "inserts"))
+  EXPECT_GT(CounterOf(during, "replay", "inserts"), CounterOf(before, "replay", "inserts"))
       << "c's data stopped arriving: " << during;
-  EXPECT_GT(Counter(during, "learner", "update_step"), Counter(before, "learner", "update_step"))
+  EXPECT_GT(CounterOf(during, "learner", "update_step"),
+            CounterOf(before, "learner", "update_step"))
       << "the learner stopped while b was away: " << during;
   ASSERT_EQ(RunCapture(kHosts + " link " + name_ + " b up").first, 0);
   // The actors stop at max_env_steps and exit once drained; the replay's
@@ -304,11 +360,11 @@ TEST_F(HostsTest, AHostThatDropsOutAndComesBackLosesAndDuplicatesNothing) {
   json =
       WaitFor([](const std::string& j) { return Counter(j, "replay", "accepted") >= 2 * kSteps; },
               180, [this] { return StatusOn("a"); });
-  EXPECT_EQ(Counter(json, "replay", "accepted"), 2 * kSteps) << json;
-  EXPECT_EQ(Counter(json, "replay", "gaps"), 0) << json;
-  EXPECT_EQ(Counter(json, "replay", "inserts"), 2 * kSteps) << "stored twice: " << json;
+  EXPECT_EQ(CounterOf(json, "replay", "accepted"), 2 * kSteps) << json;
+  EXPECT_EQ(CounterOf(json, "replay", "gaps"), 0) << json;
+  EXPECT_EQ(CounterOf(json, "replay", "inserts"), 2 * kSteps) << "stored twice: " << json;
   std::printf("link down 10 s: %lld resent transitions dropped as duplicates\n",
-              static_cast<long long>(Counter(json, "replay", "duplicates")));
+              static_cast<long long>(CounterOf(json, "replay", "duplicates")));
 }
 
 // As shipped (dds.discovery.mode HOST, the default) a cluster is reachable
@@ -348,9 +404,9 @@ TEST_F(HostsTest, AsShippedAClusterIsReachableFromNoOtherHost) {
   const std::string shipped_a =
       WaitFor([](const std::string& j) { return Counter(j, "heartbeat", "beats") > 0; }, 30,
               [&] { return status_on_a(shipped_run); });
-  ASSERT_GT(Counter(shipped_a, "heartbeat", "beats"), 0) << shipped_a;
+  ASSERT_GT(CounterOf(shipped_a, "heartbeat", "beats"), 0) << shipped_a;
   const std::string open_a = status_on_a(open_run);
-  ASSERT_GT(Counter(open_a, "heartbeat", "beats"), 0) << open_a;
+  ASSERT_GT(CounterOf(open_a, "heartbeat", "beats"), 0) << open_a;
 
   // The outsider: mtq-status on b, the run id known, its own discovery.
   const auto outsider = [&](int domain, const std::string& discovery) {
@@ -383,13 +439,13 @@ TEST_F(HostsTest, AsShippedAClusterIsReachableFromNoOtherHost) {
                       " a ss -Hulnp | grep 'pid=" + std::to_string(pid) + ",' | awk '{print $4}'")
         .second;
   };
-  const std::string shipped_sockets = sockets_of(Counter(shipped_a, "heartbeat", "pid"));
+  const std::string shipped_sockets = sockets_of(CounterOf(shipped_a, "heartbeat", "pid"));
   ASSERT_FALSE(shipped_sockets.empty());
   std::istringstream lines(shipped_sockets);
   for (std::string line; std::getline(lines, line);) {
     EXPECT_EQ(line.rfind("127.0.0.1:", 0), 0u) << "bound beyond the loopback: " << line;
   }
-  const std::string open_sockets = sockets_of(Counter(open_a, "heartbeat", "pid"));
+  const std::string open_sockets = sockets_of(CounterOf(open_a, "heartbeat", "pid"));
   EXPECT_NE(open_sockets.find("0.0.0.0:"), std::string::npos)
       << "control: the open cluster listens on every interface: " << open_sockets;
   for (const std::string& run : {open_run, shipped_run}) {

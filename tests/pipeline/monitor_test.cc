@@ -25,7 +25,7 @@ class MonitorTest : public ClusterTest {
   void SetUp() override {
     if (std::system("command -v tmux >/dev/null 2>&1") != 0)
       GTEST_SKIP() << "no tmux (launch/setup.sh --test installs it)";
-    session_ = "mtq-monitor-test-" + std::to_string(::getpid());
+    session_ = UniqueName("mtq-monitor-test-");  // tmux sessions are per user, not per run
     WriteConfig("monitor-test", 5,
                 TinyFourRoleCluster("samples_per_insert: 16 error_buffer: 4000", 100));
   }
@@ -60,7 +60,7 @@ TEST_F(MonitorTest, ShowsTheClusterHoldsBackNoOneMarksAKilledActorSilentAndQuits
   Up();
   const std::string json =
       WaitFor([](const std::string& j) { return Counter(j, "learner", "update_step") >= 20; }, 90);
-  ASSERT_GE(Counter(json, "learner", "update_step"), 20) << json;
+  ASSERT_GE(CounterOf(json, "learner", "update_step"), 20) << json;
 
   const std::string exit_file = (dir_ / "monitor.exit").string();
   const std::string cmd = "MTQ_NO_CURRENT_LINK=1 MTQ_BIN=" + BinDir() + " " + kRoot +
@@ -86,23 +86,23 @@ TEST_F(MonitorTest, ShowsTheClusterHoldsBackNoOneMarksAKilledActorSilentAndQuits
 
   // The monitor takes no part in flow control: with it attached and the
   // replay server stopped, the actor still pauses.
-  const int64_t replay_pid = Counter(json, "replay", "pid");
+  const int64_t replay_pid = CounterOf(json, "replay", "pid");
   ASSERT_GT(replay_pid, 1) << json;
   ASSERT_EQ(::kill(static_cast<pid_t>(replay_pid), SIGSTOP), 0);
   // What was in flight drains, then the actor stands still (two reads 1.5 s apart agree).
-  int64_t steps_then = -1, steps_now = Counter(LiveStatus(), "actor", "env_steps");
+  int64_t steps_then = -1, steps_now = CounterOf(LiveStatus(), "actor", "env_steps");
   const auto stand_still_by = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   while (steps_now != steps_then && std::chrono::steady_clock::now() < stand_still_by) {
     steps_then = steps_now;
     std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-    steps_now = Counter(LiveStatus(), "actor", "env_steps");
+    steps_now = CounterOf(LiveStatus(), "actor", "env_steps");
   }
   ::kill(static_cast<pid_t>(replay_pid), SIGCONT);
   EXPECT_GT(steps_then, 0);
   EXPECT_EQ(steps_now, steps_then) << "the actor kept stepping with the replay server stopped";
   EXPECT_NE(Screen().find("actor:0"), std::string::npos);
 
-  const int64_t actor_pid = Counter(json, "actor", "pid");
+  const int64_t actor_pid = CounterOf(json, "actor", "pid");
   ASSERT_GT(actor_pid, 1) << json;
   const auto killed = std::chrono::steady_clock::now();
   ASSERT_EQ(::kill(static_cast<pid_t>(actor_pid), SIGKILL), 0);

@@ -16,7 +16,9 @@
 namespace mtq::testing {
 namespace {
 
-int64_t Pid(const std::string& json, const std::string& role) { return Counter(json, role, "pid"); }
+int64_t Pid(const std::string& json, const std::string& role) {
+  return CounterOf(json, role, "pid");
+}
 
 class PipelineTest : public ClusterTest {
  protected:
@@ -39,15 +41,15 @@ TEST_F(PipelineTest, UpTrainsPublishesResumesAndDownLeavesNothing) {
                Counter(j, "discriminator", "updates") > 0;
       },
       90);
-  ASSERT_GE(Counter(json, "learner", "update_step"), 150) << json;
-  EXPECT_GT(Counter(json, "replay", "online_size"), 200) << json;
-  EXPECT_GE(Counter(json, "actor", "policy_version"), 5) << json;
-  EXPECT_GT(Counter(json, "discriminator", "updates"), 0) << json;
+  ASSERT_GE(CounterOf(json, "learner", "update_step"), 150) << json;
+  EXPECT_GT(CounterOf(json, "replay", "online_size"), 200) << json;
+  EXPECT_GE(CounterOf(json, "actor", "policy_version"), 5) << json;
+  EXPECT_GT(CounterOf(json, "discriminator", "updates"), 0) << json;
   // discriminator.max_updates_per_s holds it back (unpaced, it made ~25 times the learner's
   // updates in the fuzz test).
   const double up_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_up).count();
-  EXPECT_LE(Counter(json, "discriminator", "updates"), kDiscriminatorUpdatesPerS * up_s + 10)
+  EXPECT_LE(CounterOf(json, "discriminator", "updates"), kDiscriminatorUpdatesPerS * up_s + 10)
       << json;
   for (const char* role : {"replay", "learner", "actor", "discriminator"}) {
     EXPECT_GT(Pid(json, role), 0) << role << " missing in " << json;
@@ -59,7 +61,7 @@ TEST_F(PipelineTest, UpTrainsPublishesResumesAndDownLeavesNothing) {
 
   // kill -9 the learner, restart it: it resumes from its newest checkpoint and
   // the policy version keeps increasing.
-  const int64_t version_before = Counter(json, "learner", "policy_version");
+  const int64_t version_before = CounterOf(json, "learner", "policy_version");
   ASSERT_GT(Pid(json, "learner"), 1) << json;
   ASSERT_EQ(::kill(static_cast<pid_t>(Pid(json, "learner")), SIGKILL), 0);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
@@ -71,9 +73,9 @@ TEST_F(PipelineTest, UpTrainsPublishesResumesAndDownLeavesNothing) {
                Counter(j, "learner", "policy_version") > version_before;
       },
       60);
-  EXPECT_GE(Counter(json, "learner", "resumed_from"), 100) << json;
-  EXPECT_GT(Counter(json, "learner", "policy_version"), version_before) << json;
-  EXPECT_GE(Counter(json, "learner", "update_step"), Counter(json, "learner", "resumed_from"))
+  EXPECT_GE(CounterOf(json, "learner", "resumed_from"), 100) << json;
+  EXPECT_GT(CounterOf(json, "learner", "policy_version"), version_before) << json;
+  EXPECT_GE(CounterOf(json, "learner", "update_step"), CounterOf(json, "learner", "resumed_from"))
       << json;
 
   std::vector<pid_t> pids;

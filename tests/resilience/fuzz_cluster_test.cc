@@ -70,7 +70,7 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
                Counter(j, "discriminator", "updates") > 0;
       },
       60);
-  ASSERT_GE(Counter(json, "actor", "policy_version"), 3) << json;
+  ASSERT_GE(CounterOf(json, "actor", "policy_version"), 3) << json;
   const std::string before = json;
 
   ::setenv("MTQ_ROOT", kRoot.c_str(), 1);
@@ -302,20 +302,15 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
   // Replay: transitions are KEEP_ALL, so every malformed batch reached it;
   // requests and control are KEEP_LAST 64/32 with a fast listener.
   const int64_t replay_expect = static_cast<int64_t>(sent_t + sent_req + 2 * kRounds + kRounds);
-  auto replay_drops = [](const std::string& j) {
-    return SumOf(j, "replay", "dropped") + SumOf(j, "replay", "store_dropped");
-  };
-  const int64_t replay0 = replay_drops(before);
-  auto learner_drops_in = [&](const std::string& j) {
-    return SumOf(j, "learner", "dropped") - SumOf(before, "learner", "dropped");
-  };
+  // The drop counts before the fuzz (failing form: they must be there), and
+  // the lenient sums of the wait below (a status not in yet is "not yet");
+  // the checks after it read the failing form again.
+  const int64_t replay0 =
+      TotalOf(before, "replay", "dropped") + TotalOf(before, "replay", "store_dropped");
+  const int64_t learner0 = TotalOf(before, "learner", "dropped");
   // The discriminator's two clients split the request ids: the fuzz ids reach its first (prior).
-  auto disc_drops_in = [&](const std::string& j) {
-    return SumOf(j, "discriminator", "dropped_prior") +
-           SumOf(j, "discriminator", "dropped_online") -
-           SumOf(before, "discriminator", "dropped_prior") -
-           SumOf(before, "discriminator", "dropped_online");
-  };
+  const int64_t disc0 = TotalOf(before, "discriminator", "dropped_prior") +
+                        TotalOf(before, "discriminator", "dropped_online");
   const int64_t reply_expect = static_cast<int64_t>(per_round_rep_each * kRounds);
   const int64_t reply_floor = reply_expect * 3 / 4;
   // Each process publishes its counters every 500 ms, a busy one later: wait
@@ -323,60 +318,75 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
   // were sent well inside one status period), not just the replay server's.
   json = WaitFor(
       [&](const std::string& j) {
-        return replay_drops(j) - replay0 >= replay_expect && learner_drops_in(j) >= reply_floor &&
-               disc_drops_in(j) >= reply_floor;
+        return SumOf(j, "replay", "dropped") + SumOf(j, "replay", "store_dropped") - replay0 >=
+                   replay_expect &&
+               SumOf(j, "learner", "dropped") - learner0 >= reply_floor &&
+               SumOf(j, "discriminator", "dropped_prior") +
+                       SumOf(j, "discriminator", "dropped_online") - disc0 >=
+                   reply_floor;
       },
       30);
   std::printf("status after the fuzz: %s\n", json.c_str());
-  EXPECT_GE(replay_drops(json) - replay0, replay_expect) << json;
-  EXPECT_GE(SumOf(json, "replay", "store_dropped") - SumOf(before, "replay", "store_dropped"),
+  EXPECT_GE(TotalOf(json, "replay", "dropped") + TotalOf(json, "replay", "store_dropped") - replay0,
+            replay_expect)
+      << json;
+  EXPECT_GE(TotalOf(json, "replay", "store_dropped") - TotalOf(before, "replay", "store_dropped"),
             4 * kRounds * 95 / 100)
       << json;  // dup, out-of-order, non-finite, task: counted per batch
   for (const char* kind :
        {"foreign_run", "wrong_role", "absurd_length", "wrong_dims", "unknown_table", "unknown_task",
         "unknown_command", "non_finite", "duplicates"}) {
-    EXPECT_GT(Counter(json, "replay", kind), 0) << kind << ": " << json;
+    EXPECT_GT(CounterOf(json, "replay", kind), 0) << kind << ": " << json;
   }
   // Actor: weights on a KEEP_LAST 1 reader (paced), control.
-  const int64_t actor_drops = SumOf(json, "actor", "dropped") - SumOf(before, "actor", "dropped");
+  const int64_t actor_drops =
+      TotalOf(json, "actor", "dropped") - TotalOf(before, "actor", "dropped");
   EXPECT_GE(actor_drops, static_cast<int64_t>(sent_w * 9 / 10 + 2 * kRounds * 9 / 10)) << json;
   EXPECT_LE(actor_drops, static_cast<int64_t>(sent_w + 2 * kRounds)) << json;
   for (const char* kind : {"stale_version", "bad_crc", "absurd_length", "wrong_kind", "foreign_run",
                            "unknown_command"}) {
-    EXPECT_GT(Counter(json, "actor", kind), 0) << kind << ": " << json;
+    EXPECT_GT(CounterOf(json, "actor", kind), 0) << kind << ": " << json;
   }
-  EXPECT_GT(Counter(json, "actor", "unparsable") + Counter(json, "actor", "bad_params"), 0) << json;
+  // One of the two, whichever the malformed weights met first: the other
+  // kind is listed only once counted (value_or), the row must be there.
+  EXPECT_FALSE(Row(json, "actor").empty()) << json;
+  EXPECT_GT(FindCounter(json, "actor", "unparsable").value_or(0) +
+                FindCounter(json, "actor", "bad_params").value_or(0),
+            0)
+      << json;
   // Learner and discriminator: replies addressed to them. Replies go to every
   // reply reader (no content filter), so the real traffic of the other
   // requesters passes through each one's KEEP_LAST 64 history too; under load a
   // few rounds are overwritten there before the listener sees them (seen: 85 to
   // 100 % counted). A lost reply is never a crash and never a miscount; each
   // kind must still show up below.
-  const int64_t learner_drops = learner_drops_in(json);
+  const int64_t learner_drops = TotalOf(json, "learner", "dropped") - learner0;
   EXPECT_GE(learner_drops, reply_floor) << json;
   for (const char* kind : {"wrong_dims", "absurd_length", "non_finite", "unknown_task",
                            "unexpected_reply", "foreign_run"}) {
-    EXPECT_GT(Counter(json, "learner", kind), 0) << kind << ": " << json;
+    EXPECT_GT(CounterOf(json, "learner", kind), 0) << kind << ": " << json;
   }
-  const int64_t disc_drops = disc_drops_in(json);
+  const int64_t disc_drops = TotalOf(json, "discriminator", "dropped_prior") +
+                             TotalOf(json, "discriminator", "dropped_online") - disc0;
   EXPECT_GE(disc_drops, reply_floor) << json;
 
   // Everyone is alive and still working: updates continue, real policies still reach the actor.
-  const int64_t steps = Counter(json, "learner", "update_step");
-  const int64_t version = Counter(json, "actor", "policy_version");
+  const int64_t steps = CounterOf(json, "learner", "update_step");
+  const int64_t version = CounterOf(json, "actor", "policy_version");
   json = WaitFor(
       [&](const std::string& j) {
         return Counter(j, "learner", "update_step") > steps + 20 &&
                Counter(j, "actor", "policy_version") > version;
       },
       30);
-  EXPECT_GT(Counter(json, "learner", "update_step"), steps + 20) << json;
-  EXPECT_GT(Counter(json, "actor", "policy_version"), version) << json;
-  EXPECT_LT(Counter(json, "actor", "policy_version"), 1 << 30) << "a hostile version was accepted";
+  EXPECT_GT(CounterOf(json, "learner", "update_step"), steps + 20) << json;
+  EXPECT_GT(CounterOf(json, "actor", "policy_version"), version) << json;
+  EXPECT_LT(CounterOf(json, "actor", "policy_version"), 1 << 30)
+      << "a hostile version was accepted";
   // And the launcher lists each as alive.
   const std::string listed = Status();
   for (const char* role : {"replay", "learner", "actor", "discriminator"}) {
-    EXPECT_TRUE(ProcessRunning(Counter(json, role, "pid"))) << role << " died: " << json;
+    EXPECT_TRUE(ProcessRunning(CounterOf(json, role, "pid"))) << role << " died: " << json;
     EXPECT_NE(Row(listed, role).find("\"alive\": true"), std::string::npos)
         << role << ": " << listed;
   }

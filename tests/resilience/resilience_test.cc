@@ -82,10 +82,10 @@ TEST_F(ResilienceTest, ReplayKilledMidRunLosesAndDuplicatesNothing) {
   Up();
   std::string json =
       WaitFor([](const std::string& j) { return Counter(j, "replay", "inserts") >= 2000; }, 30);
-  ASSERT_GE(Counter(json, "replay", "inserts"), 2000) << json;
-  ASSERT_LT(Counter(json, "actor", "transitions_sent"), kSteps)
+  ASSERT_GE(CounterOf(json, "replay", "inserts"), 2000) << json;
+  ASSERT_LT(CounterOf(json, "actor", "transitions_sent"), kSteps)
       << "actor finished before the kill: " << json;
-  ASSERT_NO_FATAL_FAILURE(KillNow(Counter(json, "replay", "pid")));
+  ASSERT_NO_FATAL_FAILURE(KillNow(CounterOf(json, "replay", "pid")));
   const auto [rc, out] = Mtq("restart replay");
   ASSERT_EQ(rc, 0) << out;
 
@@ -97,15 +97,15 @@ TEST_F(ResilienceTest, ReplayKilledMidRunLosesAndDuplicatesNothing) {
       << ReadFile(run_dir_ + "/logs/actor-0.log") << "\nreplay log:\n"
       << ReadFile(run_dir_ + "/logs/replay-0.log");
   // No eval episodes: every step is a sent transition.
-  ASSERT_EQ(Counter(json, "actor", "transitions_sent"), kSteps) << json;
+  ASSERT_EQ(CounterOf(json, "actor", "transitions_sent"), kSteps) << json;
 
   json = WaitFor(
       [](const std::string& j) {
         return Counter(j, "replay", "inserts") + Counter(j, "replay", "recovered") >= kSteps;
       },
       30);
-  const int64_t inserts = Counter(json, "replay", "inserts");
-  const int64_t recovered = Counter(json, "replay", "recovered");
+  const int64_t inserts = CounterOf(json, "replay", "inserts");
+  const int64_t recovered = CounterOf(json, "replay", "recovered");
   EXPECT_GT(recovered, 0) << "nothing came back from the WAL: " << json;
   EXPECT_GT(inserts, 0) << "the actor was done before the kill: " << json;
   // Exact: what the killed server had not yet logged (its reader queue and
@@ -119,18 +119,18 @@ TEST_F(ResilienceTest, ReplayKilledMidRunLosesAndDuplicatesNothing) {
               static_cast<long long>(kSteps - inserts - recovered), kSteps,
               static_cast<long long>(bound));
   // Never stored twice: the table holds exactly the unique transitions.
-  EXPECT_EQ(Counter(json, "replay", "online_size"), inserts + recovered)
+  EXPECT_EQ(CounterOf(json, "replay", "online_size"), inserts + recovered)
       << "stored twice: " << json;
-  EXPECT_EQ(SumOf(json, "replay", "dropped"), 0) << json;
+  EXPECT_EQ(TotalOf(json, "replay", "dropped"), 0) << json;
   // The ledger agrees: every seq of the actor's incarnation accepted once
   // (the WAL's records and those resent after the kill), none never received.
-  EXPECT_EQ(Counter(json, "replay", "accepted"), kSteps) << json;
-  EXPECT_EQ(Counter(json, "replay", "gaps"), 0) << json;
+  EXPECT_EQ(CounterOf(json, "replay", "accepted"), kSteps) << json;
+  EXPECT_EQ(CounterOf(json, "replay", "gaps"), 0) << json;
   std::printf(
       "replay kill: recovered %lld from the WAL, %lld inserted after restart, %lld resent "
       "duplicates dropped\n",
       static_cast<long long>(recovered), static_cast<long long>(inserts),
-      static_cast<long long>(Counter(json, "replay", "duplicates")));
+      static_cast<long long>(CounterOf(json, "replay", "duplicates")));
 }
 
 // actor.durable_log: kill -9 an actor while flow control holds its batches,
@@ -153,13 +153,13 @@ TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
   Up();
   std::string json =
       WaitFor([](const std::string& j) { return Counter(j, "replay", "inserts") >= 1000; }, 60);
-  ASSERT_GE(Counter(json, "replay", "inserts"), 1000) << json;
+  ASSERT_GE(CounterOf(json, "replay", "inserts"), 1000) << json;
   // Batches in flight (in the DDS histories, not yet stored): what a kill
   // without the log loses.
-  ASSERT_GT(Counter(json, "actor", "transitions_sent"), Counter(json, "replay", "inserts"))
+  ASSERT_GT(CounterOf(json, "actor", "transitions_sent"), CounterOf(json, "replay", "inserts"))
       << "nothing in flight at the kill: " << json;
-  ASSERT_NO_FATAL_FAILURE(KillNow(Counter(json, "actor", "pid")));
-  const int64_t stored_at_restart = Counter(LiveStatus(), "replay", "inserts");
+  ASSERT_NO_FATAL_FAILURE(KillNow(CounterOf(json, "actor", "pid")));
+  const int64_t stored_at_restart = CounterOf(LiveStatus(), "replay", "inserts");
   // The restart is a second leg with a larger budget, as a user extends a
   // run: the first run has often taken all its steps by the kill (its
   // batches wait on flow control), and the second must still have some.
@@ -218,24 +218,24 @@ TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
         return Counter(j, "replay", "inserts") >= logged + second_run_sent;
       },
       60);
-  const int64_t inserts = Counter(json, "replay", "inserts");
+  const int64_t inserts = CounterOf(json, "replay", "inserts");
   // Exact: everything the first run logged (received before the kill or
   // resent from the log after it) and the second run's steps, nothing twice.
   EXPECT_EQ(inserts, logged + second_run_sent) << json;
-  EXPECT_EQ(Counter(json, "replay", "online_size"), inserts) << json;
-  EXPECT_EQ(Counter(json, "replay", "recovered"), 0) << json;
-  EXPECT_EQ(SumOf(json, "replay", "dropped"), 0) << json;
+  EXPECT_EQ(CounterOf(json, "replay", "online_size"), inserts) << json;
+  EXPECT_EQ(CounterOf(json, "replay", "recovered"), 0) << json;
+  EXPECT_EQ(TotalOf(json, "replay", "dropped"), 0) << json;
   std::printf(
       "actor kill: the first run logged %lld transitions, %lld stored at the restart; "
       "the second took the %lld steps left of %d; %lld resent duplicates dropped; 0 lost\n",
       static_cast<long long>(logged), static_cast<long long>(stored_at_restart),
       static_cast<long long>(second_run_sent), kTotalSteps,
-      static_cast<long long>(Counter(json, "replay", "duplicates")));
+      static_cast<long long>(CounterOf(json, "replay", "duplicates")));
 
   // A third leg with the budget unchanged has nothing left: it takes no
   // step, and resends its log at start (duplicates, which the server drops)
   // though it has no new batch to send them with.
-  const int64_t duplicates = Counter(json, "replay", "duplicates");
+  const int64_t duplicates = CounterOf(json, "replay", "duplicates");
   std::tie(rc, out) = Mtq("restart actor:0");
   ASSERT_EQ(rc, 0) << out;
   const auto last_stop = WaitForLogLine(log, stop_re, 60, /*occurrence=*/2);
@@ -246,8 +246,8 @@ TEST_F(ResilienceTest, ActorKilledMidRunLosesNothingItHadLogged) {
   EXPECT_EQ(last_sent, "0") << ReadFile(log);
   json = WaitFor(
       [&](const std::string& j) { return Counter(j, "replay", "duplicates") > duplicates; }, 30);
-  EXPECT_GT(Counter(json, "replay", "duplicates"), duplicates) << "the third leg resent nothing";
-  EXPECT_EQ(Counter(json, "replay", "inserts"), inserts) << json;
+  EXPECT_GT(CounterOf(json, "replay", "duplicates"), duplicates) << "the third leg resent nothing";
+  EXPECT_EQ(CounterOf(json, "replay", "inserts"), inserts) << json;
 }
 
 // The learner publishes once, at its start, and never again while it trains:
@@ -275,8 +275,8 @@ actor { eval_every_episodes: 0 transitions_per_message: )" +
   Up();
   std::string json =
       WaitFor([](const std::string& j) { return Counter(j, "actor", "write_waits") >= 3; }, 60);
-  ASSERT_GE(Counter(json, "actor", "write_waits"), 3) << "the actor was never held: " << json;
-  const int64_t pid = Counter(json, "actor", "pid");
+  ASSERT_GE(CounterOf(json, "actor", "write_waits"), 3) << "the actor was never held: " << json;
+  const int64_t pid = CounterOf(json, "actor", "pid");
   ASSERT_GT(pid, 1) << json;
   ASSERT_EQ(::kill(static_cast<pid_t>(pid), SIGTERM), 0);
   for (int i = 0; i < 3000 && ProcessRunning(pid); ++i)
@@ -320,7 +320,7 @@ actor { transitions_per_message: 20 eval_every_episodes: 0 }
   Up();
   std::string json =
       WaitFor([](const std::string& j) { return Counter(j, "actor", "write_waits") >= 2; }, 60);
-  ASSERT_GE(Counter(json, "actor", "write_waits"), 2) << json;
+  ASSERT_GE(CounterOf(json, "actor", "write_waits"), 2) << json;
   config::DdsConfig dcfg;
   dcfg.set_domain_id(static_cast<uint32_t>(domain_));
   dcfg.set_profiles_file(kRoot + "/deploy/dds_profiles.xml");
@@ -331,14 +331,14 @@ actor { transitions_per_message: 20 eval_every_episodes: 0 }
       [](wire::TransitionBatch&, const dds::fdds::SampleInfo&) {});
   ASSERT_TRUE(monitor.WaitForMatch(1, std::chrono::seconds(10)));
 
-  ASSERT_NO_FATAL_FAILURE(KillNow(Counter(json, "replay", "pid")));
+  ASSERT_NO_FATAL_FAILURE(KillNow(CounterOf(json, "replay", "pid")));
   const auto waiting = [](const std::string& j) { return InState(j, "actor", "waiting"); };
   json = WaitFor(waiting, 30);
   EXPECT_TRUE(waiting(json)) << "the actor acts on for the monitor alone: " << json;
   // Paused: its step count stands still while the server is gone.
-  const int64_t steps = Counter(json, "actor", "env_steps");
+  const int64_t steps = CounterOf(json, "actor", "env_steps");
   std::this_thread::sleep_for(std::chrono::seconds(2));
-  EXPECT_LE(Counter(LiveStatus(), "actor", "env_steps"), steps + 50);
+  EXPECT_LE(CounterOf(LiveStatus(), "actor", "env_steps"), steps + 50);
 
   auto [rc, out] = Mtq("restart replay");
   ASSERT_EQ(rc, 0) << out;
@@ -350,7 +350,7 @@ actor { transitions_per_message: 20 eval_every_episodes: 0 }
       },
       60);
   EXPECT_FALSE(waiting(json)) << "the actor did not resume: " << json;
-  EXPECT_GT(Counter(json, "actor", "batches_resent"), 0) << json;
+  EXPECT_GT(CounterOf(json, "actor", "batches_resent"), 0) << json;
 }
 
 TEST_F(ResilienceTest, SecondActorGetsTheCurrentPolicyAtOnce) {
@@ -365,8 +365,8 @@ TEST_F(ResilienceTest, SecondActorGetsTheCurrentPolicyAtOnce) {
   Up();
   std::string json =
       WaitFor([](const std::string& j) { return Counter(j, "learner", "update_step") >= 100; }, 60);
-  ASSERT_GE(Counter(json, "learner", "update_step"), 100) << json;
-  const int64_t version = Counter(json, "learner", "policy_version");
+  ASSERT_GE(CounterOf(json, "learner", "update_step"), 100) << json;
+  const int64_t version = CounterOf(json, "learner", "policy_version");
   ASSERT_GE(version, 1) << json;
 
   // Actor 1 is not in the layout: started by hand, as on another host.
@@ -382,29 +382,29 @@ TEST_F(ResilienceTest, SecondActorGetsTheCurrentPolicyAtOnce) {
       30);
   ASSERT_FALSE(m.empty()) << "no policy reached the late actor: " << ReadFile(log);
   EXPECT_EQ(std::stoll(m[3]), version) << "not the learner's one published policy";
-  EXPECT_EQ(Counter(LiveStatus(), "learner", "policy_version"), version)
+  EXPECT_EQ(CounterOf(LiveStatus(), "learner", "policy_version"), version)
       << "the learner published again: the test no longer isolates durability";
   const double latency = LogTime(m[2].str() + "]") - LogTime(m[1].str() + "]");
   std::printf("second actor: policy version %s %.3f s after its start\n", m[3].str().c_str(),
               latency);
 
   // The cluster carries on with it, and after it leaves.
-  const int64_t steps = Counter(LiveStatus(), "learner", "update_step");
+  const int64_t steps = CounterOf(LiveStatus(), "learner", "update_step");
   json = WaitFor(
       [&](const std::string& j) {
         return Counter(j, "learner", "update_step") > steps + 50 &&
                Counter(j, "replay", "actors") >= 2;
       },
       30);
-  EXPECT_GE(Counter(json, "replay", "actors"), 2) << json;
+  EXPECT_GE(CounterOf(json, "replay", "actors"), 2) << json;
   actor.Signal(SIGTERM);
   EXPECT_EQ(actor.Wait(std::chrono::seconds(15)), 0);
-  const int64_t steps2 = Counter(LiveStatus(), "learner", "update_step");
+  const int64_t steps2 = CounterOf(LiveStatus(), "learner", "update_step");
   json = WaitFor(
       [&](const std::string& j) { return Counter(j, "learner", "update_step") > steps2 + 50; }, 30);
-  EXPECT_GT(Counter(json, "learner", "update_step"), steps2 + 50) << json;
+  EXPECT_GT(CounterOf(json, "learner", "update_step"), steps2 + 50) << json;
   for (const char* role : {"replay", "learner", "actor"})
-    EXPECT_TRUE(ProcessRunning(Counter(json, role, "pid"))) << role;
+    EXPECT_TRUE(ProcessRunning(CounterOf(json, role, "pid"))) << role;
 }
 
 // Two launchers with --host, as on two machines (here one machine, two run
@@ -431,7 +431,7 @@ learner { publish_every_updates: 50 checkpoint_every_updates: 100 prefetch_batch
   const auto done = [](const std::string& j) { return InState(j, "learner", "done"); };
   std::string json = WaitFor(done, 60);
   ASSERT_TRUE(done(json)) << json;
-  EXPECT_EQ(Counter(json, "learner", "update_step"), kMaxUpdates) << json;
+  EXPECT_EQ(CounterOf(json, "learner", "update_step"), kMaxUpdates) << json;
   auto [rc, out] = Mtq("restart learner");
   ASSERT_EQ(rc, 0) << out;
   // The new process resumed at 300 and is done at once, without an update.
@@ -440,7 +440,7 @@ learner { publish_every_updates: 50 checkpoint_every_updates: 100 prefetch_batch
   };
   json = WaitFor(resumed_done, 30);
   ASSERT_TRUE(resumed_done(json)) << json << "\n" << ReadFile(run_dir_ + "/logs/learner-0.log");
-  EXPECT_EQ(Counter(json, "learner", "update_step"), kMaxUpdates) << json;
+  EXPECT_EQ(CounterOf(json, "learner", "update_step"), kMaxUpdates) << json;
   std::tie(rc, out) = Mtq("down");
   ASSERT_EQ(rc, 0) << out;
   const std::string newest = "ckpt-" + std::string(9, '0') + std::to_string(kMaxUpdates) + ".bin";
@@ -493,15 +493,15 @@ TEST_F(ResilienceTest, LaunchersOnTwoHostsFormOneCluster) {
         return Counter(j, "replay", "actors") >= 2 && Counter(j, "learner", "update_step") >= 50;
       },
       60, [this] { return Status(); });
-  EXPECT_GE(Counter(json, "replay", "actors"), 2) << json;
-  EXPECT_GE(Counter(json, "learner", "update_step"), 50) << json;
+  EXPECT_GE(CounterOf(json, "replay", "actors"), 2) << json;
+  EXPECT_GE(CounterOf(json, "learner", "update_step"), 50) << json;
   // Every host's processes, read over DDS: the edge's actors too, alive.
   EXPECT_NE(Row(json, "actor", 0), "") << "the hub launcher misses the edge's actors: " << json;
   // The edge's status lists its actors, which act on the hub learner's policy.
   const std::string edge_json = on_edge("status --json --wait-ms 3000").second;
   for (int id : {0, 1}) {
-    EXPECT_GT(Counter(edge_json, "actor", "transitions_sent", id), 0) << edge_json;
-    EXPECT_GE(Counter(edge_json, "actor", "policy_version", id), 2) << edge_json;
+    EXPECT_GT(CounterOf(edge_json, "actor", "transitions_sent", id), 0) << edge_json;
+    EXPECT_GE(CounterOf(edge_json, "actor", "policy_version", id), 2) << edge_json;
   }
   EXPECT_NE(Row(edge_json, "replay"), "") << "the edge misses the hub's replay: " << edge_json;
   std::tie(rc, out) = on_edge("down");
@@ -520,7 +520,7 @@ struct BadConfig {
 class ConfigErrorTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("mtq_res_cfg_" + std::to_string(::getpid()));
+    dir_ = fs::temp_directory_path() / ("mtq_res_cfg_" + RunTag());
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -645,7 +645,7 @@ TEST_F(ResilienceTest, ExportPriorFromTheWireWritesOnlyInsideTheRunFolder) {
   EXPECT_TRUE(fs::is_empty(outside)) << "a file was written outside the run folder";
   json = WaitFor([](const std::string& j) { return Counter(j, "replay", "path_outside_run") >= 3; },
                  10);
-  EXPECT_EQ(Counter(json, "replay", "path_outside_run"), 3) << json;
+  EXPECT_EQ(CounterOf(json, "replay", "path_outside_run"), 3) << json;
   EXPECT_NE(ReadFile(run_dir_ + "/logs/replay-0.log").find("refused: '..' in the path"),
             std::string::npos);
 }

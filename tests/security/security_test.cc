@@ -33,9 +33,17 @@ void WriteUntilTaken(Writer& writer, Sample& sample) {
   }
 }
 
-// What the replay server counted and dropped (its reader's and its store's).
+// What the replay server counted and dropped (its reader's and its store's),
+// lenient, for WaitFor predicates: below 0 while a count is missing.
 int64_t ReplayDrops(const std::string& json) {
   return SumOf(json, "replay", "dropped") + SumOf(json, "replay", "store_dropped");
+}
+
+// The same for the checks: a missing count is a failure at the caller's line.
+int64_t ReplayDropsOf(const std::string& json, const char* file = __builtin_FILE(),
+                      int line = __builtin_LINE()) {
+  return TotalOf(json, "replay", "dropped", 0, file, line) +
+         TotalOf(json, "replay", "store_dropped", 0, file, line);
 }
 
 // n plausible transitions of task 0 from `first_seq` on.
@@ -57,7 +65,7 @@ class SecurityTest : public ClusterTest {
   // which WriteConfig clears).
   std::string SecurityDir(const std::string& name) {
     const fs::path d = fs::temp_directory_path() /
-                       ("mtq_sec_" + std::to_string(::getpid()) + "_" + name + "_" +
+                       ("mtq_sec_" + RunTag() + "_" + name + "_" +
                         ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(d);
     made_.push_back(d);
@@ -138,13 +146,14 @@ TEST_F(SecurityTest, ASecuredClusterTrainsAndTheToolsSeeIt) {
                Counter(j, "discriminator", "updates") > 0;
       },
       90);
-  EXPECT_GE(Counter(json, "actor", "policy_version"), 3) << json;
-  EXPECT_GT(Counter(json, "replay", "inserts"), 0) << json;
-  EXPECT_GT(Counter(json, "discriminator", "updates"), 0) << json;
-  const int64_t version = Counter(json, "actor", "policy_version");
+  EXPECT_GE(CounterOf(json, "actor", "policy_version"), 3) << json;
+  EXPECT_GT(CounterOf(json, "replay", "inserts"), 0) << json;
+  EXPECT_GT(CounterOf(json, "discriminator", "updates"), 0) << json;
+  const int64_t version = CounterOf(json, "actor", "policy_version");
   json = WaitFor(
       [&](const std::string& j) { return Counter(j, "actor", "policy_version") > version; }, 30);
-  EXPECT_GT(Counter(json, "actor", "policy_version"), version) << "policy versions stopped rising";
+  EXPECT_GT(CounterOf(json, "actor", "policy_version"), version)
+      << "policy versions stopped rising";
 
   // The launcher's tools join with the monitor identity.
   const std::string status = Status();
@@ -198,8 +207,8 @@ TEST_F(SecurityTest, StrangersSeeNothingAndStoreNothingAnAuthenticatedActorIsSti
         return Counter(j, "actor", "policy_version") >= 2 && Counter(j, "replay", "inserts") > 0;
       },
       90);
-  ASSERT_GE(Counter(json, "actor", "policy_version"), 2) << json;
-  ASSERT_EQ(Counter(json, "replay", "actors"), 1) << json;
+  ASSERT_GE(CounterOf(json, "actor", "policy_version"), 2) << json;
+  ASSERT_EQ(CounterOf(json, "replay", "actors"), 1) << json;
 
   // Participants that must not get in: none, then another CA's certificates.
   struct Intruder {
@@ -217,7 +226,7 @@ TEST_F(SecurityTest, StrangersSeeNothingAndStoreNothingAnAuthenticatedActorIsSti
     dds::Reader<wire::WeightsPubSubType> policy(
         p, dds::kPolicyTopic, "policy_reader",
         [&](wire::Weights&, const dds::fdds::SampleInfo&) { ++policies; });
-    const int64_t version = Counter(LiveStatus(), "actor", "policy_version");
+    const int64_t version = CounterOf(LiveStatus(), "actor", "policy_version");
     const dds::Identity me{run_id_, "actor", 901};
     uint64_t seq = 0;
     const auto until = std::chrono::steady_clock::now() + 5s;
@@ -229,13 +238,13 @@ TEST_F(SecurityTest, StrangersSeeNothingAndStoreNothingAnAuthenticatedActorIsSti
     }
     json = WaitFor(
         [&](const std::string& j) { return Counter(j, "actor", "policy_version") > version; }, 20);
-    EXPECT_GT(Counter(json, "actor", "policy_version"), version) << "the cluster stalled";
+    EXPECT_GT(CounterOf(json, "actor", "policy_version"), version) << "the cluster stalled";
     EXPECT_EQ(transitions.matched(), 0) << "a replay server matched the intruder's writer";
     EXPECT_EQ(policy.matched(), 0);
     EXPECT_EQ(policies.load(), 0) << "the intruder read policy weights";
-    EXPECT_EQ(Counter(json, "replay", "actors"), 1)
+    EXPECT_EQ(CounterOf(json, "replay", "actors"), 1)
         << "the intruder's batches were stored: " << json;
-    EXPECT_EQ(ReplayDrops(json), 0) << json;
+    EXPECT_EQ(ReplayDropsOf(json), 0) << json;
   }
 
   // An authenticated actor identity sending malformed batches: they reach the
@@ -264,8 +273,8 @@ TEST_F(SecurityTest, StrangersSeeNothingAndStoreNothingAnAuthenticatedActorIsSti
         return ReplayDrops(j) >= kBad && Counter(j, "replay", "actors") == 2;
       },
       30);
-  EXPECT_EQ(ReplayDrops(json), kBad) << json;
-  EXPECT_EQ(Counter(json, "replay", "actors"), 2) << json;
+  EXPECT_EQ(ReplayDropsOf(json), kBad) << json;
+  EXPECT_EQ(CounterOf(json, "replay", "actors"), 2) << json;
   EXPECT_FALSE(Row(json, "replay").empty()) << "the replay server is gone: " << json;
 }
 
@@ -286,8 +295,8 @@ TEST_F(SecurityTest, PeersDiscoveryWorksWithSecurity) {
         return Counter(j, "heartbeat", "beats", 0) > 0 && Counter(j, "heartbeat", "beats", 1) > 0;
       },
       30, [this] { return Status(); });
-  EXPECT_GT(Counter(json, "heartbeat", "beats", 0), 0) << json;
-  EXPECT_GT(Counter(json, "heartbeat", "beats", 1), 0) << json;
+  EXPECT_GT(CounterOf(json, "heartbeat", "beats", 0), 0) << json;
+  EXPECT_GT(CounterOf(json, "heartbeat", "beats", 1), 0) << json;
 }
 
 TEST_F(SecurityTest, AProcessRefusesFilesThatDoNotVerifyAndNamesTheFile) {

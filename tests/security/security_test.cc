@@ -5,6 +5,7 @@
 // refuses to start with (naming the file).
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <limits>
 #include <random>
@@ -381,6 +382,104 @@ TEST_F(SecurityTest, AProcessRefusesFilesThatDoNotVerifyAndNamesTheFile) {
     EXPECT_EQ(rc, 1) << out;
     EXPECT_NE(out.find(ids + "replay-0/cert.pem: missing"), std::string::npos) << out;
     EXPECT_FALSE(fs::exists(dir_ / "refused" / "replay_wal")) << "the replay server opened its WAL";
+  }
+}
+
+// Each sample is bound to the certificate that wrote it, checked by the
+// receiving process (core/dds_identity.h): actor 0's certificate writing as
+// actor 1 (with a first sequence number near 2^63, which would raise actor
+// 1's dedupe mark over all its later batches), the discriminator asking as the
+// learner, and a heartbeat's status row under another process's name are each
+// dropped and counted, beside the same participant writing as itself, which
+// is stored, answered and listed.
+TEST_F(SecurityTest, EachSampleIsBoundToItsWritersCertificate) {
+  const std::string sec = SecurityDir("bound");
+  WriteConfig("sec-bound", 55, R"(cluster { process { role: "replay" } }
+env { tasks: "reach" }
+sac { num_tasks: 8 batch_size: 32 hidden: 32 }
+replay { min_size_to_sample: 20 flush_interval_ms: 50 }
+)",
+              SecuredDds(sec));
+  ASSERT_EQ(
+      Security("init " + sec + " actor:0 actor:1 discriminator:0 heartbeat:5 --config " + config_)
+          .first,
+      0);
+  security_dir_ = sec;
+  Up();
+  const auto mismatches = [](const std::string& j) {
+    return Counter(j, "replay", "identity_mismatch");  // lenient: -1 while none
+  };
+
+  // Actor 0's certificate: as itself (the control), then as actor 1.
+  dds::Participant actor0(TestDds(sec, "actor-0"));
+  dds::Writer<wire::TransitionBatchPubSubType> transitions(actor0, dds::kTransitionsTopic,
+                                                           "transitions_writer");
+  ASSERT_TRUE(transitions.WaitForMatch(1, 30s));
+  wire::TransitionBatch own = Batch(20, 1000);
+  dds::FillHeader({run_id_, "actor", 0}, 1, 0, &own.header());
+  WriteUntilTaken(transitions, own);
+  std::string json =
+      WaitFor([](const std::string& j) { return Counter(j, "replay", "accepted") >= 20; }, 30);
+  ASSERT_EQ(CounterOf(json, "replay", "accepted"), 20) << json;
+  wire::TransitionBatch forged = Batch(20, (1ull << 63) - 100);
+  dds::FillHeader({run_id_, "actor", 1}, 2, 0, &forged.header());
+  WriteUntilTaken(transitions, forged);
+  json = WaitFor([&](const std::string& j) { return mismatches(j) >= 1; }, 30);
+  EXPECT_EQ(CounterOf(json, "replay", "identity_mismatch"), 1) << json;
+  EXPECT_EQ(CounterOf(json, "replay", "actors"), 1) << "actor 1 was stored: " << json;
+  // Actor 1's own certificate is still heard from the first sequence number on.
+  dds::Participant actor1(TestDds(sec, "actor-1"));
+  dds::Writer<wire::TransitionBatchPubSubType> transitions1(actor1, dds::kTransitionsTopic,
+                                                            "transitions_writer");
+  ASSERT_TRUE(transitions1.WaitForMatch(1, 30s));
+  wire::TransitionBatch real = Batch(20, 1000);
+  dds::FillHeader({run_id_, "actor", 1}, 1, 0, &real.header());
+  WriteUntilTaken(transitions1, real);
+  json = WaitFor([](const std::string& j) { return Counter(j, "replay", "actors") >= 2; }, 30);
+  EXPECT_EQ(CounterOf(json, "replay", "actors"), 2) << json;
+  EXPECT_EQ(CounterOf(json, "replay", "accepted"), 40) << json;
+
+  // The discriminator's certificate: asking as itself is answered, as the learner dropped.
+  dds::Participant disc(TestDds(sec, "discriminator-0"));
+  dds::Writer<wire::SampleRequestPubSubType> requests(disc, dds::kSampleRequestTopic,
+                                                      "sample_request_writer");
+  std::atomic<int> replies{0};
+  dds::Reader<wire::SampleReplyPubSubType> reply_reader(
+      disc, dds::kSampleReplyTopic, "sample_reply_reader",
+      [&](wire::SampleReply&, const dds::fdds::SampleInfo&) { ++replies; });
+  ASSERT_TRUE(requests.WaitForMatch(1, 30s));
+  ASSERT_TRUE(reply_reader.WaitForMatch(1, 30s));
+  const auto ask = [&](const std::string& as, uint64_t id) {
+    wire::SampleRequest r;
+    dds::FillHeader({run_id_, as, 0}, id, 0, &r.header());
+    r.request_id(id);
+    r.batch_size(8);
+    r.table("online");
+    r.task(-1);
+    requests.Write(r);
+  };
+  ask("discriminator", 1);
+  for (int i = 0; i < 100 && replies.load() == 0; ++i) std::this_thread::sleep_for(100ms);
+  ASSERT_EQ(replies.load(), 1) << "control: the discriminator's own request was not answered";
+  ask("learner", 2);
+  json = WaitFor([&](const std::string& j) { return mismatches(j) >= 2; }, 30);
+  EXPECT_EQ(CounterOf(json, "replay", "identity_mismatch"), 2) << json;
+  std::this_thread::sleep_for(1s);
+  EXPECT_EQ(replies.load(), 1) << "the request as the learner was answered";
+
+  // A heartbeat's certificate: its own status row is listed, one as learner:0 is not.
+  dds::Participant beat(TestDds(sec, "heartbeat-5"));
+  {
+    dds::StatusReporter own_row(
+        beat, {run_id_, "heartbeat", 5}, [] { return "{}"; }, std::chrono::milliseconds(100));
+    dds::StatusReporter forged_row(
+        beat, {run_id_, "learner", 0}, [] { return "{}"; }, std::chrono::milliseconds(100));
+    json = WaitFor([](const std::string& j) { return !Row(j, "heartbeat", 5).empty(); }, 30);
+    EXPECT_FALSE(Row(json, "heartbeat", 5).empty()) << "control: " << json;
+    EXPECT_TRUE(Row(json, "learner", 0).empty()) << "a forged status row is listed: " << json;
+    const std::string tool = Status();  // mtq status, through mtq-status
+    EXPECT_FALSE(Row(tool, "heartbeat", 5).empty()) << tool;
+    EXPECT_TRUE(Row(tool, "learner", 0).empty()) << tool;
   }
 }
 

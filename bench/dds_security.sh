@@ -19,7 +19,7 @@ BENCH="$ROOT/$BUILD/bin/mtq-bench"
 SEC="$(mktemp -d /tmp/mtq-bench-security.XXXXXX)"
 OUT="$SEC/results.jsonl"
 trap 'rm -rf "$SEC"' EXIT
-rmdir "$SEC" && MTQ_BIN="$ROOT/$BUILD/bin" "$ROOT/launch/mtq" security init "$SEC" bench:0 replay:0 >/dev/null
+rmdir "$SEC" && MTQ_BIN="$ROOT/$BUILD/bin" "$ROOT/launch/mtq" security init "$SEC" --bench bench:0 replay:0 >/dev/null
 echo "command: bench/dds_security.sh $BUILD $ROUNDS $SECS  (commit $(git -C "$ROOT" rev-parse --short HEAD), CPU: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), $(grep -q avx512f /proc/cpuinfo && echo AVX-512 || echo 'AVX2, no AVX-512'))"
 for r in $(seq "$ROUNDS"); do
   for mode in off on; do

@@ -208,6 +208,10 @@ def parser():
     p.add_argument("identity", nargs="*", metavar="ROLE:ID",
                    help="identities to issue (init: besides the config's, monitor and operator)")
     p.add_argument("--config", help="init: an identity for every process of its cluster layout")
+    p.add_argument("--life", action="store_true",
+                   help="the actors named are single lives' (they may publish mtq/life_transitions)")
+    p.add_argument("--bench", action="store_true",
+                   help="init: a benchmark's own CA (bench identities; no run may use it)")
     p.add_argument("--days", type=int, default=365, help="how long the certificates hold")
     p.add_argument("--not-before", help="issue: start of validity (UTC, YYYY-MM-DD[THH:MM:SS])")
     p.add_argument("--not-after", help="issue: end of validity (UTC)")

@@ -31,7 +31,7 @@ from .processes import run_tool
 # statistics writers (dds.statistics) are the processes' own, readable by monitors.
 STATISTICS = "_fastdds_statistics_*"
 ROLE_TOPICS = {
-    "actor": (["mtq/status", "mtq/transitions", "mtq/life_transitions", "mtq/metrics", STATISTICS],
+    "actor": (["mtq/status", "mtq/transitions", "mtq/metrics", STATISTICS],
               ["mtq/policy", "mtq/control"]),
     "replay": (["mtq/status", "mtq/sample_reply", STATISTICS],
                ["mtq/transitions", "mtq/sample_request", "mtq/control"]),
@@ -43,9 +43,17 @@ ROLE_TOPICS = {
     "monitor": ([], ["mtq/*", STATISTICS]),
     "operator": (["mtq/control"], []),
     # mtq-bench's transport benchmarks only (its own mtq/bench/ topics beside
-    # the real ones): never issue it to a process of a cluster.
+    # the real ones): issued only in a benchmark's own CA (init --bench), which
+    # no run may use (BENCHMARK_CA).
     "bench": (["mtq/*"], ["mtq/*"]),
 }
+# What a single life's actor (mtq-life-actor, actor.single_life) publishes
+# besides an actor's grants: its transitions for the discriminator. Training
+# actors do not get it (`security init --config` of a single life's config,
+# or `security issue --life`).
+LIFE_ACTOR_TOPICS = ["mtq/life_transitions"]
+# The marker of a folder made by `security init DIR --bench`.
+BENCHMARK_CA = "BENCHMARK_CA"
 ORGANIZATION = "mtqwale"
 DOMAINS = (0, 232)  # every domain id a run config may name (dds.domain_id)
 
@@ -171,8 +179,12 @@ def governance_xml():
            other=rule.format(expr="*", prot="false", meta="NONE", data="NONE"))
 
 
-def permissions_xml(name, subject, not_before, not_after):
+def permissions_xml(name, subject, not_before, not_after, life=False):
     publish, subscribe = ROLE_TOPICS[role_of(name)]
+    if life:
+        if role_of(name) != "actor":
+            raise LaunchError("only an actor can be a single life's actor (%s)" % name, 2)
+        publish = publish + LIFE_ACTOR_TOPICS
 
     def topics(tag, names):
         if not names:
@@ -214,9 +226,13 @@ def parse_time(text):
     return t.replace(tzinfo=None)
 
 
-def issue(d, name, days=365, not_before=None, not_after=None):
+def issue(d, name, days=365, not_before=None, not_after=None, life=False):
     """A fresh key, certificate and permissions document for identity `name`
     (replacing any it had: that is how a certificate is rotated)."""
+    if role_of(name) == "bench" and not os.path.exists(os.path.join(d, BENCHMARK_CA)):
+        raise LaunchError("%s may read and write every mtq/ topic: it is issued only in a "
+                          "benchmark's own CA (`launch/mtq security init DIR --bench`), never in "
+                          "a run's (%s)" % (name, d), 2)
     for f in ("identity_ca.key", "permissions_ca.key"):
         if not os.path.exists(os.path.join(d, f)):
             raise LaunchError("%s has no %s: issue where the CAs were made (security init)"
@@ -239,24 +255,27 @@ def issue(d, name, days=365, not_before=None, not_after=None):
     subject = openssl("x509", "-in", cert, "-noout", "-subject", "-nameopt", "RFC2253")
     subject = subject.strip().partition("=")[2].strip()
     xml = os.path.join(tmp, "permissions.xml")
-    write(xml, permissions_xml(name, subject, xml_time(start), xml_time(end)))
+    write(xml, permissions_xml(name, subject, xml_time(start), xml_time(end), life))
     sign(d, xml, os.path.join(tmp, "permissions.p7s"))
     shutil.rmtree(out, ignore_errors=True)
     os.rename(tmp, out)
     return out
 
 
-def init(d, names, days):
+def init(d, names, days, bench=False, life=()):
     if os.path.exists(os.path.join(d, "identity_ca.pem")):
         raise LaunchError("%s already holds a security folder (identity_ca.pem); add identities "
                           "with `security issue`" % d, 2)
     os.makedirs(os.path.join(d, "identities"), exist_ok=True)
+    if bench:
+        write(os.path.join(d, BENCHMARK_CA),
+              "A benchmark's CA (launch/mtq security init --bench): no run may use it.\n")
     make_ca(d, "identity_ca", "mtqwale identity CA", days + 1)
     make_ca(d, "permissions_ca", "mtqwale permissions CA", days + 1)
     write(os.path.join(d, "governance.xml"), governance_xml())
     sign(d, os.path.join(d, "governance.xml"), os.path.join(d, "governance.p7s"))
     for name in names:
-        issue(d, name, days)
+        issue(d, name, days, life=name in life)
 
 
 def listing(d):
@@ -284,6 +303,10 @@ def check_identities(config, procs):
         return
     d = sec.get("dir", "security")
     d = d if os.path.isabs(d) else os.path.join(ROOT, d)
+    if os.path.exists(os.path.join(d, BENCHMARK_CA)):
+        raise LaunchError("%s is a benchmark's CA (its bench identities may read and write every "
+                          "mtq/ topic): a run needs its own (`launch/mtq security init DIR "
+                          "--config ...`); nothing was started" % d, 2)
     names = ["%s-%d" % (q["role"], q["id"]) for q in procs if q["role"] != "discovery"]
     missing = [n for n in names if not os.path.exists(os.path.join(d, "identities", n, "cert.pem"))]
     if missing:
@@ -293,16 +316,32 @@ def check_identities(config, procs):
                              " ".join(n.replace("-", ":") for n in missing)), 2)
 
 
+def single_life_config(config):
+    """True if the config's actors are single lives' (actor.single_life)."""
+    p = run_tool("mtq-config", "--config", config, "json", capture=True)
+    if p.returncode != 0:
+        return False  # read_cluster reports the config's errors
+    return bool(json.loads(p.stdout).get("actor", {}).get("single_life"))
+
+
 def cmd_security(args):
     d = args.dir
     if args.action == "init":
-        names = ["monitor", "operator"]
+        if getattr(args, "bench", False) and args.config:
+            raise LaunchError("security init --bench makes a benchmark's CA, which no run may "
+                              "use: no --config", 2)
+        names = [] if getattr(args, "bench", False) else ["monitor", "operator"]
         if args.config:
             names += ["%s-%d" % (p["role"], p["id"]) for p in read_cluster(args.config)["process"]
                       if p["role"] != "discovery"]
         names += [identity_name(s) for s in args.identity or []]
         names = list(dict.fromkeys(names))
-        init(d, names, args.days)
+        life = set()
+        if args.config and single_life_config(args.config):
+            life = {n for n in names if role_of(n) == "actor"}
+        if getattr(args, "life", False):
+            life |= {identity_name(s) for s in args.identity or [] if s.startswith("actor:")}
+        init(d, names, args.days, bench=getattr(args, "bench", False), life=life)
         print("security: %s: CAs, governance and %d identities (%s)"
               % (d, len(names), ", ".join(names)))
     elif args.action == "issue":
@@ -311,7 +350,8 @@ def cmd_security(args):
         nb = parse_time(args.not_before) if args.not_before else None
         na = parse_time(args.not_after) if args.not_after else None
         for spec in args.identity:
-            print("security: issued %s" % issue(d, identity_name(spec), args.days, nb, na))
+            print("security: issued %s" % issue(d, identity_name(spec), args.days, nb, na,
+                                                life=getattr(args, "life", False)))
     else:
         for name, role, end in listing(d):
             print("%-20s %-14s valid until %s" % (name, role, end))

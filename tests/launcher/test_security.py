@@ -96,3 +96,37 @@ def test_refusals(tmp_path):
     os.remove(os.path.join(d, "identity_ca.key"))
     with pytest.raises(LaunchError, match="identity_ca.key"):
         security.issue(d, "actor-0")
+
+
+def test_a_bench_identity_only_in_a_benchmarks_own_ca(tmp_path, monkeypatch):
+    run = str(tmp_path / "run-sec")
+    security.init(run, ["actor-0"], days=5)
+    with pytest.raises(LaunchError, match="only in a benchmark's own CA"):
+        security.issue(run, "bench-0")
+    assert not os.path.exists(os.path.join(run, "identities", "bench-0"))
+    bench = str(tmp_path / "bench-sec")
+    security.init(bench, ["bench-0", "replay-0"], days=5, bench=True)  # the control
+    assert os.path.exists(os.path.join(bench, "identities", "bench-0", "cert.pem"))
+    assert os.path.exists(os.path.join(bench, security.BENCHMARK_CA))
+    # No run starts on a benchmark's CA; on its own it does (identities present).
+    for d, refused in ((bench, True), (run, False)):
+        cfg = {"dds": {"security": {"enabled": True, "dir": d}}}
+        monkeypatch.setattr(security, "run_tool", lambda *a, **k: subprocess.CompletedProcess(
+            a, 0, stdout=__import__("json").dumps(cfg), stderr=""))
+        procs = [{"role": "actor", "id": 0}] if not refused else [{"role": "replay", "id": 0}]
+        if refused:
+            with pytest.raises(LaunchError, match="is a benchmark's CA"):
+                security.check_identities("run.pbtxt", procs)
+        else:
+            security.check_identities("run.pbtxt", procs)
+
+
+def test_only_a_single_lifes_actor_publishes_life_transitions():
+    subject, nb, na = "CN=actor-0,O=mtqwale", "2026-01-01T00:00:00", "2027-01-01T00:00:00"
+    training = grants(security.permissions_xml("actor-0", subject, nb, na), "publish")
+    life = grants(security.permissions_xml("actor-0", subject, nb, na, life=True), "publish")
+    assert "mtq/life_transitions" not in training
+    assert life == training | {"mtq/life_transitions"}
+    assert "mtq/life_transitions" in security.ROLE_TOPICS["discriminator"][1]
+    with pytest.raises(LaunchError, match="only an actor"):
+        security.permissions_xml("replay-0", "CN=replay-0,O=mtqwale", nb, na, life=True)

@@ -212,14 +212,24 @@ TEST_F(SecurityTest, StrangersSeeNothingAndStoreNothingAnAuthenticatedActorIsSti
   ASSERT_EQ(CounterOf(json, "replay", "actors"), 1) << json;
 
   // Participants that must not get in: none, then another CA's certificates.
+  // Each beside its positive control in the same window: a reader of its own
+  // kind (no certificates; the other CA's monitor) on the same domain, which
+  // its writer matches and whose batches it hears.
   struct Intruder {
     const char* what;
     config::DdsConfig dds;
+    config::DdsConfig peer;
   };
-  const Intruder intruders[] = {{"no certificates", TestDds("", "")},
-                                {"another CA", TestDds(other, "actor-901")}};
+  const Intruder intruders[] = {
+      {"no certificates", TestDds("", ""), TestDds("", "")},
+      {"another CA", TestDds(other, "actor-901"), TestDds(other, "monitor")}};
   for (const Intruder& in : intruders) {
     SCOPED_TRACE(in.what);
+    dds::Participant peer(in.peer);
+    std::atomic<int> heard{0};
+    dds::Reader<wire::TransitionBatchPubSubType> control(
+        peer, dds::kTransitionsTopic, "transitions_reader",
+        [&](wire::TransitionBatch&, const dds::fdds::SampleInfo&) { ++heard; });
     dds::Participant p(in.dds);
     dds::Writer<wire::TransitionBatchPubSubType> transitions(p, dds::kTransitionsTopic,
                                                              "transitions_writer");
@@ -240,7 +250,9 @@ TEST_F(SecurityTest, StrangersSeeNothingAndStoreNothingAnAuthenticatedActorIsSti
     json = WaitFor(
         [&](const std::string& j) { return Counter(j, "actor", "policy_version") > version; }, 20);
     EXPECT_GT(CounterOf(json, "actor", "policy_version"), version) << "the cluster stalled";
-    EXPECT_EQ(transitions.matched(), 0) << "a replay server matched the intruder's writer";
+    EXPECT_GT(heard.load(), 0) << "control: the intruder's batches reached not even its own kind";
+    EXPECT_EQ(transitions.matched(), 1)
+        << "the intruder's writer matched more than its control: a replay server";
     EXPECT_EQ(policy.matched(), 0);
     EXPECT_EQ(policies.load(), 0) << "the intruder read policy weights";
     EXPECT_EQ(CounterOf(json, "replay", "actors"), 1)

@@ -188,6 +188,9 @@ TEST_F(HostsTest, WithoutMulticastSimpleDiscoveryFindsNoOne) {
   EXPECT_FALSE(Row(on_a, "replay").empty()) << on_a;
   EXPECT_TRUE(Row(on_a, "actor", 0).empty()) << "host b's actor was discovered: " << on_a;
   EXPECT_EQ(CounterOf(on_a, "replay", "actors"), 0) << on_a;
+  // The control: host b's actor runs all along, seen from b itself.
+  const std::string on_b = StatusOn("b");
+  EXPECT_FALSE(Row(on_b, "actor", 0).empty()) << "host b's actor is not running: " << on_b;
 }
 
 TEST_F(HostsTest, StaticPeersJoinThemWithoutMulticast) {
@@ -363,8 +366,11 @@ TEST_F(HostsTest, AHostThatDropsOutAndComesBackLosesAndDuplicatesNothing) {
   EXPECT_EQ(CounterOf(json, "replay", "accepted"), 2 * kSteps) << json;
   EXPECT_EQ(CounterOf(json, "replay", "gaps"), 0) << json;
   EXPECT_EQ(CounterOf(json, "replay", "inserts"), 2 * kSteps) << "stored twice: " << json;
+  // b resent its last batches when the replay server came back into view.
+  const int64_t duplicates = CounterOf(json, "replay", "duplicates");
+  EXPECT_GT(duplicates, 0) << "b resent nothing after its link came back: " << json;
   std::printf("link down 10 s: %lld resent transitions dropped as duplicates\n",
-              static_cast<long long>(CounterOf(json, "replay", "duplicates")));
+              static_cast<long long>(duplicates));
 }
 
 // As shipped (dds.discovery.mode HOST, the default) a cluster is reachable

@@ -29,14 +29,31 @@ def grants(xml, tag):
     return set(re.findall(r"<topic>([^<]+)</topic>", m.group(1))) if m else set()
 
 
-@pytest.mark.parametrize("name", ["actor-0", "replay-0", "learner-0", "discriminator-0",
-                                  "heartbeat-2", "monitor", "operator"])
+# What each role may publish and read, written out here (not read from
+# security.ROLE_TOPICS, which makes the documents): docs/security.md's table.
+S = "_fastdds_statistics_*"
+EXPECTED_GRANTS = {
+    "actor-0": ({"mtq/status", "mtq/transitions", "mtq/metrics", S},
+                {"mtq/policy", "mtq/control"}),
+    "replay-0": ({"mtq/status", "mtq/sample_reply", S},
+                 {"mtq/transitions", "mtq/sample_request", "mtq/control"}),
+    "learner-0": ({"mtq/status", "mtq/policy", "mtq/sample_request", S},
+                  {"mtq/sample_reply", "mtq/discriminator"}),
+    "discriminator-0": ({"mtq/status", "mtq/discriminator", "mtq/sample_request", S},
+                        {"mtq/life_transitions", "mtq/sample_reply"}),
+    "heartbeat-2": ({"mtq/status", S}, set()),
+    "monitor": (set(), {"mtq/*", S}),
+    "operator": ({"mtq/control"}, set()),
+}
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED_GRANTS))
 def test_every_role_gets_exactly_its_grants(name):
     xml = security.permissions_xml(name, "CN=%s,O=mtqwale" % name, "2026-01-01T00:00:00",
                                    "2027-01-01T00:00:00")
-    publish, subscribe = security.ROLE_TOPICS[security.role_of(name)]
-    assert grants(xml, "publish") == set(publish)
-    assert grants(xml, "subscribe") == set(subscribe)
+    publish, subscribe = EXPECTED_GRANTS[name]
+    assert grants(xml, "publish") == publish
+    assert grants(xml, "subscribe") == subscribe
     assert "<default>DENY</default>" in xml
     assert "<subject_name>CN=%s,O=mtqwale</subject_name>" % name in xml
 

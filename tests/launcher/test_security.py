@@ -147,3 +147,24 @@ def test_only_a_single_lifes_actor_publishes_life_transitions():
     assert "mtq/life_transitions" in security.ROLE_TOPICS["discriminator"][1]
     with pytest.raises(LaunchError, match="only an actor"):
         security.permissions_xml("replay-0", "CN=replay-0,O=mtqwale", nb, na, life=True)
+
+
+def test_the_governance_protects_what_docs_security_says():
+    import xml.etree.ElementTree as ET
+    root = ET.fromstring(security.governance_xml())
+    rule = root.find("domain_access_rules/domain_rule")
+    text = lambda path: rule.find(path).text.strip()
+    assert text("allow_unauthenticated_participants") == "false"
+    assert text("enable_join_access_control") == "true"
+    assert text("discovery_protection_kind") == "ENCRYPT"
+    assert text("liveliness_protection_kind") == "ENCRYPT"
+    assert text("rtps_protection_kind") == "SIGN"
+    topics = {t.find("topic_expression").text: t for t in rule.findall("topic_access_rules/topic_rule")}
+    # The first rule that matches wins: mtq/ topics before the catch-all.
+    assert list(topics) == ["mtq/*", "*"]
+    mtq = topics["mtq/*"]
+    assert mtq.find("data_protection_kind").text == "ENCRYPT"
+    assert mtq.find("metadata_protection_kind").text == "SIGN"
+    for t in topics.values():
+        assert t.find("enable_read_access_control").text == "true"
+        assert t.find("enable_write_access_control").text == "true"

@@ -37,6 +37,7 @@ TEST_PACKAGES=(
   openssh-server openssh-client
   podman runc uidmap containernetworking-plugins catatonit debootstrap
   slurm-wlm munge systemd chromium
+  tcpdump                                       # the wire capture of the DDS Security test
 )
 build=1 target=programs
 for arg in "$@"; do

@@ -495,5 +495,42 @@ replay { min_size_to_sample: 20 flush_interval_ms: 50 }
   }
 }
 
+// On the wire (loopback UDP), a secured cluster's samples carry no plaintext
+// of theirs: the run id, which every sample header holds, is found in a
+// capture of the same cluster without security (the control) and not in one
+// with it.
+TEST_F(SecurityTest, NoSamplePlaintextOnTheWire) {
+  if (RunCapture("command -v tcpdump >/dev/null").first != 0) {
+    GTEST_SKIP() << "needs tcpdump (launch/setup.sh --tests installs it)";
+  }
+  const std::string sec = SecurityDir("wire");
+  const auto capture = [&](bool secured) {
+    const std::string run_id = std::string("wire-marker-") + (secured ? "sealed" : "open");
+    WriteConfig(run_id, 56,
+                ReplayLearnerActor("samples_per_insert: 1 error_buffer: 2000",
+                                   "transitions_per_message: 20"),
+                (secured ? SecuredDds(sec) : std::string()) +
+                    " participant_profile: \"mtq_participant_udp\"");
+    if (secured) {
+      EXPECT_EQ(Security("init " + sec + " --config " + config_).first, 0);
+      security_dir_ = sec;
+    }
+    Up();
+    const std::string json = WaitFor(
+        [](const std::string& j) { return Counter(j, "actor", "policy_version") >= 2; }, 90);
+    EXPECT_GE(CounterOf(json, "actor", "policy_version"), 2) << json;
+    const std::string pcap = (dir_ / "lo.pcap").string();
+    RunCapture("timeout 5 tcpdump -i lo -U -w " + pcap + " udp 2>/dev/null");
+    const std::string bytes = ReadFile(pcap);
+    EXPECT_GT(bytes.size(), 10000u) << "captured almost nothing on lo";
+    Mtq("down");
+    monitor_.reset();
+    participant_.reset();
+    return bytes.find(run_id) != std::string::npos;
+  };
+  EXPECT_TRUE(capture(false)) << "control: the run id is not in a capture without security";
+  EXPECT_FALSE(capture(true)) << "the run id is on the wire in plaintext with security on";
+}
+
 }  // namespace
 }  // namespace mtq::testing

@@ -199,6 +199,9 @@ def steps_figure(lives, out):
     ax.set_title("Single life under novelty: steps to success")
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7)
+    else:  # nothing to draw: say so, not empty axes
+        ax.text(0.5, 0.5, "no life succeeded within its step limit", ha="center", va="center",
+                transform=ax.transAxes)
     fig.tight_layout()
     save_figure(fig, out, dpi=110)
 

@@ -46,6 +46,8 @@ mtq::config::RunConfig DistributedLifeConfig(const mtq::config::RunConfig& base,
   c.set_seed(base.seed() * 1000003 + seed);
   *c.mutable_dds() = base.dds();
   c.mutable_dds()->clear_participant_id();  // each of the life's processes gets its own
+  // And its own certificate (role-id); the planner's is not theirs.
+  if (c.dds().has_security()) c.mutable_dds()->mutable_security()->clear_identity();
   auto* cluster = c.mutable_cluster();
   for (const char* role : {"replay", "learner", "discriminator", "actor"}) {
     if (!qwale && std::string(role) == "discriminator") continue;

@@ -422,31 +422,32 @@ replay { min_size_to_sample: 20 flush_interval_ms: 50 }
     return Counter(j, "replay", "identity_mismatch");  // lenient: -1 while none
   };
 
+  // A batch of 20 written as actor `as` from `first_seq` on.
+  using TransitionsWriter = dds::Writer<wire::TransitionBatchPubSubType>;
+  const auto write_as = [&](TransitionsWriter& writer, uint32_t as, uint64_t first_seq,
+                            uint64_t header_seq) {
+    wire::TransitionBatch w = Batch(20, first_seq);
+    dds::FillHeader({run_id_, "actor", as}, header_seq, 0, &w.header());
+    WriteUntilTaken(writer, w);
+  };
+
   // Actor 0's certificate: as itself (the control), then as actor 1.
   dds::Participant actor0(TestDds(sec, "actor-0"));
-  dds::Writer<wire::TransitionBatchPubSubType> transitions(actor0, dds::kTransitionsTopic,
-                                                           "transitions_writer");
+  TransitionsWriter transitions(actor0, dds::kTransitionsTopic, "transitions_writer");
   ASSERT_TRUE(transitions.WaitForMatch(1, 30s));
-  wire::TransitionBatch own = Batch(20, 1000);
-  dds::FillHeader({run_id_, "actor", 0}, 1, 0, &own.header());
-  WriteUntilTaken(transitions, own);
+  write_as(transitions, 0, 1000, 1);
   std::string json =
       WaitFor([](const std::string& j) { return Counter(j, "replay", "accepted") >= 20; }, 30);
   ASSERT_EQ(CounterOf(json, "replay", "accepted"), 20) << json;
-  wire::TransitionBatch forged = Batch(20, (1ull << 63) - 100);
-  dds::FillHeader({run_id_, "actor", 1}, 2, 0, &forged.header());
-  WriteUntilTaken(transitions, forged);
+  write_as(transitions, 1, (1ull << 63) - 100, 2);
   json = WaitFor([&](const std::string& j) { return mismatches(j) >= 1; }, 30);
   EXPECT_EQ(CounterOf(json, "replay", "identity_mismatch"), 1) << json;
   EXPECT_EQ(CounterOf(json, "replay", "actors"), 1) << "actor 1 was stored: " << json;
   // Actor 1's own certificate is still heard from the first sequence number on.
   dds::Participant actor1(TestDds(sec, "actor-1"));
-  dds::Writer<wire::TransitionBatchPubSubType> transitions1(actor1, dds::kTransitionsTopic,
-                                                            "transitions_writer");
+  TransitionsWriter transitions1(actor1, dds::kTransitionsTopic, "transitions_writer");
   ASSERT_TRUE(transitions1.WaitForMatch(1, 30s));
-  wire::TransitionBatch real = Batch(20, 1000);
-  dds::FillHeader({run_id_, "actor", 1}, 1, 0, &real.header());
-  WriteUntilTaken(transitions1, real);
+  write_as(transitions1, 1, 1000, 1);
   json = WaitFor([](const std::string& j) { return Counter(j, "replay", "actors") >= 2; }, 30);
   EXPECT_EQ(CounterOf(json, "replay", "actors"), 2) << json;
   EXPECT_EQ(CounterOf(json, "replay", "accepted"), 40) << json;

@@ -58,7 +58,8 @@ LifeActorService::LifeActorService(ProcessContext& ctx)
       transitions_.get(), acting::ActorPublisherOptions(who_, cfg.actor(), ctx.run_dir()),
       acting::PublisherHooks{[this] { return Stopping(); },
                              [this] { return inputs_->policy().version(); },
-                             [this](const char* state) { status_->SetState(state); }});
+                             [this](const char* state) { status_->SetState(state); },
+                             /*while_held=*/nullptr});  // a single life acts in its world only
   if (RoleCount(cfg.cluster(), "discriminator") > 0) {
     life_channel_ = acting::TransitionsChannel(*participant_, dds::kLifeTransitionsTopic);
     publisher_->set_copy(life_channel_.get());

@@ -37,7 +37,7 @@ TEST_PACKAGES=(
   openssh-server openssh-client
   podman runc uidmap containernetworking-plugins catatonit debootstrap
   slurm-wlm munge systemd chromium
-  tcpdump                                       # the wire capture of the DDS Security test
+  tcpdump strace                                # the DDS Security wire capture; the WAL's fdatasync
 )
 build=1 target=programs
 for arg in "$@"; do

@@ -63,7 +63,7 @@ MUTATIONS = [
         old='  if (::fdatasync(fd) != 0) throw IoError("fdatasync", path);',
         new="  // mutation: fdatasync skipped",
         build=["storage_test", "replay_test"],
-        ctest=r"^WalTest\.|^PersistenceTest\.",
+        ctest=r"^WalTest\.|^PersistenceTest\.|^wal_flush_calls_fdatasync$",
         pytest=[],
     ),
     dict(

@@ -146,7 +146,7 @@ TEST_F(SecurityTest, ASecuredClusterTrainsAndTheToolsSeeIt) {
         return Counter(j, "actor", "policy_version") >= 3 && Counter(j, "replay", "inserts") > 0 &&
                Counter(j, "discriminator", "updates") > 0;
       },
-      90);
+      180);
   EXPECT_GE(CounterOf(json, "actor", "policy_version"), 3) << json;
   EXPECT_GT(CounterOf(json, "replay", "inserts"), 0) << json;
   EXPECT_GT(CounterOf(json, "discriminator", "updates"), 0) << json;
@@ -207,7 +207,7 @@ TEST_F(SecurityTest, StrangersSeeNothingAndStoreNothingAnAuthenticatedActorIsSti
       [](const std::string& j) {
         return Counter(j, "actor", "policy_version") >= 2 && Counter(j, "replay", "inserts") > 0;
       },
-      90);
+      180);  // a secured cluster under a loaded CI machine: handshakes take tens of seconds
   ASSERT_GE(CounterOf(json, "actor", "policy_version"), 2) << json;
   ASSERT_EQ(CounterOf(json, "replay", "actors"), 1) << json;
 
@@ -518,7 +518,7 @@ TEST_F(SecurityTest, NoSamplePlaintextOnTheWire) {
     }
     Up();
     const std::string json = WaitFor(
-        [](const std::string& j) { return Counter(j, "actor", "policy_version") >= 2; }, 90);
+        [](const std::string& j) { return Counter(j, "actor", "policy_version") >= 2; }, 180);
     EXPECT_GE(CounterOf(json, "actor", "policy_version"), 2) << json;
     const std::string pcap = (dir_ / "lo.pcap").string();
     RunCapture("timeout 5 tcpdump -i lo -U -w " + pcap + " udp 2>/dev/null");

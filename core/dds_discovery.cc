@@ -69,22 +69,17 @@ void ApplyDiscovery(const config::DdsDiscovery& discovery,
   // Port 0: Fast DDS fills in this participant's discovery port, and for an
   // initial peer tries the discovery port of every participant id below the
   // UDP transport's maxInitialPeersRange.
-  const auto loopback = [] {
+  const auto any_port = [](const std::string& ip) {
     rtps::Locator_t locator;
-    rtps::IPLocator::setIPv4(locator, "127.0.0.1");
+    rtps::IPLocator::setIPv4(locator, ip);
     locator.port = 0;
     return locator;
   };
   if (peers || host) {
     auto& list = qos->wire_protocol().builtin.initialPeersList;
     list.clear();
-    if (host) list.push_back(loopback());
-    for (const std::string& ip : discovery.peers()) {
-      rtps::Locator_t locator;
-      rtps::IPLocator::setIPv4(locator, ip);
-      locator.port = 0;
-      list.push_back(locator);
-    }
+    if (host) list.push_back(any_port("127.0.0.1"));
+    for (const std::string& ip : discovery.peers()) list.push_back(any_port(ip));
   }
   if (host) {
     // A unicast discovery locator and no multicast one: Fast DDS then opens
@@ -93,7 +88,7 @@ void ApplyDiscovery(const config::DdsDiscovery& discovery,
     auto& builtin = qos->wire_protocol().builtin;
     builtin.metatrafficMulticastLocatorList.clear();
     builtin.metatrafficUnicastLocatorList.clear();
-    builtin.metatrafficUnicastLocatorList.push_back(loopback());
+    builtin.metatrafficUnicastLocatorList.push_back(any_port("127.0.0.1"));
   }
   if (discovery.interfaces_size() > 0 || peers || host) {
     for (auto& transport : qos->transport().user_transports) {

@@ -66,7 +66,7 @@ bool WriterIdentity::WroteAs(const eprosima::fastrtps::rtps::GUID_t& writer,
 
 bool FromItsIdentity(const WriterIdentity& identities, const wire::MsgHeader& header,
                      const eprosima::fastdds::dds::SampleInfo& info, DropTally* drops) {
-  if (identities.WroteAs(info, IdentityOfSender(header.role(), header.sender_id()))) return true;
+  if (identities.WroteAsSender(info, header.role(), header.sender_id())) return true;
   drops->Drop("identity_mismatch", header.role() + ":" + std::to_string(header.sender_id()));
   return false;
 }

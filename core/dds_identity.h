@@ -41,6 +41,12 @@ class WriterIdentity {
   // True if the writer of the sample holds the certificate of `identity`.
   bool WroteAs(const eprosima::fastdds::dds::SampleInfo& info, const std::string& identity) const;
   bool WroteAs(const eprosima::fastrtps::rtps::GUID_t& writer, const std::string& identity) const;
+  // True if the writer holds the certificate a header's role and id name
+  // (IdentityOfSender); without security at once, with no name made.
+  bool WroteAsSender(const eprosima::fastdds::dds::SampleInfo& info, const std::string& role,
+                     uint32_t id) const {
+    return !enabled_ || WroteAs(info, IdentityOfSender(role, id));
+  }
 
  private:
   bool enabled_;

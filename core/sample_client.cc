@@ -14,6 +14,7 @@ std::atomic<uint32_t> g_clients{0};
 SampleClient::SampleClient(Participant& p, Identity who, std::string table, uint32_t batch_size,
                            int depth, std::chrono::milliseconds resend_after)
     : who_(std::move(who)),
+      identities_(p.identities()),
       table_(std::move(table)),
       batch_size_(batch_size),
       depth_(depth),
@@ -28,14 +29,10 @@ SampleClient::SampleClient(Participant& p, Identity who, std::string table, uint
   const RequesterAddress me{who_.role, who_.id};
   replies_ = std::make_unique<Reader<wire::SampleReplyPubSubType>>(
       p, kSampleReplyTopic, "sample_reply_reader",
-      [this, identities = &p.identities()](wire::SampleReply& r, const fdds::SampleInfo& info) {
-        // OnReply's own checks first: a sibling's reply is not this client's to count.
-        OnReply(r, [&] { return FromItsIdentity(*identities, r.header(), info, &drops_); });
-      },
-      &me);
+      [this](wire::SampleReply& r, const fdds::SampleInfo& info) { OnReply(r, info); }, &me);
 }
 
-void SampleClient::OnReply(wire::SampleReply& r, const std::function<bool()>& from_its_identity) {
+void SampleClient::OnReply(wire::SampleReply& r, const fdds::SampleInfo& info) {
   // Someone else's: the filter lets one through only when it could not decode it.
   if (r.requester_role() != who_.role || r.requester_id() != who_.id) return;
   const uint64_t owner = r.request_id() >> 56;
@@ -48,7 +45,7 @@ void SampleClient::OnReply(wire::SampleReply& r, const std::function<bool()>& fr
     return;
   }
   if (!OfRun(r.header(), who_.run_id, &drops_)) return;
-  if (!from_its_identity()) return;
+  if (!FromItsIdentity(identities_, r.header(), info, &drops_)) return;
   Batch b;
   std::string kind, detail;
   if (!BatchFromWire(r.batch(), &b, &kind, &detail)) {

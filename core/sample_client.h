@@ -9,7 +9,6 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
-#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -40,13 +39,13 @@ class SampleClient : public BatchSource {
   const DropTally& drops() const { return drops_; }
 
  private:
-  // from_its_identity: whether the reply came from the certificate its header
-  // names (asked only of replies addressed to this client).
-  void OnReply(wire::SampleReply& r, const std::function<bool()>& from_its_identity);
+  // `info`: who wrote it, checked against its header once it is this client's.
+  void OnReply(wire::SampleReply& r, const fdds::SampleInfo& info);
   void TopUpLocked();  // requires mu_
 
   Identity who_;
-  std::string table_;  // guarded by mu_
+  const WriterIdentity& identities_;  // the participant's, which outlives this client
+  std::string table_;                 // guarded by mu_
   uint32_t batch_size_;
   uint32_t demo_count_ = 0;  // guarded by mu_
   int depth_;

@@ -20,8 +20,7 @@ StatusMonitor::StatusMonitor(dds::Participant& p, std::string run_id)
               return;
             }
             // A status row only under its writer's own name (with security).
-            if (!identities->WroteAs(
-                    info, dds::IdentityOfSender(s.header().role(), s.header().sender_id()))) {
+            if (!identities->WroteAsSender(info, s.header().role(), s.header().sender_id())) {
               ++impersonated_;
               return;
             }

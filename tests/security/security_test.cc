@@ -490,7 +490,11 @@ replay { min_size_to_sample: 20 flush_interval_ms: 50 }
     json = WaitFor([](const std::string& j) { return !Row(j, "heartbeat", 5).empty(); }, 30);
     EXPECT_FALSE(Row(json, "heartbeat", 5).empty()) << "control: " << json;
     EXPECT_TRUE(Row(json, "learner", 0).empty()) << "a forged status row is listed: " << json;
-    const std::string tool = Status();  // mtq status, through mtq-status
+    // mtq status, through mtq-status; it returns once the layout's processes
+    // (the replay) are in, so it is asked until the heartbeat's handshake is done.
+    const std::string tool = WaitFor(
+        [](const std::string& j) { return !Row(j, "heartbeat", 5).empty(); }, 60,
+        [this] { return Status(); });
     EXPECT_FALSE(Row(tool, "heartbeat", 5).empty()) << tool;
     EXPECT_TRUE(Row(tool, "learner", 0).empty()) << tool;
   }

@@ -24,6 +24,9 @@
 # two against the first: plain; dds.statistics on (Fast DDS's statistics
 # writers in both processes); the dashboard attached (`launch/mtq monitor`
 # in a detached tmux, redrawing twice a second).
+# SECURITY=1 instead alternates two pipelines per round: plain, and the same
+# with dds.security on (a throw-away `launch/mtq security init` folder with
+# the replay-0 and learner-0 identities: every batch and policy encrypted).
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 BUILD="${1:-build-bench}"
@@ -50,6 +53,7 @@ pipeline() {
   local run="$WORK/run-$1-$variant"
   local stats=""
   [ "$variant" = statistics ] && stats="statistics: true"
+  [ "$variant" = secured ] && stats="security { enabled: true dir: \"$WORK/security\" }"
   rm -rf "$run"; mkdir -p "$run"
   cat > "$run/config.pbtxt" <<EOF
 run_id: "bench-pipeline"
@@ -98,19 +102,29 @@ EOF
   python3 "$ROOT/bench/learner_rate.py" "$m"
 }
 
-if [ "${OBSERVERS:-0}" = 1 ]; then
-  A=(); B=(); C=()
+VARIANTS=()
+[ "${OBSERVERS:-0}" = 1 ] && VARIANTS=(plain statistics monitor)
+if [ "${SECURITY:-0}" = 1 ]; then
+  VARIANTS=(plain secured)
+  MTQ_BIN="$BIN" "$ROOT/launch/mtq" security init "$WORK/security" replay:0 learner:0 >/dev/null
+fi
+if [ "${#VARIANTS[@]}" -gt 0 ]; then
+  RATES=()  # per variant: its rate in every round
   for r in $(seq 1 "$ROUNDS"); do
-    read -r a _ _ <<< "$(pipeline "$r" plain)"
-    read -r b _ _ <<< "$(pipeline "$r" statistics)"
-    read -r c _ _ <<< "$(pipeline "$r" monitor)"
-    A+=("$a"); B+=("$b"); C+=("$c")
-    echo "{\"round\": $r, \"plain\": $a, \"statistics\": $b, \"monitor\": $c}"
+    line="{\"round\": $r"
+    for i in "${!VARIANTS[@]}"; do
+      read -r rate _ _ <<< "$(pipeline "$r" "${VARIANTS[$i]}")"
+      RATES[$i]="${RATES[$i]:-} $rate"
+      line="$line, \"${VARIANTS[$i]}\": $rate"
+    done
+    echo "$line}"
   done
-  python3 - "${A[*]}" "${B[*]}" "${C[*]}" <<'EOF'
+  python3 - "${VARIANTS[@]}" -- "${RATES[@]}" <<'EOF'
 import statistics, sys
-a, b, c = ([float(x) for x in arg.split()] for arg in sys.argv[1:4])
-for name, xs in (("statistics on", b), ("dashboard attached", c)):
+cut = sys.argv.index("--")
+names, rates = sys.argv[1:cut], [[float(x) for x in r.split()] for r in sys.argv[cut + 1:]]
+a = rates[0]
+for name, xs in zip(names[1:], rates[1:]):
     print("%s / plain: median %.3f (%.1f / %.1f updates/s), best %.3f, per round %s" % (
         name, statistics.median(xs) / statistics.median(a), statistics.median(xs),
         statistics.median(a), max(xs) / max(a), ["%.3f" % (y / x) for x, y in zip(a, xs)]))

@@ -128,10 +128,9 @@ void CheckDiscovery(const LoadedConfig& loaded) {
     }
   }
   for (int i = 0; i < d.peers_size(); ++i) {
-    in_addr addr;
-    if (inet_pton(AF_INET, d.peers(i).c_str(), &addr) != 1) {
+    if (!IsHostAddress(d.peers(i))) {
       loaded.Fail("dds.discovery.peers[" + std::to_string(i) + "]",
-                  "'" + d.peers(i) + "' is not an IPv4 address");
+                  "'" + d.peers(i) + "' is not an IPv4 address or a host name");
     }
   }
   if (d.mode() == config::DdsDiscovery::PEERS && d.peers_size() == 0) {
@@ -332,17 +331,22 @@ int RoleCount(const config::ClusterConfig& cluster, const std::string& role) {
   return n;
 }
 
+bool IsHostAddress(const std::string& host) {
+  in_addr addr;
+  const bool name = !host.empty() && host.size() <= 253 &&
+                    host.find_first_not_of(
+                        "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                        "0123456789.-") == std::string::npos &&
+                    host.find_first_not_of("0123456789.") != std::string::npos &&
+                    host.front() != '-' && host.front() != '.';
+  return name || inet_pton(AF_INET, host.c_str(), &addr) == 1;
+}
+
 bool ParseHostPort(const std::string& text, HostPort* out) {
   const size_t colon = text.rfind(':');
   if (colon == std::string::npos) return false;
   const std::string ip = text.substr(0, colon), port = text.substr(colon + 1);
-  in_addr addr;
-  const bool name = !ip.empty() && ip.size() <= 253 &&
-                    ip.find_first_not_of(
-                        "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
-                        "0123456789.-") == std::string::npos &&
-                    ip.find_first_not_of("0123456789.") != std::string::npos;
-  if (!name && inet_pton(AF_INET, ip.c_str(), &addr) != 1) return false;
+  if (!IsHostAddress(ip)) return false;
   if (port.empty() || port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos)
     return false;
   const int n = std::stoi(port);

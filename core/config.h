@@ -50,6 +50,8 @@ std::string ResolveRepoPath(const std::string& path);
 
 // "10.0.0.1:11811" or "mtq-discovery.default.svc:11811": an IPv4 address or
 // a host name (resolved where it is used), and a port (1-65535).
+// An IPv4 address ("10.0.0.2") or a host name ("mtq-replay").
+bool IsHostAddress(const std::string& host);
 struct HostPort {
   std::string ip;
   uint16_t port = 0;

@@ -9,6 +9,7 @@
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
+#include <spdlog/spdlog.h>
 
 #include "core/config.h"
 #include "core/dds.h"
@@ -20,21 +21,27 @@ namespace {
 // (config.proto DdsConfig.participant_id).
 constexpr uint32_t kParticipantIds = 120;
 
-// An IPv4 address as is; a host name (a Kubernetes Service's) resolved.
-std::string ResolveIPv4(const std::string& host) {
+// An IPv4 address as is; a host name (a Kubernetes Service's) resolved, or
+// false with the resolver's reason in `why`.
+bool ResolveIPv4(const std::string& host, std::string* ip, std::string* why) {
   in_addr addr;
-  if (inet_pton(AF_INET, host.c_str(), &addr) == 1) return host;
+  if (inet_pton(AF_INET, host.c_str(), &addr) == 1) {
+    *ip = host;
+    return true;
+  }
   addrinfo hints{};
   hints.ai_family = AF_INET;
   addrinfo* found = nullptr;
   const int rc = getaddrinfo(host.c_str(), nullptr, &hints, &found);
   if (rc != 0 || found == nullptr) {
-    throw DdsError("discovery server '" + host + "' does not resolve: " + gai_strerror(rc));
+    *why = gai_strerror(rc);
+    return false;
   }
   char text[INET_ADDRSTRLEN];
   inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(found->ai_addr)->sin_addr, text, sizeof(text));
   freeaddrinfo(found);
-  return text;
+  *ip = text;
+  return true;
 }
 
 }  // namespace
@@ -53,7 +60,10 @@ void ApplyDiscovery(const config::DdsDiscovery& discovery,
         throw DdsError("dds.discovery.servers[" + std::to_string(i) + "]: '" +
                        discovery.servers(i) + "' is not HOST:PORT");
       }
-      at.ip = ResolveIPv4(at.ip);
+      std::string why;
+      if (!ResolveIPv4(at.ip, &at.ip, &why)) {
+        throw DdsError("discovery server '" + at.ip + "' does not resolve: " + why);
+      }
       rtps::RemoteServerAttributes server;
       // `fastdds discovery -i N` takes the default prefix of id N.
       rtps::get_server_client_default_guidPrefix(i, server.guidPrefix);
@@ -79,7 +89,17 @@ void ApplyDiscovery(const config::DdsDiscovery& discovery,
     auto& list = qos->wire_protocol().builtin.initialPeersList;
     list.clear();
     if (host) list.push_back(any_port("127.0.0.1"));
-    for (const std::string& ip : discovery.peers()) list.push_back(any_port(ip));
+    for (const std::string& peer : discovery.peers()) {
+      // A peer that is not up has no address yet (a headless Service lists
+      // pods once they run); left out, it still finds this process, since
+      // each participant announces itself to every peer it has.
+      std::string ip, why;
+      if (ResolveIPv4(peer, &ip, &why)) {
+        list.push_back(any_port(ip));
+      } else {
+        spdlog::warn("dds.discovery.peers: '{}' does not resolve ({}); it is left out", peer, why);
+      }
+    }
   }
   if (host) {
     // A unicast discovery locator and no multicast one: Fast DDS then opens

@@ -20,6 +20,25 @@ config="${MTQ_CONFIG:-/etc/mtqwale/run.pbtxt}"
 run_dir="${MTQ_RUN_DIR:-/var/lib/mtqwale/run}"
 id="${MTQ_ID:-0}"
 if [ "${MTQ_ID_FROM_HOSTNAME:-0}" = 1 ]; then id="${HOSTNAME##*-}"; fi
+# Kubernetes Secrets (launch/mtq security secrets) mounted under
+# $MTQ_SECRETS/*/ become the security folder the config's dds.security.dir
+# names ($MTQ_SECURITY_DIR): a Secret's keys are flat file names
+# (actor-3.key.pem), the folder has identities/actor-3/key.pem.
+secrets="${MTQ_SECRETS:-/etc/mtqwale/secrets}"
+if [ -d "$secrets" ]; then
+  sec="${MTQ_SECURITY_DIR:-/tmp/mtq-security}"
+  mkdir -p "$sec/identities"
+  for f in "$secrets"/*/*; do
+    base="${f##*/}"
+    case "$base" in
+      identity_ca.pem|permissions_ca.pem|governance.p7s) ln -sfn "$f" "$sec/$base" ;;
+      *.cert.pem|*.key.pem|*.permissions.p7s)
+        who="${base%%.*}"
+        mkdir -p "$sec/identities/$who"
+        ln -sfn "$f" "$sec/identities/$who/${base#*.}" ;;
+    esac
+  done
+fi
 case "$role" in
   actor|replay|learner|discriminator)
     mkdir -p "$run_dir"

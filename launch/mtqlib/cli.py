@@ -25,7 +25,8 @@
   launch/mtq report RUN_DIR
   launch/mtq protocol --run-dir RUN      pretrain -> prior -> single lives -> report (resumable)
   launch/mtq security init|issue|list DIR DDS Security: CAs, governance, one identity per
-                                          process (dds.security; docs/security.md)
+                                          process (dds.security; docs/security.md);
+                                          secrets DIR: them as Kubernetes Secrets
 
 The run folder holds config.pbtxt (the copy every process reads), cluster.json
 (pids), logs/, metrics/, checkpoints/, data/. `runs/current` points at the
@@ -202,8 +203,9 @@ def parser():
     p.add_argument("--distributed", action="store_true", help="lives as DDS clusters (asynchronous)")
     p.add_argument("--life-timeout", type=float, default=7200)
     p.add_argument("--log-level", default="info")
-    p = sub.add_parser("security", help="DDS Security files: init DIR, issue DIR ROLE:ID, list DIR")
-    p.add_argument("action", choices=["init", "issue", "list"])
+    p = sub.add_parser("security", help="DDS Security files: init DIR, issue DIR ROLE:ID, list DIR, "
+                       "secrets DIR (Kubernetes Secrets)")
+    p.add_argument("action", choices=["init", "issue", "list", "secrets"])
     p.add_argument("dir")
     p.add_argument("identity", nargs="*", metavar="ROLE:ID",
                    help="identities to issue (init: besides the config's, monitor and operator)")

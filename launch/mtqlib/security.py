@@ -13,7 +13,9 @@ CA certificates, the governance and its own identities' folders.
   launch/mtq security init DIR [ROLE:ID ...] [--config C] [--days N]
   launch/mtq security issue DIR ROLE:ID [--days N | --not-before T --not-after T]
   launch/mtq security list DIR
+  launch/mtq security secrets DIR     Kubernetes Secrets of the folder (deploy/k8s)
 """
+import base64
 import datetime
 import json
 import os
@@ -291,6 +293,44 @@ def listing(d):
     return rows
 
 
+# The files every process of a secured cluster reads besides its identity's.
+SHARED_FILES = ("identity_ca.pem", "permissions_ca.pem", "governance.p7s")
+IDENTITY_FILES = ("cert.pem", "key.pem", "permissions.p7s")
+
+
+def k8s_secret_name(identity):
+    """The Secret that holds an identity: its own, but every actor's in one,
+    since a StatefulSet's pods cannot each mount a Secret of their ordinal."""
+    return "mtq-identity-" + ("actors" if role_of(identity) == "actor" else identity)
+
+
+def k8s_secrets(d):
+    """Kubernetes Secrets of a security folder, as dicts: `mtq-security` (the
+    two CA certificates and the signed governance) and the identities' (keys
+    NAME.cert.pem, NAME.key.pem, NAME.permissions.p7s; flat, as a Secret's
+    keys are file names). The CAs' keys stay here. The image's entry point
+    assembles the folder dds.security.dir names from the mounted Secrets."""
+    def data(files):
+        out = {}
+        for key, path in files:
+            with open(path, "rb") as f:
+                out[key] = base64.b64encode(f.read()).decode()
+        return out
+
+    def secret(name, files):
+        return {"apiVersion": "v1", "kind": "Secret", "type": "Opaque",
+                "metadata": {"name": name, "labels": {"app.kubernetes.io/part-of": "mtqwale"}},
+                "data": data(files)}
+
+    secrets = [secret("mtq-security", [(f, os.path.join(d, f)) for f in SHARED_FILES])]
+    groups = {}
+    for name, _, _ in listing(d):
+        groups.setdefault(k8s_secret_name(name), []).extend(
+            ("%s.%s" % (name, f), os.path.join(d, "identities", name, f)) for f in IDENTITY_FILES)
+    secrets += [secret(n, files) for n, files in sorted(groups.items())]
+    return secrets
+
+
 def check_identities(config, procs):
     """Before `up` starts anything: with dds.security on, every process of
     `procs` has its identity in the folder (else LaunchError naming them and
@@ -352,6 +392,10 @@ def cmd_security(args):
         for spec in args.identity:
             print("security: issued %s" % issue(d, identity_name(spec), args.days, nb, na,
                                                 life=getattr(args, "life", False)))
+    elif args.action == "secrets":
+        import yaml  # python3-yaml: only this command needs it
+        print("# Kubernetes Secrets of %s (launch/mtq security secrets): kubectl apply -f -" % d)
+        print(yaml.safe_dump_all(k8s_secrets(d), sort_keys=False), end="")
     else:
         for name, role, end in listing(d):
             print("%-20s %-14s valid until %s" % (name, role, end))

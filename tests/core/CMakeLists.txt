@@ -5,6 +5,9 @@ target_compile_definitions(core_test PRIVATE MTQ_TESTDATA="${CMAKE_CURRENT_SOURC
 mtq_add_test(dds_exchange_test SOURCES dds_exchange_test.cc LIBS mtq_tools TIMEOUT 60)
 target_compile_definitions(dds_exchange_test PRIVATE MTQ_TESTDATA="${CMAKE_CURRENT_SOURCE_DIR}/testdata")
 
+# dds.discovery on a participant's QoS (no participant made).
+mtq_add_test(discovery_test SOURCES discovery_test.cc LIBS mtq_dds TIMEOUT 60)
+
 # The reply topic's requester filter (in-process participants, no binaries).
 mtq_add_test(reply_filter_test SOURCES reply_filter_test.cc LIBS mtq_dds TIMEOUT 60)
 target_compile_definitions(reply_filter_test PRIVATE MTQ_REPO_ROOT="${CMAKE_SOURCE_DIR}")

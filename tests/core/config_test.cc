@@ -128,8 +128,13 @@ TEST(ConfigTest, DiscoveryServersAndTheirProcessesAreChecked) {
             std::string::npos);
   EXPECT_NE(ErrorOf("dds { discovery { mode: PEERS } }").find("dds.discovery.peers"),
             std::string::npos);
-  EXPECT_NE(ErrorOf("dds { discovery { mode: PEERS peers: \"box2\" } }").find("peers[0]"),
+  // A peer is an IPv4 address or a host name (a Kubernetes headless Service's).
+  EXPECT_NE(ErrorOf("dds { discovery { mode: PEERS peers: \"10.0.0.300\" } }").find("peers[0]"),
             std::string::npos);
+  EXPECT_NE(ErrorOf("dds { discovery { mode: PEERS peers: \"box/2\" } }").find("peers[0]"),
+            std::string::npos);
+  EXPECT_EQ(ErrorOf("dds { insecure_network: true discovery { mode: PEERS peers: \"box2\" } }"),
+            "");
   EXPECT_EQ(ErrorOf("dds { insecure_network: true discovery { mode: PEERS peers: \"10.0.0.2\" } }"),
             "");
   EXPECT_NE(ErrorOf("dds { discovery { watcher: true } }").find("dds.discovery.watcher"),

@@ -42,7 +42,10 @@ class ContainersTest : public ClusterTest {
       RemovePlayVolumes();
     }
     if (made_) {
-      for (const char* h : {"a", "l", "b", "c"}) Podman("rm -f -t 5 " + name_ + "-" + h);
+      for (const char* h :
+           {"a", "l", "b", "c", "stranger-open", "stranger-foreign", "stranger-own"}) {
+        Podman("rm -f -t 5 " + name_ + "-" + h);
+      }
       Podman("volume rm -f " + name_ + "-learner");
       Podman("network rm -f " + name_);
     }
@@ -56,60 +59,44 @@ class ContainersTest : public ClusterTest {
             .second;
     return s.substr(0, s.find_first_of(" \n"));
   }
-  // The pods podman_play.py wrote to `dir` (pods.yaml, configmap.yaml) under
-  // names of this run's own: the manifests name the pods, their volume
-  // claims and the ConfigMap (mtq-replay-0, run-mtq-replay-0, mtq-config),
-  // and podman_play.py takes no prefix, so two runs at once would share the
-  // pods and volumes, and remove each other's. Each "mtq-" name becomes
-  // name_ + "-" (mtq-replay-0 -> NAME-replay-0, run-mtq-learner-0 ->
-  // run-NAME-learner-0), references too; the volumes' names are kept for
-  // RemovePlayVolumes.
-  void RenamePlayedPods(const std::string& dir) {
-    const std::string script = dir + "/rename.py";
-    WriteFile(script, R"(import sys, yaml
-out, tag = sys.argv[1], sys.argv[2]
-def rename(n):
-    if not n.startswith(("mtq-", "run-mtq-")):
-        sys.exit("rename.py: a name not of the manifests: %s" % n)
-    return n.replace("mtq-", tag + "-", 1)
-with open(out + "/configmap.yaml") as f:
-    cm = yaml.safe_load(f)
-cm["metadata"]["name"] = rename(cm["metadata"]["name"])
-with open(out + "/pods.yaml") as f:
-    docs = list(yaml.safe_load_all(f))
-volumes = [cm["metadata"]["name"]]
-for d in docs:
-    d["metadata"]["name"] = rename(d["metadata"]["name"])
-    if d["kind"] == "PersistentVolumeClaim":
-        volumes.append(d["metadata"]["name"])
-    for v in d.get("spec", {}).get("template", {}).get("spec", {}).get("volumes", []):
-        if "persistentVolumeClaim" in v:
-            v["persistentVolumeClaim"]["claimName"] = rename(v["persistentVolumeClaim"]["claimName"])
-        if "configMap" in v:
-            v["configMap"]["name"] = rename(v["configMap"]["name"])
-    for labels in (d.get("spec", {}).get("selector", {}).get("matchLabels", {}),
-                   d.get("spec", {}).get("template", {}).get("metadata", {}).get("labels", {})):
-        pod = labels.get("statefulset.kubernetes.io/pod-name", "")
-        if pod.startswith("mtq-"):  # the selector and the template may share one dict
-            labels["statefulset.kubernetes.io/pod-name"] = rename(pod)
-with open(out + "/configmap.yaml", "w") as f:
-    yaml.safe_dump(cm, f, sort_keys=False)
-with open(out + "/pods.yaml", "w") as f:
-    yaml.safe_dump_all(docs, f, sort_keys=False)
-print("\n".join(volumes))
-)");
-    const auto [rc, out] = RunCapture("python3 " + script + " " + dir + " " + name_ + " 2>&1");
-    ASSERT_EQ(rc, 0) << out;
-    play_volumes_.clear();
-    for (size_t at = 0, end; at < out.size(); at = end + 1) {
-      end = out.find('\n', at);
-      if (end == std::string::npos) end = out.size();
-      if (end > at) play_volumes_.push_back(out.substr(at, end - at));
+  // Address .HOST of the network's subnet (a /24 or wider).
+  std::string SubnetAddress(int host) {
+    const std::string subnet = Subnet();
+    std::smatch net;
+    EXPECT_TRUE(
+        std::regex_match(subnet, net, std::regex("([0-9]+\\.[0-9]+\\.[0-9]+)\\.0/(2[0-4]|1[0-9])")))
+        << "not a /24 or wider: '" << subnet << "'";
+    return net.empty() ? "" : net[1].str() + "." + std::to_string(host);
+  }
+  // deploy/k8s/MANIFEST converted by podman_play.py (FIRST_IP: the
+  // discovery server's or the first pod's address; names prefixed with this
+  // run's own, so that two runs at once share no pod or volume) and played
+  // on the test's network with the small run config; `extra`: more flags.
+  void Play(const std::string& manifest, const std::string& first_ip,
+            const std::string& extra = "") {
+    const std::string out = (dir_ / "play").string();
+    {
+      const auto [rc, text] = RunCapture(
+          "python3 " + kRoot + "/deploy/k8s/podman_play.py " + kRoot + "/deploy/k8s/" + manifest +
+          " " + first_ip + " " + out + " " + config_ + " --prefix " + name_ + extra + " 2>&1");
+      ASSERT_EQ(rc, 0) << text;
     }
-    ASSERT_GE(play_volumes_.size(), 3u) << out;  // the ConfigMap's, replay's and learner's claims
-    const std::string pods = ReadFile(dir + "/pods.yaml") + ReadFile(dir + "/configmap.yaml");
+    play_volumes_.clear();
+    const std::string volumes = ReadFile(out + "/volumes");
+    for (size_t at = 0, end; at < volumes.size(); at = end + 1) {
+      end = volumes.find('\n', at);
+      if (end == std::string::npos) end = volumes.size();
+      if (end > at) play_volumes_.push_back(volumes.substr(at, end - at));
+    }
+    ASSERT_GE(play_volumes_.size(), 3u) << volumes;  // the ConfigMap's, replay's, learner's
+    const std::string pods = ReadFile(out + "/pods.yaml") + ReadFile(out + "/configmap.yaml");
     EXPECT_FALSE(std::regex_search(pods, std::regex("(name|claimName|pod-name): (run-)?mtq-")))
         << "a name of the manifests is left: " << pods;
+    std::string args = ReadFile(out + "/play-args");
+    args.erase(args.find_last_not_of("\n") + 1);
+    played_ = out + "/pods.yaml";
+    const auto [rc, text] = Podman("kube play --network " + name_ + " " + args + " " + played_);
+    ASSERT_EQ(rc, 0) << text;
   }
   // The volumes `podman kube play` made for this run: the claims and the ConfigMap's.
   void RemovePlayVolumes() {
@@ -193,31 +180,14 @@ TEST_F(ContainersTest, ContainersOnOneBridgeTrainAndTheLearnerResumesFromItsVolu
 TEST_F(ContainersTest, KubePlayRunsTheManifestsThroughTheDiscoveryServer) {
   // The discovery server's address: .10 of the subnet podman gave the
   // test's network (a fixed one could be another network's).
-  const std::string subnet = Subnet();
-  std::smatch net;
-  ASSERT_TRUE(
-      std::regex_match(subnet, net, std::regex("([0-9]+\\.[0-9]+\\.[0-9]+)\\.0/(2[0-4]|1[0-9])")))
-      << "not a /24 or wider: '" << subnet << "'";
-  const std::string server = net[1].str() + ".10";
+  const std::string server = SubnetAddress(10);
+  ASSERT_FALSE(server.empty());
   WriteConfig(
       "kube", 71, TinyFourRoleCluster("samples_per_insert: 1 error_buffer: 2000", 200),
       "participant_profile: \"mtq_participant_udp\" insecure_network: true discovery { mode: "
       "SERVER servers: \"" +
           server + ":11811\" }");
-  const std::string out = (dir_ / "play").string();
-  {
-    const auto [rc, text] =
-        RunCapture("python3 " + kRoot + "/deploy/k8s/podman_play.py " + kRoot +
-                   "/deploy/k8s/mtqwale.yaml " + server + " " + out + " " + config_ + " 2>&1");
-    ASSERT_EQ(rc, 0) << text;
-  }
-  ASSERT_NO_FATAL_FAILURE(RenamePlayedPods(out));
-  played_ = out + "/pods.yaml";
-  {
-    const auto [rc, text] = Podman("kube play --network " + name_ + " --ip " + server +
-                                   " --configmap " + out + "/configmap.yaml " + played_);
-    ASSERT_EQ(rc, 0) << text;
-  }
+  ASSERT_NO_FATAL_FAILURE(Play("mtqwale.yaml", server));
   const std::string replay = name_ + "-replay-0-pod-0-replay";  // pod NAME-replay-0-pod-0
   const std::string learner_pod = name_ + "-learner-0-pod-0";
   const auto status = [&] {
@@ -244,6 +214,109 @@ TEST_F(ContainersTest, KubePlayRunsTheManifestsThroughTheDiscoveryServer) {
                  120, status);
   EXPECT_GE(CounterOf(json, "learner", "resumed_from"), 200)
       << json << Podman("ps -a --format '{{.Names}} {{.Status}}'").second;
+}
+
+// deploy/k8s/mtqwale-secured.yaml through `podman kube play`: DDS Security on,
+// the certificates from the Secrets of `launch/mtq security secrets` (played
+// as ConfigMaps), discovery unicast to the headless Services' names (each pod's
+// /etc/hosts): the pods train. Then strangers on the same network, with the
+// same peers and the same run config but for the certificates, each run as an
+// actor for the same time: with no security, and with an actor certificate
+// of a foreign CA, they are not stored; with a certificate of the run's own
+// CA (the control), it is.
+TEST_F(ContainersTest, KubePlaySecuredManifestsTrainAndStrangersAreNotStored) {
+  const std::string first = SubnetAddress(20);
+  ASSERT_FALSE(first.empty());
+  const std::string peers =
+      "discovery { mode: PEERS peers: \"mtq-replay\" peers: \"mtq-learner\" peers: "
+      "\"mtq-discriminator\" }";
+  const std::string tiny = TinyFourRoleCluster("samples_per_insert: 1 error_buffer: 2000", 200);
+  WriteConfig("kube-sec", 72, tiny,
+              "participant_profile: \"mtq_participant_udp\" security { enabled: true dir: "
+              "\"/tmp/mtq-security\" } " +
+                  peers);
+  const std::string sec = (dir_ / "sec").string(), foreign = (dir_ / "foreign").string();
+  const auto mtq = [&](const std::string& args) {
+    return RunCapture("MTQ_BIN=" + BinDir() + " " + kRoot + "/launch/mtq " + args + " 2>&1");
+  };
+  ASSERT_EQ(
+      mtq("security init " + sec + " actor:0 actor:1 replay:0 learner:0 discriminator:0").first, 0);
+  ASSERT_EQ(mtq("security init " + foreign + " actor:7").first, 0);
+  const std::string secrets = (dir_ / "secrets.yaml").string();
+  ASSERT_EQ(mtq("security secrets " + sec + " > " + secrets).first, 0);
+  ASSERT_NO_FATAL_FAILURE(Play("mtqwale-secured.yaml", first, " --secrets " + secrets));
+  const std::string replay = name_ + "-replay-0-pod-0-replay";
+  const auto status = [&] {
+    return Podman("exec " + replay +
+                  " /opt/mtqwale/deploy/container/entrypoint.sh status --wait-ms 3000")
+        .second;
+  };
+  std::string json = WaitFor(
+      [](const std::string& j) {
+        return Counter(j, "replay", "actors") >= 2 && Counter(j, "learner", "update_step") >= 200 &&
+               Counter(j, "discriminator", "updates") > 0;
+      },
+      180, status);
+  ASSERT_EQ(CounterOf(json, "replay", "actors"), 2) << json << Podman("logs " + replay).second;
+  EXPECT_GE(CounterOf(json, "learner", "update_step"), 200) << json;
+  EXPECT_GT(CounterOf(json, "discriminator", "updates"), 0) << json;
+
+  // The stranger: actor 7 on the test's network, the Services' names in its
+  // /etc/hosts as in the played pods', the run config and, if any, its
+  // certificate's folder mounted (readable by the image's user).
+  std::string hosts;
+  {
+    const std::string pods = ReadFile((dir_ / "play" / "pods.yaml").string());
+    std::smatch m;
+    for (const char* service : {"mtq-replay", "mtq-learner", "mtq-discriminator"}) {
+      ASSERT_TRUE(std::regex_search(
+          pods, m, std::regex("- ip: ([0-9.]+)\\s+hostnames:\\s+- " + std::string(service))))
+          << pods;
+      hosts += " --add-host " + std::string(service) + ":" + m[1].str();
+    }
+  }
+  const auto stranger = [&](const std::string& tag, const std::string& security_dir) {
+    const std::string cfg = (dir_ / ("stranger-" + tag + ".pbtxt")).string();
+    WriteFile(cfg,
+              "run_id: \"kube-sec\"\ndds { domain_id: " + std::to_string(domain_) +
+                  " participant_profile: \"mtq_participant_udp\" " +
+                  (security_dir.empty() ? "insecure_network: true "
+                                        : "security { enabled: true dir: \"/etc/mtqwale/sec\" } ") +
+                  peers + " }\n" + tiny);
+    ::chmod(cfg.c_str(), 0644);
+    std::string mounts = " -v " + cfg + ":/etc/mtqwale/run.pbtxt:ro";
+    if (!security_dir.empty()) {
+      RunCapture("chmod -R a+rX " + security_dir);
+      mounts += " -v " + security_dir + ":/etc/mtqwale/sec:ro";
+    }
+    const std::string name = name_ + "-stranger-" + tag;
+    const auto [rc, out] = Podman("run -d --name " + name + " --network " + name_ + hosts + mounts +
+                                  " -e MTQ_ID=7 " + kImage + " actor");
+    EXPECT_EQ(rc, 0) << out;
+    return name;
+  };
+  ::chmod(dir_.c_str(), 0755);
+  const auto actors_after = [&](const std::string& name, int want, int seconds) {
+    const std::string j =
+        WaitFor([&](const std::string& s) { return Counter(s, "replay", "actors") >= want; },
+                seconds, status);
+    const std::string logs = Podman("logs " + name).second;
+    Podman("rm -f -t 2 " + name);
+    return std::make_pair(CounterOf(j, "replay", "actors"), logs + j);
+  };
+  {
+    const auto [actors, why] = actors_after(stranger("open", ""), 3, 40);
+    EXPECT_EQ(actors, 2) << "a stranger without security was stored: " << why;
+  }
+  {
+    const auto [actors, why] = actors_after(stranger("foreign", foreign), 3, 40);
+    EXPECT_EQ(actors, 2) << "a foreign CA's actor was stored: " << why;
+  }
+  ASSERT_EQ(mtq("security issue " + sec + " actor:7").first, 0);
+  {
+    const auto [actors, why] = actors_after(stranger("own", sec), 3, 60);
+    EXPECT_EQ(actors, 3) << "control: the run's own CA's actor 7 was not stored: " << why;
+  }
 }
 
 }  // namespace

@@ -4,6 +4,7 @@ stateful roles keep their run folders on volumes, the probes ask mtq/status,
 and the ConfigMap's run config passes mtq-config's check."""
 import os
 import subprocess
+import sys
 
 import pytest
 import yaml
@@ -86,7 +87,8 @@ def test_podman_play_turns_each_statefulset_replica_into_a_deployment(tmp_path):
         "podman_play", os.path.join(REPO, "deploy", "k8s", "podman_play.py"))
     play = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(play)
-    configmap, pods = play.convert(MANIFEST, "10.89.5.10")
+    (configmap,), pods, ips = play.convert(MANIFEST, "10.89.5.10")
+    assert ips == ["10.89.5.10"]
     assert '"10.89.5.10:11811"' in configmap["data"]["run.pbtxt"]
     assert pods[0]["metadata"]["name"] == "mtq-discovery"  # first: it takes --ip
     kinds = [(d["kind"], d["metadata"]["name"]) for d in pods]
@@ -101,5 +103,103 @@ def test_podman_play_turns_each_statefulset_replica_into_a_deployment(tmp_path):
         spec_["volumes"]
     own = tmp_path / "run.pbtxt"
     own.write_text('run_id: "x"\n')
-    configmap, _ = play.convert(MANIFEST, "10.89.5.10", str(own))
+    (configmap,), _, _ = play.convert(MANIFEST, "10.89.5.10", str(own))
     assert configmap["data"]["run.pbtxt"] == 'run_id: "x"\n'
+    # --prefix: every name of the manifests (pods, claims, ConfigMaps) renamed.
+    (configmap,), pods, _ = play.convert(MANIFEST, "10.89.5.10", prefix="t1")
+    names = [configmap["metadata"]["name"]] + [d["metadata"]["name"] for d in pods]
+    assert "t1-config" in names and "run-t1-learner-0" in names and "t1-actor-1" in names
+    assert not [n for n in names if "mtq-" in n], names
+    assert "mtq-" not in yaml.safe_dump_all(pods)
+
+
+SECURED = os.path.join(REPO, "deploy", "k8s", "mtqwale-secured.yaml")
+
+
+def load_module(name, path):
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_secured_manifest_is_made_from_the_manifest_by_secure_py():
+    p = subprocess.run([sys.executable, os.path.join(REPO, "deploy", "k8s", "secure.py"), MANIFEST],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    with open(SECURED) as f:
+        assert f.read() == p.stdout, "deploy/k8s/mtqwale-secured.yaml is stale: run secure.py"
+
+
+def secured_docs():
+    with open(SECURED) as f:
+        return {(d["kind"], d["metadata"]["name"]): d for d in yaml.safe_load_all(f)}
+
+
+def test_the_secured_manifest_mounts_each_pod_its_own_identity_and_peers_by_service_names():
+    kinds = secured_docs()
+    assert ("Deployment", "mtq-discovery") not in kinds  # SERVER discovery cannot be secured
+    cfg = kinds[("ConfigMap", "mtq-config")]["data"]["run.pbtxt"]
+    assert 'security { enabled: true dir: "/tmp/mtq-security" }' in cfg
+    assert "insecure_network" not in cfg and "SERVER" not in cfg and '"discovery"' not in cfg
+    peers = ["mtq-replay", "mtq-learner", "mtq-discriminator"]
+    assert "mode: PEERS " + " ".join('peers: "%s"' % p for p in peers) in cfg
+    for name in peers:  # headless, listed before ready (readiness needs discovery)
+        spec = kinds[("Service", name)]["spec"]
+        assert spec["clusterIP"] == "None" and spec["publishNotReadyAddresses"] is True
+        assert spec["selector"] == {"app.kubernetes.io/component": name[len("mtq-"):]}
+    identity = {"mtq-replay": "mtq-identity-replay-0", "mtq-learner": "mtq-identity-learner-0",
+                "mtq-discriminator": "mtq-identity-discriminator-0",
+                "mtq-actor": "mtq-identity-actors", "mtq-export-prior": "mtq-identity-operator"}
+    for (kind, name), d in kinds.items():
+        if kind not in ("Deployment", "StatefulSet", "Job"):
+            continue
+        c, spec = container(d)
+        secrets = {v["secret"]["secretName"] for v in spec["volumes"] if "secret" in v}
+        want = {"mtq-security", identity[name]} | (
+            set() if kind == "Job" else {"mtq-identity-monitor"})  # the probes'
+        assert secrets == want, name
+        for s in secrets:
+            volume = s[len("mtq-"):]
+            assert {"name": volume, "mountPath": "/etc/mtqwale/secrets/" + volume,
+                    "readOnly": True} in c["volumeMounts"]
+        assert spec["securityContext"]["fsGroup"] == 10001  # the image's user reads the keys
+    # Everything else as in mtqwale.yaml.
+    for key, d in docs().items():
+        if key[1] != "mtq-discovery" and key[0] in ("StatefulSet", "Deployment"):
+            c, _ = container(d)
+            c2, _ = container(kinds[key])
+            assert c2["args"] == c["args"] and c2["env"] == c["env"]
+
+
+def test_the_secured_config_map_holds_a_valid_run_config(tmp_path):
+    binary = os.path.join(REPO, "build", "bin", "mtq-config")
+    if not os.path.exists(binary):
+        pytest.skip("needs the build")
+    path = tmp_path / "run.pbtxt"
+    path.write_text(secured_docs()[("ConfigMap", "mtq-config")]["data"]["run.pbtxt"])
+    p = subprocess.run([binary, "--config", str(path), "check"], capture_output=True, text=True,
+                       env=dict(os.environ, MTQ_ROOT=REPO))
+    assert p.returncode == 0, p.stderr
+
+
+def test_podman_play_gives_the_secured_pods_addresses_service_names_and_secrets(tmp_path):
+    play = load_module("podman_play", os.path.join(REPO, "deploy", "k8s", "podman_play.py"))
+    secret = {"apiVersion": "v1", "kind": "Secret", "metadata": {"name": "mtq-identity-actors"},
+              "data": {"actor-0.key.pem": "a2V5Cg=="}}
+    configmaps, pods, ips = play.convert(SECURED, "10.89.5.20", secrets=[secret])
+    workloads = [d for d in pods if d["kind"] == "Deployment"]
+    assert ips == ["10.89.5.%d" % (20 + i) for i in range(len(workloads))]
+    by_ip = dict(zip(ips, (d["metadata"]["name"] for d in workloads)))
+    for d in workloads:
+        aliases = {a["hostnames"][0]: by_ip[a["ip"]]
+                   for a in d["spec"]["template"]["spec"]["hostAliases"]}
+        assert aliases == {"mtq-replay": "mtq-replay-0", "mtq-learner": "mtq-learner-0",
+                           "mtq-discriminator": "mtq-discriminator"}
+        volumes = d["spec"]["template"]["spec"]["volumes"]
+        assert not [v for v in volumes if "secret" in v]  # podman 4.3 crashes on them
+        assert {"name": "security", "configMap": {"name": "mtq-security"}} in volumes
+    assert configmaps[1] == {"apiVersion": "v1", "kind": "ConfigMap",
+                             "metadata": {"name": "mtq-identity-actors"},
+                             "data": {"actor-0.key.pem": "key\n"}}

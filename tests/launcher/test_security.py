@@ -168,3 +168,24 @@ def test_the_governance_protects_what_docs_security_says():
     for t in topics.values():
         assert t.find("enable_read_access_control").text == "true"
         assert t.find("enable_write_access_control").text == "true"
+
+
+def test_kubernetes_secrets_hold_every_identity_and_no_ca_key(tmp_path):
+    import base64
+    d = str(tmp_path / "sec")
+    security.init(d, ["actor-0", "actor-1", "replay-0", "monitor"], days=5)
+    secrets = {s["metadata"]["name"]: s for s in security.k8s_secrets(d)}
+    assert set(secrets) == {"mtq-security", "mtq-identity-actors", "mtq-identity-replay-0",
+                            "mtq-identity-monitor"}  # a StatefulSet's actors share one
+    assert set(secrets["mtq-identity-actors"]["data"]) == {
+        "actor-%d.%s" % (i, f) for i in (0, 1) for f in ("cert.pem", "key.pem", "permissions.p7s")}
+    assert set(secrets["mtq-security"]["data"]) == {"identity_ca.pem", "permissions_ca.pem",
+                                                    "governance.p7s"}
+    with open(os.path.join(d, "identities", "replay-0", "key.pem"), "rb") as f:
+        assert base64.b64decode(secrets["mtq-identity-replay-0"]["data"]["replay-0.key.pem"]) == \
+            f.read()
+    for name in ("identity_ca.key", "permissions_ca.key"):  # the control: they are in the folder
+        assert os.path.exists(os.path.join(d, name))
+        with open(os.path.join(d, name), "rb") as f:
+            key = base64.b64encode(f.read()).decode()
+        assert not [s for s in secrets.values() if key in s["data"].values()]

@@ -330,7 +330,22 @@ TEST_F(SecurityTest, AProcessRefusesFilesThatDoNotVerifyAndNamesTheFile) {
                    " --beats 3 --run-dir " + (dir_ / "ok").string() + " 2>&1");
     EXPECT_EQ(rc, 0) << out;
   }
-  // Expired.
+  // Whether Fast DDS makes a participant of the identity, without our check
+  // in front: one it refuses can reach no peer at all.
+  const auto fast_dds_makes = [&](const std::string& identity) {
+    config::DdsSecurity s;
+    s.set_dir(sec);
+    s.set_identity(identity);
+    auto* factory = dds::fdds::DomainParticipantFactory::get_instance();
+    dds::fdds::DomainParticipantQos qos = factory->get_default_participant_qos();
+    dds::AddSecurityProperties(dds::SecurityFilesOf(s), &qos);
+    auto* raw = factory->create_participant(static_cast<uint32_t>(domain_), qos);
+    if (raw != nullptr) factory->delete_participant(raw);
+    return raw != nullptr;
+  };
+  EXPECT_TRUE(fast_dds_makes("heartbeat-0")) << "control: the good identity";
+  // Expired: refused by our check, and by Fast DDS (PKI-DH checks its own
+  // certificate's dates as it would a peer's).
   ASSERT_EQ(Security("issue " + sec + " heartbeat:1 --not-before 2020-01-01 --not-after 2020-01-02")
                 .first,
             0);
@@ -339,6 +354,7 @@ TEST_F(SecurityTest, AProcessRefusesFilesThatDoNotVerifyAndNamesTheFile) {
     EXPECT_EQ(rc, 1) << out;
     EXPECT_NE(out.find(ids + "heartbeat-1/cert.pem: certificate has expired"), std::string::npos)
         << out;
+    EXPECT_FALSE(fast_dds_makes("heartbeat-1")) << "Fast DDS accepted an expired certificate";
   }
   // A permissions document edited after signing: heartbeat-2 grants itself mtq/policy.
   {
@@ -351,16 +367,8 @@ TEST_F(SecurityTest, AProcessRefusesFilesThatDoNotVerifyAndNamesTheFile) {
     const auto [rc, out] = Start("mtq-heartbeat", config_, 2);
     EXPECT_EQ(rc, 1) << out;
     EXPECT_NE(out.find(p7s + ": its signature does not verify"), std::string::npos) << out;
-    // Fast DDS refuses it too, without our check in front.
-    config::DdsSecurity s;
-    s.set_dir(sec);
-    s.set_identity("heartbeat-2");
-    auto* factory = dds::fdds::DomainParticipantFactory::get_instance();
-    dds::fdds::DomainParticipantQos qos = factory->get_default_participant_qos();
-    dds::AddSecurityProperties(dds::SecurityFilesOf(s), &qos);
-    auto* raw = factory->create_participant(static_cast<uint32_t>(domain_), qos);
-    EXPECT_EQ(raw, nullptr) << "Fast DDS accepted an edited permissions document";
-    if (raw != nullptr) factory->delete_participant(raw);
+    EXPECT_FALSE(fast_dds_makes("heartbeat-2"))
+        << "Fast DDS accepted an edited permissions document";
   }
   // Another identity's key.
   fs::copy_file(ids + "heartbeat-4/key.pem", ids + "heartbeat-3/key.pem",
@@ -492,9 +500,9 @@ replay { min_size_to_sample: 20 flush_interval_ms: 50 }
     EXPECT_TRUE(Row(json, "learner", 0).empty()) << "a forged status row is listed: " << json;
     // mtq status, through mtq-status; it returns once the layout's processes
     // (the replay) are in, so it is asked until the heartbeat's handshake is done.
-    const std::string tool = WaitFor(
-        [](const std::string& j) { return !Row(j, "heartbeat", 5).empty(); }, 60,
-        [this] { return Status(); });
+    const std::string tool =
+        WaitFor([](const std::string& j) { return !Row(j, "heartbeat", 5).empty(); }, 60,
+                [this] { return Status(); });
     EXPECT_FALSE(Row(tool, "heartbeat", 5).empty()) << tool;
     EXPECT_TRUE(Row(tool, "learner", 0).empty()) << tool;
   }

@@ -85,19 +85,34 @@ std::string ActorService::Counters() const {
   return JsonText(j);
 }
 
+void ActorService::Env::BeginEpisode(uint64_t seed) {
+  task->Reset(seed);
+  ep_return = 0;
+  ep_success = false;
+  ep_first_success = -1;
+}
+
+void ActorService::Env::Record(const tasks::StepResult& r) {
+  ep_return += r.reward;
+  if (r.success && !ep_success) {
+    ep_success = true;
+    ep_first_success = task->steps();
+  }
+}
+
+uint64_t ActorService::NextEpisodeSeed(Env* env, uint64_t stream) {
+  return ctx_.config().seed() * 7919 + ctx_.id() * 104729 + env->task_id * 15485863ull + stream +
+         env->seed_counter++;
+}
+
 void ActorService::StartEpisode(Env* env) {
   const auto& acfg = ctx_.config().actor();
   env->eval_episode = acfg.eval_every_episodes() > 0 && env->episodes > 0 &&
                       env->episodes % (acfg.eval_every_episodes() + 1) == 0;
   const float p = ExpertProbability(acfg.expert_p_start(), acfg.expert_episodes(), env->episodes);
   env->expert_episode = !env->eval_episode && std::uniform_real_distribution<float>(0, 1)(rng_) < p;
-  // Each episode its own seed: distinct novelty layouts when novelty is on.
-  env->task->Reset(ctx_.config().seed() * 7919 + ctx_.id() * 104729 + env->task_id * 15485863ull +
-                   env->seed_counter++);
+  env->BeginEpisode(NextEpisodeSeed(env, 0));
   env->expert->Reset();
-  env->ep_return = 0;
-  env->ep_success = false;
-  env->ep_first_success = -1;
 }
 
 void ActorService::StepEnv(Env* env) {
@@ -115,11 +130,7 @@ void ActorService::StepEnv(Env* env) {
     for (float& x : a) x = u(rng_);
   }
   const tasks::StepResult r = env->task->Step(a);
-  env->ep_return += r.reward;
-  if (r.success && !env->ep_success) {
-    env->ep_success = true;
-    env->ep_first_success = env->task->steps();
-  }
+  env->Record(r);
   if (!env->eval_episode) {
     // Time limits and instabilities are not terminal states.
     publisher_->Add(obs.data(), a.data(), r.reward, env->task->observation().data(), false,
@@ -171,22 +182,13 @@ void ActorService::EvaluateWhileHeld() {
   if (policy == nullptr) return;
   Env& env = held_envs_[next_held_++ % held_envs_.size()];
   ++env.episodes;
-  // Seeds of their own: not the training episodes' layouts again.
-  env.task->Reset(ctx_.config().seed() * 7919 + ctx_.id() * 104729 + env.task_id * 15485863ull +
-                  (1ull << 40) + env.seed_counter++);
-  env.ep_return = 0;
-  env.ep_success = false;
-  env.ep_first_success = -1;
+  env.BeginEpisode(NextEpisodeSeed(&env, /*stream=*/1ull << 40));
   tasks::StepResult r{};
   do {
     const tasks::Observation obs = env.task->observation();
     const auto a = policy->Act(obs.data(), env.task_id, /*deterministic=*/true, rng_);
     r = env.task->Step({a[0], a[1], a[2], a[3]});
-    env.ep_return += r.reward;
-    if (r.success && !env.ep_success) {
-      env.ep_success = true;
-      env.ep_first_success = env.task->steps();
-    }
+    env.Record(r);
   } while (!r.truncated && !Stopping());
   if (!r.truncated) return;  // stopped mid-episode: no row
   ++held_episodes_;

@@ -48,7 +48,14 @@ class ActorService {
     int ep_first_success = -1;
     bool expert_episode = false;
     bool eval_episode = false;
+    // The task reset with `seed` and the episode's tallies cleared.
+    void BeginEpisode(uint64_t seed);
+    // A step's reward and first success into the tallies.
+    void Record(const tasks::StepResult& r);
   };
+  // Each episode its own seed (distinct novelty layouts when novelty is on);
+  // `stream` keeps the held evaluations' layouts apart from training's.
+  uint64_t NextEpisodeSeed(Env* env, uint64_t stream);
   void StartEpisode(Env* env);
   // While the replay server holds this actor's inserts back (the learner's
   // warm start, a full samples-per-insert window): one evaluation episode of

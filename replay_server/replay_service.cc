@@ -58,14 +58,12 @@ ReplayService::ReplayService(ProcessContext& ctx)
   request_reader_ = std::make_unique<dds::Reader<wire::SampleRequestPubSubType>>(
       *participant_, dds::kSampleRequestTopic, "sample_request_reader",
       [this](wire::SampleRequest& r, const dds::fdds::SampleInfo& info) {
-        if (dds::FromItsIdentity(participant_->identities(), r.header(), info, &drops_))
-          OnRequest(r);
+        if (FromThisRun(r.header(), info)) OnRequest(r);
       });
   control_reader_ = std::make_unique<dds::Reader<wire::ControlPubSubType>>(
       *participant_, dds::kControlTopic, "control_reader",
       [this](wire::Control& c, const dds::fdds::SampleInfo& info) {
-        if (dds::FromItsIdentity(participant_->identities(), c.header(), info, &drops_))
-          OnControl(c);
+        if (FromThisRun(c.header(), info)) OnControl(c);
       });
   status_ =
       std::make_unique<dds::StatusReporter>(*participant_, who_, [this] { return Counters(); });
@@ -88,10 +86,16 @@ ReplayService::~ReplayService() {
   store_->Shutdown();
 }
 
+// Another run's sample is counted foreign_run whoever wrote it; one of this
+// run's, identity_mismatch unless its header names its writer's identity.
+bool ReplayService::FromThisRun(const wire::MsgHeader& header, const dds::fdds::SampleInfo& info) {
+  return OfRun(header, who_.run_id, &drops_) &&
+         dds::FromItsIdentity(participant_->identities(), header, info, &drops_);
+}
+
 bool ReplayService::ValidateTransitions(const wire::TransitionBatch& w,
                                         const dds::fdds::SampleInfo& info, Batch* b) {
-  if (!OfRun(w.header(), who_.run_id, &drops_)) return false;
-  if (!dds::FromItsIdentity(participant_->identities(), w.header(), info, &drops_)) return false;
+  if (!FromThisRun(w.header(), info)) return false;
   if (w.header().role() != "actor") {
     drops_.Drop("wrong_role", w.header().role());
     return false;
@@ -147,7 +151,6 @@ void ReplayService::InsertLoop() {
 }
 
 void ReplayService::OnRequest(wire::SampleRequest& r) {
-  if (!OfRun(r.header(), who_.run_id, &drops_)) return;
   if (r.batch_size() == 0 || r.batch_size() > kMaxWireBatch) {
     drops_.Drop("absurd_length", "batch_size " + std::to_string(r.batch_size()));
     return;
@@ -171,7 +174,6 @@ void ReplayService::OnRequest(wire::SampleRequest& r) {
 }
 
 void ReplayService::OnControl(wire::Control& c) {
-  if (!OfRun(c.header(), who_.run_id, &drops_)) return;
   if (!ControlTargets(c, "replay", who_.id)) return;
   if (c.command() == "stop") {
     RequestStop();

@@ -29,6 +29,8 @@ class ReplayService {
 
  private:
   void InsertLoop();  // takes transitions as the rate limiter allows
+  // Of this run and named after its writer; else counted, and false.
+  bool FromThisRun(const wire::MsgHeader& header, const dds::fdds::SampleInfo& info);
   // Header and size checks; counts and returns false for a malformed batch.
   bool ValidateTransitions(const wire::TransitionBatch& w, const dds::fdds::SampleInfo& info,
                            Batch* b);

@@ -127,6 +127,7 @@ def test_two_shards_of_the_indexed_job_through_podman_kube_play(tmp_path):
     pods, configmap = [], None
     for d in docs_:
         if d["kind"] == "ConfigMap":
+            d["metadata"]["name"] = tag + "-config"
             configmap = d
             continue
         if d["kind"] == "PersistentVolumeClaim":
@@ -141,6 +142,8 @@ def test_two_shards_of_the_indexed_job_through_podman_kube_play(tmp_path):
             for v in d["spec"]["volumes"]:
                 if "persistentVolumeClaim" in v:
                     v["persistentVolumeClaim"]["claimName"] = tag + "-run"
+                if "configMap" in v:
+                    v["configMap"]["name"] = tag + "-config"
         pods.append(d)
     (tmp_path / "cm.yaml").write_text(yaml.safe_dump(configmap))
     played = tmp_path / "job.yaml"
@@ -179,4 +182,4 @@ def test_two_shards_of_the_indexed_job_through_podman_kube_play(tmp_path):
     finally:
         podman("kube", "down", str(played))
         podman("volume", "rm", "-f", tag + "-run")
-        podman("volume", "rm", "-f", "mtq-lives-config")
+        podman("volume", "rm", "-f", tag + "-config")

@@ -6,11 +6,13 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
 #include <regex>
 #include <thread>
 
 #include <gtest/gtest.h>
 
+#include "core/json.h"
 #include "tests/common/cluster.h"
 
 namespace mtq::testing {
@@ -163,6 +165,44 @@ learner { publish_every_updates: 10 checkpoint_every_updates: 100 max_updates: 3
   const std::string lives = ReadFile(run_dir_ + "/results/lives.jsonl");
   EXPECT_NE(lives.find("\"method\":\"mt-qwale\""), std::string::npos) << lives;
   EXPECT_NE(lives.find("\"method\":\"mt-sac-finetune\""), std::string::npos) << lives;
+}
+
+// While the replay server holds the actor's inserts (a learner far behind
+// 1,024 samples per insert), the actor evaluates the current policy in envs of
+// its own: each a whole episode, marked held and eval. The control: the
+// training episodes' rows are there too, not held.
+TEST_F(PipelineTest, AHeldActorEvaluatesTheCurrentPolicy) {
+  WriteConfig("pipe-held", 4, R"(cluster {
+  process { role: "replay" }
+  process { role: "learner" }
+  process { role: "actor" id: 0 }
+}
+env { tasks: "reach" novelty_radius: 0.2 max_episode_steps: 100 }
+sac { num_tasks: 8 batch_size: 32 hidden: 32 }
+replay { min_size_to_sample: 200 samples_per_insert: 1024 error_buffer: 20000 flush_interval_ms: 50 }
+learner { publish_every_updates: 10 checkpoint_every_updates: 100000 prefetch_batches: 2 }
+actor { eval_every_episodes: 1 transitions_per_message: 20 }
+)");
+  ASSERT_NO_FATAL_FAILURE(Up());
+  const std::string json = WaitFor(
+      [](const std::string& j) { return Counter(j, "actor", "held_eval_episodes") >= 3; }, 120);
+  ASSERT_GE(CounterOf(json, "actor", "held_eval_episodes"), 3) << json;
+  Mtq("down");
+  int held = 0, training = 0;
+  std::ifstream rows(run_dir_ + "/metrics/actor-0.jsonl");
+  for (std::string line; std::getline(rows, line);) {
+    const Json row = Json::parse(line, nullptr, /*allow_exceptions=*/false);
+    if (!row.is_object() || !row.contains("held")) continue;
+    if (row["held"].get<bool>()) {
+      ++held;
+      EXPECT_TRUE(row["eval"].get<bool>()) << line;
+      EXPECT_EQ(row["length"].get<int>(), 100) << "not a whole episode: " << line;
+    } else if (!row["eval"].get<bool>()) {
+      ++training;
+    }
+  }
+  EXPECT_GE(held, 3);
+  EXPECT_GE(training, 1) << "control: no training episode's row";
 }
 
 TEST_F(PipelineTest, BadConfigStartsNothing) {

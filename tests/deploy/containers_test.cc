@@ -98,6 +98,29 @@ class ContainersTest : public ClusterTest {
     const auto [rc, text] = Podman("kube play --network " + name_ + " " + args + " " + played_);
     ASSERT_EQ(rc, 0) << text;
   }
+  // Every process's status, read in the played replay pod (NAME-replay-0-pod-0).
+  std::string PlayedStatus() {
+    return Podman("exec " + name_ +
+                  "-replay-0-pod-0-replay /opt/mtqwale/deploy/container/entrypoint.sh status "
+                  "--wait-ms 3000")
+        .second;
+  }
+  // Waits until the played pods train: both actors' transitions stored,
+  // `updates` learner updates, the discriminator updating; the last status.
+  std::string WaitUntilPlayedPodsTrain(int64_t updates, int seconds) {
+    const std::string json = WaitFor(
+        [&](const std::string& j) {
+          return Counter(j, "replay", "actors") >= 2 &&
+                 Counter(j, "learner", "update_step") >= updates &&
+                 Counter(j, "discriminator", "updates") > 0;
+        },
+        seconds, [this] { return PlayedStatus(); });
+    EXPECT_EQ(CounterOf(json, "replay", "actors"), 2)
+        << json << Podman("logs " + name_ + "-replay-0-pod-0-replay").second;
+    EXPECT_GE(CounterOf(json, "learner", "update_step"), updates) << json;
+    EXPECT_GT(CounterOf(json, "discriminator", "updates"), 0) << json;
+    return json;
+  }
   // The volumes `podman kube play` made for this run: the claims and the ConfigMap's.
   void RemovePlayVolumes() {
     for (const std::string& v : play_volumes_) Podman("volume rm -f " + v);
@@ -188,22 +211,10 @@ TEST_F(ContainersTest, KubePlayRunsTheManifestsThroughTheDiscoveryServer) {
       "SERVER servers: \"" +
           server + ":11811\" }");
   ASSERT_NO_FATAL_FAILURE(Play("mtqwale.yaml", server));
-  const std::string replay = name_ + "-replay-0-pod-0-replay";  // pod NAME-replay-0-pod-0
   const std::string learner_pod = name_ + "-learner-0-pod-0";
-  const auto status = [&] {
-    return Podman("exec " + replay +
-                  " /opt/mtqwale/deploy/container/entrypoint.sh status --wait-ms 3000")
-        .second;
-  };
-  std::string json = WaitFor(
-      [](const std::string& j) {
-        return Counter(j, "replay", "actors") >= 2 && Counter(j, "learner", "update_step") >= 450 &&
-               Counter(j, "discriminator", "updates") > 0;
-      },
-      150, status);
-  ASSERT_EQ(CounterOf(json, "replay", "actors"), 2) << json << Podman("logs " + replay).second;
-  ASSERT_GE(CounterOf(json, "learner", "update_step"), 450) << json;
-  EXPECT_GT(CounterOf(json, "discriminator", "updates"), 0) << json;
+  const auto status = [this] { return PlayedStatus(); };
+  std::string json = WaitUntilPlayedPodsTrain(450, 150);
+  ASSERT_FALSE(HasFailure());
 
   // The learner pod killed, then started again (podman 4.3 does not apply the
   // pod's restart policy to a killed container, as a kubelet would).
@@ -245,21 +256,9 @@ TEST_F(ContainersTest, KubePlaySecuredManifestsTrainAndStrangersAreNotStored) {
   const std::string secrets = (dir_ / "secrets.yaml").string();
   ASSERT_EQ(mtq("security secrets " + sec + " > " + secrets).first, 0);
   ASSERT_NO_FATAL_FAILURE(Play("mtqwale-secured.yaml", first, " --secrets " + secrets));
-  const std::string replay = name_ + "-replay-0-pod-0-replay";
-  const auto status = [&] {
-    return Podman("exec " + replay +
-                  " /opt/mtqwale/deploy/container/entrypoint.sh status --wait-ms 3000")
-        .second;
-  };
-  std::string json = WaitFor(
-      [](const std::string& j) {
-        return Counter(j, "replay", "actors") >= 2 && Counter(j, "learner", "update_step") >= 200 &&
-               Counter(j, "discriminator", "updates") > 0;
-      },
-      180, status);
-  ASSERT_EQ(CounterOf(json, "replay", "actors"), 2) << json << Podman("logs " + replay).second;
-  EXPECT_GE(CounterOf(json, "learner", "update_step"), 200) << json;
-  EXPECT_GT(CounterOf(json, "discriminator", "updates"), 0) << json;
+  const auto status = [this] { return PlayedStatus(); };
+  WaitUntilPlayedPodsTrain(200, 180);
+  ASSERT_FALSE(HasFailure());
 
   // The stranger: actor 7 on the test's network, the Services' names in its
   // /etc/hosts as in the played pods', the run config and, if any, its

@@ -168,9 +168,9 @@ learner { publish_every_updates: 10 checkpoint_every_updates: 100 max_updates: 3
 }
 
 // While the replay server holds the actor's inserts (a learner far behind
-// 1,024 samples per insert), the actor evaluates the current policy in envs of
-// its own: each a whole episode, marked held and eval. The control: the
-// training episodes' rows are there too, not held.
+// 16,384 samples per insert: 512 updates per transition), the actor evaluates the current policy in
+// envs of its own: each a whole episode, marked held and eval. The control: the training episodes'
+// rows are there too, not held.
 TEST_F(PipelineTest, AHeldActorEvaluatesTheCurrentPolicy) {
   WriteConfig("pipe-held", 4, R"(cluster {
   process { role: "replay" }
@@ -179,7 +179,7 @@ TEST_F(PipelineTest, AHeldActorEvaluatesTheCurrentPolicy) {
 }
 env { tasks: "reach" novelty_radius: 0.2 max_episode_steps: 100 }
 sac { num_tasks: 8 batch_size: 32 hidden: 32 }
-replay { min_size_to_sample: 200 samples_per_insert: 1024 error_buffer: 20000 flush_interval_ms: 50 }
+replay { min_size_to_sample: 200 samples_per_insert: 16384 error_buffer: 320000 flush_interval_ms: 50 }
 learner { publish_every_updates: 10 checkpoint_every_updates: 100000 prefetch_batches: 2 }
 actor { eval_every_episodes: 1 transitions_per_message: 20 }
 )");

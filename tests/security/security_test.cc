@@ -237,6 +237,10 @@ TEST_F(SecurityTest, StrangersSeeNothingAndStoreNothingAnAuthenticatedActorIsSti
     dds::Reader<wire::WeightsPubSubType> policy(
         p, dds::kPolicyTopic, "policy_reader",
         [&](wire::Weights&, const dds::fdds::SampleInfo&) { ++policies; });
+    // The window opens once the writer has matched its control reader (in
+    // this process, but discovery still takes seconds under load).
+    ASSERT_TRUE(transitions.WaitForMatch(1, 30s))
+        << "control: the intruder matched not even its own kind";
     const int64_t version = CounterOf(LiveStatus(), "actor", "policy_version");
     const dds::Identity me{run_id_, "actor", 901};
     uint64_t seq = 0;

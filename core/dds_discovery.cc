@@ -3,8 +3,10 @@
 #include <arpa/inet.h>
 #include <netdb.h>
 
+#include <algorithm>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
@@ -21,27 +23,30 @@ namespace {
 // (config.proto DdsConfig.participant_id).
 constexpr uint32_t kParticipantIds = 120;
 
-// An IPv4 address as is; a host name (a Kubernetes Service's) resolved, or
-// false with the resolver's reason in `why`.
-bool ResolveIPv4(const std::string& host, std::string* ip, std::string* why) {
+// An IPv4 address as is; a host name (a Kubernetes Service's) resolved to
+// every address it has (a headless Service's: one per pod), or none with the
+// resolver's reason in `why`.
+std::vector<std::string> ResolveIPv4(const std::string& host, std::string* why) {
   in_addr addr;
-  if (inet_pton(AF_INET, host.c_str(), &addr) == 1) {
-    *ip = host;
-    return true;
-  }
+  if (inet_pton(AF_INET, host.c_str(), &addr) == 1) return {host};
   addrinfo hints{};
   hints.ai_family = AF_INET;
+  hints.ai_socktype = SOCK_DGRAM;  // one entry per address, not one per socket type
   addrinfo* found = nullptr;
   const int rc = getaddrinfo(host.c_str(), nullptr, &hints, &found);
   if (rc != 0 || found == nullptr) {
     *why = gai_strerror(rc);
-    return false;
+    return {};
   }
-  char text[INET_ADDRSTRLEN];
-  inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(found->ai_addr)->sin_addr, text, sizeof(text));
+  std::vector<std::string> ips;
+  for (const addrinfo* a = found; a != nullptr; a = a->ai_next) {
+    char text[INET_ADDRSTRLEN];
+    inet_ntop(AF_INET, &reinterpret_cast<const sockaddr_in*>(a->ai_addr)->sin_addr, text,
+              sizeof(text));
+    if (std::find(ips.begin(), ips.end(), text) == ips.end()) ips.push_back(text);
+  }
   freeaddrinfo(found);
-  *ip = text;
-  return true;
+  return ips;
 }
 
 }  // namespace
@@ -61,9 +66,9 @@ void ApplyDiscovery(const config::DdsDiscovery& discovery,
                        discovery.servers(i) + "' is not HOST:PORT");
       }
       std::string why;
-      if (!ResolveIPv4(at.ip, &at.ip, &why)) {
-        throw DdsError("discovery server '" + at.ip + "' does not resolve: " + why);
-      }
+      const std::vector<std::string> ips = ResolveIPv4(at.ip, &why);
+      if (ips.empty()) throw DdsError("discovery server '" + at.ip + "' does not resolve: " + why);
+      at.ip = ips.front();
       rtps::RemoteServerAttributes server;
       // `fastdds discovery -i N` takes the default prefix of id N.
       rtps::get_server_client_default_guidPrefix(i, server.guidPrefix);
@@ -90,15 +95,15 @@ void ApplyDiscovery(const config::DdsDiscovery& discovery,
     list.clear();
     if (host) list.push_back(any_port("127.0.0.1"));
     for (const std::string& peer : discovery.peers()) {
-      // A peer that is not up has no address yet (a headless Service lists
-      // pods once they run); left out, it still finds this process, since
-      // each participant announces itself to every peer it has.
-      std::string ip, why;
-      if (ResolveIPv4(peer, &ip, &why)) {
-        list.push_back(any_port(ip));
-      } else {
+      // A name is every address it has now. One that has none yet (a
+      // headless Service of pods not yet up) is left out: those pods reach
+      // this process if their own peers name it.
+      std::string why;
+      const std::vector<std::string> ips = ResolveIPv4(peer, &why);
+      if (ips.empty()) {
         spdlog::warn("dds.discovery.peers: '{}' does not resolve ({}); it is left out", peer, why);
       }
+      for (const std::string& ip : ips) list.push_back(any_port(ip));
     }
   }
   if (host) {

@@ -18,8 +18,8 @@ namespace mtq::dds {
 // locator is opened. SERVER mode: the participant becomes a client of every server (a super
 // client when `discovery.watcher`, so that it learns every endpoint, not
 // only those it matches). PEERS: the peers become the initial peers, tried on
-// every participant id's port; a name is resolved now, and one that does not
-// resolve is left out with a warning. `interfaces`: the UDPv4 transports of the profile
+// every participant id's port; a name is resolved now to every address it
+// has, and one that does not resolve is left out with a warning. `interfaces`: the UDPv4 transports of the profile
 // get that whitelist. Throws DdsError for an address that does not parse
 // (the config check reports it first, with the field).
 void ApplyDiscovery(const config::DdsDiscovery& discovery,

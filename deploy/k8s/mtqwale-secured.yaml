@@ -22,8 +22,8 @@ data:
       # Authenticated, access-controlled and encrypted (docs/security.md): the
       # certificates of the Secrets, assembled by the entry point.
       security { enabled: true dir: "/tmp/mtq-security" }
-      # Unicast discovery to the headless Services of the pods that stay.
-      discovery { mode: PEERS peers: "mtq-replay" peers: "mtq-learner" peers: "mtq-discriminator" }
+      # Unicast discovery to every workload's headless Service and this pod.
+      discovery { mode: PEERS peers: "127.0.0.1" peers: "mtq-replay" peers: "mtq-learner" peers: "mtq-discriminator" peers: "mtq-actor" }
     }
     cluster {
       process { role: "replay" id: 0 }
@@ -136,6 +136,7 @@ spec:
         runAsUser: 10001
         runAsGroup: 10001
         fsGroup: 10001
+        fsGroupChangePolicy: OnRootMismatch
   volumeClaimTemplates:
   - metadata:
       name: run
@@ -243,6 +244,7 @@ spec:
         runAsUser: 10001
         runAsGroup: 10001
         fsGroup: 10001
+        fsGroupChangePolicy: OnRootMismatch
   volumeClaimTemplates:
   - metadata:
       name: run
@@ -337,6 +339,7 @@ spec:
         runAsUser: 10001
         runAsGroup: 10001
         fsGroup: 10001
+        fsGroupChangePolicy: OnRootMismatch
 ---
 apiVersion: v1
 kind: Service
@@ -437,6 +440,7 @@ spec:
         runAsUser: 10001
         runAsGroup: 10001
         fsGroup: 10001
+        fsGroupChangePolicy: OnRootMismatch
   volumeClaimTemplates:
   - metadata:
       name: run
@@ -446,6 +450,18 @@ spec:
       resources:
         requests:
           storage: 1Gi
+---
+apiVersion: v1
+kind: Service
+metadata:
+  name: mtq-actor
+  labels:
+    app.kubernetes.io/part-of: mtqwale
+spec:
+  clusterIP: None
+  publishNotReadyAddresses: true
+  selector:
+    app.kubernetes.io/component: actor
 ---
 apiVersion: batch/v1
 kind: Job
@@ -490,3 +506,4 @@ spec:
         runAsUser: 10001
         runAsGroup: 10001
         fsGroup: 10001
+        fsGroupChangePolicy: OnRootMismatch

@@ -132,11 +132,11 @@ def convert(manifest, first_ip, run_config=None, secrets=(), prefix="mtq"):
         base = ipaddress.ip_address(first_ip)
         ips = [str(base + i) for i in range(len(workloads))]
         aliases = []
-        for service in headless:
+        for service in headless:  # a name per pod its selector picks (/etc/hosts: multi on)
             want = service["spec"]["selector"].items()
-            (ip,) = [ips[i] for i, d in enumerate(workloads)
-                     if want <= d["spec"]["template"]["metadata"]["labels"].items()]
-            aliases.append({"ip": ip, "hostnames": [service["metadata"]["name"]]})
+            aliases += [{"ip": ips[i], "hostnames": [service["metadata"]["name"]]}
+                        for i, d in enumerate(workloads)
+                        if want <= d["spec"]["template"]["metadata"]["labels"].items()]
         for d in workloads:
             d["spec"]["template"]["spec"]["hostAliases"] = aliases
     secret_maps = [secret_as_configmap(s) for s in secrets]

@@ -24,9 +24,12 @@ HEADER = """\
 #   kubectl apply -f deploy/k8s/mtqwale-secured.yaml
 # deploy/k8s/README.md: the Secrets, the headless Services, scaling the actors.
 """
-# Discovery: the pods that stay (replay, learner, discriminator) by the names
-# of their headless Services; actors announce themselves to them.
-PEERS = ("mtq-replay", "mtq-learner", "mtq-discriminator")
+# Discovery: every workload's pods by the names of their headless Services
+# (each name every pod's address), so that a pod that starts, or starts
+# again at a new address, reaches all the others itself; and 127.0.0.1, the
+# pod's own processes (its probes watch its process's mtq/status).
+SERVICES = ("mtq-replay", "mtq-learner", "mtq-discriminator", "mtq-actor")
+PEERS = ("127.0.0.1",) + SERVICES
 SECURITY_DIR = "/tmp/mtq-security"  # the entry point assembles it (entrypoint.sh)
 SECRETS_MOUNT = "/etc/mtqwale/secrets"
 UID = 10001  # the image's user mtq (deploy/container/Containerfile)
@@ -38,7 +41,7 @@ dds {
   # Authenticated, access-controlled and encrypted (docs/security.md): the
   # certificates of the Secrets, assembled by the entry point.
   security { enabled: true dir: "%s" }
-  # Unicast discovery to the headless Services of the pods that stay.
+  # Unicast discovery to every workload's headless Service and this pod.
   discovery { mode: PEERS %s }
 }
 """ % (SECURITY_DIR, " ".join('peers: "%s"' % p for p in PEERS))
@@ -59,7 +62,10 @@ def identity_secret(component):
 
 
 def secure_pod(spec, component):
-    spec["securityContext"] = {"runAsUser": UID, "runAsGroup": UID, "fsGroup": UID}
+    # fsGroup: the Secrets' files readable by the image's user; its volumes
+    # are chowned only when their top is not the group's already.
+    spec["securityContext"] = {"runAsUser": UID, "runAsGroup": UID, "fsGroup": UID,
+                               "fsGroupChangePolicy": "OnRootMismatch"}
     secrets = ["mtq-security", identity_secret(component)]
     if component != "export-prior":
         secrets.append("mtq-identity-monitor")  # the probes watch mtq/status
@@ -77,9 +83,9 @@ def headless_service(component):
     name = "mtq-" + component
     return {"apiVersion": "v1", "kind": "Service",
             "metadata": {"name": name, "labels": {"app.kubernetes.io/part-of": "mtqwale"}},
-            # Headless: the name is the pod's own address, so that unicast
-            # discovery reaches every port of it; listed before it is ready,
-            # since readiness itself needs discovery.
+            # Headless: the name is its pods' own addresses, so that unicast
+            # discovery reaches every port of them; listed before they are
+            # ready, since readiness itself needs discovery.
             "spec": {"clusterIP": "None", "publishNotReadyAddresses": True,
                      "selector": {"app.kubernetes.io/component": component}}}
 
@@ -97,7 +103,7 @@ def secure(docs):
             component = d["metadata"]["labels"]["app.kubernetes.io/component"]
             secure_pod(d["spec"]["template"]["spec"], component)
         out.append(d)
-        if name in PEERS:
+        if name in SERVICES:
             out.append(headless_service(name[len("mtq-"):]))
     return out
 

@@ -1,5 +1,6 @@
 // dds.discovery applied to a participant's QoS: peers by address or by name
 // (a Kubernetes headless Service's), resolved when the process starts.
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -22,7 +23,14 @@ std::vector<std::string> InitialPeers(const config::DdsDiscovery& d) {
   return out;
 }
 
-TEST(DiscoveryTest, PeersByNameAreResolvedAndOneThatDoesNotResolveIsLeftOut) {
+// A name of no answer fails at once where no nameserver answers (this
+// machine's kind): one try of a second, not the resolver's default 5 s x 2.
+class DiscoveryTest : public ::testing::Test {
+ protected:
+  void SetUp() override { ::setenv("RES_OPTIONS", "timeout:1 attempts:1", 1); }
+};
+
+TEST_F(DiscoveryTest, PeersByNameAreResolvedAndOneThatDoesNotResolveIsLeftOut) {
   config::DdsDiscovery d;
   d.set_mode(config::DdsDiscovery::PEERS);
   d.add_peers("10.0.0.2");
@@ -32,7 +40,7 @@ TEST(DiscoveryTest, PeersByNameAreResolvedAndOneThatDoesNotResolveIsLeftOut) {
   EXPECT_EQ(InitialPeers(d), (std::vector<std::string>{"10.0.0.2", "127.0.0.1"}));
 }
 
-TEST(DiscoveryTest, ADiscoveryServerThatDoesNotResolveIsAnError) {
+TEST_F(DiscoveryTest, ADiscoveryServerThatDoesNotResolveIsAnError) {
   config::DdsDiscovery d;
   d.set_mode(config::DdsDiscovery::SERVER);
   d.add_servers("localhost:11811");

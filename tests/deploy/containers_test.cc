@@ -239,8 +239,8 @@ TEST_F(ContainersTest, KubePlaySecuredManifestsTrainAndStrangersAreNotStored) {
   const std::string first = SubnetAddress(20);
   ASSERT_FALSE(first.empty());
   const std::string peers =
-      "discovery { mode: PEERS peers: \"mtq-replay\" peers: \"mtq-learner\" peers: "
-      "\"mtq-discriminator\" }";
+      "discovery { mode: PEERS peers: \"127.0.0.1\" peers: \"mtq-replay\" peers: "
+      "\"mtq-learner\" peers: \"mtq-discriminator\" peers: \"mtq-actor\" }";
   const std::string tiny = TinyFourRoleCluster("samples_per_insert: 1 error_buffer: 2000", 200);
   WriteConfig("kube-sec", 72, tiny,
               "participant_profile: \"mtq_participant_udp\" security { enabled: true dir: "
@@ -300,6 +300,10 @@ TEST_F(ContainersTest, KubePlaySecuredManifestsTrainAndStrangersAreNotStored) {
         WaitFor([&](const std::string& s) { return Counter(s, "replay", "actors") >= want; },
                 seconds, status);
     const std::string logs = Podman("logs " + name).second;
+    // Refused, not gone: the stranger's actor ran the whole window.
+    EXPECT_NE(Podman("inspect -f '{{.State.Running}}' " + name).second.find("true"),
+              std::string::npos)
+        << "the stranger " << name << " was not running: " << logs;
     Podman("rm -f -t 2 " + name);
     return std::make_pair(CounterOf(j, "replay", "actors"), logs + j);
   };

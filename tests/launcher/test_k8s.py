@@ -143,9 +143,11 @@ def test_the_secured_manifest_mounts_each_pod_its_own_identity_and_peers_by_serv
     cfg = kinds[("ConfigMap", "mtq-config")]["data"]["run.pbtxt"]
     assert 'security { enabled: true dir: "/tmp/mtq-security" }' in cfg
     assert "insecure_network" not in cfg and "SERVER" not in cfg and '"discovery"' not in cfg
-    peers = ["mtq-replay", "mtq-learner", "mtq-discriminator"]
-    assert "mode: PEERS " + " ".join('peers: "%s"' % p for p in peers) in cfg
-    for name in peers:  # headless, listed before ready (readiness needs discovery)
+    services = ["mtq-replay", "mtq-learner", "mtq-discriminator", "mtq-actor"]
+    # Every workload's Service (a pod that moves reaches all the others), and
+    # the pod itself (its probes).
+    assert "mode: PEERS " + " ".join('peers: "%s"' % p for p in ["127.0.0.1"] + services) in cfg
+    for name in services:  # headless, listed before ready (readiness needs discovery)
         spec = kinds[("Service", name)]["spec"]
         assert spec["clusterIP"] == "None" and spec["publishNotReadyAddresses"] is True
         assert spec["selector"] == {"app.kubernetes.io/component": name[len("mtq-"):]}
@@ -193,10 +195,11 @@ def test_podman_play_gives_the_secured_pods_addresses_service_names_and_secrets(
     assert ips == ["10.89.5.%d" % (20 + i) for i in range(len(workloads))]
     by_ip = dict(zip(ips, (d["metadata"]["name"] for d in workloads)))
     for d in workloads:
-        aliases = {a["hostnames"][0]: by_ip[a["ip"]]
-                   for a in d["spec"]["template"]["spec"]["hostAliases"]}
-        assert aliases == {"mtq-replay": "mtq-replay-0", "mtq-learner": "mtq-learner-0",
-                           "mtq-discriminator": "mtq-discriminator"}
+        aliases = sorted((a["hostnames"][0], by_ip[a["ip"]])
+                         for a in d["spec"]["template"]["spec"]["hostAliases"])
+        assert aliases == [("mtq-actor", "mtq-actor-0"), ("mtq-actor", "mtq-actor-1"),
+                           ("mtq-discriminator", "mtq-discriminator"),
+                           ("mtq-learner", "mtq-learner-0"), ("mtq-replay", "mtq-replay-0")]
         volumes = d["spec"]["template"]["spec"]["volumes"]
         assert not [v for v in volumes if "secret" in v]  # podman 4.3 crashes on them
         assert {"name": "security", "configMap": {"name": "mtq-security"}} in volumes

@@ -259,6 +259,15 @@ TEST_F(ContainersTest, KubePlaySecuredManifestsTrainAndStrangersAreNotStored) {
   const auto status = [this] { return PlayedStatus(); };
   WaitUntilPlayedPodsTrain(200, 180);
   ASSERT_FALSE(HasFailure());
+  // Each pod's probe sees its own process (an actor pod's through
+  // 127.0.0.1: no Service is only its own).
+  for (const std::string container :
+       {"actor-0-pod-0-actor", "replay-0-pod-0-replay", "discriminator-pod-0-discriminator"}) {
+    const std::string role = container.substr(container.rfind('-') + 1);
+    const auto [rc, out] = Podman("exec " + name_ + "-" + container +
+                                  " /opt/mtqwale/deploy/container/entrypoint.sh probe " + role);
+    EXPECT_EQ(rc, 0) << container << "'s probe: " << out;
+  }
 
   // The stranger: actor 7 on the test's network, the Services' names in its
   // /etc/hosts as in the played pods', the run config and, if any, its

@@ -32,6 +32,8 @@ PACKAGES=(
                                                 # certificates; processes check them (core/dds_security.h)
   libopenblas0-pthread libblis4-pthread         # sgemm backends beside Eigen's (dlopen'ed at run
                                                 # time: learner.gemm, core/nn/gemm.h)
+  libdnnl-dev                                   # bf16 products on AVX512_BF16 (onednn-bf16: its C
+                                                # API header at build time, libdnnl2 dlopen'ed)
 )
 TEST_PACKAGES=(
   openssh-server openssh-client

@@ -28,11 +28,11 @@ void ChooseGemm(const ProcessContext& ctx, const rl::MtSac& sac) {
     backend = c.backend;
     spdlog::info("gemm: {} (auto, the fastest {})", nn::GemmBackendName(backend), c.why);
   } else if (!nn::ParseGemmBackend(name, &backend)) {
-    ctx.loaded.Fail("learner.gemm", "'" + name + "' is not auto, eigen, openblas or blis");
+    ctx.loaded.Fail("learner.gemm",
+                    "'" + name + "' is not auto, eigen, openblas, blis or onednn-bf16");
   } else if (!nn::GemmAvailable(backend)) {
-    ctx.loaded.Fail("learner.gemm", name +
-                                        " is not available here (its library did not load: "
-                                        "install libopenblas0-pthread or libblis4-pthread)");
+    ctx.loaded.Fail("learner.gemm",
+                    name + " is not available here: " + nn::GemmUnavailableWhy(backend));
   } else {
     spdlog::info("gemm: {} (learner.gemm)", name);
   }

@@ -13,6 +13,7 @@
 
 #include "core/crc32.h"
 #include "core/json.h"
+#include "core/nn/gemm.h"
 #include "rl/checkpointer.h"
 #include "rl/qwale.h"
 #include "rl/sac.h"
@@ -293,6 +294,7 @@ void Life::MakeWorld() {
   res_.reward = storage::RewardName(o_.method, sl_.add_env_reward());
   res_.max_steps = sl_.max_steps();
   res_.prior = o_.prior->checksum;
+  res_.precision = nn::GemmPrecision(nn::CurrentGemmBackend());
 }
 
 // The SAC from the prior, its acting policy, and its buffer.

@@ -103,6 +103,8 @@ int LifeActorService::Run() {
   res.reward_scale = sl.reward_scale();
   res.reward = storage::RewardName(sl.methods(0), sl.add_env_reward());
   res.max_steps = sl.max_steps();
+  // The learner's products: bf16 only when asked for by name (auto is fp32).
+  res.precision = cfg.learner().gemm() == "onednn-bf16" ? "bf16" : "fp32";
   const uint32_t stride = std::max<uint32_t>(1, sl.trajectory_stride());
   spdlog::info(
       "single life: {} seed {} method {}, object at ({:.3f}, {:.3f}, {:.3f}), up to {} steps",

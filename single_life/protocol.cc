@@ -10,6 +10,7 @@
 
 #include "core/atomic_file.h"
 #include "core/json.h"
+#include "core/nn/gemm.h"
 #include "core/process.h"
 #include "google/protobuf/text_format.h"
 #include "single_life/distributed.h"
@@ -113,6 +114,10 @@ void CheckRowsMatch(const std::map<std::string, std::string>& rows, const RowSet
     if (!row["reward_scale"].is_number() ||
         std::fabs(row["reward_scale"].get<double>() - setup.reward_scale) > 1e-6)
       mismatch("reward_scale", row["reward_scale"].dump(), std::to_string(setup.reward_scale));
+    const std::string precision = row.contains("precision") && row["precision"].is_string()
+                                      ? row["precision"].get<std::string>()
+                                      : "fp32";
+    if (precision != setup.precision) mismatch("precision", precision, setup.precision);
   }
 }
 
@@ -248,7 +253,14 @@ std::vector<LifeSpec> RoundRobin(const std::vector<LifeSpec>& lives) {
 
 int RunProtocol(const ProtocolRun& o, std::ostream& out) {
   const config::SingleLifeConfig& sl = o.config.single_life();
-  const RowSetup setup{o.prior->checksum, sl.max_steps(), LifeRewardScale(sl, o.prior->checkpoint)};
+  nn::GemmBackend gemm;
+  std::string why;
+  if (!nn::GemmForPrecision(sl.precision(), &gemm, &why))
+    throw std::runtime_error("single_life.precision: " + why);
+  nn::SetGemmBackend(gemm);
+  spdlog::info("the learners' products: {}", why);
+  const RowSetup setup{o.prior->checksum, sl.max_steps(), LifeRewardScale(sl, o.prior->checkpoint),
+                       nn::GemmPrecision(gemm)};
   spdlog::info("every learner trains at reward scale {} (the prior's)", setup.reward_scale);
   const fs::path results = fs::path(o.run_dir) / "results";
   fs::create_directories(results);

@@ -59,10 +59,12 @@ struct RowSetup {
   std::string prior;  // Prior::checksum
   uint64_t max_steps = 0;
   float reward_scale = 1;
+  std::string precision = "fp32";  // nn::GemmPrecision; rows without one are fp32
 };
 // Throws std::runtime_error naming the file, the key and the field of the
-// first row whose prior, max_steps or reward_scale is not `setup`'s (a row
-// without them is of an older format: another run folder, please).
+// first row whose prior, max_steps, reward_scale or precision is not
+// `setup`'s (a row without the first three is of an older format: another
+// run folder, please).
 void CheckRowsMatch(const std::map<std::string, std::string>& rows, const RowSetup& setup,
                     const std::filesystem::path& results_dir);
 

@@ -37,6 +37,7 @@ using SL = mtq::config::SingleLifeConfig;
 
 struct Flags {
   std::string masking = "both", tasks, methods, prior_dir, novelty, shard, lives, hard_lives;
+  std::string precision;
   int64_t trials = 0, max_steps = 0, per_task = 0, progress_every = 10000, frozen_salt = -1;
   bool plan_distributed = false, screen = false, disc_only = false;
 };
@@ -55,6 +56,7 @@ void ApplyOverrides(const Flags& f, SL* slc) {
   if (f.trials > 0) slc->set_trials_per_task(static_cast<uint32_t>(f.trials));
   if (f.max_steps > 0) slc->set_max_steps(static_cast<uint64_t>(f.max_steps));
   if (f.frozen_salt >= 0) slc->set_frozen_action_salt(static_cast<uint64_t>(f.frozen_salt));
+  if (!f.precision.empty()) slc->set_precision(f.precision);
   if (!f.novelty.empty()) slc->set_novelty(f.novelty);
   if (f.disc_only) slc->set_add_env_reward(false);
   try {
@@ -169,6 +171,9 @@ void AddFlags(Flags* f, mtq::FlagParser* flags) {
   flags->AddInt("frozen-salt", &f->frozen_salt,
                 "MT-SAC frozen's action noise off the screen's stream (single_life."
                 "frozen_action_salt; rows say action_salt)");
+  flags->AddString("precision", &f->precision,
+                   "the learners' products: fp32, bf16 (AVX512_BF16 and libdnnl2) or auto "
+                   "(single_life.precision; rows say precision)");
   flags->AddInt("per-task", &f->per_task, "with --lives: the first N lives of each task");
   flags->AddString("shard", &f->shard,
                    "I/N: run every N-th life from the I-th, rows to "

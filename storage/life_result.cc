@@ -173,6 +173,7 @@ std::string ResultJson(const LifeResult& r) {
                  {"max_steps", r.max_steps},
                  {"prior", r.prior},
                  {"action_salt", r.action_salt},
+                 {"precision", r.precision},
                  {"object", r.object},
                  {"goal", r.goal},
                  {"trajectory", trajectory}};

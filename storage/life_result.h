@@ -47,6 +47,7 @@ struct LifeResult {
   uint64_t max_steps = 0;
   std::string prior;
   uint64_t action_salt = 0;  // single_life.frozen_action_salt of a frozen life, else 0
+  std::string precision = "fp32";  // of the learners' products: "fp32" or "bf16"
   std::array<double, 3> object{}, goal{};        // the novel layout
   std::vector<std::array<float, 3>> trajectory;  // tcp every trajectory_stride steps + last
 };

@@ -13,6 +13,7 @@
 #include <Eigen/Core>
 
 #include "core/cpu_time.h"
+#include "core/nn/gemm_bf16.h"
 
 namespace mtq::nn {
 namespace {
@@ -94,6 +95,8 @@ const char* GemmBackendName(GemmBackend b) {
       return "openblas";
     case GemmBackend::kBlis:
       return "blis";
+    case GemmBackend::kOneDnnBf16:
+      return "onednn-bf16";
     case GemmBackend::kEigen:
       break;
   }
@@ -101,7 +104,8 @@ const char* GemmBackendName(GemmBackend b) {
 }
 
 bool ParseGemmBackend(const std::string& name, GemmBackend* b) {
-  for (GemmBackend x : {GemmBackend::kEigen, GemmBackend::kOpenBlas, GemmBackend::kBlis}) {
+  for (GemmBackend x : {GemmBackend::kEigen, GemmBackend::kOpenBlas, GemmBackend::kBlis,
+                        GemmBackend::kOneDnnBf16}) {
     if (name == GemmBackendName(x)) {
       *b = x;
       return true;
@@ -110,14 +114,45 @@ bool ParseGemmBackend(const std::string& name, GemmBackend* b) {
   return false;
 }
 
-bool GemmAvailable(GemmBackend b) {
+bool GemmIsBf16(GemmBackend b) { return b == GemmBackend::kOneDnnBf16; }
+
+const char* GemmPrecision(GemmBackend b) { return GemmIsBf16(b) ? "bf16" : "fp32"; }
+
+std::string GemmUnavailableWhy(GemmBackend b) {
   switch (b) {
     case GemmBackend::kOpenBlas:
-      return OpenBlas().sgemm != nullptr;
+      return OpenBlas().sgemm != nullptr ? "" : "libopenblas.so.0 does not load";
     case GemmBackend::kBlis:
-      return Blis().sgemm != nullptr;
+      return Blis().sgemm != nullptr ? "" : "libblis.so.4 does not load";
+    case GemmBackend::kOneDnnBf16:
+      return bf16::Unavailable();
     case GemmBackend::kEigen:
       break;
+  }
+  return "";
+}
+
+bool GemmAvailable(GemmBackend b) { return GemmUnavailableWhy(b).empty(); }
+
+bool GemmForPrecision(const std::string& precision, GemmBackend* b, std::string* why) {
+  const std::string bf16_why = GemmUnavailableWhy(GemmBackend::kOneDnnBf16);
+  if (precision == "fp32") {
+    *b = GemmBackend::kEigen;
+    *why = "fp32 (eigen)";
+  } else if (precision == "bf16" || precision == "auto") {
+    if (bf16_why.empty()) {
+      *b = GemmBackend::kOneDnnBf16;
+      *why = "bf16 (onednn-bf16" + std::string(precision == "auto" ? ", auto" : "") + ")";
+    } else if (precision == "auto") {
+      *b = GemmBackend::kEigen;
+      *why = "fp32 (eigen, auto: no bf16 here, " + bf16_why + ")";
+    } else {
+      *why = "bf16 does not run here: " + bf16_why;
+      return false;
+    }
+  } else {
+    *why = "'" + precision + "' is not fp32, bf16 or auto";
+    return false;
   }
   return true;
 }
@@ -133,7 +168,7 @@ std::vector<GemmBackend> AvailableGemmBackends() {
 void SetGemmBackend(GemmBackend b) {
   if (!GemmAvailable(b)) {
     throw std::runtime_error(std::string("gemm backend ") + GemmBackendName(b) +
-                             " is not available (its library did not load)");
+                             " is not available: " + GemmUnavailableWhy(b));
   }
   g_backend = b;
 }
@@ -143,8 +178,13 @@ GemmBackend CurrentGemmBackend() { return g_backend.load(std::memory_order_relax
 void GemmOn(GemmBackend backend, bool trans_a, bool trans_b, int m, int n, int k, const float* a,
             int lda, const float* b, int ldb, float beta, float* c, int ldc) {
   if (m == 0 || n == 0) return;
-  if (backend == GemmBackend::kEigen || k == 0) {
+  const bool gemv = m == 1 || n == 1;
+  if (backend == GemmBackend::kEigen || k == 0 || (backend == GemmBackend::kOneDnnBf16 && gemv)) {
     EigenGemm(trans_a, trans_b, m, n, k, a, lda, b, ldb, beta, c, ldc);
+    return;
+  }
+  if (backend == GemmBackend::kOneDnnBf16) {
+    bf16::Gemm(trans_a, trans_b, m, n, k, a, lda, b, ldb, beta, c, ldc);
     return;
   }
   const Library& lib = backend == GemmBackend::kOpenBlas ? OpenBlas() : Blis();

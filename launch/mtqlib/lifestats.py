@@ -243,6 +243,11 @@ def novelty_of(row):
     return row.get("novelty") or SEED_NOVELTY
 
 
+def precision_of(row):
+    """The precision of a row's learner products; rows without one are fp32."""
+    return row.get("precision") or "fp32"
+
+
 def salt_of(row):
     """The action stream of a frozen life, 0 for the screen's (the row field
     action_salt, as storage::SaltKeySuffix reads it; "salt" alike)."""
@@ -251,11 +256,12 @@ def salt_of(row):
 
 def pair_key(row):
     """The life a row is of, for pairing two methods: (task, seed, masking)
-    and the setup it ran under (prior checksum, step budget, novelty), so
-    that rows of another prior or budget never pair. A salt (a frozen rerun
-    on another action stream) draws the same life again: not in the key."""
+    and the setup it ran under (prior checksum, step budget, novelty, the
+    products' precision), so that rows of another prior, budget or precision
+    never pair. A salt (a frozen rerun on another action stream) draws the
+    same life again: not in the key."""
     life = (row["task"], row["seed"], row["masking"])
-    setup = (row.get("prior") or None, row.get("max_steps"), novelty_of(row))
+    setup = (row.get("prior") or None, row.get("max_steps"), novelty_of(row), precision_of(row))
     return life + setup
 
 

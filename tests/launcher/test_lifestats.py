@@ -219,13 +219,16 @@ def test_paired_matches_the_same_life_under_the_same_setup():
             life("a", 5, True, 10, novelty="wind"), life("b", 5, True, 20),
             life("a", 6, True, 10, task="drawer-open"), life("b", 6, True, 20, task="drawer-open"),
             life("a", 7, True, 10), life("b", 7, True, 20, action_salt=3),  # salted: same life
+            life("a", 8, True, 10, precision="bf16"), life("b", 8, True, 20),
+            life("a", 9, True, 10, precision="fp32"), life("b", 9, True, 20),  # none is fp32
+            life("a", 10, True, 10, precision="bf16"), life("b", 10, True, 20, precision="bf16"),
             life("c", 1, True, 5)]
     del rows[0]["novelty"]  # no novelty: the seed's, "layout"
     pairs = lifestats.paired(rows, "a", "b")
     assert [(x["task"], x["seed"], y["seed"]) for x, y in pairs] == \
-        [("drawer-open", 6, 6), ("push", 1, 1), ("push", 7, 7)]
+        [("drawer-open", 6, 6), ("push", 1, 1), ("push", 7, 7), ("push", 9, 9), ("push", 10, 10)]
     match = lifestats.pairing(rows, "a", "b")
-    assert (match["unpaired"], match["duplicates"]) == (8, 0)
+    assert (match["unpaired"], match["duplicates"]) == (10, 0)
     with pytest.raises(ValueError, match="against itself"):
         lifestats.pairing(rows, "a", "a")
 

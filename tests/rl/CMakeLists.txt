@@ -1,5 +1,5 @@
 # tests/rl: core/nn, MT-SAC, QWALE math and checkpoints (fast, deterministic).
-mtq_add_test(mtq_nn_test SOURCES nn_test.cc gemm_test.cc LIBS mtq_nn TIMEOUT 60)
+mtq_add_test(mtq_nn_test SOURCES nn_test.cc gemm_test.cc gemm_bf16_test.cc LIBS mtq_nn TIMEOUT 60)
 mtq_add_test(mtq_sac_test SOURCES sac_test.cc LIBS mtq_rl TIMEOUT 120)
 mtq_add_test(mtq_sac_learn_test SOURCES sac_learn_test.cc LIBS mtq_rl TIMEOUT 120)
 mtq_add_test(mtq_qwale_test SOURCES qwale_test.cc LIBS mtq_rl TIMEOUT 60)

@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "core/json.h"
+#include "core/nn/gemm.h"
 #include "rl/sac.h"
 #include "single_life/life.h"
 #include "storage/life_result.h"
@@ -126,6 +127,9 @@ TEST(Protocol, ARunFolderRefusesRowsOfAnotherSetupAndAcceptsItsOwn) {
   EXPECT_NE(message({"deadbeef", 500, 1.f}).find("prior 00c0ffee"), std::string::npos);
   EXPECT_NE(message({"00c0ffee", 100000, 1.f}).find("max_steps 500"), std::string::npos);
   EXPECT_NE(message({"00c0ffee", 500, 10.f}).find("reward_scale"), std::string::npos);
+  // A row without a precision is fp32's.
+  EXPECT_EQ(message({"00c0ffee", 500, 1.f, "bf16"}).find("(accepted)"), std::string::npos);
+  EXPECT_NE(message({"00c0ffee", 500, 1.f, "bf16"}).find("precision fp32"), std::string::npos);
   // A row of the format before these fields: refused, not taken for this setup.
   mtq::testing::WriteFile((d / "lives.jsonl").string(),
                           "{\"task\":\"push\",\"method\":\"mt-qwale\",\"masking\":\"off\","
@@ -314,4 +318,47 @@ TEST(Protocol, TheDiscriminatorOnlyRewardIsItsOwnExperiment) {
   const std::string disc = rows.at("push|mt-qwale|on|100000|disc");
   EXPECT_EQ(mtq::ParseJson(with_env)["reward"], "disc+env");
   EXPECT_EQ(mtq::ParseJson(disc)["reward"], "disc");
+}
+
+// --precision: a life's updates on bf16 products are the same lives under
+// another setup: its rows say precision bf16, and a run folder of fp32 rows
+// refuses them (and the other way round), naming the field. Where bf16 does
+// not run (ONEDNN_MAX_CPU_ISA, as on a CPU without AVX512_BF16), bf16 is an
+// error and auto runs fp32 and says why.
+TEST(Protocol, APrecisionIsASetupOfItsOwn) {
+  const fs::path run = FreshDir("mtq_precision");
+  const std::string root = MTQ_REPO_ROOT;
+  const std::string cmd = mtq::testing::BinDir() + "/mtq-single-life --config " + root +
+                          "/deploy/configs/hard_lives.pbtxt --prior-dir " + root +
+                          "/deploy/prior --tasks push --trials 1 --max-steps 1100 --masking off"
+                          " --methods mt-sac-finetune --run-dir ";
+  const bool bf16 = mtq::nn::GemmAvailable(mtq::nn::GemmBackend::kOneDnnBf16);
+  auto [rc, out] = mtq::testing::RunCapture(cmd + (run / "a").string() + " --precision auto 2>&1");
+  ASSERT_EQ(rc, 0) << out;
+  const auto rows = sl::ReadResultRows(run / "a" / "results");
+  ASSERT_EQ(rows.size(), 1u) << out;
+  EXPECT_EQ(mtq::ParseJson(rows.begin()->second)["precision"], bf16 ? "bf16" : "fp32");
+  EXPECT_NE(out.find(bf16 ? "products: bf16 (onednn-bf16, auto)" : "products: fp32 (eigen, auto"),
+            std::string::npos)
+      << out;
+  std::tie(rc, out) = mtq::testing::RunCapture(cmd + (run / "a").string() +
+                                               (bf16 ? " --precision fp32" : " --precision bf16") +
+                                               " 2>&1");
+  EXPECT_NE(rc, 0);
+  EXPECT_NE(out.find(bf16 ? "precision bf16, this run fp32" : "bf16 does not run here"),
+            std::string::npos)
+      << out;
+  // The fallback: oneDNN held below AVX512_BF16.
+  std::tie(rc, out) = mtq::testing::RunCapture("ONEDNN_MAX_CPU_ISA=AVX512_CORE " + cmd +
+                                               (run / "b").string() + " --precision bf16 2>&1");
+  EXPECT_NE(rc, 0);
+  EXPECT_NE(out.find("single_life.precision: bf16 does not run here: oneDNN's effective ISA"),
+            std::string::npos)
+      << out;
+  std::tie(rc, out) = mtq::testing::RunCapture("ONEDNN_MAX_CPU_ISA=AVX512_CORE " + cmd +
+                                               (run / "b").string() + " --precision auto 2>&1");
+  ASSERT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("products: fp32 (eigen, auto: no bf16 here"), std::string::npos) << out;
+  EXPECT_EQ(mtq::ParseJson(sl::ReadResultRows(run / "b" / "results").begin()->second)["precision"],
+            "fp32");
 }

@@ -18,7 +18,8 @@ METHODS = ("mt-qwale", "mt-sac-finetune", "mt-sac-frozen", "qwale-single-task",
 DISC_METHODS = ("mt-qwale", "qwale-single-task", "mt-qwale-uniform-weights")
 STRATUM_FIELDS = {"id": str, "title": str, "prior": str, "config": str, "masking": str,
                   "methods": list, "waves": list, "disc_only": bool, "screen_trials": int,
-                  "compare": list, "rows_from": str}
+                  "compare": list, "rows_from": str, "precision": str}
+PRECISIONS = ("fp32", "bf16")  # single_life.precision; "auto" would vary with the machine
 WAVE_FIELDS = {"tasks": list, "per_task": int, "first": int}
 
 
@@ -93,6 +94,9 @@ def _check(doc, fail):
     for field in ("rows", "runs", "legs", "strata", "frozen_salt", "jobs", "statistics"):
         if field not in doc:
             fail(field, "missing")
+    for field in ("report", "title"):
+        if not isinstance(doc.get(field, ""), str):
+            fail(field, "a string")
     ids = set()
     for i, s in enumerate(doc["strata"]):
         _check_stratum(s, "strata[%d]" % i, fail)
@@ -114,8 +118,13 @@ def _check_stratum(s, at, fail):
     for field in ("id", "prior", "config", "masking", "methods", "waves"):
         if field not in s:
             fail("%s.%s" % (at, field), "missing")
-    if "compare" in s and (len(s["compare"]) != 2 or not set(s["compare"]) <= set(METHODS)):
-        fail(at + ".compare", "two methods")
+    if s.get("precision", "fp32") not in PRECISIONS:
+        fail(at + ".precision", "one of " + ", ".join(PRECISIONS))
+    # A method of another precision's rows (rows_from) is named METHOD@PRECISION.
+    arms = set(METHODS) | {"%s@%s" % (m, s["precision"]) for m in METHODS if "precision" in s}
+    if "compare" in s and (len(s["compare"]) != 2 or not set(s["compare"]) <= arms):
+        fail(at + ".compare", "two methods (METHOD@%s for this stratum's own rows)" %
+             s.get("precision", "PRECISION"))
     unknown = set(s) - set(STRATUM_FIELDS)
     if unknown:
         fail("%s.%s" % (at, sorted(unknown)[0]), "unknown field")
@@ -252,6 +261,8 @@ def base_argv(proto, stratum, run_dir, budget):
             "--prior-dir", os.path.join(ROOT, stratum["prior"]), "--masking", stratum["masking"],
             "--max-steps", str(budget), "--frozen-salt", str(proto.doc["frozen_salt"]),
             "--log-level", "info"]
+    if "precision" in stratum:
+        argv += ["--precision", stratum["precision"]]
     return argv + (["--disc-only"] if stratum.get("disc_only") else [])
 
 

@@ -259,3 +259,85 @@ def test_a_wave_takes_its_first_lives_and_an_ablation_reads_another_strata_rows(
         (2, "mt-qwale-uniform-weights")]  # A's third life is not D's
     _, stats = protocol_report.leg_statistics(p, "D", 30000)
     assert (stats["a"], stats["b"], stats["lives"]) == ("mt-qwale", "mt-qwale-uniform-weights", 2)
+
+
+def test_a_bf16_stratum_runs_bf16_and_pairs_its_rows_with_the_fp32_rows_it_reads(tmp_path):
+    from mtqlib import protocol_report
+    strata = """
+  - id: A
+    prior: %s
+    config: deploy/configs/hard_lives.pbtxt
+    masking: "off"
+    methods: [mt-qwale]
+    waves: [{tasks: [push]}]
+  - id: E
+    prior: %s
+    config: deploy/configs/hard_lives.pbtxt
+    masking: "off"
+    precision: bf16
+    methods: [mt-qwale]
+    compare: [mt-qwale@bf16, mt-qwale]
+    rows_from: A
+    waves: [{tasks: [push], first: 2}]
+""" % (tmp_path / "prior", tmp_path / "prior")
+    p = protocol.load(write_protocol(tmp_path, strata=strata, legs="[E@30000]",
+                                     extra="report: report-e\ntitle: bf16 check\n"))
+    argv = protocol.base_argv(p, p.strata["E"], "RUN", 30000)
+    assert argv[argv.index("--precision") + 1] == "bf16"
+    assert "--precision" not in protocol.base_argv(p, p.strata["A"], "RUN", 30000)
+    commit(p, "A", 30000, [row("push", s, "mt-qwale", True, 30000, steps=100 * s,
+                               precision="fp32") for s in (1, 2, 3)])
+    commit(p, "E", 30000, [row("push", s, "mt-qwale", s == 1, 30000, precision="bf16")
+                           for s in (1, 2)])
+    rows = protocol_report.effective_rows(p, "E", 30000)
+    assert sorted((r["seed"], r["method"]) for r in rows) == [
+        (1, "mt-qwale"), (1, "mt-qwale@bf16"), (2, "mt-qwale"), (2, "mt-qwale@bf16")]
+    _, stats = protocol_report.leg_statistics(p, "E", 30000)
+    assert (stats["a"], stats["b"], stats["lives"]) == ("mt-qwale@bf16", "mt-qwale", 2)
+    assert stats["overall"]["success"]["difference"]["estimate"] == -0.5
+    # The control: without the relabelling, a bf16 row never pairs with an fp32 one.
+    from mtqlib import lifestats
+    raw = [row("push", 1, "x", True, 30000, precision="bf16"),
+           row("push", 1, "y", True, 30000, precision="fp32")]
+    assert lifestats.paired(raw, "x", "y") == []
+    assert protocol_report.write_report(p) == 0
+    text = open(os.path.join(p.rows_dir, "report-e.md")).read()
+    assert text.startswith("# bf16 check: where it stands")
+    assert "| E@30000 | MT-QWALE (bf16) / MT-QWALE | 2 |" in text
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("precision", "fp16", "strata[0].precision: one of fp32, bf16"),
+    ("compare", "[mt-qwale@bf16, mt-qwale]", "strata[0].compare: two methods"),
+])
+def test_a_bad_precision_or_arm_is_named(tmp_path, field, value, message):
+    strata = """
+  - id: A
+    prior: x
+    config: deploy/configs/hard_lives.pbtxt
+    masking: "off"
+    methods: [mt-qwale]
+    %s: %s
+    waves: [{per_task: 1}]
+""" % (field, value)
+    path = write_protocol(tmp_path, strata=strata, legs="[A@30000]")
+    with pytest.raises(LaunchError) as e:
+        protocol.load(path)
+    assert message in str(e.value), str(e.value)
+    # The control: bf16 rows of the stratum's own precision are a valid arm.
+    protocol.load(write_protocol(tmp_path, strata=strata.replace(
+        "%s: %s" % (field, value), "precision: bf16\n    compare: [mt-qwale@bf16, mt-qwale]"),
+        legs="[A@30000]"))
+
+
+def test_the_bf16_protocol_reads_the_single_life_protocols_stratum_b_as_it_is():
+    main = protocol.load()
+    eq = protocol.load(os.path.join(REPO, "deploy", "protocols", "bf16-equivalence.yaml"))
+    assert eq.strata["B"] == main.strata["B"]
+    assert eq.rows_dir == main.rows_dir
+    assert [s for s, _ in eq.legs] == ["EQ", "EF"]
+    for sid in ("EQ", "EF"):
+        assert eq.strata[sid]["precision"] == "bf16" and eq.strata[sid]["rows_from"] == "B"
+        lives = [l for l, _ in protocol.plan(eq, sid, 30000)]
+        # B's first 40 fixture lives, as D's ablation takes them
+        assert lives == [l for l, _ in protocol.plan(main, "D", 30000)]

@@ -1,9 +1,10 @@
 # Whether bf16 products (single_life.precision: bf16, core/nn/gemm.h's
 # onednn-bf16) leave the single lives' results unchanged: the strong prior's
 # first 40 fixture-task hard lives of the single-life protocol's stratum B,
-# MT-QWALE and fine-tune, rerun in bf16 and paired life by life with B's fp32
-# rows of them (which single-life.yaml's B@30000 leg commits). Fixed before
-# the lives ran; a change is a new file.
+# MT-QWALE and fine-tune, in fp32 (B's own rows of them: committed where
+# single-life.yaml's B@30000 keeps its rows, which then finds them done) and
+# again in bf16, paired life by life. Fixed before the lives ran; a change is
+# a new file.
 #
 #   launch/mtq protocol --protocol deploy/protocols/bf16-equivalence.yaml status|run|collect|report
 #
@@ -18,7 +19,7 @@ rows: docs/results/protocol      # beside single-life.yaml's rows: B's fp32 rows
 runs: runs/protocol
 jobs: 2
 frozen_salt: 1
-legs: [EQ@30000, EF@30000]
+legs: [B@30000, EQ@30000, EF@30000]
 
 statistics:                      # as single-life.yaml's
   compare: [mt-qwale@bf16, mt-qwale]
@@ -29,18 +30,18 @@ statistics:                      # as single-life.yaml's
   wilcoxon_exact_max: 50
 
 strata:
-  # single-life.yaml's stratum B, as it is there (tests/launcher/test_protocol.py
-  # checks that the two agree): only read here, for its fp32 rows.
+  # single-life.yaml's stratum B (prior, config, masking, title as there;
+  # tests/launcher/test_protocol.py checks), cut to its first 40 fixture lives
+  # and the two learners: rows B@30000 there counts as its own.
   - id: B
     title: strong prior, goal visible
     prior: deploy/prior
     config: deploy/configs/hard_lives.pbtxt
     masking: "off"
-    methods: [mt-qwale, mt-sac-finetune, mt-sac-frozen]
+    methods: [mt-qwale, mt-sac-finetune]
     waves:
       - tasks: [window-close, drawer-open, button-press-topdown, drawer-close, window-open]
-      - tasks: [pick-place, push]
-        per_task: 10
+        first: 40
   - id: EQ
     title: strong prior, goal visible, MT-QWALE in bf16 against B's fp32
     prior: deploy/prior

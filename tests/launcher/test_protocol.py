@@ -330,14 +330,22 @@ def test_a_bad_precision_or_arm_is_named(tmp_path, field, value, message):
         legs="[A@30000]"))
 
 
-def test_the_bf16_protocol_reads_the_single_life_protocols_stratum_b_as_it_is():
+def test_the_bf16_protocol_runs_a_prefix_of_the_single_life_protocols_stratum_b():
     main = protocol.load()
     eq = protocol.load(os.path.join(REPO, "deploy", "protocols", "bf16-equivalence.yaml"))
-    assert eq.strata["B"] == main.strata["B"]
-    assert eq.rows_dir == main.rows_dir
-    assert [s for s, _ in eq.legs] == ["EQ", "EF"]
+    for field in ("title", "prior", "config", "masking"):
+        assert eq.strata["B"][field] == main.strata["B"][field], field
+    assert eq.rows_dir == main.rows_dir and eq.runs_dir == main.runs_dir
+    assert eq.doc["frozen_salt"] == main.doc["frozen_salt"]
+    assert [s for s, _ in eq.legs] == ["B", "EQ", "EF"]
+    # Its B rows are rows main's B@30000 plans: the same keys, so done there.
+    mine = [(l, m) for l, m in protocol.plan(eq, "B", 30000)]
+    planned = {protocol.row_key(l, m, main, main.strata["B"])
+               for l, m in protocol.plan(main, "B", 30000)}
+    assert len(mine) == 80
+    assert {protocol.row_key(l, m, eq, eq.strata["B"]) for l, m in mine} <= planned
+    first40 = [l for l, _ in protocol.plan(main, "D", 30000)]
+    assert [l for l, m in mine if m == "mt-qwale"] == first40
     for sid in ("EQ", "EF"):
         assert eq.strata[sid]["precision"] == "bf16" and eq.strata[sid]["rows_from"] == "B"
-        lives = [l for l, _ in protocol.plan(eq, sid, 30000)]
-        # B's first 40 fixture lives, as D's ablation takes them
-        assert lives == [l for l, _ in protocol.plan(main, "D", 30000)]
+        assert [l for l, _ in protocol.plan(eq, sid, 30000)] == first40

@@ -3,6 +3,7 @@
 //                     [--updates U] [--warmup W] [--v1] [--embedding SINE|ONE_HOT|LEARNED] [--json]
 // prints MT-SAC updates/s and achieved GFLOP/s next to a measured Eigen GEMM
 // peak (256x256x256, float32) on the same machine, and the command line.
+//   mtq-bench drift [--batch B] [--at 1,100,1000]: bf16 against fp32 after N updates
 //   mtq-bench dds-latency | dds-throughput ...: transport benchmarks, see bench/dds_bench.cc.
 #include <CLI/CLI.hpp>
 #include <chrono>
@@ -19,6 +20,8 @@
 #include <Eigen/Core>
 
 #include "bench/dds_bench.h"
+#include "bench/drift_bench.h"
+#include "bench/synthetic_batches.h"
 #include "core/batch.h"
 #include "core/cli.h"
 #include "core/nn/gemm.h"
@@ -92,37 +95,18 @@ int Learner(const LearnerOptions& o, const std::string& cmdline) {
     backend = c.backend;
     why = "auto: " + c.why;
   } else if (!mtq::nn::ParseGemmBackend(o.gemm, &backend) || !mtq::nn::GemmAvailable(backend)) {
-    std::fprintf(stderr, "mtq-bench: gemm backend %s is not available here\n", o.gemm.c_str());
+    std::fprintf(stderr, "mtq-bench: gemm backend %s is not available here: %s\n", o.gemm.c_str(),
+                 mtq::nn::GemmUnavailableWhy(backend).c_str());
     return 2;
   }
   mtq::nn::SetGemmBackend(backend);
   peak = mtq::nn::SgemmPeakGflops(backend, 256);
   const char* blas = mtq::nn::GemmBackendName(backend);
 
-  // A dataset in memory, batches gathered from it by random index (as the
-  // PyTorch yardstick does; no env, no replay service).
-  const int n = 20000;
-  std::mt19937_64 rng(0);
-  std::vector<float> S(static_cast<size_t>(n) * mtq::kObsDim), S2(S.size()),
-      A(static_cast<size_t>(n) * mtq::kActDim), R(n);
-  mtq::nn::FillNormal(rng, S.data(), S.size());
-  mtq::nn::FillNormal(rng, S2.data(), S2.size());
-  mtq::nn::FillNormal(rng, R.data(), R.size());
-  for (float& a : A) a = 2.f * mtq::nn::Uniform01(rng) - 1.f;
+  // Batches from a dataset in memory (as the PyTorch yardstick draws them).
+  mtq::bench::SyntheticBatches data(20000, tasks, 0);
   mtq::Batch b;
-  b.Resize(batch);
-  auto gather = [&] {
-    for (int i = 0; i < batch; ++i) {
-      const size_t j = rng() % n;
-      std::memcpy(&b.obs[i * mtq::kObsDim], &S[j * mtq::kObsDim], sizeof(float) * mtq::kObsDim);
-      std::memcpy(&b.next_obs[i * mtq::kObsDim], &S2[j * mtq::kObsDim],
-                  sizeof(float) * mtq::kObsDim);
-      std::memcpy(&b.action[i * mtq::kActDim], &A[j * mtq::kActDim], sizeof(float) * mtq::kActDim);
-      b.reward[i] = R[j];
-      b.terminal[i] = 0;
-      b.task[i] = static_cast<int32_t>(j % tasks);
-    }
-  };
+  auto gather = [&] { data.Next(batch, &b); };
   for (int i = 0; i < warmup; ++i) {
     gather();
     sac.UpdateInPlace(b);
@@ -142,15 +126,17 @@ int Learner(const LearnerOptions& o, const std::string& cmdline) {
     std::printf(
         "{\"bench\": \"learner\", \"algo\": \"mt-sac-%s\", \"batch\": %d, \"hidden\": %d, "
         "\"layers\": %d, \"tasks\": %d, \"threads\": %d, \"gemm\": "
-        "\"%s\", \"embedding\": \"%s\", \"updates\": %d, \"seconds\": %.3f, \"cpu_seconds\": %.3f, "
+        "\"%s\", \"precision\": \"%s\", \"embedding\": \"%s\", \"updates\": %d, \"seconds\": %.3f, "
+        "\"cpu_seconds\": %.3f, "
         "\"updates_per_s\": %.1f, "
         "\"gflop_per_update\": %.4f, \"gflops\": %.1f, \"gemm_peak_gflops_256\": %.1f, "
         "\"fraction_of_peak\": %.3f, \"backend\": \"%s\", \"sgemm_peaks_gflops_256\": {%s}, "
         "\"best_sgemm_peak_gflops\": %.1f, \"fraction_of_best_peak\": %.3f, "
         "\"vector_extensions\": \"%s\", \"cmd\": \"%s\"}\n",
-        v1 ? "v1" : "v2", batch, hidden, layers, tasks, threads, blas, embedding.c_str(), updates,
-        secs, cpu_secs, ups, gflop_per_update, gflops, peak, gflops / peak, blas, peaks.c_str(),
-        best_peak, gflops / best_peak, VectorExtensions().c_str(), cmdline.c_str());
+        v1 ? "v1" : "v2", batch, hidden, layers, tasks, threads, blas,
+        mtq::nn::GemmPrecision(backend), embedding.c_str(), updates, secs, cpu_secs, ups,
+        gflop_per_update, gflops, peak, gflops / peak, blas, peaks.c_str(), best_peak,
+        gflops / best_peak, VectorExtensions().c_str(), cmdline.c_str());
   } else {
     std::printf("command: %s\n", cmdline.c_str());
     std::printf(
@@ -205,8 +191,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"SINE", "ONE_HOT", "LEARNED"}))
       ->capture_default_str();
   learner->add_flag("--v1", lo.v1, "the seed's SAC v1 (a value network)");
-  learner->add_option("--gemm", lo.gemm, "products on: auto (the fastest here), or one")
-      ->check(CLI::IsMember({"auto", "eigen", "openblas", "blis"}))
+  learner
+      ->add_option("--gemm", lo.gemm,
+                   "products on: auto (the fastest fp32 here), or one (onednn-bf16: bf16)")
+      ->check(CLI::IsMember({"auto", "eigen", "openblas", "blis", "onednn-bf16"}))
       ->capture_default_str();
   learner->add_flag("--json", lo.json, "one JSON object");
 
@@ -260,8 +248,21 @@ int main(int argc, char** argv) {
                          "before the replay's command line (another host's namespaces)");
   throughput->add_flag("--json", tp.json, "one JSON object per mode");
 
+  mtq::bench::DriftOptions drift;
+  CLI::App* drift_cmd =
+      app.add_subcommand("drift", "bf16 against fp32: parameters and losses after N updates");
+  drift_cmd->add_option("--batch", drift.batch, "batch size")
+      ->check(positive)
+      ->capture_default_str();
+  drift_cmd->add_option("--at", drift.at, "compare after these many updates")
+      ->delimiter(',')
+      ->check(positive)
+      ->capture_default_str();
+  drift_cmd->add_flag("--json", drift.json, "one JSON object per comparison");
+
   if (const auto exit_code = mtq::ParseCommandLine(&app, argc, argv)) return *exit_code;
   if (learner->parsed()) return Learner(lo, cmdline);
+  if (drift_cmd->parsed()) return mtq::bench::Drift(drift, cmdline);
   if (latency->parsed()) return mtq::bench::DdsLatency(lat, cmdline);
   if (sink_cmd->parsed()) return mtq::bench::DdsSink(sink);
   return mtq::bench::DdsThroughput(tp, cmdline);

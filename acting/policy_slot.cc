@@ -2,15 +2,25 @@
 
 #include <string>
 
+#include "core/nn/serialize.h"
 #include "core/wire_codec.h"
 
 namespace mtq::acting {
 
 bool PolicySlot::Offer(const wire::Weights& w, DropTally* drops) {
+  // A version near 2^64 would make every real later one look stale.
+  if (w.version() > kMaxPlausibleVersion) {
+    drops->Drop("implausible_version", std::to_string(w.version()));
+    return false;
+  }
   nn::NetParams params;
   std::string kind;
   if (!UnpackWeights(w, &params, &kind)) {
     drops->Drop(kind, "policy version " + std::to_string(w.version()));
+    return false;
+  }
+  if (!nn::AllFinite(params)) {  // acting on them would put NaN actions into the world
+    drops->Drop("non_finite", "policy version " + std::to_string(w.version()));
     return false;
   }
   {

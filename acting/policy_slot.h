@@ -17,8 +17,11 @@ namespace mtq::acting {
 // last one when the learner goes away).
 class PolicySlot {
  public:
-  // Returns false (and counts the drop) for stale or invalid weights.
+  // Returns false (and counts the drop) for stale, implausible (a version
+  // above kMaxPlausibleVersion), non-finite or otherwise invalid weights.
   bool Offer(const wire::Weights& w, DropTally* drops);
+  // 2^40: a learner publishing 1,000 versions a second takes 35 years.
+  static constexpr uint64_t kMaxPlausibleVersion = uint64_t{1} << 40;
   std::shared_ptr<rl::Policy> Get(uint64_t* version) const;
   uint64_t version() const;
 

@@ -163,12 +163,26 @@ void ReplayService::OnRequest(wire::SampleRequest& r) {
     drops_.Drop("unknown_task", std::to_string(r.task()));
     return;
   }
+  // A request the store refuses would stay at its queue's head for good.
+  if (r.demo_count() > r.batch_size()) {
+    drops_.Drop("bad_demo_count", std::to_string(r.demo_count()) + " of a batch of " +
+                                      std::to_string(r.batch_size()));
+    return;
+  }
   {
     std::lock_guard<std::mutex> lock(mu_);
     // Only the learner's online/mixed draws are held to samples-per-insert;
     // the discriminator and tools are served as data exists.
     const bool limited = r.header().role() == "learner" && RateLimited(*ParseTableKind(r.table()));
-    (limited ? limited_queue_ : unlimited_queue_).push_back(r);
+    auto& queue = limited ? limited_queue_ : unlimited_queue_;
+    // Bounded: a flood of requests drops the oldest waiting ones (their
+    // requesters ask again), never the memory.
+    if (queue.size() >= kMaxQueuedRequests) {
+      drops_.Drop("queue_full", "request " + std::to_string(queue.front().request_id()) + " of " +
+                                    queue.front().header().role());
+      queue.pop_front();
+    }
+    queue.push_back(r);
   }
   cv_.notify_all();
 }
@@ -206,7 +220,9 @@ void ReplayService::ServeLoop(bool limited) {
       std::unique_lock<std::mutex> lock(mu_);
       cv_.wait(lock, [&] { return stopping_ || !queue.empty(); });
       if (stopping_) return;
-      r = queue.front();
+      // Taken out while served, so that OnRequest may drop the oldest waiting.
+      r = std::move(queue.front());
+      queue.pop_front();
     }
     const TableKind kind = *ParseTableKind(r.table());
     bool served = false;
@@ -221,10 +237,12 @@ void ReplayService::ServeLoop(bool limited) {
                               static_cast<int>(r.demo_count()));
       if (!served) std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
-    if (!served) continue;  // not enough data yet: keep the request, try again
+    if (!served) {  // not enough data yet: keep the request first in line, try again
+      std::lock_guard<std::mutex> lock(mu_);
+      queue.push_front(std::move(r));
+      continue;
+    }
     Reply(r, b);
-    std::lock_guard<std::mutex> lock(mu_);
-    queue.pop_front();
   }
 }
 

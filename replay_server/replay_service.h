@@ -50,6 +50,7 @@ class ReplayService {
 
   std::mutex mu_;
   std::condition_variable cv_;
+  static constexpr size_t kMaxQueuedRequests = 256;  // a queue's bound (queue_full drops)
   std::deque<wire::SampleRequest> limited_queue_;    // guarded by mu_
   std::deque<wire::SampleRequest> unlimited_queue_;  // guarded by mu_
   std::deque<std::string> exports_;                  // guarded by mu_

@@ -1,5 +1,6 @@
 #include "rl/sac.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -68,12 +69,21 @@ void ValueTargets(int n, const float* reward, const uint8_t* terminal, const flo
 
 // --- Policy -------------------------------------------------------------------
 Policy Policy::FromParams(const nn::NetParams& p) {
-  Policy pol;
-  pol.emb_ = TaskEmbedding(ParseEmbeddingName(nn::GetMeta(p, "emb.embedding")),
-                           std::stoi(nn::GetMeta(p, "emb.num_tasks")));
-  pol.emb_.Load(p, "emb.");
+  // The metadata comes from the network: checked before it sizes anything.
+  const int num_tasks = std::stoi(nn::GetMeta(p, "emb.num_tasks"));
+  if (num_tasks < 1 || num_tasks > kMaxPolicyTasks)
+    throw std::runtime_error("Policy: emb.num_tasks " + std::to_string(num_tasks) +
+                             " outside [1, " + std::to_string(kMaxPolicyTasks) + "]");
   const std::vector<int> sizes = nn::ParseSizes(nn::GetMeta(p, "sizes"));
-  if (sizes.size() < 2 || sizes.front() != kObsDim + pol.emb_.dim() || sizes.back() != 2 * kActDim)
+  if (sizes.size() < 2 || sizes.size() > kMaxPolicyLayers + 1 ||
+      std::any_of(sizes.begin(), sizes.end(), [](int s) { return s < 1 || s > kMaxPolicyWidth; }))
+    throw std::runtime_error("Policy: actor sizes " + nn::GetMeta(p, "sizes") +
+                             " outside the bounds (at most " + std::to_string(kMaxPolicyLayers) +
+                             " layers of at most " + std::to_string(kMaxPolicyWidth) + ")");
+  Policy pol;
+  pol.emb_ = TaskEmbedding(ParseEmbeddingName(nn::GetMeta(p, "emb.embedding")), num_tasks);
+  pol.emb_.Load(p, "emb.");
+  if (sizes.front() != kObsDim + pol.emb_.dim() || sizes.back() != 2 * kActDim)
     throw std::runtime_error("Policy: unexpected actor sizes " + nn::GetMeta(p, "sizes"));
   pol.mlp_ = nn::MLP(sizes);
   pol.mlp_.Load(p, "");

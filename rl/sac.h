@@ -59,8 +59,13 @@ void ValueTargets(int n, const float* reward, const uint8_t* terminal, const flo
 class Policy {
  public:
   Policy() = default;
-  // params from MtSac::ExportPolicy (actor MLP + embedding + meta).
+  // params from MtSac::ExportPolicy (actor MLP + embedding + meta); throws
+  // std::runtime_error on metadata outside the bounds below (checked before
+  // any allocation: a policy sample's metadata comes from the network).
   static Policy FromParams(const mtq::nn::NetParams& p);
+  static constexpr int kMaxPolicyTasks = 64;    // config's sac.num_tasks bound
+  static constexpr int kMaxPolicyLayers = 16;   // linear layers
+  static constexpr int kMaxPolicyWidth = 4096;  // units a layer
   std::array<float, 4> Act(const float* obs39, int task, bool deterministic, std::mt19937_64& rng);
   // n samples at once: obs sample-major (n*39), actions out (n*4).
   void ActBatch(const float* obs, const int32_t* task, int n, bool deterministic,

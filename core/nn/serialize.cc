@@ -1,5 +1,6 @@
 #include "core/nn/serialize.h"
 
+#include <cmath>
 #include <cstring>
 #include <stdexcept>
 
@@ -49,6 +50,18 @@ std::string GetMeta(const NetParams& p, const std::string& key) {
   auto it = p.meta().find(key);
   if (it == p.meta().end()) throw std::runtime_error("meta " + key + " missing in " + p.kind());
   return it->second;
+}
+
+bool AllFinite(const NetParams& p) {
+  for (const Tensor& t : p.tensor()) {
+    const std::string& d = t.data();
+    for (size_t i = 0; i + sizeof(float) <= d.size(); i += sizeof(float)) {
+      float x;
+      std::memcpy(&x, d.data() + i, sizeof x);
+      if (!std::isfinite(x)) return false;
+    }
+  }
+  return true;
 }
 
 }  // namespace mtq::nn

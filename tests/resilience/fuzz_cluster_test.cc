@@ -107,6 +107,8 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
   params.set_kind("actor");
   params.add_tensor()->set_name("w");
   const float nan = std::numeric_limits<float>::quiet_NaN();
+  nn::NetParams nan_params = params;
+  nan_params.mutable_tensor(0)->set_data(std::string(reinterpret_cast<const char*>(&nan), 4));
 
   // Junk statuses while someone reads `mtq status`: it must still parse.
   std::atomic<bool> junk_on{true};
@@ -196,6 +198,13 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
       dds::FillHeader(foreign, ++seq, 1, &w.header());
       Send(policy, w, &sent_w);  // foreign run
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      PackWeights(params, "actor", std::numeric_limits<uint64_t>::max(), &w);
+      dds::FillHeader(dds::Identity{kRun, "learner", 0}, ++seq, 1, &w.header());
+      Send(policy, w, &sent_w);  // implausible version: would lock out every real one
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      PackWeights(nan_params, "actor", 1u << 30, &w);
+      Send(policy, w, &sent_w);  // non-finite weights
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
       w.payload().assign(garbage.begin(), garbage.end());
       disc.Write(w);  // nobody in this cluster reads the discriminator topic
       ++sent_other;
@@ -220,6 +229,9 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
       r.task(-7);
       Send(requests, r, &sent_req);
       r.task(-1);
+      r.demo_count(2147483648u + round);  // more demo rows than the batch: never servable
+      Send(requests, r, &sent_req);
+      r.demo_count(0);
       dds::FillHeader(foreign, ++seq, 0, &r.header());
       Send(requests, r, &sent_req);
     }
@@ -288,7 +300,7 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
   for (const char* role : {"replay", "learner", "actor", "discriminator"}) {
     EXPECT_FALSE(Row(json, role).empty()) << role << " missing from status under junk: " << json;
   }
-  const uint64_t per_round_t = 10, per_round_w = 6, per_round_req = 6, per_round_rep_each = 8;
+  const uint64_t per_round_t = 10, per_round_w = 8, per_round_req = 7, per_round_rep_each = 8;
   ASSERT_EQ(sent_t, per_round_t * kRounds);
   ASSERT_EQ(sent_w, per_round_w * kRounds);
   ASSERT_EQ(sent_req, per_round_req * kRounds);
@@ -335,7 +347,7 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
       << json;  // dup, out-of-order, non-finite, task: counted per batch
   for (const char* kind :
        {"foreign_run", "wrong_role", "absurd_length", "wrong_dims", "unknown_table", "unknown_task",
-        "unknown_command", "non_finite", "duplicates"}) {
+        "bad_demo_count", "unknown_command", "non_finite", "duplicates"}) {
     EXPECT_GT(CounterOf(json, "replay", kind), 0) << kind << ": " << json;
   }
   // Actor: weights on a KEEP_LAST 1 reader (paced), control.
@@ -344,7 +356,7 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
   EXPECT_GE(actor_drops, static_cast<int64_t>(sent_w * 9 / 10 + 2 * kRounds * 9 / 10)) << json;
   EXPECT_LE(actor_drops, static_cast<int64_t>(sent_w + 2 * kRounds)) << json;
   for (const char* kind : {"stale_version", "bad_crc", "absurd_length", "wrong_kind", "foreign_run",
-                           "unknown_command"}) {
+                           "unknown_command", "implausible_version", "non_finite"}) {
     EXPECT_GT(CounterOf(json, "actor", kind), 0) << kind << ": " << json;
   }
   // One of the two, whichever the malformed weights met first: the other
@@ -370,15 +382,20 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
                              TotalOf(json, "discriminator", "dropped_online") - disc0;
   EXPECT_GE(disc_drops, reply_floor) << json;
 
-  // Everyone is alive and still working: updates continue, real policies still reach the actor.
+  // Everyone is alive and still working: updates continue (the replay's
+  // unlimited queue, which the discriminator draws from, too), real policies
+  // still reach the actor.
   const int64_t steps = CounterOf(json, "learner", "update_step");
   const int64_t version = CounterOf(json, "actor", "policy_version");
+  const int64_t disc_updates = CounterOf(json, "discriminator", "updates");
   json = WaitFor(
       [&](const std::string& j) {
         return Counter(j, "learner", "update_step") > steps + 20 &&
-               Counter(j, "actor", "policy_version") > version;
+               Counter(j, "actor", "policy_version") > version &&
+               Counter(j, "discriminator", "updates") > disc_updates + 5;
       },
       30);
+  EXPECT_GT(CounterOf(json, "discriminator", "updates"), disc_updates + 5) << json;
   EXPECT_GT(CounterOf(json, "learner", "update_step"), steps + 20) << json;
   EXPECT_GT(CounterOf(json, "actor", "policy_version"), version) << json;
   EXPECT_LT(CounterOf(json, "actor", "policy_version"), 1 << 30)

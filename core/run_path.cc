@@ -43,4 +43,26 @@ std::string PathInsideRunDir(const std::string& run_dir, const std::string& path
   return full.string();
 }
 
+std::string ExportPathInRunDir(const std::string& run_dir, const std::string& path,
+                               std::string* why) {
+  namespace fs = std::filesystem;
+  const std::string full = PathInsideRunDir(run_dir, path, why);
+  if (full.empty()) return "";
+  std::error_code ec;
+  const fs::path exports = fs::weakly_canonical(fs::absolute(run_dir), ec) / kExportsDir;
+  if (fs::is_symlink(exports, ec)) {
+    *why = "the exports folder " + exports.string() + " is a symbolic link";
+    return "";
+  }
+  if (PathInsideRunDir(exports.string(), full, why).empty()) {
+    *why = "not in the exports folder " + exports.string();
+    return "";
+  }
+  if (fs::path(full).extension() != ".mtqd") {
+    *why = "an export's name ends in .mtqd";
+    return "";
+  }
+  return full;
+}
+
 }  // namespace mtq

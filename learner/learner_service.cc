@@ -1,5 +1,6 @@
 #include "learner/learner_service.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -8,6 +9,7 @@
 #include "core/config.h"
 #include "core/json.h"
 #include "core/nn/gemm.h"
+#include "core/nn/serialize.h"
 #include "core/wire_codec.h"
 
 namespace mtq::learner {
@@ -215,6 +217,7 @@ std::string LearnerService::Counters() const {
                        {"policy_version", policy_version_.load()},
                        {"resumed_from", resumed_from_.load()},
                        {"updates_per_s", updates_per_s_.load()},
+                       {"rollbacks", rollbacks_.load()},
                        {"gemm", nn::GemmBackendName(nn::CurrentGemmBackend())},
                        {"threads", sac_->threads()},
                        {"batches_received", samples_->received()},
@@ -248,11 +251,28 @@ bool LearnerService::RefreshDiscriminator() {
 }
 
 void LearnerService::PublishPolicy() {
+  const nn::NetParams policy = sac_->ExportPolicy();
+  if (!nn::AllFinite(policy)) {
+    RollBack("policy weights");
+    return;
+  }
   wire::Weights w;
   const uint64_t version = ++policy_version_;
   dds::FillHeader(who_, ++weights_seq_, version, &w.header());
-  PackWeights(sac_->ExportPolicy(), "actor", version, &w);
+  PackWeights(policy, "actor", version, &w);
   policy_writer_->Write(w);
+}
+
+void LearnerService::RollBack(const std::string& what) {
+  ++rollbacks_;
+  const uint64_t at = sac_->update_step(), version = policy_version_.load();
+  MakeSac(ctx_);
+  ResumeOrInitialise(ctx_);
+  policy_version_ = std::max(version, policy_version_.load());  // versions only rise
+  phase_set_ = false;
+  SetPhase(sac_->update_step());
+  spdlog::error("update {} left the {} non-finite; rolled back to update {} (rollback {})", at,
+                what, sac_->update_step(), rollbacks_.load());
 }
 
 void LearnerService::SaveCheckpoint(const char* why) {
@@ -325,6 +345,11 @@ int LearnerService::Run() {
       mean_train_reward_ = sum / batch.size;
     }
     stats = sac_->Update(batch);
+    if (!std::isfinite(stats.critic_loss) || !std::isfinite(stats.actor_loss) ||
+        !std::isfinite(stats.alpha_loss)) {
+      RollBack("losses");  // a value overflow the batch checks let through, or divergence
+      continue;
+    }
     updates_ = sac_->update_step();
     const uint64_t step = sac_->update_step();
     SetPhase(step);

@@ -36,6 +36,8 @@ class LearnerService {
   // Until a stop (SIGINT/SIGTERM or Stop()); after max_updates it idles as "done".
   int Run();
   void Stop() { stop_ = true; }
+  // Updates undone because they left a loss or the policy non-finite.
+  uint64_t rollbacks() const { return rollbacks_.load(); }
 
  private:
   // The warm start or RL, and the batch's demo rows, for the next update at `step`.
@@ -46,6 +48,9 @@ class LearnerService {
   void SetPhase(uint64_t step);
   void PublishPolicy();
   void SaveCheckpoint(const char* why);
+  // Back to the newest checkpoint (or the run's start) after an update that
+  // went non-finite; `what` says which value.
+  void RollBack(const std::string& what);
   void WriteMetrics(const rl::UpdateStats& s, double updates_per_s);
   // learner.qwale_reward: installs the newest discriminator the reader left in
   // pending_disc_; false while none has arrived yet.
@@ -61,6 +66,7 @@ class LearnerService {
   std::atomic<uint64_t> updates_{0};
   std::atomic<uint64_t> resumed_from_{0};
   std::atomic<double> updates_per_s_{0};
+  std::atomic<uint64_t> rollbacks_{0};
   std::atomic<bool> stop_{false};
   uint64_t weights_seq_ = 0;
   bool phase_set_ = false, warm_start_ = false;  // the update thread's, like sac_

@@ -195,13 +195,15 @@ void ReplayService::OnControl(wire::Control& c) {
     std::lock_guard<std::mutex> lock(mu_);
     exports_.push_back("");
   } else if (c.command() == "export_prior") {
-    // From the network: it may name a file inside the run folder only.
+    // From the network: it may name a file of the run's exports folder only.
     std::string why;
-    const std::string path = PathInsideRunDir(ctx_.run_dir(), c.args(), &why);
+    const std::string path = ExportPathInRunDir(ctx_.run_dir(), c.args(), &why);
     if (path.empty()) {
       spdlog::warn("export_prior to '{}' from {}:{} refused: {}", c.args(), c.header().role(),
                    c.header().sender_id(), why);
-      drops_.Drop("path_outside_run", c.args());
+      drops_.Drop(PathInsideRunDir(ctx_.run_dir(), c.args(), &why).empty() ? "path_outside_run"
+                                                                           : "export_refused",
+                  c.args());
       return;
     }
     std::lock_guard<std::mutex> lock(mu_);
@@ -309,6 +311,7 @@ int ReplayService::Run() {
         spdlog::info("exported the online tables to {}", path);
       } catch (const std::exception& e) {
         spdlog::error("export to {} failed: {}", path, e.what());
+        drops_.Drop("export_refused", e.what());
       }
     }
     if (std::chrono::steady_clock::now() - last_metrics > std::chrono::seconds(1)) {

@@ -9,21 +9,20 @@
 #include <spdlog/spdlog.h>
 
 #include "core/atomic_file.h"
+#include "core/wire_codec.h"
 #include "idl/config.pb.h"
 
 namespace mtq::replay {
 namespace {
 
-bool AllFinite(const float* p, size_t n) {
-  for (size_t i = 0; i < n; ++i) {
-    if (!std::isfinite(p[i])) return false;
+// The first fault (TransitionValueFault) of a row's values, or nullptr.
+const char* ValueFault(const TransitionView& t) {
+  const char* fault = TransitionValueFault(t.reward);
+  if (fault == nullptr) fault = TransitionValueFault(t.prior_q);
+  for (auto [p, n] : {std::pair{t.obs, kObsDim}, {t.action, kActDim}, {t.next_obs, kObsDim}}) {
+    for (int i = 0; fault == nullptr && i < n; ++i) fault = TransitionValueFault(p[i]);
   }
-  return true;
-}
-
-bool Finite(const TransitionView& t) {
-  return AllFinite(t.obs, kObsDim) && AllFinite(t.action, kActDim) && std::isfinite(t.reward) &&
-         AllFinite(t.next_obs, kObsDim) && std::isfinite(t.prior_q);
+  return fault;
 }
 
 bool ShapeOk(const Batch& b) {
@@ -202,6 +201,12 @@ InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch
       r.dropped = batch.size;
       return r;
     }
+    const uint64_t horizon = RestartSafeSeqBase() + options_.seq_horizon;
+    if (first_seq + static_cast<uint64_t>(batch.size) > horizon) {
+      drops_.Drop(drop::kImplausibleSeq, who() + ", seq " + std::to_string(first_seq));
+      r.dropped = batch.size;
+      return r;
+    }
     if (incarnation > first_seq) incarnation = 0;  // not a start this batch can be of
     if (incarnation != 0 && ledger_.IsNew(actor, incarnation)) {
       // Logged before its rows: recovery counts them in this incarnation.
@@ -235,8 +240,8 @@ InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch
         ledger_.Record(actor, incarnation, seq, /*accepted=*/false);
         continue;
       }
-      if (!Finite(t)) {
-        drops_.Drop(drop::kNonFinite, who() + ", seq " + std::to_string(seq));
+      if (const char* fault = ValueFault(t)) {
+        drops_.Drop(fault, who() + ", seq " + std::to_string(seq));
         ++r.dropped;
         next = seq + 1;
         ledger_.Record(actor, incarnation, seq, /*accepted=*/false);
@@ -433,8 +438,10 @@ void ReplayStore::ValidateStatic(const Batch& data, const std::string& path) con
                                             std::to_string(t.task) + " outside [0, " +
                                             std::to_string(options_.num_tasks) + ")");
     }
-    if (!Finite(t))
-      throw storage::DatasetError(path, "transition " + std::to_string(i) + " is not finite");
+    if (const char* fault = ValueFault(t)) {
+      throw storage::DatasetError(
+          path, "transition " + std::to_string(i) + " has a value that is " + fault);
+    }
   }
 }
 
@@ -469,6 +476,27 @@ Batch ReplayStore::Contents(TableKind kind) const {
   return out;
 }
 
+void ReplayStore::CheckRoomForExport(const std::string& path, const Batch& data) const {
+  // The floats of every row, a byte of terminal and four of task: the file's
+  // size to within its header.
+  const uint64_t row = sizeof(float) * (2 * kObsDim + kActDim + 2) + 5;
+  const uint64_t need = row * static_cast<uint64_t>(data.size);
+  if (need > options_.max_export_bytes) {
+    throw std::runtime_error("export of " + std::to_string(need) + " bytes refused: above " +
+                             std::to_string(options_.max_export_bytes));
+  }
+  std::error_code ec;
+  const auto space = std::filesystem::space(std::filesystem::path(path).parent_path().empty()
+                                                ? std::filesystem::path(".")
+                                                : std::filesystem::path(path).parent_path(),
+                                            ec);
+  if (!ec && space.available < need + options_.export_reserve_bytes) {
+    throw std::runtime_error(
+        "export of " + std::to_string(need) + " bytes refused: " + std::to_string(space.available) +
+        " bytes free, " + std::to_string(options_.export_reserve_bytes) + " kept in reserve");
+  }
+}
+
 void ReplayStore::ExportOnline(const std::string& path, storage::DatasetMeta meta) const {
   // The demonstrations first (the oldest rows of each task), then the online tables.
   Batch data = Contents(TableKind::kDemo);
@@ -486,6 +514,7 @@ void ReplayStore::ExportOnline(const std::string& path, storage::DatasetMeta met
     for (int i = 0; i < online.size; ++i) CopyItem(src, i, &data, demos + i);
   }
   data.demo_count = 0;
+  CheckRoomForExport(path, data);
   meta.emplace("source", "online");
   meta.emplace("num_tasks", std::to_string(options_.num_tasks));
   storage::WriteDataset(path, data, meta);

@@ -60,6 +60,7 @@ std::optional<TableKind> ParseTableKind(std::string_view name);  // nullopt if u
 //   wrong_dims     vectors disagree with batch.size (obs != size*39, ...)
 //   absurd_length  size <= 0, size > max_batch, or seq range overflows
 //   non_finite     NaN/inf in obs, action, reward, next_obs or prior_q
+//   implausible_value  finite, beyond kMaxTransitionMagnitude (core/wire_codec.h)
 //   unknown_task   task id outside [0, num_tasks)
 //   duplicates     seq below the actor's high-water mark (resent or reordered)
 //   wal_errors     could not be logged (disk); not inserted, may be resent
@@ -67,7 +68,11 @@ namespace drop {
 inline constexpr char kWrongDims[] = "wrong_dims";
 inline constexpr char kAbsurdLength[] = "absurd_length";
 inline constexpr char kNonFinite[] = "non_finite";
+inline constexpr char kImplausibleValue[] = "implausible_value";
 inline constexpr char kUnknownTask[] = "unknown_task";
+// A seq beyond now (microseconds, RestartSafeSeqBase's clock) + seq_horizon:
+// it would raise the actor's high-water mark above every real seq.
+inline constexpr char kImplausibleSeq[] = "implausible_seq";
 inline constexpr char kDuplicates[] = "duplicates";
 inline constexpr char kWalErrors[] = "wal_errors";
 }  // namespace drop
@@ -116,6 +121,14 @@ class ReplayStore {
     std::string prior_dataset;      // empty: no prior table
     std::string demo_dataset;       // empty: no demo table
     bool mask_prior_goals = false;  // goal masking: zero the prior's obs[36:39] on load
+    // How far past the clock (microseconds since the epoch) a seq may run: an
+    // incarnation numbers from its start time, one a transition (2^44 us is
+    // 203 days of clock skew, or 1.7e13 transitions).
+    uint64_t seq_horizon = uint64_t{1} << 44;
+    // An export larger than this, or one that would leave the disk with less
+    // than export_reserve_bytes free, is refused before a byte is written.
+    uint64_t max_export_bytes = uint64_t{16} << 30;
+    uint64_t export_reserve_bytes = uint64_t{1} << 30;
   };
   // Options from the run config. The WAL lives in <run_dir>/replay_wal when
   // config.persist() and run_dir is non-empty.
@@ -166,6 +179,8 @@ class ReplayStore {
   // Writes Contents(kDemo) then Contents(kOnline) as a prior dataset file
   // (atomic): the demonstrations are prior data like the rest. meta gets
   // "source"="online", "num_tasks" and "demo_transitions" added unless present.
+  // Throws std::runtime_error, writing nothing, when the file would pass
+  // max_export_bytes or the disk's free space less export_reserve_bytes.
   void ExportOnline(const std::string& path, storage::DatasetMeta meta = {}) const;
 
   void Flush();     // WAL write + fdatasync now (no-op without persistence)
@@ -187,6 +202,7 @@ class ReplayStore {
  private:
   void Recover();  // constructor only
   std::string LimiterStatePath() const;
+  void CheckRoomForExport(const std::string& path, const Batch& data) const;
   // Throws DatasetError(path) on shape, task ids or non-finite values.
   void ValidateStatic(const Batch& data, const std::string& path) const;
   // Validates data and replaces *table (prior_ or demo_) with it; takes mu_.
@@ -208,10 +224,11 @@ class ReplayStore {
   storage::HighWaterMarks next_seq_;    // guarded by mu_: actor -> next expected seq
   std::mt19937_64 task_rng_;            // guarded by mu_
   std::unique_ptr<Selector> selector_;  // guarded by mu_
-  DropTally drops_{"transition",
-                   {drop::kWrongDims, drop::kAbsurdLength, drop::kNonFinite, drop::kUnknownTask,
-                    drop::kDuplicates, drop::kWalErrors},
-                   {drop::kDuplicates}};
+  DropTally drops_{
+      "transition",
+      {drop::kWrongDims, drop::kAbsurdLength, drop::kNonFinite, drop::kImplausibleValue,
+       drop::kUnknownTask, drop::kImplausibleSeq, drop::kDuplicates, drop::kWalErrors},
+      {drop::kDuplicates}};
   uint64_t inserts_ = 0, recovered_ = 0, evictions_ = 0, samples_ = 0;  // guarded by mu_
   SeqLedger ledger_;                                                    // guarded by mu_
   uint64_t bad_sample_requests_ = 0;                                    // guarded by mu_

@@ -1,5 +1,8 @@
 #include "replay_server/seq_ledger.h"
 
+#include <algorithm>
+#include <vector>
+
 namespace mtq::replay {
 
 bool SeqLedger::IsNew(uint32_t actor, uint64_t first_seq) const {
@@ -44,8 +47,20 @@ SeqLedger::Totals SeqLedger::totals() const {
 
 Json SeqLedger::ToJson() const {
   const Totals t = totals();
+  // The newest kListed by first_seq (a time, RestartSafeSeqBase), then in key order.
+  std::vector<const storage::SeqAccounts::value_type*> newest;
+  for (const auto& entry : accounts_) newest.push_back(&entry);
+  if (newest.size() > kListed) {
+    std::nth_element(
+        newest.begin(), newest.begin() + kListed, newest.end(),
+        [](const auto* x, const auto* y) { return x->first.second > y->first.second; });
+    newest.resize(kListed);
+    std::sort(newest.begin(), newest.end(),
+              [](const auto* x, const auto* y) { return x->first < y->first; });
+  }
   Json incarnations = Json::array();
-  for (const auto& [key, a] : accounts_) {
+  for (const auto* entry : newest) {
+    const auto& [key, a] = *entry;
     incarnations.push_back({{"actor", key.first},
                             {"first_seq", key.second},
                             {"next_seq", a.next_seq},
@@ -56,7 +71,9 @@ Json SeqLedger::ToJson() const {
   return Json{{"accepted", t.accepted},
               {"rejected", t.rejected},
               {"gaps", t.gaps},
-              {"incarnations", incarnations}};
+              {"incarnations", incarnations},
+              {"incarnations_total", accounts_.size()},
+              {"incarnations_omitted", accounts_.size() - newest.size()}};
 }
 
 }  // namespace mtq::replay

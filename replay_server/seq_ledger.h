@@ -36,8 +36,12 @@ class SeqLedger {
   const storage::SeqAccounts& accounts() const { return accounts_; }
   Totals totals() const;
   // {"accepted", "rejected", "gaps", "incarnations": [{actor, first_seq,
-  // next_seq, accepted, rejected, gaps}, ...]}
+  // next_seq, accepted, rejected, gaps}, ...], "incarnations_total",
+  // "incarnations_omitted"}: the totals over every incarnation, the list
+  // only the kListed newest (by first_seq), so that a sender minting new
+  // incarnations cannot grow the status row past its 64 KiB.
   Json ToJson() const;
+  static constexpr size_t kListed = 64;
 
  private:
   // The account of (actor, first_seq), opened at first_seq when new.

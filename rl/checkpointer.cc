@@ -12,6 +12,7 @@
 
 #include "core/atomic_file.h"
 #include "core/crc32.h"
+#include "core/nn/serialize.h"
 
 namespace mtq::rl {
 namespace {
@@ -31,6 +32,19 @@ std::optional<uint64_t> StepOf(const fs::path& p) {
     return std::nullopt;
   }
   return std::stoull(digits);
+}
+
+// The first module with a NaN or infinity in its parameters or Adam state,
+// or "": a diverged learner's state is no checkpoint to resume from.
+std::string NonFiniteModule(const ckpt::Checkpoint& c) {
+  for (const ckpt::Module& m : c.module()) {
+    bool finite = nn::AllFinite(m.params());
+    for (const auto* ts : {&m.adam().m(), &m.adam().v()}) {
+      for (const nn::Tensor& t : *ts) finite = finite && nn::AllFinite(t);
+    }
+    if (!finite) return m.name();
+  }
+  return "";
 }
 
 }  // namespace
@@ -55,6 +69,9 @@ std::vector<std::string> Checkpointer::List() const {
 }
 
 std::string Checkpointer::Save(const ckpt::Checkpoint& c) {
+  if (const std::string bad = NonFiniteModule(c); !bad.empty()) {
+    throw std::runtime_error("checkpoint not saved: non-finite values in module " + bad);
+  }
   const std::string payload = c.SerializeAsString();
   char name[64];
   std::snprintf(name, sizeof(name), "ckpt-%012llu.bin",
@@ -98,6 +115,9 @@ ckpt::Checkpoint Checkpointer::Read(const std::string& path) {
   if (Crc32(payload) != crc) throw std::runtime_error(path + ": checksum mismatch (corrupt)");
   ckpt::Checkpoint c;
   if (!c.ParseFromString(payload)) throw std::runtime_error(path + ": unparsable");
+  if (const std::string bad = NonFiniteModule(c); !bad.empty()) {
+    throw std::runtime_error(path + ": non-finite values in module " + bad);
+  }
   return c;
 }
 

@@ -1,5 +1,6 @@
 #include "core/nn/serialize.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -52,16 +53,19 @@ std::string GetMeta(const NetParams& p, const std::string& key) {
   return it->second;
 }
 
-bool AllFinite(const NetParams& p) {
-  for (const Tensor& t : p.tensor()) {
-    const std::string& d = t.data();
-    for (size_t i = 0; i + sizeof(float) <= d.size(); i += sizeof(float)) {
-      float x;
-      std::memcpy(&x, d.data() + i, sizeof x);
-      if (!std::isfinite(x)) return false;
-    }
+bool AllFinite(const Tensor& t) {
+  const std::string& d = t.data();
+  for (size_t i = 0; i + sizeof(float) <= d.size(); i += sizeof(float)) {
+    float x;
+    std::memcpy(&x, d.data() + i, sizeof x);
+    if (!std::isfinite(x)) return false;
   }
   return true;
+}
+
+bool AllFinite(const NetParams& p) {
+  return std::all_of(p.tensor().begin(), p.tensor().end(),
+                     [](const Tensor& t) { return AllFinite(t); });
 }
 
 }  // namespace mtq::nn

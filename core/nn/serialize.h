@@ -20,6 +20,7 @@ void GetTensor(const Tensor& t, size_t n, float* out);
 void GetTensor(const NetParams& p, const std::string& name, size_t n, float* out);
 std::string GetMeta(const NetParams& p, const std::string& key);  // throws if absent
 // Whether every value of every tensor is finite (no NaN or infinity).
+bool AllFinite(const Tensor& t);
 bool AllFinite(const NetParams& p);
 
 }  // namespace mtq::nn

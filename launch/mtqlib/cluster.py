@@ -10,7 +10,7 @@ import sys
 import time
 
 from .errors import LaunchError
-from .paths import ROOT, binary, current_run
+from .paths import ROOT, binary, current_run, private_dir
 from .processes import (alive, cmdline, next_participant_id, run_tool, shm_clean,
                         start_process, stop_pids)
 from . import remote
@@ -142,8 +142,7 @@ def up(config, run_dir=None, host=None, ssh=False, detach=False, ready_timeout=6
     run_dir = os.path.abspath(run_dir or os.path.join(
         ROOT, "runs", time.strftime("%Y%m%d-%H%M%S")))
     refuse_if_running(run_dir)
-    for sub in ("logs", "metrics", "checkpoints", "data", "tmp"):
-        os.makedirs(os.path.join(run_dir, sub), exist_ok=True)
+    private_dir(run_dir, ("logs", "metrics", "checkpoints", "data", "tmp"))
     shutil.copyfile(config, os.path.join(run_dir, "config.pbtxt"))
     # Tests and tools that always pass --run-dir set MTQ_NO_CURRENT_LINK=1 so
     # that they leave runs/current (someone else's run) alone.

@@ -14,7 +14,7 @@ from . import jsonl
 from . import slurm as slurm_jobs
 from .cluster import down, live_processes, up
 from .errors import LaunchError
-from .paths import ROOT, binary
+from .paths import ROOT, binary, private_dir
 from .processes import alive, raise_on_sigterm, run_tool
 
 
@@ -162,8 +162,7 @@ def single_life(config, run_dir=None, masking="both", tasks=None, trials=None, m
                 lives=None, per_task=None, shard=None, jobs=0, slurm=None, slurm_parallel=0,
                 no_report=False, log_level="info"):
     """Single lives of every task x trial x method x masking (resumable), then the report."""
-    run_dir = os.path.abspath(run_dir or os.path.join(ROOT, "runs", "single-life"))
-    os.makedirs(run_dir, exist_ok=True)
+    run_dir = private_dir(os.path.abspath(run_dir or os.path.join(ROOT, "runs", "single-life")))
     # A SIGTERM that killed only this launcher would leave mtq-single-life (or
     # a life's cluster) running beside the rerun: unwind instead.
     raise_on_sigterm()
@@ -239,8 +238,7 @@ def cmd_hard_lives(args):
     --trials candidate layouts per task; the ones it fails within the life's
     budget go to the hard-life file), then every method on exactly those
     lives, then the report. Both parts resume; --jobs runs them on every core."""
-    run_dir = os.path.abspath(args.run_dir)
-    os.makedirs(run_dir, exist_ok=True)
+    run_dir = private_dir(os.path.abspath(args.run_dir))
     raise_on_sigterm()
     prior_dir = os.path.abspath(args.prior_dir)
     hard = os.path.abspath(args.hard_lives or os.path.join(prior_dir, hard_lives_name(args.masking)))

@@ -15,6 +15,17 @@ def binary(name):
     return path
 
 
+def private_dir(path, subs=()):
+    """path (and path/sub for each of subs) made, path itself 0700 even when it
+    was there before: a run folder holds weights, keys and the WAL, and other
+    users of a shared host have no business in it (docs/security.md)."""
+    os.makedirs(path, mode=0o700, exist_ok=True)
+    os.chmod(path, 0o700)
+    for sub in subs:
+        os.makedirs(os.path.join(path, sub), exist_ok=True)
+    return path
+
+
 def current_run(args_run_dir):
     if args_run_dir:
         return os.path.abspath(args_run_dir)

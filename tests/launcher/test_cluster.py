@@ -1,6 +1,7 @@
 """mtqlib.cluster: the state file, what still runs of a run folder, `up`
 refusing such a folder, the host filter, down and restart on real processes."""
 import os
+import stat
 
 import pytest
 
@@ -9,6 +10,7 @@ from mtqlib import cluster, paths
 from mtqlib.cluster import (live_processes, load_state, processes_of_host, refuse_if_running,
                             save_state)
 from mtqlib.errors import LaunchError
+from mtqlib.paths import private_dir
 from mtqlib.processes import alive, stop_pids
 
 
@@ -209,3 +211,17 @@ def test_status_snapshot_reads_mtq_status_json(tmp_path, bin_dir):
         "--expect 3 --state done\n" % (tmp_path, tmp_path))
     bin_dir("mtq-status", "echo 'not json'\n")
     assert cluster.status_snapshot(str(tmp_path)) == []
+
+
+def test_a_run_folder_is_private_even_where_it_was_there_before(tmp_path):
+    # The control: a folder made the ordinary way is open to other users.
+    open_dir = tmp_path / "open"
+    os.makedirs(open_dir, mode=0o755)
+    os.chmod(open_dir, 0o755)
+    assert stat.S_IMODE(os.stat(open_dir).st_mode) & 0o077
+    private_dir(str(open_dir), ("logs", "data"))
+    assert stat.S_IMODE(os.stat(open_dir).st_mode) == 0o700
+    assert os.path.isdir(open_dir / "logs") and os.path.isdir(open_dir / "data")
+    fresh = tmp_path / "fresh" / "run"
+    private_dir(str(fresh))
+    assert stat.S_IMODE(os.stat(fresh).st_mode) == 0o700

@@ -156,6 +156,32 @@ TEST(LearnerServiceTest, TrainsPublishesCheckpointsAndResumesPastItsVersions) {
   for (size_t i = 1; i < all.size(); ++i) EXPECT_GT(all[i], all[i - 1]) << i;
 }
 
+// A batch whose finite values overflow the critic (a reward of 3e38 passes a
+// NaN check): the update is rolled back to the newest checkpoint, every
+// checkpoint written stays finite, and the learner goes on to max_updates.
+// The control: the same run without the batch rolls nothing back.
+TEST(LearnerServiceTest, AnUpdateThatGoesNonFiniteIsRolledBackAndNeverCheckpointed) {
+  for (const bool poisoned : {false, true}) {
+    SCOPED_TRACE(poisoned ? "poisoned" : "control");
+    testing::TempDir dir;
+    ProcessContext ctx = ContextFromText("learner", LearnerConfig(300), dir.path());
+    auto draws = std::make_shared<int>(0);
+    auto maker = [good = RandomBatches(), draws, poisoned](const std::string& t, uint32_t n) {
+      Batch b = good(t, n);
+      if (poisoned && ++*draws == 151) b.reward[3] = 3e38f;
+      return b;
+    };
+    auto* source = new MemoryBatchSource(maker);
+    LearnerService learner(ctx, std::unique_ptr<BatchSource>(source));
+    ASSERT_TRUE(RunUntil(&learner, [&] { return LatestCheckpointStep(dir.path()) == 300; }));
+    EXPECT_EQ(learner.rollbacks(), poisoned ? 1u : 0u);
+    // Updates 101-151 were undone (back to the checkpoint at 100) and redone.
+    EXPECT_EQ(source->received(), poisoned ? 351u : 300u);
+    rl::Checkpointer c((fs::path(dir.path()) / "checkpoints").string(), 3);
+    for (const std::string& f : c.List()) EXPECT_NO_THROW(rl::Checkpointer::Read(f)) << f;
+  }
+}
+
 TEST(LearnerServiceTest, WarmStartDrawsDemosThenTheSampleTableWithTheDemoShare) {
   testing::TempDir dir;
   ProcessContext ctx = ContextFromText(

@@ -62,6 +62,7 @@ TEST(FuzzTest, RandomBatchesAreAllAccountedFor) {
       if (coin(0.02)) b.task[i] = static_cast<int32_t>(rng());
       if (coin(0.02)) b.obs[static_cast<size_t>(i) * kObsDim + rng() % kObsDim] = NAN;
       if (coin(0.02)) b.reward[i] = -INFINITY;
+      if (coin(0.02)) b.action[static_cast<size_t>(i) * kActDim + rng() % kActDim] = 3e30f;
     }
     // sequence numbers: mostly in order, sometimes resent or jumping
     uint64_t first = next[actor];
@@ -89,10 +90,12 @@ TEST(FuzzTest, RandomBatchesAreAllAccountedFor) {
   EXPECT_EQ(d.at(drop::kWrongDims), wrong);
   EXPECT_EQ(s.inserts, accepted);
   EXPECT_EQ(d.at(drop::kDuplicates), duplicates);
-  EXPECT_EQ(d.at(drop::kNonFinite) + d.at(drop::kUnknownTask), row_drops);
+  EXPECT_EQ(d.at(drop::kNonFinite) + d.at(drop::kImplausibleValue) + d.at(drop::kUnknownTask),
+            row_drops);
   EXPECT_GT(absurd, 0u);
   EXPECT_GT(wrong, 0u);
   EXPECT_GT(d.at(drop::kNonFinite), 0u);
+  EXPECT_GT(d.at(drop::kImplausibleValue), 0u);
   EXPECT_GT(d.at(drop::kUnknownTask), 0u);
   EXPECT_GT(duplicates, 0u);
   Batch out;

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/wire_codec.h"
 #include "idl/config.pb.h"
 #include "tests/common/batches.h"
 
@@ -176,6 +177,22 @@ TEST(ReplayStoreTest, MalformedDataCountedAndDropped) {
   EXPECT_EQ(store.stats().online_size[0], 1);
 }
 
+// A seq far past the clock would raise the actor's high-water mark above
+// every real one (its later batches all "duplicates"): refused and counted,
+// and the actor's real batches still land.
+TEST(ReplayStoreTest, ASeqFarPastTheClockIsRefusedAndLocksNothingOut) {
+  ReplayStore store(SmallOptions());
+  const uint64_t now = RestartSafeSeqBase();
+  EXPECT_EQ(store.Insert(1, now, MakeBatch(4, 0, 0.f)).accepted, 4);  // the control
+  EXPECT_EQ(store.Insert(1, ~0ull - 100, MakeBatch(4, 0, 0.f)).dropped, 4);
+  EXPECT_EQ(store.Insert(1, now + (uint64_t{1} << 45), MakeBatch(4, 0, 0.f)).dropped, 4);
+  EXPECT_EQ(store.drops().Count(drop::kImplausibleSeq), 2u);
+  EXPECT_EQ(store.Insert(1, now + 4, MakeBatch(4, 0, 0.f)).accepted, 4);
+  EXPECT_EQ(store.NextSeq(1), now + 8);
+  // Within the horizon (days of clock skew ahead) is a real actor's.
+  EXPECT_EQ(store.Insert(2, now + (uint64_t{1} << 40), MakeBatch(2, 0, 0.f)).accepted, 2);
+}
+
 TEST(ReplayStoreTest, PriorAndMixedSampling) {
   ReplayStore store(SmallOptions(2, 100));
   Batch prior = MakeBatch(30, 0, 5000.f, true);
@@ -248,6 +265,35 @@ TEST(ReplayStoreTest, ExportThenLoadIsIdentical) {
 
   o.prior_dataset = tmp / "nope.mtqds";
   EXPECT_THROW(ReplayStore c(o), storage::DatasetError);
+}
+
+// An export over max_export_bytes, or one that would eat into the disk's
+// reserve, is refused before a byte is written; the control, the same rows
+// under both limits, is written.
+TEST(ReplayStoreTest, AnExportTooBigForItsLimitOrTheDiskWritesNothing) {
+  TempDir tmp;
+  ReplayStore::Options o = SmallOptions(3, 20);
+  const uint64_t rows_bytes = 20 * (4 * (2 * kObsDim + kActDim + 2) + 5);
+  o.max_export_bytes = rows_bytes - 1;
+  ReplayStore limited(o);
+  limited.Insert(0, 0, MakeBatch(20, 0, 0.f));
+  EXPECT_THROW(limited.ExportOnline(tmp / "big.mtqd"), std::runtime_error);
+  o.max_export_bytes = rows_bytes;
+  o.export_reserve_bytes = uint64_t{1} << 62;  // more than any disk has free
+  ReplayStore reserved(o);
+  reserved.Insert(0, 0, MakeBatch(20, 0, 0.f));
+  try {
+    reserved.ExportOnline(tmp / "big.mtqd");
+    FAIL() << "exported past the disk's reserve";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("kept in reserve"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(tmp / "big.mtqd"));
+  o.export_reserve_bytes = 0;
+  ReplayStore fits(o);
+  fits.Insert(0, 0, MakeBatch(20, 0, 0.f));
+  fits.ExportOnline(tmp / "big.mtqd");
+  EXPECT_EQ(storage::ReadDataset(tmp / "big.mtqd").data.size, 20);
 }
 
 TEST(ReplayStoreTest, AwaitSampleFollowsRateLimiter) {

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/json.h"
+
 namespace mtq::replay {
 namespace {
 
@@ -63,6 +65,28 @@ TEST(SeqLedgerTest, RestoreReplacesAndJsonListsEveryIncarnation) {
   ASSERT_EQ(j.at("incarnations").size(), 1u);
   EXPECT_EQ(j.at("incarnations")[0].at("first_seq"), 50);
   EXPECT_EQ(j.at("incarnations")[0].at("next_seq"), 60);
+}
+
+// A sender minting incarnations cannot grow the status row without bound:
+// the totals count every incarnation, the list only the newest.
+TEST(SeqLedgerTest, JsonListsTheNewestIncarnationsAndCountsTheRest) {
+  SeqLedger ledger;
+  const size_t n = SeqLedger::kListed + 500;
+  for (size_t i = 0; i < n; ++i) ledger.Record(7, 1000 * (i + 1), 1000 * (i + 1), true);
+  const Json j = ledger.ToJson();
+  EXPECT_EQ(j.at("accepted"), n);
+  EXPECT_EQ(j.at("incarnations_total"), n);
+  EXPECT_EQ(j.at("incarnations_omitted"), 500u);
+  ASSERT_EQ(j.at("incarnations").size(), SeqLedger::kListed);
+  EXPECT_EQ(j.at("incarnations")[0].at("first_seq"), 1000 * (n - SeqLedger::kListed + 1));
+  EXPECT_EQ(j.at("incarnations").back().at("first_seq"), 1000 * n);
+  EXPECT_LT(JsonText(j).size(), 16u << 10);
+  // The control: under the bound, every incarnation is listed.
+  SeqLedger few;
+  few.Record(7, 10, 10, true);
+  few.Record(8, 20, 20, true);
+  EXPECT_EQ(few.ToJson().at("incarnations").size(), 2u);
+  EXPECT_EQ(few.ToJson().at("incarnations_omitted"), 0u);
 }
 
 }  // namespace

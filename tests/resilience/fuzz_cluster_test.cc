@@ -162,9 +162,11 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
       Send(transitions, w, &sent_t);  // sizes disagree with count
       w = GoodBatch(rng, 2, tseq);
       dds::FillHeader(me, ++seq, 0, &w.header());
-      (round % 2 ? w.obs()[3] : w.reward()[1]) =
-          round % 3 ? nan : std::numeric_limits<float>::infinity();
-      Send(transitions, w, &sent_t);  // non-finite
+      (round % 2 ? w.obs()[3] : w.reward()[1]) = round % 4 == 3 ? 3e30f
+                                                 : round % 3
+                                                     ? nan
+                                                     : std::numeric_limits<float>::infinity();
+      Send(transitions, w, &sent_t);  // non-finite or beyond any real value
       tseq += 2;
       w = GoodBatch(rng, 2, tseq);
       dds::FillHeader(me, ++seq, 0, &w.header());
@@ -249,8 +251,8 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
       r.batch().count(0);
       Send(replies, r, &sent_rep);  // absurd length
       r.batch() = GoodBatch(rng, 32, 0);
-      r.batch().reward()[5] = nan;
-      Send(replies, r, &sent_rep);  // non-finite
+      r.batch().reward()[5] = round % 2 ? nan : -1e30f;
+      Send(replies, r, &sent_rep);  // non-finite or beyond any real value
       r.batch() = GoodBatch(rng, 32, 0);
       r.batch().task()[7] = 99;
       Send(replies, r, &sent_rep);  // unknown task
@@ -347,7 +349,7 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
       << json;  // dup, out-of-order, non-finite, task: counted per batch
   for (const char* kind :
        {"foreign_run", "wrong_role", "absurd_length", "wrong_dims", "unknown_table", "unknown_task",
-        "bad_demo_count", "unknown_command", "non_finite", "duplicates"}) {
+        "bad_demo_count", "unknown_command", "non_finite", "implausible_value", "duplicates"}) {
     EXPECT_GT(CounterOf(json, "replay", kind), 0) << kind << ": " << json;
   }
   // Actor: weights on a KEEP_LAST 1 reader (paced), control.
@@ -374,8 +376,8 @@ TEST_F(FuzzClusterTest, EveryProcessSurvivesAndCountsTheDrops) {
   // kind must still show up below.
   const int64_t learner_drops = TotalOf(json, "learner", "dropped") - learner0;
   EXPECT_GE(learner_drops, reply_floor) << json;
-  for (const char* kind : {"wrong_dims", "absurd_length", "non_finite", "unknown_task",
-                           "unexpected_reply", "foreign_run"}) {
+  for (const char* kind : {"wrong_dims", "absurd_length", "non_finite", "implausible_value",
+                           "unknown_task", "unexpected_reply", "foreign_run"}) {
     EXPECT_GT(CounterOf(json, "learner", kind), 0) << kind << ": " << json;
   }
   const int64_t disc_drops = TotalOf(json, "discriminator", "dropped_prior") +

@@ -667,11 +667,12 @@ TEST_F(ConfigErrorTest, LauncherStartsNothingOnABadConfigOrAnUnknownRole) {
   EXPECT_NE(out.find("stopped 2 processes"), std::string::npos) << out;
 }
 
-// export_prior arrives from the network: it may name a file inside the run
-// folder only. Sent on the wire by the real mtq-control: an absolute path
-// beside the run folder, a '..' path and a path through a symbolic link in
-// the run folder that points outside are refused and counted; the same
-// command for a path inside (the control) writes its file there.
+// export_prior arrives from the network: it may name a file of the run's
+// exports folder (data/*.mtqd) only. Sent on the wire by the real
+// mtq-control: an absolute path beside the run folder, a '..' path and a path
+// through a symbolic link in the run folder that points outside are refused
+// as outside; cluster.json and a file in the WAL's folder as no export's
+// place; the same command for data/inside.mtqd (the control) writes its file.
 TEST_F(ResilienceTest, ExportPriorFromTheWireWritesOnlyInsideTheRunFolder) {
   WriteConfig("mtq-export", 31,
               "cluster {\n  process { role: \"replay\" }\n}\n" +
@@ -694,15 +695,27 @@ TEST_F(ResilienceTest, ExportPriorFromTheWireWritesOnlyInsideTheRunFolder) {
   send((outside / "absolute.mtqd").string());
   send("../outside/up.mtqd");
   send("link/through-link.mtqd");
+  // Inside the run folder but no export's place: the run's own files.
+  const std::string cluster_json = ReadFile(run_dir_ + "/cluster.json");
+  ASSERT_FALSE(cluster_json.empty());
+  send("cluster.json");
+  send("replay_wal/stranger.mtqd");
   const fs::path inside = fs::path(run_dir_) / "data" / "inside.mtqd";
   send("data/inside.mtqd");
   for (int i = 0; i < 400 && !fs::exists(inside); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   EXPECT_TRUE(fs::exists(inside)) << "the control: an export inside the run folder";
   EXPECT_TRUE(fs::is_empty(outside)) << "a file was written outside the run folder";
-  json = WaitFor([](const std::string& j) { return Counter(j, "replay", "path_outside_run") >= 3; },
-                 10);
+  EXPECT_EQ(ReadFile(run_dir_ + "/cluster.json"), cluster_json);
+  EXPECT_FALSE(fs::exists(fs::path(run_dir_) / "replay_wal" / "stranger.mtqd"));
+  json = WaitFor(
+      [](const std::string& j) {
+        return Counter(j, "replay", "path_outside_run") >= 3 &&
+               Counter(j, "replay", "export_refused") >= 2;
+      },
+      10);
   EXPECT_EQ(CounterOf(json, "replay", "path_outside_run"), 3) << json;
+  EXPECT_EQ(CounterOf(json, "replay", "export_refused"), 2) << json;
   EXPECT_NE(ReadFile(run_dir_ + "/logs/replay-0.log").find("refused: '..' in the path"),
             std::string::npos);
 }

@@ -5,10 +5,13 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
 #include <gtest/gtest.h>
+
+#include "core/crc32.h"
 
 namespace mtq::rl {
 namespace {
@@ -70,6 +73,52 @@ TEST_F(CheckpointerTest, FlippedByteFallsBackToPrevious) {
   ASSERT_TRUE(c.has_value());
   EXPECT_EQ(c->update_step(), 100u);
   EXPECT_NE(path.find("ckpt-000000000100.bin"), std::string::npos) << path;
+}
+
+// A diverged learner's state (NaN in a module's weights or Adam moments) is
+// refused by Save, and a file holding one (an older writer's) by Read, so
+// LoadLatest resumes from the last finite one. The control: the same module
+// with finite values saves and reads back.
+TEST_F(CheckpointerTest, NonFiniteStateIsNeverWrittenNorResumedFrom) {
+  Checkpointer ck(dir_.string(), 3);
+  auto with_module = [](uint64_t step, float x, bool in_adam) {
+    ckpt::Checkpoint c = Make(step);
+    ckpt::Module* m = c.add_module();
+    m->set_name("q1");
+    nn::Tensor* t = in_adam ? m->mutable_adam()->add_v() : m->mutable_params()->add_tensor();
+    t->set_data(std::string(reinterpret_cast<const char*>(&x), sizeof x));
+    return c;
+  };
+  ck.Save(with_module(100, 1.f, false));
+  ck.Save(with_module(150, 2.f, true));
+  for (const bool in_adam : {false, true}) {
+    try {
+      ck.Save(with_module(200, NAN, in_adam));
+      FAIL() << "a NaN was saved";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("non-finite values in module q1"), std::string::npos)
+          << e.what();
+    }
+  }
+  EXPECT_EQ(ck.List().size(), 2u);
+  // An older writer's file with an infinity: skipped for the previous one.
+  const ckpt::Checkpoint bad = with_module(300, INFINITY, false);
+  const std::string payload = bad.SerializeAsString();
+  ck.Save(Make(300));  // a valid file at the name, then its payload swapped
+  {
+    const std::string path = ck.List()[0];
+    const uint64_t len = payload.size();
+    const uint32_t crc = Crc32(payload);
+    std::ofstream f(path, std::ios::binary | std::ios::trunc);
+    f.write("MTQCKPT1", 8);
+    f.write(reinterpret_cast<const char*>(&len), sizeof len);
+    f.write(reinterpret_cast<const char*>(&crc), sizeof crc);
+    f << payload;
+  }
+  EXPECT_THROW(Checkpointer::Read(ck.List()[0]), std::runtime_error);
+  const auto c = ck.LoadLatest();
+  ASSERT_TRUE(c.has_value());
+  EXPECT_EQ(c->update_step(), 150u);
 }
 
 TEST_F(CheckpointerTest, TruncatedFallsBackToPrevious) {

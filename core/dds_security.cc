@@ -29,6 +29,7 @@ using Key = std::unique_ptr<EVP_PKEY, Deleter<EVP_PKEY, EVP_PKEY_free>>;
 using Store = std::unique_ptr<X509_STORE, Deleter<X509_STORE, X509_STORE_free>>;
 using StoreCtx = std::unique_ptr<X509_STORE_CTX, Deleter<X509_STORE_CTX, X509_STORE_CTX_free>>;
 using Pkcs7 = std::unique_ptr<PKCS7, Deleter<PKCS7, PKCS7_free>>;
+using Crl = std::unique_ptr<X509_CRL, Deleter<X509_CRL, X509_CRL_free>>;
 
 [[noreturn]] void Fail(const std::string& path, const std::string& what) {
   ERR_clear_error();
@@ -67,6 +68,23 @@ Store StoreOf(const std::string& ca_path) {
     Fail(ca_path, OpenSslReason("cannot be used as a trust anchor"));
   }
   return store;
+}
+
+// The revocation list at `path`, checked against the identity CA `ca_path`
+// (its signer), added to `store` with CRL checking on.
+void AddRevocationList(const std::string& path, const std::string& ca_path, X509_STORE* store) {
+  Bio bio = OpenFile(path);
+  Crl crl(PEM_read_bio_X509_CRL(bio.get(), nullptr, nullptr, nullptr));
+  if (!crl) Fail(path, OpenSslReason("not a PEM revocation list"));
+  Cert ca = ReadCertificate(ca_path);
+  Key ca_key(X509_get_pubkey(ca.get()));
+  if (!ca_key || X509_CRL_verify(crl.get(), ca_key.get()) != 1) {
+    Fail(path, OpenSslReason("is not signed by " + ca_path));
+  }
+  if (X509_STORE_add_crl(store, crl.get()) != 1 ||
+      X509_STORE_set_flags(store, X509_V_FLAG_CRL_CHECK) != 1) {
+    Fail(path, OpenSslReason("cannot be used"));
+  }
 }
 
 std::string SubjectOf(X509* cert) {
@@ -119,11 +137,16 @@ SecurityFiles SecurityFilesOf(const config::DdsSecurity& security) {
   f.certificate = (mine / "cert.pem").string();
   f.private_key = (mine / "key.pem").string();
   f.permissions = (mine / "permissions.p7s").string();
+  if (std::filesystem::exists(dir / "identity_crl.pem")) {
+    f.identity_crl = (dir / "identity_crl.pem").string();
+  }
   return f;
 }
 
 void CheckSecurityFiles(const SecurityFiles& f) {
   Store identity_store = StoreOf(f.identity_ca);
+  if (!f.identity_crl.empty())
+    AddRevocationList(f.identity_crl, f.identity_ca, identity_store.get());
   Cert cert = ReadCertificate(f.certificate);
   StoreCtx ctx(X509_STORE_CTX_new());
   if (!ctx || X509_STORE_CTX_init(ctx.get(), identity_store.get(), cert.get(), nullptr) != 1) {
@@ -132,7 +155,8 @@ void CheckSecurityFiles(const SecurityFiles& f) {
   if (X509_verify_cert(ctx.get()) != 1) {
     Fail(f.certificate,
          std::string(X509_verify_cert_error_string(X509_STORE_CTX_get_error(ctx.get()))) +
-             " (checked against " + f.identity_ca + ")");
+             " (checked against " + f.identity_ca +
+             (f.identity_crl.empty() ? "" : " and " + f.identity_crl) + ")");
   }
   {
     Bio bio = OpenFile(f.private_key);
@@ -175,6 +199,9 @@ void AddSecurityProperties(const SecurityFiles& f,
   add("dds.sec.auth.builtin.PKI-DH.identity_ca", file(f.identity_ca));
   add("dds.sec.auth.builtin.PKI-DH.identity_certificate", file(f.certificate));
   add("dds.sec.auth.builtin.PKI-DH.private_key", file(f.private_key));
+  if (!f.identity_crl.empty()) {
+    add("dds.sec.auth.builtin.PKI-DH.identity_crl", file(f.identity_crl));
+  }
   add("dds.sec.access.plugin", "builtin.Access-Permissions");
   add("dds.sec.access.builtin.Access-Permissions.permissions_ca", file(f.permissions_ca));
   add("dds.sec.access.builtin.Access-Permissions.governance", file(f.governance));

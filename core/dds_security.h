@@ -5,6 +5,7 @@
 // `launch/mtq security init` (launch/mtqlib/security.py; docs/security.md):
 //
 //   DIR/identity_ca.pem  DIR/permissions_ca.pem  DIR/governance.p7s
+//   DIR/identity_crl.pem (the identity CA's revocation list; optional)
 //   DIR/identities/<identity>/{cert.pem,key.pem,permissions.p7s}
 #ifndef MTQ_CORE_DDS_SECURITY_H_
 #define MTQ_CORE_DDS_SECURITY_H_
@@ -24,6 +25,9 @@ struct SecurityFiles {
   std::string certificate;     // this process's identity
   std::string private_key;
   std::string permissions;  // S/MIME: what this identity may publish and read
+  // The identity CA's revocation list, "" when the folder has none: Fast DDS
+  // refuses a peer whose certificate it lists, CheckSecurityFiles our own.
+  std::string identity_crl;
 };
 
 // The files of `security.identity` in `security.dir` (resolved against
@@ -31,8 +35,8 @@ struct SecurityFiles {
 SecurityFiles SecurityFilesOf(const config::DdsSecurity& security);
 
 // What Fast DDS would refuse, said before it is asked, with the file named:
-// a missing or unreadable file, a certificate not issued by the identity CA
-// or outside its validity, a key that is not the certificate's, a document
+// a missing or unreadable file, a certificate not issued by the identity CA,
+// outside its validity or revoked, a key that is not the certificate's, a document
 // whose signature does not verify against the permissions CA. Throws
 // DdsError ("path: what is wrong").
 void CheckSecurityFiles(const SecurityFiles& files);

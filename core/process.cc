@@ -67,7 +67,10 @@ int RunProcess(int argc, char** argv, const std::string& role, const std::string
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   try {
-    spdlog::info("starting (config {}, run dir {})", ctx.flags.config, ctx.flags.run_dir);
+    const auto& security = ctx.config().dds().security();
+    spdlog::info("starting (config {}, run dir {}, DDS Security {})", ctx.flags.config,
+                 ctx.flags.run_dir,
+                 security.enabled() ? "on, identity " + security.identity() : std::string("off"));
     const int rc = body(ctx);
     spdlog::info("stopped (exit code {})", rc);
     spdlog::default_logger()->flush();

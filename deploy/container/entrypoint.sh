@@ -31,7 +31,7 @@ if [ -d "$secrets" ]; then
   for f in "$secrets"/*/*; do
     base="${f##*/}"
     case "$base" in
-      identity_ca.pem|permissions_ca.pem|governance.p7s) ln -sfn "$f" "$sec/$base" ;;
+      identity_ca.pem|permissions_ca.pem|governance.p7s|identity_crl.pem) ln -sfn "$f" "$sec/$base" ;;
       *.cert.pem|*.key.pem|*.permissions.p7s)
         who="${base%%.*}"
         mkdir -p "$sec/identities/$who"

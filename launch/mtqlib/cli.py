@@ -90,6 +90,9 @@ def parser():
     p.add_argument("--ssh", action="store_true",
                    help="also start every other host's processes, over ssh ($MTQ_SSH), with "
                         "that host's launcher; down and restart on this host then reach them")
+    p.add_argument("--insecure", action="store_true",
+                   help="DDS Security off: any user of this host can read and stop the run "
+                   "(default: the run's own CA, docs/security.md)")
     p = sub.add_parser("hosts")
     p.add_argument("config")
     p = sub.add_parser("down")
@@ -140,6 +143,9 @@ def parser():
     p.add_argument("--life-steps", type=int, default=10000,
                    help="each single life's step limit per method (0 = no single lives)")
     p.add_argument("--log-level", default="info")
+    p.add_argument("--insecure", action="store_true",
+                   help="DDS Security off: any user of this host can read and stop the run "
+                   "(default: the run's own CA, docs/security.md)")
     p = sub.add_parser("test")
     p.add_argument("-j", "--jobs", type=int, default=1)
     p.add_argument("-R", "--filter")
@@ -159,6 +165,9 @@ def parser():
                    "gravity-X, wind-X newtons, friction-X, mass-X), or layout+NAME")
     p.add_argument("--distributed", action="store_true",
                    help="asynchronous: each life a DDS cluster of real processes")
+    p.add_argument("--insecure", action="store_true",
+                   help="DDS Security off: any user of this host can read and stop each life's cluster "
+                   "(default: each life's cluster's own CA, docs/security.md)")
     p.add_argument("--life-timeout", type=float, default=7200)
     p.add_argument("--lives", help="the lives of this hard-life file instead of the grid")
     p.add_argument("--per-task", type=int, help="with --lives: the first N lives of each task")
@@ -214,9 +223,12 @@ def parser():
     p.add_argument("--distributed", action="store_true", help="lives as DDS clusters (asynchronous)")
     p.add_argument("--life-timeout", type=float, default=7200)
     p.add_argument("--log-level", default="info")
-    p = sub.add_parser("security", help="DDS Security files: init DIR, issue DIR ROLE:ID, list DIR, "
-                       "secrets DIR (Kubernetes Secrets)")
-    p.add_argument("action", choices=["init", "issue", "list", "secrets"])
+    p.add_argument("--insecure", action="store_true",
+                   help="DDS Security off: any user of this host can read and stop the run "
+                   "(default: the run's own CA, docs/security.md)")
+    p = sub.add_parser("security", help="DDS Security files: init DIR, issue DIR ROLE:ID, "
+                       "revoke DIR ROLE:ID, list DIR, secrets DIR (Kubernetes Secrets)")
+    p.add_argument("action", choices=["init", "issue", "revoke", "list", "secrets"])
     p.add_argument("dir")
     p.add_argument("identity", nargs="*", metavar="ROLE:ID",
                    help="identities to issue (init: besides the config's, monitor and operator)")
@@ -228,6 +240,8 @@ def parser():
     p.add_argument("--days", type=int, default=365, help="how long the certificates hold")
     p.add_argument("--not-before", help="issue: start of validity (UTC, YYYY-MM-DD[THH:MM:SS])")
     p.add_argument("--not-after", help="issue: end of validity (UTC)")
+    p.add_argument("--ca-dir", help="where the CAs' private keys and database are (default: DIR; "
+                   "a run's own CA: RUN.ca)")
     return ap
 
 

@@ -15,7 +15,7 @@ from .processes import (alive, cmdline, next_participant_id, run_tool, shm_clean
                         start_process, stop_pids)
 from . import remote
 from .layout import read_cluster
-from .security import check_identities
+from .security import check_identities, run_security_text, warn_insecure
 
 # Start order: servers first so clients find them.
 ROLE_ORDER = ["discovery", "replay", "learner", "discriminator", "actor", "heartbeat"]
@@ -120,11 +120,13 @@ def warn_if_open(cluster):
 
 
 def up(config, run_dir=None, host=None, ssh=False, detach=False, ready_timeout=60,
-       log_level="info", wait=True):
+       log_level="info", wait=True, insecure=False):
     """Starts the cluster of config in run_dir (a new runs/DATE without):
     only host's processes (with ssh, the others through their hosts'
     launchers), waits until it is ready and, unless detached or not `wait`,
-    supervises it. Returns (run_dir, state)."""
+    supervises it. A config that leaves dds.security off runs with the run's
+    own CA (security.run_security_text) unless `insecure`. Returns
+    (run_dir, state)."""
     config = os.path.abspath(config)
     cluster = read_cluster(config)
     if not cluster["process"]:
@@ -143,7 +145,14 @@ def up(config, run_dir=None, host=None, ssh=False, detach=False, ready_timeout=6
         ROOT, "runs", time.strftime("%Y%m%d-%H%M%S")))
     refuse_if_running(run_dir)
     private_dir(run_dir, ("logs", "metrics", "checkpoints", "data", "tmp"))
-    shutil.copyfile(config, os.path.join(run_dir, "config.pbtxt"))
+    secured = None if insecure or ssh else run_security_text(config, run_dir, cluster)
+    if secured is None:
+        shutil.copyfile(config, os.path.join(run_dir, "config.pbtxt"))
+        if insecure and not cluster.get("secured"):
+            warn_insecure()
+    else:
+        with open(os.path.join(run_dir, "config.pbtxt"), "w") as f:
+            f.write(secured)
     # Tests and tools that always pass --run-dir set MTQ_NO_CURRENT_LINK=1 so
     # that they leave runs/current (someone else's run) alone.
     if not os.environ.get("MTQ_NO_CURRENT_LINK"):
@@ -222,7 +231,7 @@ def down_everywhere(run_dir, state):
 
 def cmd_up(args):
     up(args.config, args.run_dir, host=args.host, ssh=args.ssh, detach=args.detach,
-       ready_timeout=args.ready_timeout, log_level=args.log_level)
+       ready_timeout=args.ready_timeout, log_level=args.log_level, insecure=args.insecure)
 
 
 def supervise(run_dir, state, until=None):

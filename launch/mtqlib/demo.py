@@ -68,11 +68,11 @@ LIFE_TASKS = "drawer-open,window-close,window-open"  # the first hard life of ea
 def cmd_demo(args):
     return demo(args.config, args.run_dir, episodes=args.episodes, timeout=args.timeout,
                 log_level=args.log_level, keep_per_task=args.keep_per_task,
-                life_tasks=args.life_tasks, life_steps=args.life_steps)
+                life_tasks=args.life_tasks, life_steps=args.life_steps, insecure=args.insecure)
 
 
 def demo(config, run_dir=None, episodes=3, timeout=1800.0, log_level="info", keep_per_task=0,
-         life_tasks=LIFE_TASKS, life_steps=10000):
+         life_tasks=LIFE_TASKS, life_steps=10000, insecure=False):
     """Pretrain MT-SAC on the seven tasks, export the prior (keep_per_task
     transitions a task, 0 = all), evaluate it over `episodes` a task, then
     the single lives (life_steps 0: none)."""
@@ -83,7 +83,7 @@ def demo(config, run_dir=None, episodes=3, timeout=1800.0, log_level="info", kee
     t0 = time.time()
     known = {}
     try:
-        run_dir, state = up(config, run_dir, log_level=log_level, wait=False)
+        run_dir, state = up(config, run_dir, log_level=log_level, wait=False, insecure=insecure)
         last = 0
         while True:
             state = load_state(run_dir)

@@ -53,7 +53,7 @@ def life_row(run_dir, key):
     return row
 
 
-def run_distributed_life(life, results, log_level, timeout):
+def run_distributed_life(life, results, log_level, timeout, insecure=False):
     """One life as a DDS cluster (replay, learner, [discriminator], actor): up,
     wait for the actor to finish its life, append its row to `results`, down.
 
@@ -70,7 +70,8 @@ def run_distributed_life(life, results, log_level, timeout):
             shutil.rmtree(run_dir)
         t0 = time.time()
         try:
-            run_dir, state = up(life["config"], run_dir, log_level=log_level, wait=False)
+            run_dir, state = up(life["config"], run_dir, log_level=log_level, wait=False,
+                                insecure=insecure)
             actor = [p for p in state["processes"] if p["role"] == "actor"][0]
             while alive(actor["pid"]):
                 dead = [p for p in state["processes"]
@@ -160,7 +161,7 @@ def cmd_single_life(args):
 def single_life(config, run_dir=None, masking="both", tasks=None, trials=None, max_steps=None,
                 methods=None, prior_dir=None, novelty=None, distributed=False, life_timeout=7200,
                 lives=None, per_task=None, shard=None, jobs=0, slurm=None, slurm_parallel=0,
-                no_report=False, log_level="info"):
+                no_report=False, log_level="info", insecure=False):
     """Single lives of every task x trial x method x masking (resumable), then the report."""
     run_dir = private_dir(os.path.abspath(run_dir or os.path.join(ROOT, "runs", "single-life")))
     # A SIGTERM that killed only this launcher would leave mtq-single-life (or
@@ -199,7 +200,7 @@ def single_life(config, run_dir=None, masking="both", tasks=None, trials=None, m
         print("mtq: %d distributed lives to run" % len(lives))
         for i, life in enumerate(lives):
             try:
-                row = run_distributed_life(life, results, log_level, life_timeout)
+                row = run_distributed_life(life, results, log_level, life_timeout, insecure)
             except (RuntimeError, KeyboardInterrupt) as e:
                 raise LaunchError("%s: %s" % (
                     life["key"], e if isinstance(e, RuntimeError) else "interrupted"))

@@ -25,9 +25,11 @@ def cmd_pipeline(args):
         # single_life.prior_transitions (the newest of each task, so a large
         # prior loses its older good states) and the distributed mode all of it.
         demo(args.pretrain_config, pre, episodes=5, timeout=args.timeout,
-             log_level=args.log_level, keep_per_task=args.prior_keep_per_task, life_steps=0)
+             log_level=args.log_level, keep_per_task=args.prior_keep_per_task, life_steps=0,
+             insecure=args.insecure)
     print("mtq: protocol: single lives")
     return single_life(
         args.config, os.path.join(run_dir, "lives"), masking=args.masking, tasks=args.tasks,
         trials=args.trials, max_steps=args.max_steps, methods=args.methods, prior_dir=prior,
-        log_level=args.log_level, distributed=args.distributed, life_timeout=args.life_timeout)
+        log_level=args.log_level, distributed=args.distributed, life_timeout=args.life_timeout,
+        insecure=args.insecure)

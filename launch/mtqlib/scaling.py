@@ -19,6 +19,7 @@ from .errors import LaunchError
 from .layout import read_cluster
 from .paths import current_run
 from .processes import alive, next_participant_id, start_process, stop_pids
+from .security import issue_for_run
 
 STOP_TIMEOUT_S = 30  # the actor's drain waits up to 10 s for acknowledgements
 
@@ -55,6 +56,7 @@ def add_here(run_dir, state, actor_id, tasks, log_level):
              "participant_id": next_participant_id(state), "added": True}
     if tasks:
         entry["config"] = config_with_entry(run_dir, actor_id, host, tasks)
+    issue_for_run(run_dir, "actor-%d" % actor_id)
     entry["pid"] = start_process(run_dir, entry, log_level)
     state["processes"].append(entry)
     save_state(run_dir, state)

@@ -3,6 +3,7 @@
   DIR/identity_ca.{pem,key}     signs every process's certificate
   DIR/permissions_ca.{pem,key}  signs the governance and every permissions document
   DIR/governance.{xml,p7s}      what the domain protects
+  DIR/identity_crl.pem          the identity CA's revocation list (security revoke)
   DIR/identities/NAME/          one per process (role-id), plus monitor and operator:
       cert.pem key.pem permissions.xml permissions.p7s
   DIR/ca/                       openssl's CA database (serials, issued certificates)
@@ -12,6 +13,7 @@ CA certificates, the governance and its own identities' folders.
 
   launch/mtq security init DIR [ROLE:ID ...] [--config C] [--days N]
   launch/mtq security issue DIR ROLE:ID [--days N | --not-before T --not-after T]
+  launch/mtq security revoke DIR ROLE:ID   the identity's certificate into the CRL
   launch/mtq security list DIR
   launch/mtq security secrets DIR     Kubernetes Secrets of the folder (deploy/k8s)
 """
@@ -22,6 +24,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 
 from .errors import LaunchError
 from .layout import read_cluster
@@ -58,6 +61,7 @@ LIFE_ACTOR_TOPICS = ["mtq/life_transitions"]
 BENCHMARK_CA = "BENCHMARK_CA"
 ORGANIZATION = "mtqwale"
 DOMAINS = (0, 232)  # every domain id a run config may name (dds.domain_id)
+RUN_CA_DAYS = 365   # a run's own CA and identities (run_security_text)
 
 
 def role_of(name):
@@ -99,8 +103,8 @@ def new_key(path):
     os.chmod(path, 0o600)
 
 
-def make_ca(d, name, cn, days):
-    key, cert = os.path.join(d, name + ".key"), os.path.join(d, name + ".pem")
+def make_ca(d, name, cn, days, ca_dir):
+    key, cert = os.path.join(ca_dir, name + ".key"), os.path.join(d, name + ".pem")
     new_key(key)
     openssl("req", "-x509", "-new", "-key", key, "-sha256", "-days", str(days),
             "-subj", "/O=%s/CN=%s" % (ORGANIZATION, cn),
@@ -108,9 +112,9 @@ def make_ca(d, name, cn, days):
             "-addext", "keyUsage=critical,digitalSignature,keyCertSign,cRLSign", "-out", cert)
 
 
-def ca_config(d):
+def ca_config(d, ca_dir):
     """openssl ca's config for the identity CA (written on first use)."""
-    ca = os.path.join(d, "ca")
+    ca = os.path.join(ca_dir, "ca")
     path = os.path.join(ca, "identity_ca.cnf")
     if not os.path.exists(path):
         os.makedirs(os.path.join(ca, "issued"), exist_ok=True)
@@ -123,7 +127,7 @@ database = {ca}/index.txt
 new_certs_dir = {ca}/issued
 serial = {ca}/serial
 certificate = {d}/identity_ca.pem
-private_key = {d}/identity_ca.key
+private_key = {keys}/identity_ca.key
 default_md = sha256
 policy = subject
 unique_subject = no
@@ -135,14 +139,14 @@ commonName = supplied
 [ participant ]
 basicConstraints = critical,CA:FALSE
 keyUsage = critical,digitalSignature,keyAgreement
-""".format(ca=ca, d=os.path.abspath(d)))
+""".format(ca=ca, d=os.path.abspath(d), keys=os.path.abspath(ca_dir)))
     return path
 
 
-def sign(d, xml, p7s):
+def sign(d, xml, p7s, ca_dir):
     openssl("smime", "-sign", "-text", "-in", xml, "-out", p7s,
             "-signer", os.path.join(d, "permissions_ca.pem"),
-            "-inkey", os.path.join(d, "permissions_ca.key"))
+            "-inkey", os.path.join(ca_dir, "permissions_ca.key"))
 
 
 def governance_xml():
@@ -228,17 +232,19 @@ def parse_time(text):
     return t.replace(tzinfo=None)
 
 
-def issue(d, name, days=365, not_before=None, not_after=None, life=False):
+def issue(d, name, days=365, not_before=None, not_after=None, life=False, ca_dir=None):
     """A fresh key, certificate and permissions document for identity `name`
-    (replacing any it had: that is how a certificate is rotated)."""
+    (replacing any it had: that is how a certificate is rotated), signed with
+    the CAs' keys in ca_dir (None: d itself)."""
+    ca_dir = ca_dir or d
     if role_of(name) == "bench" and not os.path.exists(os.path.join(d, BENCHMARK_CA)):
         raise LaunchError("%s may read and write every mtq/ topic: it is issued only in a "
                           "benchmark's own CA (`launch/mtq security init DIR --bench`), never in "
                           "a run's (%s)" % (name, d), 2)
     for f in ("identity_ca.key", "permissions_ca.key"):
-        if not os.path.exists(os.path.join(d, f)):
+        if not os.path.exists(os.path.join(ca_dir, f)):
             raise LaunchError("%s has no %s: issue where the CAs were made (security init)"
-                              % (d, f), 2)
+                              % (ca_dir, f), 2)
     now = datetime.datetime.utcnow().replace(microsecond=0)
     start = not_before or now - datetime.timedelta(minutes=5)  # clocks of other hosts
     end = not_after or now + datetime.timedelta(days=days)
@@ -251,33 +257,58 @@ def issue(d, name, days=365, not_before=None, not_after=None, life=False):
     key, csr, cert = (os.path.join(tmp, f) for f in ("key.pem", "req.csr", "cert.pem"))
     new_key(key)
     openssl("req", "-new", "-key", key, "-subj", "/O=%s/CN=%s" % (ORGANIZATION, name), "-out", csr)
-    openssl("ca", "-batch", "-notext", "-config", ca_config(d), "-in", csr, "-out", cert,
+    openssl("ca", "-batch", "-notext", "-config", ca_config(d, ca_dir), "-in", csr, "-out", cert,
             "-startdate", asn1_time(start), "-enddate", asn1_time(end))
     os.remove(csr)
     subject = openssl("x509", "-in", cert, "-noout", "-subject", "-nameopt", "RFC2253")
     subject = subject.strip().partition("=")[2].strip()
     xml = os.path.join(tmp, "permissions.xml")
     write(xml, permissions_xml(name, subject, xml_time(start), xml_time(end), life))
-    sign(d, xml, os.path.join(tmp, "permissions.p7s"))
+    sign(d, xml, os.path.join(tmp, "permissions.p7s"), ca_dir)
     shutil.rmtree(out, ignore_errors=True)
     os.rename(tmp, out)
     return out
 
 
-def init(d, names, days, bench=False, life=()):
+def init(d, names, days, bench=False, life=(), ca_dir=None):
+    """The CAs, the signed governance and the identities `names` in d; the CAs'
+    private keys and openssl's database in ca_dir (None: d itself)."""
+    ca_dir = ca_dir or d
     if os.path.exists(os.path.join(d, "identity_ca.pem")):
         raise LaunchError("%s already holds a security folder (identity_ca.pem); add identities "
                           "with `security issue`" % d, 2)
     os.makedirs(os.path.join(d, "identities"), exist_ok=True)
+    os.makedirs(ca_dir, mode=0o700, exist_ok=True)
     if bench:
         write(os.path.join(d, BENCHMARK_CA),
               "A benchmark's CA (launch/mtq security init --bench): no run may use it.\n")
-    make_ca(d, "identity_ca", "mtqwale identity CA", days + 1)
-    make_ca(d, "permissions_ca", "mtqwale permissions CA", days + 1)
+    make_ca(d, "identity_ca", "mtqwale identity CA", days + 1, ca_dir)
+    make_ca(d, "permissions_ca", "mtqwale permissions CA", days + 1, ca_dir)
     write(os.path.join(d, "governance.xml"), governance_xml())
-    sign(d, os.path.join(d, "governance.xml"), os.path.join(d, "governance.p7s"))
+    sign(d, os.path.join(d, "governance.xml"), os.path.join(d, "governance.p7s"), ca_dir)
+    write_crl(d, days, ca_dir)
     for name in names:
-        issue(d, name, days, life=name in life)
+        issue(d, name, days, life=name in life, ca_dir=ca_dir)
+
+
+def write_crl(d, days, ca_dir):
+    """DIR/identity_crl.pem from the CA database: every certificate revoked so
+    far, valid `days` (processes refuse an expired list)."""
+    openssl("ca", "-gencrl", "-batch", "-config", ca_config(d, ca_dir), "-crldays", str(days),
+            "-out", os.path.join(d, "identity_crl.pem"))
+
+
+def revoke(d, name, days=365, ca_dir=None):
+    """The certificate of identity `name` into the identity CA's revocation
+    list. Processes read the list when they start: restart the others
+    (`launch/mtq restart ROLE`) for them to refuse the identity at the
+    handshake; the revoked process itself refuses to start."""
+    ca_dir = ca_dir or d
+    cert = os.path.join(d, "identities", name, "cert.pem")
+    if not os.path.exists(cert):
+        raise LaunchError("%s has no identity %s to revoke" % (d, name), 2)
+    openssl("ca", "-batch", "-config", ca_config(d, ca_dir), "-revoke", cert)
+    write_crl(d, days, ca_dir)
 
 
 def listing(d):
@@ -294,7 +325,7 @@ def listing(d):
 
 
 # The files every process of a secured cluster reads besides its identity's.
-SHARED_FILES = ("identity_ca.pem", "permissions_ca.pem", "governance.p7s")
+SHARED_FILES = ("identity_ca.pem", "permissions_ca.pem", "governance.p7s", "identity_crl.pem")
 IDENTITY_FILES = ("cert.pem", "key.pem", "permissions.p7s")
 
 
@@ -322,7 +353,8 @@ def k8s_secrets(d):
                 "metadata": {"name": name, "labels": {"app.kubernetes.io/part-of": "mtqwale"}},
                 "data": data(files)}
 
-    secrets = [secret("mtq-security", [(f, os.path.join(d, f)) for f in SHARED_FILES])]
+    secrets = [secret("mtq-security", [(f, os.path.join(d, f)) for f in SHARED_FILES
+                                       if os.path.exists(os.path.join(d, f))])]  # older: no CRL
     groups = {}
     for name, _, _ in listing(d):
         groups.setdefault(k8s_secret_name(name), []).extend(
@@ -381,7 +413,8 @@ def cmd_security(args):
             life = {n for n in names if role_of(n) == "actor"}
         if getattr(args, "life", False):
             life |= {identity_name(s) for s in args.identity or [] if s.startswith("actor:")}
-        init(d, names, args.days, bench=getattr(args, "bench", False), life=life)
+        init(d, names, args.days, bench=getattr(args, "bench", False), life=life,
+             ca_dir=args.ca_dir)
         print("security: %s: CAs, governance and %d identities (%s)"
               % (d, len(names), ", ".join(names)))
     elif args.action == "issue":
@@ -391,7 +424,15 @@ def cmd_security(args):
         na = parse_time(args.not_after) if args.not_after else None
         for spec in args.identity:
             print("security: issued %s" % issue(d, identity_name(spec), args.days, nb, na,
-                                                life=getattr(args, "life", False)))
+                                                life=getattr(args, "life", False),
+                                                ca_dir=args.ca_dir))
+    elif args.action == "revoke":
+        if not args.identity:
+            raise LaunchError("security revoke needs ROLE:ID", 2)
+        for spec in args.identity:
+            revoke(d, identity_name(spec), args.days, ca_dir=args.ca_dir)
+            print("security: revoked %s (%s); restart the run's processes for them to refuse it"
+                  % (identity_name(spec), os.path.join(d, "identity_crl.pem")))
     elif args.action == "secrets":
         import yaml  # python3-yaml: only this command needs it
         print("# Kubernetes Secrets of %s (launch/mtq security secrets): kubectl apply -f -" % d)
@@ -400,3 +441,55 @@ def cmd_security(args):
         for name, role, end in listing(d):
             print("%-20s %-14s valid until %s" % (name, role, end))
     return 0
+
+
+def run_ca_dir(run_dir):
+    """Where a run's own CAs keep their private keys: beside the run folder,
+    not in it, so that no process of the run (each reads and writes its run
+    folder only) holds what mints identities."""
+    return os.path.abspath(run_dir).rstrip("/") + ".ca"
+
+
+def run_security_text(config, run_dir, cluster):
+    """The config text a run's processes read when the config turns
+    dds.security neither on nor off (`dds.insecure_network`): the config with
+    security on in RUN/security, made at the run's first start (CAs, the
+    signed governance, one identity per process of the layout, monitor and
+    operator; the CAs' keys in run_ca_dir) and given what a grown layout
+    lacks at a later one. None when the config says what it wants."""
+    if cluster.get("secured") or cluster.get("insecure_network"):
+        return None
+    d, ca_dir = os.path.join(run_dir, "security"), run_ca_dir(run_dir)
+    names = ["monitor", "operator"] + ["%s-%d" % (p["role"], p["id"]) for p in cluster["process"]
+                                       if p["role"] != "discovery"]
+    life = {n for n in names if role_of(n) == "actor"} if single_life_config(config) else set()
+    if not os.path.exists(os.path.join(d, "identity_ca.pem")):
+        shutil.rmtree(d, ignore_errors=True)
+        shutil.rmtree(ca_dir, ignore_errors=True)  # a removed run folder's keys
+        init(d, names, RUN_CA_DAYS, life=life, ca_dir=ca_dir)
+    else:
+        for name in names:
+            if not os.path.exists(os.path.join(d, "identities", name, "cert.pem")):
+                issue(d, name, RUN_CA_DAYS, life=name in life, ca_dir=ca_dir)
+    p = run_tool("mtq-config", "--config", config, "secured", "--security-dir",
+                 os.path.abspath(d), capture=True)
+    if p.returncode != 0:
+        raise LaunchError(p.stderr.strip() or "mtq-config secured failed", 2)
+    return p.stdout
+
+
+def issue_for_run(run_dir, name, life=False):
+    """An identity for a process added to a run with its own CA (`add actor`);
+    nothing for a run whose security is the operator's (or off)."""
+    d, ca_dir = os.path.join(run_dir, "security"), run_ca_dir(run_dir)
+    if os.path.exists(os.path.join(ca_dir, "identity_ca.key")) and not os.path.exists(
+            os.path.join(d, "identities", name, "cert.pem")):
+        issue(d, name, RUN_CA_DAYS, life=life, ca_dir=ca_dir)
+
+
+def warn_insecure():
+    """`--insecure` says so at every start."""
+    sys.stderr.write(
+        "mtq: WARNING: DDS Security off (--insecure): every user of this host can read this "
+        "run's mtq/ topics (the policy's weights too), write transitions to it and stop it.\n")
+    sys.stderr.flush()

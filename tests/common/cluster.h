@@ -234,7 +234,8 @@ class ClusterTest : public ::testing::Test {
                       args + " --run-dir " + run_dir_ + " 2>&1");
   }
   void Up() {
-    const auto [rc, out] = Mtq("up " + config_ + " --detach");
+    // The tests write and watch from participants of their own: security off.
+    const auto [rc, out] = Mtq("up " + config_ + " --detach --insecure");
     ASSERT_EQ(rc, 0) << out;
   }
   // `launch/mtq status --json`: for the tests of that command and of what the

@@ -23,11 +23,11 @@ def parse(*argv):
 def test_up():
     assert parse("up", "c.pbtxt") == {
         "cmd": "up", "config": "c.pbtxt", "run_dir": None, "detach": False,
-        "ready_timeout": 60, "log_level": "info", "host": None, "ssh": False}
+        "ready_timeout": 60, "log_level": "info", "host": None, "ssh": False, "insecure": False}
     assert parse("up", "c.pbtxt", "--run-dir", "R", "--detach", "--ready-timeout", "2.5",
-                 "--log-level", "warn", "--host", "box2", "--ssh") == {
+                 "--log-level", "warn", "--host", "box2", "--ssh", "--insecure") == {
         "cmd": "up", "config": "c.pbtxt", "run_dir": "R", "detach": True,
-        "ready_timeout": 2.5, "log_level": "warn", "host": "box2", "ssh": True}
+        "ready_timeout": 2.5, "log_level": "warn", "host": "box2", "ssh": True, "insecure": True}
 
 
 def test_add_and_remove():
@@ -63,13 +63,13 @@ def test_demo():
         "cmd": "demo", "config": os.path.join(CONFIGS, "demo.pbtxt"), "run_dir": None,
         "episodes": 3, "timeout": 1800, "keep_per_task": 0,
         "life_tasks": "drawer-open,window-close,window-open", "life_steps": 10000,
-        "log_level": "info"}
+        "log_level": "info", "insecure": False}
     assert parse("demo", "--config", "p.pbtxt", "--run-dir", "R", "--episodes", "5",
                  "--timeout", "60", "--keep-per-task", "7500", "--life-tasks", "push",
-                 "--life-steps", "0", "--log-level", "debug") == {
+                 "--life-steps", "0", "--log-level", "debug", "--insecure") == {
         "cmd": "demo", "config": "p.pbtxt", "run_dir": "R", "episodes": 5, "timeout": 60,
         "keep_per_task": 7500, "life_tasks": "push", "life_steps": 0,
-        "log_level": "debug"}
+        "log_level": "debug", "insecure": True}
 
 
 def test_single_life():
@@ -77,7 +77,7 @@ def test_single_life():
         "cmd": "single-life", "config": os.path.join(CONFIGS, "single_life.pbtxt"),
         "run_dir": None, "masking": "both", "tasks": None, "trials": None, "max_steps": None,
         "methods": None, "prior_dir": None, "novelty": None, "distributed": False,
-        "life_timeout": 7200, "lives": None, "per_task": None, "shard": None, "jobs": 0,
+        "insecure": False, "life_timeout": 7200, "lives": None, "per_task": None, "shard": None, "jobs": 0,
         "slurm": None, "slurm_parallel": 0, "no_report": False, "log_level": "info"}
     assert parse("single-life", "s.pbtxt", "--run-dir", "R", "--masking", "off", "--tasks",
                  "push", "--trials", "2", "--max-steps", "3000", "--methods", "mt-qwale",
@@ -86,7 +86,8 @@ def test_single_life():
                  "--jobs", "1", "--no-report", "--log-level", "warn") == {
         "cmd": "single-life", "config": "s.pbtxt", "run_dir": "R", "masking": "off",
         "tasks": "push", "trials": 2, "max_steps": 3000, "methods": "mt-qwale",
-        "prior_dir": "P", "novelty": "layout+wind", "distributed": True, "life_timeout": 60,
+        "prior_dir": "P", "novelty": "layout+wind", "distributed": True, "insecure": False,
+        "life_timeout": 60,
         "lives": "H", "per_task": 3, "shard": "1/4", "jobs": 1, "slurm": None,
         "slurm_parallel": 0, "no_report": True, "log_level": "warn"}
 
@@ -110,7 +111,7 @@ def test_pipeline():
         "config": os.path.join(CONFIGS, "single_life.pbtxt"), "masking": "both", "tasks": None,
         "trials": None, "max_steps": None, "methods": None, "timeout": 7200,
         "prior_keep_per_task": 7500, "distributed": False, "life_timeout": 7200,
-        "log_level": "info"}
+        "log_level": "info", "insecure": False}
     assert parse("pipeline", "--run-dir", "R", "--masking", "on", "--trials", "2",
                  "--max-steps", "12000", "--prior-keep-per-task", "0",
                  "--distributed")["prior_keep_per_task"] == 0

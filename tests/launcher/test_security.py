@@ -180,7 +180,7 @@ def test_kubernetes_secrets_hold_every_identity_and_no_ca_key(tmp_path):
     assert set(secrets["mtq-identity-actors"]["data"]) == {
         "actor-%d.%s" % (i, f) for i in (0, 1) for f in ("cert.pem", "key.pem", "permissions.p7s")}
     assert set(secrets["mtq-security"]["data"]) == {"identity_ca.pem", "permissions_ca.pem",
-                                                    "governance.p7s"}
+                                                    "governance.p7s", "identity_crl.pem"}
     with open(os.path.join(d, "identities", "replay-0", "key.pem"), "rb") as f:
         assert base64.b64decode(secrets["mtq-identity-replay-0"]["data"]["replay-0.key.pem"]) == \
             f.read()
@@ -189,3 +189,72 @@ def test_kubernetes_secrets_hold_every_identity_and_no_ca_key(tmp_path):
         with open(os.path.join(d, name), "rb") as f:
             key = base64.b64encode(f.read()).decode()
         assert not [s for s in secrets.values() if key in s["data"].values()]
+
+
+def test_the_cas_keys_can_live_apart_and_issue_from_there(tmp_path):
+    d, keys = str(tmp_path / "sec"), str(tmp_path / "keys")
+    security.init(d, ["actor-0"], days=5, ca_dir=keys)
+    for f in ("identity_ca.key", "permissions_ca.key"):
+        assert os.path.exists(os.path.join(keys, f))
+        assert not os.path.exists(os.path.join(d, f))
+    assert oct(os.stat(keys).st_mode & 0o777) == "0o700"
+    assert not os.path.exists(os.path.join(d, "ca")), "openssl's database beside the keys"
+    security.issue(d, "actor-1", days=5, ca_dir=keys)
+    ca = os.path.join(d, "identity_ca.pem")
+    for who in ("actor-0", "actor-1"):
+        p = openssl("verify", "-CAfile", ca, os.path.join(d, "identities", who, "cert.pem"))
+        assert p.returncode == 0, p.stderr
+    with pytest.raises(LaunchError, match="identity_ca.key"):  # the control: d holds no key
+        security.issue(d, "actor-2", days=5)
+
+
+def test_revoke_puts_the_certificate_into_the_crl_and_only_it(tmp_path):
+    d = str(tmp_path / "sec")
+    security.init(d, ["actor-0", "actor-1"], days=5)
+    ca, crl = os.path.join(d, "identity_ca.pem"), os.path.join(d, "identity_crl.pem")
+    cert = {w: os.path.join(d, "identities", w, "cert.pem") for w in ("actor-0", "actor-1")}
+
+    def verify(who):
+        return openssl("verify", "-crl_check", "-CAfile", ca, "-CRLfile", crl, cert[who])
+
+    assert verify("actor-0").returncode == 0, "an empty list from init"
+    security.revoke(d, "actor-0", days=5)
+    p = verify("actor-0")
+    assert p.returncode != 0 and "revoked" in (p.stdout + p.stderr), p.stdout + p.stderr
+    assert verify("actor-1").returncode == 0, verify("actor-1").stderr  # the control
+    assert openssl("crl", "-in", crl, "-noout", "-CAfile", ca).returncode == 0
+    with pytest.raises(LaunchError, match="no identity actor-7"):
+        security.revoke(d, "actor-7")
+
+
+def test_a_run_without_security_gets_its_own_ca(tmp_path, monkeypatch):
+    run = str(tmp_path / "run")
+    os.makedirs(run)
+    config = str(tmp_path / "c.pbtxt")
+    calls = []
+
+    def run_tool(*argv, capture=False):
+        calls.append(argv)
+        out = "# secured\n" if "secured" in argv else '{"actor": {}}'
+        return subprocess.CompletedProcess(argv, 0, stdout=out, stderr="")
+
+    monkeypatch.setattr(security, "run_tool", run_tool)
+    layout = {"secured": False, "insecure_network": False,
+              "process": [{"role": "replay", "id": 0}, {"role": "actor", "id": 0}]}
+    assert security.run_security_text(config, run, layout) == "# secured\n"
+    d, keys = os.path.join(run, "security"), run + ".ca"
+    assert sorted(os.listdir(os.path.join(d, "identities"))) == [
+        "actor-0", "monitor", "operator", "replay-0"]
+    assert os.path.exists(os.path.join(keys, "identity_ca.key"))
+    assert [a for a in calls[-1] if a.startswith("/")] == [config, os.path.abspath(d)]
+    # A later start of a grown layout: the new identity issued, the CA kept.
+    ca = open(os.path.join(d, "identity_ca.pem")).read()
+    layout["process"].append({"role": "actor", "id": 1})
+    security.run_security_text(config, run, layout)
+    assert os.path.exists(os.path.join(d, "identities", "actor-1", "cert.pem"))
+    assert open(os.path.join(d, "identity_ca.pem")).read() == ca
+    # The config says what it wants: nothing made.
+    for said in ("secured", "insecure_network"):
+        other = str(tmp_path / ("run-" + said))
+        assert security.run_security_text(config, other, dict(layout, **{said: True})) is None
+        assert not os.path.exists(os.path.join(other, "security"))

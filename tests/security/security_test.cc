@@ -295,6 +295,151 @@ TEST_F(SecurityTest, StrangersSeeNothingAndStoreNothingAnAuthenticatedActorIsSti
   EXPECT_FALSE(Row(json, "replay").empty()) << "the replay server is gone: " << json;
 }
 
+// As shipped: a config that leaves dds.security off runs with the run's own
+// CA, made by `launch/mtq up`: identities in RUN/security, the CAs' keys
+// beside the run folder (RUN.ca), not in it, and the folder 0700. A
+// participant of another program on this host (no certificates, the run id
+// known) reads no status and no policy, and its transitions and its `stop *`
+// reach no one: the cluster goes on training. The controls, in the same
+// window: the launcher's status (the run's monitor identity) lists every
+// process, and the stranger's own reader of its own kind hears its commands.
+TEST_F(SecurityTest, AsShippedARunHasItsOwnCaAndAStrangerOnThisHostGetsNothing) {
+  WriteConfig("sec-shipped", 53,
+              ReplayLearnerActor("samples_per_insert: 1 error_buffer: 2000",
+                                 "transitions_per_message: 20"));
+  const auto [rc, out] = Mtq("up " + config_ + " --detach");
+  ASSERT_EQ(rc, 0) << out;
+  EXPECT_EQ(out.find("WARNING"), std::string::npos) << out;
+  security_dir_ = run_dir_ + "/security";
+  EXPECT_NE(ReadFile(run_dir_ + "/config.pbtxt").find("enabled: true"), std::string::npos);
+  for (const char* who : {"replay-0", "learner-0", "actor-0", "monitor", "operator"}) {
+    EXPECT_TRUE(fs::exists(fs::path(security_dir_) / "identities" / who / "cert.pem")) << who;
+  }
+  for (const char* key : {"identity_ca.key", "permissions_ca.key"}) {
+    EXPECT_TRUE(fs::exists(fs::path(run_dir_ + ".ca") / key)) << key;
+    for (const auto& e : fs::recursive_directory_iterator(run_dir_)) {
+      EXPECT_NE(e.path().filename(), key) << e.path() << ": a CA key inside the run folder";
+    }
+  }
+  EXPECT_EQ(fs::status(run_dir_).permissions() & fs::perms::all, fs::perms::owner_all);
+  std::string json = WaitFor(
+      [](const std::string& j) {
+        return Counter(j, "actor", "policy_version") >= 2 && Counter(j, "replay", "inserts") > 0;
+      },
+      180);
+  ASSERT_GE(CounterOf(json, "actor", "policy_version"), 2) << json;
+  const std::string listed = Status();
+  for (const char* role : {"replay", "learner", "actor"}) {
+    EXPECT_FALSE(Row(listed, role).empty()) << "control: `mtq status` lists no " << role;
+  }
+
+  dds::Participant peer(TestDds("", ""));
+  std::atomic<int> heard{0};
+  dds::Reader<wire::ControlPubSubType> own_kind(
+      peer, dds::kControlTopic, "control_reader",
+      [&](wire::Control&, const dds::fdds::SampleInfo&) { ++heard; });
+  dds::Participant stranger(TestDds("", ""));
+  std::atomic<int> statuses{0}, policies{0};
+  dds::Reader<wire::StatusPubSubType> status(
+      stranger, dds::kStatusTopic, "status_reader",
+      [&](wire::Status&, const dds::fdds::SampleInfo&) { ++statuses; });
+  dds::Reader<wire::WeightsPubSubType> policy(
+      stranger, dds::kPolicyTopic, "policy_reader",
+      [&](wire::Weights&, const dds::fdds::SampleInfo&) { ++policies; });
+  dds::Writer<wire::ControlPubSubType> control(stranger, dds::kControlTopic, "control_writer");
+  dds::Writer<wire::TransitionBatchPubSubType> transitions(stranger, dds::kTransitionsTopic,
+                                                           "transitions_writer");
+  ASSERT_TRUE(control.WaitForMatch(1, 30s)) << "control: the stranger matched not even its kind";
+  const int64_t version = CounterOf(LiveStatus(), "actor", "policy_version");
+  const dds::Identity me{run_id_, "operator", 0};
+  uint64_t seq = 0;
+  const auto until = std::chrono::steady_clock::now() + 5s;
+  while (std::chrono::steady_clock::now() < until) {
+    wire::Control stop;
+    dds::FillHeader(me, ++seq, 0, &stop.header());
+    stop.command("stop");
+    stop.target("*");
+    control.Write(stop);
+    wire::TransitionBatch w = Batch(20, 1000 + 20 * seq);
+    dds::FillHeader(dds::Identity{run_id_, "actor", 7}, seq, 0, &w.header());
+    transitions.Write(w);
+    std::this_thread::sleep_for(50ms);
+  }
+  json = WaitFor(
+      [&](const std::string& j) { return Counter(j, "actor", "policy_version") > version; }, 30);
+  EXPECT_GT(CounterOf(json, "actor", "policy_version"), version) << "the cluster stopped";
+  for (const char* role : {"replay", "learner", "actor"}) {
+    EXPECT_FALSE(Row(json, role).empty()) << role << " is gone: " << json;
+  }
+  EXPECT_GT(heard.load(), 0) << "control: the stranger's stop reached not even its own kind";
+  EXPECT_EQ(control.matched(), 1) << "the stranger's commands matched a process of the run";
+  EXPECT_EQ(statuses.load(), 0) << "the stranger read status rows";
+  EXPECT_EQ(policies.load(), 0) << "the stranger read policy weights";
+  EXPECT_EQ(CounterOf(json, "replay", "actors"), 1) << "the stranger's batches were stored";
+}
+
+// Revocation: `security revoke` puts actor-900's certificate into the
+// identity CA's list. Its participant, made before, keeps running, but the
+// replay server restarted after the revocation (the list is read at start)
+// refuses it at the handshake: its batches are not stored and its writer
+// matches no one; a new process of the identity refuses to start, naming the
+// list. The control, in the same window: actor-901 of the same CA, made the
+// same way, is matched and stored.
+TEST_F(SecurityTest, ARevokedIdentityIsRefusedByItselfAndByTheRestartedPeers) {
+  const std::string sec = SecurityDir("main");
+  WriteConfig(
+      "sec-revoked", 54,
+      ReplayLearnerActor("samples_per_insert: 1 error_buffer: 2000", "transitions_per_message: 20"),
+      SecuredDds(sec));
+  ASSERT_EQ(Security("init " + sec + " actor:900 actor:901 --config " + config_).first, 0);
+  security_dir_ = sec;
+  Up();
+  std::string json =
+      WaitFor([](const std::string& j) { return Counter(j, "replay", "inserts") > 0; }, 180);
+  ASSERT_EQ(CounterOf(json, "replay", "actors"), 1) << json;
+  struct Sender {
+    int id;
+    std::unique_ptr<dds::Participant> p;
+    std::unique_ptr<dds::Writer<wire::TransitionBatchPubSubType>> w;
+  };
+  std::vector<Sender> senders;
+  for (int id : {900, 901}) {
+    Sender s{id, std::make_unique<dds::Participant>(TestDds(sec, "actor-" + std::to_string(id))),
+             nullptr};
+    s.w = std::make_unique<dds::Writer<wire::TransitionBatchPubSubType>>(
+        *s.p, dds::kTransitionsTopic, "transitions_writer");
+    senders.push_back(std::move(s));
+  }
+  const auto [rrc, rout] = Security("revoke " + sec + " actor:900");
+  ASSERT_EQ(rrc, 0) << rout;
+  const auto [src, sout] = Mtq("restart replay");
+  ASSERT_EQ(src, 0) << sout;
+  ASSERT_TRUE(senders[1].w->WaitForMatch(1, 60s)) << "control: actor-901 matched no replay";
+  uint64_t seq = 0;
+  const auto until = std::chrono::steady_clock::now() + 5s;
+  while (std::chrono::steady_clock::now() < until) {
+    for (Sender& s : senders) {
+      wire::TransitionBatch w = Batch(20, 1000 + 20 * seq);
+      dds::FillHeader(dds::Identity{run_id_, "actor", static_cast<uint32_t>(s.id)}, ++seq, 0,
+                      &w.header());
+      s.w->Write(w);
+    }
+    std::this_thread::sleep_for(20ms);
+  }
+  json = WaitFor([](const std::string& j) { return Counter(j, "replay", "actors") >= 2; }, 30);
+  EXPECT_EQ(CounterOf(json, "replay", "actors"), 2) << "actor-901 (the control) and actor 0 only";
+  EXPECT_EQ(senders[0].w->matched(), 0) << "the revoked identity's writer matched a reader";
+  // A process of the revoked identity refuses to start, naming the list.
+  try {
+    dds::Participant revoked(TestDds(sec, "actor-900"));
+    ADD_FAILURE() << "a participant of the revoked identity was made";
+  } catch (const dds::DdsError& e) {
+    EXPECT_NE(std::string(e.what()).find("certificate revoked"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("identity_crl.pem"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(dds::Participant control(TestDds(sec, "actor-901")));
+}
+
 // Without multicast, a secured cluster discovers by unicast to its peers (a
 // discovery server does not combine with security, docs/hosts.md).
 TEST_F(SecurityTest, PeersDiscoveryWorksWithSecurity) {

@@ -116,6 +116,10 @@ class ReaderRegistry : public fdds::DomainParticipantListener {
 inline constexpr const char* kMonitorIdentity = "monitor";
 // The identity of the operator's commands (mtq-control): publishes mtq/control.
 inline constexpr const char* kOperatorIdentity = "operator";
+// The identity of a pod's probes (mtq-status --identity probe): reads
+// mtq/status only, so that no pod holds the monitor's key, which reads the
+// weights and the transitions too.
+inline constexpr const char* kProbeIdentity = "probe";
 
 // A tool's DDS settings: it only watches, so it publishes no statistics of
 // its own (dds.statistics is for the run's processes), and it uses the

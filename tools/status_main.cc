@@ -1,6 +1,7 @@
 // mtq-status: listens on mtq/status and prints every process of the run.
 //   mtq-status --config run.pbtxt [--json] [--wait-ms 1500] [--expect N]
 //   mtq-status --config run.pbtxt --follow [--interval-ms 1000]
+//   mtq-status ... --identity probe    (DDS Security: status only; the pods' probes)
 // With --expect N it waits (up to --wait-ms) until N processes have reported
 // and exits 1 if they did not. --follow prints one JSON array line of every
 // process (age_s: seconds since its last status reached us) per interval
@@ -17,11 +18,16 @@ int main(int argc, char** argv) {
   int64_t expect = 0;
   bool follow = false;
   int64_t interval_ms = 1000;
-  std::string require_state;
+  std::string require_state, identity = mtq::dds::kMonitorIdentity;
   return mtq::RunProcess(
       argc, argv, "status", "Prints the latest status of every process of the run.",
       [&](mtq::ProcessContext& ctx) {
-        mtq::dds::Participant participant(mtq::dds::WatcherDds(ctx.config().dds()));
+        if (identity != mtq::dds::kMonitorIdentity && identity != mtq::dds::kProbeIdentity) {
+          throw mtq::FlagError("--identity: monitor or probe, not '" + identity + "'");
+        }
+        mtq::config::DdsConfig dds = mtq::dds::WatcherDds(ctx.config().dds());
+        dds.mutable_security()->set_identity(identity);
+        mtq::dds::Participant participant(dds);
         mtq::tools::StatusMonitor monitor(participant, ctx.config().run_id());
         if (follow) {
           if (interval_ms < 10) throw mtq::FlagError("--interval-ms: at least 10");
@@ -55,5 +61,7 @@ int main(int argc, char** argv) {
         flags->AddInt("interval-ms", &interval_ms, "with --follow: the interval");
         flags->AddString("state", &require_state,
                          "with --expect: count only processes in this state");
+        flags->AddString("identity", &identity,
+                         "with DDS Security: monitor (every topic) or probe (mtq/status only)");
       });
 }

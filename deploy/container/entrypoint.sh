@@ -6,7 +6,7 @@
 #   host NAME     this container as host NAME of the layout: the launcher starts and
 #                 supervises that host's processes (launch/mtq up --host NAME)
 #   discovery     Fast DDS's discovery server $MTQ_ID on $MTQ_DISCOVERY_PORT (11811), all interfaces
-#   status        the statuses of the run's processes (mtq-status --json)
+#   status        the statuses of the run's processes (mtq-status --json; with security, as the probe identity)
 #   probe ROLE    exit 0 if this pod's ROLE:$MTQ_ID reports a healthy state on mtq/status
 #                 (ready, running, waiting, done): readiness and liveness probes
 #   prior-export  asks the replay server to export the prior (mtq-control export_prior)
@@ -48,10 +48,12 @@ case "$role" in
   discovery)
     exec fastdds discovery -i "$id" -l 0.0.0.0 -p "${MTQ_DISCOVERY_PORT:-11811}" ;;
   status)
-    exec mtq-status --config "$config" --run-dir /tmp/mtq-status --json --log-level error "$@" ;;
+    exec mtq-status --config "$config" --run-dir /tmp/mtq-status --json --log-level error \
+      --identity probe "$@" ;;
   probe)
     want="${1:?probe ROLE}"
-    mtq-status --config "$config" --run-dir /tmp/mtq-probe --json --wait-ms 3000 --log-level error |
+    mtq-status --config "$config" --run-dir /tmp/mtq-probe --json --wait-ms 3000 --log-level error \
+        --identity probe |
       tr '{' '\n' | grep "\"role\":\"$want\",\"id\":$id," |
       grep -Eq '"state":"(ready|running|waiting|done)"' ;;
   prior-export)

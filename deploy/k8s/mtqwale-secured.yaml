@@ -1,6 +1,7 @@
 # mtqwale on Kubernetes with DDS Security on: made by deploy/k8s/secure.py
 # from mtqwale.yaml (edit that, then run the script). Before applying it:
 #   launch/mtq security init sec actor:0 actor:1 replay:0 learner:0 discriminator:0
+#   (more actors: deploy/k8s/secure.py --actors N, and their identities)
 #   launch/mtq security secrets sec | kubectl apply -f -
 #   kubectl apply -f deploy/k8s/mtqwale-secured.yaml
 # deploy/k8s/README.md: the Secrets, the headless Services, scaling the actors.
@@ -70,9 +71,23 @@ spec:
         app.kubernetes.io/part-of: mtqwale
         app.kubernetes.io/component: replay
     spec:
+      securityContext:
+        runAsNonRoot: true
+        runAsUser: 10001
+        runAsGroup: 10001
+        seccompProfile:
+          type: RuntimeDefault
+        fsGroup: 10001
+        fsGroupChangePolicy: OnRootMismatch
       containers:
       - name: replay
         image: mtqwale:latest
+        securityContext:
+          allowPrivilegeEscalation: false
+          readOnlyRootFilesystem: true
+          capabilities:
+            drop:
+            - ALL
         args:
         - replay
         env:
@@ -81,6 +96,8 @@ spec:
         volumeMounts:
         - name: config
           mountPath: /etc/mtqwale
+        - name: tmp
+          mountPath: /tmp
         - name: run
           mountPath: /var/lib/mtqwale/run
         - name: security
@@ -89,8 +106,8 @@ spec:
         - name: identity-replay-0
           mountPath: /etc/mtqwale/secrets/identity-replay-0
           readOnly: true
-        - name: identity-monitor
-          mountPath: /etc/mtqwale/secrets/identity-monitor
+        - name: identity-probe
+          mountPath: /etc/mtqwale/secrets/identity-probe
           readOnly: true
         readinessProbe:
           exec:
@@ -120,6 +137,8 @@ spec:
       - name: config
         configMap:
           name: mtq-config
+      - name: tmp
+        emptyDir: {}
       - name: security
         secret:
           secretName: mtq-security
@@ -128,15 +147,10 @@ spec:
         secret:
           secretName: mtq-identity-replay-0
           defaultMode: 288
-      - name: identity-monitor
+      - name: identity-probe
         secret:
-          secretName: mtq-identity-monitor
+          secretName: mtq-identity-probe
           defaultMode: 288
-      securityContext:
-        runAsUser: 10001
-        runAsGroup: 10001
-        fsGroup: 10001
-        fsGroupChangePolicy: OnRootMismatch
   volumeClaimTemplates:
   - metadata:
       name: run
@@ -178,9 +192,23 @@ spec:
         app.kubernetes.io/part-of: mtqwale
         app.kubernetes.io/component: learner
     spec:
+      securityContext:
+        runAsNonRoot: true
+        runAsUser: 10001
+        runAsGroup: 10001
+        seccompProfile:
+          type: RuntimeDefault
+        fsGroup: 10001
+        fsGroupChangePolicy: OnRootMismatch
       containers:
       - name: learner
         image: mtqwale:latest
+        securityContext:
+          allowPrivilegeEscalation: false
+          readOnlyRootFilesystem: true
+          capabilities:
+            drop:
+            - ALL
         args:
         - learner
         env:
@@ -189,6 +217,8 @@ spec:
         volumeMounts:
         - name: config
           mountPath: /etc/mtqwale
+        - name: tmp
+          mountPath: /tmp
         - name: run
           mountPath: /var/lib/mtqwale/run
         - name: security
@@ -197,8 +227,8 @@ spec:
         - name: identity-learner-0
           mountPath: /etc/mtqwale/secrets/identity-learner-0
           readOnly: true
-        - name: identity-monitor
-          mountPath: /etc/mtqwale/secrets/identity-monitor
+        - name: identity-probe
+          mountPath: /etc/mtqwale/secrets/identity-probe
           readOnly: true
         readinessProbe:
           exec:
@@ -228,6 +258,8 @@ spec:
       - name: config
         configMap:
           name: mtq-config
+      - name: tmp
+        emptyDir: {}
       - name: security
         secret:
           secretName: mtq-security
@@ -236,15 +268,10 @@ spec:
         secret:
           secretName: mtq-identity-learner-0
           defaultMode: 288
-      - name: identity-monitor
+      - name: identity-probe
         secret:
-          secretName: mtq-identity-monitor
+          secretName: mtq-identity-probe
           defaultMode: 288
-      securityContext:
-        runAsUser: 10001
-        runAsGroup: 10001
-        fsGroup: 10001
-        fsGroupChangePolicy: OnRootMismatch
   volumeClaimTemplates:
   - metadata:
       name: run
@@ -285,9 +312,23 @@ spec:
         app.kubernetes.io/part-of: mtqwale
         app.kubernetes.io/component: discriminator
     spec:
+      securityContext:
+        runAsNonRoot: true
+        runAsUser: 10001
+        runAsGroup: 10001
+        seccompProfile:
+          type: RuntimeDefault
+        fsGroup: 10001
+        fsGroupChangePolicy: OnRootMismatch
       containers:
       - name: discriminator
         image: mtqwale:latest
+        securityContext:
+          allowPrivilegeEscalation: false
+          readOnlyRootFilesystem: true
+          capabilities:
+            drop:
+            - ALL
         args:
         - discriminator
         env:
@@ -296,14 +337,18 @@ spec:
         volumeMounts:
         - name: config
           mountPath: /etc/mtqwale
+        - name: tmp
+          mountPath: /tmp
+        - name: run
+          mountPath: /var/lib/mtqwale/run
         - name: security
           mountPath: /etc/mtqwale/secrets/security
           readOnly: true
         - name: identity-discriminator-0
           mountPath: /etc/mtqwale/secrets/identity-discriminator-0
           readOnly: true
-        - name: identity-monitor
-          mountPath: /etc/mtqwale/secrets/identity-monitor
+        - name: identity-probe
+          mountPath: /etc/mtqwale/secrets/identity-probe
           readOnly: true
         readinessProbe:
           exec:
@@ -323,6 +368,10 @@ spec:
       - name: config
         configMap:
           name: mtq-config
+      - name: tmp
+        emptyDir: {}
+      - name: run
+        emptyDir: {}
       - name: security
         secret:
           secretName: mtq-security
@@ -331,15 +380,10 @@ spec:
         secret:
           secretName: mtq-identity-discriminator-0
           defaultMode: 288
-      - name: identity-monitor
+      - name: identity-probe
         secret:
-          secretName: mtq-identity-monitor
+          secretName: mtq-identity-probe
           defaultMode: 288
-      securityContext:
-        runAsUser: 10001
-        runAsGroup: 10001
-        fsGroup: 10001
-        fsGroupChangePolicy: OnRootMismatch
 ---
 apiVersion: v1
 kind: Service
@@ -356,45 +400,63 @@ spec:
 apiVersion: apps/v1
 kind: StatefulSet
 metadata:
-  name: mtq-actor
+  name: mtq-actor-0
   labels:
     app.kubernetes.io/part-of: mtqwale
     app.kubernetes.io/component: actor
 spec:
   serviceName: mtq-actor
-  replicas: 2
+  replicas: 1
   podManagementPolicy: Parallel
   selector:
     matchLabels:
       app.kubernetes.io/component: actor
+      mtqwale/actor: '0'
   template:
     metadata:
       labels:
         app.kubernetes.io/part-of: mtqwale
         app.kubernetes.io/component: actor
+        mtqwale/actor: '0'
     spec:
       terminationGracePeriodSeconds: 30
+      securityContext:
+        runAsNonRoot: true
+        runAsUser: 10001
+        runAsGroup: 10001
+        seccompProfile:
+          type: RuntimeDefault
+        fsGroup: 10001
+        fsGroupChangePolicy: OnRootMismatch
       containers:
       - name: actor
         image: mtqwale:latest
+        securityContext:
+          allowPrivilegeEscalation: false
+          readOnlyRootFilesystem: true
+          capabilities:
+            drop:
+            - ALL
         args:
         - actor
         env:
-        - name: MTQ_ID_FROM_HOSTNAME
-          value: '1'
+        - name: MTQ_ID
+          value: '0'
         volumeMounts:
         - name: config
           mountPath: /etc/mtqwale
+        - name: tmp
+          mountPath: /tmp
         - name: run
           mountPath: /var/lib/mtqwale/run
         - name: security
           mountPath: /etc/mtqwale/secrets/security
           readOnly: true
-        - name: identity-actors
-          mountPath: /etc/mtqwale/secrets/identity-actors
+        - name: identity-actor-0
+          mountPath: /etc/mtqwale/secrets/identity-actor-0
           readOnly: true
-        - name: identity-monitor
-          mountPath: /etc/mtqwale/secrets/identity-monitor
+        - name: identity-probe
+          mountPath: /etc/mtqwale/secrets/identity-probe
           readOnly: true
         readinessProbe:
           exec:
@@ -424,23 +486,133 @@ spec:
       - name: config
         configMap:
           name: mtq-config
+      - name: tmp
+        emptyDir: {}
       - name: security
         secret:
           secretName: mtq-security
           defaultMode: 288
-      - name: identity-actors
+      - name: identity-actor-0
         secret:
-          secretName: mtq-identity-actors
+          secretName: mtq-identity-actor-0
           defaultMode: 288
-      - name: identity-monitor
+      - name: identity-probe
         secret:
-          secretName: mtq-identity-monitor
+          secretName: mtq-identity-probe
           defaultMode: 288
+  volumeClaimTemplates:
+  - metadata:
+      name: run
+    spec:
+      accessModes:
+      - ReadWriteOnce
+      resources:
+        requests:
+          storage: 1Gi
+---
+apiVersion: apps/v1
+kind: StatefulSet
+metadata:
+  name: mtq-actor-1
+  labels:
+    app.kubernetes.io/part-of: mtqwale
+    app.kubernetes.io/component: actor
+spec:
+  serviceName: mtq-actor
+  replicas: 1
+  podManagementPolicy: Parallel
+  selector:
+    matchLabels:
+      app.kubernetes.io/component: actor
+      mtqwale/actor: '1'
+  template:
+    metadata:
+      labels:
+        app.kubernetes.io/part-of: mtqwale
+        app.kubernetes.io/component: actor
+        mtqwale/actor: '1'
+    spec:
+      terminationGracePeriodSeconds: 30
       securityContext:
+        runAsNonRoot: true
         runAsUser: 10001
         runAsGroup: 10001
+        seccompProfile:
+          type: RuntimeDefault
         fsGroup: 10001
         fsGroupChangePolicy: OnRootMismatch
+      containers:
+      - name: actor
+        image: mtqwale:latest
+        securityContext:
+          allowPrivilegeEscalation: false
+          readOnlyRootFilesystem: true
+          capabilities:
+            drop:
+            - ALL
+        args:
+        - actor
+        env:
+        - name: MTQ_ID
+          value: '1'
+        volumeMounts:
+        - name: config
+          mountPath: /etc/mtqwale
+        - name: tmp
+          mountPath: /tmp
+        - name: run
+          mountPath: /var/lib/mtqwale/run
+        - name: security
+          mountPath: /etc/mtqwale/secrets/security
+          readOnly: true
+        - name: identity-actor-1
+          mountPath: /etc/mtqwale/secrets/identity-actor-1
+          readOnly: true
+        - name: identity-probe
+          mountPath: /etc/mtqwale/secrets/identity-probe
+          readOnly: true
+        readinessProbe:
+          exec:
+            command:
+            - /opt/mtqwale/deploy/container/entrypoint.sh
+            - probe
+            - actor
+          periodSeconds: 10
+          timeoutSeconds: 8
+        livenessProbe:
+          exec:
+            command:
+            - /opt/mtqwale/deploy/container/entrypoint.sh
+            - probe
+            - actor
+          initialDelaySeconds: 60
+          periodSeconds: 20
+          timeoutSeconds: 8
+          failureThreshold: 6
+        resources:
+          requests:
+            cpu: '1'
+            memory: 512Mi
+          limits:
+            memory: 2Gi
+      volumes:
+      - name: config
+        configMap:
+          name: mtq-config
+      - name: tmp
+        emptyDir: {}
+      - name: security
+        secret:
+          secretName: mtq-security
+          defaultMode: 288
+      - name: identity-actor-1
+        secret:
+          secretName: mtq-identity-actor-1
+          defaultMode: 288
+      - name: identity-probe
+        secret:
+          secretName: mtq-identity-probe
+          defaultMode: 288
   volumeClaimTemplates:
   - metadata:
       name: run
@@ -473,17 +645,37 @@ metadata:
 spec:
   backoffLimit: 3
   template:
+    metadata:
+      labels:
+        app.kubernetes.io/part-of: mtqwale
+        app.kubernetes.io/component: export-prior
     spec:
       restartPolicy: OnFailure
+      securityContext:
+        runAsNonRoot: true
+        runAsUser: 10001
+        runAsGroup: 10001
+        seccompProfile:
+          type: RuntimeDefault
+        fsGroup: 10001
+        fsGroupChangePolicy: OnRootMismatch
       containers:
       - name: export
         image: mtqwale:latest
+        securityContext:
+          allowPrivilegeEscalation: false
+          readOnlyRootFilesystem: true
+          capabilities:
+            drop:
+            - ALL
         args:
         - prior-export
         - data/prior.mtqd
         volumeMounts:
         - name: config
           mountPath: /etc/mtqwale
+        - name: tmp
+          mountPath: /tmp
         - name: security
           mountPath: /etc/mtqwale/secrets/security
           readOnly: true
@@ -494,6 +686,8 @@ spec:
       - name: config
         configMap:
           name: mtq-config
+      - name: tmp
+        emptyDir: {}
       - name: security
         secret:
           secretName: mtq-security
@@ -502,8 +696,32 @@ spec:
         secret:
           secretName: mtq-identity-operator
           defaultMode: 288
-      securityContext:
-        runAsUser: 10001
-        runAsGroup: 10001
-        fsGroup: 10001
-        fsGroupChangePolicy: OnRootMismatch
+---
+apiVersion: networking.k8s.io/v1
+kind: NetworkPolicy
+metadata:
+  name: mtq-only-the-run
+  labels:
+    app.kubernetes.io/part-of: mtqwale
+spec:
+  podSelector:
+    matchLabels:
+      app.kubernetes.io/part-of: mtqwale
+  policyTypes:
+  - Ingress
+  - Egress
+  ingress:
+  - from:
+    - podSelector:
+        matchLabels:
+          app.kubernetes.io/part-of: mtqwale
+  egress:
+  - to:
+    - podSelector:
+        matchLabels:
+          app.kubernetes.io/part-of: mtqwale
+  - ports:
+    - port: 53
+      protocol: UDP
+    - port: 53
+      protocol: TCP

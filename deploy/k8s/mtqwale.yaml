@@ -4,6 +4,9 @@
 # the actors as a StatefulSet whose replica count is the scaling knob.
 #   kubectl apply -f deploy/k8s/mtqwale.yaml
 #   kubectl scale statefulset mtq-actor --replicas=8
+# Every pod runs as the image's user on a read-only root file system, with no
+# capabilities and the runtime's default seccomp profile; a NetworkPolicy
+# admits only the run's own pods to each other.
 # deploy/k8s/README.md: why each kind, probes, watching, killing the learner.
 apiVersion: v1
 kind: ConfigMap
@@ -65,9 +68,11 @@ spec:
     metadata:
       labels: {app.kubernetes.io/part-of: mtqwale, app.kubernetes.io/component: discovery}
     spec:
+      securityContext: {runAsNonRoot: true, runAsUser: 10001, runAsGroup: 10001, seccompProfile: {type: RuntimeDefault}}
       containers:
         - name: discovery
           image: mtqwale:latest
+          securityContext: {allowPrivilegeEscalation: false, readOnlyRootFilesystem: true, capabilities: {drop: [ALL]}}
           args: ["discovery"]
           env: [{name: MTQ_ID, value: "0"}]
           ports: [{name: dds-discovery, containerPort: 11811, protocol: UDP}]
@@ -97,13 +102,16 @@ spec:
     metadata:
       labels: {app.kubernetes.io/part-of: mtqwale, app.kubernetes.io/component: replay}
     spec:
+      securityContext: {runAsNonRoot: true, runAsUser: 10001, runAsGroup: 10001, seccompProfile: {type: RuntimeDefault}}
       containers:
         - name: replay
           image: mtqwale:latest
+          securityContext: {allowPrivilegeEscalation: false, readOnlyRootFilesystem: true, capabilities: {drop: [ALL]}}
           args: ["replay"]
           env: [{name: MTQ_ID, value: "0"}]
           volumeMounts:
             - {name: config, mountPath: /etc/mtqwale}
+            - {name: tmp, mountPath: /tmp}
             - {name: run, mountPath: /var/lib/mtqwale/run}
           readinessProbe:
             exec: {command: ["/opt/mtqwale/deploy/container/entrypoint.sh", "probe", "replay"]}
@@ -116,7 +124,7 @@ spec:
             timeoutSeconds: 8
             failureThreshold: 6
           resources: {requests: {cpu: 500m, memory: 2Gi}, limits: {memory: 6Gi}}
-      volumes: [{name: config, configMap: {name: mtq-config}}]
+      volumes: [{name: config, configMap: {name: mtq-config}}, {name: tmp, emptyDir: {}}]
   volumeClaimTemplates:
     - metadata: {name: run}
       spec: {accessModes: [ReadWriteOnce], resources: {requests: {storage: 20Gi}}}
@@ -136,13 +144,16 @@ spec:
     metadata:
       labels: {app.kubernetes.io/part-of: mtqwale, app.kubernetes.io/component: learner}
     spec:
+      securityContext: {runAsNonRoot: true, runAsUser: 10001, runAsGroup: 10001, seccompProfile: {type: RuntimeDefault}}
       containers:
         - name: learner
           image: mtqwale:latest
+          securityContext: {allowPrivilegeEscalation: false, readOnlyRootFilesystem: true, capabilities: {drop: [ALL]}}
           args: ["learner"]
           env: [{name: MTQ_ID, value: "0"}]
           volumeMounts:
             - {name: config, mountPath: /etc/mtqwale}
+            - {name: tmp, mountPath: /tmp}
             - {name: run, mountPath: /var/lib/mtqwale/run}
           readinessProbe:
             exec: {command: ["/opt/mtqwale/deploy/container/entrypoint.sh", "probe", "learner"]}
@@ -155,7 +166,7 @@ spec:
             timeoutSeconds: 8
             failureThreshold: 6
           resources: {requests: {cpu: "1", memory: 1Gi}, limits: {memory: 4Gi}}
-      volumes: [{name: config, configMap: {name: mtq-config}}]
+      volumes: [{name: config, configMap: {name: mtq-config}}, {name: tmp, emptyDir: {}}]
   volumeClaimTemplates:
     - metadata: {name: run}
       spec: {accessModes: [ReadWriteOnce], resources: {requests: {storage: 5Gi}}}
@@ -172,19 +183,27 @@ spec:
     metadata:
       labels: {app.kubernetes.io/part-of: mtqwale, app.kubernetes.io/component: discriminator}
     spec:
+      securityContext: {runAsNonRoot: true, runAsUser: 10001, runAsGroup: 10001, seccompProfile: {type: RuntimeDefault}}
       containers:
         - name: discriminator
           image: mtqwale:latest
+          securityContext: {allowPrivilegeEscalation: false, readOnlyRootFilesystem: true, capabilities: {drop: [ALL]}}
           args: ["discriminator"]
           env: [{name: MTQ_ID, value: "0"}]
-          volumeMounts: [{name: config, mountPath: /etc/mtqwale}]
+          volumeMounts:
+            - {name: config, mountPath: /etc/mtqwale}
+            - {name: tmp, mountPath: /tmp}
+            - {name: run, mountPath: /var/lib/mtqwale/run}  # logs and metrics; nothing to keep
           readinessProbe:
             exec:
               command: ["/opt/mtqwale/deploy/container/entrypoint.sh", "probe", "discriminator"]
             periodSeconds: 10
             timeoutSeconds: 8
           resources: {requests: {cpu: 250m, memory: 512Mi}, limits: {memory: 2Gi}}
-      volumes: [{name: config, configMap: {name: mtq-config}}]
+      volumes:
+        - {name: config, configMap: {name: mtq-config}}
+        - {name: tmp, emptyDir: {}}
+        - {name: run, emptyDir: {}}
 ---
 # The actors: a StatefulSet, not a Deployment, because an actor needs a
 # cluster-unique id that survives its restarts (pod mtq-actor-3 is actor 3,
@@ -206,13 +225,16 @@ spec:
       labels: {app.kubernetes.io/part-of: mtqwale, app.kubernetes.io/component: actor}
     spec:
       terminationGracePeriodSeconds: 30  # SIGTERM: the actor drains its batches first
+      securityContext: {runAsNonRoot: true, runAsUser: 10001, runAsGroup: 10001, seccompProfile: {type: RuntimeDefault}}
       containers:
         - name: actor
           image: mtqwale:latest
+          securityContext: {allowPrivilegeEscalation: false, readOnlyRootFilesystem: true, capabilities: {drop: [ALL]}}
           args: ["actor"]
           env: [{name: MTQ_ID_FROM_HOSTNAME, value: "1"}]
           volumeMounts:
             - {name: config, mountPath: /etc/mtqwale}
+            - {name: tmp, mountPath: /tmp}
             - {name: run, mountPath: /var/lib/mtqwale/run}
           readinessProbe:
             exec: {command: ["/opt/mtqwale/deploy/container/entrypoint.sh", "probe", "actor"]}
@@ -225,7 +247,7 @@ spec:
             timeoutSeconds: 8
             failureThreshold: 6
           resources: {requests: {cpu: "1", memory: 512Mi}, limits: {memory: 2Gi}}
-      volumes: [{name: config, configMap: {name: mtq-config}}]
+      volumes: [{name: config, configMap: {name: mtq-config}}, {name: tmp, emptyDir: {}}]
   volumeClaimTemplates:
     - metadata: {name: run}
       spec: {accessModes: [ReadWriteOnce], resources: {requests: {storage: 1Gi}}}
@@ -240,11 +262,32 @@ metadata:
 spec:
   backoffLimit: 3
   template:
+    metadata:
+      labels: {app.kubernetes.io/part-of: mtqwale, app.kubernetes.io/component: export-prior}
     spec:
       restartPolicy: OnFailure
+      securityContext: {runAsNonRoot: true, runAsUser: 10001, runAsGroup: 10001, seccompProfile: {type: RuntimeDefault}}
       containers:
         - name: export
           image: mtqwale:latest
+          securityContext: {allowPrivilegeEscalation: false, readOnlyRootFilesystem: true, capabilities: {drop: [ALL]}}
           args: ["prior-export", "data/prior.mtqd"]
-          volumeMounts: [{name: config, mountPath: /etc/mtqwale}]
-      volumes: [{name: config, configMap: {name: mtq-config}}]
+          volumeMounts: [{name: config, mountPath: /etc/mtqwale}, {name: tmp, mountPath: /tmp}]
+      volumes: [{name: config, configMap: {name: mtq-config}}, {name: tmp, emptyDir: {}}]
+---
+# Only the run's own pods reach each other (DDS's UDP ports, the discovery
+# server) and the cluster's DNS: no other pod of the cluster network reaches
+# a port of them, with security on or off.
+apiVersion: networking.k8s.io/v1
+kind: NetworkPolicy
+metadata:
+  name: mtq-only-the-run
+  labels: {app.kubernetes.io/part-of: mtqwale}
+spec:
+  podSelector: {matchLabels: {app.kubernetes.io/part-of: mtqwale}}
+  policyTypes: [Ingress, Egress]
+  ingress:
+    - from: [{podSelector: {matchLabels: {app.kubernetes.io/part-of: mtqwale}}}]
+  egress:
+    - to: [{podSelector: {matchLabels: {app.kubernetes.io/part-of: mtqwale}}}]
+    - ports: [{port: 53, protocol: UDP}, {port: 53, protocol: TCP}]  # DNS: the Services' names

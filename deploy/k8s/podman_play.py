@@ -8,7 +8,7 @@ StatefulSets, Services, Jobs or Secret volumes):
   podman kube play --network NET $(cat OUT_DIR/play-args) OUT_DIR/pods.yaml
 
 writes OUT_DIR/pods.yaml: each StatefulSet replica as a Deployment of one
-whose MTQ_ID is the ordinal and whose volume claim is a PersistentVolumeClaim
+whose MTQ_ID is the ordinal (where the pod takes it from its hostname) and whose volume claim is a PersistentVolumeClaim
 of its own (a podman volume). Where no Service name resolves:
   - mtqwale.yaml: the discovery server's Deployment first, at FIRST_IP, which
     the run config names in place of the Service's name;
@@ -47,9 +47,10 @@ def replicas_of(statefulset):
         template = copy.deepcopy(statefulset["spec"]["template"])
         spec = template["spec"]
         (container,) = spec["containers"]
-        env = [e for e in container.get("env", []) if e["name"] not in ("MTQ_ID",
-                                                                      "MTQ_ID_FROM_HOSTNAME")]
-        container["env"] = env + [{"name": "MTQ_ID", "value": str(ordinal)}]
+        env = container.get("env", [])
+        if any(e["name"] == "MTQ_ID_FROM_HOSTNAME" for e in env):  # the id is the ordinal
+            container["env"] = [e for e in env if e["name"] not in (
+                "MTQ_ID", "MTQ_ID_FROM_HOSTNAME")] + [{"name": "MTQ_ID", "value": str(ordinal)}]
         for claim in statefulset["spec"].get("volumeClaimTemplates", []):
             claim_name = "%s-%s" % (claim["metadata"]["name"], pod)
             out.append({"apiVersion": "v1", "kind": "PersistentVolumeClaim",

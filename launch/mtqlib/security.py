@@ -46,6 +46,7 @@ ROLE_TOPICS = {
                       ["mtq/life_transitions", "mtq/sample_reply"]),
     "heartbeat": (["mtq/status", STATISTICS], []),
     "monitor": ([], ["mtq/*", STATISTICS]),
+    "probe": ([], ["mtq/status"]),
     "operator": (["mtq/control"], []),
     # mtq-bench's transport benchmarks only (its own mtq/bench/ topics beside
     # the real ones): issued only in a benchmark's own CA (init --bench), which
@@ -74,9 +75,9 @@ def role_of(name):
 
 
 def identity_name(spec):
-    """ROLE:ID (or ROLE for monitor and operator) -> the identity's folder name."""
+    """ROLE:ID (or ROLE for monitor, operator and probe) -> the identity's folder name."""
     role, _, ident = spec.partition(":")
-    if role in ("monitor", "operator") and not ident:
+    if role in ("monitor", "operator", "probe") and not ident:
         return role
     if not ident.isdigit():
         raise LaunchError("identity '%s' is not ROLE:ID (actor:3) or monitor or operator" % spec, 2)
@@ -330,9 +331,10 @@ IDENTITY_FILES = ("cert.pem", "key.pem", "permissions.p7s")
 
 
 def k8s_secret_name(identity):
-    """The Secret that holds an identity: its own, but every actor's in one,
-    since a StatefulSet's pods cannot each mount a Secret of their ordinal."""
-    return "mtq-identity-" + ("actors" if role_of(identity) == "actor" else identity)
+    """The Secret that holds an identity: each its own (deploy/k8s/secure.py
+    gives every actor a StatefulSet of its own to mount it)."""
+    role_of(identity)
+    return "mtq-identity-" + identity
 
 
 def k8s_secrets(d):
@@ -402,7 +404,7 @@ def cmd_security(args):
         if getattr(args, "bench", False) and args.config:
             raise LaunchError("security init --bench makes a benchmark's CA, which no run may "
                               "use: no --config", 2)
-        names = [] if getattr(args, "bench", False) else ["monitor", "operator"]
+        names = [] if getattr(args, "bench", False) else ["monitor", "operator", "probe"]
         if args.config:
             names += ["%s-%d" % (p["role"], p["id"]) for p in read_cluster(args.config)["process"]
                       if p["role"] != "discovery"]

@@ -262,7 +262,7 @@ TEST_F(ContainersTest, KubePlaySecuredManifestsTrainAndStrangersAreNotStored) {
   // Each pod's probe sees its own process (an actor pod's through
   // 127.0.0.1: no Service is only its own).
   for (const std::string container :
-       {"actor-0-pod-0-actor", "replay-0-pod-0-replay", "discriminator-pod-0-discriminator"}) {
+       {"actor-0-0-pod-0-actor", "replay-0-pod-0-replay", "discriminator-pod-0-discriminator"}) {
     const std::string role = container.substr(container.rfind('-') + 1);
     const auto [rc, out] = Podman("exec " + name_ + "-" + container +
                                   " /opt/mtqwale/deploy/container/entrypoint.sh probe " + role);

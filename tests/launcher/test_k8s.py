@@ -31,12 +31,44 @@ def test_every_role_has_its_workload():
     want = {("Deployment", "mtq-discovery"), ("Service", "mtq-discovery"),
             ("StatefulSet", "mtq-replay"), ("StatefulSet", "mtq-learner"),
             ("Deployment", "mtq-discriminator"), ("StatefulSet", "mtq-actor"),
-            ("Job", "mtq-export-prior"), ("ConfigMap", "mtq-config")}
+            ("Job", "mtq-export-prior"), ("ConfigMap", "mtq-config"),
+            ("NetworkPolicy", "mtq-only-the-run")}
     assert set(kinds) == want
     for (kind, name), d in kinds.items():
         if kind in ("Deployment", "StatefulSet"):
             c, _ = container(d)
             assert c["args"][0] == name[len("mtq-"):]  # the entry point of its role
+
+
+def workloads(kinds):
+    return {k: d for k, d in kinds.items() if k[0] in ("Deployment", "StatefulSet", "Job")}
+
+
+@pytest.mark.parametrize("secured", [False, True])
+def test_every_pod_is_hardened_and_only_the_runs_pods_reach_it(secured):
+    kinds = secured_docs() if secured else docs()
+    for (kind, name), d in workloads(kinds).items():
+        c, spec = container(d)
+        pod = spec["securityContext"]
+        assert pod["runAsNonRoot"] is True and pod["runAsUser"] == 10001, name
+        assert pod["seccompProfile"] == {"type": "RuntimeDefault"}, name
+        assert c["securityContext"] == {"allowPrivilegeEscalation": False,
+                                        "readOnlyRootFilesystem": True,
+                                        "capabilities": {"drop": ["ALL"]}}, name
+        if name != "mtq-discovery":  # the root is read-only: what the entry point writes
+            assert {"name": "tmp", "mountPath": "/tmp"} in c["volumeMounts"], name
+            assert {"name": "tmp", "emptyDir": {}} in spec["volumes"], name
+        if kind != "Job" and name not in ("mtq-discovery", "mtq-export-prior"):
+            assert {"name": "run", "mountPath": "/var/lib/mtqwale/run"} in c["volumeMounts"], name
+        labels = d["spec"]["template"]["metadata"]["labels"]
+        assert labels["app.kubernetes.io/part-of"] == "mtqwale", name  # the policy covers it
+    policy = kinds[("NetworkPolicy", "mtq-only-the-run")]["spec"]
+    run = {"podSelector": {"matchLabels": {"app.kubernetes.io/part-of": "mtqwale"}}}
+    assert policy["podSelector"] == run["podSelector"]
+    assert policy["policyTypes"] == ["Ingress", "Egress"]
+    assert policy["ingress"] == [{"from": [run]}]
+    assert policy["egress"][0] == {"to": [run]}
+    assert all(p["port"] == 53 for p in policy["egress"][1]["ports"])  # DNS, nothing else
 
 
 def test_actors_scale_by_replicas_with_ids_from_ordinals_and_keep_their_logs():
@@ -153,26 +185,37 @@ def test_the_secured_manifest_mounts_each_pod_its_own_identity_and_peers_by_serv
         assert spec["selector"] == {"app.kubernetes.io/component": name[len("mtq-"):]}
     identity = {"mtq-replay": "mtq-identity-replay-0", "mtq-learner": "mtq-identity-learner-0",
                 "mtq-discriminator": "mtq-identity-discriminator-0",
-                "mtq-actor": "mtq-identity-actors", "mtq-export-prior": "mtq-identity-operator"}
-    for (kind, name), d in kinds.items():
-        if kind not in ("Deployment", "StatefulSet", "Job"):
-            continue
+                "mtq-actor-0": "mtq-identity-actor-0", "mtq-actor-1": "mtq-identity-actor-1",
+                "mtq-export-prior": "mtq-identity-operator"}
+    assert set(workloads(kinds)) == {("StatefulSet", n) for n in (
+        "mtq-replay", "mtq-learner", "mtq-actor-0", "mtq-actor-1")} | {
+        ("Deployment", "mtq-discriminator"), ("Job", "mtq-export-prior")}
+    for (kind, name), d in workloads(kinds).items():
         c, spec = container(d)
         secrets = {v["secret"]["secretName"] for v in spec["volumes"] if "secret" in v}
+        # Its own identity and the probes' (status only): never the monitor's
+        # (every topic) nor another actor's.
         want = {"mtq-security", identity[name]} | (
-            set() if kind == "Job" else {"mtq-identity-monitor"})  # the probes'
+            set() if kind == "Job" else {"mtq-identity-probe"})
         assert secrets == want, name
         for s in secrets:
             volume = s[len("mtq-"):]
             assert {"name": volume, "mountPath": "/etc/mtqwale/secrets/" + volume,
                     "readOnly": True} in c["volumeMounts"]
         assert spec["securityContext"]["fsGroup"] == 10001  # the image's user reads the keys
-    # Everything else as in mtqwale.yaml.
+    # Everything else as in mtqwale.yaml; actor I of its own StatefulSet is actor I.
     for key, d in docs().items():
-        if key[1] != "mtq-discovery" and key[0] in ("StatefulSet", "Deployment"):
+        if key[1] not in ("mtq-discovery", "mtq-actor") and key[0] in ("StatefulSet", "Deployment"):
             c, _ = container(d)
             c2, _ = container(kinds[key])
             assert c2["args"] == c["args"] and c2["env"] == c["env"]
+    plain, _ = container(docs()[("StatefulSet", "mtq-actor")])
+    for i in (0, 1):
+        d = kinds[("StatefulSet", "mtq-actor-%d" % i)]
+        c, _ = container(d)
+        assert d["spec"]["replicas"] == 1 and c["args"] == plain["args"]
+        assert c["env"] == [{"name": "MTQ_ID", "value": str(i)}]
+        assert d["spec"]["selector"]["matchLabels"]["mtqwale/actor"] == str(i)
 
 
 def test_the_secured_config_map_holds_a_valid_run_config(tmp_path):
@@ -188,7 +231,7 @@ def test_the_secured_config_map_holds_a_valid_run_config(tmp_path):
 
 def test_podman_play_gives_the_secured_pods_addresses_service_names_and_secrets(tmp_path):
     play = load_module("podman_play", os.path.join(REPO, "deploy", "k8s", "podman_play.py"))
-    secret = {"apiVersion": "v1", "kind": "Secret", "metadata": {"name": "mtq-identity-actors"},
+    secret = {"apiVersion": "v1", "kind": "Secret", "metadata": {"name": "mtq-identity-actor-0"},
               "data": {"actor-0.key.pem": "a2V5Cg=="}}
     configmaps, pods, ips = play.convert(SECURED, "10.89.5.20", secrets=[secret])
     workloads = [d for d in pods if d["kind"] == "Deployment"]
@@ -197,12 +240,12 @@ def test_podman_play_gives_the_secured_pods_addresses_service_names_and_secrets(
     for d in workloads:
         aliases = sorted((a["hostnames"][0], by_ip[a["ip"]])
                          for a in d["spec"]["template"]["spec"]["hostAliases"])
-        assert aliases == [("mtq-actor", "mtq-actor-0"), ("mtq-actor", "mtq-actor-1"),
+        assert aliases == [("mtq-actor", "mtq-actor-0-0"), ("mtq-actor", "mtq-actor-1-0"),
                            ("mtq-discriminator", "mtq-discriminator"),
                            ("mtq-learner", "mtq-learner-0"), ("mtq-replay", "mtq-replay-0")]
         volumes = d["spec"]["template"]["spec"]["volumes"]
         assert not [v for v in volumes if "secret" in v]  # podman 4.3 crashes on them
         assert {"name": "security", "configMap": {"name": "mtq-security"}} in volumes
     assert configmaps[1] == {"apiVersion": "v1", "kind": "ConfigMap",
-                             "metadata": {"name": "mtq-identity-actors"},
+                             "metadata": {"name": "mtq-identity-actor-0"},
                              "data": {"actor-0.key.pem": "key\n"}}

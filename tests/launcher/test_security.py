@@ -43,6 +43,7 @@ EXPECTED_GRANTS = {
                         {"mtq/life_transitions", "mtq/sample_reply"}),
     "heartbeat-2": ({"mtq/status", S}, set()),
     "monitor": (set(), {"mtq/*", S}),
+    "probe": (set(), {"mtq/status"}),
     "operator": ({"mtq/control"}, set()),
 }
 
@@ -175,10 +176,11 @@ def test_kubernetes_secrets_hold_every_identity_and_no_ca_key(tmp_path):
     d = str(tmp_path / "sec")
     security.init(d, ["actor-0", "actor-1", "replay-0", "monitor"], days=5)
     secrets = {s["metadata"]["name"]: s for s in security.k8s_secrets(d)}
-    assert set(secrets) == {"mtq-security", "mtq-identity-actors", "mtq-identity-replay-0",
-                            "mtq-identity-monitor"}  # a StatefulSet's actors share one
-    assert set(secrets["mtq-identity-actors"]["data"]) == {
-        "actor-%d.%s" % (i, f) for i in (0, 1) for f in ("cert.pem", "key.pem", "permissions.p7s")}
+    assert set(secrets) == {"mtq-security", "mtq-identity-actor-0", "mtq-identity-actor-1",
+                            "mtq-identity-replay-0", "mtq-identity-monitor"}  # each its own
+    for i in (0, 1):
+        assert set(secrets["mtq-identity-actor-%d" % i]["data"]) == {
+            "actor-%d.%s" % (i, f) for f in ("cert.pem", "key.pem", "permissions.p7s")}
     assert set(secrets["mtq-security"]["data"]) == {"identity_ca.pem", "permissions_ca.pem",
                                                     "governance.p7s", "identity_crl.pem"}
     with open(os.path.join(d, "identities", "replay-0", "key.pem"), "rb") as f:

@@ -4,6 +4,7 @@
 # then every kept checkpoint (the last five, 10,000 updates apart) evaluated
 # for 10 episodes per task with deterministic and with sampled actions.
 #   bench/learning_check.sh [RUN_DIR] [SEED] [CONFIG]
+#   GEMM=onednn-bf16 bench/learning_check.sh ...   the learner's products in bf16 (learner.gemm)
 # At the fixed training layout a deterministic policy repeats one rollout, so
 # one checkpoint's 10/10 or 0/10 is one sample: the five checkpoints and the
 # sampled actions are what show whether the skill is learned or a lucky snapshot.
@@ -17,7 +18,8 @@ CFG=$(mktemp --suffix .pbtxt)
 trap 'rm -f "$CFG"' EXIT
 grep -q '^seed:' "$BASE" || { echo "$BASE has no top-level seed: line to set" >&2; exit 2; }
 sed "s/^seed: .*/seed: $SEED/" "$BASE" > "$CFG"
-echo "command: bench/learning_check.sh $RUN $SEED $BASE (commit $(git rev-parse --short HEAD))"
+if [ -n "${GEMM:-}" ]; then sed -i "s/^learner {/learner { gemm: \"$GEMM\"/" "$CFG"; fi
+echo "command: ${GEMM:+GEMM=$GEMM }bench/learning_check.sh $RUN $SEED $BASE (commit $(git rev-parse --short HEAD))"
 start=$(date +%s)
 ./launch/mtq demo --config "$CFG" --run-dir "$RUN" --episodes 10 --timeout 5400 > "$RUN.out" 2>&1 || {
   tail -n 20 "$RUN.out"; exit 1; }

@@ -6,6 +6,7 @@
 #define MTQ_CORE_BATCH_H_
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -84,6 +85,19 @@ inline TransitionView RowOf(const Batch& b, int row) {
   t.task = b.task[row];
   t.prior_q = b.prior_q.empty() ? 0.f : b.prior_q[row];
   return t;
+}
+
+// The largest magnitude a transition value may have. Real ones are positions
+// in metres, actions in [-1, 1], rewards up to 10 and Q values in the
+// hundreds; one of 1e30 is finite, yet squared in a loss it is inf.
+inline constexpr float kMaxTransitionMagnitude = 1e6f;
+
+// "non_finite", "implausible_value" (finite, beyond kMaxTransitionMagnitude)
+// or nullptr when x may be learned from: the value check of every receiver.
+inline const char* TransitionValueFault(float x) {
+  if (!std::isfinite(x)) return "non_finite";
+  if (std::fabs(x) > kMaxTransitionMagnitude) return "implausible_value";
+  return nullptr;
 }
 
 // Goal masking (the ablation): zeroes obs[36:39] and next_obs[36:39] of every item.

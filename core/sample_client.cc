@@ -32,6 +32,27 @@ SampleClient::SampleClient(Participant& p, Identity who, std::string table, uint
       [this](wire::SampleReply& r, const fdds::SampleInfo& info) { OnReply(r, info); }, &me);
 }
 
+bool ReplyToBatch(const wire::SampleReply& r, int num_tasks, Batch* b, std::string* kind,
+                  std::string* detail) {
+  if (!BatchFromWire(r.batch(), b, kind, detail)) return false;
+  if (!r.prior_q().empty()) {
+    if (r.prior_q().size() != static_cast<size_t>(b->size)) {
+      *kind = "wrong_dims";
+      *detail = "prior_q size " + std::to_string(r.prior_q().size());
+      return false;
+    }
+    b->prior_q.assign(r.prior_q().begin(), r.prior_q().end());
+  }
+  if (r.demo_count() > static_cast<uint32_t>(b->size)) {
+    *kind = "wrong_dims";
+    *detail = "demo_count " + std::to_string(r.demo_count()) + " > size " + std::to_string(b->size);
+    return false;
+  }
+  b->demo_count = static_cast<int>(r.demo_count());
+  // Values too: a reply is trusted no more than any other sample.
+  return BatchValuesValid(*b, num_tasks, kind, detail);
+}
+
 void SampleClient::OnReply(wire::SampleReply& r, const fdds::SampleInfo& info) {
   // Someone else's: the filter lets one through only when it could not decode it.
   if (r.requester_role() != who_.role || r.requester_id() != who_.id) return;
@@ -48,25 +69,7 @@ void SampleClient::OnReply(wire::SampleReply& r, const fdds::SampleInfo& info) {
   if (!FromItsIdentity(identities_, r.header(), info, &drops_)) return;
   Batch b;
   std::string kind, detail;
-  if (!BatchFromWire(r.batch(), &b, &kind, &detail)) {
-    drops_.Drop(kind, detail);
-    return;
-  }
-  if (!r.prior_q().empty()) {
-    if (r.prior_q().size() != static_cast<size_t>(b.size)) {
-      drops_.Drop("wrong_dims", "prior_q size " + std::to_string(r.prior_q().size()));
-      return;
-    }
-    b.prior_q.assign(r.prior_q().begin(), r.prior_q().end());
-  }
-  if (r.demo_count() > static_cast<uint32_t>(b.size)) {
-    drops_.Drop("wrong_dims", "demo_count " + std::to_string(r.demo_count()) + " > size " +
-                                  std::to_string(b.size));
-    return;
-  }
-  b.demo_count = static_cast<int>(r.demo_count());
-  // Values too: a reply is trusted no more than any other sample.
-  if (!BatchValuesValid(b, num_tasks_.load(), &kind, &detail)) {
+  if (!ReplyToBatch(r, num_tasks_.load(), &b, &kind, &detail)) {
     drops_.Drop(kind, "request " + std::to_string(r.request_id()) + ": " + detail);
     return;
   }

@@ -21,6 +21,13 @@
 
 namespace mtq::dds {
 
+// A reply's batch, checked as every value from the network is: its sizes
+// (BatchFromWire, prior_q one a row, demo_count within the batch), then its
+// values (BatchValuesValid against num_tasks). False with a drop kind and a
+// detail.
+bool ReplyToBatch(const wire::SampleReply& r, int num_tasks, Batch* b, std::string* kind,
+                  std::string* detail);
+
 class SampleClient : public BatchSource {
  public:
   SampleClient(Participant& p, Identity who, std::string table, uint32_t batch_size, int depth,

@@ -52,12 +52,6 @@ bool BatchFromWire(const wire::TransitionBatch& w, Batch* out, std::string* kind
   return true;
 }
 
-const char* TransitionValueFault(float x) {
-  if (!std::isfinite(x)) return "non_finite";
-  if (std::fabs(x) > kMaxTransitionMagnitude) return "implausible_value";
-  return nullptr;
-}
-
 bool BatchValuesValid(const Batch& b, int num_tasks, std::string* kind, std::string* detail) {
   for (const auto* v : {&b.obs, &b.action, &b.reward, &b.next_obs, &b.prior_q}) {
     for (float x : *v) {

@@ -21,13 +21,6 @@ namespace mtq {
 
 inline constexpr uint32_t kMaxWireBatch = 10000;       // transitions per sample
 inline constexpr size_t kMaxWeightsBytes = 64u << 20;  // serialised NetParams
-// The largest magnitude a transition value may have. Real ones are positions
-// in metres, actions in [-1, 1], rewards up to 10 and Q values in the
-// hundreds; one of 1e30 is finite, yet squared in a loss it is inf.
-inline constexpr float kMaxTransitionMagnitude = 1e6f;
-// "non_finite", "implausible_value" (finite, beyond kMaxTransitionMagnitude)
-// or nullptr when x may be learned from.
-const char* TransitionValueFault(float x);
 
 // Batch -> wire. prior_q is not part of TransitionBatch (see SampleReply).
 void BatchToWire(const Batch& b, uint64_t first_transition_seq, wire::TransitionBatch* w);
@@ -37,7 +30,7 @@ bool BatchFromWire(const wire::TransitionBatch& w, Batch* out, std::string* kind
                    std::string* detail);
 // The later value check of a decoded batch, for consumers that trust a sample
 // no more than its sender: false with kind "non_finite" or "implausible_value"
-// (TransitionValueFault of a value in obs, action, reward, next_obs or
+// (TransitionValueFault, core/batch.h, of a value in obs, action, reward, next_obs or
 // prior_q) or "unknown_task" (a task outside [0, num_tasks); num_tasks 0 =
 // unchecked) and a detail.
 bool BatchValuesValid(const Batch& b, int num_tasks, std::string* kind, std::string* detail);

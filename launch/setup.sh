@@ -24,6 +24,7 @@ PACKAGES=(
   libeigen3-dev libprotobuf-dev protobuf-compiler libspdlog-dev libgtest-dev
   zlib1g-dev                                    # CRC-32 of WAL, dataset and checkpoint files
   python3 python3-matplotlib python3-pytest     # launcher, report, launcher unit tests
+  python3-markdown                              # the report page's Markdown (launch/mtqlib/report)
   python3-yaml                                  # the Kubernetes manifests' tests
   iproute2                                      # the multi-host tests make their hosts (ip netns)
   tmux                                          # the dashboard's test drives it in a terminal

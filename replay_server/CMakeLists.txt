@@ -11,7 +11,7 @@ mtq_target_defaults(mtq_replay)
 target_link_libraries(mtq_replay PUBLIC mtq_storage mtq_core mtq_proto spdlog::spdlog Threads::Threads)
 
 # The DDS service and the process.
-add_library(mtq_replay_service STATIC replay_service.cc)
+add_library(mtq_replay_service STATIC replay_service.cc request_check.cc)
 mtq_target_defaults(mtq_replay_service)
 target_link_libraries(mtq_replay_service PUBLIC mtq_replay mtq_dds)
 

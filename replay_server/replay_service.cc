@@ -7,6 +7,7 @@
 
 #include "core/json.h"
 #include "core/run_path.h"
+#include "replay_server/request_check.h"
 #include "storage/demo_file.h"
 
 namespace mtq::replay {
@@ -151,22 +152,9 @@ void ReplayService::InsertLoop() {
 }
 
 void ReplayService::OnRequest(wire::SampleRequest& r) {
-  if (r.batch_size() == 0 || r.batch_size() > kMaxWireBatch) {
-    drops_.Drop("absurd_length", "batch_size " + std::to_string(r.batch_size()));
-    return;
-  }
-  if (!ParseTableKind(r.table())) {
-    drops_.Drop("unknown_table", r.table());
-    return;
-  }
-  if (r.task() < -1 || r.task() >= store_->num_tasks()) {
-    drops_.Drop("unknown_task", std::to_string(r.task()));
-    return;
-  }
-  // A request the store refuses would stay at its queue's head for good.
-  if (r.demo_count() > r.batch_size()) {
-    drops_.Drop("bad_demo_count", std::to_string(r.demo_count()) + " of a batch of " +
-                                      std::to_string(r.batch_size()));
+  std::string detail;
+  if (const char* fault = SampleRequestFault(r, store_->num_tasks(), &detail)) {
+    drops_.Drop(fault, detail);
     return;
   }
   {

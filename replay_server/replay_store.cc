@@ -9,7 +9,6 @@
 #include <spdlog/spdlog.h>
 
 #include "core/atomic_file.h"
-#include "core/wire_codec.h"
 #include "idl/config.pb.h"
 
 namespace mtq::replay {
@@ -201,7 +200,11 @@ InsertResult ReplayStore::Insert(uint32_t actor, uint64_t first_seq, const Batch
       r.dropped = batch.size;
       return r;
     }
-    const uint64_t horizon = RestartSafeSeqBase() + options_.seq_horizon;
+    // Now on RestartSafeSeqBase's clock (core/wire_codec.h): microseconds since the epoch.
+    const uint64_t now_us = std::chrono::duration_cast<std::chrono::microseconds>(
+                                std::chrono::system_clock::now().time_since_epoch())
+                                .count();
+    const uint64_t horizon = now_us + options_.seq_horizon;
     if (first_seq + static_cast<uint64_t>(batch.size) > horizon) {
       drops_.Drop(drop::kImplausibleSeq, who() + ", seq " + std::to_string(first_seq));
       r.dropped = batch.size;

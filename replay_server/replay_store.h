@@ -60,7 +60,7 @@ std::optional<TableKind> ParseTableKind(std::string_view name);  // nullopt if u
 //   wrong_dims     vectors disagree with batch.size (obs != size*39, ...)
 //   absurd_length  size <= 0, size > max_batch, or seq range overflows
 //   non_finite     NaN/inf in obs, action, reward, next_obs or prior_q
-//   implausible_value  finite, beyond kMaxTransitionMagnitude (core/wire_codec.h)
+//   implausible_value  finite, beyond kMaxTransitionMagnitude (core/batch.h)
 //   unknown_task   task id outside [0, num_tasks)
 //   duplicates     seq below the actor's high-water mark (resent or reordered)
 //   wal_errors     could not be logged (disk); not inserted, may be resent

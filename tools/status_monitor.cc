@@ -24,10 +24,7 @@ StatusMonitor::StatusMonitor(dds::Participant& p, std::string run_id)
               ++impersonated_;
               return;
             }
-            if (s.header().role().empty() || s.header().role().size() > 64 ||
-                s.state().size() > 64 || s.host().size() > 256 ||
-                s.counters_json().size() > (1u << 16) ||
-                !(s.counters_json().empty() || IsJsonObject(s.counters_json()))) {
+            if (!WellFormedStatus(s)) {
               ++malformed_;
               return;
             }
@@ -70,6 +67,12 @@ bool IsJsonObject(const std::string& s) {
       },
       /*allow_exceptions=*/false);
   return !too_deep && j.is_object();
+}
+
+bool WellFormedStatus(const wire::Status& s) {
+  return !s.header().role().empty() && s.header().role().size() <= 64 && s.state().size() <= 64 &&
+         s.host().size() <= 256 && s.counters_json().size() <= (1u << 16) &&
+         (s.counters_json().empty() || IsJsonObject(s.counters_json()));
 }
 
 uint64_t StatusMonitor::impersonated_dropped() const {

@@ -48,6 +48,9 @@ class StatusMonitor {
 
 // True when `s` is one JSON object (strict syntax, bounded nesting).
 bool IsJsonObject(const std::string& s);
+// True when a status row may be listed: a role, sizes within bounds, and
+// counters that are one JSON object (else they break `mtq status --json`).
+bool WellFormedStatus(const wire::Status& s);
 
 // One JSON array of all statuses (for `launch/mtq status --json`).
 std::string StatusesToJson(const std::vector<ProcessStatus>& statuses);

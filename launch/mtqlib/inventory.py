@@ -176,7 +176,8 @@ def ctest_listed(build):
 
 
 def pytest_python():
-    """An interpreter that has pytest: this one, else Debian's."""
+    """An interpreter that has pytest: this one, else Debian's (a script of its
+    own, run without the package: processes.python_with's rule, unchecked)."""
     if importlib.util.find_spec("pytest") is not None:
         return sys.executable
     return "/usr/bin/python3"

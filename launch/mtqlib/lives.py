@@ -15,7 +15,7 @@ from . import slurm as slurm_jobs
 from .cluster import down, live_processes, up
 from .errors import LaunchError
 from .paths import ROOT, binary, private_dir
-from .processes import alive, raise_on_sigterm, run_tool
+from .processes import alive, python_with, raise_on_sigterm, run_tool
 
 
 SEED_NOVELTY = "layout"  # tasks::kSeedNovelty: rows without a "novelty" are the seed's
@@ -150,8 +150,12 @@ def run_lockstep_lives(argv, jobs=1):
 
 
 def run_report(run_dir):
-    """launch/report.py RUN (a script of its own: matplotlib); its exit status."""
-    return subprocess.call([sys.executable, os.path.join(ROOT, "launch", "report.py"), run_dir])
+    """launch/report.py RUN, in a python3 with matplotlib and markdown; its exit status."""
+    return subprocess.call([report_python(), os.path.join(ROOT, "launch", "report.py"), run_dir])
+
+
+def report_python():
+    return python_with(["matplotlib", "markdown"], "python3-matplotlib python3-markdown")
 
 
 def cmd_single_life(args):
@@ -377,5 +381,6 @@ def cmd_report(args):
         raise LaunchError("--follow: seconds must be > 0", 2)
     # report.py follows itself: the signals reach it, and it exits 0 on them.
     sys.stdout.flush()
-    os.execv(sys.executable, [sys.executable, os.path.join(ROOT, "launch", "report.py"),
-                              args.run_dir, "--follow", "%g" % args.follow])
+    python = report_python()
+    os.execv(python, [python, os.path.join(ROOT, "launch", "report.py"), args.run_dir,
+                      "--follow", "%g" % args.follow])

@@ -1,9 +1,11 @@
 """The cluster's processes on this machine: start, stop, alive (a zombie is
 dead), what /proc says of them, the launcher's own signals."""
+import importlib.util
 import os
 import shutil
 import signal
 import subprocess
+import sys
 import time
 
 from .errors import LaunchError
@@ -127,6 +129,23 @@ def stop_pids(pids, timeout=15.0):
 def shm_clean():
     if shutil.which("fastdds"):
         subprocess.run(["fastdds", "shm", "clean"], capture_output=True)
+
+
+DEBIAN_PYTHON = "/usr/bin/python3"
+
+
+def python_with(modules, packages, debian=DEBIAN_PYTHON):
+    """An interpreter that imports every one of `modules`: this one, else
+    Debian's (pyenv's python3 may lack Debian's python3-* packages); else a
+    LaunchError naming the `packages` to install."""
+    if all(importlib.util.find_spec(m) is not None for m in modules):
+        return sys.executable
+    probe = "; ".join("import " + m for m in modules)
+    if os.path.exists(debian) and subprocess.run([debian, "-c", probe],
+                                                 capture_output=True).returncode == 0:
+        return debian
+    raise LaunchError("python3 cannot import %s; install %s (launch/setup.sh installs it)"
+                      % (", ".join(modules), packages))
 
 
 def run_tool(name, *argv, capture=False):

@@ -3,7 +3,6 @@ then two checks over what they ran: every skipped test must be in
 tests/allowed_skips.txt with its reason (mtqlib/skips.py), so a skip is a
 failure CI sees; and the tests that ran must be those tests/inventory.txt
 lists (mtqlib/inventory.py), so a test that silently stops running is one too."""
-import importlib.util
 import os
 import subprocess
 import sys
@@ -11,6 +10,7 @@ import sys
 from . import inventory, skips
 from .errors import LaunchError
 from .paths import ROOT
+from .processes import python_with
 
 LAUNCHER_TESTS = os.path.join("tests", "launcher")
 ALLOWED_SKIPS = os.path.join("tests", "allowed_skips.txt")
@@ -19,16 +19,8 @@ DEBIAN_PYTHON = "/usr/bin/python3"
 
 
 def pytest_python():
-    """An interpreter that has pytest: this one, else Debian's (pyenv's python3
-    may lack python3-pytest, as report.py finds it may lack matplotlib)."""
-    if importlib.util.find_spec("pytest") is not None:
-        return sys.executable
-    debian = DEBIAN_PYTHON
-    if os.path.exists(debian) and subprocess.run([debian, "-c", "import pytest"],
-                                                 capture_output=True).returncode == 0:
-        return debian
-    raise LaunchError("python3 -m pytest: no module named pytest (the launcher's unit tests "
-                      "need it); install python3-pytest (launch/setup.sh installs it)")
+    """An interpreter that has pytest (the launcher's unit tests need it)."""
+    return python_with(["pytest"], "python3-pytest", debian=DEBIAN_PYTHON)
 
 
 def cmd_test(args):

@@ -393,8 +393,7 @@ def pytest_python_without_site(debian):
 
 def test_mtq_test_without_pytest_says_what_to_install(tmp_path):
     assert pytest_python_without_site(str(tmp_path / "python3")) == (
-        "python3 -m pytest: no module named pytest (the launcher's unit tests need it); "
-        "install python3-pytest (launch/setup.sh installs it) 1\n")
+        "python3 cannot import pytest; install python3-pytest (launch/setup.sh installs it) 1\n")
 
 
 def test_mtq_test_finds_debians_pytest():

@@ -1,13 +1,10 @@
-"""report.py's pretraining curves: every task's series has the points the
-actors' evaluation episodes give it, from the held evaluations too."""
+"""The report's pretraining curves (mtqlib/report): every task's series has the
+points the actors' evaluation episodes give it, from the held evaluations too."""
 import json
 import os
-import sys
 
-from conftest import LAUNCH
-
-sys.path.insert(0, LAUNCH)
-import report  # noqa: E402  (launch/report.py, the script, as a module)
+from mtqlib.report import figures
+from mtqlib.report import rows as report_rows
 
 
 def write_metrics(run, rows):
@@ -29,7 +26,7 @@ def test_every_task_gets_a_point_per_evaluation_episode(tmp_path):
     rows.append({"t": 30, "task": "push", "eval": False, "expert": True, "success": True,
                  "return": 999.0, "policy_version": 20})  # an expert's: not the policy's
     write_metrics(run, rows)
-    series = report.pretraining_series(run)
+    series = report_rows.pretraining_series(run)
     assert set(series) == {"push", "drawer-open"}
     for task, s in series.items():
         xs, ys = s["success"]
@@ -37,7 +34,7 @@ def test_every_task_gets_a_point_per_evaluation_episode(tmp_path):
         assert xs[0] == 100 and xs[-1] == 2000  # policy version x publish interval
         assert ys[0] == 0 and ys[-1] == 1
         assert max(s["return"][1]) < 999
-    assert report.pretraining_curves_figure(run, str(tmp_path / "p.png"))
+    assert figures.pretraining_curves_figure(run, str(tmp_path / "p.png"))
     assert os.path.getsize(tmp_path / "p.png") > 0
 
 
@@ -46,7 +43,7 @@ def test_without_evaluations_the_training_episodes_are_the_points(tmp_path):
     write_metrics(run, [{"t": i, "task": "push", "eval": False, "expert": False,
                          "success": False, "return": 1.0, "policy_version": i}
                         for i in range(7)])
-    assert len(report.pretraining_series(run)["push"]["success"][0]) == 7
+    assert len(report_rows.pretraining_series(run)["push"]["success"][0]) == 7
     write_metrics(run, [])
-    assert report.pretraining_series(run) == {}
-    assert not report.pretraining_curves_figure(run, str(tmp_path / "p.png"))
+    assert report_rows.pretraining_series(run) == {}
+    assert not figures.pretraining_curves_figure(run, str(tmp_path / "p.png"))

@@ -12,4 +12,4 @@ BUILD="${1:-build}"
 SECS="${2:-60}"
 echo "command: bench/fuzz.sh $BUILD $SECS  (commit $(git -C "$ROOT" rev-parse --short HEAD), CPU: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), $(grep -q avx512f /proc/cpuinfo && echo AVX-512 || echo 'AVX2, no AVX-512'))"
 MTQ_FUZZ_SECONDS="$SECS" "$ROOT/$BUILD/tests/wire_fuzz_test" 2>&1 |
-  grep -E '^fuzz: |FAILED|PASSED|Failure' | sed 's/^fuzz: //'
+  grep -a -E '^fuzz: |FAILED|PASSED|Failure' | sed 's/^fuzz: //'

@@ -21,7 +21,7 @@ sed "s/^seed: .*/seed: $SEED/" "$BASE" > "$CFG"
 if [ -n "${GEMM:-}" ]; then sed -i "s/^learner {/learner { gemm: \"$GEMM\"/" "$CFG"; fi
 echo "command: ${GEMM:+GEMM=$GEMM }bench/learning_check.sh $RUN $SEED $BASE (commit $(git rev-parse --short HEAD))"
 start=$(date +%s)
-./launch/mtq demo --config "$CFG" --run-dir "$RUN" --episodes 10 --timeout 5400 > "$RUN.out" 2>&1 || {
+./launch/mtq demo --config "$CFG" --run-dir "$RUN" --episodes 10 --timeout 5400 --life-steps 0 > "$RUN.out" 2>&1 || {
   tail -n 20 "$RUN.out"; exit 1; }
 echo "pretraining + export: $(( $(date +%s) - start )) s wall"
 # One line per mode, checkpoint and task ("<mode> <ckpt> <task> k/10"), then

@@ -48,6 +48,7 @@ from .page import write_page
 from .rows import by_novelty, groups, hard_set, load_lives
 from .tables import novelty_summary, screen_section, statistics_section, summary, takeaway
 
+
 def novelties_main(out, runs):
     lives = by_novelty(runs)
     if not lives:
@@ -59,6 +60,7 @@ def novelties_main(out, runs):
         f.write(text)
     print(text)
     print(f"report: {out}/novelty_summary.md, novelty_success.png")
+
 
 def make_report(run, refresh=None):
     """The report of RUN into RUN/report/ (figures, summary.md, index.html);
@@ -127,8 +129,10 @@ def make_report(run, refresh=None):
         print("  " + name)
     return out
 
+
 class Stop(BaseException):
     """A second SIGINT or SIGTERM while a report is being made: stop at once."""
+
 
 def follow(run, period):
     """make_report every `period` seconds until SIGINT or SIGTERM; 0 then. A
@@ -165,6 +169,7 @@ def follow(run, period):
     print(f"report: stopped ({signal.Signals(signals[0]).name})", flush=True)
     return 0
 
+
 def nothing_yet(run, period, why):
     """A page that says why there is no report yet and reloads (a run just started)."""
     if not os.path.isdir(run):
@@ -172,6 +177,7 @@ def nothing_yet(run, period, why):
     out = os.path.join(run, "report")
     os.makedirs(out, exist_ok=True)
     write_page(run, out, [], period, [f"No report yet: {why}"])
+
 
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)

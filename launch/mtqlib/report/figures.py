@@ -12,6 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from .. import lifestats  # noqa: E402
 from .rows import groups, pretraining_series, read_jsonl, select  # noqa: E402
 
+
 COLORS = {"mt-qwale": "tab:blue", "mt-qwale-disc-only": "tab:green", "mt-qwale-env-reward": "tab:cyan", "mt-qwale-uniform-weights": "tab:olive", "qwale-single-task": "tab:purple",
           "mt-sac-finetune": "tab:orange", "mt-sac-frozen": "tab:gray"}
 
@@ -22,6 +23,7 @@ def grouped_axes(lives):
     combos = [(m, k) for k in maskings for m in methods]
     fig, ax = plt.subplots(figsize=(max(6, 1.6 * len(tasks)), 4))
     return tasks, combos, fig, ax, 0.8 / max(1, len(combos))
+
 
 def success_rate_figure(lives, out):
     tasks, combos, fig, ax, width = grouped_axes(lives)
@@ -38,6 +40,7 @@ def success_rate_figure(lives, out):
             ax.bar_label(bars, fmt="%.2f", fontsize=6, padding=1)
     save_rate_bars(fig, ax, tasks, "success rate", "Single life under novelty: success rate", out)
 
+
 def save_rate_bars(fig, ax, labels, ylabel, title, out):
     """A bar chart of rates in [0, 1] over labels, finished and written."""
     ax.set_xticks(range(len(labels)))
@@ -45,9 +48,13 @@ def save_rate_bars(fig, ax, labels, ylabel, title, out):
     ax.set_ylim(0, 1.05)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
-    ax.legend(fontsize=7)
+    # Below the axes: inside, it covers the bars of whichever task sits under it.
+    handles, names = ax.get_legend_handles_labels()
+    ax.legend(handles, names, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.22),
+              ncol=min(4, max(1, len(names))), frameon=False)
     fig.tight_layout()
     save_figure(fig, out, dpi=110)
+
 
 def save_figure(fig, out, **kw):
     """fig into out, whole or not at all: a page that reloads while the report
@@ -60,6 +67,7 @@ def save_figure(fig, out, **kw):
         plt.close(fig)
         if os.path.exists(tmp):
             os.remove(tmp)
+
 
 def steps_figure(lives, out):
     tasks, combos, fig, ax, width = grouped_axes(lives)
@@ -90,6 +98,7 @@ def steps_figure(lives, out):
                 transform=ax.transAxes)
     fig.tight_layout()
     save_figure(fig, out, dpi=110)
+
 
 def trajectory_figure(lives, masking, out):
     """End-effector paths of the lives, one row per task, one pair of panels
@@ -138,6 +147,7 @@ def trajectory_figure(lives, masking, out):
     save_figure(fig, out, dpi=90)
     return True
 
+
 def learning_curves_figure(run, out):
     """The learner's critic loss and mean Q, each on its own axes, against its
     updates, and the actors' success over their last 20 episodes (training and
@@ -184,6 +194,7 @@ def learning_curves_figure(run, out):
     save_figure(fig, out, dpi=100)
     return True
 
+
 def pretraining_curves_figure(run, out, window=5):
     """The pretraining_series of the run as two panels; False without episodes."""
     series = pretraining_series(run, window)
@@ -204,6 +215,7 @@ def pretraining_curves_figure(run, out, window=5):
     fig.tight_layout()
     save_figure(fig, out, dpi=100)
     return True
+
 
 def survival_figure(lives, out):
     """Fraction of lives succeeded against steps, per method (one panel per
@@ -236,6 +248,7 @@ def survival_figure(lives, out):
     fig.tight_layout()
     save_figure(fig, out, dpi=110)
 
+
 def novelty_figure(lives_by_novelty, novelties, methods, out):
     fig, ax = plt.subplots(figsize=(max(6, 1.3 * len(novelties)), 4))
     width = 0.8 / max(1, len(methods))
@@ -266,6 +279,7 @@ CAPTIONS = {
                               "evaluation episodes against the learner updates of the policy "
                               "that acted; success should climb towards 1.",
 }
+
 
 def trajectory_caption(masking):
     return (f"End-effector paths per task, goal {'hidden' if masking == 'on' else 'visible'}, "

@@ -12,6 +12,7 @@ import markdown
 
 from ..paths import ROOT
 
+
 PAGE_CSS = """
 body { font: 15px/1.45 system-ui, -apple-system, "Segoe UI", Helvetica, Arial, sans-serif;
        color: #222; background: #fff; max-width: 1200px; margin: 0 auto; padding: 12px 24px 48px; }
@@ -37,6 +38,7 @@ figure img { display: block; max-width: 100%; height: auto; border: 1px solid #e
 figcaption { font-size: 0.9em; color: #444; margin-top: 0.35em; }
 .note { background: #fff8e0; border: 1px solid #e8d9a0; padding: 6px 10px; }
 """
+
 
 NUMERIC_CELL = re.compile(r"<td>([-\u2014\d.,\[\] \u00b7%]+)</td>")
 

@@ -10,14 +10,18 @@ import sys
 from .. import jsonl, lifestats
 from ..lives import SEED_NOVELTY, life_key
 
+
 DISC_ONLY = "-disc-only"  # a method on the discriminator's reward alone (`--disc-only`)
+
 
 METHOD_ORDER = ["mt-qwale", "mt-qwale-disc-only", "mt-qwale-env-reward",
                 "mt-qwale-uniform-weights", "qwale-single-task",
                 "mt-sac-finetune", "mt-sac-frozen"]
 
+
 METHOD_NAMES = {"mt-qwale": "MT-QWALE", "mt-sac-finetune": "MT-SAC fine-tune",
                 "mt-sac-frozen": "MT-SAC frozen"}
+
 
 TASK_ORDER = ["pick-place", "window-open", "window-close", "drawer-open", "drawer-close",
               "push", "button-press-topdown", "reach", "door-open", "peg-insert-side"]
@@ -37,6 +41,7 @@ def load_lives(run):
             lives.setdefault(life_key(r), r)
     return [lives[k] for k in sorted(lives)]
 
+
 def hard_set(run):
     """(header, {(task, seed, masking)}) of RUN/hard_lives.jsonl (the copy
     `launch/mtq hard-lives` leaves), or None when the run has none."""
@@ -48,9 +53,11 @@ def hard_set(run):
         sys.exit(f"{path}: no hard-life header")
     return rows[0], {lifestats.life_of(r) for r in rows[1:]}
 
+
 def ordered(values, order):
     values = set(values)
     return [v for v in order if v in values] + sorted(values - set(order))
+
 
 def groups(lives):
     tasks = ordered([r["task"] for r in lives], TASK_ORDER)
@@ -58,11 +65,14 @@ def groups(lives):
     maskings = ordered([r["masking"] for r in lives], ["off", "on"])
     return tasks, methods, maskings
 
+
 def select(lives, **kw):
     return [r for r in lives if all(r[k] == v for k, v in kw.items())]
 
+
 def read_jsonl(path):
     return list(jsonl.rows(path))
+
 
 def publish_every_updates(run):
     """learner.publish_every_updates of the run's config (the launcher's copy), else 50."""
@@ -72,6 +82,7 @@ def publish_every_updates(run):
         return int(m.group(1)) if m else 50
     except OSError:
         return 50
+
 
 def pretraining_series(run, window=5):
     """Per task, the return and the success of the acting policy against the
@@ -97,8 +108,10 @@ def pretraining_series(run, window=5):
                                       for i in range(len(vals))])
     return series
 
+
 def novelty_of(row):
     return row.get("novelty", SEED_NOVELTY)
+
 
 def by_novelty(runs):
     """{novelty: lives} over the runs' results (a run may hold several)."""
@@ -107,6 +120,7 @@ def by_novelty(runs):
         for r in load_lives(run):
             out.setdefault(novelty_of(r), []).append(r)
     return out
+
 
 def rescued(lives, method):
     """(lives the frozen prior fails, how many of the same task, seed and

@@ -10,6 +10,7 @@ from ..paths import ROOT
 from .rows import (METHOD_NAMES, METHOD_ORDER, SEED_NOVELTY, TASK_ORDER, groups, novelty_of,
                    ordered, rescued, select)
 
+
 def screen_section(header, lives_all):
     """The screen: per task, the candidates the frozen prior ran and failed."""
     lines = ["## The screen", "",
@@ -24,6 +25,7 @@ def screen_section(header, lives_all):
     n, k = sum(header["screened"].values()), sum(header["failed"].values())
     lines.append(f"| **all** | {n} | {k} | {k / n:.2f} |")
     return "\n".join(lines) + "\n\n"
+
 
 def summary(lives, run):
     tasks, methods, maskings = groups(lives)
@@ -57,8 +59,10 @@ def summary(lives, run):
                              f"{sum(r['success'] for r in rows) / len(rows):.2f} |")
     return "\n".join(lines) + "\n"
 
+
 def interval(lo, hi, fmt="{:.2f}"):
     return "[" + fmt.format(lo) + ", " + fmt.format(hi) + "]"
+
 
 def statistics_section(lives):
     """Success with Wilson 95 % intervals per task and overall; MT-QWALE (and
@@ -118,6 +122,7 @@ def statistics_section(lives):
                                  f"{pw} |")
     return "\n".join(lines) + "\n"
 
+
 def novelty_summary(lives_by_novelty):
     novelties = sorted(lives_by_novelty, key=lambda n: (n != SEED_NOVELTY, "+" not in n, n))
     methods = ordered([r["method"] for ls in lives_by_novelty.values() for r in ls], METHOD_ORDER)
@@ -154,6 +159,7 @@ def novelty_summary(lives_by_novelty):
         lines.append(f"| {t} | " + " | ".join(cells) + " |")
     return novelties, methods, "\n".join(lines) + "\n"
 
+
 def pretraining_line(run):
     """What the run's pretraining reached (RUN/eval.json, mtq-eval's), or None."""
     path = os.path.join(run, "eval.json")
@@ -166,6 +172,7 @@ def pretraining_line(run):
         return None
     return (f"Pretraining (MT-SAC over DDS, {len(rows)} tasks) reached {ok}/{n} = {ok / n:.2f} "
             f"success over {n // len(rows)} evaluation episodes a task (`eval.txt`).")
+
 
 def takeaway(run, lives):
     """The page's first lines: what pretraining reached, then per method how

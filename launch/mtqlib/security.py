@@ -493,5 +493,6 @@ def warn_insecure():
     """`--insecure` says so at every start."""
     sys.stderr.write(
         "mtq: WARNING: DDS Security off (--insecure): every user of this host can read this "
-        "run's mtq/ topics (the policy's weights too), write transitions to it and stop it.\n")
+        "run's mtq/ topics (the policy's weights too, also from Fast DDS's shared-memory "
+        "segments in /dev/shm), write transitions to it and stop it.\n")
     sys.stderr.flush()

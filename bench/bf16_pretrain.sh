@@ -18,8 +18,10 @@ EPISODES="${2:-10}"
 WORK="$ROOT/runs/bench-bf16-pretrain-$$"
 mkdir -p "$WORK"
 OUT="$WORK/results.jsonl"
-sed 's/^learner {$/learner {\n  gemm: "eigen"/' "$ROOT/deploy/configs/demo.pbtxt" > "$WORK/fp32.pbtxt"
-sed 's/^learner {$/learner {\n  gemm: "onednn-bf16"/' "$ROOT/deploy/configs/demo.pbtxt" > "$WORK/bf16.pbtxt"
+# The demo's learner.gemm (bf16-where-available) replaced by each precision's.
+sed 's/^  gemm: .*/  gemm: "eigen"/' "$ROOT/deploy/configs/demo.pbtxt" > "$WORK/fp32.pbtxt"
+sed 's/^  gemm: .*/  gemm: "onednn-bf16"/' "$ROOT/deploy/configs/demo.pbtxt" > "$WORK/bf16.pbtxt"
+grep -q 'gemm: "eigen"' "$WORK/fp32.pbtxt" || { echo "bf16_pretrain: no learner.gemm line to set in demo.pbtxt" >&2; exit 2; }
 echo "command: bench/bf16_pretrain.sh $ROUNDS $EPISODES  (commit $(git -C "$ROOT" rev-parse --short HEAD), CPU: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), $(grep -q avx512_bf16 /proc/cpuinfo && echo 'AVX-512 with AVX512_BF16' || echo 'no AVX512_BF16'), load average $(cut -d' ' -f1 /proc/loadavg))"
 for r in $(seq "$ROUNDS"); do
   for p in fp32 bf16; do

@@ -38,7 +38,8 @@ cluster() {  # round, profiles index
   local run="$WORK/run-$1-$2" profiles="${PROFILES[$2]}"
   rm -rf "$run"; mkdir -p "$run"
   sed -e "s|dds { domain_id: 42 }|dds { domain_id: $((130 + $$ % 20)) profiles_file: \"$profiles\" }|" \
-      -e "s|max_updates: 25000|max_updates: $UPDATES|" "$ROOT/deploy/configs/demo.pbtxt" > "$WORK/demo-$2.pbtxt"
+      -e "s|max_updates: 25000|max_updates: $UPDATES|" \
+      -e 's|^  gemm: .*|  gemm: "eigen"|' "$ROOT/deploy/configs/demo.pbtxt" > "$WORK/demo-$2.pbtxt"  # as the standalone bench
   [ -f "$DEMOS" ] && cp "$DEMOS" "$run/demos.mtqd"
   MTQ_BIN="$BIN" "$ROOT/launch/mtq" up "$WORK/demo-$2.pbtxt" --run-dir "$run" --detach --log-level warn >/dev/null
   [ -f "$DEMOS" ] || cp "$run/demos.mtqd" "$DEMOS"

@@ -29,9 +29,14 @@ void ChooseGemm(const ProcessContext& ctx, const rl::MtSac& sac) {
         nn::FastestGemm(sac.LayerSizes(), static_cast<int>(cfg.sac().batch_size()));
     backend = c.backend;
     spdlog::info("gemm: {} (auto, the fastest {})", nn::GemmBackendName(backend), c.why);
+  } else if (name == "bf16-where-available") {
+    std::string why;
+    nn::GemmForPrecision("auto", &backend, &why);
+    spdlog::info("gemm: {} (bf16-where-available: {})", nn::GemmBackendName(backend), why);
   } else if (!nn::ParseGemmBackend(name, &backend)) {
-    ctx.loaded.Fail("learner.gemm",
-                    "'" + name + "' is not auto, eigen, openblas, blis or onednn-bf16");
+    ctx.loaded.Fail(
+        "learner.gemm",
+        "'" + name + "' is not auto, eigen, openblas, blis, onednn-bf16 or bf16-where-available");
   } else if (!nn::GemmAvailable(backend)) {
     ctx.loaded.Fail("learner.gemm",
                     name + " is not available here: " + nn::GemmUnavailableWhy(backend));

@@ -16,6 +16,7 @@
 #include <gtest/gtest.h>
 
 #include "core/dds.h"
+#include "core/nn/gemm.h"
 #include "core/nn/random.h"
 #include "rl/checkpointer.h"
 #include "tests/common/batches.h"
@@ -203,6 +204,33 @@ TEST(LearnerServiceTest, WarmStartDrawsDemosThenTheSampleTableWithTheDemoShare) 
       EXPECT_EQ(draws[i].demo_count, 16u) << i;
     }
   }
+}
+
+// learner.gemm bf16-where-available: oneDNN bf16 where it runs (this CPU has
+// AVX512_BF16 or not), else Eigen; onednn-bf16 named outright where it cannot
+// run is a config error, bf16-where-available never is.
+TEST(LearnerServiceTest, Bf16WhereAvailableTakesBf16OnlyWhereItRuns) {
+  testing::TempDir dir;
+  const bool bf16 = nn::GemmAvailable(nn::GemmBackend::kOneDnnBf16);
+  {
+    ProcessContext ctx =
+        ContextFromText("learner", LearnerConfig(10, "gemm: \"bf16-where-available\""), dir.path());
+    LearnerService learner(ctx, std::make_unique<MemoryBatchSource>(RandomBatches()));
+    EXPECT_EQ(nn::CurrentGemmBackend(),
+              bf16 ? nn::GemmBackend::kOneDnnBf16 : nn::GemmBackend::kEigen);
+  }
+  nn::SetGemmBackend(nn::GemmBackend::kEigen);
+  testing::TempDir other;
+  ProcessContext named =
+      ContextFromText("learner", LearnerConfig(10, "gemm: \"onednn-bf16\""), other.path());
+  if (bf16) {  // the control of the fallback: named, it runs
+    LearnerService learner(named, std::make_unique<MemoryBatchSource>(RandomBatches()));
+    EXPECT_EQ(nn::CurrentGemmBackend(), nn::GemmBackend::kOneDnnBf16);
+  } else {
+    EXPECT_THROW(LearnerService(named, std::make_unique<MemoryBatchSource>(RandomBatches())),
+                 ConfigError);
+  }
+  nn::SetGemmBackend(nn::GemmBackend::kEigen);
 }
 
 TEST(LearnerServiceTest, DemosAskedForWithoutADemoTableIsAConfigError) {

@@ -292,7 +292,7 @@ MUTATIONS = [
         name='stats-pairing-across-setups',
         what='rows of other priors or budgets paired',
         file='launch/mtqlib/lifestats.py',
-        old='    setup = (row.get("prior") or None, row.get("max_steps"), novelty_of(row))',
+        old='    setup = (row.get("prior") or None, row.get("max_steps"), novelty_of(row), precision_of(row))',
         new='    setup = (novelty_of(row),)',
         build=[],
         ctest="",
